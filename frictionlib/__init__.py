@@ -8,8 +8,16 @@ Experiment*. SI units throughout.
 from .params import Cart, DirectionalLuGre, LuGre, Sensing
 from .plant import Plant
 from .references import Composite, Hold, Ramp, RefSample, Sine, Step, thesis_composite_path
-from .simulate import (OpenLoop, SimulationError, SimulationResult, simulate, simulate_batch,
-                       simulate_imposed_velocity, simulate_open_loop, simulate_spring_pull)
+from .simulate import (
+    OpenLoop,
+    SimulationError,
+    SimulationResult,
+    simulate,
+    simulate_batch,
+    simulate_imposed_velocity,
+    simulate_open_loop,
+    simulate_spring_pull,
+)
 
 __all__ = [
     "Cart", "DirectionalLuGre", "LuGre", "Sensing", "Plant",

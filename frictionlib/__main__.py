@@ -1,7 +1,7 @@
-"""Command line: ``python -m frictionlib reproduce [--quick] [--figures DIR]``."""
+"""``python -m frictionlib``: see :mod:`frictionlib.cli` (``--help`` lists the commands)."""
 
 import sys
 
-from .thesis import main
+from .cli import main
 
 sys.exit(main())

@@ -24,8 +24,14 @@ import math
 
 import numpy as np
 
-from .design import (PD_MODEL_BETA, dynamic_feedback_gains, integral_gain, lyapunov_P,
-                     pd_gains_from_poles, warn_if_not_spr)
+from .design import (
+    PD_MODEL_BETA,
+    dynamic_feedback_gains,
+    integral_gain,
+    lyapunov_P,
+    pd_gains_from_poles,
+    warn_if_not_spr,
+)
 from .params import Cart, LuGre, validate_number
 from .plant import Plant
 

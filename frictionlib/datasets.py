@@ -110,7 +110,10 @@ def load_glides():
 
 
 def load_velocity_step():
-    """The velocity step response (eqs. 5.9–5.13): ``t`` [s], ``u`` [V], ``x_meas`` [m], ``v_meas`` [m/s]."""
+    """The velocity step response (eqs. 5.9–5.13).
+
+    Columns ``t`` [s], ``u`` [V], ``x_meas`` [m], ``v_meas`` [m/s].
+    """
     return load_lab("velocity_step")
 
 
@@ -206,7 +209,10 @@ def _repository_root():
 
 
 def emps_dir():
-    """The folder searched for the EMPS files: ``$FRICTIONLIB_EMPS_DIR`` or ``<repo>/data/external/emps``."""
+    """The folder searched for the EMPS files.
+
+    ``$FRICTIONLIB_EMPS_DIR`` if set, else ``<repo>/data/external/emps``.
+    """
     env = os.environ.get(EMPS_ENV_VAR)
     if env:
         return Path(env).expanduser()

@@ -77,7 +77,10 @@ ERRATA = {e.number: e for e in (
 
 
 def resolve(dotted):
-    """The library object for a dotted name relative to ``frictionlib`` (e.g. ``"design.spr_test"``)."""
+    """The library object for a dotted name relative to ``frictionlib``.
+
+    For example ``"design.spr_test"``.
+    """
     parts = dotted.split(".")
     obj = importlib.import_module(f"frictionlib.{parts[0]}")
     for name in parts[1:]:

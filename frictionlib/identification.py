@@ -284,7 +284,7 @@ class DirectionalSteadyStateFit:
     z_scores: dict
 
     def direction_dependent(self, z_threshold=3.0):
-        """True if any parameter differs between directions by more than ``z_threshold`` standard errors."""
+        """Whether any parameter differs between directions by > ``z_threshold`` standard errors."""
         return any(abs(z) > z_threshold for z in self.z_scores.values() if math.isfinite(z))
 
     def to_lugre(self, sigma0=1e5, sigma1=495.0):
@@ -582,7 +582,8 @@ def bristle_damping(m, sigma0, xi, sigma2):
     sigma0 = validate_number(owner, "sigma0", sigma0, low=0, low_open=True,
                              allowed="stiffness must be > 0 N/m")
     xi = validate_number(owner, "xi", xi, low=0, low_open=True, allowed="damping ratio must be > 0")
-    sigma2 = validate_number(owner, "sigma2", sigma2, low=0, allowed="viscous coefficient >= 0 N·s/m")
+    sigma2 = validate_number(owner, "sigma2", sigma2, low=0,
+                             allowed="viscous coefficient >= 0 N·s/m")
     omega_n = math.sqrt(sigma0 / m)
     sigma1 = 2.0 * m * xi * omega_n - sigma2
     if sigma1 < 0:

@@ -202,7 +202,10 @@ def make_glides(plant=DEFAULT_LAB_PLANT, rng=None, voltages=GLIDE_VOLTAGES, *,
 
 def make_velocity_step(plant=DEFAULT_LAB_PLANT, rng=None, *, amplitude=12.0, t_step=0.1,
                        duration=3.0):
-    """Velocity response to a voltage step of ``amplitude`` [V] at ``t_step`` [s] (eqs. 5.9–5.13)."""
+    """Velocity response to a voltage step of ``amplitude`` [V] at ``t_step`` [s].
+
+    The experiment of eqs. (5.9)–(5.13).
+    """
     rng = np.random.default_rng(SEED + 1) if rng is None else rng
     log = run(plant, lambda t: amplitude if t >= t_step - 1e-12 else 0.0, duration, rng,
               initial_x=-1.5)
@@ -220,7 +223,10 @@ def make_open_loop(kind, plant=DEFAULT_LAB_PLANT, rng=None):
 
 
 def presliding_force(t, peak=1.7, ramp=3.0, hold=1.0):
-    """Applied force [N] of the presliding test (fig. 5.8): up to +peak, hold, down to −peak, up to +peak."""
+    """Applied force [N] of the presliding test (fig. 5.8).
+
+    Up to +peak, hold, down to −peak, up to +peak.
+    """
     rate = peak / ramp
     t1, t2 = ramp, ramp + hold
     t3 = t2 + 2 * ramp
@@ -256,7 +262,9 @@ def _header(text):
 
 
 def write_all(folder=None, plant=DEFAULT_LAB_PLANT, seed=SEED):
-    """Regenerate every lab file and ``lab_truth.json`` in ``folder`` (default: the package data dir).
+    """Regenerate every lab file and ``lab_truth.json`` in ``folder``.
+
+    The default folder is the package's data directory.
 
     Returns
     -------

@@ -23,12 +23,13 @@ import pandas as pd
 
 from . import metrics
 from .controllers import COAL, PD, DynamicFeedback
-from .design import integral_gain, lyapunov_P, dynamic_feedback_gains, spr_test
+from .design import dynamic_feedback_gains, integral_gain, lyapunov_P, spr_test
 from .params import Cart, LuGre, Sensing
 from .references import Sine, Step, thesis_composite_path
 from .simulate import simulate
 
-__all__ = ["Apparatus", "APPARATUS", "load_experiments", "Experiment", "build_controller", "build_reference",
+__all__ = ["Apparatus", "APPARATUS", "load_experiments", "Experiment", "build_controller",
+           "build_reference",
            "run_experiment", "reproduce", "analytic_checks", "to_markdown", "PHASES",
            "QUICK_PHASES", "AGREEMENT_ABS_PP", "AGREEMENT_REL", "all_metrics", "agrees",
            "holds"]
@@ -394,17 +395,16 @@ def to_markdown(table):
     return "\n".join(lines)
 
 
-def main(argv=None):
-    """``python -m frictionlib reproduce [--quick] [--figures DIR]``."""
-    import argparse
+def configure_cli(parser):
+    """Options of ``python -m frictionlib reproduce`` (see :mod:`frictionlib.cli`)."""
+    parser.add_argument("--quick", action="store_true", help="two encoder phases, no probes")
+    parser.add_argument("--figures", metavar="DIR", help="save a figure per experiment")
+
+
+def run_cli(args):
+    """Run ``reproduce`` with the parsed ``args``; print the table; return 0."""
     import sys
 
-    parser = argparse.ArgumentParser(prog="python -m frictionlib")
-    sub = parser.add_subparsers(dest="command", required=True)
-    rep = sub.add_parser("reproduce", help="re-run the thesis's experiments and print the table")
-    rep.add_argument("--quick", action="store_true", help="two encoder phases, no probes")
-    rep.add_argument("--figures", metavar="DIR", help="save a figure per experiment")
-    args = parser.parse_args(argv)
     start = time.perf_counter()
 
     def progress(i, n, name):

@@ -180,7 +180,10 @@ class LivePlot:
             axes.legend(loc="best", fontsize="small")
 
     def fix_ylim(self, ax, low, high):
-        """Keep the y range of axes ``ax`` fixed at [low, high] (e.g. to show a blow-up leave it)."""
+        """Keep the y range of axes ``ax`` fixed at [low, high].
+
+        For example, to show a blow-up leave it.
+        """
         self._fixed_ylim[ax] = (low, high)
         self.axes[ax].set_ylim(low, high)
 

@@ -13,7 +13,8 @@ SHARED_EMPS = REPO_ROOT.parent / "shared" / "data" / "emps"
 @pytest.fixture(scope="session")
 def emps_dir():
     """Folder of the EMPS ``.mat`` files; sets $FRICTIONLIB_EMPS_DIR, or skips if absent."""
-    from frictionlib.datasets import EMPS_ENV_VAR, EMPS_FILES, emps_dir as configured
+    from frictionlib.datasets import EMPS_ENV_VAR, EMPS_FILES
+    from frictionlib.datasets import emps_dir as configured
 
     if not os.environ.get(EMPS_ENV_VAR) and SHARED_EMPS.is_dir():
         os.environ[EMPS_ENV_VAR] = str(SHARED_EMPS)

@@ -15,8 +15,17 @@ import math
 import numpy as np
 import pytest
 
-from frictionlib import (Cart, LuGre, RefSample, Sensing, Sine, Step, metrics, simulate,
-                         simulate_batch)
+from frictionlib import (
+    Cart,
+    LuGre,
+    RefSample,
+    Sensing,
+    Sine,
+    Step,
+    metrics,
+    simulate,
+    simulate_batch,
+)
 from frictionlib.controllers import COAL, PD, VELOCITY_CUTOFF, DynamicFeedback, observer_step
 from frictionlib.simulate import COLUMNS
 
@@ -468,7 +477,7 @@ def test_underdamped_pd_stops_below_fc_over_k1_by_the_coulomb_overshoot(pole, st
 
 # -- ERRATA E2: the observer sign decides break-away under quantised sensing -----------------------
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _e2_run(sign, phase):
     """1 cm step, −4±4i, 20 s at 5 kHz, the thesis's quantised sensing (N = 25, a = 60)."""
     ctrl = DynamicFeedback.from_poles(-4 + 4j, observer_sign=sign)

@@ -12,9 +12,19 @@ import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
 from frictionlib.controllers import COAL, PD, DynamicFeedback
-from frictionlib.design import (PD_MODEL_BETA, SPRWarning, check_pole, dynamic_feedback_gains,
-                                integral_gain, lyapunov_P, lyapunov_P_scipy,
-                                pd_gains_from_poles, spr_re_g, spr_test, warn_if_not_spr)
+from frictionlib.design import (
+    PD_MODEL_BETA,
+    SPRWarning,
+    check_pole,
+    dynamic_feedback_gains,
+    integral_gain,
+    lyapunov_P,
+    lyapunov_P_scipy,
+    pd_gains_from_poles,
+    spr_re_g,
+    spr_test,
+    warn_if_not_spr,
+)
 from frictionlib.params import LuGre
 
 # Thesis values (§5.4), written out so that the oracles do not read the library.

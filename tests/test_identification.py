@@ -7,10 +7,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from frictionlib import Cart, DirectionalLuGre, LuGre
+from frictionlib import Cart, DirectionalLuGre, LuGre, labdata
 from frictionlib import datasets as ds
 from frictionlib import identification as idf
-from frictionlib import labdata
 from frictionlib.friction import steady_state_friction
 
 # Coverage factor for "within the reported uncertainty": 3 standard errors (99.7 % for a

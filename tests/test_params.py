@@ -8,7 +8,6 @@ import pytest
 
 from frictionlib.params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
 
-
 # -- thesis defaults ---------------------------------------------------------------------------
 
 def test_lugre_defaults_are_the_thesis_values():

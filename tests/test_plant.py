@@ -168,7 +168,8 @@ def test_convergence_order_is_two(name, radau_open_loop):
     # Second order away from velocity reversals. With the explicit midpoint predictor the
     # errors are smaller than with the former half-step predictor at every h, but where the
     # cart sticks (10/(1+2t), the kink of p(v) at v = 0) the asymptotic regime starts later:
-    # orders 1.65/1.83 over 0.2–0.05 ms, hence the finer steps here. The band 1.7–2.3 excludes first order (1.0) with room for the kink; the Radau
+    # orders 1.65/1.83 over 0.2–0.05 ms, hence the finer steps here. The band 1.7–2.3
+    # excludes first order (1.0) with room for the kink; the Radau
     # error (~1e-13 m) is far below the smallest error here (~1e-8 m).
     for order in orders:
         assert 1.7 <= order <= 2.3, f"errors {errors}, orders {orders}"

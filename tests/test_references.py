@@ -5,8 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from frictionlib.references import (Composite, Hold, Ramp, RefSample, Sine, Step,
-                                    thesis_composite_path)
+from frictionlib.references import (
+    Composite,
+    Hold,
+    Ramp,
+    RefSample,
+    Sine,
+    Step,
+    thesis_composite_path,
+)
 
 # Central differences with h = 1e-5 s: truncation h²/6·|x'''| ≤ 1e-10·ω³A, rounding
 # eps·|x|/h ≈ 1e-11; 1e-7 absolute bounds both for the amplitudes and frequencies used here.

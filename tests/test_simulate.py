@@ -14,9 +14,17 @@ from frictionlib.params import Cart, DirectionalLuGre, LuGre, Sensing
 from frictionlib.plant import Plant
 from frictionlib.references import Sine, Step, thesis_composite_path
 from frictionlib.sensing import apply_dac, dac_levels
-from frictionlib.simulate import (COLUMNS, OpenLoop, SimulationError, SimulationResult, simulate,
-                                  simulate_batch, simulate_imposed_velocity, simulate_open_loop,
-                                  simulate_spring_pull)
+from frictionlib.simulate import (
+    COLUMNS,
+    OpenLoop,
+    SimulationError,
+    SimulationResult,
+    simulate,
+    simulate_batch,
+    simulate_imposed_velocity,
+    simulate_open_loop,
+    simulate_spring_pull,
+)
 
 K = 0.667
 Z_MAX = LuGre().z_max

@@ -5,9 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from frictionlib import LuGre
+from frictionlib import LuGre, metrics
 from frictionlib import friction as fr
-from frictionlib import metrics
 from frictionlib.studies import phenomena as ph
 
 P = LuGre()

@@ -14,7 +14,8 @@ import ipywidgets as widgets  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from frictionlib import errata, widgets as fw  # noqa: E402
+from frictionlib import errata  # noqa: E402
+from frictionlib import widgets as fw
 from frictionlib.panels import servo, start  # noqa: E402
 from frictionlib.widgets import control_extremes
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 
 from .. import identification as idf
 from ..studies import identification_lab as il
@@ -15,17 +15,17 @@ _M, _SIGMA0, _XI, _SIGMA2 = 2.0, 1e5, 0.5, 4.6
 
 # The lab data are fixed files, so each fit is computed once per session (the checks call
 # the solution and every mistake; the open-loop replays take ~0.1 s each).
-@lru_cache(maxsize=None)
+@cache
 def _step_fit(coulomb):
     return il.step_study(coulomb=coulomb)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _glides():
     return il.glide_study()
 
 
-@lru_cache(maxsize=None)
+@cache
 def _ramp_ratio(reference):
     models = il.identified_models()
     comp = il.open_loop_validation("ramp", {k: models[k] for k in ("linear_thesis", reference)})

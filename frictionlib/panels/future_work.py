@@ -82,7 +82,8 @@ def mismatch_panel(step=0.01, duration=3.0, phase=0.5):
                     u=(data["t"], data["u"]))
         out = fw.mismatch_metrics(r)
         if box is not None:
-            box.status.value = (f"{fw.CONTROLLERS[controller].label}, plant friction × {scale:.2f}: "
+            label = fw.CONTROLLERS[controller].label
+            box.status.value = (f"{label}, plant friction × {scale:.2f}: "
                                 f"steady-state error <b>{out['ss_error_pct']:+.2f} %</b> of the "
                                 f"step, {out['reversals']} error reversals after arrival, "
                                 f"RMS Δu {out['du_rms_V']:.3g} V")

@@ -147,7 +147,8 @@ def open_loop_panel(models=None, comparisons=None):
             cache[kind, model] = (comp.data, comp.metrics[model])
         d, m = cache[kind, model]
         fig, text = il.OPEN_LOOP_FIGURES[kind]
-        plot.axes[0].set_title(f"cf. thesis fig. {fig}: {text} — {il.MODEL_LABELS.get(model, model)}",
+        label = il.MODEL_LABELS.get(model, model)
+        plot.axes[0].set_title(f"cf. thesis fig. {fig}: {text} — {label}",
                                fontsize="medium")
         plot.update(log=(d["t"], d["x_log"]), model=(d["t"], d[f"x_{model}"]),
                     error=(d["t"], d[f"error_{model}"]), zero=(d["t"], 0 * d["t"]))

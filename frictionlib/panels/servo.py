@@ -19,7 +19,9 @@ VELOCITY_DEFAULTS = dict(sample_rate=2500, velocity_every=1, filter_a=0.0, form=
 
 
 def velocity_estimate_panel(duration=1.5, **defaults):
-    """Widget for the open-loop velocity-estimate experiment (:func:`apparatus.velocity_estimate_run`).
+    """Widget for the open-loop velocity-estimate experiment.
+
+    Runs :func:`apparatus.velocity_estimate_run`.
 
     Controls: sample rate f [Hz] (250–10 000), N (1–50 cycles per
     estimate), a [1/s] (0 = no filter, up to 300), filter form
@@ -59,7 +61,8 @@ def velocity_estimate_panel(duration=1.5, **defaults):
                          a_max=ap.max_stable_filter_a(dt_filter, form))
             stats["stable"] = abs(stats["pole"]) < 1.0
             filt = (f"c = a·N·δt = {stats['c']:.3g}, pole {stats['pole']:+.3g} "
-                    f"({'stable' if stats['stable'] else 'UNSTABLE'}; a < {stats['a_max']:.4g} 1/s)")
+                    f"({'stable' if stats['stable'] else 'UNSTABLE'}; "
+                    f"a < {stats['a_max']:.4g} 1/s)")
         else:
             stats.update(c=0.0, pole=0.0, a_max=float("inf"), stable=True)
             filt = "no filter"

@@ -30,8 +30,8 @@ import dataclasses
 import math
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -466,7 +466,7 @@ def directional_experiment(plant=None, models=None, steps=(0.01, -0.01), duratio
                                     allowed="must be >= 0 s (0 = no sine run)")
     rows = []
     for name, model in models.items():
-        def make():
+        def make(model=model):
             return DynamicFeedback.from_poles(pole, friction=model)
         for step in steps:
             for sens_name, phase in [("ideal", None)] + [("quantised", p) for p in phases]:
@@ -589,8 +589,8 @@ def integrator_vs_rate(rates=(1000.0, 2000.0, 3000.0, 5000.0), integrators=("eul
                     sens = Sensing.ideal() if phase is None else Sensing.quantised(
                         n_every, filter_a, encoder_phase=phase)
                     row, _ = _tracking_row(
-                        lambda: DynamicFeedback.from_poles(pole, integrator=integ), rate, sens,
-                        duration, start)
+                        lambda integ=integ: DynamicFeedback.from_poles(pole, integrator=integ),
+                        rate, sens, duration, start)
                     rows.append(dict(sensing=sens_name, rate=rate, integrator=integ,
                                      phase=phase,
                                      velocity_every=None if phase is None else n_every,
@@ -615,7 +615,8 @@ def integrator_pair(sample_rate, duration=1.5, sensing="ideal", phase=0.5,
         _velocity_every(sample_rate, velocity_interval), filter_a, encoder_phase=phase)
     out = {}
     for integ in ("euler", "exact"):
-        row, r = _tracking_row(lambda: DynamicFeedback.from_poles(pole, integrator=integ),
+        row, r = _tracking_row(lambda integ=integ: DynamicFeedback.from_poles(pole,
+                                                                           integrator=integ),
                                sample_rate, sens, _check_duration("integrator_pair", duration),
                                min(0.5, duration / 2))
         out[integ] = (r, row)

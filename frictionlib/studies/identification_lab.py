@@ -39,7 +39,8 @@ from ..params import Cart, DirectionalLuGre, LuGre, validate_number
 __all__ = [
     "THESIS", "MODEL_LABELS", "OPEN_LOOP_FIGURES", "truth_friction", "truth_cart",
     "GlideStudy", "glide_study", "glide_curves", "vs_scan", "StepStudy", "step_study",
-    "bristle_table", "identified_models", "bristle_sensitivity", "open_loop_validation", "open_loop_table",
+    "bristle_table", "identified_models", "bristle_sensitivity", "open_loop_validation",
+    "open_loop_table",
     "travel_asymmetry", "EmpsStudy", "emps_study", "emps_cutoff_sensitivity",
 ]
 
@@ -389,7 +390,9 @@ def open_loop_validation(kind, models=None):
 
 def bristle_sensitivity(kind="ramp", sigma0_values=(0.5e5, 1e5, 2e5),
                         sigma1_values=(442.6, 495.0), base=None):
-    """RMS open-loop error for several σ0, σ1 (thesis §5.3: "minor variations … have little affect").
+    """RMS open-loop error for several σ0, σ1.
+
+    Thesis §5.3: "minor variations … have little affect".
 
     Parameters
     ----------

@@ -33,8 +33,7 @@ from .. import friction as fr
 from .. import metrics
 from .. import thesis as th
 from ..controllers import COAL, PD, DynamicFeedback
-from ..design import (SPRWarning, dynamic_feedback_gains, integral_gain, lyapunov_P,
-                      lyapunov_P_scipy)
+from ..design import SPRWarning, dynamic_feedback_gains, integral_gain, lyapunov_P, lyapunov_P_scipy
 from ..params import Cart, LuGre, Sensing, validate_number
 from ..references import RefSample, Sine, Step, thesis_composite_path
 from ..simulate import simulate

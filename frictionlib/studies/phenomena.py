@@ -37,8 +37,7 @@ from .. import friction as fr
 from ..params import Cart, LuGre, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP, Plant
 from ..references import Step
-from ..simulate import (simulate, simulate_imposed_velocity, simulate_open_loop,
-                        simulate_spring_pull)
+from ..simulate import simulate, simulate_imposed_velocity, simulate_open_loop, simulate_spring_pull
 
 __all__ = ["classical_curves", "dahl_model", "dahl_vs_lugre",
            "presliding_force", "presliding_run", "presliding_virgin_curves",

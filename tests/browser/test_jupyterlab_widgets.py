@@ -113,7 +113,8 @@ class JupyterServer:
                f"--LabApp.user_settings_dir={home / 'settings'}",
                f"--LabApp.workspaces_dir={home / 'workspaces'}",
                # No network: no news feed, update check or extension-manager queries.
-               "--LabApp.news_url=", "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+               "--LabApp.news_url=",
+               "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
                "--LabApp.extension_manager=readonly"]
         if hasattr(os, "geteuid") and os.geteuid() == 0:
             cmd.append("--allow-root")   # CI runs as root
@@ -196,7 +197,8 @@ _RUN_ALL_DONE = """() => {
     return prompts.length > 0 && !prompts.some(t => t.includes('*')) && /\\d/.test(prompts[0]);
 }"""
 
-_ALL_PROMPTS_EMPTY = """() => [...document.querySelectorAll('.jp-Notebook .jp-CodeCell .jp-InputPrompt')]
+_ALL_PROMPTS_EMPTY = """() => [...document.querySelectorAll(
+        '.jp-Notebook .jp-CodeCell .jp-InputPrompt')]
     .every(e => !/[\\d*]/.test(e.textContent))"""
 
 # The status bar's kernel item reads "No Kernel | Initializing", then
@@ -225,7 +227,8 @@ def _wait_kernel_idle(page, timeout, what):
     try:
         page.wait_for_function(_KERNEL_IDLE, timeout=timeout * 1000, polling=250)
     except sync_api.TimeoutError:
-        status = page.locator('.jp-StatusBar-TextItem[title^="Change kernel for"]').all_text_contents()
+        kernel_item = '.jp-StatusBar-TextItem[title^="Change kernel for"]'
+        status = page.locator(kernel_item).all_text_contents()
         dialogs = page.locator(".jp-Dialog").all_text_contents()
         raise AssertionError(f"the kernel was not idle {what} within {timeout} s (status bar: "
                              f"{status}; dialogs: {dialogs}; prompts: {_prompts(page)})") from None
@@ -260,7 +263,8 @@ def test_widgets_render_and_respond_in_jupyterlab(jupyter_server, browser):
     stem = f"jupyterlab_{Path(NOTEBOOK).stem}"
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     console = []
-    page.on("console", lambda m: console.append(f"{m.type}: {m.text}") if m.type == "error" else None)
+    page.on("console",
+            lambda m: console.append(f"{m.type}: {m.text}") if m.type == "error" else None)
     t0 = time.monotonic()
     step = "open"
     try:
@@ -309,7 +313,8 @@ def test_widgets_render_and_respond_in_jupyterlab(jupyter_server, browser):
         img = cell.locator(".jupyter-widgets .jp-OutputArea-output img").first
         img.wait_for(state="visible", timeout=FIGURE_UPDATE * 1000)
         before = img.get_attribute("src")
-        assert before and before.startswith("data:image/png"), f"the panel's figure is {before!r:.80}"
+        assert before and before.startswith("data:image/png"), \
+            f"the panel's figure is {before!r:.80}"
         readout = slider.locator(".widget-readout")
         value_before = readout.inner_text()
 
@@ -324,7 +329,8 @@ def test_widgets_render_and_respond_in_jupyterlab(jupyter_server, browser):
         except sync_api.TimeoutError:
             raise AssertionError(f"the figure did not change within {FIGURE_UPDATE} s after moving "
                                  f"{SLIDER_LABEL} from {value_before} to {readout.inner_text()}; "
-                                 f"status: {cell.locator('.widget-html').all_text_contents()}") from None
+                                 "status: "
+                                 f"{cell.locator('.widget-html').all_text_contents()}") from None
         value_after = readout.inner_text()
         assert value_after != value_before, f"{SLIDER_LABEL} readout stayed at {value_before}"
         _wait_kernel_idle(page, FIGURE_UPDATE, f"after moving {SLIDER_LABEL}")
@@ -342,7 +348,8 @@ def test_widgets_render_and_respond_in_jupyterlab(jupyter_server, browser):
         page.wait_for_timeout(300)   # let JupyterLab lay out after the resize
         cell.screenshot(path=str(ARTIFACTS / f"{stem}.png"))
         print(f"{NOTEBOOK}: Run All {t_run:.1f} s, {sliders.count()} sliders, {SLIDER_LABEL} "
-              f"{value_before} → {value_after}, figure changed; total {time.monotonic() - t0:.1f} s; "
+              f"{value_before} → {value_after}, figure changed; "
+              f"total {time.monotonic() - t0:.1f} s; "
               f"screenshot {ARTIFACTS / (stem + '.png')}")
     except BaseException:
         try:

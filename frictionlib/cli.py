@@ -1,0 +1,95 @@
+"""The command line: ``python -m frictionlib COMMAND [options]``.
+
+Every command is one entry of :data:`COMMANDS`: its name, a one-line summary,
+the run time to expect, and two functions in the module that owns the work,
+named ``"module:function"`` so that ``--help`` imports nothing heavy:
+
+- ``configure(parser)`` adds the command's options to its ``argparse`` parser;
+- ``run(args) -> int`` does the work and returns the exit status.
+
+A new command is one new entry here and those two functions beside the code
+they call (for example :func:`frictionlib.thesis.configure_cli` and
+:func:`frictionlib.thesis.run_cli` for ``reproduce``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from dataclasses import dataclass
+
+__all__ = ["Command", "COMMANDS", "build_parser", "main"]
+
+
+@dataclass(frozen=True)
+class Command:
+    """One sub-command of ``python -m frictionlib``.
+
+    Parameters
+    ----------
+    summary : str
+        One line for ``--help``.
+    runtime : str
+        The run time to expect on a 2-core laptop, e.g. ``"≈ 30 s (--quick ≈ 8 s)"``.
+    configure, run : str
+        ``"module:function"`` of the functions that add the options and run the command.
+    """
+
+    summary: str
+    runtime: str
+    configure: str
+    run: str
+
+    def load(self, which):
+        """The function named by ``self.configure`` or ``self.run`` (``which``)."""
+        module, _, name = getattr(self, which).partition(":")
+        return getattr(importlib.import_module(module), name)
+
+
+#: The commands, in the order ``--help`` lists them.
+COMMANDS = {
+    "reproduce": Command(
+        summary="re-run the thesis's experiments of ch. 6–7 and compare with its numbers",
+        runtime="≈ 30 s (--quick ≈ 10 s)",
+        configure="frictionlib.thesis:configure_cli", run="frictionlib.thesis:run_cli"),
+}
+
+DESCRIPTION = """\
+Friction Compensation Lab: friction models, a simulated servo cart and model-based
+friction compensation, after the thesis "Nonlinear Model-Based Friction Compensation
+in Control Systems: Theory and Experiment". The notebooks are the main way in
+(`jupyter lab notebooks/`); these commands run the same library headless."""
+
+
+def build_parser():
+    """The ``argparse`` parser of every command (options of each added by its module).
+
+    Examples
+    --------
+    >>> parser = build_parser()
+    >>> parser.parse_args(["reproduce", "--quick"]).quick
+    True
+    """
+    width = max(len(name) for name in COMMANDS)
+    epilog = "commands (expected run time):\n" + "\n".join(
+        f"  {name:<{width}}  {cmd.summary}\n  {'':<{width}}  ({cmd.runtime})"
+        for name, cmd in COMMANDS.items())
+    parser = argparse.ArgumentParser(
+        prog="python -m frictionlib", description=DESCRIPTION, epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, cmd in COMMANDS.items():
+        child = sub.add_parser(name, help=cmd.summary, description=f"{cmd.summary} "
+                               f"({cmd.runtime}).")
+        cmd.load("configure")(child)
+    return parser
+
+
+def main(argv=None):
+    """Parse ``argv`` (default ``sys.argv[1:]``), run the command, return its exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    return int(COMMANDS[args.command].load("run")(args) or 0)
