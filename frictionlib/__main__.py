@@ -4,4 +4,6 @@ import sys
 
 from .cli import main
 
-sys.exit(main())
+# Guarded so that importing this module (pytest --doctest-modules, Sphinx autodoc) runs nothing.
+if __name__ == "__main__":
+    sys.exit(main())
