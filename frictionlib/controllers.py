@@ -1,5 +1,7 @@
 """The thesis's three controllers: PD baseline, C-O-A-L and the new dynamic feedback.
 
+Also the PID regulator of §4.2 (:class:`PID`), whose integral action hunts.
+
 Each is a small class with the interface of :func:`frictionlib.simulate`:
 ``reset(dt)`` and ``update(t, x_meas, v_est, ref) -> u`` [V]; the two
 model-based ones expose ``z_hat`` [m], the observer state used for the
@@ -35,7 +37,7 @@ from .design import (
 from .params import Cart, LuGre, validate_number
 from .plant import Plant
 
-__all__ = ["PD", "COAL", "DynamicFeedback", "observer_step", "VELOCITY_CUTOFF"]
+__all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CUTOFF"]
 
 #: Velocity above which ẑ is set to its steady state g(v) sgn(v) [m/s] (§6.4.3).
 VELOCITY_CUTOFF = 0.1
@@ -341,3 +343,74 @@ class DynamicFeedback(_ObserverController):
         drive = v_est + self._q_sign * self.q(e1, e2, p)
         self._z_next = observer_step(z_hat, drive, p, self._dt, self._exact)
         return u_nom * self._inv_K
+
+
+class PID:
+    """PID regulator ``K u = −kp e − ki ∫e dt − kd ė`` with e = x − x_d (§4.2, ch. 2).
+
+    Not one of the thesis's three controllers: the regulator of §4.2 whose
+    integral action hunts against static friction. The integral is the
+    rectangle sum of e over the control periods; ė uses the velocity estimate
+    minus ẋ_d. Interface of :func:`frictionlib.simulate`.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain [N/m].
+    ki : float
+        Integral gain [N/(m·s)].
+    kd : float
+        Derivative gain [N·s/m].
+    cart : Cart, optional
+        Supplies K [N/V] (default: the simulation's cart).
+
+    Examples
+    --------
+    >>> from frictionlib import RefSample
+    >>> pid = PID(kp=64.0, ki=400.0, kd=11.4)
+    >>> pid.bind_model(None, Cart())
+    >>> pid.reset(0.002)
+    >>> round(pid.update(0.0, 0.0, 0.0, RefSample(0.01, 0.0, 0.0)), 4)  # 1 cm short: +0.97 V
+    0.9715
+    >>> round(pid.integral, 9)  # e·dt [m·s]
+    -2e-05
+    """
+
+    def __init__(self, kp, ki, kd, cart=None):
+        self.kp = validate_number("PID", "kp", kp, allowed="gain in N/m")
+        self.ki = validate_number("PID", "ki", ki, allowed="gain in N/(m·s)")
+        self.kd = validate_number("PID", "kd", kd, allowed="gain in N·s/m")
+        self.cart = cart
+
+    @classmethod
+    def from_poles(cls, pole, ki, m=None, beta=PD_MODEL_BETA, cart=None):
+        """kp, kd of the PD of eq. (6.2) for the poles −b1 ± b2 i, plus the integral gain ki.
+
+        Examples
+        --------
+        >>> PID.from_poles(-4 + 4j, ki=400.0)   # the regulator of notebook 02
+        PID(kp=64.0, ki=400.0, kd=11.4)
+        """
+        m = (cart.m if cart is not None else Cart().m) if m is None else m
+        kp, kd = pd_gains_from_poles(pole, m, beta)
+        return cls(kp, ki, kd, cart=cart)
+
+    def bind_model(self, friction, cart):
+        """Use the simulation's cart for K if none was given."""
+        if self.cart is None:
+            self.cart = cart
+
+    def reset(self, dt):
+        """Zero the integral; store dt [s] and 1/K."""
+        self._dt = dt
+        self._inv_K = 1.0 / (self.cart or Cart()).K
+        self.integral = 0.0
+
+    def update(self, t, x_meas, v_est, ref):
+        """u [V] from the error, its integral and its derivative."""
+        e = x_meas - ref.x
+        self.integral += e * self._dt
+        return (-self.kp * e - self.ki * self.integral - self.kd * (v_est - ref.v)) * self._inv_K
+
+    def __repr__(self):
+        return f"PID(kp={self.kp!r}, ki={self.ki!r}, kd={self.kd!r})"

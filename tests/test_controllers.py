@@ -26,7 +26,14 @@ from frictionlib import (
     simulate,
     simulate_batch,
 )
-from frictionlib.controllers import COAL, PD, VELOCITY_CUTOFF, DynamicFeedback, observer_step
+from frictionlib.controllers import (
+    COAL,
+    PD,
+    PID,
+    VELOCITY_CUTOFF,
+    DynamicFeedback,
+    observer_step,
+)
 from frictionlib.simulate import COLUMNS
 
 # Thesis values (§5.4, ch. 5), written out so that the oracles do not read the library.
@@ -143,6 +150,45 @@ def test_pd_control_law():
     pd.bind_model(LuGre(), Cart())
     pd.reset(4e-3)
     assert pd.update(0.0, 0.0, 0.0, RefSample(0.1, 0.0, 0.0)) == pytest.approx(6.4, rel=1e-14)
+
+
+def test_pid_control_law_against_the_rectangle_sum():
+    # PID of §4.2: K u = −kp e − ki Σ e δt − kd (v − ẋ_d); the integral includes this sample's e.
+    pid = PID(64.0, 400.0, 11.4)
+    pid.bind_model(LuGre(), Cart())
+    dt = 2e-3
+    pid.reset(dt)
+    rng = np.random.default_rng(3)
+    total = 0.0
+    for k in range(50):
+        x, v, xd, vd = rng.normal(0.0, [0.01, 0.05, 0.01, 0.05])
+        total += (x - xd) * dt
+        u = pid.update(k * dt, x, v, RefSample(xd, vd, 1.0))
+        # 1e-12 relative: the same products summed in the same order, rounding only.
+        assert u == pytest.approx((-64.0 * (x - xd) - 400.0 * total - 11.4 * (v - vd)) / K,
+                                  rel=1e-12, abs=1e-12)
+    assert pid.integral == pytest.approx(total, rel=1e-12)
+    pid.reset(dt)                                   # reset zeroes the integral
+    assert pid.integral == 0.0
+    # K of the given cart (the simulation's otherwise), as for PD.
+    own = PID(64.0, 0.0, 0.0, cart=Cart(K=1.0))
+    own.bind_model(LuGre(), Cart())
+    own.reset(dt)
+    assert own.update(0.0, 0.0, 0.0, RefSample(0.1, 0.0, 0.0)) == pytest.approx(6.4, rel=1e-14)
+
+
+def test_pid_from_poles_and_validation():
+    # Eq. (6.2) for −4 ± 4i: kp = 64 N/m, kd = 2·2·4 − 4.6 = 11.4 N·s/m (exact in binary to 1e-14).
+    pid = PID.from_poles(-4 + 4j, ki=400.0)
+    assert (pid.kp, pid.ki, pid.kd) == pytest.approx((64.0, 400.0, 11.4), rel=1e-14)
+    assert PID.from_poles(-4 + 4j, 0.0, cart=Cart(m=1.0)).kp == pytest.approx(32.0, rel=1e-14)
+    assert "ki=2.0" in repr(PID(1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match="kp"):
+        PID("a", 1.0, 1.0)
+    with pytest.raises(ValueError, match="ki"):
+        PID(1.0, float("nan"), 1.0)
+    with pytest.raises(ValueError):
+        PID.from_poles(4 + 4j, 1.0)                 # unstable pole
 
 
 def test_controllers_reject_bad_settings():

@@ -105,10 +105,6 @@ def test_pid_hunting_below_the_linear_limit():
     assert fine["reversals"] == hunt["reversals"]
     # 1 %: the sub-step's effect on the limit-cycle amplitude, as the docstring states.
     assert fine["amplitude"] == pytest.approx(hunt["amplitude"], rel=0.01)
-    c = ph.PID(1.0, 2.0, 3.0)
-    with pytest.raises(ValueError):
-        ph.PID("a", 1.0, 1.0)
-    assert "ki=2.0" in repr(c)
 
 
 def test_bristle_segments_exact_against_fine_quadrature():

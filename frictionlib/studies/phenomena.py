@@ -10,7 +10,8 @@ data (DataFrames, dicts) and never plots.
 - frictional memory (fig. 5.9): :func:`frictional_memory`, :func:`loop_width`;
 - stick-slip (figs. 5.10, 5.11): :func:`spring_pull`, :func:`stick_slip_stats`;
 - rising static friction: :func:`breakaway_force`, :func:`breakaway_versus_rate`;
-- PID hunting (§4.2): :class:`PID`, :func:`pid_routh_limit`, :func:`pid_step_run`;
+- PID hunting (§4.2): :func:`pid_routh_limit`, :func:`pid_step_run` (the regulator is
+  :class:`frictionlib.controllers.PID`);
 - Properties 1 and 2 (§4.1) on seeded random inputs: :func:`random_velocity`,
   :func:`check_properties`;
 - passivity of the map v → F: :func:`passivity_bounds`,
@@ -34,6 +35,7 @@ import pandas as pd
 from scipy.optimize import brentq
 
 from .. import friction as fr
+from ..controllers import PID
 from ..params import Cart, LuGre, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP, Plant
 from ..references import Step
@@ -44,7 +46,7 @@ __all__ = ["classical_curves", "dahl_model", "dahl_vs_lugre",
            "frictional_memory", "loop_width",
            "spring_pull", "stick_slip_stats",
            "breakaway_force", "breakaway_versus_rate",
-           "PID", "pid_routh_limit", "pid_step_run",
+           "pid_routh_limit", "pid_step_run",
            "bristle_segments", "random_velocity", "check_properties",
            "passivity_bounds", "dissipation_margin", "cycle_work", "pulse_cycle", "sine_cycle",
            "passivity_search", "THESIS"]
@@ -447,51 +449,6 @@ def breakaway_versus_rate(rates=(1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0), pr
 
 
 # -- PID hunting (§4.2) ----------------------------------------------------------------------
-
-class PID:
-    """PID regulator ``K u = −kp e − ki ∫e dt − kd ė`` with e = x − x_d (§4.2, ch. 2).
-
-    The integral is the rectangle sum of e over the control periods; ė uses
-    the velocity estimate minus ẋ_d. Interface of :func:`frictionlib.simulate`.
-
-    Parameters
-    ----------
-    kp : float
-        Proportional gain [N/m].
-    ki : float
-        Integral gain [N/(m·s)].
-    kd : float
-        Derivative gain [N·s/m].
-    cart : Cart, optional
-        Supplies K [N/V] (default: the simulation's cart).
-    """
-
-    def __init__(self, kp, ki, kd, cart=None):
-        self.kp = validate_number("PID", "kp", kp, allowed="gain in N/m")
-        self.ki = validate_number("PID", "ki", ki, allowed="gain in N/(m·s)")
-        self.kd = validate_number("PID", "kd", kd, allowed="gain in N·s/m")
-        self.cart = cart
-
-    def bind_model(self, friction, cart):
-        """Use the simulation's cart for K if none was given."""
-        if self.cart is None:
-            self.cart = cart
-
-    def reset(self, dt):
-        """Zero the integral; store dt [s] and 1/K."""
-        self._dt = dt
-        self._inv_K = 1.0 / (self.cart or Cart()).K
-        self.integral = 0.0
-
-    def update(self, t, x_meas, v_est, ref):
-        """u [V] from the error, its integral and its derivative."""
-        e = x_meas - ref.x
-        self.integral += e * self._dt
-        return (-self.kp * e - self.ki * self.integral - self.kd * (v_est - ref.v)) * self._inv_K
-
-    def __repr__(self):
-        return f"PID(kp={self.kp!r}, ki={self.ki!r}, kd={self.kd!r})"
-
 
 def pid_routh_limit(kp, kd, m=2.0, sigma2=4.6):
     """Largest ki [N/(m·s)] for which PID on the friction-free linear cart is stable.
