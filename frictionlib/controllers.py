@@ -161,6 +161,10 @@ class PD(_Controller):
         """u = (−k1 (x − x_d) − k2 (v − ẋ_d))/K [V]."""
         return (-self.k1 * (x_meas - ref.x) - self.k2 * (v_est - ref.v)) * self._inv_K
 
+    def _engine_spec(self):
+        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        return "pd", (self.k1, self.k2, self._inv_K), ()
+
 
 class _ObserverController(_Controller):
     """Common observer machinery of C-O-A-L and the dynamic feedback controller."""
@@ -187,6 +191,12 @@ class _ObserverController(_Controller):
             above = np.abs(v) > self.cutoff
             return p, s2, np.where(above, v / np.where(above, p, 1.0), self._z_next)
         return p, s2, (v / p if abs(v) > self.cutoff else self._z_next)
+
+    def _observer_spec(self, gains):
+        """:mod:`frictionlib.engine` parameters: shared constants, ``gains``, the model."""
+        from .engine import model_vector
+        return (self.cutoff, self._dt, float(self._exact), self._sigma0, self._sigma1, self._m,
+                self._inv_K, *gains, *model_vector(self._plant_model))
 
     def _check_common(self):
         if self.integrator not in ("euler", "exact"):
@@ -254,6 +264,10 @@ class COAL(_ObserverController):
         self.z_hat = z_hat
         self._z_next = observer_step(z_hat, drive, p, self._dt, self._exact)
         return (-self.k1 * e - self.k2 * e_dot + F_hat + self._m * ref.a) * self._inv_K
+
+    def _engine_spec(self):
+        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        return "coal", self._observer_spec((self.k1, self.k2, self.k)), ("_z_next", "z_hat")
 
 
 class DynamicFeedback(_ObserverController):
@@ -343,6 +357,11 @@ class DynamicFeedback(_ObserverController):
         drive = v_est + self._q_sign * self.q(e1, e2, p)
         self._z_next = observer_step(z_hat, drive, p, self._dt, self._exact)
         return u_nom * self._inv_K
+
+    def _engine_spec(self):
+        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        gains = (self.alpha, self.beta, self._q_e1, self._q_e2, self._q_sign)
+        return "dynamic_feedback", self._observer_spec(gains), ("_z_next", "z_hat")
 
 
 class PID:

@@ -20,6 +20,7 @@ A learner's controller written in a notebook cell needs nothing more.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,7 +34,7 @@ from .sensing import VelocityEstimator, dac, saturate
 
 __all__ = ["SimulationError", "SimulationResult", "simulate", "simulate_batch", "OpenLoop",
            "simulate_open_loop", "simulate_imposed_velocity", "simulate_spring_pull",
-           "COLUMNS"]
+           "COLUMNS", "ENGINES", "EngineWarning"]
 
 #: Columns of :attr:`SimulationResult.data`, one row per control sample.
 COLUMNS = ("t", "x", "v", "z", "F", "u", "u_cmd", "x_d", "v_d", "a_d", "x_meas", "v_est",
@@ -47,7 +48,32 @@ VELOCITY_BOUND = 100.0
 
 
 class SimulationError(RuntimeError):
-    """A run diverged: a non-finite or out-of-bound state or control voltage."""
+    """A run diverged: a non-finite or out-of-bound state or control voltage.
+
+    The message names the time and the state; the same values are attributes.
+
+    Attributes
+    ----------
+    t : float or None
+        Time of the offending sample [s].
+    state : tuple of float or None
+        (x, v, z) there [m, m/s, m].
+    u_cmd : float or None
+        The controller's voltage [V] when that was the problem.
+    scenario : int or None
+        Index in a batch (:func:`simulate_batch`).
+    """
+
+    def __init__(self, message, t=None, state=None, u_cmd=None, scenario=None):
+        super().__init__(message)
+        self.t, self.state, self.u_cmd, self.scenario = t, state, u_cmd, scenario
+
+    def __reduce__(self):
+        return type(self), (str(self), self.t, self.state, self.u_cmd, self.scenario)
+
+
+class EngineWarning(UserWarning):
+    """The compiled engine is unavailable, so a run falls back to the Python loop."""
 
 
 @dataclass
@@ -63,7 +89,8 @@ class SimulationResult:
         saturation and DAC), ``u_cmd`` the controller's request.
     settings : dict
         Everything that produced it: controller, reference, duration, sample
-        rate, sensing, friction models, cart, integrator sub-step.
+        rate, sensing, friction models, cart, integrator sub-step, and
+        ``engine`` (``"python"`` or ``"compiled"``: which loop ran it).
     """
 
     data: pd.DataFrame
@@ -99,11 +126,27 @@ def _check_models(friction, cart, plant_friction, sensing):
     return friction, cart, plant_friction
 
 
-def _divergence(t, x, v, z, what="state"):
+def _divergence(t, x, v, z, scenario=None):
+    what = "state" if scenario is None else f"scenario {scenario}:"
     return SimulationError(
         f"simulation diverged at t = {t:.6g} s: {what} x = {x!r} m, v = {v!r} m/s, "
         f"z = {z!r} m (bounds |x| < {POSITION_BOUND} m, |v| < {VELOCITY_BOUND} m/s; "
-        "check gains, poles and sample rate)")
+        "check gains, poles and sample rate)", t, (x, v, z), None, scenario)
+
+
+def _bad_voltage(t, u_cmd, x, v, z, scenario=None):
+    where = "" if scenario is None else f" in scenario {scenario}"
+    return SimulationError(f"controller returned u = {u_cmd!r} V at t = {t:.6g} s{where} "
+                           f"(x = {x!r} m, v = {v!r} m/s, z = {z!r} m)", t, (x, v, z), u_cmd,
+                           scenario)
+
+
+def _in_scenario(error, i):
+    """The same error, named as scenario i of a batch."""
+    x, v, z = error.state
+    if error.u_cmd is not None:
+        return _bad_voltage(error.t, error.u_cmd, x, v, z, i)
+    return _divergence(error.t, x, v, z, i)
 
 
 def _scalar_checker(z_bound):
@@ -114,33 +157,17 @@ def _scalar_checker(z_bound):
     return check
 
 
-def _array_checker(z_bound):
-    def check(t, x, v, z):
-        ok = (np.abs(x) < POSITION_BOUND) & (np.abs(v) < VELOCITY_BOUND) & (np.abs(z) < z_bound)
-        if not ok.all():
-            i = int(np.argmin(ok))
-            raise _divergence(t, x[i], v[i], z[i], what=f"scenario {i}:")
-    return check
-
-
 def _check_voltage(t, u_cmd, x, v, z):
-    if isinstance(u_cmd, np.ndarray):
-        bad = ~np.isfinite(u_cmd)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise SimulationError(f"controller returned u = {u_cmd[i]!r} V at t = {t:.6g} s "
-                                  f"in scenario {i} (x = {x[i]!r} m, v = {v[i]!r} m/s, "
-                                  f"z = {z[i]!r} m)")
-    elif not (-1e300 < u_cmd < 1e300):
-        raise SimulationError(f"controller returned u = {u_cmd!r} V at t = {t:.6g} s "
-                              f"(x = {x!r} m, v = {v!r} m/s, z = {z!r} m)")
+    if not (-1e300 < u_cmd < 1e300):
+        raise _bad_voltage(t, u_cmd, x, v, z)
 
 
 def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, state,
           external_force, check, exact_velocity, record_every=1):
-    """The sampled-data loop shared by single runs (floats) and batches (arrays).
+    """The sampled-data loop of one run (Python floats): the readable reference.
 
     Records every ``record_every``-th sample (all by default).
+    ``frictionlib/engine.py`` compiles the same loop for the built-in pieces.
     """
     n = len(times)
     n_rec = -(-n // record_every)
@@ -182,12 +209,10 @@ def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, sta
     return rec
 
 
-def _frame(times, rec, column, ref_arrays, friction_model):
-    """DataFrame of one scenario (``column`` selects it from batch records)."""
+def _frame(times, rec, ref_arrays, friction_model):
+    """DataFrame of one run from its record (lists or arrays per column)."""
     def col(name):
-        values = rec[name]
-        arr = np.asarray(values, dtype=float)
-        return arr if column is None else arr[:, column]
+        return np.asarray(rec[name], dtype=float)
 
     x, v, z = col("x"), col("v"), col("z")
     data = {"t": times, "x": x, "v": v, "z": z,
@@ -199,10 +224,10 @@ def _frame(times, rec, column, ref_arrays, friction_model):
     return pd.DataFrame(data, columns=list(COLUMNS))
 
 
-def _make_dac(sensing, cart, batch=False):
+def _make_dac(sensing, cart):
     if sensing.dac_bits is None:
         return lambda u: saturate(u, cart.u_max)
-    return dac(cart.u_max, sensing.dac_bits, batch)
+    return dac(cart.u_max, sensing.dac_bits)
 
 
 def _sample_times(n, sample_rate):
@@ -210,15 +235,126 @@ def _sample_times(n, sample_rate):
 
 
 def _reference_samples(reference, n, sample_rate):
-    """Sample times [s], (x_d, ẋ_d, ẍ_d) arrays, and one RefSample per control sample."""
+    """Sample times [s] and the (x_d, ẋ_d, ẍ_d) arrays, sampled once before the loop."""
     times = _sample_times(n, sample_rate)
-    ref_arrays = tuple(np.asarray(a, dtype=float) for a in reference.evaluate(times))
-    return times, ref_arrays, list(map(RefSample, *(a.tolist() for a in ref_arrays)))
+    return times, tuple(np.asarray(a, dtype=float) for a in reference.evaluate(times))
+
+
+def _z_bound(z0, plant_friction):
+    return max(abs(z0), plant_friction.z_max) * 10.0 + 1e-3
+
+
+def _python_run(controller, times, ref_arrays, dt, sensing, cart, plant, state, external_force,
+                z_bound, record_every=1):
+    """One run through the Python loop: the record as a dict of lists."""
+    refs = list(map(RefSample, *(a.tolist() for a in ref_arrays)))
+    res = sensing.resolution
+    if res is None:
+        measure = float
+    else:
+        inv_res, phase = 1.0 / res, sensing.encoder_phase
+        measure = lambda x: math.floor(x * inv_res + phase) * res  # noqa: E731
+    return _loop(plant, controller, refs, times.tolist(), dt, cart, measure,
+                 _make_dac(sensing, cart), VelocityEstimator(sensing, dt), state,
+                 external_force, _scalar_checker(z_bound), sensing.exact_velocity,
+                 record_every)
+
+
+# -- which engine -------------------------------------------------------------------------------
+
+#: The values of ``engine``.
+ENGINES = ("auto", "python", "compiled")
+_told_no_numba = []
+
+
+def _kernel_blockers(controller, cart, plant_friction, external_force=None, plant=None):
+    """Why the compiled kernel cannot run these pieces (empty if it can)."""
+    reasons = []
+    cls = type(controller)
+    if "_engine_spec" not in cls.__dict__:
+        reasons.append(f"the controller {cls.__name__} (not a built-in controller of "
+                       "frictionlib.controllers; the kernel only knows those)")
+    else:
+        replaced = [n for n in ("reset", "update", "_engine_spec") if n in vars(controller)]
+        if replaced:
+            reasons.append(f"a {cls.__name__} whose {', '.join(replaced)} was replaced on "
+                           "the instance")
+    if external_force is not None:
+        reasons.append("an external_force callable")
+    if plant is not None:
+        reasons.append("a custom plant")
+    if type(cart) is not Cart:
+        reasons.append(f"a cart of type {type(cart).__name__}")
+    if type(plant_friction) not in (LuGre, DirectionalLuGre):
+        reasons.append(f"plant friction of type {type(plant_friction).__name__}")
+    return reasons
+
+
+def _engine_module():
+    """frictionlib.engine if numba imports, else None (imported on first use only)."""
+    from . import engine
+    return engine if engine.available() else None
+
+
+def _no_numba(owner, engine):
+    from .engine import INSTALL_HINT
+    if engine == "compiled":
+        raise ImportError(f"{owner}(engine='compiled'): numba is not installed; "
+                          f"{INSTALL_HINT}")
+    if not _told_no_numba:
+        # Once per process: a sweep of a thousand runs should not repeat it. A warning (not a
+        # print) so that it shows in notebooks and scripts alike and can be filtered.
+        _told_no_numba.append(True)
+        warnings.warn(f"numba is not installed: the built-in controllers run in the Python "
+                      f"loop (about 40 times slower); {INSTALL_HINT}. Said once per process.",
+                      EngineWarning, stacklevel=3)
+
+
+def _select_engine(engine, reasons, owner):
+    """'python' or 'compiled' for one run; raises for an impossible ``engine="compiled"``."""
+    if engine not in ENGINES:
+        raise ValueError(f"{owner}: engine = {engine!r}: expected 'auto', 'python' or "
+                         "'compiled'")
+    if engine == "python":
+        return "python"
+    if reasons:
+        if engine == "compiled":
+            raise ValueError(
+                f"{owner}(engine='compiled'): the compiled kernel cannot run "
+                f"{'; '.join(reasons)}: it contains only the built-in pieces. Use "
+                "engine='python' (the readable loop runs any controller, external force and "
+                "plant) or engine='auto' (the default, which picks the Python loop here)")
+        return "python"
+    if _engine_module() is None:
+        _no_numba(owner, engine)
+        return "python"
+    return "compiled"
+
+
+def _compiled_runs(scenarios, times, ref_arrays, record_every, progress=None):
+    """Run engine.Scenario objects: one record dict (or SimulationError) per scenario."""
+    engine = _engine_module()
+    rec, status, err = engine.run_scenarios(scenarios, times, ref_arrays, record_every,
+                                            progress)
+    out = []
+    for i, s in enumerate(scenarios):
+        if status[i] == engine.DIVERGED:
+            t, x, v, z = (float(e) for e in err[i, :4])
+            out.append(_divergence(t, x, v, z))
+        elif status[i] == engine.BAD_VOLTAGE:
+            t, x, v, z, u_cmd = (float(e) for e in err[i])
+            out.append(_bad_voltage(t, u_cmd, x, v, z))
+        else:
+            r = dict(zip(engine.REC_ROWS, rec[i]))
+            if not hasattr(s.controller, "z_hat"):
+                r["z_hat"] = None
+            out.append(r)
+    return out
 
 
 def simulate(controller, reference, duration, sample_rate, sensing=None, friction=None,
              cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
-             max_substep=DEFAULT_MAX_SUBSTEP, external_force=None, plant=None):
+             max_substep=DEFAULT_MAX_SUBSTEP, external_force=None, plant=None, engine="auto"):
     """Run the closed loop of controller, apparatus and cart.
 
     Parameters
@@ -251,6 +387,14 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         Replaces the built-in integrator: anything with
         ``step(x, v, z, f, dt) -> (x, v, z)`` for the plant friction (used by
         ``benchmarks/run.py`` to run the same loop with scipy's Radau).
+    engine : {"auto", "python", "compiled"}
+        Which loop runs: ``"python"`` the readable loop of this module;
+        ``"compiled"`` the numba kernel of :mod:`frictionlib.engine` (the same
+        arithmetic, ~40× faster; only for the built-in controllers, sensing,
+        friction models and references, without ``external_force`` or
+        ``plant``); ``"auto"`` the kernel when every piece is built in and
+        numba is installed, else the Python loop. Same record and errors either
+        way (``tests/test_engine.py``); ``settings["engine"]`` says which ran.
 
     Returns
     -------
@@ -262,8 +406,25 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         If the state leaves the bounds or becomes non-finite, or the
         controller returns a non-finite voltage; the message names the time
         and the state.
+    ValueError
+        ``engine="compiled"`` with a piece the kernel does not contain (the
+        message says which, and to use ``engine="python"`` or ``"auto"``).
+    ImportError
+        ``engine="compiled"`` without numba.
+
+    Examples
+    --------
+    >>> from frictionlib import simulate, Step, Sensing
+    >>> from frictionlib.controllers import PD
+    >>> run = simulate(PD(676.0, 47.4), Step(0.01), 1.0, 1000.0, sensing=Sensing.ideal(),
+    ...                engine="python")
+    >>> round(run.data.x.iloc[-1], 4), run.settings["engine"]
+    (0.01, 'python')
     """
     duration, sample_rate, n = _check_run_args(duration, sample_rate)
+    if engine not in ENGINES:
+        raise ValueError(f"simulate: engine = {engine!r}: expected 'auto', 'python' or "
+                         "'compiled'")
     sensing = Sensing.ideal() if sensing is None else sensing
     if not isinstance(sensing, Sensing):
         raise ValueError(f"simulate: sensing = {sensing!r} is not a Sensing")
@@ -273,9 +434,11 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
     for name in ("reset", "update"):
         if not callable(getattr(controller, name, None)):
             raise ValueError(f"simulate: controller {controller!r} has no {name}() method")
+    chosen = _select_engine(engine, _kernel_blockers(controller, cart, plant_friction,
+                                                     external_force, plant), "simulate")
 
     dt = 1.0 / sample_rate
-    times, ref_arrays, refs = _reference_samples(reference, n, sample_rate)
+    times, ref_arrays = _reference_samples(reference, n, sample_rate)
 
     bind = getattr(controller, "bind_model", None)
     if callable(bind):
@@ -283,53 +446,21 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
     controller.reset(dt)
 
     plant = Plant(plant_friction, cart, max_substep) if plant is None else plant
-    res = sensing.resolution
-    if res is None:
-        measure = float
+    z_bound = _z_bound(z0, plant_friction)
+    if chosen == "compiled":
+        from .engine import Scenario
+        rec = _compiled_runs([Scenario(controller, plant, cart, sensing, dt, (x0, v0, z0),
+                                       z_bound)], times, ref_arrays, 1)[0]
+        if isinstance(rec, SimulationError):
+            raise rec
     else:
-        inv_res, phase = 1.0 / res, sensing.encoder_phase
-        measure = lambda x: math.floor(x * inv_res + phase) * res  # noqa: E731
-    z_bound = max(abs(z0), plant_friction.z_max) * 10.0 + 1e-3
-    rec = _loop(plant, controller, refs, times.tolist(), dt, cart, measure,
-                _make_dac(sensing, cart), VelocityEstimator(sensing, dt), (x0, v0, z0),
-                external_force, _scalar_checker(z_bound), sensing.exact_velocity)
+        rec = _python_run(controller, times, ref_arrays, dt, sensing, cart, plant, (x0, v0, z0),
+                          external_force, z_bound)
     settings = dict(controller=controller, reference=reference, duration=duration,
                     sample_rate=sample_rate, sensing=sensing, friction=friction, cart=cart,
                     plant_friction=plant_friction, max_substep=max_substep,
-                    initial_state=(x0, v0, z0))
-    return SimulationResult(_frame(times, rec, None, ref_arrays, plant_friction), settings)
-
-
-class _ControllerList:
-    """Runs a list of scalar controllers side by side (the general batch fallback)."""
-
-    def __init__(self, controllers):
-        self.controllers = list(controllers)
-
-    def reset(self, dt):
-        for c in self.controllers:
-            c.reset(dt)
-
-    def update(self, t, x_meas, v_est, ref):
-        return np.array([c.update(t, float(xm), float(ve), ref)
-                         for c, xm, ve in zip(self.controllers, x_meas, v_est)])
-
-    def __getattr__(self, name):
-        # Looked up when asked (after reset), as simulate() does: a controller may create its
-        # z_hat in reset(). Controllers without one give NaN, as in their single runs.
-        controllers = self.__dict__.get("controllers", ())
-        if name == "z_hat" and any(hasattr(c, "z_hat") for c in controllers):
-            return np.array([getattr(c, "z_hat", np.nan) for c in controllers], dtype=float)
-        raise AttributeError(name)
-
-
-def _stack_controllers(controllers):
-    kinds = {type(c) for c in controllers}
-    if len(kinds) == 1:
-        stack = getattr(next(iter(kinds)), "stack", None)
-        if callable(stack):
-            return stack(controllers)
-    return _ControllerList(controllers)
+                    initial_state=(x0, v0, z0), engine=chosen)
+    return SimulationResult(_frame(times, rec, ref_arrays, plant_friction), settings)
 
 
 def _as_list(value, n, name):
@@ -342,14 +473,16 @@ def _as_list(value, n, name):
 
 def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, friction=None,
                    cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
-                   max_substep=DEFAULT_MAX_SUBSTEP, record_every=1, progress=None):
-    """Run N scenarios at once on numpy arrays (one per controller).
+                   max_substep=DEFAULT_MAX_SUBSTEP, record_every=1, progress=None,
+                   engine="auto", errors="raise"):
+    """Run N scenarios (one per controller), in parallel on all cores where possible.
 
-    The loop, the integrator and the sensing are those of :func:`simulate`,
-    evaluated element-wise on arrays, so each scenario's record equals the
-    single run's (``tests/test_simulate.py`` checks 1e-12). Built-in
-    controllers of one class are stacked into one vectorised controller;
-    any other list is run controller by controller inside the same loop.
+    Scenarios whose pieces are all built in run in the compiled kernel of
+    :mod:`frictionlib.engine`, side by side on all cores (``numba.prange``);
+    the others (a learner's controller) run one after the other in the Python
+    loop of :func:`simulate`. Either way each scenario's record is the one
+    :func:`simulate` gives for the same pieces (``tests/test_engine.py``), and
+    controllers of different classes may be mixed.
 
     Parameters
     ----------
@@ -358,23 +491,53 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
     reference, duration, sample_rate, initial_state, max_substep
         As for :func:`simulate` (shared by all scenarios).
     sensing : Sensing or sequence of Sensing
-        Per scenario, they may differ only in ``encoder_phase``.
-    friction, plant_friction, cart : model or sequence of models
-        Per scenario (``cart`` must be shared: K and u_max enter the loop).
+        One for all, or one per scenario (they may differ in anything).
+    friction, plant_friction : model or sequence of models
+        Per scenario.
+    cart : Cart
+        Shared by all scenarios.
     record_every : int
         Keep every ``record_every``-th control sample in the records (≥ 1; the
         loop still runs every sample). A sweep of 1 000 scenarios of 10 s at
         5 kHz would otherwise hold about 3 GB of records.
     progress : callable, optional
-        Not used by the loop itself; accepted for API symmetry with sweeps.
+        ``progress(done, total, unit)``: after each chunk of the kernel
+        (``unit="samples"``) and after each scenario of the Python loop
+        (``unit="scenarios"``).
+    engine : {"auto", "python", "compiled"}
+        As for :func:`simulate`; ``"compiled"`` requires every scenario to be
+        built in. Without numba, ``"auto"`` runs every scenario through the
+        Python loop.
+    errors : {"raise", "return"}
+        ``"raise"``: a diverging scenario raises its :class:`SimulationError`
+        (the earliest in time, then the lowest index, named "scenario i"), after
+        all scenarios ran. ``"return"``: its entry in the list is that error
+        instead of a result (gain maps chart where runs diverge).
 
     Returns
     -------
-    list of SimulationResult
+    list of SimulationResult (or SimulationError with ``errors="return"``)
+
+    Examples
+    --------
+    >>> from frictionlib import simulate_batch, Step, Sensing
+    >>> from frictionlib.controllers import PD
+    >>> runs = simulate_batch([PD(64.0, 11.4), PD(676.0, 47.4)], Step(0.01), 1.0, 1000.0,
+    ...                       sensing=Sensing.ideal(), engine="python")
+    >>> [round(r.data.x.iloc[-1], 4) for r in runs]
+    [0.0099, 0.01]
     """
     controllers = list(controllers)
     if not controllers:
         raise ValueError("simulate_batch: no controllers given")
+    if engine not in ENGINES:
+        raise ValueError(f"simulate_batch: engine = {engine!r}: expected 'auto', 'python' or "
+                         "'compiled'")
+    if errors not in ("raise", "return"):
+        raise ValueError(f"simulate_batch: errors = {errors!r}: expected 'raise' or 'return'")
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+        raise ValueError(f"simulate_batch: record_every = {record_every!r} must be an integer "
+                         ">= 1")
     n_sc = len(controllers)
     duration, sample_rate, n = _check_run_args(duration, sample_rate)
     sensings = _as_list(Sensing.ideal() if sensing is None else sensing, n_sc, "sensings")
@@ -388,50 +551,72 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
         _check_models(f, cart, p, s)
         if not isinstance(s, Sensing):
             raise ValueError(f"simulate_batch: sensing {s!r} is not a Sensing")
-        if s.replace(encoder_phase=0.0) != sensings[0].replace(encoder_phase=0.0):
-            raise ValueError("simulate_batch: sensings may differ only in encoder_phase")
+    for c in controllers:
+        for name in ("reset", "update"):
+            if not callable(getattr(c, name, None)):
+                raise ValueError(f"simulate_batch: controller {c!r} has no {name}() method")
+    blockers = [_kernel_blockers(c, cart, p) for c, p in zip(controllers, plant_frictions)]
+    if engine == "compiled" and any(blockers):
+        i = next(i for i, b in enumerate(blockers) if b)
+        _select_engine("compiled", [f"scenario {i}: {'; '.join(blockers[i])}"],
+                       "simulate_batch")
+    use_kernel = [False] * n_sc
+    if engine != "python" and not all(blockers):
+        if _engine_module() is None:
+            _no_numba("simulate_batch", engine)
+        else:
+            use_kernel = [not b for b in blockers]
     reference = Hold(0.0) if reference is None else reference
     dt = 1.0 / sample_rate
-    times, ref_arrays, refs = _reference_samples(reference, n, sample_rate)
+    times, ref_arrays = _reference_samples(reference, n, sample_rate)
+    state = tuple(float(s) for s in initial_state)
+    plants = [Plant(p, cart, max_substep) for p in plant_frictions]
+    z_bounds = [_z_bound(state[2], p) for p in plant_frictions]
     for c, f in zip(controllers, frictions):
         bind = getattr(c, "bind_model", None)
         if callable(bind):
             bind(f, cart)
-    controller = _stack_controllers(controllers)
-    controller.reset(dt)
 
-    plant = Plant(plant_frictions, [cart] * n_sc, max_substep)
-    sensing0 = sensings[0]
-    res = sensing0.resolution
-    if res is None:
-        measure = lambda x: x  # noqa: E731
-    else:
-        phases = np.array([s.encoder_phase for s in sensings])
-        inv_res = 1.0 / res
-        measure = lambda x: np.floor(x * inv_res + phases) * res  # noqa: E731
-    x0, v0, z0 = (np.full(n_sc, float(s)) for s in initial_state)
-    z_bound = max(abs(float(initial_state[2])), max(p.z_max for p in plant_frictions)) * 10 + 1e-3
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise ValueError(f"simulate_batch: record_every = {record_every!r} must be an integer "
-                         ">= 1")
-    rec = _loop(plant, controller, refs, times.tolist(), dt, cart, measure,
-                _make_dac(sensing0, cart, batch=True), VelocityEstimator(sensing0, dt),
-                (x0, v0, z0),
-                None, _array_checker(z_bound), sensing0.exact_velocity, record_every)
+    records = [None] * n_sc
+    kernel_ids = [i for i in range(n_sc) if use_kernel[i]]
+    if kernel_ids:
+        from .engine import Scenario
+        scenarios = []
+        for i in kernel_ids:
+            controllers[i].reset(dt)
+            scenarios.append(Scenario(controllers[i], plants[i], cart, sensings[i], dt, state,
+                                      z_bounds[i]))
+        for i, r in zip(kernel_ids, _compiled_runs(scenarios, times, ref_arrays, record_every,
+                                                   progress)):
+            records[i] = r
+    python_ids = [i for i in range(n_sc) if not use_kernel[i]]
+    for done, i in enumerate(python_ids, 1):
+        controllers[i].reset(dt)
+        try:
+            records[i] = _python_run(controllers[i], times, ref_arrays, dt, sensings[i], cart,
+                                     plants[i], state, None, z_bounds[i], record_every)
+        except SimulationError as error:
+            records[i] = error
+        if progress is not None:
+            progress(done, len(python_ids), "scenarios")
+
+    failed = [(r.t, i) for i, r in enumerate(records) if isinstance(r, SimulationError)]
+    if failed and errors == "raise":
+        raise _in_scenario(records[min(failed)[1]], min(failed)[1])
     times = times[::record_every]
     ref_arrays = tuple(a[::record_every] for a in ref_arrays)
-    # One (samples × scenarios) array per column, converted once, then sliced per scenario.
-    rec = {name: None if values is None else np.asarray(values, dtype=float)
-           for name, values in rec.items()}
     results = []
     for i in range(n_sc):
+        if isinstance(records[i], SimulationError):
+            results.append(_in_scenario(records[i], i))
+            continue
         settings = dict(controller=controllers[i], reference=reference, duration=duration,
                         sample_rate=sample_rate, sensing=sensings[i], friction=frictions[i],
                         cart=cart, plant_friction=plant_frictions[i], max_substep=max_substep,
-                        initial_state=tuple(float(s) for s in initial_state), batch_index=i,
-                        record_every=record_every)
-        results.append(SimulationResult(_frame(times, rec, i, ref_arrays, plant_frictions[i]),
-                                        settings))
+                        initial_state=state, batch_index=i, record_every=record_every,
+                        engine="compiled" if use_kernel[i] else "python")
+        results.append(SimulationResult(_frame(times, records[i], ref_arrays,
+                                               plant_frictions[i]), settings))
     return results
 
 

@@ -356,9 +356,11 @@ def test_batch_records_z_hat_of_learner_controllers():
 def test_batch_validation():
     with pytest.raises(ValueError, match="no controllers"):
         simulate_batch([], Step(0.1), 1.0, 250.0)
-    with pytest.raises(ValueError, match="encoder_phase"):
-        simulate_batch([PD(), PD()], Step(0.1), 1.0, 250.0,
-                       sensing=[Sensing(velocity_every=1), Sensing(velocity_every=2)])
+    # Sensings may differ in anything (issue 18): each scenario equals its single run.
+    sensings = [Sensing(velocity_every=1), Sensing(velocity_every=2, filter_a=50.0)]
+    _assert_batch_equals_singles(
+        simulate_batch([PD(), PD()], Step(0.1), 1.0, 250.0, sensing=sensings),
+        [simulate(PD(), Step(0.1), 1.0, 250.0, sensing=s) for s in sensings])
     with pytest.raises(ValueError, match="plant friction"):
         simulate_batch([PD(), PD()], Step(0.1), 1.0, 250.0, plant_friction=[LuGre()])
 

@@ -1,0 +1,623 @@
+"""The compiled sampled-data loop: the same arithmetic as :mod:`frictionlib.simulate`, in numba.
+
+The Python loop ``frictionlib.simulate._loop`` is the readable reference that
+learners study and extend; this module is the same loop for the built-in
+pieces, compiled with numba (``@njit(cache=True)``, no ``fastmath``), so that
+a 10 s run at 5 kHz costs milliseconds instead of a third of a second and a
+batch of scenarios runs on all cores (``numba.prange``). It reproduces the
+Python loop operation by operation — the fused sub-step of
+:class:`frictionlib.plant.Plant` for symmetric LuGre with δ = 2, the generic
+``_frozen_step`` otherwise, the encoder floor, the DAC comparison, the
+velocity estimator and each controller's ``update`` — so the two engines give
+the same encoder counts and DAC codes and positions equal to the last bit
+(``tests/test_engine.py`` checks |Δx| ≤ 1e-12 m on a matrix of controllers,
+sensing, references and model mismatch). Users never call it directly:
+:func:`frictionlib.simulate` (``engine="auto" | "python" | "compiled"``) and
+:func:`frictionlib.simulate_batch` do.
+
+What the kernel covers
+----------------------
+- controllers: the classes of :mod:`frictionlib.controllers` that define
+  ``_engine_spec`` themselves (PD, PID, C-O-A-L, dynamic feedback with every
+  option: observer sign, Euler or exact observer, velocity cut-off, their own
+  friction model and cart);
+- sensing: encoder counts and phase or exact position, DAC bits or plain
+  saturation, velocity every N cycles, filter (corrected or printed form),
+  exact velocity;
+- any reference: it is sampled once before the loop into arrays (x_d, ẋ_d, ẍ_d);
+- plant: symmetric or directional LuGre with any δ, the sub-step rule of
+  :meth:`Plant.substeps_for`, the same divergence bounds; the kernel returns an
+  error code with the time and state and Python raises the same
+  :class:`~frictionlib.simulate.SimulationError` as the Python loop.
+
+Not covered (``engine="auto"`` then runs the Python loop): a learner's own
+controller (or a subclass of a built-in one that does not define
+``_engine_spec`` itself), ``external_force``, a custom ``plant``, friction
+models or carts other than exactly :class:`LuGre`, :class:`DirectionalLuGre`
+and :class:`Cart`.
+
+The kernel is resumable: :func:`run_chunk` advances one scenario from sample
+k0 to k1 with its whole state in arrays (``state``, ``ctrl_state``), and keeps
+every ``record_every``-th sample at record index ``k // record_every −
+rec_offset``. :func:`frictionlib.simulate` runs it in chunks of about 0.25 s of
+wall time, so a KeyboardInterrupt (the notebook's stop button) is delivered
+between chunks; a caller streaming a long record to disk can pass a small
+record buffer and ``rec_offset`` per chunk.
+
+Adding a built-in controller to both engines
+--------------------------------------------
+1. Write the class in :mod:`frictionlib.controllers` with ``reset(dt)`` and
+   ``update(t, x_meas, v_est, ref)`` as usual: this is the Python engine and
+   the reference. Give it a test in ``tests/test_controllers.py``.
+2. Give the class its own ``_engine_spec(self)`` (called after ``reset``) that
+   returns ``(kind, params, state)``: ``kind`` a new name (e.g. ``"pid_aw"``),
+   ``params`` a sequence of floats (gains and every constant ``reset`` derived:
+   1/K, dt, model m, …; a controller with a friction model appends
+   ``model_vector(self._plant_model)``, see ``COAL``), and ``state`` the
+   names of the float attributes that ``update`` changes (e.g.
+   ``("integral",)``): the engine reads them before the run and writes the
+   final values back after it, as the Python loop leaves them.
+3. Here: add the name to :data:`KINDS` with the next integer code, write an
+   ``@njit(cache=True)`` function ``_<name>_update(cp, cs, t, x_meas, v_est,
+   xd, vd, ad)`` that does exactly what ``update`` does, in the same order of
+   operations (``cp`` the params, ``cs`` the state in the order of ``state``;
+   write the new state into ``cs``) and returns ``(u_cmd, z_hat)`` (z_hat NaN
+   if the controller has no ``z_hat`` attribute), and add one ``elif`` for
+   the code in :func:`_controller_update`. If the controller's state has more
+   than :data:`MAX_CTRL_STATE` entries, raise that constant.
+4. Add the class to the matrix of ``tests/test_engine.py`` (``CONTROLLERS``):
+   both engines must agree to 1e-12 m with identical encoder counts and DAC
+   codes. Helpers for p(v) of a model (:func:`_rates`) and the observer
+   update (:func:`_observer_step`) are here to reuse.
+
+Compilation and the disk cache
+------------------------------
+Importing :mod:`frictionlib` (or this module) compiles nothing. The first
+call of a kernel compiles it (about 15–30 s cold on the project's 2-core
+machine, ``benchmarks/run.py`` reports the figure) and numba stores the
+machine code with ``cache=True`` in ``frictionlib/__pycache__/`` next to this
+file (files ``engine.*.nbi``/``*.nbc``), or under ``$NUMBA_CACHE_DIR`` if that
+variable is set; later processes load it (well under 2 s). If the package
+folder is read-only (a system-wide install), numba silently uses a per-user
+folder instead (``~/.cache/numba/…``, its "user-wide" cache locator for
+installed packages); if no folder at all is writable, numba warns
+(``NumbaWarning: Cannot cache compiled function … as it uses dynamic
+globals`` does not apply here) — measured behaviour is documented in
+``tests/test_engine.py::test_read_only_install_uses_a_user_cache``.
+
+numba is optional: :func:`available` says whether it can be imported; without
+it this module still imports (the kernels are then plain Python functions that
+nothing calls) and :mod:`frictionlib.simulate` runs the Python loop.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+try:  # numba is optional (pip install frictionlib[fast]); nothing is compiled at import
+    import numba
+    from numba import njit, prange
+except ImportError:  # pragma: no cover - exercised in a subprocess by tests/test_engine.py
+    numba = None
+
+    def njit(*args, **kwargs):
+        """Stand-in decorator: keeps the function as plain Python (never called)."""
+        if args and callable(args[0]):
+            return args[0]
+        return lambda fn: fn
+
+    prange = range
+
+__all__ = ["available", "KINDS", "MAX_CTRL_STATE", "unsupported_reason", "controller_spec",
+           "model_vector", "plant_vector", "sensing_vector", "run_chunk", "run_batch_chunk",
+           "Scenario", "run_scenarios", "compiled_signatures", "INSTALL_HINT"]
+
+#: What to do to get the compiled engine (used in messages).
+INSTALL_HINT = ("install numba for the compiled engine (pip install 'frictionlib[fast]' or "
+                "pip install numba)")
+
+#: Controller kind name → integer code dispatched by :func:`_controller_update`.
+KINDS = {"pd": 0, "pid": 1, "coal": 2, "dynamic_feedback": 3}
+#: Length of the per-scenario controller state array.
+MAX_CTRL_STATE = 4
+
+# Record rows, in this order.
+REC_ROWS = ("x", "v", "z", "u", "u_cmd", "x_meas", "v_est", "z_hat")
+# Status codes returned by the kernel.
+OK, DIVERGED, BAD_VOLTAGE = 0, 1, 2
+
+# Bounds: the same constants as frictionlib.simulate (duplicated to avoid an import cycle;
+# tests/test_engine.py checks they agree).
+POSITION_BOUND = 5.0
+VELOCITY_BOUND = 100.0
+# The Taylor limit of plant._expm_coeffs_scalar.
+_TAYLOR_LIMIT = 1e-8
+
+# Friction vector layout (model_vector): mode (0 fused δ = 2 symmetric, 1 generic symmetric,
+# 2 generic directional), quadratic flag, σ0, σ1, then per direction (pos at 4, neg at 10):
+# Fc, Fs − Fc, vs, 1/vs, σ2, δ.
+_FV_LEN = 16
+# Plant vector: friction vector, then inv_m, m (= 1/inv_m as the fused path computes it),
+# a11 = −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m (fused constants), K [N/V], sub-steps, h [s].
+_PV_LEN = _FV_LEN + 9
+# Sensing vector: has_encoder, res, 1/res, phase, has_dac, step, 1/step, lo, hi, u_max,
+# exact_velocity, every, dt_est, has_filter, a·dt_est, printed.
+_SV_LEN = 16
+
+
+def available():
+    """True if numba can be imported (the compiled engine can run)."""
+    return numba is not None
+
+
+# -- Python side: pack the pieces into float vectors ---------------------------------------------
+
+def model_vector(model_plant):
+    """The friction constants of a :class:`~frictionlib.plant.Plant` as a float vector.
+
+    Used for the plant and for a controller's own model (``_plant_model``):
+    the mode says which arithmetic the Python ``Plant`` uses (the fused
+    sub-step for one symmetric model with δ = 2, else the generic one).
+    """
+    c = model_plant.c
+    fused = bool(model_plant.symmetric and model_plant._quadratic
+                 and getattr(model_plant, "size", None) is None)
+    mode = 0.0 if fused else (1.0 if model_plant.symmetric else 2.0)
+    vec = [mode, float(model_plant._quadratic), c["sigma0"], c["sigma1"]]
+    for d in ("pos", "neg"):
+        vec += [c["Fc_" + d], c["Fs_" + d] - c["Fc_" + d], c["vs_" + d], 1.0 / c["vs_" + d],
+                c["sigma2_" + d], c["delta_" + d]]
+    return vec
+
+
+def plant_vector(plant, cart, dt):
+    """Constants of the plant integrator for one scenario (see ``_PV_LEN``)."""
+    inv_m = plant.inv_m
+    c = plant.c
+    s0, s1, s2 = c["sigma0"], c["sigma1"], c["sigma2_pos"]
+    n_sub = plant.substeps_for(dt)
+    vec = model_vector(plant) + [inv_m, 1.0 / inv_m, -(s1 + s2) * inv_m, s0 * inv_m,
+                                 s1 * inv_m, s2 * inv_m, cart.K, float(n_sub), dt / n_sub]
+    return np.array(vec, dtype=np.float64)
+
+
+def sensing_vector(sensing, cart, dt):
+    """Constants of encoder, DAC and velocity estimator (see ``_SV_LEN``)."""
+    res = sensing.resolution
+    vec = [0.0, 0.0, 0.0, 0.0] if res is None else [1.0, res, 1.0 / res, sensing.encoder_phase]
+    if sensing.dac_bits is None:
+        vec += [0.0, 0.0, 0.0, 0.0, 0.0]
+    else:
+        bits = sensing.dac_bits
+        step = 2.0 * cart.u_max / 2 ** bits
+        vec += [1.0, step, 1.0 / step, float(-(2 ** (bits - 1))), float(2 ** (bits - 1) - 1)]
+    every = sensing.velocity_every
+    dt_est = every * dt
+    a_dt = 0.0 if sensing.filter_a is None else sensing.filter_a * dt_est
+    vec += [cart.u_max, float(sensing.exact_velocity), float(every), dt_est,
+            float(sensing.filter_a is not None), a_dt, float(sensing.filter_form == "printed")]
+    return np.array(vec, dtype=np.float64)
+
+
+def unsupported_reason(controller):
+    """Why ``controller`` cannot run in the kernel, or None if it can."""
+    cls = type(controller)
+    spec = cls.__dict__.get("_engine_spec")
+    if spec is None:
+        return (f"{cls.__name__} is not a built-in controller of frictionlib.controllers (the "
+                "compiled kernel only knows those; a subclass must define _engine_spec itself)")
+    overridden = [n for n in ("update", "reset", "_engine_spec") if n in vars(controller)]
+    if overridden:
+        return (f"this {cls.__name__} instance replaces {', '.join(overridden)} (the kernel "
+                "would not see it)")
+    return None
+
+
+def controller_spec(controller):
+    """(kind code, params array, state attribute names, initial state) after ``reset``."""
+    kind, params, state = controller._engine_spec()
+    if kind not in KINDS:
+        raise ValueError(f"{type(controller).__name__}._engine_spec: unknown kind {kind!r} "
+                         f"(known: {', '.join(KINDS)}; see the recipe in frictionlib.engine)")
+    if len(state) > MAX_CTRL_STATE:
+        raise ValueError(f"{type(controller).__name__}: {len(state)} state values, the engine "
+                         f"holds {MAX_CTRL_STATE} (raise engine.MAX_CTRL_STATE)")
+    cs = np.zeros(MAX_CTRL_STATE)
+    for i, name in enumerate(state):
+        cs[i] = float(getattr(controller, name))
+    return KINDS[kind], np.asarray(params, dtype=np.float64), tuple(state), cs
+
+
+# -- the kernel: plant --------------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def _expm_coeffs(s, q, h):
+    """c0, c1 with exp(M h) = c0 I + c1 M (plant._expm_coeffs_scalar, same branches)."""
+    qh2 = q * h * h
+    if -_TAYLOR_LIMIT < qh2 < _TAYLOR_LIMIT:
+        e = math.exp(s * h)
+        c1 = e * h * (1.0 + qh2 / 6.0)
+        return e * (1.0 + 0.5 * qh2) - s * c1, c1
+    if q > 0.0:
+        r = math.sqrt(q)
+        e1 = math.exp((s + r) * h)
+        e2 = math.exp((s - r) * h)
+        c1 = (e1 - e2) / (2.0 * r)
+        return 0.5 * (e1 + e2) - s * c1, c1
+    w = math.sqrt(-q)
+    e = math.exp(s * h)
+    c1 = e * math.sin(w * h) / w
+    return e * math.cos(w * h) - s * c1, c1
+
+
+@njit(cache=True, error_model="numpy")
+def _rates(fv, v):
+    """p(v) [1/s] and σ2 [N·s/m] of a model vector (Plant.rates or the fused rates)."""
+    mode = fv[0]
+    if mode == 0.0:
+        r = v * fv[7]
+        return abs(v) * fv[2] / (fv[4] + fv[5] * math.exp(-r * r)), fv[8]
+    o = 4 if (mode == 1.0 or v >= 0.0) else 10
+    ratio = v / fv[o + 2]
+    if fv[1] != 0.0:
+        shape = ratio * ratio
+    else:
+        shape = abs(ratio) ** fv[o + 5]
+    return abs(v) * fv[2] / (fv[o] + fv[o + 1] * math.exp(-shape)), fv[o + 4]
+
+
+@njit(cache=True, error_model="numpy")
+def _substep_fused(pv, x, v, z, f, h):
+    """Plant._fused_scalar's substep: symmetric LuGre, δ = 2, constants folded."""
+    s0, s2 = pv[2], pv[8]
+    Fc, dF, inv_vs = pv[4], pv[5], pv[7]
+    inv_m, m, a11, s0m, s1m, s2m = (pv[_FV_LEN], pv[_FV_LEN + 1], pv[_FV_LEN + 2],
+                                    pv[_FV_LEN + 3], pv[_FV_LEN + 4], pv[_FV_LEN + 5])
+    r = v * inv_vs
+    p = abs(v) * s0 / (Fc + dF * math.exp(-r * r))
+    v_mid = v + 0.5 * h * (f * inv_m - s0m * z - s1m * (v - p * z) - s2m * v)
+    r = v_mid * inv_vs
+    p = abs(v_mid) * s0 / (Fc + dF * math.exp(-r * r))
+    a12 = s1m * p - s0m
+    stiffness = s0 + s2 * p
+    half_diff = 0.5 * (a11 + p)
+    c0, c1 = _expm_coeffs(0.5 * (a11 - p), half_diff * half_diff + a12, h)
+    z_eq = f / stiffness
+    v_eq = p * z_eq
+    dv = v - v_eq
+    dz = z - z_eq
+    dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
+    dz_h = c0 * dz + c1 * (dv - p * dz)
+    return (x + v_eq * h + (-p * (dv_h - dv) - a12 * (dz_h - dz)) * m / stiffness,
+            v_eq + dv_h, z_eq + dz_h)
+
+
+@njit(cache=True, error_model="numpy")
+def _substep_generic(pv, x, v, z, f, h):
+    """Plant.substep → Plant.acceleration, Plant.rates, Plant._frozen_step."""
+    s0, s1, inv_m = pv[2], pv[3], pv[_FV_LEN]
+    p, s2 = _rates(pv, v)
+    v_mid = v + 0.5 * h * ((f - s0 * z - s1 * (v - p * z) - s2 * v) * inv_m)
+    p, s2 = _rates(pv, v_mid)
+    a11 = -(s1 + s2) * inv_m
+    a12 = -(s0 - s1 * p) * inv_m
+    a22 = -p
+    det = (s0 + s2 * p) * inv_m
+    half_diff = 0.5 * (a11 - a22)
+    c0, c1 = _expm_coeffs(0.5 * (a11 + a22), half_diff * half_diff + a12, h)
+    z_eq = f * inv_m / det
+    v_eq = p * z_eq
+    dv = v - v_eq
+    dz = z - z_eq
+    dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
+    dz_h = c0 * dz + c1 * (dv + a22 * dz)
+    x_h = x + v_eq * h + (a22 * (dv_h - dv) - a12 * (dz_h - dz)) / det
+    return x_h, v_eq + dv_h, z_eq + dz_h
+
+
+@njit(cache=True, error_model="numpy")
+def _plant_step(pv, x, v, z, f):
+    """Plant.step over one control period: n equal sub-steps of h (from the plant vector)."""
+    n_sub = int(pv[_FV_LEN + 7])
+    h = pv[_FV_LEN + 8]
+    if pv[0] == 0.0:
+        for _ in range(n_sub):
+            x, v, z = _substep_fused(pv, x, v, z, f, h)
+    else:
+        for _ in range(n_sub):
+            x, v, z = _substep_generic(pv, x, v, z, f, h)
+    return x, v, z
+
+
+# -- the kernel: controllers --------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def _observer_step(z_hat, drive, p, dt, exact):
+    """controllers.observer_step for floats."""
+    rate = drive - p * z_hat
+    if not exact:
+        return z_hat + dt * rate
+    x = p * dt
+    if x < 1e-8:
+        phi = 1.0 - 0.5 * x
+    else:
+        phi = -math.expm1(-x) / x
+    return z_hat + dt * rate * phi
+
+
+@njit(cache=True, error_model="numpy")
+def _pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """PD.update; cp = (k1, k2, 1/K)."""
+    return (-cp[0] * (x_meas - xd) - cp[1] * (v_est - vd)) * cp[2], np.nan
+
+
+@njit(cache=True, error_model="numpy")
+def _pid_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """PID.update; cp = (kp, ki, kd, dt, 1/K), cs = (integral,)."""
+    e = x_meas - xd
+    cs[0] += e * cp[3]
+    return (-cp[0] * e - cp[1] * cs[0] - cp[2] * (v_est - vd)) * cp[4], np.nan
+
+
+# Observer controllers: cp starts with (cutoff, dt, exact, σ0, σ1, m, 1/K), then their gains,
+# then the model vector at _OBS_MODEL; cs = (ẑ for the next sample, ẑ of this sample).
+_OBS_GAINS = 7
+
+
+@njit(cache=True, error_model="numpy")
+def _model_terms(cp, model_at, cs, v):
+    """_ObserverController._model_terms: p, σ2 of the model and ẑ (cut-off clamp)."""
+    p, s2 = _rates(cp[model_at:], v)
+    if abs(v) > cp[0]:
+        return p, s2, v / p
+    return p, s2, cs[0]
+
+
+@njit(cache=True, error_model="numpy")
+def _coal_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """COAL.update; gains (k1, k2, k) at _OBS_GAINS."""
+    g = _OBS_GAINS
+    k1, k2, k = cp[g], cp[g + 1], cp[g + 2]
+    e = x_meas - xd
+    e_dot = v_est - vd
+    p, s2, z_hat = _model_terms(cp, g + 3, cs, v_est)
+    drive = v_est - k * e
+    z_dot = drive - p * z_hat
+    F_hat = cp[3] * z_hat + cp[4] * z_dot + s2 * v_est
+    cs[1] = z_hat
+    cs[0] = _observer_step(z_hat, drive, p, cp[1], cp[2] != 0.0)
+    return (-k1 * e - k2 * e_dot + F_hat + cp[5] * ad) * cp[6], z_hat
+
+
+@njit(cache=True, error_model="numpy")
+def _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """DynamicFeedback.update; gains (α, β, q_e1, q_e2, q_sign) at _OBS_GAINS."""
+    g = _OBS_GAINS
+    alpha, beta, q_e1, q_e2, q_sign = cp[g], cp[g + 1], cp[g + 2], cp[g + 3], cp[g + 4]
+    s0, s1 = cp[3], cp[4]
+    e1 = x_meas - xd
+    e2 = v_est - vd
+    p, s2, z_hat = _model_terms(cp, g + 5, cs, v_est)
+    u_nom = (alpha * e1 + beta * e2 + s0 * z_hat
+             + s1 * (v_est - p * z_hat) + s2 * v_est + cp[5] * ad)
+    cs[1] = z_hat
+    drive = v_est + q_sign * ((-s0 + s1 * p) * (q_e1 * e1 + q_e2 * e2))
+    cs[0] = _observer_step(z_hat, drive, p, cp[1], cp[2] != 0.0)
+    return u_nom * cp[6], z_hat
+
+
+@njit(cache=True, error_model="numpy")
+def _controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """Dispatch on the controller kind (KINDS): returns (u_cmd [V], ẑ [m] or NaN)."""
+    if kind == 0:
+        return _pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
+    elif kind == 1:
+        return _pid_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
+    elif kind == 2:
+        return _coal_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
+    elif kind == 3:
+        return _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
+    return np.nan, np.nan
+
+
+# -- the kernel: sensing and the loop -----------------------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def _measure(sv, x):
+    """Encoder: floor(x/res + phase)·res, or x itself."""
+    if sv[0] == 0.0:
+        return x
+    return np.floor(x * sv[2] + sv[3]) * sv[1]
+
+
+@njit(cache=True, error_model="numpy")
+def _dac(sv, u):
+    """sensing.dac (compare before floor) or saturate (no DAC)."""
+    if sv[4] == 0.0:
+        u_max = sv[9]
+        lim = u if u < u_max else u_max
+        return lim if lim > -u_max else -u_max
+    step, lo, hi = sv[5], sv[7], sv[8]
+    level = u * sv[6] + 0.5
+    if level >= hi + 1.0:
+        return hi * step
+    if level < lo:
+        return lo * step
+    return np.floor(level) * step
+
+
+@njit(cache=True, error_model="numpy")
+def _estimate(sv, st, k, x_meas):
+    """VelocityEstimator.update; st[5] = x_last, st[6] = value, st[7] = raw."""
+    every = int(sv[11])
+    if k % every:
+        return st[6]
+    raw = (x_meas - st[5]) / sv[12]
+    st[5] = x_meas
+    st[7] = raw
+    if sv[13] == 0.0:
+        st[6] = raw
+    elif sv[15] != 0.0:
+        st[6] = raw + sv[14] * (raw - st[6])
+    else:
+        st[6] = st[6] + sv[14] * (raw - st[6])
+    return st[6]
+
+
+@njit(cache=True, error_model="numpy")
+def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, record_every,
+              rec_offset, rec, err):
+    """Advance one scenario over control samples k0 ≤ k < k1 (of len(times)).
+
+    ``st`` = (x, v, z, x_meas, v_est, estimator x_last, value, raw) is read and
+    written; ``cs`` is the controller state. Samples with k % record_every == 0
+    go to column k // record_every − rec_offset of ``rec`` (rows REC_ROWS).
+    Returns OK, DIVERGED (``err`` = t, x, v, z of the new state) or
+    BAD_VOLTAGE (``err`` = t, x, v, z, u_cmd); ``st`` then holds the
+    state of the failing sample.
+    """
+    n = len(times)
+    x, v, z = st[0], st[1], st[2]
+    x_meas, v_est = st[3], st[4]
+    K = pv[_FV_LEN + 6]
+    exact_velocity = sv[10] != 0.0
+    for k in range(k0, k1):
+        t = times[k]
+        if k == 0:
+            x_meas = _measure(sv, x)
+            if exact_velocity:
+                v_est = v
+            else:
+                v_est = 0.0 * v
+                st[5] = x_meas
+                st[6] = v_est
+                st[7] = v_est
+        else:
+            x_meas = _measure(sv, x)
+            v_est = v if exact_velocity else _estimate(sv, st, k, x_meas)
+        u_cmd, z_hat = _controller_update(kind, cp, cs, t, x_meas, v_est, xd[k], vd[k], ad[k])
+        if not (-1e300 < u_cmd < 1e300):
+            err[0], err[1], err[2], err[3], err[4] = t, x, v, z, u_cmd
+            st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
+            return BAD_VOLTAGE
+        u = _dac(sv, u_cmd)
+        if k % record_every == 0:
+            j = k // record_every - rec_offset
+            rec[0, j] = x
+            rec[1, j] = v
+            rec[2, j] = z
+            rec[3, j] = u
+            rec[4, j] = u_cmd
+            rec[5, j] = x_meas
+            rec[6, j] = v_est
+            rec[7, j] = z_hat
+        if k + 1 < n:
+            x, v, z = _plant_step(pv, x, v, z, K * u)
+            if not (-POSITION_BOUND < x < POSITION_BOUND
+                    and -VELOCITY_BOUND < v < VELOCITY_BOUND and -z_bound < z < z_bound):
+                err[0], err[1], err[2], err[3] = times[k + 1], x, v, z
+                st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
+                return DIVERGED
+    st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
+    return OK
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
+                    record_every, rec_offset, rec, err, status):
+    """:func:`run_chunk` for every scenario i whose ``status[i]`` is OK, in parallel."""
+    for i in prange(len(kinds)):
+        if status[i] == OK:
+            status[i] = run_chunk(k0, k1, times, xd, vd, ad, pv[i], sv[i], kinds[i], cp[i],
+                                  cs[i], st[i], z_bound[i], record_every, rec_offset, rec[i],
+                                  err[i])
+
+
+# -- Python driver ------------------------------------------------------------------------------
+
+class Scenario:
+    """One run prepared for the kernel (all pieces packed into arrays)."""
+
+    __slots__ = ("kind", "cp", "cs", "state_names", "controller", "pv", "sv", "st", "z_bound")
+
+    def __init__(self, controller, plant, cart, sensing, dt, initial_state, z_bound):
+        self.controller = controller
+        self.kind, self.cp, self.state_names, self.cs = controller_spec(controller)
+        self.pv = plant_vector(plant, cart, dt)
+        self.sv = sensing_vector(sensing, cart, dt)
+        x0, v0, z0 = initial_state
+        self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        self.z_bound = z_bound
+
+    def write_back(self, cs):
+        """Leave the controller's state attributes as the Python loop would."""
+        for i, name in enumerate(self.state_names):
+            setattr(self.controller, name, float(cs[i]))
+
+
+#: Wall time per chunk [s] between which Python runs (and a KeyboardInterrupt lands).
+CHUNK_SECONDS = 0.25
+_FIRST_CHUNK = 4096
+
+
+def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
+    """Run prepared scenarios through the kernel in chunks of about :data:`CHUNK_SECONDS`.
+
+    Returns ``(records, status, errors)``: records of shape
+    (n_scenarios, len(REC_ROWS), n_rec), status codes, and error vectors.
+    One scenario runs the serial kernel; several run the parallel one.
+    """
+    n = len(times)
+    n_rec = -(-n // record_every)
+    n_sc = len(scenarios)
+    xd, vd, ad = (np.ascontiguousarray(a, dtype=np.float64) for a in ref_arrays)
+    times = np.ascontiguousarray(times, dtype=np.float64)
+    rec = np.full((n_sc, len(REC_ROWS), n_rec), np.nan)
+    err = np.zeros((n_sc, 5))
+    status = np.zeros(n_sc, dtype=np.int64)
+    width = max(len(s.cp) for s in scenarios)
+    cp = np.zeros((n_sc, width))
+    for i, s in enumerate(scenarios):
+        cp[i, :len(s.cp)] = s.cp
+    pv = np.stack([s.pv for s in scenarios])
+    sv = np.stack([s.sv for s in scenarios])
+    cs = np.stack([s.cs for s in scenarios])
+    st = np.stack([s.st for s in scenarios])
+    z_bound = np.array([s.z_bound for s in scenarios], dtype=np.float64)
+    kinds = np.array([s.kind for s in scenarios], dtype=np.int64)
+    k0, chunk = 0, _FIRST_CHUNK
+    while k0 < n:
+        k1 = min(n, k0 + chunk)
+        start = time.perf_counter()
+        if n_sc == 1:
+            status[0] = run_chunk(k0, k1, times, xd, vd, ad, pv[0], sv[0], kinds[0], cp[0],
+                                  cs[0], st[0], z_bound[0], record_every, 0, rec[0], err[0])
+        else:
+            run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
+                            record_every, 0, rec, err, status)
+        elapsed = time.perf_counter() - start
+        k0 = k1
+        if progress is not None:
+            progress(k0, n, "samples")
+        if (status != OK).all():
+            break
+        # Grow (or shrink) the chunk towards CHUNK_SECONDS of wall time; the first call may
+        # include loading the compiled code, so never shrink below the first size.
+        if elapsed > 0:
+            chunk = int(min(max(chunk * CHUNK_SECONDS / elapsed, _FIRST_CHUNK), 64 * chunk))
+        else:
+            chunk *= 64
+    for i, s in enumerate(scenarios):
+        s.write_back(cs[i])
+    return rec, status, err
+
+
+def compiled_signatures():
+    """Number of compiled signatures of each kernel entry point (0 before first use)."""
+    if numba is None:
+        return {}
+    return {"run_chunk": len(run_chunk.signatures),
+            "run_batch_chunk": len(run_batch_chunk.signatures)}
