@@ -3,7 +3,13 @@
 import os
 from pathlib import Path
 
-import pytest
+# Every test draws with Agg, set once here before any test module imports pyplot (the panel
+# tests render figures; a GUI backend would open windows or fail without a display).
+import matplotlib
+
+matplotlib.use("Agg")
+
+import pytest  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 #: Where the EMPS benchmark files are shared beside the project (see ../shared/data/emps).
@@ -24,3 +30,27 @@ def emps_dir():
         pytest.skip(f"EMPS benchmark files {missing} not found in {folder}: set "
                     f"${EMPS_ENV_VAR} or put them in data/external/emps/ (see data/README.md)")
     return folder
+
+
+#: What :func:`frictionlib.widgets.panel` writes into the status line when an update raised.
+PANEL_ERROR_MARK = "color:#b00"
+
+
+@pytest.fixture(scope="session")
+def built_panel():
+    """``built_panel(name)`` → ``(box, update)`` of ``frictionlib.panels.ALL[name]``, built once.
+
+    One build per panel for the whole session (some builders fit or scan at build time).
+    Calling ``update`` directly leaves the widgets alone; a test that moves a widget puts it
+    back (see ``tests/test_panels.py``).
+    """
+    from frictionlib.panels import ALL
+
+    cache = {}
+
+    def build(name):
+        if name not in cache:
+            cache[name] = ALL[name].build()
+        return cache[name]
+
+    return build

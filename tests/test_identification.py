@@ -1,7 +1,6 @@
 """Tests of frictionlib.identification: thesis ch. 5 fits, IDIM-LS on EMPS, open-loop comparison."""
 
 import math
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -230,16 +229,14 @@ def test_idim_recovers_a_known_model():
     assert fit.relative_residual < 1e-2
 
 
-def test_idim_on_emps_runs_in_seconds_and_predicts_validation(emps_dir, capsys):
-    start = time.perf_counter()
+def test_idim_on_emps_predicts_validation(emps_dir, capsys):
+    # How long it takes is measured by `python benchmarks/run.py --panels`, not asserted here.
     est, val = ds.load_emps("estimation"), ds.load_emps("validation")
     results = {}
     for asym in (False, True):
         fit = idf.idim_ls(est.t, est.qm, est.force, asymmetric=asym)
         pred = idf.idim_predict(fit, val.t, val.qm, val.force)
         results[asym] = (fit, pred)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 10.0  # "runs in seconds"; ~0.1 s here
     sym, asym = results[False][0], results[True][0]
     # Physical signs and a well-determined fit; these are sanity bounds, not target values.
     assert sym.as_dict()["M"] > 0 and sym.as_dict()["Fv"] > 0 and sym.as_dict()["Fc"] > 0

@@ -1,105 +1,15 @@
-"""Every panel's update function at its extreme slider values, and the widget helpers.
+"""The widget helpers of frictionlib.widgets (Agg backend, set in tests/conftest.py).
 
-Runs with matplotlib's Agg backend. nbmake does not see exceptions inside
-widget callbacks, so the update functions are exercised here directly.
+Every panel built from them is checked by tests/test_panels.py (the contract over
+frictionlib.panels.ALL) and tests/test_panels_<module>.py (what each one reports).
 """
 
-import itertools
+import numpy as np
+import pytest
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import ipywidgets as widgets  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from frictionlib import errata  # noqa: E402
+from frictionlib import errata
 from frictionlib import widgets as fw
-from frictionlib.panels import servo, start  # noqa: E402
 from frictionlib.widgets import control_extremes
-
-PANELS = {
-    "start.steady_state_panel": start.steady_state_panel,
-    "servo.velocity_estimate_panel": servo.velocity_estimate_panel,
-    "servo.observer_euler_panel": servo.observer_euler_panel,
-}
-
-
-def _defaults(controls):
-    return {name: w.value for name, w in controls.items()}
-
-
-@pytest.fixture(params=sorted(PANELS))
-def built(request):
-    box, update = PANELS[request.param]()
-    return request.param, box, update
-
-
-def test_panel_shape(built):
-    name, box, update = built
-    assert isinstance(box, widgets.VBox)
-    assert box.controls is update.controls
-    assert update.plot.output in box.children
-    for w in update.controls.values():
-        if isinstance(w, (widgets.FloatSlider, widgets.IntSlider)):
-            assert w.min <= w.value <= w.max
-
-
-def test_update_at_every_combination_of_extremes(built):
-    name, box, update = built
-    controls = update.controls
-    update(**_defaults(controls))
-    before = update.plot.snapshot()
-    assert all(len(x) > 1 for x, _ in before.values()), f"{name}: empty line at defaults"
-    names = list(controls)
-    changed = False
-    for combo in itertools.product(*(control_extremes(controls[n]) for n in names)):
-        update(**dict(zip(names, combo)))
-        after = update.plot.snapshot()
-        changed |= any(
-            before[k][1].shape != after[k][1].shape
-            or not np.allclose(before[k][1], after[k][1], equal_nan=True) for k in before)
-        assert "error" not in box.status.value
-    assert changed, f"{name}: no line changed at the extreme slider values"
-
-
-def test_slider_change_triggers_update_through_the_callback(built):
-    name, box, update = built
-    update(**_defaults(update.controls))
-    before = update.plot.snapshot()
-    slider = next(w for w in update.controls.values() if isinstance(w, widgets.IntSlider)
-                  or isinstance(w, widgets.FloatSlider))
-    slider.value = slider.max
-    after = update.plot.snapshot()
-    assert any(not np.array_equal(before[k][1], after[k][1], equal_nan=True) for k in before)
-    assert box.status.value and "error" not in box.status.value
-
-
-def test_simulating_sliders_do_not_update_continuously():
-    _, update = servo.velocity_estimate_panel()
-    for w in update.controls.values():
-        if isinstance(w, (widgets.FloatSlider, widgets.IntSlider)):
-            assert w.continuous_update is False
-
-
-def test_velocity_panel_reports_the_thesis_settings():
-    _, update = servo.velocity_estimate_panel()
-    raw = update(**servo.VELOCITY_DEFAULTS)
-    decimated = update(2500, 10, 0.0, "corrected")
-    filtered = update(2500, 10, 80.0, "corrected")
-    printed = update(2500, 10, 80.0, "printed")
-    assert raw["rms"] > 3 * decimated["rms"]          # fig. 6.12 versus fig. 6.13
-    assert filtered["rms"] < printed["rms"]           # ERRATA E4
-    unstable = update(250, 50, 300.0, "corrected")    # a N δt = 60 > 2
-    assert not unstable["stable"] and not unstable["finite"]
-
-
-def test_euler_panel_stability_boundary():
-    _, update = servo.observer_euler_panel()
-    assert not update(1000, 0.1)["stable"]
-    assert update(3000, 0.1)["stable"]
-    assert update(3000, 0.1)["min_rate"] == pytest.approx(2500, rel=1e-3)
 
 
 def test_callback_errors_are_shown_not_swallowed():
