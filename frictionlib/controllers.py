@@ -431,5 +431,9 @@ class PID:
         self.integral += e * self._dt
         return (-self.kp * e - self.ki * self.integral - self.kd * (v_est - ref.v)) * self._inv_K
 
+    def _engine_spec(self):
+        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        return "pid", (self.kp, self.ki, self.kd, self._dt, self._inv_K), ("integral",)
+
     def __repr__(self):
         return f"PID(kp={self.kp!r}, ki={self.ki!r}, kd={self.kd!r})"

@@ -58,8 +58,8 @@ Adding a built-in controller to both engines
    ``("integral",)``): the engine reads them before the run and writes the
    final values back after it, as the Python loop leaves them.
 3. Here: add the name to :data:`KINDS` with the next integer code, write an
-   ``@njit(cache=True)`` function ``_<name>_update(cp, cs, t, x_meas, v_est,
-   xd, vd, ad)`` that does exactly what ``update`` does, in the same order of
+   ``@_jit()`` function (numba's ``njit(cache=True)``) ``_<name>_update(cp, cs,
+   t, x_meas, v_est, xd, vd, ad)`` that does exactly what ``update`` does, in the same order of
    operations (``cp`` the params, ``cs`` the state in the order of ``state``;
    write the new state into ``cs``) and returns ``(u_cmd, z_hat)`` (z_hat NaN
    if the controller has no ``z_hat`` attribute), and add one ``elif`` for
@@ -72,18 +72,24 @@ Adding a built-in controller to both engines
 
 Compilation and the disk cache
 ------------------------------
-Importing :mod:`frictionlib` (or this module) compiles nothing. The first
-call of a kernel compiles it (about 15–30 s cold on the project's 2-core
-machine, ``benchmarks/run.py`` reports the figure) and numba stores the
-machine code with ``cache=True`` in ``frictionlib/__pycache__/`` next to this
-file (files ``engine.*.nbi``/``*.nbc``), or under ``$NUMBA_CACHE_DIR`` if that
-variable is set; later processes load it (well under 2 s). If the package
-folder is read-only (a system-wide install), numba silently uses a per-user
-folder instead (``~/.cache/numba/…``, its "user-wide" cache locator for
-installed packages); if no folder at all is writable, numba warns
-(``NumbaWarning: Cannot cache compiled function … as it uses dynamic
-globals`` does not apply here) — measured behaviour is documented in
-``tests/test_engine.py::test_read_only_install_uses_a_user_cache``.
+Importing :mod:`frictionlib` imports neither numba nor this module, and
+importing this module compiles nothing (``tests/test_engine.py`` checks both
+in a fresh process). The first call of a kernel compiles it — seconds, cold;
+``benchmarks/run.py`` reports the figure — and numba stores the machine code
+(``cache=True``) in ``frictionlib/__pycache__/`` next to this file (files
+``engine.<function>-<line>.py311.nbi`` / ``.nbc``), or under
+``$NUMBA_CACHE_DIR`` if that variable is set. Later processes load it from
+there (a fraction of a second). Editing this file invalidates the cache
+(numba keys it on the source file's content).
+
+A read-only install (the package folder not writable): numba silently uses
+its per-user folder instead, ``$XDG_CACHE_HOME/numba/`` (default
+``~/.cache/numba/``), in a sub-folder named after the package folder. If no
+folder at all is writable, numba refuses ``cache=True``; this module then
+compiles without a disk cache, so every process pays the compile time, and
+the first run warns once (:class:`~frictionlib.simulate.EngineWarning`) to
+set ``NUMBA_CACHE_DIR``. Both cases are tested
+(``tests/test_engine.py::test_read_only_install``).
 
 numba is optional: :func:`available` says whether it can be imported; without
 it this module still imports (the kernels are then plain Python functions that
@@ -94,6 +100,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 
@@ -102,14 +109,31 @@ try:  # numba is optional (pip install frictionlib[fast]); nothing is compiled a
     from numba import njit, prange
 except ImportError:  # pragma: no cover - exercised in a subprocess by tests/test_engine.py
     numba = None
-
-    def njit(*args, **kwargs):
-        """Stand-in decorator: keeps the function as plain Python (never called)."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda fn: fn
-
+    njit = None
     prange = range
+
+#: Why numba could not cache a kernel on disk (no writable folder), if it could not.
+CACHE_PROBLEMS = []
+
+
+def _jit(parallel=False):
+    """``numba.njit(cache=True, error_model="numpy")``, lazily compiled on first call.
+
+    ``error_model="numpy"`` only drops numba's zero-division checks (every
+    division of the loop has a nonzero divisor). If numba finds no writable
+    cache folder at all it refuses ``cache=True`` at decoration time; the
+    kernel is then compiled without a disk cache (and :func:`run_scenarios`
+    says so once). Without numba the function stays plain Python (unused).
+    """
+    def decorate(fn):
+        if njit is None:
+            return fn
+        try:
+            return njit(cache=True, parallel=parallel, error_model="numpy")(fn)
+        except RuntimeError as exc:  # "cannot cache function ...: no locator available"
+            CACHE_PROBLEMS.append(str(exc))
+            return njit(cache=False, parallel=parallel, error_model="numpy")(fn)
+    return decorate
 
 __all__ = ["available", "KINDS", "MAX_CTRL_STATE", "unsupported_reason", "controller_spec",
            "model_vector", "plant_vector", "sensing_vector", "run_chunk", "run_batch_chunk",
@@ -233,7 +257,7 @@ def controller_spec(controller):
 
 # -- the kernel: plant --------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _expm_coeffs(s, q, h):
     """c0, c1 with exp(M h) = c0 I + c1 M (plant._expm_coeffs_scalar, same branches)."""
     qh2 = q * h * h
@@ -253,7 +277,7 @@ def _expm_coeffs(s, q, h):
     return e * math.cos(w * h) - s * c1, c1
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _rates(fv, v):
     """p(v) [1/s] and σ2 [N·s/m] of a model vector (Plant.rates or the fused rates)."""
     mode = fv[0]
@@ -269,7 +293,7 @@ def _rates(fv, v):
     return abs(v) * fv[2] / (fv[o] + fv[o + 1] * math.exp(-shape)), fv[o + 4]
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _substep_fused(pv, x, v, z, f, h):
     """Plant._fused_scalar's substep: symmetric LuGre, δ = 2, constants folded."""
     s0, s2 = pv[2], pv[8]
@@ -295,7 +319,7 @@ def _substep_fused(pv, x, v, z, f, h):
             v_eq + dv_h, z_eq + dz_h)
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _substep_generic(pv, x, v, z, f, h):
     """Plant.substep → Plant.acceleration, Plant.rates, Plant._frozen_step."""
     s0, s1, inv_m = pv[2], pv[3], pv[_FV_LEN]
@@ -318,7 +342,7 @@ def _substep_generic(pv, x, v, z, f, h):
     return x_h, v_eq + dv_h, z_eq + dz_h
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _plant_step(pv, x, v, z, f):
     """Plant.step over one control period: n equal sub-steps of h (from the plant vector)."""
     n_sub = int(pv[_FV_LEN + 7])
@@ -334,7 +358,7 @@ def _plant_step(pv, x, v, z, f):
 
 # -- the kernel: controllers --------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _observer_step(z_hat, drive, p, dt, exact):
     """controllers.observer_step for floats."""
     rate = drive - p * z_hat
@@ -348,13 +372,13 @@ def _observer_step(z_hat, drive, p, dt, exact):
     return z_hat + dt * rate * phi
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
     """PD.update; cp = (k1, k2, 1/K)."""
     return (-cp[0] * (x_meas - xd) - cp[1] * (v_est - vd)) * cp[2], np.nan
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _pid_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
     """PID.update; cp = (kp, ki, kd, dt, 1/K), cs = (integral,)."""
     e = x_meas - xd
@@ -367,7 +391,7 @@ def _pid_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
 _OBS_GAINS = 7
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _model_terms(cp, model_at, cs, v):
     """_ObserverController._model_terms: p, σ2 of the model and ẑ (cut-off clamp)."""
     p, s2 = _rates(cp[model_at:], v)
@@ -376,7 +400,7 @@ def _model_terms(cp, model_at, cs, v):
     return p, s2, cs[0]
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _coal_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
     """COAL.update; gains (k1, k2, k) at _OBS_GAINS."""
     g = _OBS_GAINS
@@ -392,7 +416,7 @@ def _coal_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
     return (-k1 * e - k2 * e_dot + F_hat + cp[5] * ad) * cp[6], z_hat
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
     """DynamicFeedback.update; gains (α, β, q_e1, q_e2, q_sign) at _OBS_GAINS."""
     g = _OBS_GAINS
@@ -409,7 +433,7 @@ def _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
     return u_nom * cp[6], z_hat
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):
     """Dispatch on the controller kind (KINDS): returns (u_cmd [V], ẑ [m] or NaN)."""
     if kind == 0:
@@ -425,7 +449,7 @@ def _controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):
 
 # -- the kernel: sensing and the loop -----------------------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _measure(sv, x):
     """Encoder: floor(x/res + phase)·res, or x itself."""
     if sv[0] == 0.0:
@@ -433,7 +457,7 @@ def _measure(sv, x):
     return np.floor(x * sv[2] + sv[3]) * sv[1]
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _dac(sv, u):
     """sensing.dac (compare before floor) or saturate (no DAC)."""
     if sv[4] == 0.0:
@@ -449,7 +473,7 @@ def _dac(sv, u):
     return np.floor(level) * step
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def _estimate(sv, st, k, x_meas):
     """VelocityEstimator.update; st[5] = x_last, st[6] = value, st[7] = raw."""
     every = int(sv[11])
@@ -467,7 +491,7 @@ def _estimate(sv, st, k, x_meas):
     return st[6]
 
 
-@njit(cache=True, error_model="numpy")
+@_jit()
 def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, record_every,
               rec_offset, rec, err):
     """Advance one scenario over control samples k0 ≤ k < k1 (of len(times)).
@@ -525,7 +549,7 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
     return OK
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@_jit(parallel=True)
 def run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
                     record_every, rec_offset, rec, err, status):
     """:func:`run_chunk` for every scenario i whose ``status[i]`` is OK, in parallel."""
@@ -558,6 +582,8 @@ class Scenario:
             setattr(self.controller, name, float(cs[i]))
 
 
+_told_cache = []
+
 #: Wall time per chunk [s] between which Python runs (and a KeyboardInterrupt lands).
 CHUNK_SECONDS = 0.25
 _FIRST_CHUNK = 4096
@@ -570,6 +596,12 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
     (n_scenarios, len(REC_ROWS), n_rec), status codes, and error vectors.
     One scenario runs the serial kernel; several run the parallel one.
     """
+    if CACHE_PROBLEMS and not _told_cache:
+        _told_cache.append(True)
+        from .simulate import EngineWarning
+        warnings.warn("numba found no writable folder for its cache, so the compiled engine "
+                      "is compiled again in every process (seconds); set NUMBA_CACHE_DIR to "
+                      f"a writable folder ({CACHE_PROBLEMS[0]})", EngineWarning, stacklevel=4)
     n = len(times)
     n_rec = -(-n // record_every)
     n_sc = len(scenarios)

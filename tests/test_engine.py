@@ -1,0 +1,409 @@
+"""The compiled engine (frictionlib.engine) agrees with the Python loop, and is optional.
+
+Agreement: a matrix of controllers × sensing × references × model mismatch runs through
+``simulate(engine="python")`` and ``simulate(engine="compiled")``. The kernel repeats the
+Python loop's arithmetic operation by operation (same libm exp/sin/cos/pow, no fastmath), so
+the records are expected to be identical; the test allows |Δx| ≤ 1e-12 m (the issue's bound,
+10⁻⁷ of one encoder count) and requires identical encoder counts (x_meas) and DAC outputs (u),
+which a last-bit difference of x could flip only at an exact count edge.
+"""
+
+import importlib
+import itertools
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import frictionlib as fl
+from frictionlib import engine as eng
+from frictionlib.controllers import COAL, PD, PID, DynamicFeedback
+from frictionlib.params import Cart, DirectionalLuGre, LuGre, Sensing
+from frictionlib.references import Composite, Hold, Ramp, Sine, Step, thesis_composite_path
+from frictionlib.simulate import SimulationError, simulate, simulate_batch
+
+sim = importlib.import_module("frictionlib.simulate")  # the module (fl.simulate is the function)
+
+pytestmark = pytest.mark.skipif(not eng.available(), reason="numba is not installed")
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# -- the matrix -----------------------------------------------------------------------------------
+
+#: Factories of every built-in controller with each of its options.
+CONTROLLERS = {
+    "pd": lambda: PD(676.0, 47.4),
+    "pid": lambda: PID(64.0, 400.0, 11.4),
+    "coal": lambda: COAL(),
+    "coal_exact_cutoff": lambda: COAL(200.0, 420.0, 5e-3, cutoff=0.02, integrator="exact"),
+    "df": lambda: DynamicFeedback.from_poles(-10 + 10j),
+    "df_printed": lambda: DynamicFeedback.from_poles(-10 + 10j, observer_sign="printed"),
+    "df_exact": lambda: DynamicFeedback.from_poles(-13 + 13j, integrator="exact", cutoff=0.05),
+}
+
+SENSINGS = {
+    "ideal": Sensing.ideal(),
+    "thesis": Sensing.quantised(),
+    "every25_filter": Sensing.quantised(velocity_every=25, filter_a=60.0, encoder_phase=0.37),
+    "printed_filter": Sensing.quantised(velocity_every=3, filter_a=80.0, filter_form="printed",
+                                        encoder_phase=0.81),
+    "encoder_exact_v_12bit": Sensing(encoder_phase=0.5, exact_velocity=True, dac_bits=12),
+    "exact_x_no_dac": Sensing(counts_per_rev=None, dac_bits=None, velocity_every=2),
+}
+
+REFERENCES = {
+    "step": Step(0.1),
+    "small_step": Step(0.01, t0=0.05),
+    "sine": Sine(0.1, 1.0),
+    "ramp": Ramp(0.02),
+    "hold": Hold(0.0),
+    "composite": Composite(((0.0, Hold(0.02)), (0.3, Ramp(0.05, 0.01)),
+                            (0.6, Sine(0.03, 6.0)))),
+}
+
+_DIRECTIONAL = DirectionalLuGre(LuGre(), LuGre(Fc=1.5, Fs=1.8, sigma2=3.0, vs=0.004))
+
+#: (plant friction, controller's friction model, controller's cart): None = the simulation's.
+MISMATCH = {
+    "none": (None, None, None),
+    "plant_scaled": (LuGre().scaled(1.3), None, None),
+    "directional_plant": (_DIRECTIONAL, None, None),
+    "directional_both": (_DIRECTIONAL, _DIRECTIONAL, None),
+    "delta_1_5_plant": (LuGre(delta=1.5), None, None),
+    "model_cart": (LuGre().scaled(0.8), LuGre(delta=3.0), Cart(m=2.4, K=0.7)),
+}
+
+
+def _make(name, model=None, model_cart=None):
+    ctrl = CONTROLLERS[name]()
+    if model is not None and hasattr(ctrl, "friction"):
+        ctrl.friction = model
+    if model_cart is not None:
+        ctrl.cart = model_cart
+    return ctrl
+
+
+def _cases():
+    """Every controller × every sensing (references and mismatch rotate), then every
+    reference × every mismatch (controllers rotate): each pair of factors meets once."""
+    refs, mism, ctrls = list(REFERENCES), list(MISMATCH), list(CONTROLLERS)
+    cases = []
+    for i, (c, s) in enumerate(itertools.product(CONTROLLERS, SENSINGS)):
+        cases.append((c, s, refs[i % len(refs)], mism[i % len(mism)]))
+    for i, (r, m) in enumerate(itertools.product(REFERENCES, MISMATCH)):
+        cases.append((ctrls[i % len(ctrls)], list(SENSINGS)[i % len(SENSINGS)], r, m))
+    return cases
+
+
+def _run(case, engine, duration=0.8, rate=2000.0):
+    c, s, r, m = case
+    plant_friction, model, model_cart = MISMATCH[m]
+    ctrl = _make(c, model, model_cart)
+    return simulate(ctrl, REFERENCES[r], duration, rate, sensing=SENSINGS[s],
+                    plant_friction=plant_friction, engine=engine), ctrl
+
+
+def _assert_agree(py, co):
+    a, b = py.data, co.data
+    assert list(a.columns) == list(b.columns) == list(sim.COLUMNS)
+    assert len(a) == len(b)
+    dx = float(np.max(np.abs(a.x.to_numpy() - b.x.to_numpy())))
+    assert dx <= 1e-12, dx
+    # Identical encoder counts and DAC codes.
+    np.testing.assert_array_equal(a.x_meas.to_numpy(), b.x_meas.to_numpy())
+    np.testing.assert_array_equal(a.u.to_numpy(), b.u.to_numpy())
+    # The rest to the same 1e-12 of its SI unit (z: of its natural scale Fs/σ0 ≈ 2e-5 m; F is
+    # recomputed from z through σ0 + σ1 p, up to ~2.5e7 N/m, hence 1e-12 of that scale).
+    for col, atol in (("v", 1e-12), ("z", 1e-12 * LuGre().z_max), ("u_cmd", 1e-12),
+                      ("v_est", 1e-12), ("z_hat", 1e-12 * LuGre().z_max), ("F", 1e-9)):
+        np.testing.assert_allclose(a[col], b[col], rtol=0, atol=atol, err_msg=col)
+
+
+@pytest.mark.parametrize("case", _cases(), ids=lambda c: "-".join(c))
+def test_engines_agree(case):
+    py, ctrl_py = _run(case, "python")
+    co, ctrl_co = _run(case, "compiled")
+    assert py.settings["engine"] == "python" and co.settings["engine"] == "compiled"
+    _assert_agree(py, co)
+    # In practice they are bit-identical: record it, so that a regression is noticed.
+    pd.testing.assert_frame_equal(py.data, co.data, check_exact=True)
+    # The controller's state is left as the Python loop leaves it.
+    for name in ("z_hat", "_z_next", "integral"):
+        if hasattr(ctrl_py, name):
+            assert getattr(ctrl_py, name) == getattr(ctrl_co, name), name
+
+
+def test_settings_equal_but_for_engine():
+    case = ("df", "every25_filter", "step", "none")
+    py, _ = _run(case, "python", 0.1)
+    co, _ = _run(case, "compiled", 0.1)
+    a = {k: v for k, v in py.settings.items() if k not in ("engine", "controller")}
+    b = {k: v for k, v in co.settings.items() if k not in ("engine", "controller")}
+    assert a == b
+
+
+def test_auto_uses_the_kernel_for_built_in_pieces_only():
+    assert simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0).settings["engine"] == "compiled"
+    assert simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0, external_force=lambda t, x, v: 0.1
+                    ).settings["engine"] == "python"
+    assert simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0, plant=fl.Plant()
+                    ).settings["engine"] == "python"
+
+    class MyPD(PD):
+        def update(self, t, x_meas, v_est, ref):
+            return 2.0 * super().update(t, x_meas, v_est, ref)
+
+    assert simulate(MyPD(64.0, 11.4), Step(0.1), 0.1, 1000.0).settings["engine"] == "python"
+
+
+def test_long_thesis_path_agrees():
+    # 14.3 s of the §7.5.2 path at 1 kHz, quantised, dynamic feedback: several chunks of the
+    # kernel (the first is 4096 samples), jumps, the cut-off clamp and reversals.
+    ref = thesis_composite_path()
+    runs = [simulate(DynamicFeedback.from_poles(-10 + 10j), ref, 14.3, 1000.0,
+                     sensing=Sensing.quantised(velocity_every=5, filter_a=60.0), engine=e)
+            for e in ("python", "compiled")]
+    pd.testing.assert_frame_equal(runs[0].data, runs[1].data, check_exact=True)
+
+
+# -- errors ---------------------------------------------------------------------------------------
+
+def _error(engine, *args, **kwargs):
+    with pytest.raises(SimulationError) as info:
+        simulate(*args, engine=engine, **kwargs)
+    return info.value
+
+
+@pytest.mark.parametrize("args,kwargs", [
+    # The cart runs away at the 24 V limit and leaves |x| < 5 m after about 2 s.
+    ((PD(-5000.0, -100.0), Step(0.1), 10.0, 250.0), {}),
+    # Unsaturated positive feedback grows like e^{500 t} until |v| > 100 m/s.
+    ((PD(-5e5, 0.0), Step(0.1), 5.0, 250.0), dict(cart=Cart(u_max=1e200))),
+    # A finite but absurd voltage (1.5e307 V): the controller's output is rejected.
+    ((PD(1e308, 0.0), Step(0.1), 1.0, 250.0), {}),
+    # Observer controllers at far too low a rate for their gains, nearly unsaturated.
+    ((DynamicFeedback.from_poles(-200 + 200j), Step(0.1), 2.0, 100.0),
+     dict(sensing=Sensing.quantised(), cart=Cart(u_max=1e6))),
+    ((COAL(2e5, 450.0), Step(0.1), 2.0, 100.0),
+     dict(sensing=Sensing.quantised(), cart=Cart(u_max=1e6))),
+])
+def test_identical_simulation_errors(args, kwargs):
+    py = _error("python", *args, **kwargs)
+    co = _error("compiled", *args, **kwargs)
+    assert str(py) == str(co)
+    assert "t = " in str(co) and "x = " in str(co)
+    assert (py.t, py.state, py.u_cmd) == (co.t, co.state, co.u_cmd)
+
+
+def test_batch_error_names_the_earliest_scenario_in_both_engines():
+    # Scenario 1 leaves |x| < 5 m after about 2 s; scenario 2 asks for 1.5e307 V at t = 0.
+    make = lambda: [PD(64.0, 11.4), PD(-5000.0, -100.0), PD(1e308, 0.0)]  # noqa: E731
+    messages = []
+    for engine in ("python", "compiled"):
+        with pytest.raises(SimulationError, match="scenario 2") as info:
+            simulate_batch(make(), Step(0.1), 3.0, 250.0, engine=engine)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+    # errors="return": the results of the others, the errors in place of the failed ones.
+    out = simulate_batch(make(), Step(0.1), 3.0, 250.0, errors="return")
+    assert isinstance(out[0], fl.SimulationResult)
+    assert [isinstance(o, SimulationError) for o in out] == [False, True, True]
+    assert out[1].scenario == 1
+
+
+# -- batches --------------------------------------------------------------------------------------
+
+def test_batch_of_mixed_controllers_equals_single_runs():
+    names = list(CONTROLLERS)
+    sensings = [list(SENSINGS.values())[i % len(SENSINGS)] for i in range(len(names))]
+    plants = [list(MISMATCH.values())[i % len(MISMATCH)][0] for i in range(len(names))]
+
+    class Learner(PD):  # the Python loop runs this one, inside the same batch
+        pass
+
+    make = lambda: [CONTROLLERS[n]() for n in names] + [Learner(64.0, 11.4)]  # noqa: E731
+    sensings.append(SENSINGS["thesis"])
+    plants.append(None)
+    batch = simulate_batch(make(), Step(0.05), 0.6, 2000.0, sensing=sensings,
+                           plant_friction=plants, record_every=3)
+    assert [b.settings["engine"] for b in batch] == ["compiled"] * len(names) + ["python"]
+    for ctrl, s, p, b in zip(make(), sensings, plants, batch):
+        single = simulate(ctrl, Step(0.05), 0.6, 2000.0, sensing=s, plant_friction=p,
+                          engine="python")
+        expected = single.data.iloc[::3].reset_index(drop=True)
+        pd.testing.assert_frame_equal(b.data, expected, check_exact=True)
+
+
+def test_batch_progress_and_python_engine():
+    calls = []
+    out = simulate_batch([PD(64.0, 11.4), COAL()], Step(0.1), 0.5, 1000.0, engine="python",
+                         progress=lambda *a: calls.append(a))
+    assert [o.settings["engine"] for o in out] == ["python", "python"]
+    assert calls[-1] == (2, 2, "scenarios")
+    calls.clear()
+    simulate_batch([PD(64.0, 11.4), COAL()], Step(0.1), 0.5, 1000.0,
+                   progress=lambda *a: calls.append(a))
+    assert calls[-1] == (501, 501, "samples")
+
+
+def test_record_every_with_offset_streams_in_chunks():
+    # The kernel can be resumed: two chunks into two small record buffers (rec_offset) give
+    # the record of one call: what a streaming writer will do.
+    ctrl = DynamicFeedback.from_poles(-10 + 10j)
+    ctrl.bind_model(LuGre(), Cart())
+    ctrl.reset(1e-3)
+    times, refs = sim._reference_samples(Step(0.1), 1000, 1000.0)
+    scen = eng.Scenario(ctrl, fl.Plant(), Cart(), SENSINGS["every25_filter"], 1e-3,
+                        (0.0, 0.0, 0.0), sim._z_bound(0.0, LuGre()))
+    cp, cs, st = scen.cp.copy(), scen.cs.copy(), scen.st.copy()
+    err = np.zeros(5)
+    full = np.full((8, -(-1001 // 7)), np.nan)
+    assert eng.run_chunk(0, 1001, times, *refs, scen.pv, scen.sv, scen.kind, cp, cs, st,
+                         scen.z_bound, 7, 0, full, err) == eng.OK
+    cp, cs, st = scen.cp.copy(), scen.cs.copy(), scen.st.copy()
+    parts = []
+    for k0, k1 in ((0, 350), (350, 1001)):
+        first = -(-k0 // 7)
+        buf = np.full((8, -(-k1 // 7) - first), np.nan)
+        assert eng.run_chunk(k0, k1, times, *refs, scen.pv, scen.sv, scen.kind, cp, cs, st,
+                             scen.z_bound, 7, first, buf, err) == eng.OK
+        parts.append(buf)
+    np.testing.assert_array_equal(np.concatenate(parts, axis=1), full)
+
+
+# -- refusals and messages ------------------------------------------------------------------------
+
+class Learner:
+    def reset(self, dt):
+        pass
+
+    def update(self, t, x_meas, v_est, ref):
+        return 0.0
+
+
+def test_compiled_refuses_a_learner_controller_and_says_what_to_use():
+    with pytest.raises(ValueError, match="Learner.*engine='python'"):
+        simulate(Learner(), Step(0.1), 0.1, 1000.0, engine="compiled")
+    with pytest.raises(ValueError, match="external_force.*engine='python'"):
+        simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0, engine="compiled",
+                 external_force=lambda t, x, v: 0.0)
+    with pytest.raises(ValueError, match="scenario 1.*engine='python'"):
+        simulate_batch([PD(64.0, 11.4), Learner()], Step(0.1), 0.1, 1000.0, engine="compiled")
+    with pytest.raises(ValueError, match="engine"):
+        simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0, engine="numba")
+    # The Python loop runs them all.
+    assert simulate(Learner(), Step(0.1), 0.1, 1000.0).settings["engine"] == "python"
+
+
+def test_bounds_agree_with_simulate():
+    assert (eng.POSITION_BOUND, eng.VELOCITY_BOUND) == (sim.POSITION_BOUND, sim.VELOCITY_BOUND)
+
+
+# -- import, cache, numba hidden -----------------------------------------------------------------
+
+def _python(code, env=None, cwd=ROOT, timeout=600):
+    full_env = dict(os.environ, PYTHONPATH=str(ROOT))
+    full_env.update(env or {})
+    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], cwd=cwd,
+                          capture_output=True, text=True, env=full_env, timeout=timeout)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc.stdout + proc.stderr
+
+
+def test_importing_frictionlib_compiles_nothing():
+    out = _python("""
+        import sys
+        import frictionlib
+        assert "numba" not in sys.modules and "frictionlib.engine" not in sys.modules
+        from frictionlib import engine
+        assert engine.compiled_signatures() == {"run_chunk": 0, "run_batch_chunk": 0}
+        print("ok")
+    """)
+    assert "ok" in out
+
+
+def test_read_only_install(tmp_path):
+    # The package copied to a folder whose __pycache__ cannot be created (a file is in the
+    # way: as root, permissions would not stop numba): numba caches in the per-user folder.
+    pkg = tmp_path / "site" / "frictionlib"
+    import shutil
+    shutil.copytree(ROOT / "frictionlib", pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    (pkg / "__pycache__").write_text("")
+    (tmp_path / "blocked").write_text("")
+    code = """
+        import warnings
+        warnings.simplefilter("always")
+        import frictionlib as fl
+        from frictionlib.controllers import PD
+        assert fl.__file__.startswith({site!r}), fl.__file__
+        run = fl.simulate(PD(676.0, 47.4), fl.Step(0.01), 0.05, 1000.0, engine="compiled")
+        print(run.settings["engine"])
+    """.format(site=str(tmp_path / "site"))
+    env = {"PYTHONPATH": str(tmp_path / "site"), "NUMBA_CACHE_DIR": ""}
+    out = _python(code, dict(env, XDG_CACHE_HOME=str(tmp_path / "xdg")), cwd=tmp_path)
+    assert "compiled" in out and "EngineWarning" not in out
+    cached = list((tmp_path / "xdg" / "numba").glob("frictionlib_*/engine.run_chunk-*.nbi"))
+    assert cached, list((tmp_path / "xdg").rglob("*"))[:5]
+    # Nothing writable at all: still runs, compiled without a disk cache, and says so once.
+    out = _python(code, dict(env, XDG_CACHE_HOME=str(tmp_path / "blocked" / "x")), cwd=tmp_path)
+    assert "compiled" in out and out.count("NUMBA_CACHE_DIR") == 1, out
+
+
+def test_core_checks_with_numba_hidden():
+    # numba made unimportable (sys.modules["numba"] = None): the library still works, "auto"
+    # says once how to get the fast engine, "compiled" raises ImportError saying the same, and
+    # the simulate/controller tests pass on the Python loop.
+    out = _python("""
+        import sys, warnings
+        sys.modules["numba"] = None
+        import frictionlib as fl
+        from frictionlib import engine
+        from frictionlib.controllers import PD
+        assert not engine.available()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            for _ in range(3):
+                run = fl.simulate(PD(64.0, 11.4), fl.Step(0.1), 0.1, 1000.0)
+                assert run.settings["engine"] == "python"
+            batch = fl.simulate_batch([PD(64.0, 11.4), PD(64.0, 11.4)], fl.Step(0.1), 0.1, 1000.0)
+        from frictionlib.simulate import EngineWarning
+        told = [w for w in caught if issubclass(w.category, EngineWarning)]
+        assert len(told) == 1 and "pip install" in str(told[0].message), caught
+        try:
+            fl.simulate(PD(64.0, 11.4), fl.Step(0.1), 0.1, 1000.0, engine="compiled")
+        except ImportError as exc:
+            assert "numba" in str(exc) and "pip install" in str(exc)
+        else:
+            raise AssertionError("no ImportError")
+        import pytest
+        sys.exit(pytest.main(["-q", "-o", "addopts=", "-p", "no:cacheprovider",
+                              "-W", "ignore::frictionlib.simulate.EngineWarning",
+                              "tests/test_simulate.py", "tests/test_controllers.py"]))
+    """)
+    assert " passed" in out and "failed" not in out, out[-2000:]
+
+
+def test_without_numba_compiled_batch_raises_import_error(monkeypatch):
+    monkeypatch.setattr(sim, "_engine_module", lambda: None)
+    with pytest.raises(ImportError, match="numba"):
+        simulate_batch([PD(64.0, 11.4)], Step(0.1), 0.1, 1000.0, engine="compiled")
+
+
+def test_math_matches_python_at_awkward_values():
+    # The kernel's elementary functions are libm's, like Python's math: check exp, pow, sin,
+    # cos, expm1 through the plant and observer helpers at values spread over their ranges.
+    plant = fl.Plant(LuGre(delta=1.5))
+    pv = eng.plant_vector(plant, Cart(), 2e-4)
+    rng = np.random.default_rng(0)
+    for v in rng.normal(0, 0.5, 200).tolist() + [0.0, -0.0, 1e-12, 3.0]:
+        assert eng._rates(pv, v) == plant.rates(v)
+    for p, dt in ((1e-10, 1e-3), (3.0, 2e-4), (5e4, 2e-4)):
+        assert eng._observer_step(1e-6, 0.01, p, dt, True) == \
+            fl.controllers.observer_step(1e-6, 0.01, p, dt, True)
+    assert math.isfinite(eng._expm_coeffs(-100.0, -1e6, 1e-4)[0])
