@@ -22,8 +22,8 @@ What the kernel covers
   option: observer sign, Euler or exact observer, velocity cut-off, their own
   friction model and cart);
 - sensing: encoder counts and phase or exact position, DAC bits or plain
-  saturation, velocity every N cycles, filter (corrected or printed form),
-  exact velocity;
+  saturation, velocity every N cycles, filter (corrected or printed form, at
+  each estimate or every cycle), exact velocity;
 - any reference: it is sampled once before the loop into arrays (x_d, ẋ_d, ẍ_d);
 - plant: symmetric or directional LuGre with any δ, the sub-step rule of
   :meth:`Plant.substeps_for`, the same divergence bounds; the kernel returns an
@@ -144,7 +144,9 @@ INSTALL_HINT = ("install numba for the compiled engine (pip install 'frictionlib
                 "pip install numba)")
 
 #: Controller kind name → integer code dispatched by :func:`_controller_update`.
-KINDS = {"pd": 0, "pid": 1, "coal": 2, "dynamic_feedback": 3}
+KINDS = {"pd": 0, "pid": 1, "coal": 2, "dynamic_feedback": 3,
+         # the benchmark's controllers (issue 14): AntiWindupPID, FeedforwardPD, ADRC
+         "pid_aw": 4, "feedforward_pd": 5, "adrc": 6}
 #: Length of the per-scenario controller state array.
 MAX_CTRL_STATE = 4
 
@@ -168,8 +170,8 @@ _FV_LEN = 16
 # a11 = −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m (fused constants), K [N/V], sub-steps, h [s].
 _PV_LEN = _FV_LEN + 9
 # Sensing vector: has_encoder, res, 1/res, phase, has_dac, step, 1/step, lo, hi, u_max,
-# exact_velocity, every, dt_est, has_filter, a·dt_est, printed.
-_SV_LEN = 16
+# exact_velocity, every, dt_est, has_filter, a·δt_f, printed, filter every cycle.
+_SV_LEN = 17
 
 
 def available():
@@ -220,9 +222,15 @@ def sensing_vector(sensing, cart, dt):
         vec += [1.0, step, 1.0 / step, float(-(2 ** (bits - 1))), float(2 ** (bits - 1) - 1)]
     every = sensing.velocity_every
     dt_est = every * dt
-    a_dt = 0.0 if sensing.filter_a is None else sensing.filter_a * dt_est
+    # VelocityEstimator: the filter steps at each estimate (N δt) or at every cycle (δt) on
+    # the held raw estimate (``filter_placement``, absent from older Sensing: "estimate").
+    every_cycle = (getattr(sensing, "filter_placement", "estimate") == "every_cycle"
+                   and sensing.filter_a is not None and every > 1)
+    step = dt if every_cycle else dt_est
+    a_dt = 0.0 if sensing.filter_a is None else sensing.filter_a * step
     vec += [cart.u_max, float(sensing.exact_velocity), float(every), dt_est,
-            float(sensing.filter_a is not None), a_dt, float(sensing.filter_form == "printed")]
+            float(sensing.filter_a is not None), a_dt, float(sensing.filter_form == "printed"),
+            float(every_cycle)]
     return np.array(vec, dtype=np.float64)
 
 
@@ -433,6 +441,66 @@ def _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
     return u_nom * cp[6], z_hat
 
 
+# -- the benchmark's controllers (issue 14; frictionlib.controllers, after PID) -----------------
+
+@_jit()
+def _pid_aw_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """AntiWindupPID.update; cp = (kp, ki, kd, dt, 1/K, |K| u_max), cs = (integral,)."""
+    e = x_meas - xd
+    f_pd = -cp[0] * e - cp[2] * (v_est - vd)
+    i_next = cs[0] + e * cp[3]
+    f_next = f_pd - cp[1] * i_next
+    if (f_next > cp[5] and e < 0.0) or (f_next < -cp[5] and e > 0.0):
+        return (f_pd - cp[1] * cs[0]) * cp[4], np.nan
+    cs[0] = i_next
+    return f_next * cp[4], np.nan
+
+
+@_jit()
+def _feedforward_pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """FeedforwardPD.update; cp = (k1, k2, 1/K, m, dead band, estimated, stribeck, then per
+    direction (pos at 7, neg at 13): F_C, F_S − F_C, 1/v_s, δ == 2, δ, σ2)."""
+    f = -cp[0] * (x_meas - xd) - cp[1] * (v_est - vd)
+    w = v_est if cp[5] != 0.0 else vd
+    db = cp[4]
+    ff = 0.0
+    if w > db or w < -db:
+        o = 7 if w > db else 13
+        s = 1.0 if w > db else -1.0
+        if cp[6] == 0.0:
+            ff = s * cp[o]
+        else:
+            r = w * cp[o + 2]
+            shape = r * r if cp[o + 3] != 0.0 else abs(r) ** cp[o + 4]
+            ff = s * (cp[o] + cp[o + 1] * math.exp(-shape))
+    f = f + ff
+    s2 = cp[12] if vd >= 0.0 else cp[18]
+    return (f + s2 * vd + cp[3] * ad) * cp[2], np.nan
+
+
+@_jit()
+def _adrc_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
+    """ADRC.update; cp = (dt, dt²/2, b0, 1/b0, kp, kd, u_max, L1, L2, L3),
+    cs = (x̄, v̄, f̂, started)."""
+    if cs[3] == 0.0:
+        cs[0] = x_meas
+        cs[1] = 0.0
+        cs[2] = 0.0
+        cs[3] = 1.0
+    innov = x_meas - cs[0]
+    x1 = cs[0] + cp[7] * innov
+    x2 = cs[1] + cp[8] * innov
+    x3 = cs[2] + cp[9] * innov
+    u = (cp[4] * (xd - x1) + cp[5] * (vd - x2) + ad - x3) * cp[3]
+    u_a = u if u < cp[6] else cp[6]
+    u_a = u_a if u_a > -cp[6] else -cp[6]
+    acc = x3 + cp[2] * u_a
+    cs[0] = x1 + cp[0] * x2 + cp[1] * acc
+    cs[1] = x2 + cp[0] * acc
+    cs[2] = x3
+    return u, np.nan
+
+
 @_jit()
 def _controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):
     """Dispatch on the controller kind (KINDS): returns (u_cmd [V], ẑ [m] or NaN)."""
@@ -444,6 +512,12 @@ def _controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):
         return _coal_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
     elif kind == 3:
         return _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
+    elif kind == 4:
+        return _pid_aw_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
+    elif kind == 5:
+        return _feedforward_pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
+    elif kind == 6:
+        return _adrc_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
     return np.nan, np.nan
 
 
@@ -478,10 +552,13 @@ def _estimate(sv, st, k, x_meas):
     """VelocityEstimator.update; st[5] = x_last, st[6] = value, st[7] = raw."""
     every = int(sv[11])
     if k % every:
-        return st[6]
-    raw = (x_meas - st[5]) / sv[12]
-    st[5] = x_meas
-    st[7] = raw
+        if sv[16] == 0.0:
+            return st[6]
+        raw = st[7]
+    else:
+        raw = (x_meas - st[5]) / sv[12]
+        st[5] = x_meas
+        st[7] = raw
     if sv[13] == 0.0:
         st[6] = raw
     elif sv[15] != 0.0:

@@ -56,6 +56,9 @@ SENSINGS = {
     "encoder_exact_v_12bit": Sensing(encoder_phase=0.5, exact_velocity=True, dac_bits=12),
     "exact_x_no_dac": Sensing(counts_per_rev=None, dac_bits=None, velocity_every=2),
 }
+if "filter_placement" in Sensing.__dataclass_fields__:  # the filter stepped at every cycle
+    SENSINGS["every10_filter_each_cycle"] = Sensing.quantised(
+        velocity_every=10, filter_a=80.0, encoder_phase=0.2, filter_placement="every_cycle")
 
 REFERENCES = {
     "step": Step(0.1),
