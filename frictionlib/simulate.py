@@ -27,8 +27,9 @@ import numpy as np
 import pandas as pd
 
 from . import friction as fr
-from .params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
+from .params import FRICTION_MODELS, Cart, DirectionalLuGre, LuGre, Sensing, validate_number
 from .plant import DEFAULT_MAX_SUBSTEP, Plant
+from .plant_models import make_plant
 from .references import Hold, RefSample
 from .sensing import VelocityEstimator, dac, saturate
 
@@ -117,8 +118,10 @@ def _check_models(friction, cart, plant_friction, sensing):
     friction = LuGre() if friction is None else friction
     cart = Cart() if cart is None else cart
     plant_friction = friction if plant_friction is None else plant_friction
-    for name, value, kinds in (("friction", friction, (LuGre, DirectionalLuGre)),
-                               ("plant_friction", plant_friction, (LuGre, DirectionalLuGre)),
+    # any model as the plant (ElastoPlastic, GMS: frictionlib.plant_models); a controller that
+    # binds the model needs a LuGre one and says so itself
+    for name, value, kinds in (("friction", friction, FRICTION_MODELS),
+                               ("plant_friction", plant_friction, FRICTION_MODELS),
                                ("cart", cart, (Cart,))):
         if not isinstance(value, kinds):
             raise ValueError(f"simulate: {name} = {value!r} is not a "
@@ -215,8 +218,8 @@ def _frame(times, rec, ref_arrays, friction_model):
         return np.asarray(rec[name], dtype=float)
 
     x, v, z = col("x"), col("v"), col("z")
-    data = {"t": times, "x": x, "v": v, "z": z,
-            "F": fr.lugre_force(friction_model, z, v),
+    data = {"t": times, "x": x, "v": v, "z": fr.recorded_deflection(friction_model, z),
+            "F": fr.friction_force(friction_model, z, v),
             "u": col("u"), "u_cmd": col("u_cmd"),
             "x_d": ref_arrays[0], "v_d": ref_arrays[1], "a_d": ref_arrays[2],
             "x_meas": col("x_meas"), "v_est": col("v_est"),
@@ -254,9 +257,15 @@ def _python_run(controller, times, ref_arrays, dt, sensing, cart, plant, state, 
     else:
         inv_res, phase = 1.0 / res, sensing.encoder_phase
         measure = lambda x: math.floor(x * inv_res + phase) * res  # noqa: E731
+    check = scalar_check = _scalar_checker(z_bound)
+    if np.ndim(state[2]):  # a GMS plant: z holds one deflection per block; bound the largest
+
+        def check(t, x, v, z):
+            scalar_check(t, x, v, float(np.abs(z).max()))
+
     return _loop(plant, controller, refs, times.tolist(), dt, cart, measure,
                  _make_dac(sensing, cart), VelocityEstimator(sensing, dt), state,
-                 external_force, _scalar_checker(z_bound), sensing.exact_velocity,
+                 external_force, check, sensing.exact_velocity,
                  record_every)
 
 
@@ -418,8 +427,8 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
     >>> from frictionlib.controllers import PD
     >>> run = simulate(PD(676.0, 47.4), Step(0.01), 1.0, 1000.0, sensing=Sensing.ideal(),
     ...                engine="python")
-    >>> round(run.data.x.iloc[-1], 4), run.settings["engine"]
-    (0.01, 'python')
+    >>> round(float(run.data.x.iloc[-1]) * 1e3, 1), run.settings["engine"]  # stuck short [mm]
+    (7.3, 'python')
     """
     duration, sample_rate, n = _check_run_args(duration, sample_rate)
     if engine not in ENGINES:
@@ -445,7 +454,7 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         bind(friction, cart)
     controller.reset(dt)
 
-    plant = Plant(plant_friction, cart, max_substep) if plant is None else plant
+    plant = make_plant(plant_friction, cart, max_substep) if plant is None else plant
     z_bound = _z_bound(z0, plant_friction)
     if chosen == "compiled":
         from .engine import Scenario
@@ -454,8 +463,9 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         if isinstance(rec, SimulationError):
             raise rec
     else:
-        rec = _python_run(controller, times, ref_arrays, dt, sensing, cart, plant, (x0, v0, z0),
-                          external_force, z_bound)
+        rec = _python_run(controller, times, ref_arrays, dt, sensing, cart, plant,
+                          (x0, v0, fr.initial_deflection(plant_friction, z0)), external_force,
+                          z_bound)
     settings = dict(controller=controller, reference=reference, duration=duration,
                     sample_rate=sample_rate, sensing=sensing, friction=friction, cart=cart,
                     plant_friction=plant_friction, max_substep=max_substep,
@@ -524,8 +534,8 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
     >>> from frictionlib.controllers import PD
     >>> runs = simulate_batch([PD(64.0, 11.4), PD(676.0, 47.4)], Step(0.01), 1.0, 1000.0,
     ...                       sensing=Sensing.ideal(), engine="python")
-    >>> [round(r.data.x.iloc[-1], 4) for r in runs]
-    [0.0099, 0.01]
+    >>> [round(float(r.data.x.iloc[-1]) * 1e3, 1) for r in runs]  # k1 e < Fs: 64 N/m never moves
+    [0.0, 7.3]
     """
     controllers = list(controllers)
     if not controllers:
@@ -570,7 +580,7 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
     dt = 1.0 / sample_rate
     times, ref_arrays = _reference_samples(reference, n, sample_rate)
     state = tuple(float(s) for s in initial_state)
-    plants = [Plant(p, cart, max_substep) for p in plant_frictions]
+    plants = [make_plant(p, cart, max_substep) for p in plant_frictions]
     z_bounds = [_z_bound(state[2], p) for p in plant_frictions]
     for c, f in zip(controllers, frictions):
         bind = getattr(c, "bind_model", None)
@@ -594,7 +604,9 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
         controllers[i].reset(dt)
         try:
             records[i] = _python_run(controllers[i], times, ref_arrays, dt, sensings[i], cart,
-                                     plants[i], state, None, z_bounds[i], record_every)
+                                     plants[i], (*state[:2], fr.initial_deflection(
+                                         plant_frictions[i], state[2])), None, z_bounds[i],
+                                     record_every)
         except SimulationError as error:
             records[i] = error
         if progress is not None:
