@@ -2,9 +2,12 @@
 
 Measures on this machine (medians of repeated runs) a 10 s closed loop at
 5 kHz with the dynamic-feedback controller and quantised sensing (velocity
-every 25 cycles, a = 60) with the library's integrator, against the same
-loop with the plant integrated by scipy's Radau (rtol 1e-10, analytic
-Jacobian), their ratio, and the max |Δx| between the two under ideal sensing.
+every 25 cycles, a = 60) in both engines side by side — the Python loop and
+the compiled kernel (frictionlib.engine) — their speed-up and agreement,
+against the same loop with the plant integrated by scipy's Radau (rtol 1e-10,
+analytic Jacobian), and the max |Δx| to Radau under ideal sensing; batches of
+1 to 1 000 such runs on all cores, a 50 × 50 gain map of 3 s runs, and the
+first compiled call in a fresh process with the warm cache and cold.
 Prints a Markdown table and writes the same figures to a JSON file.
 Speed is reported here, never asserted in tests.
 """
@@ -64,9 +67,10 @@ class RadauPlant:
         return tuple(float(c) for c in sol.y[:, -1])
 
 
-def closed_loop(sensing, plant=None, duration=10.0):
+def closed_loop(sensing, plant=None, duration=10.0, engine="python"):
     controller = DynamicFeedback.from_poles(-10 + 10j)
-    return fl.simulate(controller, fl.Step(0.1), duration, 5000.0, sensing=sensing, plant=plant)
+    return fl.simulate(controller, fl.Step(0.1), duration, 5000.0, sensing=sensing, plant=plant,
+                       engine=engine)
 
 
 def timed(fn, repeats):
@@ -86,33 +90,59 @@ def grid_controllers(n):
     return [DynamicFeedback.from_poles(complex(-b, b), gamma=float(g)) for g, b in combos]
 
 
+def _max_dx(a, b):
+    return float(np.max(np.abs(a.x.to_numpy() - b.x.to_numpy())))
+
+
 def bench_single(repeats, radau_seconds):
+    """The 10 s run at 5 kHz in both engines, side by side, and both against Radau."""
     quantised = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)
-    t_fast, _ = timed(lambda: closed_loop(quantised), repeats)
+    closed_loop(quantised, duration=0.1, engine="compiled")  # load (or compile) the kernel
+    t_fast, py = timed(lambda: closed_loop(quantised), repeats)
+    t_comp, co = timed(lambda: closed_loop(quantised, engine="compiled"), 4 * repeats)
+    dx_engines = _max_dx(py.data, co.data)
+    same_codes = bool((py.data.u == co.data.u).all() and (py.data.x_meas == co.data.x_meas).all())
+    speedup = t_fast / t_comp
     t_fast_short, _ = timed(lambda: closed_loop(quantised, duration=radau_seconds), repeats)
     t_radau, _ = timed(lambda: closed_loop(quantised, RadauPlant(), radau_seconds), 1)
     ideal = fl.Sensing.ideal()
-    fast_ideal = closed_loop(ideal, duration=radau_seconds).data
     radau_ideal = closed_loop(ideal, RadauPlant(), radau_seconds).data
-    dx = float(np.max(np.abs(fast_ideal.x.to_numpy() - radau_ideal.x.to_numpy())))
+    dx = _max_dx(closed_loop(ideal, duration=radau_seconds).data, radau_ideal)
+    dx_comp = _max_dx(closed_loop(ideal, duration=radau_seconds, engine="compiled").data,
+                      radau_ideal)
     ratio = t_radau / t_fast_short
     figures = {"single_run_10s_5kHz_quantised_s": t_fast,
+               "compiled_single_run_10s_5kHz_quantised_s": t_comp,
+               "speedup_compiled_over_python_loop": speedup,
+               "max_abs_dx_compiled_vs_python_quantised_m": dx_engines,
+               "identical_dac_codes_and_encoder_counts": same_codes,
                f"library_loop_{radau_seconds:g}s_s": t_fast_short,
                f"radau_loop_{radau_seconds:g}s_s": t_radau,
                "speed_ratio_radau_over_library": ratio,
-               f"max_abs_dx_ideal_{radau_seconds:g}s_m": dx}
-    rows = [(f"single run: 10 s, 5 kHz, dynamic feedback, quantised (median of {repeats})",
-             f"{t_fast:.3f} s", "≤ 0.25 s", t_fast <= 0.25),
-            (f"library loop, {radau_seconds:g} s", f"{t_fast_short:.3f} s", "", None),
+               f"max_abs_dx_ideal_{radau_seconds:g}s_m": dx,
+               f"max_abs_dx_compiled_ideal_{radau_seconds:g}s_m": dx_comp}
+    rows = [(f"single run: 10 s, 5 kHz, dynamic feedback, quantised, Python loop (median of "
+             f"{repeats})", f"{t_fast:.3f} s", "≤ 0.25 s", t_fast <= 0.25),
+            (f"same run, compiled engine, warm (median of {4 * repeats})",
+             f"{t_comp * 1e3:.1f} ms", "≤ 15 ms", t_comp <= 0.015),
+            ("speed-up compiled / Python loop (same run, same process)", f"{speedup:.0f}×",
+             "≥ 15×", speedup >= 15),
+            ("compiled vs Python loop: max |Δx|; DAC codes and encoder counts",
+             f"{dx_engines:.1e} m; {'identical' if same_codes else '**differ**'}",
+             "≤ 1e-12 m; identical", dx_engines <= 1e-12 and same_codes),
+            (f"Python loop, {radau_seconds:g} s", f"{t_fast_short:.3f} s", "", None),
             (f"same loop, plant by Radau (rtol 1e-10, analytic Jacobian), {radau_seconds:g} s",
              f"{t_radau:.2f} s", "", None),
-            ("ratio Radau / library", f"{ratio:.0f}×", "≥ 50×", ratio >= 50),
-            (f"max |Δx| library vs Radau, ideal sensing, {radau_seconds:g} s",
-             f"{dx * 1e6:.3f} µm", "≤ 2 µm", dx <= 2e-6)]
+            ("ratio Radau / Python loop", f"{ratio:.0f}×", "≥ 50×", ratio >= 50),
+            (f"max |Δx| Python loop vs Radau, ideal sensing, {radau_seconds:g} s",
+             f"{dx * 1e6:.3f} µm", "≤ 2 µm", dx <= 2e-6),
+            (f"max |Δx| compiled engine vs Radau, ideal sensing, {radau_seconds:g} s",
+             f"{dx_comp * 1e6:.3f} µm", "≤ 2 µm", dx_comp <= 2e-6)]
     return figures, rows
 
 
 def bench_batches(sizes, duration, record_every):
+    """simulate_batch (the compiled kernel on all cores) against Python-loop single runs."""
     quantised = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)
     figures, rows = {}, []
     for n in sizes:
@@ -120,11 +150,11 @@ def bench_batches(sizes, duration, record_every):
         batch = fl.simulate_batch(grid_controllers(n), fl.Step(0.1), duration, 5000.0,
                                   sensing=quantised, record_every=record_every)
         total = time.perf_counter() - start
-        # Batch and single runs agree: compare up to three scenarios of the batch.
+        # Batch and single runs agree: compare up to three scenarios with the Python loop.
         worst = 0.0
         for i in sorted({0, n // 2, n - 1}):
             single = fl.simulate(grid_controllers(n)[i], fl.Step(0.1), duration, 5000.0,
-                                 sensing=quantised).data.iloc[::record_every]
+                                 sensing=quantised, engine="python").data.iloc[::record_every]
             worst = max(worst, float(np.max(np.abs(batch[i].data.x.to_numpy()
                                                    - single.x.to_numpy()))))
         per = total / n
@@ -132,9 +162,83 @@ def bench_batches(sizes, duration, record_every):
         figures[f"batch_{n}_per_scenario_s"] = per
         figures[f"batch_{n}_max_abs_dx_vs_single_m"] = worst
         target = n == max(sizes)
-        rows.append((f"batch of {n}: {duration:g} s at 5 kHz each, total / per scenario "
-                     f"(|Δx| vs single {worst:.1e} m)", f"{total:.2f} s / {per * 1e3:.1f} ms",
-                     "≤ 15 ms per scenario" if target else "", per <= 0.015 if target else None))
+        rows.append((f"batch of {n} (compiled, {numba_threads()} threads): {duration:g} s at "
+                     f"5 kHz each, total / per scenario (|Δx| vs Python loop {worst:.1e} m)",
+                     f"{total:.2f} s / {per * 1e3:.1f} ms",
+                     "≤ 4 ms per scenario" if target else "", per <= 0.004 if target else None))
+    return figures, rows
+
+
+def numba_threads():
+    import numba
+    return numba.get_num_threads()
+
+
+def bench_map(n, duration=3.0):
+    """An n × n gain map (dynamic feedback, pole radius × γ) of `duration` s runs at 5 kHz."""
+    from frictionlib.maps import gain_map
+
+    grid = {"pole_radius": np.linspace(4.0, 30.0, n), "gamma": np.logspace(7.0, 11.0, n)}
+    sensing = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)
+    gain_map("dynamic_feedback", {"pole_radius": [10.0], "gamma": [1e9]}, duration=0.1,
+             sensing=sensing)  # warm
+    start = time.perf_counter()
+    m = gain_map("dynamic_feedback", grid, duration=duration, sample_rate=5000.0,
+                 sensing=sensing)
+    total = time.perf_counter() - start
+    figures = {f"gain_map_{n}x{n}_{duration:g}s_s": total,
+               f"gain_map_{n}x{n}_diverged_points": int((m.diverged > 0).sum())}
+    target = n >= 50
+    return figures, [(f"gain map {n}×{n} (dynamic feedback, pole radius × γ), {duration:g} s "
+                      "runs at 5 kHz, quantised, metrics included", f"{total:.1f} s",
+                      "≤ 15 s" if target else "", total <= 15 if target else None)]
+
+
+_FIRST_CALL = """
+import time
+start = time.perf_counter()
+import frictionlib as fl
+from frictionlib.controllers import DynamicFeedback
+imported = time.perf_counter()
+fl.simulate(DynamicFeedback.from_poles(-10 + 10j), fl.Step(0.1), 0.01, 5000.0,
+            sensing=fl.Sensing.quantised(), engine="compiled")
+single = time.perf_counter()
+fl.simulate_batch([DynamicFeedback.from_poles(-10 + 10j) for _ in range(2)], fl.Step(0.1),
+                  0.01, 5000.0, sensing=fl.Sensing.quantised(), engine="compiled")
+batch = time.perf_counter()
+print(imported - start, single - imported, batch - single)
+"""
+
+
+def bench_compile():
+    """First compiled calls in a fresh process: with the warm disk cache, and cold."""
+    import subprocess
+    import sys
+    import tempfile
+
+    def fresh(env):
+        out = subprocess.run([sys.executable, "-c", _FIRST_CALL], capture_output=True,
+                             text=True, check=True, env=env).stdout.split()
+        return [float(v) for v in out]
+
+    import os
+    env = dict(os.environ)
+    env.pop("NUMBA_CACHE_DIR", None)
+    imp, warm_single, warm_batch = fresh(env)
+    with tempfile.TemporaryDirectory() as cache:
+        _, cold_single, cold_batch = fresh(dict(env, NUMBA_CACHE_DIR=cache))
+    figures = {"import_frictionlib_s": imp, "first_compiled_call_warm_cache_s": warm_single,
+               "first_batch_call_warm_cache_s": warm_batch,
+               "cold_compile_single_kernel_s": cold_single,
+               "cold_compile_batch_kernel_s": cold_batch}
+    rows = [("`import frictionlib` in a fresh process (imports no numba)", f"{imp:.2f} s", "",
+             None),
+            ("first compiled call in a fresh process, warm cache (imports numba, loads the "
+             "kernel)", f"{warm_single:.2f} s", "≤ 2 s", warm_single <= 2.0),
+            ("first batch call after it, warm cache (loads the parallel kernel)",
+             f"{warm_batch:.2f} s", "", None),
+            ("cold compilation: single-run kernel / parallel batch kernel",
+             f"{cold_single:.1f} s / {cold_batch:.1f} s", "", None)]
     return figures, rows
 
 
@@ -211,6 +315,8 @@ def main():
     sections = [lambda: bench_single(3 if args.quick else 5, 1.0 if args.quick else 10.0),
                 lambda: bench_batches((1, 100) if args.quick else (1, 100, 1000),
                                       1.0 if args.quick else 10.0, 10),
+                lambda: bench_map(10 if args.quick else 50),
+                bench_compile,
                 bench_widgets]
     if args.suite:
         sections.append(bench_suite)
