@@ -28,6 +28,7 @@ import numpy as np
 
 from .design import (
     PD_MODEL_BETA,
+    check_pole,
     dynamic_feedback_gains,
     integral_gain,
     lyapunov_P,
@@ -37,7 +38,9 @@ from .design import (
 from .params import Cart, LuGre, validate_number
 from .plant import Plant
 
-__all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CUTOFF"]
+__all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CUTOFF",
+           "AntiWindupPID", "FeedforwardPD", "ADRC", "FEEDFORWARD_SHAPES",
+           "FEEDFORWARD_DRIVES", "FEEDFORWARD_DEAD_BAND", "ADRC_OBSERVER_RATIO"]
 
 #: Velocity above which ẑ is set to its steady state g(v) sgn(v) [m/s] (§6.4.3).
 VELOCITY_CUTOFF = 0.1
@@ -437,3 +440,421 @@ class PID:
 
     def __repr__(self):
         return f"PID(kp={self.kp!r}, ki={self.ki!r}, kd={self.kd!r})"
+
+
+# -- Beyond the thesis: what an engineer would use instead (issue 14, notebook 09) ------------
+
+def _check_pid_poles(pole, integral_ratio, m, beta):
+    """(b1, b2, c, m): the PID's design poles −b1 ± b2 i and −c, c = ``integral_ratio``·b1."""
+    b1, b2 = check_pole(pole)
+    integral_ratio = validate_number("AntiWindupPID", "integral_ratio", integral_ratio, low=0,
+                                     low_open=True, allowed="the integral pole −c = "
+                                     "−integral_ratio·b1 needs integral_ratio > 0")
+    m = Cart().m if m is None else validate_number("AntiWindupPID", "m", m, low=0,
+                                                   low_open=True, allowed="mass must be > 0 kg")
+    validate_number("AntiWindupPID", "beta", beta, low=0, allowed="viscous coefficient of the "
+                    "design model must be >= 0 N·s/m")
+    return b1, b2, integral_ratio * b1, m
+
+
+class AntiWindupPID(_Controller):
+    """PID with conditional-integration anti-windup: ``K u = −kp e − ki ∫e dt − kd (v̂ − ẋ_d)``.
+
+    Not in the thesis: the regulator an engineer would try first (§2, §4.2 warn
+    that its integral action hunts against static friction). e = x − x_d.
+
+    *Derivative on the velocity estimate.* The D term acts on v̂ (the
+    apparatus's velocity estimate) minus the reference's analytic ẋ_d, never on
+    a finite difference of e: a step of x_d gives no derivative kick, and the
+    D term sees the same filtered velocity as every other controller.
+
+    *Anti-windup by conditional integration (clamping).* The integral
+    ``I ← I + e δt`` (rectangle rule) is skipped in a sample where the force
+    it would command lies beyond the voltage limit ``|K| u_max`` *and* the
+    increment would push further that way. Chosen over back-calculation
+    because it adds no tracking time constant to tune (the benchmark's fairness
+    rule fixes every gain from the poles) and it freezes the integral exactly
+    while the 10 cm steps saturate the ±24 V amplifier. It does not stop the
+    integral from winding up while the cart is *stuck* below the break-away
+    force: that is the hunting mechanism of §4.2 and no anti-windup removes it.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain [N/m], > 0.
+    ki : float
+        Integral gain [N/(m·s)], >= 0.
+    kd : float
+        Derivative gain [N·s/m] (may be negative when the design model's
+        viscous β supplies the damping, as for PD at −2 ± 4i).
+    cart : Cart, optional
+        Supplies K [N/V] and the limit u_max [V] (default: the simulation's cart).
+
+    Examples
+    --------
+    >>> from frictionlib import RefSample
+    >>> pid = AntiWindupPID.from_poles(-10 + 10j)   # poles −10 ± 10i and −10
+    >>> pid
+    AntiWindupPID(kp=800.0, ki=4000.0, kd=55.4)
+    >>> pid.bind_model(None, Cart())
+    >>> pid.reset(0.001)
+    >>> round(pid.update(0.0, 0.0, 0.0, RefSample(0.1, 0.0, 0.0)), 3)  # 10 cm short: saturated
+    119.94
+    >>> pid.integral  # the increment would push further into saturation: not integrated
+    0.0
+    """
+
+    _numeric = ("kp", "ki", "kd")
+
+    def __init__(self, kp, ki, kd, cart=None):
+        self.kp = validate_number("AntiWindupPID", "kp", kp, low=0, low_open=True,
+                                  allowed="proportional gain must be > 0 N/m")
+        self.ki = validate_number("AntiWindupPID", "ki", ki, low=0,
+                                  allowed="integral gain must be >= 0 N/(m·s)")
+        self.kd = validate_number("AntiWindupPID", "kd", kd, allowed="gain in N·s/m")
+        self.cart = cart
+
+    @staticmethod
+    def gains_from_poles(pole, integral_ratio=1.0, m=None, beta=PD_MODEL_BETA):
+        """kp, ki, kd placing the roots of ``m s³ + (β + kd) s² + kp s + ki`` at −b1 ± b2 i, −c.
+
+        The linear model is that of the PD design, eq. (6.2): ``m s² + β s``.
+        Matching ``m (s² + 2 b1 s + ω²)(s + c)`` with ``ω² = b1² + b2²`` gives
+        ``kp = m (ω² + 2 b1 c)`` [N/m], ``ki = m ω² c`` [N/(m·s)],
+        ``kd = m (2 b1 + c) − β`` [N·s/m].
+
+        The rule for the integral pole: ``c = integral_ratio · b1`` with
+        ``integral_ratio = 1`` by default — the third pole decays at the pair's
+        rate b1, so the integral mode adds no tail slower than the PD's own
+        envelope e^{−b1 t} (a slower integral pole would leave the friction
+        offset for longer; a faster one raises kp and kd beyond the PD's).
+
+        Examples
+        --------
+        >>> AntiWindupPID.gains_from_poles(-4 + 4j)
+        (128.0, 256.0, 19.4)
+        """
+        b1, b2, c, m = _check_pid_poles(pole, integral_ratio, m, beta)
+        w2 = b1 * b1 + b2 * b2
+        return m * (w2 + 2.0 * b1 * c), m * w2 * c, m * (2.0 * b1 + c) - beta
+
+    @classmethod
+    def from_poles(cls, pole, integral_ratio=1.0, m=None, beta=PD_MODEL_BETA, cart=None):
+        """The PID whose linear closed loop has poles −b1 ± b2 i and −integral_ratio·b1.
+
+        See :meth:`gains_from_poles`; ``m`` defaults to the mass of ``cart`` (2 kg).
+
+        Examples
+        --------
+        >>> AntiWindupPID.from_poles(-10 + 10j, integral_ratio=0.5)
+        AntiWindupPID(kp=600.0, ki=2000.0, kd=45.4)
+        """
+        m = (cart.m if cart is not None else Cart().m) if m is None else m
+        return cls(*cls.gains_from_poles(pole, integral_ratio, m, beta), cart=cart)
+
+    def reset(self, dt):
+        """Zero the integral; store dt [s], 1/K and the force limit |K| u_max [N]."""
+        cart = self.cart or Cart()
+        self._dt = dt
+        self._inv_K = 1.0 / cart.K
+        self._f_limit = abs(cart.K) * cart.u_max
+        self.integral = 0.0
+
+    def update(self, t, x_meas, v_est, ref):
+        """u [V]; integrates e unless that would push further into saturation."""
+        e = x_meas - ref.x
+        f_pd = -self.kp * e - self.kd * (v_est - ref.v)
+        i_next = self.integral + e * self._dt
+        f_next = f_pd - self.ki * i_next
+        if (f_next > self._f_limit and e < 0.0) or (f_next < -self._f_limit and e > 0.0):
+            return (f_pd - self.ki * self.integral) * self._inv_K
+        self.integral = i_next
+        return f_next * self._inv_K
+
+    def _engine_spec(self):
+        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        return ("pid_aw", (self.kp, self.ki, self.kd, self._dt, self._inv_K, self._f_limit),
+                ("integral",))
+
+
+#: Feed-forward shapes of :class:`FeedforwardPD`: eq. (4.3) without or with the Stribeck drop.
+FEEDFORWARD_SHAPES = ("coulomb", "stribeck")
+#: What drives the feed-forward of :class:`FeedforwardPD`.
+FEEDFORWARD_DRIVES = ("desired", "estimated")
+#: Dead band of the velocity-estimate-driven feed-forward by the benchmark's rule [m/s]: one
+#: encoder count (45.4 µm) per 25 ms, i.e. a fifth of the raw velocity quantum of the thesis's
+#: 5 ms estimator window — below it v̂ is mostly quantisation, not motion.
+FEEDFORWARD_DEAD_BAND = 2e-3
+
+
+def _static_branch(model):
+    """Per direction: (F_C, F_S − F_C, 1/v_s, δ == 2, δ, σ2) of a LuGre model (eq. 4.3)."""
+    return (model.Fc, model.Fs - model.Fc, 1.0 / model.vs, float(model.delta == 2.0),
+            model.delta, model.sigma2)
+
+
+class FeedforwardPD(_Controller):
+    """PD plus static friction feed-forward (not in the thesis; what industry often uses).
+
+    ``K u = −k1 e − k2 ė + s(w) F_ss(w) + σ2 ẋ_d + m ẍ_d`` with e = x − x_d, where the
+    static level is, by ``shape``,
+
+    - ``"coulomb"``: ``F_ss = F_C``;
+    - ``"stribeck"``: ``F_ss = F_C + (F_S − F_C) e^{−|w/v_s|^δ}`` (eq. 4.3, ERRATA E1 form),
+
+    evaluated for the direction of w (a :class:`DirectionalLuGre` model gives
+    each direction its own levels), and ``s(w)`` the sign of w with a dead
+    band: +1 for w > dead_band, −1 for w < −dead_band, 0 in between. The
+    viscous part σ2 ẋ_d and the inertia m ẍ_d are feed-forward from the
+    reference, so the closed-loop poles stay those of the PD, eq. (6.2).
+
+    The driving signal w, by ``drive`` — the trade-off:
+
+    - ``"desired"`` (w = ẋ_d): noise-free and on time (it switches exactly at
+      the reference's reversal), so it never chatters; but it is blind to the
+      cart's actual motion — zero while the reference rests (a regulation step
+      gets plain PD) and of the wrong size or sign when the cart lags or is
+      pushed away.
+    - ``"estimated"`` (w = v̂): compensates the friction that acts, also while
+      a regulator moves; but near zero velocity v̂ is the quantised, filtered
+      and delayed encoder difference, so the sign flips on noise (voltage
+      chatter, over-compensation in the direction of the last motion). The
+      dead band removes that chatter at the price of no compensation at rest
+      and at the slowest speeds — break-away is left to the PD.
+
+    Parameters
+    ----------
+    k1, k2 : float
+        PD gains [N/m], [N·s/m] (eq. 6.2).
+    shape : {"coulomb", "stribeck"}
+    drive : {"desired", "estimated"}
+    dead_band : float
+        [m/s], >= 0 (0 by default; :meth:`from_poles` sets
+        :data:`FEEDFORWARD_DEAD_BAND` for ``drive="estimated"``).
+    friction : LuGre or DirectionalLuGre, optional
+        The controller's model (default: the simulation's).
+    cart : Cart, optional
+        Model mass and K (default: the simulation's).
+
+    Examples
+    --------
+    >>> from frictionlib import RefSample
+    >>> ff = FeedforwardPD.from_poles(-10 + 10j, "coulomb", "desired")
+    >>> ff.bind_model(LuGre(), Cart())
+    >>> ff.reset(0.001)
+    >>> # on the reference, moving at +0.1 m/s: (F_C + σ2 ẋ_d)/K = (2 + 0.46)/0.667 V
+    >>> round(ff.update(0.0, 0.0, 0.1, RefSample(0.0, 0.1, 0.0)), 4)
+    3.6882
+    """
+
+    _numeric = ("k1", "k2", "dead_band")
+    _settings = ("shape", "drive")
+
+    def __init__(self, k1, k2, shape="coulomb", drive="desired", dead_band=0.0, friction=None,
+                 cart=None):
+        self.k1 = validate_number("FeedforwardPD", "k1", k1, allowed="gain in N/m")
+        self.k2 = validate_number("FeedforwardPD", "k2", k2, allowed="gain in N·s/m")
+        if shape not in FEEDFORWARD_SHAPES:
+            raise ValueError(f"FeedforwardPD.shape = {shape!r}: must be 'coulomb' (F_C) or "
+                             "'stribeck' (eq. 4.3)")
+        if drive not in FEEDFORWARD_DRIVES:
+            raise ValueError(f"FeedforwardPD.drive = {drive!r}: must be 'desired' (ẋ_d) or "
+                             "'estimated' (v̂ with a dead band)")
+        self.dead_band = validate_number("FeedforwardPD", "dead_band", dead_band, low=0,
+                                         allowed="dead band must be >= 0 m/s")
+        self.shape, self.drive = shape, drive
+        self.friction, self.cart = friction, cart
+
+    @classmethod
+    def from_poles(cls, pole, shape="coulomb", drive="desired", dead_band=None, m=None,
+                   beta=PD_MODEL_BETA, friction=None, cart=None):
+        """PD gains of eq. (6.2) for the poles −b1 ± b2 i, plus the feed-forward.
+
+        ``dead_band`` defaults to :data:`FEEDFORWARD_DEAD_BAND` for
+        ``drive="estimated"`` and to 0 for ``"desired"`` (ẋ_d is noise-free).
+
+        Examples
+        --------
+        >>> FeedforwardPD.from_poles(-10 + 10j, "stribeck", "estimated")
+        FeedforwardPD(k1=400.0, k2=35.4, dead_band=0.002, shape='stribeck', drive='estimated')
+        """
+        m = (cart.m if cart is not None else Cart().m) if m is None else m
+        k1, k2 = pd_gains_from_poles(pole, m, beta)
+        if dead_band is None:
+            dead_band = FEEDFORWARD_DEAD_BAND if drive == "estimated" else 0.0
+        return cls(k1, k2, shape, drive, dead_band, friction=friction, cart=cart)
+
+    def reset(self, dt):
+        """Precompute 1/K, m and the model's levels per direction."""
+        friction = self.friction or LuGre()
+        cart = self.cart or Cart()
+        self._inv_K = 1.0 / cart.K
+        self._m = cart.m
+        self._pos = _static_branch(friction.for_direction(1))
+        self._neg = _static_branch(friction.for_direction(-1))
+        self._estimated = self.drive == "estimated"
+        self._stribeck = self.shape == "stribeck"
+
+    def feedforward_force(self, w):
+        """The static part ``s(w) F_ss(w)`` [N] for a driving velocity w [m/s] (after reset)."""
+        db = self.dead_band
+        if w > db:
+            c, s = self._pos, 1.0
+        elif w < -db:
+            c, s = self._neg, -1.0
+        else:
+            return 0.0
+        if not self._stribeck:
+            return s * c[0]
+        r = w * c[2]
+        shape = r * r if c[3] else abs(r) ** c[4]
+        return s * (c[0] + c[1] * math.exp(-shape))
+
+    def update(self, t, x_meas, v_est, ref):
+        """Voltage [V]: PD plus the feed-forward of the model."""
+        f = -self.k1 * (x_meas - ref.x) - self.k2 * (v_est - ref.v)
+        f = f + self.feedforward_force(v_est if self._estimated else ref.v)
+        s2 = self._pos[5] if ref.v >= 0.0 else self._neg[5]
+        return (f + s2 * ref.v + self._m * ref.a) * self._inv_K
+
+    def _engine_spec(self):
+        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        return ("feedforward_pd", (self.k1, self.k2, self._inv_K, self._m, self.dead_band,
+                                   float(self._estimated), float(self._stribeck),
+                                   *self._pos, *self._neg), ())
+
+
+#: The benchmark's rule for the ESO: observer bandwidth ω_o = this × |pole| (the controller's
+#: natural frequency). 3–10 is the usual ADRC range (Gao 2003); 5 keeps the observer's triple
+#: pole well beyond the controller's and still far below the 45 µm encoder's noise band.
+ADRC_OBSERVER_RATIO = 5.0
+
+
+class ADRC(_Controller):
+    """Linear ADRC: an extended-state observer and PD on its estimates (not in the thesis).
+
+    The model is ``ẍ = f + b0 u`` with ``b0 = K/m`` [m/(s²·V)] and f the *total
+    disturbance* [m/s²] (friction, viscous drag, model error), estimated as a
+    third state. Observer (a current discrete ESO; ZOH model of the triple
+    integrator, Miklosovic, Radke & Gao 2006): predict
+    ``x̄ = x̂ + δt v̂ + δt²/2 (f̂ + b0 u_a)``, ``v̄ = v̂ + δt (f̂ + b0 u_a)``,
+    ``f̄ = f̂``, then correct with the measured position y:
+    ``(x̂, v̂, f̂) = (x̄, v̄, f̄) + L (y − x̄)`` with
+    ``L = (1 − β³, 3(1 − β)²(1 + β)/(2δt), (1 − β)³/δt²)``, ``β = e^{−ω_o δt}``:
+    the estimation error decays with a triple pole at β (the discrete image of
+    −ω_o). u_a is the voltage clipped to ±u_max, so f̂ does not wind up while the
+    amplifier saturates. Control:
+    ``u = [k1/m (x_d − x̂) + k2/m (ẋ_d − v̂) + ẍ_d − f̂] / b0``.
+
+    With f̂ = f the loop is ``m s² + k2 s + k1``: :meth:`from_poles` places its
+    roots at −b1 ± b2 i (the controller bandwidth ω_c = √(k1/m) = |pole|).
+    The observer uses only the encoder: the apparatus's velocity estimate
+    ``v_est`` is not used (v̂ replaces it).
+
+    Parameters
+    ----------
+    k1 : float
+        Position gain [N/m], > 0.
+    k2 : float
+        Velocity gain [N·s/m], > 0.
+    omega_o : float
+        Observer bandwidth ω_o [rad/s], > 0.
+    cart : Cart, optional
+        Nominal m and K (b0 = K/m) and the limit u_max (default: the simulation's).
+
+    Attributes
+    ----------
+    f_hat : float
+        Total disturbance estimate of the last sample [m/s²]; ``m f_hat`` is the
+        force [N] besides K u (−F for friction alone).
+
+    Examples
+    --------
+    >>> adrc = ADRC.from_poles(-10 + 10j)
+    >>> adrc
+    ADRC(k1=400.0, k2=40.0, omega_o=70.71067811865476)
+    >>> round(adrc.omega_c, 3)
+    14.142
+    """
+
+    _numeric = ("k1", "k2", "omega_o")
+
+    def __init__(self, k1, k2, omega_o, cart=None):
+        self.k1 = validate_number("ADRC", "k1", k1, low=0, low_open=True,
+                                  allowed="position gain must be > 0 N/m")
+        self.k2 = validate_number("ADRC", "k2", k2, low=0, low_open=True,
+                                  allowed="velocity gain must be > 0 N·s/m")
+        self.omega_o = validate_number("ADRC", "omega_o", omega_o, low=0, low_open=True,
+                                       allowed="observer bandwidth must be > 0 rad/s")
+        self.cart = cart
+
+    @classmethod
+    def from_poles(cls, pole, observer_ratio=ADRC_OBSERVER_RATIO, m=None, cart=None):
+        """k1 = m(b1² + b2²), k2 = 2 m b1 and ω_o = observer_ratio · |pole|.
+
+        Unlike eq. (6.2) there is no β: the ESO estimates the viscous drag with
+        the rest of f.
+        """
+        b1, b2 = check_pole(pole)
+        observer_ratio = validate_number("ADRC", "observer_ratio", observer_ratio, low=0,
+                                         low_open=True, allowed="ω_o/|pole| must be > 0")
+        m = (cart.m if cart is not None else Cart().m) if m is None else m
+        m = validate_number("ADRC", "m", m, low=0, low_open=True, allowed="mass must be > 0 kg")
+        return cls(m * (b1 * b1 + b2 * b2), 2.0 * m * b1,
+                   observer_ratio * math.hypot(b1, b2), cart=cart)
+
+    @property
+    def omega_c(self):
+        """Controller bandwidth √(k1/m) [rad/s] of the model mass."""
+        return math.sqrt(self.k1 / (self.cart or Cart()).m)
+
+    @staticmethod
+    def observer_gains(omega_o, dt):
+        """L = (l1 [-], l2 [1/s], l3 [1/s²]) of the current discrete ESO for ω_o, δt.
+
+        Examples
+        --------
+        >>> [round(g, 6) for g in ADRC.observer_gains(100.0, 1e-3)]
+        [0.259182, 25.875074, 861.784444]
+        """
+        beta = math.exp(-omega_o * dt)
+        q = 1.0 - beta
+        return 1.0 - beta ** 3, 1.5 * q * q * (1.0 + beta) / dt, q ** 3 / (dt * dt)
+
+    def reset(self, dt):
+        """Precompute gains; the observer starts at the first measured position, at rest."""
+        cart = self.cart or Cart()
+        self._dt = dt
+        self._half_dt2 = 0.5 * dt * dt
+        self._b0 = cart.K / cart.m
+        self._inv_b0 = 1.0 / self._b0
+        self._kp = self.k1 / cart.m
+        self._kd = self.k2 / cart.m
+        self._u_max = cart.u_max
+        self._L1, self._L2, self._L3 = self.observer_gains(self.omega_o, dt)
+        self._x_pred = self._v_pred = self.f_hat = 0.0
+        self._started = 0.0
+
+    def update(self, t, x_meas, v_est, ref):
+        """Correct the estimates with x_meas, return u [V], predict the next sample."""
+        if self._started == 0.0:
+            self._x_pred, self._v_pred, self.f_hat = x_meas, 0.0, 0.0
+            self._started = 1.0
+        innov = x_meas - self._x_pred
+        x1 = self._x_pred + self._L1 * innov
+        x2 = self._v_pred + self._L2 * innov
+        x3 = self.f_hat + self._L3 * innov
+        u = (self._kp * (ref.x - x1) + self._kd * (ref.v - x2) + ref.a - x3) * self._inv_b0
+        u_a = u if u < self._u_max else self._u_max
+        u_a = u_a if u_a > -self._u_max else -self._u_max
+        acc = x3 + self._b0 * u_a
+        self._x_pred = x1 + self._dt * x2 + self._half_dt2 * acc
+        self._v_pred = x2 + self._dt * acc
+        self.f_hat = x3
+        return u
+
+    def _engine_spec(self):
+        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        return ("adrc", (self._dt, self._half_dt2, self._b0, self._inv_b0, self._kp, self._kd,
+                         self._u_max, self._L1, self._L2, self._L3),
+                ("_x_pred", "_v_pred", "f_hat", "_started"))
