@@ -52,6 +52,14 @@ COMMANDS = {
         summary="re-run the thesis's experiments of ch. 6–7 and compare with its numbers",
         runtime="≈ 30 s (--quick ≈ 10 s)",
         configure="frictionlib.thesis:configure_cli", run="frictionlib.thesis:run_cli"),
+    "handout": Command(
+        summary="write the student hand-out OUT/ and OUT.zip (notebooks, wheel; no solutions)",
+        runtime="≈ 5 s",
+        configure="frictionlib.course:configure_handout", run="frictionlib.course:run_handout"),
+    "grade": Command(
+        summary="re-run submitted notebooks, grade them against solutions/ (CSV, Gradescope)",
+        runtime="≈ 5–30 s per notebook (at most --timeout, default 120 s)",
+        configure="frictionlib.course:configure_grade", run="frictionlib.course:run_grade"),
 }
 
 DESCRIPTION = """\
