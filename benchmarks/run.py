@@ -94,12 +94,34 @@ def _max_dx(a, b):
     return float(np.max(np.abs(a.x.to_numpy() - b.x.to_numpy())))
 
 
+def timed_cpu(fn, repeats):
+    """Median wall time [s], median CPU time of this process [s] (all threads), and the result.
+
+    On a machine shared with other work the wall time includes waiting for a core; the CPU
+    time does not, so it says what an idle machine would give.
+    """
+    walls, cpus = [], []
+    for _ in range(repeats):
+        start, cpu = time.perf_counter(), time.process_time()
+        out = fn()
+        walls.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - cpu)
+    return statistics.median(walls), statistics.median(cpus), out
+
+
+def _load():
+    """1-minute load average (other processes competing for the cores)."""
+    import os
+    return os.getloadavg()[0]
+
+
 def bench_single(repeats, radau_seconds):
     """The 10 s run at 5 kHz in both engines, side by side, and both against Radau."""
     quantised = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)
     closed_loop(quantised, duration=0.1, engine="compiled")  # load (or compile) the kernel
     t_fast, py = timed(lambda: closed_loop(quantised), repeats)
-    t_comp, co = timed(lambda: closed_loop(quantised, engine="compiled"), 4 * repeats)
+    t_comp, cpu_comp, co = timed_cpu(lambda: closed_loop(quantised, engine="compiled"),
+                                     4 * repeats)
     dx_engines = _max_dx(py.data, co.data)
     same_codes = bool((py.data.u == co.data.u).all() and (py.data.x_meas == co.data.x_meas).all())
     speedup = t_fast / t_comp
@@ -113,6 +135,8 @@ def bench_single(repeats, radau_seconds):
     ratio = t_radau / t_fast_short
     figures = {"single_run_10s_5kHz_quantised_s": t_fast,
                "compiled_single_run_10s_5kHz_quantised_s": t_comp,
+               "compiled_single_run_10s_5kHz_quantised_cpu_s": cpu_comp,
+               "load_average_1min_at_single_run": _load(),
                "speedup_compiled_over_python_loop": speedup,
                "max_abs_dx_compiled_vs_python_quantised_m": dx_engines,
                "identical_dac_codes_and_encoder_counts": same_codes,
@@ -123,8 +147,9 @@ def bench_single(repeats, radau_seconds):
                f"max_abs_dx_compiled_ideal_{radau_seconds:g}s_m": dx_comp}
     rows = [(f"single run: 10 s, 5 kHz, dynamic feedback, quantised, Python loop (median of "
              f"{repeats})", f"{t_fast:.3f} s", "≤ 0.25 s", t_fast <= 0.25),
-            (f"same run, compiled engine, warm (median of {4 * repeats})",
-             f"{t_comp * 1e3:.1f} ms", "≤ 15 ms", t_comp <= 0.015),
+            (f"same run, compiled engine, warm (median of {4 * repeats}; CPU time in "
+             "parentheses)", f"{t_comp * 1e3:.1f} ms ({cpu_comp * 1e3:.1f} ms)", "≤ 15 ms",
+             t_comp <= 0.015),
             ("speed-up compiled / Python loop (same run, same process)", f"{speedup:.0f}×",
              "≥ 15×", speedup >= 15),
             ("compiled vs Python loop: max |Δx|; DAC codes and encoder counts",
@@ -146,10 +171,9 @@ def bench_batches(sizes, duration, record_every):
     quantised = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)
     figures, rows = {}, []
     for n in sizes:
-        start = time.perf_counter()
-        batch = fl.simulate_batch(grid_controllers(n), fl.Step(0.1), duration, 5000.0,
-                                  sensing=quantised, record_every=record_every)
-        total = time.perf_counter() - start
+        total, cpu, batch = timed_cpu(
+            lambda n=n: fl.simulate_batch(grid_controllers(n), fl.Step(0.1), duration, 5000.0,
+                                          sensing=quantised, record_every=record_every), 1)
         # Batch and single runs agree: compare up to three scenarios with the Python loop.
         worst = 0.0
         for i in sorted({0, n // 2, n - 1}):
@@ -160,11 +184,13 @@ def bench_batches(sizes, duration, record_every):
         per = total / n
         figures[f"batch_{n}_total_s"] = total
         figures[f"batch_{n}_per_scenario_s"] = per
+        figures[f"batch_{n}_cpu_per_scenario_s"] = cpu / n
         figures[f"batch_{n}_max_abs_dx_vs_single_m"] = worst
         target = n == max(sizes)
         rows.append((f"batch of {n} (compiled, {numba_threads()} threads): {duration:g} s at "
-                     f"5 kHz each, total / per scenario (|Δx| vs Python loop {worst:.1e} m)",
-                     f"{total:.2f} s / {per * 1e3:.1f} ms",
+                     f"5 kHz each, total / per scenario (|Δx| vs Python loop {worst:.1e} m); "
+                     "CPU per scenario, all threads", f"{total:.2f} s / {per * 1e3:.1f} ms; "
+                     f"{cpu / n * 1e3:.1f} ms",
                      "≤ 4 ms per scenario" if target else "", per <= 0.004 if target else None))
     return figures, rows
 
@@ -182,15 +208,15 @@ def bench_map(n, duration=3.0):
     sensing = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)
     gain_map("dynamic_feedback", {"pole_radius": [10.0], "gamma": [1e9]}, duration=0.1,
              sensing=sensing)  # warm
-    start = time.perf_counter()
-    m = gain_map("dynamic_feedback", grid, duration=duration, sample_rate=5000.0,
-                 sensing=sensing)
-    total = time.perf_counter() - start
+    total, cpu, m = timed_cpu(lambda: gain_map("dynamic_feedback", grid, duration=duration,
+                                               sample_rate=5000.0, sensing=sensing), 1)
     figures = {f"gain_map_{n}x{n}_{duration:g}s_s": total,
+               f"gain_map_{n}x{n}_{duration:g}s_cpu_s": cpu,
                f"gain_map_{n}x{n}_diverged_points": int((m.diverged > 0).sum())}
     target = n >= 50
     return figures, [(f"gain map {n}×{n} (dynamic feedback, pole radius × γ), {duration:g} s "
-                      "runs at 5 kHz, quantised, metrics included", f"{total:.1f} s",
+                      "runs at 5 kHz, quantised, metrics included; CPU, all threads",
+                      f"{total:.1f} s; {cpu:.1f} s",
                       "≤ 15 s" if target else "", total <= 15 if target else None)]
 
 

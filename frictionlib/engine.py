@@ -684,7 +684,9 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
     n_sc = len(scenarios)
     xd, vd, ad = (np.ascontiguousarray(a, dtype=np.float64) for a in ref_arrays)
     times = np.ascontiguousarray(times, dtype=np.float64)
-    rec = np.full((n_sc, len(REC_ROWS), n_rec), np.nan)
+    # Every column of a completed run is written by the kernel; a failed run's record is
+    # discarded, so no fill is needed (a fill is a full pass over pages not yet touched).
+    rec = np.empty((n_sc, len(REC_ROWS), n_rec))
     err = np.zeros((n_sc, 5))
     status = np.zeros(n_sc, dtype=np.int64)
     width = max(len(s.cp) for s in scenarios)
