@@ -34,26 +34,26 @@ def _run(kind, grid, apparatus, phases, fixed=None, duration=DURATION):
                          sensing=app.sensing(), phases=phases, fixed=fixed)
 
 
-def pd_map(n=20, phases=(0.0, 0.5), k1=(20.0, 2000.0), k2=(2.0, 200.0)):
+def pd_map(n=16, phases=(0.0, 0.5), k1=(20.0, 2000.0), k2=(2.0, 200.0)):
     """PD over (k1 [N/m], k2 [N·s/m]) on log axes, at 250 Hz with the raw velocity (§6.3)."""
     grid = {"k1": np.geomspace(*k1, n), "k2": np.geomspace(*k2, n)}
     return _run("pd", grid, "PD", phases)
 
 
-def coal_map(n=20, phases=(0.0, 0.5), k1=(50.0, 1000.0), k2=(10.0, 1000.0), k=1e-3):
+def coal_map(n=16, phases=(0.0, 0.5), k1=(50.0, 1000.0), k2=(10.0, 1000.0), k=1e-3):
     """C-O-A-L over (k1, k2) on log axes across the SPR and complex-pole lines, at 3 kHz,
     velocity every 10 cycles, a = 80 (§6.4.3)."""
     grid = {"k1": np.geomspace(*k1, n), "k2": np.geomspace(*k2, n)}
     return _run("coal", grid, "COAL", phases, fixed={"k": k})
 
 
-def df_pole_gamma_map(n=20, phases=(0.0, 0.5), radius=(4.0, 30.0), gamma=(1e7, 1e11)):
+def df_pole_gamma_map(n=16, phases=(0.0, 0.5), radius=(4.0, 30.0), gamma=(1e7, 1e11)):
     """Dynamic feedback over pole radius r [1/s] (poles −r/√2 (1 ± i)) and γ, at 5 kHz (§7.4.3)."""
     grid = {"pole_radius": np.linspace(*radius, n), "gamma": np.geomspace(*gamma, n)}
     return _run("dynamic_feedback", grid, "DF", phases)
 
 
-def df_h_l_map(n=20, phases=(0.0, 0.5), h=(1.0, 200.0), l=(0.01, 10.0), pole=-10 + 10j):
+def df_h_l_map(n=16, phases=(0.0, 0.5), h=(1.0, 200.0), l=(0.01, 10.0), pole=-10 + 10j):
     """Dynamic feedback over the weights h and l of T = diag(h, l), poles −10 ± 10i, γ = 10⁹."""
     grid = {"h": np.geomspace(*h, n), "l": np.geomspace(*l, n)}
     return _run("dynamic_feedback", grid, "DF", phases, fixed={"b": -pole.real})
