@@ -15,6 +15,15 @@ A controller is any object with
   simulation's model, so that a controller built without a model uses it.
 
 A learner's controller written in a notebook cell needs nothing more.
+
+Two engines run this loop. ``_loop`` below is the readable reference, in
+plain Python, that learners study and extend; :mod:`frictionlib.engine` is the
+same arithmetic compiled with numba for the built-in controllers, sensing,
+friction models and references (about 20–40 times faster, batches on all
+cores). ``simulate(..., engine="auto")`` (the default) uses the compiled one
+when every piece is built in and numba is installed, the Python loop
+otherwise; the record and the errors are the same either way
+(``tests/test_engine.py``), and ``settings["engine"]`` says which ran.
 """
 
 from __future__ import annotations
@@ -399,7 +408,7 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
     engine : {"auto", "python", "compiled"}
         Which loop runs: ``"python"`` the readable loop of this module;
         ``"compiled"`` the numba kernel of :mod:`frictionlib.engine` (the same
-        arithmetic, ~40× faster; only for the built-in controllers, sensing,
+        arithmetic, 20–40× faster; only for the built-in controllers, sensing,
         friction models and references, without ``external_force`` or
         ``plant``); ``"auto"`` the kernel when every piece is built in and
         numba is installed, else the Python loop. Same record and errors either
