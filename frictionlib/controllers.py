@@ -57,6 +57,16 @@ def observer_step(z_hat, drive, p, dt, exact):
         False: forward Euler, ``ẑ + dt (drive − p ẑ)`` (the thesis; stable only
         for p dt < 2, ERRATA "consistent facts"). True: the exact solution,
         ``ẑ + (drive − p ẑ) (1 − e^{−p dt})/p``, stable for any p dt.
+
+    Examples
+    --------
+    p·dt = 5 (1 kHz where p = 5000 1/s): Euler overshoots the steady state drive/p = 20 µm
+    fivefold, the exact update approaches it (in µm):
+
+    >>> round(observer_step(0.0, 0.1, 5000.0, 1e-3, exact=False) * 1e6, 3)
+    100.0
+    >>> round(observer_step(0.0, 0.1, 5000.0, 1e-3, exact=True) * 1e6, 3)
+    19.865
     """
     rate = drive - p * z_hat
     if not exact:
@@ -136,6 +146,16 @@ class PD(_Controller):
         Derivative gain [N·s/m].
     cart : Cart, optional
         Supplies K [N/V] (default: the simulation's cart).
+
+    Examples
+    --------
+    10 cm short of the target and at rest: u = k1 · 0.1 m / K [V].
+
+    >>> from frictionlib import RefSample
+    >>> pd = PD(64.0, 11.4)
+    >>> pd.reset(1 / 250)
+    >>> round(pd.update(0.0, 0.0, 0.0, RefSample(x=0.1, v=0.0, a=0.0)), 3)
+    9.595
     """
 
     _numeric = ("k1", "k2")
@@ -150,6 +170,13 @@ class PD(_Controller):
         """Gains by eq. (6.2) for the closed-loop poles −b1 ± b2 i of the linear model.
 
         −4±4i → k1 = 64 N/m, k2 = 11.4 N·s/m; −13±13i → 676, 47.4.
+
+        Examples
+        --------
+        >>> PD.from_poles(-4+4j).k1
+        64.0
+        >>> round(PD.from_poles(-13+13j).k2, 2)
+        47.4
         """
         m = (cart.m if cart is not None else Cart().m) if m is None else m
         k1, k2 = pd_gains_from_poles(pole, m, beta)
@@ -234,6 +261,12 @@ class COAL(_ObserverController):
         |v| [m/s] above which ẑ := g(v) sgn(v) (0.1).
     integrator : {"euler", "exact"}
         How ẑ is advanced between samples.
+
+    Examples
+    --------
+    >>> coal = COAL()                       # the thesis's gains, §6.5
+    >>> coal.k1, coal.k2, coal.k
+    (350.0, 450.0, 0.001)
     """
 
     _numeric = ("k1", "k2", "k")
@@ -320,7 +353,14 @@ class DynamicFeedback(_ObserverController):
 
     @classmethod
     def from_poles(cls, pole, m=None, **kwargs):
-        """α, β of eqs. (7.47)–(7.48) for the poles −b1 ± b2 i (mass of ``cart`` or 2 kg)."""
+        """α, β of eqs. (7.47)–(7.48) for the poles −b1 ± b2 i (mass of ``cart`` or 2 kg).
+
+        Examples
+        --------
+        >>> df = DynamicFeedback.from_poles(-4+4j)
+        >>> df.alpha, df.beta, df.gamma
+        (-64.0, -16.0, 1000000000.0)
+        """
         cart = kwargs.get("cart")
         m = (cart.m if cart is not None else Cart().m) if m is None else m
         alpha, beta = dynamic_feedback_gains(pole, m)
@@ -328,7 +368,13 @@ class DynamicFeedback(_ObserverController):
 
     @property
     def integral_gain(self):
-        """k_i = σ0² h/(γ α) of §7.4.2 (ERRATA E5) [N/m/s]."""
+        """k_i = σ0² h/(γ α) of §7.4.2 (ERRATA E5) [N/m/s].
+
+        Examples
+        --------
+        >>> DynamicFeedback.from_poles(-4+4j).integral_gain     # not the printed 6.3
+        -3.125
+        """
         return integral_gain(self.alpha, self.gamma, self.h, self.friction or LuGre())
 
     def lyapunov_matrix(self):

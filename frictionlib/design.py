@@ -34,6 +34,15 @@ def check_pole(pole):
     ValueError
         If the pole is not a finite number or its real part is ≥ 0 (unstable
         or marginally stable closed loop).
+
+    Examples
+    --------
+    >>> check_pole(-4+4j)
+    (4.0, 4.0)
+    >>> check_pole(4+4j)
+    Traceback (most recent call last):
+    ...
+    ValueError: pole = (4+4j): real part must be < 0 for a stable closed loop (e.g. -4+4j)
     """
     try:
         pole = complex(pole)
@@ -64,6 +73,12 @@ def pd_gains_from_poles(pole, m=None, beta=PD_MODEL_BETA):
     (k1, k2) : tuple of float
         ``k1 = m (b1² + b2²)`` [N/m], ``k2 = 2 m b1 − β`` [N·s/m]; e.g. −4±4i →
         (64, 11.4), −13±13i → (676, 47.4).
+
+    Examples
+    --------
+    >>> k1, k2 = pd_gains_from_poles(-13+13j)
+    >>> k1, round(k2, 2)
+    (676.0, 47.4)
     """
     b1, b2 = check_pole(pole)
     m = Cart().m if m is None else validate_number("pd_gains_from_poles", "m", m, low=0,
@@ -79,6 +94,11 @@ def dynamic_feedback_gains(pole, m=None):
     (alpha, beta) : tuple of float
         ``α = −m (b1² + b2²)`` [N/m] and ``β = −2 m b1`` [N·s/m], both negative
         in the convention ``K u = α e1 + β e2 + …``.
+
+    Examples
+    --------
+    >>> dynamic_feedback_gains(-4+4j)
+    (-64.0, -16.0)
     """
     b1, b2 = check_pole(pole)
     m = Cart().m if m is None else validate_number("dynamic_feedback_gains", "m", m, low=0,
@@ -156,6 +176,13 @@ def spr_test(k1, k2, friction=None, m=None, omega=None):
     Returns
     -------
     SPRResult
+
+    Examples
+    --------
+    >>> spr_test(350.0, 450.0).analytic        # the thesis's C-O-A-L gains
+    True
+    >>> spr_test(350.0, 300.0).failures()
+    ['k2 = 300 N·s/m must be > σ0 m/σ1 = 404.04 N·s/m']
     """
     friction = LuGre() if friction is None else friction
     m = Cart().m if m is None else m
@@ -201,6 +228,16 @@ def lyapunov_P(alpha, beta, h=20.0, l=0.1, m=None):
     Returns
     -------
     ndarray, shape (2, 2)
+
+    Examples
+    --------
+    α = −64 N/m, β = −16 N·s/m (poles −4±4i), h = 20, l = 0.1; scipy's solver agrees:
+
+    >>> P = lyapunov_P(-64.0, -16.0)
+    >>> P.round(4).tolist()
+    [[3.95, 0.3125], [0.3125, 0.0453]]
+    >>> bool(np.allclose(P, lyapunov_P_scipy(-64.0, -16.0)))
+    True
     """
     m = Cart().m if m is None else m
     alpha, beta, h, l, m = _check_df_gains(alpha, beta, h, l, m)
@@ -224,6 +261,11 @@ def integral_gain(alpha, gamma=1e9, h=20.0, friction=None):
     With α = −64 N/m (poles −4±4i, m = 2 kg), γ = 10⁹, h = 20: k_i = −3.125
     (negative like α: negative feedback in the convention K u = α e1 + …);
     the thesis's 6.3 appears only if m is dropped.
+
+    Examples
+    --------
+    >>> integral_gain(-64.0)                     # N/(m·s)
+    -3.125
     """
     friction = LuGre() if friction is None else friction
     alpha = validate_number("integral_gain", "alpha", alpha, high=0, high_open=True,

@@ -32,6 +32,11 @@ def coulomb(v, Fc):
         Sliding velocity [m/s].
     Fc : float
         Coulomb level [N].
+
+    Examples
+    --------
+    >>> coulomb([-0.1, 0.0, 0.1], 2.0).tolist()
+    [-2.0, 0.0, 2.0]
     """
     return Fc * _sign(v)
 
@@ -57,6 +62,14 @@ def static_coulomb_viscous(v, Fc, Fs, sigma2, applied_force=0.0):
         Viscous coefficient [N·s/m].
     applied_force : array_like
         External force acting at rest [N].
+
+    Examples
+    --------
+    At rest friction balances 1 N, but not 5 N (> F_S); sliding at 0.1 m/s it is 2 + 0.46 N:
+
+    >>> static_coulomb_viscous([0.0, 0.0, 0.1], 2.0, 2.15, 4.6,
+    ...                        applied_force=[1.0, 5.0, 0.0]).tolist()
+    [1.0, 2.15, 2.46]
     """
     v = np.asarray(v, dtype=float)
     sliding = Fc * _sign(v) + sigma2 * v
@@ -82,6 +95,13 @@ def stribeck(v, Fc, Fs, vs, sigma2=0.0, delta=2.0):
         Viscous coefficient [N·s/m].
     delta : float
         Stribeck exponent δ.
+
+    Examples
+    --------
+    From near F_S at 1 mm/s down to F_C well above v_s = 5 mm/s (the §5.4 levels, σ2 = 0):
+
+    >>> [round(F, 4) for F in stribeck([0.001, 0.005, 0.1], 2.0, 2.15, 0.005).tolist()]
+    [2.1441, 2.0552, 2.0]
     """
     v = np.asarray(v, dtype=float)
     level = Fc + (Fs - Fc) * np.exp(-np.abs(v / vs) ** delta)
@@ -111,7 +131,15 @@ def _params_for(model, v):
 
 
 def lugre_g(model, v):
-    """The Stribeck function g(v) of eq. (4.3) [m]: ``σ0 g = Fc + (Fs−Fc) e^{−|v/vs|^δ}``."""
+    """The Stribeck function g(v) of eq. (4.3) [m]: ``σ0 g = Fc + (Fs−Fc) e^{−|v/vs|^δ}``.
+
+    Examples
+    --------
+    F_S/σ0 at rest, F_C/σ0 when sliding fast, in µm:
+
+    >>> [round(g * 1e6, 2) for g in lugre_g(LuGre(), [0.0, 1.0]).tolist()]
+    [21.5, 20.0]
+    """
     v = np.asarray(v, dtype=float)
     Fc, Fs, vs, _, delta = _params_for(model, v)
     return (Fc + (Fs - Fc) * np.exp(-np.abs(v / vs) ** delta)) / model.sigma0
@@ -124,7 +152,13 @@ def lugre_p(model, v):
 
 
 def lugre_z_ss(model, v):
-    """Steady-state deflection ``z_ss = g(v) sgn(v)`` [m] (ch. 4)."""
+    """Steady-state deflection ``z_ss = g(v) sgn(v)`` [m] (ch. 4).
+
+    Examples
+    --------
+    >>> [round(z * 1e6, 2) for z in lugre_z_ss(LuGre(), [-1.0, 1.0]).tolist()]   # µm
+    [-20.0, 20.0]
+    """
     return lugre_g(model, v) * _sign(v)
 
 
@@ -134,7 +168,18 @@ def lugre_zdot(model, z, v):
 
 
 def lugre_force(model, z, v):
-    """Friction force, eq. (4.2): ``F = σ0 z + σ1 dz/dt + σ2 v`` [N]."""
+    """Friction force, eq. (4.2): ``F = σ0 z + σ1 dz/dt + σ2 v`` [N].
+
+    Examples
+    --------
+    With the bristles at their steady state the force is the steady-state curve (5.2):
+
+    >>> model, v = LuGre(), 0.05
+    >>> round(float(lugre_force(model, lugre_z_ss(model, v), v)), 4)
+    2.23
+    >>> round(float(steady_state_friction(model, v)), 4)
+    2.23
+    """
     v = np.asarray(v, dtype=float)
     _, _, _, sigma2, _ = _params_for(model, v)
     return model.sigma0 * np.asarray(z, dtype=float) + model.sigma1 * lugre_zdot(model, z, v) \

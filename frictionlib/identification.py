@@ -117,6 +117,13 @@ def steady_state_regressor(v, vs, delta=2.0):
     Returns
     -------
     ndarray, shape (n, 3)
+
+    Examples
+    --------
+    At v = v_s the Stribeck weight is e^{−1}; at −0.1 m/s only Coulomb and viscous remain:
+
+    >>> steady_state_regressor([0.005, -0.1], 0.005).round(4).tolist()
+    [[0.6321, 0.3679, 0.005], [-1.0, -0.0, -0.1]]
     """
     v = _as_1d("v", v, "steady_state_regressor")
     vs = validate_number("steady_state_regressor", "vs", vs, low=0, low_open=True,
@@ -230,6 +237,24 @@ def fit_steady_state(v, F, vs, delta=2.0, *, min_stribeck_weight=MIN_STRIBECK_WE
     ValueError
         On mismatched or non-finite input, zero velocities, or fewer glides
         than parameters + 1 (no residual left to estimate the uncertainty).
+
+    Examples
+    --------
+    Exact glides of the §5.4 model, two of them inside the Stribeck region, give back
+    F_C, F_S and σ2:
+
+    >>> from frictionlib.friction import steady_state_friction
+    >>> v = np.array([-0.3, -0.1, -0.005, -0.002, 0.002, 0.005, 0.1, 0.3])
+    >>> fit = fit_steady_state(v, steady_state_friction(LuGre(), v), vs=0.005)
+    >>> round(fit.Fc, 6), round(fit.Fs, 6), round(fit.sigma2, 6), fit.Fs_identifiable
+    (2.0, 2.15, 4.6, True)
+
+    Glides far above v_s carry no information on F_S, and the fit says so:
+
+    >>> fast = np.array([-0.3, -0.1, -0.05, 0.05, 0.1, 0.3])
+    >>> fit = fit_steady_state(fast, steady_state_friction(LuGre(), fast), vs=0.005)
+    >>> fit.Fs_identifiable, fit.Fs_se
+    (False, inf)
     """
     owner = "fit_steady_state"
     v, F = _check_glides(v, F, owner)
@@ -576,6 +601,14 @@ def bristle_damping(m, sigma0, xi, sigma2):
     ------
     ValueError
         On non-physical input, or if 2 m ξ ω_n < σ2 (σ1 would be negative).
+
+    Examples
+    --------
+    Critical damping (ξ = 1) of the 2 kg cart on σ0 = 10⁵ N/m bristles:
+
+    >>> b = bristle_damping(2.0, 1e5, 1.0, 4.6)
+    >>> round(b.omega_n, 1), round(b.sigma1, 1)   # 223.6 rad/s, not the printed 250 (E6)
+    (223.6, 889.8)
     """
     owner = "bristle_damping"
     m = validate_number(owner, "m", m, low=0, low_open=True, allowed="mass must be > 0 kg")

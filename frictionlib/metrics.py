@@ -45,6 +45,20 @@ def steady_state_error(result, window=1.0):
         ``error`` [m] (mean of x − x_d), ``percent`` of the step (NaN for a
         zero step), ``window`` [s]. A negative value means short of the target
         for a positive step.
+
+    Examples
+    --------
+    PD at −13±13i on a 10 cm step (cf. thesis fig. 6.3): it overshoots and sticks 0.51 mm
+    beyond the target; PD at −4±4i on a 1 cm step never breaks away (k1 e = 0.64 N < F_S):
+
+    >>> from frictionlib import Step, simulate
+    >>> from frictionlib.controllers import PD
+    >>> run = simulate(PD.from_poles(-13+13j), Step(0.1), 2.0, 250.0)
+    >>> round(steady_state_error(run)["error"] * 1e3, 2)          # mm
+    0.51
+    >>> stuck = simulate(PD.from_poles(-4+4j), Step(0.01), 1.0, 250.0)
+    >>> round(steady_state_error(stuck)["percent"])               # % of the step
+    -100
     """
     d = _frame(result)
     window = validate_number("steady_state_error", "window", window, low=0, low_open=True,
@@ -57,7 +71,18 @@ def steady_state_error(result, window=1.0):
 
 
 def overshoot(result):
-    """Largest excursion beyond the target, in % of the step (0 if none)."""
+    """Largest excursion beyond the target, in % of the step (0 if none).
+
+    Examples
+    --------
+    Any record with columns t, x, x_d will do (a :class:`SimulationResult` or its data):
+
+    >>> import pandas as pd
+    >>> d = pd.DataFrame({"t": [0.0, 1.0, 2.0, 3.0], "x": [0.0, 0.08, 0.12, 0.1],
+    ...                   "x_d": [0.1] * 4})
+    >>> round(overshoot(d), 6)
+    20.0
+    """
     d = _frame(result)
     step = step_size(d)
     if step == 0:
@@ -67,7 +92,15 @@ def overshoot(result):
 
 
 def rise_time(result, low=0.1, high=0.9):
-    """Time [s] from reaching ``low`` to ``high`` of the step (NaN if never reached)."""
+    """Time [s] from reaching ``low`` to ``high`` of the step (NaN if never reached).
+
+    Examples
+    --------
+    >>> from frictionlib import Step, simulate
+    >>> from frictionlib.controllers import PD
+    >>> round(rise_time(simulate(PD.from_poles(-13+13j), Step(0.1), 2.0, 250.0)), 3)
+    0.152
+    """
     d = _frame(result)
     step = step_size(d)
     if step == 0:
@@ -82,7 +115,22 @@ def rise_time(result, low=0.1, high=0.9):
 
 
 def settling_time(result, band=0.05):
-    """First time [s] after which |e| stays within ``band`` × |step| (NaN if never)."""
+    """First time [s] after which |e| stays within ``band`` × |step| (NaN if never).
+
+    Examples
+    --------
+    >>> from frictionlib import Step, simulate
+    >>> from frictionlib.controllers import PD
+    >>> run = simulate(PD.from_poles(-13+13j), Step(0.1), 2.0, 250.0)
+    >>> round(settling_time(run), 3)            # into ±5 % of 10 cm
+    0.228
+
+    It sticks 0.51 mm off the target, so it never settles into ±0.1 mm:
+
+    >>> import math
+    >>> math.isnan(settling_time(run, band=0.001))
+    True
+    """
     d = _frame(result)
     step = step_size(d)
     if step == 0:
@@ -117,6 +165,16 @@ def hunting(result, arrival=0.5):
         arrival: a sustained limit cycle, hunting in the thesis's sense, once
         the transient is over), ``amplitude`` [m] (half the peak-to-peak
         error over that last half), ``arrived`` (bool).
+
+    Examples
+    --------
+    PD at −13±13i on 10 cm: one reversal (its overshoot), then it sticks — no limit cycle:
+
+    >>> from frictionlib import Step, simulate
+    >>> from frictionlib.controllers import PD
+    >>> h = hunting(simulate(PD.from_poles(-13+13j), Step(0.1), 2.0, 250.0))
+    >>> h["reversals"], h["late_reversals"], h["amplitude"], h["arrived"]
+    (1, 0, 0.0, True)
     """
     d = _frame(result)
     step = step_size(d)
@@ -164,6 +222,16 @@ def saturation_fraction(result):
 
     That is |u_cmd| ≥ u_max, or above the DAC's top level u_max (1 − 2^(1−bits))
     (23.81 V for 8 bits) when the DAC is modelled.
+
+    Examples
+    --------
+    k1 = 676 N/m asks for 676 · 0.1/0.667 ≈ 101 V at the start of a 10 cm step:
+
+    >>> from frictionlib import Step, simulate
+    >>> from frictionlib.controllers import PD
+    >>> run = simulate(PD.from_poles(-13+13j), Step(0.1), 2.0, 250.0)
+    >>> round(100 * saturation_fraction(run), 1)          # % of the samples
+    5.2
     """
     d = _frame(result)
     return float((d["u_cmd"].abs() >= _u_max(result)).mean())

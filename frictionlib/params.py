@@ -87,6 +87,15 @@ class LuGre:
         Stribeck velocity [m/s], > 0.
     delta : float
         Stribeck exponent δ [-], > 0 (2 in eq. 4.3).
+
+    Examples
+    --------
+    >>> round(LuGre().z_max * 1e6, 2)          # Property 1: |z| ≤ F_S/σ0 [µm]
+    21.5
+    >>> LuGre(Fs=1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: LuGre.Fs = 1.0 is not allowed: static friction must be >= Fc = 2.0 N
     """
 
     sigma0: float = 1e5
@@ -126,6 +135,12 @@ class LuGre:
         curve is scaled by ``factor`` while the bristle deflection bound Fs/σ0 and
         the presliding natural frequency per unit mass stay comparable. Used for
         model-mismatch studies.
+
+        Examples
+        --------
+        >>> half = LuGre().scaled(0.5)
+        >>> half.Fc, half.Fs, half.sigma2, half.vs
+        (1.0, 1.075, 2.3, 0.005)
         """
         factor = validate_number(type(self).__name__, "scaled(factor)", factor, low=0,
                                  low_open=True, allowed="the scale factor must be > 0")
@@ -203,6 +218,16 @@ class Cart:
         Force constant of motor and pulley [N/V], nonzero (0.667 N/V, ch. 5).
     u_max : float
         Symmetric voltage limit of the amplifier [V], > 0 (±24 V, ch. 3).
+
+    Examples
+    --------
+    >>> cart = Cart()
+    >>> round(cart.K * cart.u_max, 3)           # the largest motor force K u_max [N]
+    16.008
+    >>> Cart(m=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: Cart.m = 0 is not allowed: mass must be > 0 kg
     """
 
     m: float = 2.0

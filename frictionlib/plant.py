@@ -197,6 +197,22 @@ class Plant:
         Mass m [kg] (K and u_max are used by the simulator, not here).
     max_substep : float
         Longest sub-step of the integrator [s].
+
+    Examples
+    --------
+    A constant 1 N, below the break-away force F_S = 2.15 N, for 1 ms from rest: the
+    bristles deflect (presliding) and the cart creeps with them, in µm:
+
+    >>> x, v, z = Plant().step(0.0, 0.0, 0.0, 1.0, 1e-3)
+    >>> round(x * 1e6, 3), round(z * 1e6, 3)
+    (0.23, 0.228)
+
+    A batch: one model per scenario, every state an array.
+
+    >>> batch = Plant([LuGre(), LuGre().scaled(2.0)])
+    >>> x, v, z = batch.step(np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2), 1e-3)
+    >>> batch.size, bool(z[1] < z[0])          # stiffer bristles deflect less
+    (2, True)
     """
 
     def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
@@ -286,7 +302,13 @@ class Plant:
         return self._frozen_step(x, v, z, f, h, p_mid, s2_mid)
 
     def substeps_for(self, dt):
-        """Number of equal sub-steps used to cover a step of dt [s]."""
+        """Number of equal sub-steps used to cover a step of dt [s].
+
+        Examples
+        --------
+        >>> Plant().substeps_for(1 / 250)           # a PD period at the 0.1 ms default
+        40
+        """
         return max(1, math.ceil(dt / self.max_substep - 1e-9))
 
     def step(self, x, v, z, f, dt):

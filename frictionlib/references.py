@@ -47,7 +47,14 @@ class Hold:
 
 @dataclass(frozen=True)
 class Step:
-    """Step of ``amplitude`` [m] at ``t0`` [s] from ``initial`` [m] (a regulator task)."""
+    """Step of ``amplitude`` [m] at ``t0`` [s] from ``initial`` [m] (a regulator task).
+
+    Examples
+    --------
+    >>> x_d, v_d, a_d = Step(0.1, t0=0.5).evaluate([0.0, 1.0])
+    >>> x_d.tolist(), v_d.tolist()
+    ([0.0, 0.1], [0.0, 0.0])
+    """
 
     amplitude: float = 0.1
     t0: float = 0.0
@@ -67,7 +74,13 @@ class Step:
 
 @dataclass(frozen=True)
 class Ramp:
-    """``x_d = start + rate·t`` [m] with rate [m/s]."""
+    """``x_d = start + rate·t`` [m] with rate [m/s].
+
+    Examples
+    --------
+    >>> [a.tolist() for a in Ramp(rate=0.01).evaluate([0.0, 2.0])]   # x_d, ẋ_d, ẍ_d
+    [[0.0, 0.02], [0.01, 0.01], [0.0, 0.0]]
+    """
 
     rate: float = 0.01
     start: float = 0.0
@@ -84,7 +97,15 @@ class Ramp:
 
 @dataclass(frozen=True)
 class Sine:
-    """``x_d = offset + amplitude·sin(ω t + phase)`` (thesis: 0.1 sin t m)."""
+    """``x_d = offset + amplitude·sin(ω t + phase)`` (thesis: 0.1 sin t m).
+
+    Examples
+    --------
+    At t = π/2 the thesis's 0.1 sin t is at its top, at rest, decelerating at 0.1 m/s²:
+
+    >>> [round(float(a[0]), 4) for a in Sine().evaluate([np.pi / 2])]
+    [0.1, 0.0, -0.1]
+    """
 
     amplitude: float = 0.1
     omega: float = 1.0
@@ -146,6 +167,13 @@ def thesis_composite_path():
     The thesis does not print its path; this one has the same ingredients at
     the scale of its other tests: hold 5 cm for 4 s, jump to a ramp from 2 cm
     at 1 cm/s for 4 s, then jump to 0.05 sin(t) for 2π s, ending at 0 m.
+
+    Examples
+    --------
+    x_d [m] in the hold, at the start of the ramp and at the top of the sine:
+
+    >>> thesis_composite_path().evaluate([1.0, 4.0, 8.0 + np.pi / 2])[0].round(4).tolist()
+    [0.05, 0.02, 0.05]
     """
     return Composite(((0.0, Hold(0.05)), (4.0, Ramp(rate=0.01, start=0.02)),
                       (8.0, Sine(amplitude=0.05, omega=1.0))))

@@ -28,6 +28,13 @@ def encoder_count(x, resolution, phase=0.0):
         One count [m].
     phase : float
         Encoder phase in [0, 1) at x = 0.
+
+    Examples
+    --------
+    1 mm on the thesis's 45.4 µm encoder is 22 whole counts:
+
+    >>> encoder_count(1e-3, Sensing().resolution)
+    22.0
     """
     if isinstance(x, np.ndarray):
         return np.floor(x / resolution + phase)
@@ -35,7 +42,15 @@ def encoder_count(x, resolution, phase=0.0):
 
 
 def quantise_position(x, sensing):
-    """Measured position ``count · resolution`` [m] (exact if the encoder is ideal)."""
+    """Measured position ``count · resolution`` [m] (exact if the encoder is ideal).
+
+    Examples
+    --------
+    >>> round(quantise_position(1e-3, Sensing()) * 1e6, 2)      # what the controller sees [µm]
+    998.33
+    >>> quantise_position(1e-3, Sensing.ideal())
+    0.001
+    """
     res = sensing.resolution
     if res is None:
         return x
@@ -43,7 +58,13 @@ def quantise_position(x, sensing):
 
 
 def saturate(u, u_max):
-    """Clip a voltage to ±u_max [V]."""
+    """Clip a voltage to ±u_max [V].
+
+    Examples
+    --------
+    >>> saturate(30.0, 24.0), saturate(np.array([-30.0, 1.0]), 24.0).tolist()
+    (24.0, [-24.0, 1.0])
+    """
     if isinstance(u, np.ndarray):
         return np.clip(u, -u_max, u_max)
     return max(-u_max, min(u_max, u))
@@ -55,6 +76,12 @@ def dac_levels(u_max, bits):
     Codes run from −2^(bits−1) to 2^(bits−1) − 1 with step 2 u_max / 2^bits, so
     0 V is a level (an amplifier at rest gets no offset) and the largest
     output is u_max·(1 − 2^(1−bits)) (23.81 V for 8 bits at 24 V).
+
+    Examples
+    --------
+    >>> levels = dac_levels(24.0, 8)
+    >>> len(levels), float(levels[0]), float(levels[-1]), float(levels[1] - levels[0])
+    (256, -24.0, 23.8125, 0.1875)
     """
     step = 2.0 * u_max / 2 ** bits
     return np.arange(-(2 ** (bits - 1)), 2 ** (bits - 1)) * step
@@ -91,7 +118,13 @@ def dac(u_max, bits, batch=False):
 
 
 def apply_dac(u, u_max, bits):
-    """Saturate to ±u_max, then round to the nearest DAC level [V] (see :func:`dac_levels`)."""
+    """Saturate to ±u_max, then round to the nearest DAC level [V] (see :func:`dac_levels`).
+
+    Examples
+    --------
+    >>> apply_dac(1.0, 24.0, 8), apply_dac(100.0, 24.0, 8)   # 8-bit steps of 0.1875 V
+    (0.9375, 23.8125)
+    """
     return dac(u_max, bits, isinstance(u, np.ndarray))(u)
 
 
@@ -197,6 +230,17 @@ def filter_gain(a, dt_filter, omega, form="corrected"):
         |H(e^{iωδt})| with c = a δt: 1 at ω = 0 for both forms; at Nyquist
         c/(2 − c) < 1 for the corrected and (1 + c)/(1 − c) > 1 for the
         printed one.
+
+    Examples
+    --------
+    The C-O-A-L's filter (a = 80 1/s, every 10 cycles at 3 kHz) at ω = 0 and at Nyquist:
+    the corrected form attenuates the quantisation noise, the printed eq. (6.14) amplifies it.
+
+    >>> dt_f = 10 / 3000
+    >>> filter_gain(80.0, dt_f, [0.0, np.pi / dt_f]).round(4).tolist()
+    [1.0, 0.1538]
+    >>> filter_gain(80.0, dt_f, [0.0, np.pi / dt_f], form="printed").round(4).tolist()
+    [1.0, 1.7273]
     """
     a = validate_number("filter_gain", "a", a, low=0, low_open=True, allowed="a must be > 0 1/s")
     zinv = np.exp(-1j * np.asarray(omega, dtype=float) * dt_filter)
@@ -211,7 +255,15 @@ def filter_gain(a, dt_filter, omega, form="corrected"):
 
 
 def describe(sensing: Sensing) -> str:
-    """One-line description of a sensing configuration, for plot titles and tables."""
+    """One-line description of a sensing configuration, for plot titles and tables.
+
+    Examples
+    --------
+    >>> describe(Sensing.quantised(velocity_every=10, filter_a=80.0))
+    'encoder 45.4 µm (phase 0), velocity every 10, filter a = 80/s, 8-bit DAC'
+    >>> describe(Sensing.ideal())
+    'ideal sensing'
+    """
     if sensing.is_ideal:
         return "ideal sensing"
     parts = []

@@ -669,6 +669,15 @@ def simulate_open_loop(voltage, duration, sample_rate=1000.0, friction=None, car
 
     Returns the :class:`SimulationResult` of :func:`simulate` with an
     :class:`OpenLoop` controller (x_d = 0 throughout).
+
+    Examples
+    --------
+    4 V for 1 s (the open-loop run of figs. 6.12–6.15): K u = 2.67 N breaks the cart away
+    and it speeds up towards the glide (K u − F_C)/σ2 = 0.145 m/s:
+
+    >>> run = simulate_open_loop(lambda t: 4.0, 1.0)
+    >>> round(float(run.data.v.iloc[-1]), 3)            # velocity at 1 s [m/s]
+    0.131
     """
     return simulate(OpenLoop(voltage), None, duration, sample_rate, sensing=sensing,
                     friction=friction, cart=cart, **kwargs)
@@ -697,6 +706,14 @@ def simulate_imposed_velocity(velocity, duration, sample_rate=10000.0, friction=
     -------
     pandas.DataFrame
         Columns t [s], v [m/s], z [m], F [N].
+
+    Examples
+    --------
+    At a constant 1 cm/s the friction settles on the steady-state curve (5.2):
+
+    >>> d = simulate_imposed_velocity(lambda t: 0.01 + 0 * t, 0.1)
+    >>> round(float(d.F.iloc[-1]), 4), round(float(fr.steady_state_friction(LuGre(), 0.01)), 4)
+    (2.0487, 2.0487)
     """
     duration, sample_rate, n = _check_run_args(duration, sample_rate)
     friction = LuGre() if friction is None else friction
@@ -739,6 +756,16 @@ def simulate_spring_pull(stiffness=20.0, pull_rate=0.01, duration=10.0, sample_r
     -------
     pandas.DataFrame
         Columns t [s], x [m], v [m/s], z [m], F [N], y [m], spring_force [N].
+
+    Examples
+    --------
+    A stiff spring pulled fast (force rate k ẏ = 5 N/s): the cart breaks away at 0.65 s,
+    at a spring force above F_S = 2.15 N (LuGre's break-away force grows with the rate):
+
+    >>> d = simulate_spring_pull(stiffness=100.0, pull_rate=0.05, duration=1.0)
+    >>> peak = d.spring_force.idxmax()
+    >>> round(float(d.t[peak]), 2), round(float(d.spring_force[peak]), 2)
+    (0.65, 2.8)
     """
     stiffness = validate_number("simulate_spring_pull", "stiffness", stiffness, low=0,
                                 low_open=True, allowed="spring constant must be > 0 N/m")
