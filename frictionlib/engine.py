@@ -235,17 +235,16 @@ def sensing_vector(sensing, cart, dt):
 
 
 def unsupported_reason(controller):
-    """Why ``controller`` cannot run in the kernel, or None if it can."""
-    cls = type(controller)
-    spec = cls.__dict__.get("_engine_spec")
-    if spec is None:
-        return (f"{cls.__name__} is not a built-in controller of frictionlib.controllers (the "
-                "compiled kernel only knows those; a subclass must define _engine_spec itself)")
-    overridden = [n for n in ("update", "reset", "_engine_spec") if n in vars(controller)]
-    if overridden:
-        return (f"this {cls.__name__} instance replaces {', '.join(overridden)} (the kernel "
-                "would not see it)")
-    return None
+    """Why ``controller`` cannot run in the kernel, or None if it can.
+
+    The rule is :func:`frictionlib.simulate`'s (one statement of it): the class
+    itself defines ``_engine_spec`` and the instance replaces none of
+    ``reset``, ``update``, ``_engine_spec``.
+    """
+    from .params import Cart, LuGre
+    from .simulate import _kernel_blockers
+    reasons = _kernel_blockers(controller, Cart(), LuGre())
+    return "; ".join(reasons) if reasons else None
 
 
 def controller_spec(controller):

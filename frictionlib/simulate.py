@@ -290,8 +290,9 @@ def _kernel_blockers(controller, cart, plant_friction, external_force=None, plan
     reasons = []
     cls = type(controller)
     if "_engine_spec" not in cls.__dict__:
-        reasons.append(f"the controller {cls.__name__} (not a built-in controller of "
-                       "frictionlib.controllers; the kernel only knows those)")
+        reasons.append(f"the controller {cls.__name__} (the kernel contains only the "
+                       "controllers whose class defines _engine_spec; frictionlib.engine says "
+                       "how to add one)")
     else:
         replaced = [n for n in ("reset", "update", "_engine_spec") if n in vars(controller)]
         if replaced:
