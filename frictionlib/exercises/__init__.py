@@ -418,12 +418,12 @@ def progress(notebook=None, save=None):
 
     Examples
     --------
-    >>> check("00.2", 21.5)  # doctest: +ELLIPSIS
-    ✓ 00.2: correct ...
+    >>> check("00.2", 20.0)  # doctest: +ELLIPSIS
+    ✗ 00.2: not quite — ...
     >>> progress("00")  # doctest: +ELLIPSIS
     Notebook 00: ... of 3 exercises correct.
     ...
-      00.2  correct          your answer 21.5
+      00.2  not yet correct  your answer 20.0
     ...
     """
     if notebook is None:
