@@ -12,11 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
+from .friction import lugre_p
 from .params import Cart, LuGre, validate_number
 
 __all__ = ["SPRWarning", "check_pole", "pd_gains_from_poles", "dynamic_feedback_gains",
-           "SPRResult", "spr_test", "spr_re_g", "warn_if_not_spr", "lyapunov_P",
-           "lyapunov_P_scipy", "integral_gain", "PD_MODEL_BETA"]
+           "SPRResult", "spr_test", "spr_re_g", "spr_im_g", "warn_if_not_spr", "lyapunov_P",
+           "lyapunov_P_scipy", "integral_gain", "min_observer_rate", "PD_MODEL_BETA"]
 
 #: Viscous coefficient of the linear model used for PD design, §6.3 [N·s/m].
 PD_MODEL_BETA = 4.6
@@ -118,6 +119,45 @@ def spr_re_g(omega, k1, k2, friction=None, m=None):
     num = friction.sigma0 * (k1 - m * w2) + friction.sigma1 * k2 * w2
     den = (k1 - m * w2) ** 2 + k2 * k2 * w2
     return num / den
+
+
+def spr_im_g(omega, k1, k2, friction=None, m=None):
+    """Im G(iω) for G(s) = (σ1 s + σ0)/(m s² + k2 s + k1), eq. (6.9) with H = k2 s + k1.
+
+    ``Im G(iω) = ω [σ1 (k1 − m ω²) − σ0 k2] / [(k1 − m ω²)² + k2² ω²]``, with
+    the denominator of ERRATA E9 (k2², not k2). Companion of :func:`spr_re_g`
+    for the Nyquist plot of G.
+
+    Parameters
+    ----------
+    omega : array_like
+        Angular frequency ω [rad/s].
+    k1, k2 : float
+        H(s) = k2 s + k1: [N/m], [N·s/m].
+    friction : LuGre, optional
+        Supplies σ0 [N/m], σ1 [N·s/m] (§5.4 default).
+    m : float, optional
+        Model mass [kg] (2 kg).
+
+    Returns
+    -------
+    ndarray
+        Im G(iω) [m/N].
+
+    Examples
+    --------
+    >>> w = 10.0
+    >>> complex(spr_re_g(w, 350.0, 450.0), spr_im_g(w, 350.0, 450.0))   # G(10i) [m/N]
+    (1.8386977432482428-22.16093229744728j)
+    >>> s = 1j * w
+    >>> (495.0 * s + 1e5) / (2.0 * s * s + 450.0 * s + 350.0)            # the same, directly
+    (1.8386977432482428-22.16093229744728j)
+    """
+    friction = LuGre() if friction is None else friction
+    m = Cart().m if m is None else m
+    w = np.asarray(omega, dtype=float)
+    a = k1 - m * w * w
+    return w * (friction.sigma1 * a - friction.sigma0 * k2) / (a * a + k2 * k2 * w * w)
 
 
 @dataclass(frozen=True)
@@ -273,3 +313,28 @@ def integral_gain(alpha, gamma=1e9, h=20.0, friction=None):
     gamma = validate_number("integral_gain", "gamma", gamma, low=0, low_open=True,
                             allowed="gamma must be > 0")
     return friction.sigma0 ** 2 * h / (gamma * alpha)
+
+
+def min_observer_rate(v, friction=None):
+    """Smallest control rate [Hz] at which forward Euler on ẑ is stable at speed v [m/s].
+
+    Euler on ``dẑ/dt = drive − p(v) ẑ`` multiplies the error by 1 − p δt per
+    step: stable while p δt < 2, so f > p(v)/2 with p = |v|/g(v) (eq. 7.24).
+    ẑ is integrated only below the cut-off (0.1 m/s), where p is largest:
+    p(0.1) ≈ 5 000 1/s, hence f > 2 500 Hz (thesis §6.4.3: "at least 3000 Hz",
+    found by experiment).
+
+    Parameters
+    ----------
+    v : float
+        Speed [m/s].
+    friction : LuGre, optional
+        The observer's model (§5.4 default).
+
+    Examples
+    --------
+    >>> min_observer_rate(0.1)   # at the cut-off [Hz]
+    2500.0
+    """
+    friction = LuGre() if friction is None else friction
+    return float(lugre_p(friction, v)) / 2.0

@@ -13,7 +13,8 @@ from .params import validate_number
 
 __all__ = ["steady_state_error", "overshoot", "rise_time", "settling_time", "hunting",
            "tracking_error", "time_stuck", "saturation_fraction", "voltage_noise",
-           "control_effort", "step_size", "summary"]
+           "control_effort", "step_size", "summary", "time_to_reach", "breakaway_time",
+           "tracking_lag"]
 
 
 def _frame(result):
@@ -112,6 +113,71 @@ def rise_time(result, low=0.1, high=0.9):
     if frac.iloc[i_lo] < low or frac.iloc[i_hi] < high:
         return float("nan")
     return float(t[i_hi] - t[i_lo])
+
+
+def time_to_reach(result, fraction=0.9):
+    """First time [s] the cart has covered ``fraction`` of the step (NaN if never).
+
+    Unlike :func:`rise_time` (10 → 90 %) this includes the time spent stuck
+    before break-away: what "responds more quickly" means for a cart that
+    first has to overcome static friction (thesis §7.5.1).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> d = pd.DataFrame({"t": [0.0, 0.1, 0.2, 0.3], "x": [0.0, 0.0, 0.5, 0.95],
+    ...                   "x_d": 1.0})
+    >>> time_to_reach(d), time_to_reach(d, fraction=0.5), time_to_reach(d, fraction=1.0)
+    (0.3, 0.2, nan)
+    """
+    d = _frame(result)
+    step = step_size(d)
+    if step == 0:
+        return float("nan")
+    covered = ((d["x"] - d["x"].iloc[0]) / step).to_numpy() >= fraction
+    return float(d["t"].iloc[int(np.argmax(covered))]) if covered.any() else float("nan")
+
+
+def breakaway_time(result):
+    """First time [s] the *measured* position differs from its start (NaN if never).
+
+    The moment the controller can first see motion: with the quantised
+    encoder, the first count (ERRATA E2: the printed observer sign never
+    gets there on a 1 cm step).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> d = pd.DataFrame({"t": [0.0, 0.1, 0.2], "x_meas": [0.0, 0.0, 4.54e-5]})
+    >>> breakaway_time(d)
+    0.2
+    """
+    d = _frame(result)
+    moved = (d["x_meas"] != d["x_meas"].iloc[0]).to_numpy()
+    return float(d["t"].iloc[int(np.argmax(moved))]) if moved.any() else float("nan")
+
+
+def tracking_lag(result, start=2.0, max_lag=1.5):
+    """Time shift τ [s] that best aligns x(t) with x_d(t − τ) after ``start`` (least squares).
+
+    Searched on a 1 ms grid over [0, ``max_lag``] s; positive means the cart
+    lags the path. Needs the run's reference (``result.settings["reference"]``),
+    which is evaluated at the shifted times.
+
+    Examples
+    --------
+    >>> from frictionlib import Sensing, Sine, simulate
+    >>> from frictionlib.controllers import PD
+    >>> run = simulate(PD(64.0, 11.4), Sine(0.1, 1.0), 6.0, 250.0, sensing=Sensing.ideal())
+    >>> tracking_lag(run)   # the PD of poles −4 ± 4i lags 0.1 sin t by [s]
+    0.393
+    """
+    d = result.data[result.data.t >= start]
+    t, x = d.t.to_numpy(), d.x.to_numpy()
+    ref = result.settings["reference"]
+    lags = np.arange(0.0, max_lag + 1e-12, 1e-3)
+    cost = [np.mean((x - ref.evaluate(t - lag)[0]) ** 2) for lag in lags]
+    return float(lags[int(np.argmin(cost))])
 
 
 def settling_time(result, band=0.05):

@@ -291,8 +291,27 @@ class Sensing:
         (ERRATA E4); ``"printed"``: eq. (6.14) as printed,
         ``v_s[k] = δt (a v_n[k] − a v_s[k−1]) + v_n[k]``, kept so that a
         notebook can show why it is wrong.
+    filter_placement : {"estimate", "every_cycle"}
+        Where the filter runs. ``"estimate"``: once per new raw estimate, with
+        step δt_f = N δt (§6.4.3 for the C-O-A-L: "velocity was estimated and
+        smoothed every 10 cycles"). ``"every_cycle"``: at every control cycle,
+        with step δt, on the raw estimate held between updates (one reading of
+        §7.4.3 for the new controller: "the velocity signal was smoothed at
+        each step"). The same time constant 1/a either way; with N = 1 the
+        two are identical. Which one the thesis's runs use:
+        :data:`frictionlib.thesis.APPARATUS`.
     exact_velocity : bool
         If true, the controller sees the exact velocity (ideal sensing).
+
+    Examples
+    --------
+    >>> s = Sensing.quantised(velocity_every=10, filter_a=80.0)
+    >>> round(s.resolution * 1e6, 1), s.filter_placement   # one count [µm]
+    (45.4, 'estimate')
+    >>> Sensing(filter_placement="each")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: Sensing.filter_placement = 'each': must be 'estimate' (filter at each ...
     """
 
     counts_per_rev: int | None = 3600
@@ -303,6 +322,7 @@ class Sensing:
     filter_a: float | None = None
     filter_form: str = "corrected"
     exact_velocity: bool = False
+    filter_placement: str = "estimate"
 
     def __post_init__(self):
         if self.counts_per_rev is not None:
@@ -338,6 +358,11 @@ class Sensing:
         if self.filter_form not in ("corrected", "printed"):
             raise ValueError(f"Sensing.filter_form = {self.filter_form!r}: must be "
                              "'corrected' (ERRATA E4) or 'printed' (eq. 6.14)")
+        if self.filter_placement not in ("estimate", "every_cycle"):
+            raise ValueError(f"Sensing.filter_placement = {self.filter_placement!r}: must be "
+                             "'estimate' (filter at each new velocity estimate, step N δt, "
+                             "§6.4.3) or 'every_cycle' (at every control cycle, step δt, on "
+                             "the held estimate, §7.4.3)")
 
     @classmethod
     def ideal(cls):

@@ -13,8 +13,9 @@ import numpy as np
 
 from .params import Sensing, validate_number
 
-__all__ = ["encoder_count", "quantise_position", "dac_levels", "dac", "apply_dac", "saturate",
-           "VelocityEstimator", "filter_gain", "estimate_velocity", "describe"]
+__all__ = ["encoder_count", "quantise_position", "counts_to_metres", "dac_levels", "dac",
+           "apply_dac", "saturate", "VelocityEstimator", "filter_gain", "filter_pole",
+           "max_stable_filter_a", "filter_time_constant", "estimate_velocity", "describe"]
 
 
 def encoder_count(x, resolution, phase=0.0):
@@ -55,6 +56,33 @@ def quantise_position(x, sensing):
     if res is None:
         return x
     return encoder_count(x, res, sensing.encoder_phase) * res
+
+
+def counts_to_metres(counts, sensing=None):
+    """Encoder counts to cart position [m]: ``counts · 2π r / counts_per_rev``.
+
+    Parameters
+    ----------
+    counts : float or array_like
+        Encoder counts.
+    sensing : Sensing, optional
+        Supplies the resolution (default: the thesis's encoder, 45.4 µm per count).
+
+    Raises
+    ------
+    ValueError
+        If the sensing has an exact encoder (no counts).
+
+    Examples
+    --------
+    >>> round(float(counts_to_metres(1000)) * 1e3, 2)   # 1 000 counts [mm]
+    45.38
+    """
+    sensing = Sensing() if sensing is None else sensing
+    if sensing.resolution is None:
+        raise ValueError("counts_to_metres: this Sensing has an exact encoder (no counts); "
+                         "use one with counts_per_rev set")
+    return np.asarray(counts, dtype=float) * sensing.resolution
 
 
 def saturate(u, u_max):
@@ -133,15 +161,23 @@ class VelocityEstimator:
 
     At every N-th control cycle the raw estimate is the change of the measured
     position over the last N cycles divided by N δt; in between, the last
-    estimate is held. The filter runs at the same instants with step
-    δt_f = N δt:
+    raw estimate is held. The filter runs, by ``sensing.filter_placement``,
+
+    - ``"estimate"``: at the same instants as the estimate, with step
+      δt_f = N δt (§6.4.3: "velocity was estimated and smoothed every 10
+      cycles"); between estimates the filtered value is held;
+    - ``"every_cycle"``: at every control cycle, with step δt_f = δt, on the
+      held raw estimate (a reading of §7.4.3: "smoothed at each step"),
+
+    in one of two forms:
 
     - corrected (ERRATA E4): ``v_s ← v_s + a δt_f (v_n − v_s)``, a first-order
       low-pass with time constant 1/a and unity DC gain;
     - printed eq. (6.14): ``v_s ← δt_f (a v_n − a v_s) + v_n``, unity DC gain
       but gain (1 + a δt_f)/(1 − a δt_f) > 1 at Nyquist.
 
-    Works on floats or numpy arrays (one entry per scenario of a batch).
+    With N = 1 the two placements are the same filter. Works on floats or
+    numpy arrays (one entry per scenario of a batch).
 
     Parameters
     ----------
@@ -149,12 +185,29 @@ class VelocityEstimator:
         Supplies ``velocity_every``, ``filter_a`` and ``filter_form``.
     dt : float
         Control period δt [s].
+
+    Examples
+    --------
+    >>> from frictionlib import Sensing
+    >>> held = VelocityEstimator(Sensing(velocity_every=2, filter_a=50.0), dt=0.01)
+    >>> cycle = VelocityEstimator(Sensing(velocity_every=2, filter_a=50.0,
+    ...                                   filter_placement="every_cycle"), dt=0.01)
+    >>> for est in (held, cycle):
+    ...     _ = est.reset(0.0)
+    >>> [round(held.update(k, 0.001 * k), 4) for k in (1, 2, 3, 4)]   # true v = 0.1 m/s
+    [0.0, 0.1, 0.1, 0.1]
+    >>> [round(cycle.update(k, 0.001 * k), 4) for k in (1, 2, 3, 4)]
+    [0.0, 0.05, 0.075, 0.0875]
     """
 
     def __init__(self, sensing, dt):
         self.every = sensing.velocity_every
         self.dt_est = self.every * dt
-        self.a_dt = None if sensing.filter_a is None else sensing.filter_a * self.dt_est
+        # Filter at every cycle (step δt) on the held raw estimate, or at each estimate (N δt).
+        self.every_cycle = (sensing.filter_placement == "every_cycle"
+                            and sensing.filter_a is not None and self.every > 1)
+        step = dt if self.every_cycle else self.dt_est
+        self.a_dt = None if sensing.filter_a is None else sensing.filter_a * step
         self.printed = sensing.filter_form == "printed"
         self.x_last = 0.0
         self.raw = 0.0
@@ -170,10 +223,13 @@ class VelocityEstimator:
     def update(self, k, x_meas):
         """The estimate [m/s] at control cycle k ≥ 1 given the measured position [m]."""
         if k % self.every:
-            return self.value
-        raw = (x_meas - self.x_last) / self.dt_est
-        self.x_last = x_meas
-        self.raw = raw
+            if not self.every_cycle:
+                return self.value
+            raw = self.raw
+        else:
+            raw = (x_meas - self.x_last) / self.dt_est
+            self.x_last = x_meas
+            self.raw = raw
         if self.a_dt is None:
             self.value = raw
         elif self.printed:
@@ -254,6 +310,72 @@ def filter_gain(a, dt_filter, omega, form="corrected"):
     return np.abs(h)
 
 
+def filter_pole(a, dt_filter, form="corrected"):
+    """Pole of the velocity filter's recursion, stepped every dt_filter [s] (ERRATA E4).
+
+    Corrected, ``v_s[k] = (1 − c) v_s[k−1] + c v_n[k]``: pole 1 − c.
+    Printed (6.14), ``v_s[k] = (1 + c) v_n[k] − c v_s[k−1]``: pole −c.
+    Here c = a dt_filter; the filter is stable when |pole| < 1. dt_filter is
+    N δt when the filter runs at the estimates, δt when it runs every cycle
+    (``Sensing.filter_placement``).
+
+    Parameters
+    ----------
+    a : float
+        Filter constant [1/s], > 0.
+    dt_filter : float
+        Filter step [s], > 0.
+    form : {"corrected", "printed"}
+
+    Examples
+    --------
+    >>> filter_pole(80.0, 10 / 3000.0), filter_pole(80.0, 10 / 3000.0, "printed")  # §6.4.3
+    (0.7333333333333334, -0.26666666666666666)
+    """
+    a = validate_number("filter_pole", "a", a, low=0, low_open=True, allowed="a must be > 0 1/s")
+    dt_filter = validate_number("filter_pole", "dt_filter", dt_filter, low=0, low_open=True,
+                                allowed="interval must be > 0 s")
+    c = a * dt_filter
+    if form == "corrected":
+        return 1.0 - c
+    if form == "printed":
+        return -c
+    raise ValueError(f"form = {form!r}: must be 'corrected' or 'printed'")
+
+
+def max_stable_filter_a(dt_filter, form="corrected"):
+    """Largest filter constant a [1/s] with a stable filter at step dt_filter [s].
+
+    The supremum of a with |:func:`filter_pole`| < 1: 2/dt_filter for the
+    corrected form (pole 1 − c reaches −1 at c = 2), 1/dt_filter for the
+    printed (6.14) (pole −c reaches −1 at c = 1).
+
+    Examples
+    --------
+    >>> max_stable_filter_a(10 / 2500.0), max_stable_filter_a(10 / 2500.0, "printed")
+    (500.0, 250.0)
+    """
+    dt_filter = validate_number("max_stable_filter_a", "dt_filter", dt_filter, low=0,
+                                low_open=True, allowed="interval must be > 0 s")
+    c_limit = {"corrected": 2.0, "printed": 1.0}.get(form)
+    if c_limit is None:
+        raise ValueError(f"form = {form!r}: must be 'corrected' or 'printed'")
+    return c_limit / dt_filter
+
+
+def filter_time_constant(a):
+    """Time constant 1/a [s] of the corrected filter (ERRATA E4).
+
+    Examples
+    --------
+    >>> filter_time_constant(80.0), round(filter_time_constant(60.0), 4)   # C-O-A-L, new
+    (0.0125, 0.0167)
+    """
+    a = validate_number("filter_time_constant", "a", a, low=0, low_open=True,
+                        allowed="a must be > 0 1/s")
+    return 1.0 / a
+
+
 def describe(sensing: Sensing) -> str:
     """One-line description of a sensing configuration, for plot titles and tables.
 
@@ -275,6 +397,8 @@ def describe(sensing: Sensing) -> str:
         parts.append(f"velocity every {sensing.velocity_every}")
         if sensing.filter_a is not None:
             form = "" if sensing.filter_form == "corrected" else ", printed eq. 6.14"
+            if sensing.filter_placement == "every_cycle" and sensing.velocity_every > 1:
+                form += ", filtered every cycle"
             parts.append(f"filter a = {sensing.filter_a:g}/s{form}")
     if sensing.dac_bits is not None:
         parts.append(f"{sensing.dac_bits}-bit DAC")

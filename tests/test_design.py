@@ -20,7 +20,9 @@ from frictionlib.design import (
     integral_gain,
     lyapunov_P,
     lyapunov_P_scipy,
+    min_observer_rate,
     pd_gains_from_poles,
+    spr_im_g,
     spr_re_g,
     spr_test,
     warn_if_not_spr,
@@ -156,6 +158,32 @@ def test_re_g_equals_complex_arithmetic():
         # zero crossings of Re G the real part cancels, so the error is relative to |G|.
         G = _g_independent(omega, k1, k2)
         assert np.all(np.abs(spr_re_g(omega, k1, k2) - G.real) <= 1e-12 * np.abs(G))
+
+
+def test_im_g_completes_re_g_to_the_transfer_function():
+    omega = np.logspace(-2, 6, 500)
+    for k1, k2 in ((350, 450), (100, 300), (20406, 404.05), (1.0, 10.0)):
+        G = _g_independent(omega, k1, k2)
+        # The same rational function in closed form: rounding only, relative to |G| (as above).
+        assert np.all(np.abs(spr_im_g(omega, k1, k2) - G.imag) <= 1e-12 * np.abs(G))
+    # Another mass and model enter as for Re G: G(s) = (σ1 s + σ0)/(m s² + k2 s + k1).
+    fr = LuGre(sigma0=2e5, sigma1=300.0)
+    s_ = 1j * omega
+    G = (300.0 * s_ + 2e5) / (3.0 * s_ * s_ + 450.0 * s_ + 350.0)
+    np.testing.assert_allclose(spr_re_g(omega, 350, 450, fr, 3.0)
+                               + 1j * spr_im_g(omega, 350, 450, fr, 3.0), G, rtol=1e-12)
+    assert spr_im_g(0.0, 350, 450) == 0.0                       # G(0) = σ0/k1 is real
+
+
+def test_min_observer_rate_is_half_the_bristle_rate():
+    # Forward Euler on ẑ is stable for p δt < 2, p = |v|/g(v): at the 0.1 m/s cut-off
+    # g = F_C/σ0 (the Stribeck term is e^{−400}), so p = 0.1 σ0/F_C = 5 000 1/s → 2 500 Hz.
+    assert min_observer_rate(0.1) == pytest.approx(0.1 * S0 / 2.0 / 2.0, rel=1e-12)
+    # At v_s the Stribeck term is e^{−1}: g = (F_C + (F_S − F_C)/e)/σ0.
+    g_vs = (2.0 + 0.15 * math.exp(-1.0)) / S0
+    assert min_observer_rate(0.005) == pytest.approx(0.005 / g_vs / 2.0, rel=1e-12)
+    assert min_observer_rate(-0.1) == min_observer_rate(0.1)       # |v|
+    assert min_observer_rate(0.1, LuGre(Fc=1.0, Fs=1.1)) == pytest.approx(5000.0, rel=1e-12)
 
 
 @pytest.mark.parametrize("k1", [1.0, 100.0, 350.0, 20406.0])

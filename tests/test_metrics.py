@@ -223,3 +223,46 @@ def test_metrics_accept_a_simulation_result_or_its_frame():
     result = SimulationResult(d, {})
     assert metrics.steady_state_error(result) == metrics.steady_state_error(d)
     assert metrics.step_size(result) == 1.0
+
+
+# -- time to reach, break-away, tracking lag (moved from the studies of notebooks 06–07) ---------
+
+def test_time_to_reach_counts_the_time_stuck_before_break_away():
+    t = np.linspace(0, 1, 11)
+    still = pd.DataFrame({"t": t, "x_d": 1.0, "x": [0, .6, .9, .95, .99, .999, 1, 1, 1, 1, 1]})
+    assert metrics.time_to_reach(still) == pytest.approx(0.2)          # x = 0.9 at t = 0.2
+    assert metrics.time_to_reach(still, fraction=0.99) == pytest.approx(0.4)
+    # Stuck for 3 s, then a ramp: rise time 10→90 % is 0.8 s but reaching 90 % takes 3.9 s.
+    x = np.clip(T - 3.0, 0.0, 1.0)
+    d = frame(x)
+    # Within one sample (1.5 DT: 3.9 − 3 rounds below 0.9, so the crossing is the next sample).
+    assert metrics.time_to_reach(d) == pytest.approx(3.9, abs=1.5 * DT)
+    assert metrics.rise_time(d) == pytest.approx(0.8, abs=1.5 * DT)
+    assert math.isnan(metrics.time_to_reach(frame(0.5 * x)))           # never covers 90 %
+    assert math.isnan(metrics.time_to_reach(frame(0.0, x_d=0.0)))      # no step
+    # From where the cart starts: a step from 0.2 m to 1 m covers 90 % at x = 0.92 m.
+    assert metrics.time_to_reach(frame(0.2 + 0.8 * np.clip(T / 8, 0, 1))) == \
+        pytest.approx(7.2, abs=1.5 * DT)
+
+
+def test_breakaway_time_is_the_first_change_of_the_measured_position():
+    d = frame(0.0).assign(x_meas=np.where(T >= 2.5, 4.54e-5, 0.0))
+    assert metrics.breakaway_time(d) == pytest.approx(2.5)
+    assert math.isnan(metrics.breakaway_time(d.assign(x_meas=0.0)))    # never moves
+    # Relative to the first sample, not to zero.
+    assert metrics.breakaway_time(d.assign(x_meas=d.x_meas + 1.0)) == pytest.approx(2.5)
+
+
+def test_tracking_lag_recovers_a_known_delay():
+    from frictionlib.references import Sine
+
+    ref = Sine(0.1, 1.0)
+    t = np.round(np.arange(0, 8001) * 1e-3, 10)                       # 0 … 8 s at 1 kHz
+    for lag in (0.0, 0.137, 0.5):
+        x = ref.evaluate(t - lag)[0]
+        run = SimulationResult(pd.DataFrame({"t": t, "x": x, "x_d": ref.evaluate(t)[0]}),
+                               {"reference": ref})
+        # Exact on the 1 ms grid: x(t) = x_d(t − τ) with τ a multiple of 1 ms.
+        assert metrics.tracking_lag(run) == pytest.approx(lag, abs=1e-9)
+    # The search stops at max_lag: a 0.5 s lag searched up to 0.2 s ends at the bound.
+    assert metrics.tracking_lag(run, max_lag=0.2) == pytest.approx(0.2, abs=1e-9)

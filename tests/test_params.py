@@ -32,7 +32,17 @@ def test_sensing_defaults_are_the_quantised_apparatus():
     assert s.velocity_every == 1
     assert s.filter_a is None
     assert s.encoder_phase == 0.0
+    assert s.filter_placement == "estimate"      # §6.4.3: filtered with each new estimate
     assert not s.is_ideal
+
+
+def test_sensing_filter_placement_options():
+    for placement in ("estimate", "every_cycle"):
+        s = Sensing.quantised(25, 60.0, filter_placement=placement)
+        assert s.filter_placement == placement
+        assert s.replace(encoder_phase=0.5).filter_placement == placement
+    with pytest.raises(ValueError, match="'estimate'.*'every_cycle'"):
+        Sensing(filter_placement="Every_Cycle")        # exact spelling, as for filter_form
 
 
 def test_sensing_resolution_is_about_45_micrometres():
@@ -149,6 +159,7 @@ SENSING_BAD = [
     ("filter_a", 0.0), ("filter_a", -80.0), ("filter_a", math.nan), ("filter_a", "80"),
     ("filter_form", "eq6.14"), ("filter_form", None),
     ("exact_velocity", "no"), ("exact_velocity", None),
+    ("filter_placement", "each step"), ("filter_placement", None), ("filter_placement", 1),
 ]
 
 

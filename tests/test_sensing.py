@@ -229,3 +229,116 @@ def test_describe():
     assert sn.describe(Sensing.ideal()) == "ideal sensing"
     text = sn.describe(Sensing(velocity_every=10, filter_a=80.0, filter_form="printed"))
     assert "45.4 µm" in text and "every 10" in text and "printed" in text and "8-bit" in text
+
+
+# -- where the filter runs: at each estimate or at every cycle (§6.4.3 vs §7.4.3) -----------------
+
+def _every_cycle_reference(x, every, dt, a, printed=False):
+    """The filter stepped each cycle with a δt on the raw estimate held between updates."""
+    raw, value, out, last = 0.0, 0.0, [0.0], x[0]
+    for k in range(1, len(x)):
+        if k % every == 0:
+            raw, last = (x[k] - last) / (every * dt), x[k]
+        value = raw + a * dt * (raw - value) if printed else value + a * dt * (raw - value)
+        out.append(value)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("form", ["corrected", "printed"])
+def test_every_cycle_filter_steps_at_each_cycle_on_the_held_estimate(form):
+    rng = np.random.default_rng(7)
+    dt, every, a = 1 / 5000, 25, 60.0
+    x = np.cumsum(rng.normal(1e-5, 2e-5, 2001))
+    s = Sensing(velocity_every=every, filter_a=a, filter_form=form,
+                filter_placement="every_cycle")
+    got = sn.estimate_velocity(x, s, dt)
+    want = _every_cycle_reference(x, every, dt, a, printed=form == "printed")
+    # The same recursion in the same order: rounding only.
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+    # It differs from the "estimate" placement, which changes only at the updates: between
+    # the first and the second update that one is constant, this one moves (the printed form
+    # converges within ~8 cycles, its error × −a δt per cycle, so look at the first 5).
+    held = sn.estimate_velocity(x, s.replace(filter_placement="estimate"), dt)
+    between = slice(every, every + 5)
+    assert np.all(held[between] == held[every]) and np.all(np.diff(got[between]) != 0)
+
+
+def test_every_cycle_filter_has_the_same_time_constant_and_dc_gain():
+    # A constant speed: both placements settle on it (unity DC gain); after 1/a the
+    # every-cycle filter has covered 1 − (1 − a δt)^(1/(a δt)) ≈ 1 − e^{−1} of the step.
+    dt, every, a, speed = 1 / 5000, 25, 60.0, 0.05
+    t = np.arange(5001) * dt
+    s = Sensing(velocity_every=every, filter_a=a, filter_placement="every_cycle")
+    v = sn.estimate_velocity(speed * t, s, dt)
+    assert v[-1] == pytest.approx(speed, rel=1e-12)          # 1 s = 60 time constants
+    k = int(round(1 / (a * dt)))                              # 83 cycles ≈ 1/a
+    # The raw estimate is 0 until its first update at cycle N; the filter takes its first
+    # step on it in that same cycle, so k cycles later it has taken k + 1 steps.
+    covered = v[every + k] / speed
+    assert covered == pytest.approx(1 - (1 - a * dt) ** (k + 1), rel=1e-9)
+    assert covered == pytest.approx(1 - math.exp(-1), abs=0.01)
+
+
+def test_placements_agree_without_decimation_or_filter():
+    rng = np.random.default_rng(3)
+    x = np.cumsum(rng.normal(0.0, 3e-5, 500))
+    dt = 1 / 3000
+    for every, a in ((1, 80.0), (10, None), (1, None)):
+        s = Sensing(velocity_every=every, filter_a=a)
+        same = sn.estimate_velocity(x, s.replace(filter_placement="every_cycle"), dt)
+        # N = 1: one step per cycle either way; no filter: nothing to place. Bit for bit.
+        assert np.array_equal(sn.estimate_velocity(x, s, dt), same)
+
+
+def test_every_cycle_estimator_on_arrays_matches_scalars():
+    dt, every = 1 / 5000, 5
+    s = Sensing(velocity_every=every, filter_a=60.0, filter_placement="every_cycle")
+    xs = np.cumsum(np.random.default_rng(1).normal(0, 1e-5, (40, 3)), axis=0)
+    est = sn.VelocityEstimator(s, dt)
+    est.reset(xs[0].copy(), np.zeros(3))
+    batch = [est.update(k, xs[k]) for k in range(1, 40)]
+    for j in range(3):
+        single = sn.estimate_velocity(xs[:, j], s, dt)[1:]
+        np.testing.assert_array_equal(np.array(batch)[:, j], single)
+
+
+def test_describe_names_the_every_cycle_filter():
+    s = Sensing(velocity_every=25, filter_a=60.0, filter_placement="every_cycle")
+    assert "filtered every cycle" in sn.describe(s)
+    assert "every cycle" not in sn.describe(s.replace(filter_placement="estimate"))
+
+
+# -- the filter's pole and stability limit, counts to metres (from the apparatus module) ----------
+
+def test_filter_pole_and_stability_limit():
+    # §6.4.3: a = 80, every 10 cycles at 3 kHz: c = 80/300 = 0.267.
+    c = 80.0 * 10 / 3000.0
+    assert sn.filter_pole(80.0, 10 / 3000.0) == pytest.approx(1 - c, rel=1e-14)
+    assert sn.filter_pole(80.0, 10 / 3000.0, "printed") == pytest.approx(-c, rel=1e-14)
+    for form, c_limit in (("corrected", 2.0), ("printed", 1.0)):
+        dtf = 10 / 2500.0
+        a_max = sn.max_stable_filter_a(dtf, form)
+        assert a_max == pytest.approx(c_limit / dtf, rel=1e-14)
+        # |pole| = 1 at the limit, < 1 just below, > 1 just above.
+        assert abs(sn.filter_pole(a_max, dtf, form)) == pytest.approx(1.0, abs=1e-12)
+        assert abs(sn.filter_pole(0.99 * a_max, dtf, form)) < 1.0
+        assert abs(sn.filter_pole(1.01 * a_max, dtf, form)) > 1.0
+    assert sn.filter_time_constant(80.0) == pytest.approx(0.0125, rel=1e-14)  # ERRATA E4
+    assert sn.filter_time_constant(60.0) == pytest.approx(1 / 60.0, rel=1e-14)
+    for bad in (lambda: sn.filter_pole(0.0, 0.01), lambda: sn.filter_pole(80.0, 0.0),
+                lambda: sn.filter_pole(80.0, 0.01, "median"),
+                lambda: sn.max_stable_filter_a(0.01, "median"),
+                lambda: sn.max_stable_filter_a(-1.0), lambda: sn.filter_time_constant(0.0)):
+        with pytest.raises(ValueError):
+            bad()
+
+
+def test_counts_to_metres():
+    assert float(sn.counts_to_metres(1000)) == pytest.approx(1000 * RES, rel=1e-14)
+    np.testing.assert_allclose(sn.counts_to_metres([0, -3]), [0.0, -3 * RES], rtol=1e-14)
+    # 2π r / counts: r = 26 mm, 3 600 counts → 45.38 µm per count (ERRATA "Not given").
+    assert RES == pytest.approx(2 * math.pi * 0.026 / 3600, rel=1e-14)
+    assert float(sn.counts_to_metres(1, Sensing(pulley_radius=0.02))) == \
+        pytest.approx(2 * math.pi * 0.02 / 3600, rel=1e-14)
+    with pytest.raises(ValueError, match="exact encoder"):
+        sn.counts_to_metres(1, Sensing.ideal())
