@@ -305,6 +305,95 @@ def bench_widgets():
     return figures, rows
 
 
+def bench_panels(repeats=3):
+    """`--panels`: each panel of frictionlib.panels.ALL, build and update times.
+
+    Per panel: the build, the update at the defaults (median of ``repeats``), the slowest
+    update over every control at both ends (others at the defaults; which control; a first
+    visit of a choice that a panel caches counts as it is), and the main control moved
+    through its widget. Each time includes drawing the figure once on its Agg canvas (outside
+    a kernel the panels do not draw by themselves); sending the PNG to a browser is not in
+    it. Targets: 250 ms for an update (the course's budget).
+    """
+    import os
+
+    import matplotlib
+    matplotlib.use("Agg")
+
+    from frictionlib.panels import ALL
+    from frictionlib.widgets import control_extremes
+
+    def drawn(plot, action):
+        """Seconds for ``action()`` plus one draw of the figure (what a learner waits for)."""
+        render = getattr(plot, "render", None) or plot.fig.canvas.draw
+        start = time.perf_counter()
+        action()
+        render()
+        return time.perf_counter() - start
+
+    # Load the compiled engine (if numba is there) before timing: its first call pays
+    # for loading the kernel, which would otherwise be charged to whichever panel came first.
+    fl.simulate(fl.controllers.PD(64.0, 11.4), fl.Step(0.01), 0.01, 250.0)
+    # Wall times on a shared machine: the load beside them says how far to trust them.
+    load = os.getloadavg()[0]
+    figures = {"panels_load_average_1min": load}
+    rows = [(f"load average (1 min) at the start, {os.cpu_count()} cores", f"{load:.2f}", "",
+             None)]
+    for name, spec in ALL.items():
+        builder = spec.builder  # imports the panel's module (not part of a build)
+        start = time.perf_counter()
+        _, update = builder()
+        build = time.perf_counter() - start
+        plot, defaults = update.plot, {k: w.value for k, w in update.controls.items()}
+        t_default = statistics.median(
+            drawn(plot, lambda: update(**defaults)) for _ in range(repeats))  # noqa: B023
+        worst, worst_at = 0.0, ""
+        for key, control in update.controls.items():
+            for value in control_extremes(control):
+                elapsed = drawn(plot, lambda: update(**{**defaults, key: value}))  # noqa: B023
+                if elapsed > worst:
+                    worst, worst_at = elapsed, f"{key} = {value:.4g}" if isinstance(
+                        value, float) else f"{key} = {value!r}"
+        main = update.controls[spec.main]
+        target = next(v for v in reversed(control_extremes(main)) if v != defaults[spec.main])
+        t_main = drawn(plot, lambda: setattr(main, "value", target))  # noqa: B023
+        main.value = defaults[spec.main]
+        figures.update({f"panel_{name}_build_s": build, f"panel_{name}_default_update_s":
+                        t_default, f"panel_{name}_worst_update_s": worst,
+                        f"panel_{name}_main_control_s": t_main})
+        kind = "on release" if spec.main in spec.expensive else "while dragging"
+        rows += [(f"panel {name} ({spec.notebook}): build", f"{build * 1e3:.0f} ms", "", None),
+                 (f"panel {name}: update at the defaults (median of {repeats})",
+                  f"{t_default * 1e3:.0f} ms", "≤ 250 ms", t_default <= 0.25),
+                 (f"panel {name}: slowest control end ({worst_at})", f"{worst * 1e3:.0f} ms",
+                  "≤ 250 ms", worst <= 0.25),
+                 (f"panel {name}: main control {spec.main} moved {kind}, through the widget",
+                  f"{t_main * 1e3:.0f} ms", "≤ 250 ms", t_main <= 0.25)]
+    return figures, rows
+
+
+def bench_idim(repeats=3):
+    """`--panels`: notebook 05's IDIM-LS fit and prediction on EMPS (if its files are present)."""
+    from frictionlib import datasets
+    from frictionlib import identification as idf
+
+    try:
+        est, val = datasets.load_emps("estimation"), datasets.load_emps("validation")
+    except FileNotFoundError:
+        return {}, [("IDIM-LS on EMPS", "not measured (EMPS files absent: set "
+                     f"${datasets.EMPS_ENV_VAR})", "", None)]
+
+    def fit_and_predict():
+        for asymmetric in (False, True):
+            fit = idf.idim_ls(est.t, est.qm, est.force, asymmetric=asymmetric)
+            idf.idim_predict(fit, val.t, val.qm, val.force)
+
+    t, _ = timed(fit_and_predict, repeats)
+    return ({"idim_emps_fit_and_predict_s": t},
+            [(f"IDIM-LS on EMPS, symmetric and asymmetric, fit + prediction (median of "
+              f"{repeats})", f"{t:.2f} s", "≤ 10 s", t <= 10.0)])
+
+
 def bench_suite():
     """Wall time of `python -m pytest` and each notebook's nbmake time."""
     import re
@@ -333,6 +422,11 @@ def main():
     parser.add_argument("--quick", action="store_true",
                         help="1 s Radau loop, 3 repeats, batches of 1 and 100 over 1 s")
     parser.add_argument("--suite", action="store_true", help="also time `python -m pytest`")
+    parser.add_argument("--panels", action="store_true",
+                        help="only the interactive costs: every panel of frictionlib.panels.ALL "
+                             "(build, update, slowest control end, main control through its "
+                             "widget) and notebook 05's IDIM-LS on EMPS; figures to panels.json "
+                             "beside this file unless --json")
     parser.add_argument("--json", default=str(pathlib.Path(__file__).with_name("results.json")))
     args = parser.parse_args()
     figures = {"machine": platform.platform(), "python": platform.python_version(),
@@ -346,6 +440,10 @@ def main():
                 bench_widgets]
     if args.suite:
         sections.append(bench_suite)
+    if args.panels:  # quick on its own, and kept apart from the simulation core's figures
+        sections = [bench_panels, bench_idim]
+        if args.json == parser.get_default("json"):
+            args.json = str(pathlib.Path(__file__).with_name("panels.json"))
     for section in sections:
         f, r = section()
         figures.update(f)

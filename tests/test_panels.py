@@ -23,7 +23,10 @@ from conftest import PANEL_ERROR_MARK, REPO_ROOT
 import frictionlib.panels as panels
 from frictionlib.widgets import control_extremes, snapshots_equal
 
-pytestmark = pytest.mark.filterwarnings("error")
+#: Every warning is an error here, except the engine's once-per-process install hint (numba
+#: absent: the Python loop runs, slower but the same numbers), which says nothing about a panel.
+pytestmark = pytest.mark.filterwarnings("error",
+                                        "ignore::frictionlib.simulate.EngineWarning")
 
 NAMES = list(panels.ALL)
 SLIDERS = (widgets.FloatSlider, widgets.IntSlider, widgets.FloatLogSlider)
