@@ -145,7 +145,9 @@ def bench_single(repeats, radau_seconds):
                "speed_ratio_radau_over_library": ratio,
                f"max_abs_dx_ideal_{radau_seconds:g}s_m": dx,
                f"max_abs_dx_compiled_ideal_{radau_seconds:g}s_m": dx_comp}
-    rows = [(f"single run: 10 s, 5 kHz, dynamic feedback, quantised, Python loop (median of "
+    rows = [("1-minute load average when this section ran (other work on the cores)",
+             f"{figures['load_average_1min_at_single_run']:.1f}", "", None),
+            (f"single run: 10 s, 5 kHz, dynamic feedback, quantised, Python loop (median of "
              f"{repeats})", f"{t_fast:.3f} s", "≤ 0.25 s", t_fast <= 0.25),
             (f"same run, compiled engine, warm (median of {4 * repeats}; CPU time in "
              "parentheses)", f"{t_comp * 1e3:.1f} ms ({cpu_comp * 1e3:.1f} ms)", "≤ 15 ms",
