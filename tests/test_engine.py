@@ -410,3 +410,19 @@ def test_math_matches_python_at_awkward_values():
         assert eng._observer_step(1e-6, 0.01, p, dt, True) == \
             fl.controllers.observer_step(1e-6, 0.01, p, dt, True)
     assert math.isfinite(eng._expm_coeffs(-100.0, -1e6, 1e-4)[0])
+
+
+def test_python_regains_control_between_chunks():
+    # The kernel runs in chunks (the first of 4096 samples): between them Python runs, so a
+    # KeyboardInterrupt (the notebook's stop button) or, here, a progress callback that raises
+    # one, stops a long batch part-way instead of after the whole run.
+    seen = []
+
+    def stop(done, total, unit):
+        seen.append((done, total, unit))
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        simulate_batch([PD(64.0, 11.4), PD(676.0, 47.4)], Step(0.1), 10.0, 5000.0,
+                       progress=stop)
+    assert seen == [(4096, 50001, "samples")]
