@@ -60,6 +60,11 @@ COMMANDS = {
         summary="re-run submitted notebooks, grade them against solutions/ (CSV, Gradescope)",
         runtime="≈ 5–30 s per notebook (at most --timeout, default 120 s)",
         configure="frictionlib.course:configure_grade", run="frictionlib.course:run_grade"),
+    "benchmark": Command(
+        summary="is model-based compensation worth it? rank PD, PID, feed-forward, ADRC, "
+                "C-O-A-L and the new controller on five tasks (notebook 09's tables; CSV)",
+        runtime="≈ 40–75 s, a second once cached (--quick ≈ 15 s)",
+        configure="frictionlib.benchmark:configure_cli", run="frictionlib.benchmark:run_cli"),
 }
 
 DESCRIPTION = """\
