@@ -78,7 +78,7 @@ def _small(m):
 def _best(m, x, y):
     ok = m[m.diverged == 0]
     row = ok.loc[ok.abs_ss_error_m.idxmin()]
-    return (f"the smallest median |e_ss| is {_mm(row.abs_ss_error_m)} at {x} = {row[x]:.3g}, "
+    return (f"The smallest median |e_ss| is {_mm(row.abs_ss_error_m)} at {x} = {row[x]:.3g}, "
             f"{y} = {row[y]:.3g}")
 
 
@@ -126,7 +126,7 @@ def read_coal_map(m, friction=None, cart=None):
     k2_spr = maps.spr_boundary(friction, cart.m)
     spr = m.k2 > k2_spr
     small = _small(m)
-    lines = [f"SPR line k2 = σ0 m/σ1 = {k2_spr:.1f} N·s/m: |e_ss| below {SMALL:.0%} of the "
+    lines = [f"SPR line k2 = σ0 m/σ1 = {k2_spr:.1f} N·s/m: |e_ss| below {100 * SMALL:g} % of the "
              f"step at {_share(small[spr])} points above it and {_share(small[~spr])} below.",
              f"{_best(m, 'k1', 'k2')}."]
     hunt = _hunting(m)
@@ -165,7 +165,7 @@ def read_df_pole_gamma_map(m, friction=None):
              f"{_best(m, 'pole_radius', 'gamma')}.",
              f"Faster poles saturate more: median saturated fraction {s0:.3f} at r = {r0:.3g} "
              f"1/s, {s1:.3f} at r = {r1:.3g} 1/s.",
-             f"|e_ss| below {SMALL:.0%} of the step at {_share(_small(m))} grid points; "
+             f"|e_ss| below {100 * SMALL:g} % of the step at {_share(_small(m))} grid points; "
              f"hunting at {_share(_hunting(m[m.diverged == 0]))}."]
     if (m.diverged > 0).any():
         lines.append(f"Diverged runs at {_share(m.diverged > 0)} points.")
@@ -187,7 +187,7 @@ def read_df_h_l_map(m):
                  f"{_mm(float(np.ptp(spread_h)))} along h, {_mm(float(np.ptp(spread_l)))} along "
                  "l; h scales the integral action k_i = σ0² h/(γ α), l weights only the e2 "
                  "term of q(e)).")
-    lines.append(f"{_best(m, 'h', 'l')}; |e_ss| below {SMALL:.0%} of the step at "
+    lines.append(f"{_best(m, 'h', 'l')}; |e_ss| below {100 * SMALL:g} % of the step at "
                  f"{_share(_small(m))} grid points.")
     return lines
 
