@@ -121,3 +121,23 @@ def test_plot_gain_map_draws_inf_and_nan():
     assert mesh.get_array().shape == (2, 2)
     plot_gain_map(m, "k1", "k2", "abs_ss_error_m", ax=ax, log=True)
     plt.close(fig)
+
+
+def test_notebook_maps_and_readings_on_small_grids():
+    # The maps of notebooks 06-07 at 3 × 3 (2 × 2) points: every reading is text with the
+    # map's numbers in it, and the figure draws.
+    import matplotlib.pyplot as plt
+
+    from frictionlib.studies import maps_notebooks as mn
+    cases = [(mn.pd_map(n=3, phases=(0.0,)), mn.read_pd_map, ("k1", "k2")),
+             (mn.coal_map(n=3, phases=(0.0, 0.5)), mn.read_coal_map, ("k1", "k2")),
+             (mn.df_pole_gamma_map(n=2, phases=(0.5,)), mn.read_df_pole_gamma_map,
+              ("pole_radius", "gamma")),
+             (mn.df_h_l_map(n=2, phases=(0.5,)), mn.read_df_h_l_map, ("h", "l"))]
+    for m, read, (x, y) in cases:
+        lines = read(m)
+        assert lines and all(isinstance(s, str) and any(c.isdigit() for c in s) for s in lines)
+        fig = mn.plot_map_pair(m, x, y, "test", logx=True, logy=True)
+        plt.close(fig)
+    # The C-O-A-L reading names the SPR line's value from the model, not a typed number.
+    assert f"{spr_boundary(LuGre(), 2.0):.1f}" in mn.read_coal_map(cases[1][0])[0]
