@@ -11,7 +11,8 @@ Python loop operation by operation — the fused sub-step of
 velocity estimator and each controller's ``update`` — so the two engines give
 the same encoder counts and DAC codes and positions equal to the last bit
 (``tests/test_engine.py`` checks |Δx| ≤ 1e-12 m on a matrix of controllers,
-sensing, references and model mismatch). Users never call it directly:
+sensing, references and model mismatch, and finds the records bit-identical).
+Users never call it directly:
 :func:`frictionlib.simulate` (``engine="auto" | "python" | "compiled"``) and
 :func:`frictionlib.simulate_batch` do.
 
@@ -37,7 +38,8 @@ models or carts other than exactly :class:`LuGre`, :class:`DirectionalLuGre`
 and :class:`Cart`.
 
 The kernel is resumable: :func:`run_chunk` advances one scenario from sample
-k0 to k1 with its whole state in arrays (``state``, ``ctrl_state``), and keeps
+k0 to k1 with its whole state in arrays (``st``: plant, measurement and
+estimator; ``cs``: the controller's), and keeps
 every ``record_every``-th sample at record index ``k // record_every −
 rec_offset``. :func:`frictionlib.simulate` runs it in chunks of about 0.25 s of
 wall time, so a KeyboardInterrupt (the notebook's stop button) is delivered
