@@ -700,7 +700,10 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
     st = np.stack([s.st for s in scenarios])
     z_bound = np.array([s.z_bound for s in scenarios], dtype=np.float64)
     kinds = np.array([s.kind for s in scenarios], dtype=np.int64)
-    k0, chunk = 0, _FIRST_CHUNK
+    # The first chunk: at most _FIRST_CHUNK samples and about 2·10⁵ scenario-samples (a few
+    # hundredths of a second), so that even a large batch returns to Python quickly.
+    first = int(min(_FIRST_CHUNK, max(64, 200_000 // n_sc)))
+    k0, chunk = 0, first
     while k0 < n:
         k1 = min(n, k0 + chunk)
         start = time.perf_counter()
@@ -719,7 +722,7 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
         # Grow (or shrink) the chunk towards CHUNK_SECONDS of wall time; the first call may
         # include loading the compiled code, so never shrink below the first size.
         if elapsed > 0:
-            chunk = int(min(max(chunk * CHUNK_SECONDS / elapsed, _FIRST_CHUNK), 64 * chunk))
+            chunk = int(min(max(chunk * CHUNK_SECONDS / elapsed, first), 64 * chunk))
         else:
             chunk *= 64
     for i, s in enumerate(scenarios):
