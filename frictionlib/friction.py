@@ -8,14 +8,19 @@ m/s, forces in N, deflections in m.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .params import DirectionalLuGre, LuGre
+from .params import FRICTION_MODELS, GMS, DirectionalLuGre, ElastoPlastic, LuGre
 
 __all__ = [
     "coulomb", "viscous", "static_coulomb_viscous", "stribeck",
     "dahl_zdot", "dahl_force",
     "lugre_g", "lugre_p", "lugre_z_ss", "lugre_zdot", "lugre_force", "steady_state_friction",
+    "ep_alpha", "ep_zdot", "ep_force",
+    "gms_threshold", "gms_slipping", "gms_zdot", "gms_force",
+    "friction_force", "recorded_deflection", "initial_deflection", "advance_deflection",
 ]
 
 
@@ -119,15 +124,16 @@ def dahl_force(z, sigma0):
 
 
 def _params_for(model, v):
-    """Per-sample (Fc, Fs, vs, σ2, δ) arrays for a LuGre or DirectionalLuGre model."""
-    if isinstance(model, LuGre):
+    """Per-sample (Fc, Fs, vs, σ2, δ) of the steady-state curve of any friction model."""
+    if isinstance(model, (LuGre, ElastoPlastic, GMS)):
         return model.Fc, model.Fs, model.vs, model.sigma2, model.delta
     if isinstance(model, DirectionalLuGre):
         pos = np.asarray(v, dtype=float) >= 0
         pick = [np.where(pos, getattr(model.positive, n), getattr(model.negative, n))
                 for n in ("Fc", "Fs", "vs", "sigma2", "delta")]
         return tuple(pick)
-    raise ValueError(f"friction model {model!r}: expected LuGre or DirectionalLuGre")
+    raise ValueError(f"friction model {model!r}: expected one of "
+                     f"{', '.join(k.__name__ for k in FRICTION_MODELS)}")
 
 
 def lugre_g(model, v):
@@ -187,12 +193,308 @@ def lugre_force(model, z, v):
 
 
 def steady_state_friction(model, v):
-    """Steady-state LuGre friction, eq. (5.2) with ERRATA E1 [N].
+    """Steady-state friction at constant velocity, eq. (5.2) with ERRATA E1 [N].
 
     ``F_ss = (Fc + (Fs − Fc) e^{−(v/vs)²}) sgn(v) + σ2 v``: at v → 0⁺ it tends
-    to Fs (2.15 N with the §5.4 values), not to the printed Fs + 2 Fc.
+    to Fs (2.15 N with the §5.4 values), not to the printed Fs + 2 Fc. The
+    same curve is the steady state of :class:`~frictionlib.params.ElastoPlastic`
+    and :class:`~frictionlib.params.GMS` (with their δ).
+
+    Examples
+    --------
+    >>> round(float(steady_state_friction(LuGre(), 1e-9)), 6)   # F_S, not F_S + 2 F_C
+    2.15
     """
     v = np.asarray(v, dtype=float)
     Fc, Fs, vs, sigma2, delta = _params_for(model, v)
     return stribeck(v, Fc, Fs, vs, sigma2, delta)
 
+
+
+# -- after LuGre: elasto-plastic (Dupont et al. 2002) ----------------------------------------
+
+def ep_alpha(model, z, v):
+    """The elasto-plastic weight α(z, v) ∈ [0, 1] of Dupont et al. (IEEE TAC 47(5), 2002).
+
+    0 while |z| ≤ z_ba or z v ≤ 0 (elastic: the bristles only bend);
+    ``½ + ½ sin(π (|z| − (z_max + z_ba)/2)/(z_max − z_ba))`` for
+    z_ba < |z| < z_max = g(v) (the partly plastic transition); 1 for |z| ≥ z_max.
+
+    Parameters
+    ----------
+    model : ElastoPlastic
+    z : array_like
+        Deflection [m].
+    v : array_like
+        Velocity [m/s].
+
+    Examples
+    --------
+    >>> from frictionlib.params import ElastoPlastic
+    >>> ep = ElastoPlastic()                              # z_ba = 10 µm, g(0) = 21.5 µm
+    >>> [float(ep_alpha(ep, z, 1e-4)) for z in (5e-6, 3e-5, -3e-5)]
+    [0.0, 1.0, 0.0]
+    """
+    _require(model, ElastoPlastic, "ep_alpha")
+    z = np.asarray(z, dtype=float)
+    v = np.asarray(v, dtype=float)
+    z_max = lugre_g(model, v)
+    a = np.abs(z)
+    z_ba = model.z_ba
+    ramp = 0.5 + 0.5 * np.sin(np.pi * (a - 0.5 * (z_max + z_ba)) / (z_max - z_ba))
+    alpha = np.where(a <= z_ba, 0.0, np.where(a >= z_max, 1.0, ramp))
+    return np.where(z * v > 0.0, alpha, 0.0)
+
+
+def ep_zdot(model, z, v):
+    """Elasto-plastic deflection rate ``dz/dt = v (1 − α z/z_ss) = v − α(z, v) p(v) z`` [m/s].
+
+    Examples
+    --------
+    >>> from frictionlib.params import ElastoPlastic
+    >>> float(ep_zdot(ElastoPlastic(), 5e-6, 1e-3))       # inside the stiction region: dz/dt = v
+    0.001
+    """
+    _require(model, ElastoPlastic, "ep_zdot")
+    z = np.asarray(z, dtype=float)
+    v = np.asarray(v, dtype=float)
+    return v - ep_alpha(model, z, v) * lugre_p(model, v) * z
+
+
+def ep_force(model, z, v):
+    """Elasto-plastic friction ``F = σ0 z + σ1 dz/dt + σ2 v`` [N] (as eq. 4.2).
+
+    Examples
+    --------
+    >>> from frictionlib.params import ElastoPlastic
+    >>> round(float(ep_force(ElastoPlastic(), 5e-6, 0.0)), 9)   # σ0 z at rest
+    0.5
+    """
+    _require(model, ElastoPlastic, "ep_force")
+    v = np.asarray(v, dtype=float)
+    return model.sigma0 * np.asarray(z, dtype=float) + model.sigma1 * ep_zdot(model, z, v) \
+        + model.sigma2 * v
+
+
+# -- after LuGre: Generalized Maxwell-Slip (Al-Bender et al. 2005) ---------------------------
+
+#: A block counts as slipping once k_i |z_i| ≥ α_i s(v) (1 − this): a block put on its
+#: threshold by the return mapping stays there up to rounding.
+GMS_SLIP_TOLERANCE = 1e-9
+
+
+def gms_threshold(model, v):
+    """The Stribeck curve s(v) = Fc + (Fs − Fc) e^{−|v/vs|^δ} [N]; block i slips at α_i s(v).
+
+    Examples
+    --------
+    >>> from frictionlib.params import GMS
+    >>> float(gms_threshold(GMS(), 0.0)), round(float(gms_threshold(GMS(), 1.0)), 12)
+    (2.15, 2.0)
+    """
+    _require(model, GMS, "gms_threshold")
+    v = np.asarray(v, dtype=float)
+    return model.Fc + (model.Fs - model.Fc) * np.exp(-np.abs(v / model.vs) ** model.delta)
+
+
+def _gms_arrays(model, z, v):
+    z = np.asarray(z, dtype=float)
+    if z.shape[-1:] != (model.n_blocks,):
+        raise ValueError(f"GMS: z has shape {z.shape}; its last axis must hold the "
+                         f"{model.n_blocks} block deflections [m]")
+    v = np.asarray(v, dtype=float)
+    return z, v[..., None]
+
+
+def gms_slipping(model, z, v):
+    """Which blocks slip: z_i v > 0 and k_i |z_i| ≥ α_i s(v) (boolean, shape of z).
+
+    Parameters
+    ----------
+    model : GMS
+    z : array_like, shape (..., N)
+        Block deflections [m].
+    v : array_like, shape (...)
+        Velocity [m/s].
+
+    Examples
+    --------
+    >>> from frictionlib.params import GMS
+    >>> g = GMS(stiffness=(1e4, 1e4), alpha=(0.5, 0.5), Fc=1.0, Fs=1.0)
+    >>> gms_slipping(g, [5e-5, 2e-5], 1e-3).tolist()      # thresholds 0.5 N = k · 50 µm
+    [True, False]
+    """
+    _require(model, GMS, "gms_slipping")
+    z, v = _gms_arrays(model, z, v)
+    k = np.asarray(model.stiffness)
+    limit = np.asarray(model.alpha) * gms_threshold(model, v) * (1.0 - GMS_SLIP_TOLERANCE)
+    return (z * v > 0.0) & (k * np.abs(z) >= limit)
+
+
+def gms_zdot(model, z, v):
+    """Block deflection rates [m/s], shape of z.
+
+    Sticking: dz_i/dt = v. Slipping: k_i dz_i/dt = C (α_i sgn(v) − k_i z_i/s(v)),
+    the slip law of Al-Bender, Lampaert and Swevers (IEEE TAC 50(11), 2005).
+
+    Examples
+    --------
+    >>> from frictionlib.params import GMS
+    >>> g = GMS(stiffness=(1e4, 1e4), alpha=(0.5, 0.5), Fc=1.0, Fs=1.0)
+    >>> gms_zdot(g, [5e-5, 2e-5], 1e-3).tolist()          # on its threshold: at rest; sticking: v
+    [0.0, 0.001]
+    """
+    z, v = _gms_arrays(model, z, v)
+    k = np.asarray(model.stiffness)
+    slip_rate = model.C * (np.asarray(model.alpha) * np.sign(v)
+                           - k * z / gms_threshold(model, v)) / k
+    return np.where(gms_slipping(model, z, v[..., 0]), slip_rate, v)
+
+
+def gms_force(model, z, v):
+    """GMS friction ``F = Σ (k_i z_i + c_i dz_i/dt) + σ2 v`` [N], shape of v.
+
+    Examples
+    --------
+    >>> from frictionlib.params import GMS
+    >>> g = GMS(stiffness=(1e4, 1e4), alpha=(0.5, 0.5), Fc=1.0, Fs=1.0, sigma1=0.0,
+    ...         sigma2=0.0)
+    >>> round(float(gms_force(g, [5e-5, 2e-5], 1e-3)), 12)   # 0.5 N + 0.2 N
+    0.7
+    """
+    z, v = _gms_arrays(model, z, v)
+    k = np.asarray(model.stiffness)
+    c = np.asarray(model.damping)
+    return (k * z + c * gms_zdot(model, z, v[..., 0])).sum(axis=-1) + model.sigma2 * v[..., 0]
+
+
+# -- any model ---------------------------------------------------------------------------------
+
+def _require(model, kind, owner):
+    if not isinstance(model, kind):
+        raise ValueError(f"{owner}: friction model {model!r} is not a {kind.__name__}")
+
+
+def _check_model(model, owner):
+    if not isinstance(model, FRICTION_MODELS):
+        raise ValueError(f"{owner}: friction model {model!r}: expected one of "
+                         f"{', '.join(k.__name__ for k in FRICTION_MODELS)}")
+
+
+def friction_force(model, z, v):
+    """Friction force [N] of any model from its state z and the velocity v [m/s].
+
+    LuGre and DirectionalLuGre: eq. (4.2); ElastoPlastic: :func:`ep_force`;
+    GMS: :func:`gms_force` (z with one deflection per block on its last axis).
+    This is the F that :func:`frictionlib.simulate` records.
+
+    Examples
+    --------
+    >>> from frictionlib.params import GMS
+    >>> round(float(friction_force(LuGre(), 1e-5, 0.0)), 9)     # σ0 z
+    1.0
+    >>> round(float(friction_force(GMS(), [1e-6] * 6, 0.0)), 9)  # Σ k_i z_i
+    0.1
+    """
+    _check_model(model, "friction_force")
+    if isinstance(model, ElastoPlastic):
+        return ep_force(model, z, v)
+    if isinstance(model, GMS):
+        return gms_force(model, z, v)
+    return lugre_force(model, z, v)
+
+
+def recorded_deflection(model, z):
+    """The deflection [m] a record shows: z itself, or for GMS Σ k_i z_i / Σ k_i.
+
+    For GMS that is the deflection of one spring of stiffness Σ k_i (= σ0)
+    holding the same elastic force as the blocks, so that the ``z`` column of
+    a run means the same for every model (σ0 z is the elastic friction).
+
+    Examples
+    --------
+    >>> from frictionlib.params import GMS
+    >>> g = GMS(stiffness=(1e4, 3e4), alpha=(0.5, 0.5))
+    >>> float(recorded_deflection(g, [4e-5, 0.0]))
+    1e-05
+    """
+    _check_model(model, "recorded_deflection")
+    if isinstance(model, GMS):
+        z = np.asarray(z, dtype=float)
+        k = np.asarray(model.stiffness)
+        return (z * k).sum(axis=-1) / k.sum()
+    return z
+
+
+def initial_deflection(model, z0):
+    """The model's state for an initial deflection z0 [m] (a float; for GMS a vector).
+
+    GMS: every block is displaced by z0 from its relaxed state, as far as its
+    threshold at rest allows (|k_i z_i| ≤ α_i Fs), i.e. the point at z0 of
+    the virgin curve; a sequence of N deflections is taken as given.
+
+    Examples
+    --------
+    >>> from frictionlib.params import GMS
+    >>> g = GMS(stiffness=(1e4, 1e4), alpha=(0.25, 0.75), Fc=1.0, Fs=1.0)
+    >>> initial_deflection(g, 5e-5).tolist()              # the weak block holds only 25 µm
+    [2.5e-05, 5e-05]
+    """
+    _check_model(model, "initial_deflection")
+    if isinstance(model, GMS):
+        if np.ndim(z0):
+            z = np.array(z0, dtype=float)
+            _gms_arrays(model, z, 0.0)
+            return z
+        limit = np.asarray(model.break_deflections)
+        return np.clip(float(z0), -limit, limit)
+    return float(z0)
+
+
+def advance_deflection(model, z, v, h):
+    """The friction state after h [s] at the constant velocity v [m/s] (imposed motion).
+
+    Stable for any p(v) h. LuGre: exact, ``z_ss + (z − z_ss) e^{−p h}``.
+    ElastoPlastic: the same with α p, α frozen at the predicted midpoint
+    (second order away from the edges of the stiction region). GMS: exact per
+    block — a sticking block moves by v h and is stopped at its threshold α_i
+    s(v) (the slip law keeps it there at constant v), a slipping block relaxes
+    as ``z_eq + (z − z_eq) e^{−C h/s(v)}`` towards z_eq = α_i s(v) sgn(v)/k_i.
+
+    Parameters
+    ----------
+    model : LuGre, DirectionalLuGre, ElastoPlastic or GMS
+    z : float or ndarray
+        State [m] (GMS: the N block deflections).
+    v, h : float
+        Velocity [m/s] and duration [s], h > 0.
+
+    Examples
+    --------
+    >>> round(float(advance_deflection(LuGre(), 0.0, 1.0, 1.0)), 9)  # settles on g = Fc/σ0
+    2e-05
+    """
+    _check_model(model, "advance_deflection")
+    v = float(v)
+    if isinstance(model, GMS):
+        z = np.asarray(z, dtype=float)
+        k = np.asarray(model.stiffness)
+        s = float(gms_threshold(model, v))
+        limit = np.asarray(model.alpha) * s / k
+        slipping = gms_slipping(model, z, v)
+        z_eq = limit * np.sign(v)
+        relaxed = z_eq + (z - z_eq) * math.exp(-model.C * h / s)
+        # a sticking block is stopped at its threshold in the direction of motion only (one
+        # beyond its threshold on the other side, left there by a fall of s, is being unloaded)
+        moved = z + v * h
+        stuck = np.minimum(moved, limit) if v > 0 else np.maximum(moved, -limit)
+        return np.where(slipping, relaxed, stuck)
+    z = float(z)
+    p = float(lugre_p(model, v))
+    if isinstance(model, ElastoPlastic):
+        z_mid = z + 0.5 * h * float(ep_zdot(model, z, v))
+        p *= float(ep_alpha(model, z_mid, v))
+    if p * h < 1e-12:
+        return z + v * h
+    z_ss = v / p
+    return z_ss + (z - z_ss) * math.exp(-p * h)

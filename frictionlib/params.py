@@ -12,7 +12,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["LuGre", "DirectionalLuGre", "Cart", "Sensing", "validate_number"]
+__all__ = ["LuGre", "DirectionalLuGre", "ElastoPlastic", "GMS", "FRICTION_MODELS", "Cart",
+           "Sensing", "validate_number"]
 
 
 def validate_number(owner, name, value, *, low=None, high=None, low_open=False,
@@ -152,6 +153,30 @@ class LuGre:
         """The model that applies for motion of the given sign (itself)."""
         return self
 
+    @classmethod
+    def canudas1995(cls):
+        """The classic parameter set of Canudas de Wit, Olsson, Åström and Lischinsky (1995).
+
+        σ0 = 10⁵ N/m, σ1 = √10⁵ ≈ 316.2 N·s/m, σ2 = 0.4 N·s/m, Fc = 1 N,
+        Fs = 1.5 N, vs = 10⁻³ m/s, δ = 2: the values with which "A new model
+        for control of systems with friction" (IEEE Trans. Automatic Control
+        40(3), 1995, pp. 419–425) shows its benchmark figures — presliding,
+        frictional memory, break-away force versus force rate, stick-slip and
+        PID hunting — for a unit mass (:meth:`Cart.canudas1995`). Thesis ch. 4
+        retells those figures ([7] there); §5.4 repeats them with its own
+        identified values (the defaults of this class). With the 1 kg mass,
+        σ1 = √(σ0 m) damps the presliding oscillation (ω_n = √(σ0/m) ≈ 316 rad/s)
+        with ξ = σ1/(2√(σ0 m)) = 0.5.
+
+        Examples
+        --------
+        >>> p = LuGre.canudas1995()
+        >>> p.Fs, p.Fc, p.vs, round(p.sigma1, 2)
+        (1.5, 1.0, 0.001, 316.23)
+        """
+        return cls(sigma0=1e5, sigma1=math.sqrt(1e5), sigma2=0.4, Fc=1.0, Fs=1.5, vs=1e-3,
+                   delta=2.0)
+
 
 @dataclass(frozen=True)
 class DirectionalLuGre:
@@ -206,6 +231,282 @@ class DirectionalLuGre:
         return DirectionalLuGre(self.positive.scaled(factor), self.negative.scaled(factor))
 
 
+def _stribeck_fields(obj, owner):
+    """Validate Fc, Fs, vs, δ and σ2, the steady-state curve shared by the models after LuGre."""
+    _set(obj, "sigma2", validate_number(owner, "sigma2", obj.sigma2, low=0,
+                                        allowed="viscous coefficient must be >= 0 N·s/m"))
+    _set(obj, "Fc", validate_number(owner, "Fc", obj.Fc, low=0, low_open=True,
+                                    allowed="Coulomb friction must be > 0 N"))
+    _set(obj, "Fs", validate_number(owner, "Fs", obj.Fs, low=obj.Fc,
+                                    allowed=f"static friction must be >= Fc = {obj.Fc} N"))
+    _set(obj, "vs", validate_number(owner, "vs", obj.vs, low=0, low_open=True,
+                                    allowed="Stribeck velocity must be > 0 m/s"))
+    _set(obj, "delta", validate_number(owner, "delta", obj.delta, low=0, low_open=True,
+                                       allowed="Stribeck exponent must be > 0"))
+
+
+@dataclass(frozen=True)
+class ElastoPlastic:
+    """Elasto-plastic friction: LuGre with a purely elastic stiction region |z| ≤ z_ba.
+
+    Dupont, Hayward, Armstrong and Altpeter, "Single state elastoplastic friction
+    models", IEEE Trans. Automatic Control 47(5), 2002, pp. 787–792::
+
+        dz/dt = v (1 − α(z, v) z / z_ss(v)),   z_ss(v) = g(v) sgn(v)
+        F = σ0 z + σ1 dz/dt + σ2 v,            σ0 g(v) = Fc + (Fs − Fc) e^{−|v/vs|^δ}
+
+    α(z, v) = 0 when |z| ≤ z_ba or z and v have opposite signs (the bristles
+    deform elastically: no slip, so a force below break-away cannot make the
+    position drift); α rises smoothly as ½ + ½ sin(π (|z| − (z_max + z_ba)/2) /
+    (z_max − z_ba)) for z_ba < |z| < z_max = |z_ss(v)| and is 1 beyond (LuGre's
+    sliding). With α ≡ 1 this is LuGre, eqs. (4.1)–(4.3) of the thesis; the
+    steady state at constant velocity is the same Stribeck curve (5.2).
+
+    Parameters
+    ----------
+    sigma0, sigma1, sigma2, Fc, Fs, vs, delta : float
+        As for :class:`LuGre` [N/m, N·s/m, N·s/m, N, N, m/s, -] (thesis §5.4 defaults).
+    z_ba : float, optional
+        Break-away deflection [m], 0 < z_ba < Fc/σ0 (Dupont et al. require
+        z_ba < |z_ss(v)| for every v, and min |z_ss| = Fc/σ0). Default
+        ``0.5 Fc/σ0`` (10 µm with the thesis's values): a modelling choice, the
+        thesis identifies no such parameter.
+
+    Examples
+    --------
+    >>> ep = ElastoPlastic()
+    >>> ep.z_ba, round(ep.z_max, 12)   # 0.5 Fc/σ0 and Fs/σ0 [m]
+    (1e-05, 2.15e-05)
+    >>> ElastoPlastic(z_ba=3e-5)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: ElastoPlastic.z_ba = 3e-05 is not allowed: ... (0, Fc/sigma0) = (0, 2e-05) m
+    """
+
+    sigma0: float = 1e5
+    sigma1: float = 495.0
+    sigma2: float = 4.6
+    Fc: float = 2.0
+    Fs: float = 2.15
+    vs: float = 0.005
+    delta: float = 2.0
+    z_ba: float | None = None
+
+    def __post_init__(self):
+        owner = type(self).__name__
+        _set(self, "sigma0", validate_number(owner, "sigma0", self.sigma0, low=0, low_open=True,
+                                             allowed="bristle stiffness must be > 0 N/m"))
+        _set(self, "sigma1", validate_number(owner, "sigma1", self.sigma1, low=0,
+                                             allowed="bristle damping must be >= 0 N·s/m"))
+        _stribeck_fields(self, owner)
+        limit = self.Fc / self.sigma0
+        z_ba = 0.5 * limit if self.z_ba is None else self.z_ba
+        _set(self, "z_ba", validate_number(owner, "z_ba", z_ba, low=0, high=limit, low_open=True,
+                                           high_open=True,
+                                           allowed="break-away deflection must lie in "
+                                                   f"(0, Fc/sigma0) = (0, {limit:.6g}) m"))
+
+    @classmethod
+    def from_lugre(cls, model, z_ba=None):
+        """The elasto-plastic model with the numbers of a :class:`LuGre` ``model``.
+
+        Examples
+        --------
+        >>> ElastoPlastic.from_lugre(LuGre.canudas1995()).z_ba
+        5e-06
+        """
+        if not isinstance(model, LuGre):
+            raise ValueError(f"ElastoPlastic.from_lugre: {model!r} is not a LuGre model")
+        return cls(model.sigma0, model.sigma1, model.sigma2, model.Fc, model.Fs, model.vs,
+                   model.delta, z_ba)
+
+    @property
+    def lugre(self):
+        """The LuGre model with the same σ0, σ1, σ2, Fc, Fs, vs, δ (α ≡ 1)."""
+        return LuGre(self.sigma0, self.sigma1, self.sigma2, self.Fc, self.Fs, self.vs,
+                     self.delta)
+
+    @property
+    def z_max(self):
+        """Bound on the deflection, Fs/σ0 [m] (as LuGre's Property 1)."""
+        return self.Fs / self.sigma0
+
+
+def _exponential_fractions(n):
+    """Threshold fractions α_i of n equal-stiffness blocks that mimic LuGre's virgin curve.
+
+    LuGre's slow virgin curve is F(x) = Fs (1 − e^{−x/g}) with g = Fs/σ0. A
+    continuum of elasto-plastic blocks reproduces it when the stiffness with
+    break deflection above x is σ0 e^{−x/g}, i.e. break deflections δ
+    exponentially distributed with mean g. Split that distribution into n
+    bins of equal probability (equal stiffness σ0/n each) and give each
+    block the bin's mean deflection: α_i = E[δ/g | bin i]/n, and Σ α_i = 1
+    exactly (the bins' means average to the mean).
+    """
+    edges = [-math.log1p(-i / n) for i in range(n)] + [math.inf]
+    mass = [(a + 1.0) * math.exp(-a) - ((b + 1.0) * math.exp(-b) if b < math.inf else 0.0)
+            for a, b in zip(edges[:-1], edges[1:])]
+    return tuple(mass)
+
+
+#: Number of blocks of the default GMS model.
+GMS_DEFAULT_BLOCKS = 6
+
+
+@dataclass(frozen=True)
+class GMS:
+    """Generalized Maxwell-Slip friction: N elementary blocks with their stiffness and threshold.
+
+    Al-Bender, Lampaert and Swevers, "The generalized Maxwell-slip model: a novel
+    model for friction simulation and compensation", IEEE Trans. Automatic
+    Control 50(11), 2005, pp. 1883–1887. Block i is a spring k_i [N/m] with
+    deflection z_i [m] (force F_i = k_i z_i) and the threshold α_i s(v) [N],
+    where s(v) = Fc + (Fs − Fc) e^{−|v/vs|^δ} is the Stribeck curve and Σ α_i = 1:
+
+    - it *sticks* (dz_i/dt = v) while |F_i| < α_i s(v), or while v moves it back
+      towards zero (z_i v ≤ 0);
+    - it *slips* once its force reaches the threshold in the direction of
+      motion, with the Stribeck-shaped slip law of the paper,
+      dF_i/dt = C (α_i sgn(v) − F_i/s(v)): the force is drawn to α_i s(v) at
+      the attraction rate C [N/s] (it stays on the threshold at constant v).
+
+    Total friction ``F = Σ (k_i z_i + c_i dz_i/dt) + σ2 v`` with the micro-damping
+    c_i = σ1 k_i/Σk (σ1 shared in proportion to stiffness, so that while all
+    blocks stick the cart sees LuGre's linear presliding dynamics). At constant
+    velocity every block slips on its threshold: F = s(v) sgn(v) + σ2 v, the
+    Stribeck curve (5.2). Below every threshold the model is a set of elastic
+    springs with *non-local memory*: a reversal leaves the blocks' state at the
+    turning point intact, and returning there closes the inner loop.
+
+    The stick/slip mode is read off the state (z_i, v) — no hidden flag — so
+    that F and the record are functions of (z, v). In the paper a slipping
+    block stays slipping until the velocity reverses; the two rules agree
+    except while the threshold *rises* during a slip (deceleration towards
+    v = 0), where this version follows the rising threshold elastically (at
+    k_i v) instead of at the rate C.
+
+    Parameters
+    ----------
+    stiffness : sequence of float
+        k_i [N/m], each > 0 (default: σ0/6 for each of six blocks, σ0 = 10⁵ N/m).
+    alpha : sequence of float
+        Threshold fractions α_i, each > 0, summing to 1 (default: the six
+        fractions that make the virgin curve a six-segment piecewise-linear
+        copy of the thesis-LuGre's ``Fs (1 − e^{−σ0 x/Fs})``, see
+        :meth:`from_lugre`).
+    Fc, Fs, vs, delta : float
+        Stribeck curve s(v) [N, N, m/s, -] (thesis §5.4 values).
+    sigma1 : float
+        Total micro-damping [N·s/m], ≥ 0 (thesis σ1 = 495).
+    sigma2 : float
+        Viscous coefficient [N·s/m], ≥ 0.
+    C : float
+        Attraction rate of the slip law [N/s], > 0 (default σ0 vs = 500 N/s: the
+        force of a block relaxes towards its threshold in s(v)/C ≈ 4 ms, LuGre's
+        1/p(v_s) at the Stribeck velocity).
+
+    Examples
+    --------
+    >>> gms = GMS()
+    >>> gms.n_blocks, round(gms.sigma0), round(sum(gms.alpha), 12)
+    (6, 100000, 1.0)
+    >>> GMS(stiffness=(1e4, 2e4), alpha=(0.5, 0.6))
+    Traceback (most recent call last):
+    ...
+    ValueError: GMS.alpha = (0.5, 0.6): the threshold fractions must sum to 1 (they sum to 1.1)
+    """
+
+    stiffness: tuple = (1e5 / GMS_DEFAULT_BLOCKS,) * GMS_DEFAULT_BLOCKS
+    alpha: tuple = _exponential_fractions(GMS_DEFAULT_BLOCKS)
+    Fc: float = 2.0
+    Fs: float = 2.15
+    vs: float = 0.005
+    delta: float = 2.0
+    sigma1: float = 495.0
+    sigma2: float = 4.6
+    C: float = 500.0
+
+    def __post_init__(self):
+        owner = type(self).__name__
+        for name, allowed in (("stiffness", "block stiffnesses k_i must be > 0 N/m"),
+                              ("alpha", "threshold fractions α_i must be > 0")):
+            values = getattr(self, name)
+            if isinstance(values, (str, bytes)) or not hasattr(values, "__len__") \
+                    or len(values) == 0:
+                raise ValueError(f"{owner}.{name} = {values!r}: expected a non-empty sequence "
+                                 f"of numbers ({allowed})")
+            _set(self, name, tuple(validate_number(owner, f"{name}[{i}]", x, low=0,
+                                                   low_open=True, allowed=allowed)
+                                   for i, x in enumerate(values)))
+        if len(self.stiffness) != len(self.alpha):
+            raise ValueError(f"{owner}: {len(self.stiffness)} stiffnesses but {len(self.alpha)} "
+                             "threshold fractions; give one of each per block")
+        total = math.fsum(self.alpha)
+        if abs(total - 1.0) > 1e-9:
+            raise ValueError(f"{owner}.alpha = {self.alpha!r}: the threshold fractions must sum "
+                             f"to 1 (they sum to {total:.6g})")
+        _stribeck_fields(self, owner)
+        _set(self, "sigma1", validate_number(owner, "sigma1", self.sigma1, low=0,
+                                             allowed="micro-damping must be >= 0 N·s/m"))
+        _set(self, "C", validate_number(owner, "C", self.C, low=0, low_open=True,
+                                        allowed="attraction rate must be > 0 N/s"))
+
+    @classmethod
+    def from_lugre(cls, model, n_blocks=GMS_DEFAULT_BLOCKS, C=None):
+        """A GMS model with LuGre's steady state and, at rest, its stiffness and virgin curve.
+
+        ``n_blocks`` equal blocks k_i = σ0/n whose thresholds α_i Fs make the
+        slow virgin curve Σ min(k_i x, α_i Fs) an n-segment piecewise-linear
+        copy of LuGre's Fs (1 − e^{−σ0 x/Fs}): same initial stiffness σ0, same
+        limit Fs (see ``_exponential_fractions``). Fc, Fs, vs, δ, σ1, σ2 are
+        LuGre's; C defaults to σ0 vs [N/s].
+
+        Examples
+        --------
+        >>> g = GMS.from_lugre(LuGre.canudas1995(), n_blocks=3)
+        >>> [round(a, 3) for a in g.alpha], g.C
+        ([0.063, 0.237, 0.7], 100.0)
+        """
+        if not isinstance(model, LuGre):
+            raise ValueError(f"GMS.from_lugre: {model!r} is not a LuGre model")
+        if isinstance(n_blocks, bool) or not isinstance(n_blocks, int) or n_blocks < 1:
+            raise ValueError(f"GMS.from_lugre: n_blocks = {n_blocks!r} must be an integer >= 1")
+        C = model.sigma0 * model.vs if C is None else C
+        return cls(stiffness=(model.sigma0 / n_blocks,) * n_blocks,
+                   alpha=_exponential_fractions(n_blocks), Fc=model.Fc, Fs=model.Fs,
+                   vs=model.vs, delta=model.delta, sigma1=model.sigma1, sigma2=model.sigma2, C=C)
+
+    @property
+    def n_blocks(self):
+        """Number of blocks N."""
+        return len(self.stiffness)
+
+    @property
+    def sigma0(self):
+        """Σ k_i [N/m]: the stiffness while every block sticks (LuGre's σ0)."""
+        return math.fsum(self.stiffness)
+
+    @property
+    def damping(self):
+        """Micro-damping of each block, c_i = σ1 k_i/Σk [N·s/m]."""
+        total = self.sigma0
+        return tuple(self.sigma1 * k / total for k in self.stiffness)
+
+    @property
+    def break_deflections(self):
+        """Deflection at which each block slips from rest, α_i Fs/k_i [m]."""
+        return tuple(a * self.Fs / k for a, k in zip(self.alpha, self.stiffness))
+
+    @property
+    def z_max(self):
+        """Largest deflection any block can hold, max α_i Fs/k_i [m] (s(v) ≤ Fs)."""
+        return max(self.break_deflections)
+
+
+#: The friction models a plant can have (:func:`frictionlib.plant_models.make_plant`).
+FRICTION_MODELS = (LuGre, DirectionalLuGre, ElastoPlastic, GMS)
+
+
 @dataclass(frozen=True)
 class Cart:
     """The servo cart and its drive, eq. (5.1): ``m ẍ = K u − F``.
@@ -244,6 +545,23 @@ class Cart:
         _set(self, "K", K)
         _set(self, "u_max", validate_number("Cart", "u_max", self.u_max, low=0, low_open=True,
                                             allowed="voltage limit must be > 0 V"))
+
+    @classmethod
+    def canudas1995(cls):
+        """The unit mass of Canudas de Wit et al. (IEEE TAC 40(3), 1995), to go with
+        :meth:`LuGre.canudas1995`.
+
+        m = 1 kg. The paper applies forces, not voltages: K = 1 N/V makes the
+        "voltage" the force in newtons, and u_max = 100 V (= 100 N) is far
+        above any force of its five experiments (the largest is the PID's
+        Kp·e = 3 N at the start of a 1 m step), so nothing saturates.
+
+        Examples
+        --------
+        >>> Cart.canudas1995()
+        Cart(m=1.0, K=1.0, u_max=100.0)
+        """
+        return cls(m=1.0, K=1.0, u_max=100.0)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from frictionlib import friction as fr
-from frictionlib.params import DirectionalLuGre, LuGre
+from frictionlib.params import GMS, DirectionalLuGre, ElastoPlastic, LuGre
 
 LUGRE = LuGre()
 V = np.array([-1.0, -0.02, -0.005, -1e-4, 0.0, 1e-4, 0.005, 0.02, 1.0])
@@ -180,3 +180,155 @@ def test_dahl():
     np.testing.assert_allclose(slope_slow, slope_fast, rtol=1e-12)
     # At rest nothing changes.
     np.testing.assert_array_equal(fr.dahl_zdot(z, 0.0, sigma0, Fc), 0.0)
+
+
+# -- after LuGre: elasto-plastic (Dupont et al. 2002) and GMS (Al-Bender et al. 2005) ----------
+
+EP = ElastoPlastic()          # thesis numbers, z_ba = 0.5 Fc/σ0 = 10 µm
+GMS6 = GMS()                  # six blocks mimicking the thesis-LuGre virgin curve
+
+
+def test_ep_alpha_regions():
+    g0 = float(fr.lugre_g(EP, 1e-4))               # z_max at 0.1 mm/s ≈ 21.5 µm
+    z = np.array([0.0, 5e-6, EP.z_ba, 0.5 * (EP.z_ba + g0), g0, 3e-5])
+    a = fr.ep_alpha(EP, z, 1e-4)
+    # 0 in the stiction region, ½ half-way, 1 from z_max on (the sine ramp of Dupont et al.).
+    np.testing.assert_allclose(a, [0.0, 0.0, 0.0, 0.5, 1.0, 1.0], atol=1e-12)
+    # Moving against the deflection: elastic whatever z is.
+    np.testing.assert_array_equal(fr.ep_alpha(EP, z, -1e-4), 0.0)
+    np.testing.assert_array_equal(fr.ep_alpha(EP, -z, 1e-4), 0.0)
+    # Odd symmetry, continuity at both edges and monotone in between.
+    np.testing.assert_array_equal(fr.ep_alpha(EP, -z, -1e-4), a)
+    zz = np.linspace(EP.z_ba, g0, 2001)
+    aa = fr.ep_alpha(EP, zz, 1e-4)
+    assert aa[0] == pytest.approx(0.0, abs=1e-12) and aa[-1] == pytest.approx(1.0, abs=1e-12)
+    assert np.all(np.diff(aa) >= 0) and np.max(np.diff(aa)) < 2e-3
+
+
+def test_ep_rate_is_elastic_inside_and_lugre_beyond():
+    v = np.array([1e-4, 0.01, -0.3])
+    z_in = 0.5 * EP.z_ba * np.sign(v)
+    np.testing.assert_array_equal(fr.ep_zdot(EP, z_in, v), v)      # dz/dt = v: pure bending
+    z_out = 1.05 * fr.lugre_z_ss(EP, v)
+    np.testing.assert_allclose(fr.ep_zdot(EP, z_out, v), fr.lugre_zdot(EP.lugre, z_out, v),
+                               rtol=1e-14)
+
+
+def test_ep_and_gms_steady_state_is_the_stribeck_curve():
+    # Constant velocity: z = z_ss (EP) or every block on its threshold (GMS) is a rest point
+    # of the state and F is the corrected eq. (5.2) (ERRATA E1), as for LuGre.
+    v = np.array([-1.0, -0.02, -1e-4, 1e-4, 0.005, 0.02, 1.0])
+    F_ss = fr.steady_state_friction(LUGRE, v)
+    z = fr.lugre_z_ss(EP, v)
+    np.testing.assert_allclose(fr.ep_zdot(EP, z, v), 0.0, atol=1e-15)   # v − v: rounding of 1 m/s
+    np.testing.assert_allclose(fr.ep_force(EP, z, v), F_ss, rtol=1e-13)
+    s = fr.gms_threshold(GMS6, v)
+    zg = np.sign(v)[:, None] * np.array(GMS6.alpha) * s[:, None] / np.array(GMS6.stiffness)
+    np.testing.assert_allclose(fr.gms_zdot(GMS6, zg, v), 0.0, atol=1e-16)
+    np.testing.assert_allclose(fr.gms_force(GMS6, zg, v), F_ss, rtol=1e-13)
+    for model in (EP, GMS6):
+        np.testing.assert_array_equal(fr.steady_state_friction(model, v), F_ss)
+
+
+def test_advance_at_constant_velocity_reaches_the_steady_state():
+    # Any model, any start: after a long time at constant v the friction is F_ss(v). For GMS
+    # the blocks reach their thresholds after at most 2 z_max of travel; LuGre/EP decay as
+    # e^{−p t}, slowest at 2 mm/s (p ≈ 95 1/s: after 1 s, e^{−95} of the start; band 1e-9).
+    for model in (LUGRE, EP, GMS6):
+        for v in (-0.05, 2e-3, 0.3):
+            z = fr.initial_deflection(model, -np.sign(v) * 1e-5)
+            for _ in range(1000):
+                z = fr.advance_deflection(model, z, v, 1e-3)
+            assert float(fr.friction_force(model, z, v)) == pytest.approx(
+                float(fr.steady_state_friction(model, v)), rel=1e-9), (model, v)
+
+
+def test_advance_is_stable_for_any_step():
+    # p h up to 5·10⁹ (1 m/s for 100 s in one step): the deflection never leaves its bound
+    # (F_S/σ0; GMS: each block's threshold) and a long step lands on the steady state.
+    for model in (LUGRE, EP, GMS6):
+        for h in (1e-6, 1e-2, 100.0):
+            z = fr.advance_deflection(model, fr.initial_deflection(model, 0.0), 1.0, h)
+            assert np.all(np.isfinite(z))
+            if isinstance(model, GMS):
+                assert np.all(np.abs(z) <= np.array(model.break_deflections))
+            else:
+                assert abs(z) <= model.z_max
+        assert float(fr.friction_force(model, z, 1.0)) == pytest.approx(
+            float(fr.steady_state_friction(model, 1.0)), rel=1e-12)
+
+
+def test_advance_lugre_is_the_exact_bristle_solution():
+    z = fr.advance_deflection(LUGRE, 0.0, 0.01, 1e-3)
+    p = float(fr.lugre_p(LUGRE, 0.01))
+    assert z == pytest.approx(0.01 / p * (1 - math.exp(-p * 1e-3)), rel=1e-14)
+    assert fr.advance_deflection(LUGRE, 3e-6, 0.0, 1.0) == 3e-6     # at rest nothing changes
+
+
+def _path(model, knots, steps=400):
+    z = fr.initial_deflection(model, 0.0)
+    F = [float(fr.friction_force(model, z, 0.0))]
+    for a, b in zip(knots[:-1], knots[1:]):
+        v = math.copysign(1e-6, b - a)
+        h = abs(b - a) / steps / 1e-6
+        for _ in range(steps):
+            z = fr.advance_deflection(model, z, v, h)
+        F.append(float(fr.friction_force(model, z, v)))
+    return F
+
+
+def test_gms_closes_inner_loops_lugre_does_not():
+    # 0 → 20 µm → 4 µm → 12 µm → 4 µm → 20 µm: the inner loop returns to its turning point
+    # (knot 2 → knot 4) and the curve resumes the outer branch at 20 µm (knot 5 = knot 1).
+    # GMS: exact to rounding (rate-independent blocks with return-point memory). LuGre (one
+    # state) misses by ≈ 60 mN at the turning point; the band 1e-9 N is rounding.
+    knots = [0.0, 20e-6, 4e-6, 12e-6, 4e-6, 20e-6]
+    g = _path(GMS6, knots)
+    assert g[4] == pytest.approx(g[2], abs=1e-9) and g[5] == pytest.approx(g[1], abs=1e-9)
+    lu = _path(LUGRE, knots)
+    assert abs(lu[4] - lu[2]) > 0.01 and abs(lu[5] - lu[1]) > 0.01
+
+
+def test_gms_virgin_curve_is_piecewise_linear():
+    # From rest, slowly: F(x) = Σ min(k_i x, α_i F_S) (+ σ1 v and σ2 v, 0.5 mN at 1 µm/s).
+    k, a = np.array(GMS6.stiffness), np.array(GMS6.alpha)
+    for x in (1e-6, 5e-6, 2e-5, 8e-5):
+        F = _path(GMS6, [0.0, x])[-1]
+        assert F == pytest.approx(np.minimum(k * x, a * GMS6.Fs).sum(), abs=1e-3)
+
+
+def test_gms_modes_and_rates():
+    g = GMS(stiffness=(1e4, 1e4), alpha=(0.5, 0.5), Fc=1.0, Fs=1.0, C=100.0)
+    z = np.array([[5e-5, 2e-5], [6e-5, -5e-5], [-5e-5, 0.0]])
+    v = np.array([1e-3, 1e-3, 1e-3])
+    np.testing.assert_array_equal(fr.gms_slipping(g, z, v),
+                                  [[True, False], [True, False], [False, False]])
+    # On its threshold a slipping block rests; beyond it relaxes at C (α − k z/s)/k; sticking
+    # blocks move with v.
+    np.testing.assert_allclose(fr.gms_zdot(g, z, v),
+                               [[0.0, 1e-3], [100.0 * (0.5 - 0.6) / 1e4, 1e-3], [1e-3, 1e-3]],
+                               rtol=1e-12)
+    with pytest.raises(ValueError, match="2 block deflections"):
+        fr.gms_force(g, np.zeros(3), 0.0)
+
+
+def test_recorded_and_initial_deflection():
+    z = fr.initial_deflection(GMS6, 1e-5)
+    np.testing.assert_allclose(z, np.minimum(1e-5, GMS6.break_deflections))
+    assert float(fr.recorded_deflection(GMS6, z)) == pytest.approx(
+        float(np.dot(z, GMS6.stiffness)) / GMS6.sigma0, rel=1e-14)
+    assert fr.initial_deflection(LUGRE, 1e-6) == 1e-6 and fr.recorded_deflection(EP, 2.0) == 2.0
+    np.testing.assert_array_equal(fr.initial_deflection(GMS6, [1e-6] * 6), [1e-6] * 6)
+
+
+def test_friction_force_dispatch():
+    z, v = 3e-6, 2e-3
+    assert fr.friction_force(LUGRE, z, v) == fr.lugre_force(LUGRE, z, v)
+    assert fr.friction_force(EP, z, v) == fr.ep_force(EP, z, v)
+    zg = np.full(6, 1e-6)
+    assert fr.friction_force(GMS6, zg, v) == fr.gms_force(GMS6, zg, v)
+    for bad in ("LuGre", None, 3.0):
+        with pytest.raises(ValueError, match="expected one of"):
+            fr.friction_force(bad, z, v)
+    with pytest.raises(ValueError, match="is not a ElastoPlastic"):
+        fr.ep_alpha(LUGRE, z, v)

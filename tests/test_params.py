@@ -6,7 +6,16 @@ import math
 import numpy as np
 import pytest
 
-from frictionlib.params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
+from frictionlib.params import (
+    FRICTION_MODELS,
+    GMS,
+    Cart,
+    DirectionalLuGre,
+    ElastoPlastic,
+    LuGre,
+    Sensing,
+    validate_number,
+)
 
 # -- thesis defaults ---------------------------------------------------------------------------
 
@@ -211,3 +220,97 @@ def test_validate_number_directly():
         validate_number("X", "a", 1.0, low=0, high=1, high_open=True, allowed="in [0, 1)")
     with pytest.raises(ValueError, match=r"X\.a = 0"):
         validate_number("X", "a", 0, low=0, low_open=True)
+
+
+# -- the classic set of Canudas de Wit et al. (1995) ---------------------------------------------
+
+def test_canudas1995_is_the_classic_set():
+    p = LuGre.canudas1995()
+    assert (p.sigma0, p.sigma2, p.Fc, p.Fs, p.vs, p.delta) == (1e5, 0.4, 1.0, 1.5, 1e-3, 2.0)
+    assert p.sigma1 == math.sqrt(1e5)
+    assert Cart.canudas1995() == Cart(m=1.0, K=1.0, u_max=100.0)
+
+
+# -- the models after LuGre ----------------------------------------------------------------------
+
+def test_elasto_plastic_defaults_and_from_lugre():
+    ep = ElastoPlastic()
+    base = LuGre()
+    assert (ep.sigma0, ep.sigma1, ep.sigma2, ep.Fc, ep.Fs, ep.vs, ep.delta) == \
+        (base.sigma0, base.sigma1, base.sigma2, base.Fc, base.Fs, base.vs, base.delta)
+    assert ep.z_ba == pytest.approx(0.5 * base.Fc / base.sigma0, rel=1e-15)
+    assert ep.lugre == base and ep.z_max == base.z_max
+    classic = ElastoPlastic.from_lugre(LuGre.canudas1995(), z_ba=2e-6)
+    assert classic.lugre == LuGre.canudas1995() and classic.z_ba == 2e-6
+    with pytest.raises(ValueError, match="is not a LuGre"):
+        ElastoPlastic.from_lugre(ep)
+
+
+@pytest.mark.parametrize("field,value,match", [
+    ("z_ba", 0.0, "z_ba"), ("z_ba", 2e-5, r"\(0, 2e-05\) m"), ("z_ba", -1e-6, "z_ba"),
+    ("z_ba", "1e-6", "expected a number"), ("sigma0", 0.0, "sigma0"), ("Fs", 1.0, "Fs"),
+    ("vs", 0.0, "vs"), ("sigma1", -1.0, "sigma1"), ("delta", math.nan, "finite")])
+def test_elasto_plastic_rejects_non_physical_values(field, value, match):
+    with pytest.raises(ValueError, match=match):
+        ElastoPlastic(**{field: value})
+
+
+def test_gms_defaults():
+    g = GMS()
+    assert g.n_blocks == 6 and g.sigma0 == pytest.approx(1e5, rel=1e-15)
+    assert math.fsum(g.alpha) == pytest.approx(1.0, abs=1e-15)
+    assert (g.Fc, g.Fs, g.vs, g.sigma1, g.sigma2, g.C) == (2.0, 2.15, 0.005, 495.0, 4.6, 500.0)
+    assert g == GMS.from_lugre(LuGre())
+    assert sum(g.damping) == pytest.approx(495.0, rel=1e-14)
+    assert g.z_max == max(g.break_deflections)
+    # The weakest blocks break first: thresholds grow with the bin of the exponential split.
+    assert list(g.break_deflections) == sorted(g.break_deflections)
+
+
+@pytest.mark.parametrize("n", [1, 3, 6, 20])
+def test_gms_from_lugre_mimics_the_virgin_curve(n):
+    # Σ min(k_i x, α_i F_S) against LuGre's slow virgin curve F_S (1 − e^{−x/g}), g = F_S/σ0:
+    # same slope at 0 and limit F_S; the largest gap shrinks about as 1/n (one block: the
+    # elastic-perfectly-plastic curve, 1/e = 37 % of F_S at x = g; measured 0.368, 0.122,
+    # 0.061, 0.018 of F_S for 1, 3, 6, 20 blocks; bands 5-10 % above).
+    base = LuGre()
+    g = GMS.from_lugre(base, n_blocks=n)
+    x = np.linspace(0.0, 10 * base.z_max, 4001)
+    k, a = np.array(g.stiffness), np.array(g.alpha)
+    F = np.minimum(np.outer(x, k), a * base.Fs).sum(axis=1)
+    F_lugre = base.Fs * (1 - np.exp(-x / base.z_max))
+    assert g.sigma0 == pytest.approx(base.sigma0, rel=1e-14)
+    assert F[-1] == pytest.approx(base.Fs, rel=1e-12)
+    gap = np.abs(F - F_lugre).max() / base.Fs
+    assert gap < {1: 0.38, 3: 0.13, 6: 0.065, 20: 0.02}[n]
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(stiffness=(), alpha=()), "non-empty sequence"),
+    (dict(stiffness="1e5", alpha=(1.0,)), "non-empty sequence"),
+    (dict(stiffness=(1e5, 1e5), alpha=(1.0,)), "2 stiffnesses but 1 threshold"),
+    (dict(stiffness=(1e5, -1.0), alpha=(0.5, 0.5)), r"stiffness\[1\]"),
+    (dict(stiffness=(1e5,), alpha=(0.9,)), "must sum to 1"),
+    (dict(stiffness=(1e5, 1e5), alpha=(1.5, -0.5)), r"alpha\[1\]"),
+    (dict(C=0.0), "attraction rate"),
+    (dict(Fs=1.0), "static friction must be >= Fc"),
+    (dict(sigma1=-1.0), "micro-damping"),
+])
+def test_gms_rejects_non_physical_values(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        GMS(**kwargs)
+
+
+def test_gms_from_lugre_arguments():
+    with pytest.raises(ValueError, match="n_blocks"):
+        GMS.from_lugre(LuGre(), n_blocks=0)
+    with pytest.raises(ValueError, match="is not a LuGre"):
+        GMS.from_lugre(GMS())
+    assert GMS.from_lugre(LuGre.canudas1995(), C=50.0).C == 50.0
+
+
+def test_friction_models_registry():
+    assert FRICTION_MODELS == (LuGre, DirectionalLuGre, ElastoPlastic, GMS)
+    for cls in (ElastoPlastic, GMS):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            cls().Fc = 3.0
