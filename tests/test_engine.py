@@ -331,6 +331,7 @@ def test_importing_frictionlib_compiles_nothing():
     assert "ok" in out
 
 
+@pytest.mark.slow  # compiles cold in a fresh process / runs two test files
 def test_read_only_install(tmp_path):
     # The package copied to a folder whose __pycache__ cannot be created (a file is in the
     # way: as root, permissions would not stop numba): numba caches in the per-user folder.
@@ -358,6 +359,7 @@ def test_read_only_install(tmp_path):
     assert "compiled" in out and out.count("NUMBA_CACHE_DIR") == 1, out
 
 
+@pytest.mark.slow  # runs tests/test_simulate.py and tests/test_controllers.py again
 def test_core_checks_with_numba_hidden():
     # numba made unimportable (sys.modules["numba"] = None): the library still works, "auto"
     # says once how to get the fast engine, "compiled" raises ImportError saying the same, and
