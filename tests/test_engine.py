@@ -331,7 +331,7 @@ def test_importing_frictionlib_compiles_nothing():
     assert "ok" in out
 
 
-@pytest.mark.slow  # compiles cold in a fresh process / runs two test files
+@pytest.mark.slow  # compiles the kernel cold, twice, in fresh processes
 def test_read_only_install(tmp_path):
     # The package copied to a folder whose __pycache__ cannot be created (a file is in the
     # way: as root, permissions would not stop numba): numba caches in the per-user folder.
