@@ -315,7 +315,7 @@ def _engine_module():
     return engine if engine.available() else None
 
 
-def _no_numba(owner, engine):
+def _no_numba(owner, engine, stacklevel=3):
     from .engine import INSTALL_HINT
     if engine == "compiled":
         raise ImportError(f"{owner}(engine='compiled'): numba is not installed; "
@@ -326,7 +326,7 @@ def _no_numba(owner, engine):
         _told_no_numba.append(True)
         warnings.warn(f"numba is not installed: the built-in controllers run in the Python "
                       f"loop (about 40 times slower); {INSTALL_HINT}. Said once per process.",
-                      EngineWarning, stacklevel=3)
+                      EngineWarning, stacklevel=stacklevel)
 
 
 def _select_engine(engine, reasons, owner):
@@ -345,7 +345,7 @@ def _select_engine(engine, reasons, owner):
                 "plant) or engine='auto' (the default, which picks the Python loop here)")
         return "python"
     if _engine_module() is None:
-        _no_numba(owner, engine)
+        _no_numba(owner, engine, stacklevel=5)  # the caller of simulate()
         return "python"
     return "compiled"
 
