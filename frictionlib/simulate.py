@@ -345,7 +345,7 @@ def _select_engine(engine, reasons, owner):
                 "plant) or engine='auto' (the default, which picks the Python loop here)")
         return "python"
     if _engine_module() is None:
-        _no_numba(owner, engine, stacklevel=5)  # the caller of simulate()
+        _no_numba(owner, engine, stacklevel=4)  # the caller of simulate()
         return "python"
     return "compiled"
 
