@@ -14,6 +14,7 @@ argument name (with their ranges, for the tests).
 - :mod:`frictionlib.panels.pd_coal`: notebook 06 (PD poles, SPR region, C-O-A-L gains).
 - :mod:`frictionlib.panels.new_controller`: notebook 07 (poles, γ, h, l, sensing).
 - :mod:`frictionlib.panels.future_work`: notebook 08 (model mismatch, observer integrator).
+- :mod:`frictionlib.panels.benchmark`: notebook 09 (task, controller, tuning, plant).
 
 The contract every panel keeps (checked over :data:`ALL` by ``tests/test_panels.py``):
 it builds with its defaults; every control at both ends of its range runs
@@ -147,6 +148,8 @@ ALL = {s.name: s for s in (
     _spec("integrator", "future_work", "integrator_panel",
           "08_conclusions_and_future_work.ipynb", "sample_rate", {"sample_rate", "sensing"},
           "INTEGRATOR_DEFAULTS"),
+    _spec("benchmark", "benchmark", "benchmark_panel", "09_compensator_benchmark.ipynb",
+          "controller", {"task", "controller", "variant", "plant"}, "DEFAULTS"),
 )}
 
 
