@@ -15,7 +15,9 @@ from frictionlib.studies import future_work as fw
 
 
 def test_controllers_are_the_thesis_settings():
-    pd_, coal, new = (fw.CONTROLLERS[k] for k in ("PD", "C-O-A-L", "new"))
+    assert list(fw.CONTROLLERS) == ["PD", "COAL", "DF"]          # the registry's keys
+    pd_, coal, new = (fw.CONTROLLERS[k] for k in ("PD", "COAL", "DF"))
+    assert [c.name for c in (pd_, coal, new)] == ["PD", "COAL", "DF"]
     assert (pd_.sample_rate, pd_.velocity_every, pd_.filter_a) == (250.0, 1, None)
     assert (coal.sample_rate, coal.velocity_every, coal.filter_a) == (3000.0, 10, 80.0)
     assert (new.sample_rate, new.velocity_every, new.filter_a) == (5000.0, 25, 60.0)
@@ -71,12 +73,13 @@ def test_mismatch_sweep_rejects_bad_input(kwargs):
 
 
 def test_matching_scales_uses_the_reproduction_agreement_rule():
-    summary = pd.DataFrame(dict(controller=["new"] * 4 + ["PD"], scale=[0.7, 0.8, 1.0, 1.2, 0.8],
+    summary = pd.DataFrame(dict(controller=["DF"] * 4 + ["PD"], scale=[0.7, 0.8, 1.0, 1.2, 0.8],
                                 ss_error_pct=[-16.0, 11.6, 1.0, -7.4, 10.0]))
     # |e| within max(2 pp, 25 % of 10 %) = 2.5 pp of 10 %: 11.6 and 7.5 agree, 7.4 does not.
     assert fw.matching_scales(summary) == [(0.8, 11.6)]
     summary.loc[3, "ss_error_pct"] = -7.5
     assert fw.matching_scales(summary) == [(0.8, 11.6), (1.2, -7.5)]
+    assert fw.matching_scales(summary, "new controller") == fw.matching_scales(summary, "DF")
 
 
 def test_mismatch_run_uses_the_controller_settings():

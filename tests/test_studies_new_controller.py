@@ -95,23 +95,24 @@ def test_largest_rise():
 
 # -- settings, runs, metrics, claims ---------------------------------------------------------
 
-def test_thesis_sensing():
-    q = nc.thesis_sensing("DF")
-    assert (q.velocity_every, q.filter_a, q.encoder_phase) == (25, 60.0, nc.E2_PHASE)
-    assert nc.thesis_sensing("COAL").velocity_every == 10
-    assert nc.thesis_sensing("PD").filter_a is None
-    assert nc.thesis_sensing("DF", sample_rate=10000).velocity_every == 50   # still every 5 ms
-    assert nc.thesis_sensing("DF", "ideal").is_ideal
-    for bad in (dict(kind="LQR"), dict(kind="DF", sensing="noisy")):
-        with pytest.raises(ValueError):
-            nc.thesis_sensing(**bad)
+def test_run_uses_the_registry_settings():
+    # The thesis's apparatus per controller (thesis.APPARATUS), at the thesis's rate.
+    r = nc.run("new", "1 cm", 0.05)
+    s = r.settings["sensing"]
+    assert r.settings["sample_rate"] == 5000.0
+    assert (s.velocity_every, s.filter_a, s.encoder_phase) == (25, 60.0, nc.E2_PHASE)
+    # At 10 kHz the velocity is still estimated every 5 ms; "ideal" is exact sensing.
+    assert nc.run("DF", "1 cm", 0.05, sample_rate=10000.0).settings["sensing"].velocity_every == 50
+    assert nc.run("DF", "1 cm", 0.05, sensing="ideal").settings["sensing"].is_ideal
+    ctrl = nc.run("PD", "1 cm", 0.05, pole=-10 + 10j).settings["controller"]
+    assert ctrl.k1 == pytest.approx(400.0)                      # 2·(10² + 10²), eq. (6.2)
 
 
 def test_run_rejects_bad_names():
     with pytest.raises(ValueError):
         nc.run("LQR", "1 cm", 0.1)
     with pytest.raises(ValueError):
-        nc.run("PD", "2 cm", 0.1)
+        nc.run("PD", "2 km", 0.1)
 
 
 def test_compare_and_claims():
@@ -126,7 +127,6 @@ def test_compare_and_claims():
     still = hunting.assign(x=[0, .6, .9, .95, .99, .999, 1, 1, 1, 1, 1])
     assert nc.hunts("h", hunting).holds and not nc.no_hunting("h", hunting).holds
     assert nc.no_hunting("n", still).holds and not nc.hunts("n", still).holds
-    assert nc.time_to_reach(type("R", (), {"data": still})()) == pytest.approx(0.2)  # x = 0.9
 
 
 def test_metrics_table_and_thesis_values():
@@ -177,5 +177,21 @@ def test_e3_feedforward():
     # bands of a factor 2 and 20 % around those values.
     assert corrected < 0.02
     assert 0.2 < printed < 0.32
-    with pytest.raises(ValueError):
-        nc.PrintedFeedforward(PD(1.0, 1.0))
+
+
+def test_filter_placement_effect_compares_the_two_readings_of_7_4_3():
+    table = nc.filter_placement_effect(phases=(0.5,), duration=3.0)
+    row = table.loc[0.5]
+    # The same runs as nc.run with the APPARATUS setting ("estimate") and the other reading.
+    ref = nc.run("DF", "10 cm", 3.0, phase=0.5, pole=-4 + 4j)
+    assert row["estimate_mm"] == pytest.approx(
+        1e3 * (ref.data.x - ref.data.x_d)[ref.data.t >= ref.data.t.iloc[-1] - 1.0].mean(),
+        rel=1e-12)                                              # the same arithmetic
+    assert row["difference_mm"] == row["every_cycle_mm"] - row["estimate_mm"]
+    # Both stop ~3 mm past the 10 cm target (fig. 7.1, ≈ 2 %); the readings differ by a
+    # fraction of a mm (measured −0.44 mm at phase 0.5): more than one encoder count
+    # (45.4 µm) apart, less than the 3 mm error itself.
+    assert 2.0 < row["estimate_mm"] < 4.0 and 2.0 < row["every_cycle_mm"] < 4.0
+    assert RES * 1e3 < abs(row["difference_mm"]) < 1.0
+    with pytest.raises(ValueError, match="empty"):
+        nc.filter_placement_effect(phases=())

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from frictionlib import design
+from frictionlib.controllers import PD
 from frictionlib.params import LuGre
 from frictionlib.studies import pd_coal as s
 
@@ -46,22 +47,14 @@ def test_bad_inputs_raise():
         s.chapter6_table(ids=("no_such_row",))
 
 
-def test_im_g_completes_re_g_to_the_transfer_function():
+def test_nyquist_is_g_of_i_omega():
     w = np.logspace(-2, 5, 50)
     k1, k2, fr, m = 350.0, 450.0, LuGre(), 2.0
     s_ = 1j * w
     g = (fr.sigma1 * s_ + fr.sigma0) / (m * s_ ** 2 + k2 * s_ + k1)
+    ny = s.nyquist(k1, k2, w)
     # 1e-12 relative: the same rational function evaluated two ways in double precision.
-    np.testing.assert_allclose(design.spr_re_g(w, k1, k2) + 1j * s.spr_im_g(w, k1, k2), g,
-                               rtol=1e-12)
-
-
-def test_printed_denominator_keeps_the_sign_of_re_g():
-    # ERRATA E9: harmless, the denominator is positive either way.
-    w = np.logspace(-3, 6, 200)
-    for k2 in (300.0, 450.0):
-        assert np.array_equal(np.sign(s.re_g_printed(w, 350.0, k2)),
-                              np.sign(design.spr_re_g(w, 350.0, k2)))
+    np.testing.assert_allclose(ny.re + 1j * ny.im, g, rtol=1e-12)
 
 
 def test_spr_region_boundary_at_404():
@@ -103,7 +96,7 @@ def test_raw_velocity_roughens_zhat():
 
 
 def test_reversal_metrics_show_pd_stick_slip():
-    r = s.sine_run(s.PD.from_poles(-2 + 4j), duration=6.0)
+    r = s.sine_run(PD.from_poles(-2 + 4j), duration=6.0)
     m = s.reversal_metrics(r)
     assert m["time_stuck"] > 0.5 and m["lag"] > 0.0
 
@@ -113,3 +106,15 @@ def test_chapter6_table_subset():
     assert list(table.id) == ["pd_4_10cm", "pd_13_1cm"]
     assert table.holds_ideal.all()  # ≈ 30 % within the reproduce() band of max(2 pp, 25 %)
     assert len(runs["pd_4_10cm"]["quantised"]) == 1
+
+
+def test_chapter6_table_reuses_the_reproduction_runs():
+    # pd_20_1cm is "< pd_13_1cm": both must be among ids, and the verdict is reproduce()'s.
+    table, runs = s.chapter6_table(phases=(0.5,), ids=("pd_13_1cm", "pd_20_1cm"))
+    full = s.th.reproduce(quick=True, phases=(0.5,), ids=("pd_20_1cm",)).set_index("id")
+    row = table.set_index("id").loc["pd_20_1cm"]
+    assert (full.loc["pd_20_1cm", "verdict"] == "holds") == row["holds_quantised"]
+    assert row["thesis"] == "< pd_13_1cm"
+    assert set(runs["pd_20_1cm"]) >= {"ideal", "quantised"}
+    with pytest.raises(ValueError, match="not among ids"):
+        s.chapter6_table(phases=(0.5,), ids=("pd_20_1cm",))

@@ -17,6 +17,7 @@ import pytest
 
 from frictionlib import thesis
 from frictionlib.controllers import COAL, PD, DynamicFeedback
+from frictionlib.design import SPRWarning
 from frictionlib.references import Composite, Sine, Step
 
 PREDICATES = {"approx", "below", "above", "lt_row", "gt_row", "info"}
@@ -64,8 +65,8 @@ def test_every_row_builds_its_controller_and_reference(experiments):
     for exp in experiments.values():
         with warnings.catch_warnings():
             warnings.simplefilter("error")           # SPR warnings are the row's choice
-            ctrl = thesis.build_controller(exp.controller)
-        ref = thesis.build_reference(exp.reference)
+            ctrl = thesis.controller(exp.controller)
+        ref = thesis.reference(exp.reference)
         assert callable(ctrl.update) and callable(ref.evaluate)
         # The thesis's rates and sensing per controller (§6.3, §6.4.3, §7.4.3).
         kind = exp.controller.split()[0]
@@ -74,36 +75,130 @@ def test_every_row_builds_its_controller_and_reference(experiments):
         assert (exp.sample_rate, exp.velocity_every, exp.filter_a) == expected
 
 
-def test_build_controller():
-    pd_ = thesis.build_controller("PD pole=-4+4j")
+# -- the registry: controllers, sensing and references by name ---------------------------------
+
+def test_controller_kinds_and_aliases():
+    # One set of keys; the thesis's spellings are aliases, in any letter case.
+    assert list(thesis.NAMES) == ["PD", "COAL", "DF"]
+    for name, key in [("PD", "PD"), ("pd", "PD"), ("COAL", "COAL"), ("C-O-A-L", "COAL"),
+                      ("c-o-a-l", "COAL"), ("coal", "COAL"), ("DF", "DF"), ("new", "DF"),
+                      ("New Controller", "DF"), ("new  controller", "DF"),
+                      ("dynamic feedback", "DF")]:
+        assert thesis.controller_kind(name) == key, name
+    for bad in ("LQR", "", None, 3):
+        with pytest.raises(ValueError, match="expected one of 'PD', 'COAL', 'DF'"):
+            thesis.controller_kind(bad)
+    # Every alias names a kind, and each kind's display name is one of its aliases.
+    assert set(thesis.ALIASES.values()) == set(thesis.NAMES)
+    assert all(thesis.controller_kind(n) == k for k, n in thesis.NAMES.items())
+
+
+def test_controller_from_spec_and_overrides():
+    pd_ = thesis.controller("PD pole=-4+4j")
     assert isinstance(pd_, PD) and (pd_.k1, pd_.k2) == pytest.approx((64.0, 11.4))
-    df = thesis.build_controller("DF pole=-10+10j")
+    assert (thesis.controller("PD", k1=10.0, k2=2.0).k1, thesis.controller("pd").k1) == \
+        (10.0, pytest.approx(64.0))                              # default −4 ± 4i (fig. 6.1)
+    df = thesis.controller("DF pole=-10+10j")
     assert isinstance(df, DynamicFeedback) and (df.alpha, df.beta) == pytest.approx((-400, -40))
     assert df.observer_sign == "corrected" and df.integrator == "euler"
-    coal = thesis.build_controller("COAL k1=100 k2=450 k=0.001")
+    assert (df.gamma, df.h, df.l) == (1e9, 20.0, 0.1)            # §7.4.2
+    new = thesis.controller("new", pole=-10 + 10j, observer_sign="printed", integrator="exact")
+    assert (new.observer_sign, new.integrator) == ("printed", "exact")
+    assert thesis.controller("DF", alpha=-64.0, beta=-16.0).alpha == -64.0
+    coal = thesis.controller("COAL k1=100 k2=450 k=0.001")
     assert isinstance(coal, COAL) and (coal.k1, coal.k2, coal.k) == (100.0, 450.0, 0.001)
+    assert thesis.controller("C-O-A-L", k1=300.0).k1 == 300.0     # the override wins
+    assert (thesis.controller("coal").k1, thesis.controller("coal").k2) == (350.0, 450.0)
+    # Each call builds a fresh controller (observer state is not shared between runs).
+    assert thesis.controller("COAL") is not thesis.controller("COAL")
+
+
+def test_controller_mutes_spr_warnings_only_in_the_registry():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        thesis.build_controller("COAL k1=350 k2=300 k=0.001")    # non-SPR on purpose: silent
-    for bad in ("LQR pole=-1+1j", "PD pole=1+1j"):
-        with pytest.raises(ValueError):
-            thesis.build_controller(bad)
+        thesis.controller("COAL k1=350 k2=300 k=0.001")          # non-SPR on purpose: silent
+    with pytest.warns(SPRWarning):
+        COAL(350.0, 300.0)                                       # the class itself still warns
 
 
-def test_build_reference():
+def test_controller_rejects_unknown_kinds_settings_and_values():
+    with pytest.raises(ValueError, match="expected one of"):
+        thesis.controller("LQR pole=-1+1j")
+    with pytest.raises(ValueError, match="allowed: pole, k1, k2, cart"):
+        thesis.controller("PD", gamma=1e9)
+    with pytest.raises(ValueError, match="unknown setting"):
+        thesis.controller("COAL", pole=-4 + 4j)
+    with pytest.raises(ValueError, match="not name=value"):
+        thesis.controller("PD -4+4j")
+    with pytest.raises(ValueError, match="not a number"):
+        thesis.controller("COAL k1=big")
+    with pytest.raises(ValueError, match="either pole or both"):
+        thesis.controller("PD", k1=10.0)
+    with pytest.raises(ValueError, match="either pole or both"):
+        thesis.controller("DF", pole=-4 + 4j, alpha=-64.0, beta=-16.0)
+    with pytest.raises(ValueError, match="real part"):
+        thesis.controller("PD pole=1+1j")                      # the design's own check
+    with pytest.raises(ValueError):
+        thesis.controller(None)
+
+
+def test_sensing_by_name():
+    for kind, app in thesis.APPARATUS.items():
+        s = thesis.sensing(kind, phase=0.3)
+        assert (s.velocity_every, s.filter_a, s.encoder_phase) == \
+            (app.velocity_every, app.filter_a, 0.3)
+        assert s.filter_placement == app.filter_placement and s.dac_bits == 8
+        assert s == app.sensing(0.3) == thesis.sensing("quantised", 0.3, kind=kind)
+    assert thesis.sensing("C-O-A-L").velocity_every == 10
+    assert thesis.sensing("new").filter_a == 60.0
+    assert thesis.sensing("ideal").is_ideal and thesis.sensing(None).is_ideal
+    own = thesis.sensing("PD").replace(dac_bits=12)
+    assert thesis.sensing(own) is own                            # a Sensing passes through
+    # Another rate keeps the estimate's interval N δt: 25 cycles at 5 kHz = 5 ms.
+    assert thesis.sensing("DF", rate=10000.0).velocity_every == 50
+    assert thesis.sensing("DF", rate=5000.0).velocity_every == 25
+    assert thesis.sensing("DF", rate=100.0).velocity_every == 1
+    assert thesis.sensing("PD", rate=5000.0).velocity_every == 1   # N = 1 stays 1
+    with pytest.raises(ValueError, match="kind="):
+        thesis.sensing("quantised")
+    with pytest.raises(ValueError, match="'ideal', 'quantised'"):
+        thesis.sensing("noisy")
+    with pytest.raises(ValueError, match="rate"):
+        thesis.sensing("DF", rate=0.0)
+    with pytest.raises(ValueError, match="phase"):
+        thesis.sensing("DF", phase=1.0)
+
+
+def test_the_filter_placement_of_each_controller_is_stated_once():
+    # §6.4.3: "estimated and smoothed every 10 cycles"; §7.4.3 read the same way (the
+    # Apparatus docstring says why). PD has no filter.
+    assert {k: a.filter_placement for k, a in thesis.APPARATUS.items()} == \
+        {"PD": "estimate", "COAL": "estimate", "DF": "estimate"}
+    assert "§7.4.3" in thesis.Apparatus.__doc__ and "at each step" in thesis.Apparatus.__doc__
+
+
+def test_reference_by_name():
     t = np.array([0.0, 0.5, 1.0])
-    step = thesis.build_reference("step 0.1")
+    step = thesis.reference("step 0.1")
     assert isinstance(step, Step)
     np.testing.assert_allclose(step.evaluate(t)[0], 0.1)
-    sine = thesis.build_reference("sine 0.1 1")
+    sine = thesis.reference("sine 0.1 1")
     assert isinstance(sine, Sine)
     x, v, a = sine.evaluate(t)
     np.testing.assert_allclose(x, 0.1 * np.sin(t), atol=1e-15)
     np.testing.assert_allclose(v, 0.1 * np.cos(t), atol=1e-15)
     np.testing.assert_allclose(a, -0.1 * np.sin(t), atol=1e-15)
-    assert isinstance(thesis.build_reference("composite"), Composite)
-    with pytest.raises(ValueError):
-        thesis.build_reference("ramp 1")
+    assert isinstance(thesis.reference("composite"), Composite)
+    # Aliases: the notebooks' "10 cm", "1 cm", "sine", "path"; any case and spacing.
+    assert thesis.reference("10 cm") == Step(0.1) == thesis.reference("100 mm")
+    assert thesis.reference(" 1  CM ") == Step(0.01)
+    assert thesis.reference("Sine") == thesis.reference("sine 0.1 1") == Sine(0.1, 1.0)
+    assert isinstance(thesis.reference("path"), Composite)
+    ramp = Step(0.02)
+    assert thesis.reference(ramp) is ramp                        # a reference passes through
+    for bad in ("ramp 1", "step", "sine 0.1", "2 km", "step x", "", 3.0):
+        with pytest.raises(ValueError, match="expected 'step A'"):
+            thesis.reference(bad)
 
 
 # -- verdict logic ---------------------------------------------------------------------------------
@@ -253,3 +348,18 @@ def test_experiment_rows_use_the_thesis_apparatus(experiments):
         app = thesis.APPARATUS[kind]
         assert (exp.sample_rate, exp.velocity_every, exp.filter_a) == \
             (app.sample_rate, app.velocity_every, app.filter_a), exp.id
+
+
+def test_reproduce_keep_runs_returns_the_runs_behind_the_table(experiments):
+    table, runs = thesis.reproduce(quick=True, phases=(0.0, 0.5), ids=("pd_20_1cm",),
+                                   keep_runs=True)
+    assert set(runs) == {"pd_13_1cm", "pd_20_1cm"}               # with the compared row
+    run = runs["pd_20_1cm"]
+    assert run["ideal"].settings["sensing"].is_ideal
+    assert [r.settings["sensing"].encoder_phase for r in run["quantised"]] == [0.0, 0.5]
+    assert set(run["ideal_metrics"]) == METRICS and len(run["quantised_metrics"]) == 2
+    # The table is computed from these very runs: the same ideal value, formatted.
+    value = run["ideal_metrics"][experiments["pd_20_1cm"].metric]
+    assert table.set_index("id").loc["pd_20_1cm", "ideal"] == f"{value:.3g} %"
+    assert isinstance(thesis.reproduce(quick=True, phases=(0.5,), ids=("pd_4_1cm",)),
+                      pd.DataFrame)                               # default: the table only

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 
-from .. import apparatus as ap
 from .. import friction as fr
 from ..controllers import VELOCITY_CUTOFF
+from ..design import min_observer_rate
 from ..params import LuGre, Sensing
+from ..sensing import max_stable_filter_a
 from . import Exercise, Mistake
 
 # --------------------------------------------------------------------------------------
@@ -45,15 +46,15 @@ EXERCISES = (
         "ẑ is integrated by forward Euler while |v| is below the cut-off. If the cut-off were "
         "raised from 0.1 to 0.2 m/s, what would be the smallest control rate at which the "
         "integration is stable at the cut-off speed (§5.4 parameters)? Answer in Hz.",
-        "Hz", lambda: ap.min_observer_rate(_CUTOFF),
+        "Hz", lambda: min_observer_rate(_CUTOFF),
         mistakes=(
             Mistake(lambda: float(fr.lugre_p(LuGre(), _CUTOFF)),
                     "that is the rate p(v) itself, i.e. p·δt < 1 (no overshoot); forward Euler "
                     "is *stable* as long as |1 − p·δt| < 1."),
-            Mistake(lambda: ap.min_observer_rate(VELOCITY_CUTOFF),
+            Mistake(lambda: min_observer_rate(VELOCITY_CUTOFF),
                     "that is the bound at the thesis's cut-off of 0.1 m/s; p(v) = |v|/g(v) grows "
                     "with the speed."),
-            Mistake(lambda: 1.0 / ap.min_observer_rate(_CUTOFF),
+            Mistake(lambda: 1.0 / min_observer_rate(_CUTOFF),
                     "that looks like the largest time step in s; the answer is asked as a rate "
                     "in Hz."),
         ),
@@ -63,13 +64,13 @@ EXERCISES = (
         "The velocity is estimated every N = 10 cycles at f = 2 500 Hz and filtered by the "
         "corrected first-order filter of ERRATA E4. What is the largest filter constant a for "
         "which the filter is still stable (the supremum)? Answer in 1/s.",
-        "1/s", lambda: ap.max_stable_filter_a(10 / 2500.0, "corrected"),
+        "1/s", lambda: max_stable_filter_a(10 / 2500.0, "corrected"),
         mistakes=(
-            Mistake(lambda: ap.max_stable_filter_a(10 / 2500.0, "printed"),
+            Mistake(lambda: max_stable_filter_a(10 / 2500.0, "printed"),
                     "that is a·N·δt < 1: the limit of the *printed* recursion (6.14), whose "
                     "pole is −a·N·δt (or of keeping the pole positive). The corrected filter's "
                     "pole is 1 − a·N·δt, and stability needs only |pole| < 1."),
-            Mistake(lambda: ap.max_stable_filter_a(1 / 2500.0, "corrected"),
+            Mistake(lambda: max_stable_filter_a(1 / 2500.0, "corrected"),
                     "the filter runs once per velocity update, every N·δt, not every δt."),
         )),
     Exercise(

@@ -14,6 +14,7 @@ from __future__ import annotations
 import ipywidgets as widgets
 import numpy as np
 
+from .. import thesis as th
 from ..studies import future_work as fw
 from ..widgets import LivePlot, choice, float_slider, int_slider, panel
 
@@ -21,7 +22,7 @@ __all__ = ["mismatch_panel", "integrator_panel", "progress_bar", "MISMATCH_DEFAU
            "INTEGRATOR_DEFAULTS"]
 
 #: Defaults of :func:`mismatch_panel`: the new controller, exact friction model.
-MISMATCH_DEFAULTS = dict(controller="new", scale=1.0)
+MISMATCH_DEFAULTS = dict(controller=th.NAMES["DF"], scale=1.0)
 #: Defaults of :func:`integrator_panel`: 2 kHz (Euler unstable at the cut-off), ideal sensing.
 INTEGRATOR_DEFAULTS = dict(sample_rate=2000, sensing="ideal")
 
@@ -70,7 +71,7 @@ def mismatch_panel(step=0.01, duration=3.0, phase=0.5):
     plot.label(1, "time t [s]", "voltage u [V]")
     d = MISMATCH_DEFAULTS
     controls = dict(
-        controller=choice("controller", list(fw.CONTROLLERS), d["controller"]),
+        controller=choice("controller", [th.NAMES[k] for k in fw.CONTROLLERS], d["controller"]),
         scale=float_slider("plant friction / model", d["scale"], 0.6, 1.2, 0.05),
     )
     box = None
@@ -82,7 +83,7 @@ def mismatch_panel(step=0.01, duration=3.0, phase=0.5):
                     u=(data["t"], data["u"]))
         out = fw.mismatch_metrics(r)
         if box is not None:
-            label = fw.CONTROLLERS[controller].label
+            label = fw.CONTROLLERS[th.controller_kind(controller)].label
             box.status.value = (f"{label}, plant friction × {scale:.2f}: "
                                 f"steady-state error <b>{out['ss_error_pct']:+.2f} %</b> of the "
                                 f"step, {out['reversals']} error reversals after arrival, "

@@ -9,7 +9,9 @@
 
 from __future__ import annotations
 
-from .. import apparatus as ap
+from .. import design
+from .. import sensing as sn
+from ..studies import servo
 from ..widgets import LivePlot, choice, float_slider, int_slider, panel
 
 __all__ = ["velocity_estimate_panel", "observer_euler_panel", "VELOCITY_DEFAULTS"]
@@ -21,7 +23,7 @@ VELOCITY_DEFAULTS = dict(sample_rate=2500, velocity_every=1, filter_a=0.0, form=
 def velocity_estimate_panel(duration=1.5, **defaults):
     """Widget for the open-loop velocity-estimate experiment.
 
-    Runs :func:`apparatus.velocity_estimate_run`.
+    Runs :func:`frictionlib.studies.servo.velocity_estimate_run`.
 
     Controls: sample rate f [Hz] (250–10 000), N (1–50 cycles per
     estimate), a [1/s] (0 = no filter, up to 300), filter form
@@ -31,7 +33,7 @@ def velocity_estimate_panel(duration=1.5, **defaults):
     -------
     (box, update)
         ``update(sample_rate, velocity_every, filter_a, form)`` runs the
-        experiment, redraws and returns the :func:`apparatus.velocity_error`
+        experiment, redraws and returns the :func:`frictionlib.studies.servo.velocity_error`
         dict plus ``c`` (= a N δt), ``pole`` and ``stable`` of the filter.
     """
     d = {**VELOCITY_DEFAULTS, **defaults}
@@ -50,15 +52,15 @@ def velocity_estimate_panel(duration=1.5, **defaults):
     box = None
 
     def update(sample_rate, velocity_every, filter_a, form):
-        result = ap.velocity_estimate_run(sample_rate, velocity_every, filter_a, form,
-                                          duration=duration)
+        result = servo.velocity_estimate_run(sample_rate, velocity_every, filter_a, form,
+                                             duration=duration)
         data = result.data
         plot.update(v=(data["t"], data["v"]), v_est=(data["t"], data["v_est"]))
-        stats = ap.velocity_error(result)
+        stats = servo.velocity_error(result)
         dt_filter = velocity_every / sample_rate
         if filter_a:
-            stats.update(c=filter_a * dt_filter, pole=ap.filter_pole(filter_a, dt_filter, form),
-                         a_max=ap.max_stable_filter_a(dt_filter, form))
+            stats.update(c=filter_a * dt_filter, pole=sn.filter_pole(filter_a, dt_filter, form),
+                         a_max=sn.max_stable_filter_a(dt_filter, form))
             stats["stable"] = abs(stats["pole"]) < 1.0
             filt = (f"c = a·N·δt = {stats['c']:.3g}, pole {stats['pole']:+.3g} "
                     f"({'stable' if stats['stable'] else 'UNSTABLE'}; "
@@ -100,12 +102,12 @@ def observer_euler_panel(steps=40):
     box = None
 
     def update(sample_rate, v):
-        trace = ap.euler_observer_trace(v, sample_rate, steps)
+        trace = servo.euler_observer_trace(v, sample_rate, steps)
         t_ms = trace["t"] * 1e3
         plot.update(z_hat=(t_ms, trace["z_hat"] * 1e6),
                     z_ss=(t_ms, 0 * t_ms + trace["z_ss"] * 1e6))
         out = dict(p_dt=trace["p_dt"], stable=trace["p_dt"] < 2.0,
-                   min_rate=ap.min_observer_rate(v))
+                   min_rate=design.min_observer_rate(v))
         if box is not None:
             box.status.value = (f"p·δt = {out['p_dt']:.3g} → "
                                 f"{'stable' if out['stable'] else '<b>UNSTABLE</b>'} "

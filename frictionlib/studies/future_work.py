@@ -29,8 +29,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-import warnings
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,8 +39,7 @@ from .. import friction as fr
 from .. import identification as idf
 from .. import metrics
 from .. import thesis as th
-from ..controllers import COAL, PD, VELOCITY_CUTOFF, DynamicFeedback
-from ..design import SPRWarning
+from ..controllers import VELOCITY_CUTOFF
 from ..params import DirectionalLuGre, LuGre, Sensing, validate_number
 from ..references import Sine, Step
 from ..simulate import SimulationError, simulate, simulate_batch
@@ -62,54 +59,71 @@ __all__ = ["ControllerSetup", "CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HAR
 
 @dataclass(frozen=True)
 class ControllerSetup:
-    """One controller as the thesis runs it.
+    """One controller as the thesis runs it, with the gains of this study.
 
     Attributes
     ----------
-    name : str
-        Short key (``"PD"``, ``"C-O-A-L"``, ``"new"``).
+    kind : str
+        The registry's key (``"PD"``, ``"COAL"``, ``"DF"``, see
+        :func:`frictionlib.thesis.controller_kind`).
     label : str
         Description with gains or poles.
-    make : callable
-        ``make(friction)`` → a fresh controller whose friction model is ``friction``
-        (a LuGre or DirectionalLuGre; ``None`` = the simulation's).
-    sample_rate : float
-        Control rate [Hz].
-    velocity_every : int
-        Control cycles per velocity estimate.
-    filter_a : float or None
-        Velocity filter constant [1/s] (ERRATA E4), None for none.
+    settings : dict
+        Settings for :func:`frictionlib.thesis.controller` (poles, gains).
+
+    Notes
+    -----
+    The rate, velocity estimate and filter are the thesis's for the kind
+    (:data:`frictionlib.thesis.APPARATUS`).
+
+    Examples
+    --------
+    >>> new = CONTROLLERS["DF"]
+    >>> new.sample_rate, new.velocity_every, new.filter_a
+    (5000.0, 25, 60.0)
+    >>> new.make(None).alpha      # poles −10 ± 10i, eq. (7.47) [N/m]
+    -400.0
     """
 
-    name: str
+    kind: str
     label: str
-    make: Callable
-    sample_rate: float
-    velocity_every: int
-    filter_a: float | None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def name(self):
+        """The kind (the key of :data:`CONTROLLERS` and of the sweep tables)."""
+        return self.kind
+
+    @property
+    def sample_rate(self):
+        """Control rate [Hz]."""
+        return th.APPARATUS[self.kind].sample_rate
+
+    @property
+    def velocity_every(self):
+        """Control cycles per velocity estimate."""
+        return th.APPARATUS[self.kind].velocity_every
+
+    @property
+    def filter_a(self):
+        """Velocity filter constant [1/s] (ERRATA E4), None for none."""
+        return th.APPARATUS[self.kind].filter_a
+
+    def make(self, friction=None):
+        """A fresh controller whose friction model is ``friction`` (None: the simulation's)."""
+        extra = {} if friction is None else {"friction": friction}
+        return th.controller(self.kind, **self.settings, **extra)
 
     def sensing(self, phase=0.0):
         """The quantised apparatus of this controller at encoder ``phase`` (in [0, 1))."""
-        return Sensing.quantised(self.velocity_every, self.filter_a, encoder_phase=phase)
+        return th.sensing(self.kind, phase)
 
 
-def _coal(friction=None):
-    with warnings.catch_warnings():  # 350/450 satisfies SPR; other models keep σ0, σ1
-        warnings.simplefilter("ignore", SPRWarning)
-        return COAL(350.0, 450.0, 1e-3, friction=friction)
-
-
-#: The controllers of the mismatch sweep, keyed by name.
+#: The controllers of the mismatch sweep, keyed by kind (the thesis's names are aliases).
 CONTROLLERS = {
-    "PD": ControllerSetup("PD", "PD, poles −10±10i, 250 Hz",
-                          lambda friction=None: PD.from_poles(-10 + 10j),
-                          *dataclasses.astuple(th.APPARATUS["PD"])),
-    "C-O-A-L": ControllerSetup("C-O-A-L", "C-O-A-L, k1 = 350, k2 = 450, 3 kHz", _coal,
-                               *dataclasses.astuple(th.APPARATUS["COAL"])),
-    "new": ControllerSetup("new", "new controller, poles −10±10i, 5 kHz",
-                           lambda friction=None: DynamicFeedback.from_poles(-10 + 10j,
-                                                                            friction=friction),
-                           *dataclasses.astuple(th.APPARATUS["DF"])),
+    "PD": ControllerSetup("PD", "PD, poles −10±10i, 250 Hz", dict(pole=-10 + 10j)),
+    "COAL": ControllerSetup("COAL", "C-O-A-L, k1 = 350, k2 = 450, 3 kHz"),
+    "DF": ControllerSetup("DF", "new controller, poles −10±10i, 5 kHz", dict(pole=-10 + 10j)),
 }
 
 #: Plant friction relative to the controller's model (``LuGre().scaled(s)``).
@@ -126,9 +140,8 @@ NB08_IDS = ("coal_10cm", "pd_10_10cm", "df_10_1cm", "pd_10_1cm", "df_4_1cm",
 
 
 def _setup(name):
-    if name not in CONTROLLERS:
-        raise ValueError(f"controller {name!r}: expected one of {', '.join(CONTROLLERS)}")
-    return CONTROLLERS[name]
+    """The setup of a controller name or alias (:func:`frictionlib.thesis.controller_kind`)."""
+    return CONTROLLERS[th.controller_kind(name)]
 
 
 def _check_phases(owner, phases):
@@ -333,8 +346,11 @@ def mismatch_sweep(scales=MISMATCH_SCALES, controllers=tuple(CONTROLLERS), step=
                               method=method))
 
 
-def mismatch_run(controller="new", scale=1.0, step=0.01, duration=3.0, phase=0.5):
-    """One run of the sweep: ``controller`` on a ``step`` [m] with plant friction × ``scale``."""
+def mismatch_run(controller="DF", scale=1.0, step=0.01, duration=3.0, phase=0.5):
+    """One run of the sweep: ``controller`` on a ``step`` [m] with plant friction × ``scale``.
+
+    ``controller`` is a key of :data:`CONTROLLERS` or an alias ("C-O-A-L", "new", …).
+    """
     setup = _setup(controller)
     scale = validate_number("mismatch_run", "scale", scale, low=0, low_open=True,
                             allowed="friction scale must be > 0")
@@ -343,7 +359,7 @@ def mismatch_run(controller="new", scale=1.0, step=0.01, duration=3.0, phase=0.5
                     plant_friction=LuGre().scaled(scale))
 
 
-def matching_scales(summary, controller="new", target_pct=HARDWARE_1CM_PCT):
+def matching_scales(summary, controller="DF", target_pct=HARDWARE_1CM_PCT):
     """Scales at which ``controller``'s |median steady-state error| agrees with ``target_pct``.
 
     "Agrees" is the reproduction table's rule: within max(2 percentage points, 25 %)
@@ -354,7 +370,7 @@ def matching_scales(summary, controller="new", target_pct=HARDWARE_1CM_PCT):
     -------
     list of (scale, signed error in %)
     """
-    rows = summary[summary["controller"] == controller]
+    rows = summary[summary["controller"] == th.controller_kind(controller)]
     return [(float(r.scale), float(r.ss_error_pct)) for r in rows.itertuples()
             if th.agrees(abs(r.ss_error_pct), target_pct)]
 
@@ -467,11 +483,11 @@ def directional_experiment(plant=None, models=None, steps=(0.01, -0.01), duratio
     rows = []
     for name, model in models.items():
         def make(model=model):
-            return DynamicFeedback.from_poles(pole, friction=model)
+            return th.controller("DF", pole=pole, friction=model)
         for step in steps:
             for sens_name, phase in [("ideal", None)] + [("quantised", p) for p in phases]:
-                sens = Sensing.ideal() if phase is None else Sensing.quantised(
-                    25, 60.0, encoder_phase=phase)
+                sens = Sensing.ideal() if phase is None else th.sensing("DF", phase,
+                                                                        rate=sample_rate)
                 r = simulate(make(), Step(step), duration, sample_rate, sensing=sens,
                              friction=model, plant_friction=plant)
                 sse = metrics.steady_state_error(r)
@@ -507,6 +523,13 @@ def cutoff_p_dt(sample_rate, model=None, cutoff=VELOCITY_CUTOFF):
 
 def _velocity_every(sample_rate, interval):
     return max(1, int(round(sample_rate * interval)))
+
+
+def _df_sensing(velocity_every, filter_a, phase):
+    """The quantised apparatus with this estimator, filtered where the new controller's is
+    (:data:`frictionlib.thesis.APPARATUS`)."""
+    return Sensing.quantised(velocity_every, filter_a, encoder_phase=phase,
+                             filter_placement=th.APPARATUS["DF"].filter_placement)
 
 
 def _tracking_row(make, sample_rate, sensing, duration, start):
@@ -586,10 +609,10 @@ def integrator_vs_rate(rates=(1000.0, 2000.0, 3000.0, 5000.0), integrators=("eul
             n_every = _velocity_every(rate, velocity_interval)
             for integ in integrators:
                 for phase in ([None] if sens_name == "ideal" else phases):
-                    sens = Sensing.ideal() if phase is None else Sensing.quantised(
-                        n_every, filter_a, encoder_phase=phase)
+                    sens = Sensing.ideal() if phase is None else _df_sensing(
+                        n_every, filter_a, phase)
                     row, _ = _tracking_row(
-                        lambda integ=integ: DynamicFeedback.from_poles(pole, integrator=integ),
+                        lambda integ=integ: th.controller("DF", pole=pole, integrator=integ),
                         rate, sens, duration, start)
                     rows.append(dict(sensing=sens_name, rate=rate, integrator=integ,
                                      phase=phase,
@@ -611,12 +634,12 @@ def integrator_pair(sample_rate, duration=1.5, sensing="ideal", phase=0.5,
         raise ValueError(f"integrator_pair: sensing {sensing!r}: expected 'ideal' or 'quantised'")
     sample_rate = validate_number("integrator_pair", "sample_rate", sample_rate, low=0,
                                   low_open=True, allowed="sample rate must be > 0 Hz")
-    sens = Sensing.ideal() if sensing == "ideal" else Sensing.quantised(
-        _velocity_every(sample_rate, velocity_interval), filter_a, encoder_phase=phase)
+    sens = Sensing.ideal() if sensing == "ideal" else _df_sensing(
+        _velocity_every(sample_rate, velocity_interval), filter_a, phase)
     out = {}
     for integ in ("euler", "exact"):
-        row, r = _tracking_row(lambda integ=integ: DynamicFeedback.from_poles(pole,
-                                                                           integrator=integ),
+        row, r = _tracking_row(lambda integ=integ: th.controller("DF", pole=pole,
+                                                                 integrator=integ),
                                sample_rate, sens, _check_duration("integrator_pair", duration),
                                min(0.5, duration / 2))
         out[integ] = (r, row)
@@ -673,12 +696,12 @@ def velocity_variants(variants=None, duration=3.0, phases=(0.0, 0.5), sample_rat
     rows = []
     for name, (n_every, a) in variants.items():
         for phase in phases:
-            sens = Sensing.quantised(n_every, a, encoder_phase=phase)
-            row, _ = _tracking_row(lambda: DynamicFeedback.from_poles(pole), sample_rate, sens,
+            sens = _df_sensing(n_every, a, phase)
+            row, _ = _tracking_row(lambda: th.controller("DF", pole=pole), sample_rate, sens,
                                    duration, start)
             out = dict(variant=name, N=n_every, a=a, phase=phase, **row)
             if step is not None:
-                r = simulate(DynamicFeedback.from_poles(pole), Step(step), duration, sample_rate,
+                r = simulate(th.controller("DF", pole=pole), Step(step), duration, sample_rate,
                              sensing=sens)
                 out.update(step_ss_error_pct=metrics.steady_state_error(r)["percent"],
                            step_du_rms_V=metrics.voltage_noise(r, start=1.0))

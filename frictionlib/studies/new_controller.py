@@ -11,11 +11,15 @@
 - the thesis's runs at its settings (PD at 250 Hz, C-O-A-L at 3 kHz with the
   velocity every 10 cycles and a = 80, the new controller at 5 kHz with the
   velocity every 25 cycles and a = 60, eq. 7.49 with m ẍ_d, ERRATA E3)
-  (:func:`run`, :func:`thesis_sensing`), their metrics (:func:`metrics_table`)
-  and comparison claims computed from them (:func:`compare`, :func:`no_hunting`,
-  :func:`hunts`);
+  (:func:`run`, with the registry's controllers and sensing,
+  :func:`frictionlib.thesis.controller`, :func:`frictionlib.thesis.sensing`),
+  their metrics (:func:`metrics_table`) and comparison claims computed from
+  them (:func:`compare`, :func:`no_hunting`, :func:`hunts`);
 - what the printed observer sign does under quantised sensing
-  (:func:`e2_regression`, :func:`first_count_distance`).
+  (:func:`e2_regression`, :func:`first_count_distance`), and the printed
+  feed-forward (:func:`e3_comparison`, with :class:`frictionlib.errata.PrintedFeedforward`);
+- where the velocity filter runs, the two readings of §7.4.3
+  (:func:`filter_placement_effect`).
 
 Error convention e = x − x_d, e1 = e, e2 = ė; SI units throughout.
 """
@@ -23,7 +27,6 @@ Error convention e = x − x_d, e1 = e, e2 = ė; SI units throughout.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,19 +35,18 @@ import pandas as pd
 from .. import friction as fr
 from .. import metrics
 from .. import thesis as th
-from ..controllers import COAL, PD, DynamicFeedback
-from ..design import SPRWarning, dynamic_feedback_gains, integral_gain, lyapunov_P, lyapunov_P_scipy
+from ..controllers import DynamicFeedback
+from ..design import dynamic_feedback_gains, integral_gain, lyapunov_P, lyapunov_P_scipy
+from ..errata import PrintedFeedforward
 from ..params import Cart, LuGre, Sensing, validate_number
-from ..references import RefSample, Sine, Step, thesis_composite_path
+from ..references import RefSample, Sine, Step
 from ..simulate import simulate
 
 __all__ = ["THESIS_RATES", "THESIS_GAMMA", "E2_PHASE", "TRACKING_START", "design_summary",
-           "lyapunov_derivative_samples", "lyapunov_function", "largest_rise", "thesis_sensing",
-           "make_controller", "reference", "run", "metrics_table", "Claim", "compare",
-           "no_hunting", "hunts", "time_to_reach", "breakaway_time", "e2_regression",
-           "first_count_distance",
-           "ideal_lyapunov_run", "PrintedFeedforward", "e3_comparison", "thesis_values",
-           "regulator_summary", "segment_errors"]
+           "lyapunov_derivative_samples", "lyapunov_function", "largest_rise", "run",
+           "metrics_table", "Claim", "compare", "no_hunting", "hunts", "e2_regression",
+           "first_count_distance", "ideal_lyapunov_run", "e3_comparison", "thesis_values",
+           "regulator_summary", "segment_errors", "filter_placement_effect"]
 
 #: Control rates of the thesis [Hz]: PD §6.3, C-O-A-L §6.4.3, new controller §7.4.3.
 THESIS_RATES = {kind: a.sample_rate for kind, a in th.APPARATUS.items()}
@@ -60,8 +62,6 @@ MARGIN = 0.10
 
 #: Error sign reversals after arrival that count as hunting (one is a single overshoot).
 HUNTING_REVERSALS = 2
-
-_NAMES = {"PD": "PD", "COAL": "C-O-A-L", "DF": "new controller"}
 
 
 def _cart(cart):
@@ -254,85 +254,47 @@ def ideal_lyapunov_run(pole=-4 + 4j, step=0.01, duration=2.0, sample_rate=20000.
 
 # -- runs at the thesis's settings ----------------------------------------------------------
 
-def thesis_sensing(kind, sensing="quantised", phase=E2_PHASE, sample_rate=None):
-    """The sensing of the thesis's runs of controller ``kind`` ("PD", "COAL", "DF").
-
-    ``"quantised"``: the encoder (45.4 µm), the 8-bit DAC and the velocity
-    estimator of the thesis — PD: every cycle, unfiltered; C-O-A-L: every 10
-    cycles, a = 80; new controller: every 25 cycles, a = 60
-    (``Sensing.quantised(25, 60)``). If ``sample_rate`` differs from the
-    thesis's, N is scaled so the velocity is still estimated every N δt of the
-    thesis (5 ms for the new controller). ``"ideal"``: exact x and v.
-    """
-    if kind not in THESIS_RATES:
-        raise ValueError(f"thesis_sensing: kind = {kind!r}: expected one of {list(THESIS_RATES)}")
-    if sensing == "ideal":
-        return Sensing.ideal()
-    if sensing != "quantised":
-        raise ValueError(f"thesis_sensing: sensing = {sensing!r}: expected 'ideal' or 'quantised'")
-    every, a = th.APPARATUS[kind].velocity_every, th.APPARATUS[kind].filter_a
-    if sample_rate is not None and every > 1:
-        every = max(1, int(round(every * sample_rate / THESIS_RATES[kind])))
-    return Sensing.quantised(every, a, encoder_phase=phase)
-
-
-def make_controller(kind, pole=-4 + 4j, gamma=THESIS_GAMMA, h=20.0, l=0.1,
-                    observer_sign="corrected", k1=350.0, k2=450.0, k=1e-3):
-    """PD or new controller for ``pole``, or the C-O-A-L with (k1, k2, k) (SPR warning muted)."""
-    if kind == "PD":
-        return PD.from_poles(pole)
-    if kind == "DF":
-        return DynamicFeedback.from_poles(pole, gamma=gamma, h=h, l=l,
-                                          observer_sign=observer_sign)
-    if kind == "COAL":
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SPRWarning)  # the thesis explores such gains
-            return COAL(k1, k2, k)
-    raise ValueError(f"make_controller: kind = {kind!r}: expected 'PD', 'COAL' or 'DF'")
-
-
-def reference(name):
-    """``"10 cm"``, ``"1 cm"`` (steps), ``"sine"`` (0.1 sin t m) or ``"path"`` (§7.5.2)."""
-    refs = {"10 cm": lambda: Step(0.1), "1 cm": lambda: Step(0.01),
-            "sine": lambda: Sine(0.1, 1.0), "path": thesis_composite_path}
-    if name not in refs:
-        raise ValueError(f"reference: {name!r}: expected one of {list(refs)}")
-    return refs[name]()
-
-
-def run(kind, ref, duration, *, pole=-4 + 4j, sensing="quantised", phase=E2_PHASE,
-        sample_rate=None, gamma=THESIS_GAMMA, h=20.0, l=0.1, observer_sign="corrected",
-        k1=350.0, k2=450.0, k=1e-3):
-    """One run of controller ``kind`` at the thesis's settings (see :func:`thesis_sensing`).
+def run(kind, ref, duration, *, sensing="quantised", phase=E2_PHASE, sample_rate=None,
+        **settings):
+    """One run of controller ``kind`` at the thesis's settings.
 
     Parameters
     ----------
-    kind : {"PD", "COAL", "DF"}
-    ref : str or reference
-        A name for :func:`reference`, or any reference object.
+    kind : str
+        "PD", "COAL", "DF" or an alias (:func:`frictionlib.thesis.controller_kind`).
+    ref : str or reference object
+        A name for :func:`frictionlib.thesis.reference` ("10 cm", "1 cm",
+        "sine", "path", "step 0.05", …) or any reference object.
     duration : float
         [s].
-    pole : complex
-        Poles −b1 ± b2 i of PD and of the new controller's linear part.
-    sensing : {"quantised", "ideal"}
+    sensing : {"quantised", "ideal"} or Sensing
+        "quantised": the controller's apparatus (:data:`frictionlib.thesis.APPARATUS`:
+        PD every cycle unfiltered; C-O-A-L every 10 cycles, a = 80; new
+        controller every 25 cycles, a = 60); at another ``sample_rate`` the
+        velocity keeps its interval N δt (5 ms for the new controller).
     phase : float
         Encoder phase in [0, 1) (quantised sensing).
     sample_rate : float, optional
         Control rate [Hz]; default the thesis's (:data:`THESIS_RATES`).
-    gamma, h, l, observer_sign
-        Of the new controller.
-    k1, k2, k
-        Of the C-O-A-L.
+    **settings
+        For :func:`frictionlib.thesis.controller`: ``pole`` (PD and new
+        controller, default −4 ± 4i), ``gamma``, ``h``, ``l``, ``observer_sign``
+        (new controller), ``k1``, ``k2``, ``k`` (C-O-A-L), …
 
     Returns
     -------
     SimulationResult
+
+    Examples
+    --------
+    >>> r = run("PD", "1 cm", 0.5, pole=-10 + 10j)
+    >>> r.settings["sample_rate"], r.settings["sensing"].velocity_every
+    (250.0, 1)
     """
-    rate = THESIS_RATES.get(kind) if sample_rate is None else sample_rate
-    ctrl = make_controller(kind, pole, gamma, h, l, observer_sign, k1, k2, k)
-    ref = reference(ref) if isinstance(ref, str) else ref
-    return simulate(ctrl, ref, duration, rate,
-                    sensing=thesis_sensing(kind, sensing, phase, sample_rate))
+    key = th.controller_kind(kind)
+    rate = THESIS_RATES[key] if sample_rate is None else sample_rate
+    return simulate(th.controller(key, **settings), th.reference(ref), duration, rate,
+                    sensing=th.sensing(sensing, phase, rate=rate, kind=key))
 
 
 def metrics_table(results, tracking=False, start=TRACKING_START):
@@ -437,30 +399,7 @@ def hunts(label, result):
                  f"error sign reversals after arrival: {rev} (hunting = ≥ {HUNTING_REVERSALS})")
 
 
-def time_to_reach(result, fraction=0.9):
-    """First time [s] the cart has covered ``fraction`` of the step (NaN if never).
-
-    Dead time before break-away is included.
-
-    Unlike :func:`frictionlib.metrics.rise_time` (10 → 90 %) this counts the
-    time spent stuck before break-away: "responds more quickly".
-    """
-    d = result.data
-    step = metrics.step_size(d)
-    if step == 0:
-        return float("nan")
-    covered = ((d["x"] - d["x"].iloc[0]) / step).to_numpy() >= fraction
-    return float(d["t"].iloc[int(np.argmax(covered))]) if covered.any() else float("nan")
-
-
 # -- ERRATA E2 by simulation ------------------------------------------------------------------
-
-def breakaway_time(result):
-    """First time [s] the measured position differs from its start (NaN if never)."""
-    d = result.data
-    moved = (d["x_meas"] != d["x_meas"].iloc[0]).to_numpy()
-    return float(d["t"].iloc[int(np.argmax(moved))]) if moved.any() else float("nan")
-
 
 def first_count_distance(phase, sensing=None):
     """How far [m] the cart must move from 0 before the encoder reports a count.
@@ -497,7 +436,7 @@ def e2_regression(phase=E2_PHASE, duration=20.0, pole=-4 + 4j, step=0.01):
         d = r.data
         tail = d[d["t"] >= d["t"].iloc[-1] - 2.0]
         results[sign] = r
-        rows[sign] = {"breakaway_s": breakaway_time(r),
+        rows[sign] = {"breakaway_s": metrics.breakaway_time(r),
                       "max_x_um": 1e6 * float(d["x"].abs().max()),
                       "final_x_mm": 1e3 * float(d["x"].iloc[-1]),
                       "ss_error_pct": metrics.steady_state_error(r)["percent"],
@@ -508,41 +447,11 @@ def e2_regression(phase=E2_PHASE, duration=20.0, pole=-4 + 4j, step=0.01):
 
 # -- ERRATA E3 by simulation ------------------------------------------------------------------
 
-class PrintedFeedforward:
-    """The new controller with ẍ_d instead of m ẍ_d, eq. (7.49) as printed (ERRATA E3).
-
-    Wraps a :class:`~frictionlib.controllers.DynamicFeedback` and hands it the
-    reference acceleration divided by the model mass, so its ``m ẍ_d`` becomes
-    ``ẍ_d``; everything else is the wrapped controller's.
-    """
-
-    def __init__(self, inner):
-        if not isinstance(inner, DynamicFeedback):
-            raise ValueError(f"PrintedFeedforward: {inner!r} is not a DynamicFeedback")
-        self.inner = inner
-
-    def bind_model(self, friction, cart):
-        """Bind the wrapped controller to the simulation's model."""
-        self.inner.bind_model(friction, cart)
-
-    def reset(self, dt):
-        """Reset the wrapped controller."""
-        self.inner.reset(dt)
-        self._inv_m = 1.0 / (self.inner.cart or Cart()).m
-
-    def update(self, t, x_meas, v_est, ref):
-        """The wrapped controller's voltage with ẍ_d/m passed as the acceleration [V]."""
-        return self.inner.update(t, x_meas, v_est, RefSample(ref.x, ref.v, ref.a * self._inv_m))
-
-    @property
-    def z_hat(self):
-        """The wrapped controller's ẑ [m]."""
-        return self.inner.z_hat
-
-
 def e3_comparison(pole=-10 + 10j, duration=2 * math.pi, sample_rate=5000.0,
                   start=TRACKING_START):
     """Track 0.1 sin t under ideal sensing with m ẍ_d (E3, corrected) and with ẍ_d (printed).
+
+    The printed form is :class:`frictionlib.errata.PrintedFeedforward`.
 
     Returns
     -------
@@ -552,7 +461,7 @@ def e3_comparison(pole=-10 + 10j, duration=2 * math.pi, sample_rate=5000.0,
     """
     runs = {}
     for form in ("m·ẍ_d (corrected, E3)", "ẍ_d (as printed)"):
-        ctrl = DynamicFeedback.from_poles(pole)
+        ctrl = th.controller("DF", pole=pole)
         if form.startswith("ẍ_d"):
             ctrl = PrintedFeedforward(ctrl)
         runs[form] = simulate(ctrl, Sine(0.1, 1.0), duration, sample_rate,
@@ -605,11 +514,11 @@ def regulator_summary(runs):
         thesis = thesis_values(figure)
         for kind, result in by_kind.items():
             t = thesis.get(kind, {})
-            rows.append(dict(figure=figure, controller=_NAMES[kind],
+            rows.append(dict(figure=figure, controller=th.NAMES[th.controller_kind(kind)],
                              simulated_ss_error_pct=abs(
                                  metrics.steady_state_error(result)["percent"]),
                              thesis_ss_error_pct=t.get("value"),
-                             time_to_90pct_s=time_to_reach(result),
+                             time_to_90pct_s=metrics.time_to_reach(result),
                              overshoot_pct=metrics.overshoot(result),
                              thesis_says=t.get("claim", "")))
     return pd.DataFrame(rows).set_index(["figure", "controller"])
@@ -639,3 +548,52 @@ def segment_errors(result, settle=1.0):
         label = f"{type(piece).__name__} from {start:g} s"
         out[label] = 1e3 * float(np.sqrt(np.mean(e * e))) if len(e) else float("nan")
     return pd.Series(out, name="rms_error_mm")
+
+
+# -- where the velocity filter runs (§6.4.3 versus §7.4.3) -------------------------------------
+
+def filter_placement_effect(pole=-4 + 4j, ref="10 cm", duration=5.0, phases=th.PHASES):
+    """The new controller's steady-state error under the two readings of §7.4.3.
+
+    §7.4.3: "velocity was estimated every 25 cycles" and "smoothed at each
+    step". ``"estimate"`` filters each new estimate (step 25 δt, as §6.4.3 does
+    for the C-O-A-L, and :data:`frictionlib.thesis.APPARATUS`'s choice);
+    ``"every_cycle"`` filters at every control cycle (step δt) the held raw
+    estimate. Both: 5 kHz, a = 60 1/s, quantised sensing at each encoder phase.
+
+    Parameters
+    ----------
+    pole : complex
+        Closed-loop poles −b1 ± b2 i.
+    ref : str or reference object
+        As for :func:`run` (default the 10 cm step of fig. 7.1).
+    duration : float
+        [s]; the steady-state error is the mean over the last second.
+    phases : sequence of float
+        Encoder phases in [0, 1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``phase``: ``estimate_mm`` and ``every_cycle_mm`` (signed
+        steady-state error x − x_d [mm]), ``difference_mm`` (every_cycle −
+        estimate), and ``estimate_pct``, ``every_cycle_pct`` (the errors in % of
+        the step).
+    """
+    phases = tuple(phases)
+    if not phases:
+        raise ValueError("filter_placement_effect: phases is empty")
+    rows = []
+    for phase in phases:
+        row = {"phase": phase}
+        for placement in ("estimate", "every_cycle"):
+            sens = th.sensing("DF", phase).replace(filter_placement=placement)
+            result = run("DF", ref, duration, sensing=sens, pole=pole)
+            sse = metrics.steady_state_error(result)
+            row[f"{placement}_mm"] = 1e3 * sse["error"]
+            row[f"{placement}_pct"] = sse["percent"]
+        row["difference_mm"] = row["every_cycle_mm"] - row["estimate_mm"]
+        rows.append(row)
+    columns = ["estimate_mm", "every_cycle_mm", "difference_mm", "estimate_pct",
+               "every_cycle_pct"]
+    return pd.DataFrame(rows).set_index("phase")[columns]

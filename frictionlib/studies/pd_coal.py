@@ -15,60 +15,35 @@ given"), so quantised results are reported over several phases.
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pandas as pd
 
 from .. import metrics
 from .. import thesis as th
-from ..controllers import COAL, PD
-from ..design import SPRWarning, check_pole, pd_gains_from_poles, spr_re_g
+from ..controllers import COAL
+from ..design import check_pole, pd_gains_from_poles, spr_im_g, spr_re_g
 from ..params import Cart, LuGre, Sensing, validate_number
 from ..references import Sine, Step
 from ..simulate import simulate
 
-__all__ = ["PD_RATE", "COAL_RATE", "COAL_VELOCITY_EVERY", "COAL_FILTER_A", "PHASES",
-           "coal_sensing", "pd_sensing", "pd_step", "static_error_band", "pd_stop_prediction",
-           "pd_error_vs_poles",
-           "sine_run", "tracking_lag", "reversal_metrics", "spr_im_g", "re_g_printed", "nyquist",
-           "g_poles", "complex_pole_k1", "line_45_k1", "spr_region", "coal_step",
+__all__ = ["PD_RATE", "COAL_RATE", "PHASES",
+           "pd_step", "static_error_band", "pd_stop_prediction", "pd_error_vs_poles",
+           "sine_run", "reversal_metrics", "nyquist", "g_poles", "complex_pole_k1", "line_45_k1",
+           "spr_region", "coal_step",
            "coal_metrics", "phase_spread", "spread_text", "k_effect", "zhat_sign_changes",
            "zhat_through_reversals", "chapter6_table", "CH6_IDS"]
 
 #: PD sample rate of §6.3 [Hz].
 PD_RATE = th.APPARATUS["PD"].sample_rate
-#: C-O-A-L sample rate of §6.4.3 [Hz].
+#: C-O-A-L sample rate of §6.4.3 [Hz] (velocity every 10 cycles, a = 80: thesis.APPARATUS).
 COAL_RATE = th.APPARATUS["COAL"].sample_rate
-#: Velocity estimated every 10 cycles, filtered with a = 80 1/s (§6.4.3, ERRATA E4).
-COAL_VELOCITY_EVERY = th.APPARATUS["COAL"].velocity_every
-COAL_FILTER_A = th.APPARATUS["COAL"].filter_a
 #: Encoder phases over which quantised results are spread (ERRATA "Not given").
 PHASES = (0.0, 0.25, 0.5, 0.75)
 #: Rows of the thesis experiment table that belong to chapter 6.
 CH6_IDS = ("pd_4_10cm", "pd_13_10cm", "pd_13_1cm", "pd_20_1cm", "pd_20_1cm_u", "pd_2_4_sine",
            "pd_13_sine", "coal_10cm", "coal_10cm_u", "coal_1cm", "coal_1cm_vs_pd",
            "coal_k100_u", "coal_k100_slow", "coal_sine")
-
-
-def coal_sensing(phase=0.0):
-    """The C-O-A-L apparatus of §6.4.3: ``Sensing.quantised(10, 80)`` at encoder ``phase``."""
-    return Sensing.quantised(COAL_VELOCITY_EVERY, COAL_FILTER_A, encoder_phase=phase)
-
-
-def pd_sensing(phase=0.0):
-    """The PD apparatus of §6.3: quantised encoder, raw velocity every cycle, 8-bit DAC."""
-    return Sensing.quantised(1, None, encoder_phase=phase)
-
-
-def _sensing(sensing, default):
-    if sensing is None or sensing == "ideal":
-        return Sensing.ideal()
-    if sensing == "quantised":
-        return default()
-    if isinstance(sensing, Sensing):
-        return sensing
-    raise ValueError(f"sensing = {sensing!r}: expected 'ideal', 'quantised' or a Sensing")
 
 
 # --------------------------------------------------------------------------------------
@@ -89,7 +64,8 @@ def pd_step(pole, step=0.1, duration=5.0, sample_rate=PD_RATE, sensing=None):
     sample_rate : float
         [Hz] (250, §6.3).
     sensing : {None, "ideal", "quantised"} or Sensing
-        None / "ideal": exact; "quantised": :func:`pd_sensing`.
+        None / "ideal": exact; "quantised": the PD apparatus of §6.3 (quantised
+        encoder, raw velocity every cycle, 8-bit DAC; :func:`frictionlib.thesis.sensing`).
 
     Returns
     -------
@@ -99,8 +75,8 @@ def pd_step(pole, step=0.1, duration=5.0, sample_rate=PD_RATE, sensing=None):
     step = validate_number("pd_step", "step", step, allowed="step in m")
     if step == 0:
         raise ValueError("pd_step: step must be non-zero (m)")
-    return simulate(PD.from_poles(pole), Step(step), duration, sample_rate,
-                    sensing=_sensing(sensing, pd_sensing))
+    return simulate(th.controller("PD", pole=pole), Step(step), duration, sample_rate,
+                    sensing=th.sensing(sensing, kind="PD"))
 
 
 def static_error_band(k1, step, friction=None):
@@ -193,23 +169,14 @@ def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01),
 
 def sine_run(controller, amplitude=0.1, omega=1.0, duration=4 * math.pi, sample_rate=PD_RATE,
              sensing=None):
-    """Track ``amplitude·sin(ω t)`` [m] (thesis: 0.1 sin t) for two periods by default."""
-    kind = coal_sensing if isinstance(controller, COAL) else pd_sensing
-    return simulate(controller, Sine(amplitude, omega), duration, sample_rate,
-                    sensing=_sensing(sensing, kind))
+    """Track ``amplitude·sin(ω t)`` [m] (thesis: 0.1 sin t) for two periods by default.
 
-
-def tracking_lag(result, start=2.0, max_lag=1.5):
-    """Time shift τ [s] that best aligns x(t) with x_d(t − τ) after ``start`` (least squares).
-
-    Searched on a 1 ms grid over [0, max_lag]; positive means the cart lags the path.
+    ``sensing="quantised"`` is the apparatus of the controller's kind (C-O-A-L:
+    §6.4.3; otherwise the PD's of §6.3), see :func:`frictionlib.thesis.sensing`.
     """
-    d = result.data[result.data.t >= start]
-    t, x = d.t.to_numpy(), d.x.to_numpy()
-    ref = result.settings["reference"]
-    lags = np.arange(0.0, max_lag + 1e-12, 1e-3)
-    cost = [np.mean((x - ref.evaluate(t - lag)[0]) ** 2) for lag in lags]
-    return float(lags[int(np.argmin(cost))])
+    kind = "COAL" if isinstance(controller, COAL) else "PD"
+    return simulate(controller, Sine(amplitude, omega), duration, sample_rate,
+                    sensing=th.sensing(sensing, kind=kind))
 
 
 def reversal_metrics(result, start=2.0):
@@ -220,45 +187,16 @@ def reversal_metrics(result, start=2.0):
     dict
         ``time_stuck`` [s] (|v| < 1 mm/s while the path moves, per
         :func:`metrics.time_stuck`), ``max_error``, ``rms_error`` [m],
-        ``lag`` [s] (:func:`tracking_lag`).
+        ``lag`` [s] (:func:`frictionlib.metrics.tracking_lag`).
     """
     track = metrics.tracking_error(result, start=start)
     return {"time_stuck": metrics.time_stuck(result, start=start), "max_error": track["max"],
-            "rms_error": track["rms"], "lag": tracking_lag(result, start)}
+            "rms_error": track["rms"], "lag": metrics.tracking_lag(result, start)}
 
 
 # --------------------------------------------------------------------------------------
 # SPR (Theorem 6.2, §6.4.1)
 # --------------------------------------------------------------------------------------
-
-def _model(friction, m):
-    return (LuGre() if friction is None else friction), (Cart().m if m is None else m)
-
-
-def spr_im_g(omega, k1, k2, friction=None, m=None):
-    """Im G(iω) for G(s) = (σ1 s + σ0)/(m s² + k2 s + k1), eq. (6.9) with H = k2 s + k1.
-
-    ``Im G(iω) = ω [σ1 (k1 − m ω²) − σ0 k2] / [(k1 − m ω²)² + k2² ω²]``, with
-    the denominator of ERRATA E9 (k2², not k2). Companion of
-    :func:`frictionlib.design.spr_re_g`.
-    """
-    friction, m = _model(friction, m)
-    w = np.asarray(omega, dtype=float)
-    a = k1 - m * w * w
-    return w * (friction.sigma1 * a - friction.sigma0 * k2) / (a * a + k2 * k2 * w * w)
-
-
-def re_g_printed(omega, k1, k2, friction=None, m=None):
-    """Re G(iω) with the denominator as printed in §6.4.1, (k1 − mω²)² + k2 ω² (ERRATA E9).
-
-    Wrong, but positive like the correct one, so the sign of Re G — and the
-    SPR condition — is the same; kept to show that in the notebook.
-    """
-    friction, m = _model(friction, m)
-    w2 = np.asarray(omega, dtype=float) ** 2
-    a = k1 - m * w2
-    return (friction.sigma0 * a + friction.sigma1 * k2 * w2) / (a * a + k2 * w2)
-
 
 def nyquist(k1, k2, omega=None, friction=None, m=None):
     """Re and Im of G(iω) over ω [rad/s] (default 10⁻² … 10⁶, 2 000 points).
@@ -312,14 +250,6 @@ def spr_region(k1_values, k2_values, omega=None, friction=None, m=None):
 # C-O-A-L (§6.4–6.5)
 # --------------------------------------------------------------------------------------
 
-def _coal(k1, k2, k):
-    # Gains that violate SPR are explored on purpose (as in the thesis); the
-    # notebook prints the SPR test itself.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SPRWarning)
-        return COAL(k1, k2, k)
-
-
 def coal_step(k1=350.0, k2=450.0, k=1e-3, step=0.1, duration=5.0, sample_rate=COAL_RATE,
               sensing=None, phase=0.0):
     """C-O-A-L, eqs. (6.4)–(6.6), on a step of ``step`` [m].
@@ -327,11 +257,13 @@ def coal_step(k1=350.0, k2=450.0, k=1e-3, step=0.1, duration=5.0, sample_rate=CO
     Parameters
     ----------
     k1, k2 : float
-        H(s) = k2 s + k1 [N/m], [N·s/m]; non-SPR gains are allowed (no warning).
+        H(s) = k2 s + k1 [N/m], [N·s/m]; non-SPR gains are allowed (no warning,
+        see :func:`frictionlib.thesis.controller`).
     k : float
         Observer gain [1/s], > 0.
     sensing : {None, "ideal", "quantised"} or Sensing
-        "quantised": :func:`coal_sensing` at encoder ``phase``.
+        "quantised": the C-O-A-L apparatus of §6.4.3 (velocity every 10 cycles,
+        a = 80 1/s; :func:`frictionlib.thesis.sensing`) at encoder ``phase``.
 
     Returns
     -------
@@ -340,8 +272,8 @@ def coal_step(k1=350.0, k2=450.0, k=1e-3, step=0.1, duration=5.0, sample_rate=CO
     step = validate_number("coal_step", "step", step, allowed="step in m")
     if step == 0:
         raise ValueError("coal_step: step must be non-zero (m)")
-    return simulate(_coal(k1, k2, k), Step(step), duration, sample_rate,
-                    sensing=_sensing(sensing, lambda: coal_sensing(phase)))
+    return simulate(th.controller("COAL", k1=k1, k2=k2, k=k), Step(step), duration, sample_rate,
+                    sensing=th.sensing(sensing, phase, kind="COAL"))
 
 
 def coal_metrics(result, window=1.0):
@@ -424,14 +356,14 @@ def zhat_through_reversals(k1=300.0, k2=450.0, phase=0.0, duration=4 * math.pi):
     -------
     dict
         SimulationResults ``ideal`` (exact x and v), ``quantised`` (the
-        §6.4.3 apparatus, :func:`coal_sensing` at ``phase``: velocity every
-        10 cycles, filtered with a = 80 1/s) and ``raw`` (same encoder, raw
-        finite-difference velocity every cycle, no filter).
+        §6.4.3 apparatus at ``phase``: velocity every 10 cycles, filtered with
+        a = 80 1/s) and ``raw`` (same encoder, raw finite-difference velocity
+        every cycle, no filter).
     """
-    sensings = {"ideal": Sensing.ideal(), "quantised": coal_sensing(phase),
+    sensings = {"ideal": Sensing.ideal(), "quantised": th.sensing("COAL", phase),
                 "raw": Sensing.quantised(1, None, encoder_phase=phase)}
-    return {name: sine_run(_coal(k1, k2, 1e-3), duration=duration, sample_rate=COAL_RATE,
-                           sensing=sen) for name, sen in sensings.items()}
+    return {name: sine_run(th.controller("COAL", k1=k1, k2=k2), duration=duration,
+                           sample_rate=COAL_RATE, sensing=sen) for name, sen in sensings.items()}
 
 
 # --------------------------------------------------------------------------------------
@@ -441,8 +373,9 @@ def zhat_through_reversals(k1=300.0, k2=450.0, phase=0.0, duration=4 * math.pi):
 def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
     """Run the thesis table's chapter-6 rows (ideal and quantised over ``phases``).
 
-    Uses :func:`frictionlib.thesis.run_experiment` (the same scenarios as
-    ``python -m frictionlib reproduce``).
+    The runs are those of :func:`frictionlib.thesis.reproduce` (``keep_runs=True``,
+    the same scenarios as ``python -m frictionlib reproduce``); this table shows
+    each row's metric as a number beside the thesis's statement.
 
     Returns
     -------
@@ -450,28 +383,30 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
         ``table``: DataFrame with columns figure, id, claim, thesis, metric,
         unit, ideal, quantised (median [min–max] over phases), holds_ideal,
         holds_quantised; ``runs``: id → dict(``ideal`` = SimulationResult,
-        ``quantised`` = list of SimulationResults, one per phase).
+        ``quantised`` = list of SimulationResults, one per phase, and their
+        metrics, see :func:`frictionlib.thesis.reproduce`).
     """
+    ids = tuple(ids)
     experiments = {e.id: e for e in th.load_experiments()}
     unknown = [i for i in ids if i not in experiments]
     if unknown:
         raise ValueError(f"chapter6_table: unknown experiment ids {unknown}")
-    runs, values = {}, {}
     for i in ids:
-        exp = experiments[i]
-        ideal, m_ideal = th.run_experiment(exp)
-        quant = [th.run_experiment(exp, phase=ph) for ph in phases]
-        runs[i] = {"ideal": ideal, "quantised": [r for r, _ in quant]}
-        q = np.array([m[exp.metric] for _, m in quant], dtype=float)
-        values[i] = (m_ideal[exp.metric], float(np.median(q)), q)
+        other = experiments[i].compare_with
+        if experiments[i].predicate in ("lt_row", "gt_row") and other not in ids:
+            raise ValueError(f"chapter6_table: row {i} compares with {other}, which is not "
+                             "among ids")
+    _, runs = th.reproduce(quick=True, phases=phases, ids=ids, keep_runs=True)
+    values = {}
+    for i in ids:
+        metric = experiments[i].metric
+        q = np.array([m[metric] for m in runs[i]["quantised_metrics"]], dtype=float)
+        values[i] = (runs[i]["ideal_metrics"][metric], float(np.median(q)), q)
     rows = []
     for i in ids:
         exp = experiments[i]
         ideal, q_med, q = values[i]
         if exp.predicate in ("lt_row", "gt_row"):
-            if exp.compare_with not in values:
-                raise ValueError(f"chapter6_table: row {i} compares with {exp.compare_with}, "
-                                 "which is not among ids")
             t_ideal, t_q = values[exp.compare_with][0], values[exp.compare_with][1]
             thesis = f"{'<' if exp.predicate == 'lt_row' else '>'} {exp.compare_with}"
         else:
@@ -485,4 +420,4 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
                          quantised=spread_text(q * scale),
                          holds_ideal=th.holds(exp.predicate, ideal, t_ideal),
                          holds_quantised=th.holds(exp.predicate, q_med, t_q)))
-    return pd.DataFrame(rows), runs
+    return pd.DataFrame(rows), {i: runs[i] for i in ids}
