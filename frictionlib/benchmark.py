@@ -171,11 +171,11 @@ def _tasks():
     path = thesis_composite_path()
     end = path.segments[-1][0] + 2.0 * math.pi  # the sine segment runs one period
     return {t.key: t for t in (
-        Task("step_1cm", "regulation 1 cm", Step(0.01), 3.0, "regulation", ((2.0, 3.0),)),
-        Task("step_10cm", "regulation 10 cm", Step(0.1), 3.0, "regulation", ((2.0, 3.0),)),
+        Task("step_1cm", "regulation 1 cm", Step(0.01), 2.5, "regulation", ((1.5, 2.5),)),
+        Task("step_10cm", "regulation 10 cm", Step(0.1), 2.5, "regulation", ((1.5, 2.5),)),
         Task("sine", "tracking 0.1 sin t", Sine(0.1, 1.0), 2.0 * math.pi, "tracking",
              ((1.0, 2.0 * math.pi),)),
-        Task("ramp", "slow ramp 1 mm/s", Ramp(0.001), 4.0, "tracking", ((1.0, 4.0),)),
+        Task("ramp", "slow ramp 1 mm/s", Ramp(0.001), 3.0, "tracking", ((1.0, 3.0),)),
         Task("composite", "composite path (§7.5.2)", path, end, "tracking",
              ((1.0, 4.0), (4.5, 8.0), (8.5, end))),
     )}

@@ -63,7 +63,8 @@ COMMANDS = {
     "benchmark": Command(
         summary="is model-based compensation worth it? rank PD, PID, feed-forward, ADRC, "
                 "C-O-A-L and the new controller on five tasks (notebook 09's tables; CSV)",
-        runtime="≈ 40–75 s, a second once cached (--quick ≈ 15 s)",
+        runtime="≈ 30 s on an idle 2-core machine (27 CPU-s), a second once cached "
+                "(--quick ≈ 7 CPU-s)",
         configure="frictionlib.benchmark:configure_cli", run="frictionlib.benchmark:run_cli"),
 }
 
