@@ -41,10 +41,10 @@ from ..params import FRICTION_MODELS, GMS, Cart, ElastoPlastic, LuGre, validate_
 from ..references import Sine, Step
 from ..simulate import simulate, simulate_open_loop
 
-__all__ = ["compared_models", "drift_force", "presliding_drift", "imposed_path", "inner_loop_knots",
-           "inner_loops", "cycle_energy", "ControllerSetup", "CONTROLLERS", "TASKS",
-           "GMSStudy", "controllers_on_gms", "advantage_table", "advantage_report",
-           "advantage_sentences", "CLOSURE_TOLERANCE"]
+__all__ = ["compared_models", "drift_force", "presliding_drift", "imposed_path",
+           "inner_loop_knots", "inner_loops", "closure_sentences", "cycle_energy",
+           "ControllerSetup", "CONTROLLERS", "TASKS", "GMSStudy", "controllers_on_gms",
+           "advantage_table", "advantage_report", "advantage_sentences", "CLOSURE_TOLERANCE"]
 
 #: A loop "closes" when the friction at the return to its turning point differs from the
 #: friction there before by at most this [N] (GMS closes to rounding, ~1e-15 N; LuGre misses
@@ -283,7 +283,9 @@ def inner_loops(models=None, amplitude=20e-6, inner=(0.2, 0.6), speed=1e-6, reso
         ``data``: the paths of :func:`imposed_path`, with a ``model`` column;
         ``table``: one row per model — ``gap_down_N`` and ``gap_up_N`` (return
         minus departure at the two inner turning points), ``major_gap_N``
-        (knot 9 minus knot 1), ``closes`` ("closes" or "does not close").
+        (knot 9 minus knot 1), ``max_abs_z_down_m`` and ``max_abs_z_up_m`` (the
+        largest recorded |z| during each inner loop), ``closes_down``, ``closes_up``
+        (each inner loop: "closes" or "does not close") and ``closes`` (both).
 
     Examples
     --------
@@ -300,12 +302,46 @@ def inner_loops(models=None, amplitude=20e-6, inner=(0.2, 0.6), speed=1e-6, reso
         path = imposed_path(model, knots, speed, resolution)
         at = path[path.knot >= 0].set_index("knot")["F"]
         gaps = (float(at[4] - at[2]), float(at[8] - at[6]))
+        ends = path.index[path.knot >= 0]
+        reach = [float(path["z"].iloc[ends[i]:ends[i + 2] + 1].abs().max()) for i in (2, 6)]
+        verdicts = ["closes" if abs(g) <= tolerance else "does not close" for g in gaps]
         rows.append({"model": name, "gap_down_N": gaps[0], "gap_up_N": gaps[1],
-                     "major_gap_N": float(at[9] - at[1]),
+                     "major_gap_N": float(at[9] - at[1]), "max_abs_z_down_m": reach[0],
+                     "max_abs_z_up_m": reach[1], "closes_down": verdicts[0],
+                     "closes_up": verdicts[1],
                      "closes": "closes" if max(map(abs, gaps)) <= tolerance
                      else "does not close"})
         frames.append(path.assign(model=name))
     return {"data": pd.concat(frames, ignore_index=True), "table": pd.DataFrame(rows)}
+
+
+def _mN(force):
+    """A force [N] in mN with three decimals, never "−0.000"."""
+    return f"{round(force * 1e3, 3) + 0.0:+.3f} mN"
+
+
+def closure_sentences(table, tolerance=CLOSURE_TOLERANCE):
+    """One line per model of an :func:`inner_loops` table: what closes, with the gaps in mN.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame([dict(model="GMS", gap_down_N=-2e-17, gap_up_N=1e-17,
+    ...                        major_gap_N=0.0, closes_down="closes", closes_up="closes")])
+    >>> closure_sentences(t)[0]
+    'GMS: both inner loops close (gaps +0.000 mN and +0.000 mN); back at X: +0.000 mN'
+    """
+    out = []
+    for r in table.itertuples(index=False):
+        gaps = f"gaps {_mN(r.gap_down_N)} and {_mN(r.gap_up_N)}"
+        if r.closes_down == r.closes_up == "closes":
+            what = f"both inner loops close ({gaps})"
+        elif r.closes_down == r.closes_up:
+            what = f"neither inner loop closes ({gaps})"
+        else:
+            what = (f"the loop on the way down {r.closes_down} ({_mN(r.gap_down_N)}), the one "
+                    f"on the way up {r.closes_up} ({_mN(r.gap_up_N)})")
+        out.append(f"{r.model}: {what}; back at X: {_mN(r.major_gap_N)}")
+    return out
 
 
 def cycle_energy(model, amplitude, cycles=2, speed=1e-6, resolution=5e-8):
