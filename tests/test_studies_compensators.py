@@ -127,6 +127,10 @@ def test_costs_and_discussion_are_numbers_from_the_result(tiny):
     for line in lines:
         for word in ("nan", "inf ", "True", "False", "None"):
             assert word not in line, (word, line)
+    text = cs.costs_table(tiny).to_string()
+    for word in ("nan", "inf", "True", "False", "None"):
+        assert word not in text, word
+    assert cs.ratio_text(math.inf) == "diverged" and cs.ratio_text(math.nan) == "—"
     v = cs.verdicts(tiny)
     first = v.iloc[0]
     assert f"{first['no friction model median']:.3g}" in lines[0]

@@ -31,7 +31,8 @@ from ..simulate import simulate, simulate_batch
 
 __all__ = ["CONFIG", "CLASSES", "CLASS_OF", "run_benchmark", "tables", "contender_table",
            "linear_part_poles", "spread", "example_runs", "example_run", "robustness_ratios",
-           "rate_table", "leaders", "verdicts", "costs", "discussion"]
+           "rate_table", "leaders", "verdicts", "costs", "costs_table", "ratio_text",
+           "discussion"]
 
 #: The configuration of notebook 09 (the command line's default too).
 CONFIG = bm.STANDARD
@@ -217,7 +218,8 @@ def _nominal_at_robust_phases(result):
 def robustness_ratios(result, task_key):
     """Median primary error in each plant case ÷ the nominal one (same phases), per contender.
 
-    Index: controller label; columns: the cases' labels. 1 = unchanged, 2 = doubled.
+    Index: controller label; columns: the cases' labels. 1 = unchanged, 2 = doubled;
+    +inf where every run of the case diverged (diverged phases are left out otherwise).
     """
     task = bm.TASKS[task_key]
     var = _sweep_variant(result)
@@ -227,16 +229,39 @@ def robustness_ratios(result, task_key):
     for key in result.config.contenders:
         base = nominal[(nominal.task == task_key) & (nominal.contender == key)
                        & (nominal.variant == var)]
-        ref = float(np.median(base[task.primary]))
+        ref = _median_ok(base, task.primary)
         row = {}
         for case in result.config.mismatches:
             if case == "nominal":
                 continue
             g = rob[(rob.task == task_key) & (rob.contender == key) & (rob.case == case)
                     & (rob.rate == result.config.sample_rate)]
-            row[bm.MISMATCHES[case].label] = float(np.median(g[task.primary])) / ref
+            row[bm.MISMATCHES[case].label] = _median_ok(g, task.primary) / ref
         out[bm._LABELS[key]] = row
     return pd.DataFrame.from_dict(out, orient="index")
+
+
+def _median_ok(frame, metric):
+    """Median of a metric over the runs that finished; +inf if none did, NaN if none ran."""
+    if frame.empty:
+        return math.nan
+    ok = frame[frame.status == "ok"][metric].to_numpy(dtype=float)
+    return float(np.median(ok)) if len(ok) else math.inf
+
+
+def ratio_text(value):
+    """A ratio as text: "2.3×", "diverged" for +inf, "—" for NaN.
+
+    Examples
+    --------
+    >>> ratio_text(2.345), ratio_text(float("inf")), ratio_text(float("nan"))
+    ('2.35×', 'diverged', '—')
+    """
+    if value is None or math.isnan(value):
+        return "—"
+    if value == math.inf:
+        return "diverged"
+    return f"{value:.3g}×"
 
 
 def rate_table(result, task_key):
@@ -328,6 +353,22 @@ def _median_metric(frame, key, task_key, metric):
     return float(np.median(g[metric])) if len(g) else math.nan
 
 
+def costs_table(result):
+    """:func:`costs` as text for printing (ratios via :func:`ratio_text`)."""
+    c = costs(result)
+    out = pd.DataFrame(index=c.index)
+    out["class"], out["needs"] = c["class"], c["model"]
+    names = {"noise_ratio": "noise ÷ best-tuned PID's",
+             "rate_ratio": f"error at {min(result.config.rates):g} Hz ÷ at "
+                           f"{result.config.sample_rate:g} Hz",
+             "mismatch_ratio": "worst friction-mismatch error ÷ nominal"}
+    for col, title in names.items():
+        if col in c:
+            out[title] = [ratio_text(v) for v in c[col]]
+    out.attrs.update(c.attrs)
+    return out
+
+
 def costs(result):
     """What each class pays, as numbers per class's best-tuned members.
 
@@ -400,13 +441,13 @@ def discussion(result):
                 continue
             sub = c.loc[labels]
             worst_rate = sub.rate_ratio.max()
-            rate_text = ("diverges" if worst_rate == math.inf else
-                         f"up to {worst_rate:.3g} × its error at "
+            rate_text = ("at least one diverges" if worst_rate == math.inf else
+                         f"up to {ratio_text(worst_rate)} its error at "
                          f"{result.config.sample_rate:g} Hz")
             lines.append(
                 f"Cost, {cls} ({', '.join(labels)}; {task}): needs {sub.model.iloc[0]}; "
-                f"voltage noise {sub.noise_ratio.min():.3g}–{sub.noise_ratio.max():.3g} × "
-                f"the best-tuned PID's; at {low:g} Hz {rate_text}; with the plant's friction "
-                f"±20 % or direction-dependent, up to {sub.mismatch_ratio.max():.3g} × its "
-                "nominal error.")
+                f"voltage noise {ratio_text(sub.noise_ratio.min())}–"
+                f"{ratio_text(sub.noise_ratio.max())} the best-tuned PID's; at {low:g} Hz "
+                f"{rate_text}; with the plant's friction ±20 % or direction-dependent, up "
+                f"to {ratio_text(sub.mismatch_ratio.max())} its nominal error.")
     return lines
