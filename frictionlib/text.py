@@ -1,0 +1,323 @@
+"""Numbers as a student reads them: units, words for the undefined, verdicts as words.
+
+A notebook or a status line never shows ``nan``, ``inf`` or a bare ``True`` /
+``False``: a quantity that was never reached says so ("never reached"), a
+value that does not exist is "—" or says why, a verdict is a word ("agrees" /
+"differs", "yes" / "no"). Studies return numbers (NaN and ∞ keep their
+meaning for computing); the notebooks and panels print them through these
+functions:
+
+- :func:`fmt_number`, :func:`fmt_quantity`: one number, with its unit;
+- :func:`verdict_word`, :func:`yes_no`: a boolean as a word;
+- :func:`spread_text`: "median [min–max] unit" over encoder phases, saying
+  how many phases never reached the quantity;
+- :func:`frame_text`: a DataFrame for display, every cell a string;
+- :func:`sentinels`: the raw tokens a printed text still contains (the
+  notebook-output test, ``tests/test_notebook_outputs.py``, uses it).
+
+Only numpy and pandas: any layer may import it.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["NEVER", "DASH", "is_missing", "fmt_number", "fmt_quantity", "verdict_word",
+           "yes_no", "spread_text", "frame_text", "sentinels"]
+
+#: What an undefined time or level that the run never got to reads as.
+NEVER = "never reached"
+#: What a value that does not exist (the thesis gives none, the row has none) reads as.
+DASH = "—"
+
+
+def is_missing(value):
+    """Whether ``value`` is a number that cannot be printed as one: None, NaN, ±∞ or pandas NA.
+
+    Examples
+    --------
+    >>> is_missing(float("nan")), is_missing(float("inf")), is_missing(None), is_missing(0.0)
+    (True, True, True, False)
+    """
+    if value is None or value is pd.NA or value is pd.NaT:
+        return True
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    if isinstance(value, numbers.Number):
+        return not math.isfinite(complex(value).real) or not math.isfinite(complex(value).imag)
+    return False
+
+
+def _spec(fmt):
+    """A format spec from ``".3g"`` or ``"{:.3g}"``."""
+    if not isinstance(fmt, str):
+        raise ValueError(f"format {fmt!r} must be a string such as '.3g' or '{{:+.2f}}'")
+    if fmt.startswith("{") and fmt.endswith("}"):
+        fmt = fmt[1:-1].lstrip(":")
+    return fmt
+
+
+def fmt_number(value, fmt=".3g", missing=DASH):
+    """One number as text; ``missing`` for None, NaN and ±∞.
+
+    Parameters
+    ----------
+    value : float or None
+    fmt : str
+        Format spec, ``".3g"`` or ``"{:.3g}"``.
+    missing : str
+        The text for a value that is not a finite number.
+
+    Returns
+    -------
+    str
+        With a true minus sign "−" for negative numbers.
+
+    Examples
+    --------
+    >>> fmt_number(-0.01234), fmt_number(float("nan")), fmt_number(2.5, "+.2f")
+    ('−0.0123', '—', '+2.50')
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"fmt_number: {value!r} is a boolean; use verdict_word or yes_no")
+    if is_missing(value):
+        return missing
+    return format(float(value), _spec(fmt)).replace("-", "−")
+
+
+def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0):
+    """A number with its unit, or the sentence ``never`` when it is NaN or ∞.
+
+    Parameters
+    ----------
+    value : float or None
+        In SI units (or whatever ``scale`` converts from).
+    unit : str
+        Printed after the number with a space ("s", "mm", "%"); "" for none.
+    fmt : str
+        Format spec of the number.
+    never : str
+        What an undefined value reads as, e.g. "never reached (within 5 s)".
+    scale : float
+        Multiplies the value first (1e3 for m → mm).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> fmt_quantity(2.812, "s"), fmt_quantity(float("nan"), "s", never="never (within 5 s)")
+    ('2.81 s', 'never (within 5 s)')
+    >>> fmt_quantity(0.0041, "mm", scale=1e3, fmt=".2f")
+    '4.10 mm'
+    """
+    if is_missing(value):
+        return never
+    number = fmt_number(float(value) * scale, fmt)
+    return f"{number} {unit}" if unit else number
+
+
+def _as_bool(ok, name):
+    if isinstance(ok, (bool, np.bool_)):
+        return bool(ok)
+    raise ValueError(f"{name}: {ok!r} is not a boolean (True or False)")
+
+
+def verdict_word(ok, yes="agrees", no="differs", missing=DASH):
+    """A verdict as a word: "agrees" / "differs" (or the words given); None → ``missing``.
+
+    Examples
+    --------
+    >>> verdict_word(True), verdict_word(False), verdict_word(None)
+    ('agrees', 'differs', '—')
+    >>> verdict_word(False, yes="holds", no="does not hold")
+    'does not hold'
+    """
+    if ok is None:
+        return missing
+    return yes if _as_bool(ok, "verdict_word") else no
+
+
+def yes_no(ok, yes="yes", no="no"):
+    """A boolean as "yes" / "no" (or the words given).
+
+    Examples
+    --------
+    >>> f"direction dependent: {yes_no(True)}"
+    'direction dependent: yes'
+    """
+    return yes if _as_bool(ok, "yes_no") else no
+
+
+def _values(values):
+    v = np.asarray(values, dtype=float).ravel()
+    if v.size == 0:
+        raise ValueError("spread_text: no values")
+    return v
+
+
+def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases"):
+    """``"median [min–max] unit"`` of values over encoder phases, in words where undefined.
+
+    NaN and ∞ (a level never reached, a time that never came) are left out of
+    the median and the range, and the text says at how many of the values
+    that happened; when all are undefined it is ``never``. With a negative
+    bound the range reads "[−3.2 to −3.1]" so that no dash is mistaken for a
+    minus sign.
+
+    Parameters
+    ----------
+    values : sequence of float
+        One value per phase (≥ 1).
+    fmt : str
+        Format spec of each number.
+    unit : str
+        Printed once, after the range.
+    never : str
+        The text when no value is defined.
+    over : str
+        What the values are spread over ("phases"), for the count of undefined ones.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> spread_text([1.0, 3.0, 2.0], unit="%")
+    '2 [1–3] %'
+    >>> spread_text([-3.16, -3.12, -3.14])
+    '−3.14 [−3.16 to −3.12]'
+    >>> spread_text([3.0, float("nan"), 2.0, float("inf")], unit="s")
+    '2.5 [2–3] s; never reached at 2 of 4 phases'
+    >>> spread_text([float("inf"), float("inf")], never="never settles")
+    'never settles'
+    """
+    v = _values(values)
+    ok = np.isfinite(v)
+    if not ok.any():
+        return never
+    f = v[ok]
+    lo, med, hi = (fmt_number(x, fmt) for x in (f.min(), np.median(f), f.max()))
+    sep = " to " if f.min() < 0 else "–"
+    text = f"{med} [{lo}{sep}{hi}]" + (f" {unit}" if unit else "")
+    if not ok.all():
+        text += f"; {never} at {int((~ok).sum())} of {v.size} {over}"
+    return text
+
+
+def _cell(value, formatter, missing, bools):
+    if callable(formatter):
+        return formatter(value)
+    if isinstance(value, (bool, np.bool_)):
+        return bools[0] if value else bools[1]
+    if isinstance(value, numbers.Number) or value is None or value is pd.NA:
+        if is_missing(value):
+            return missing
+        if isinstance(value, numbers.Integral):
+            return str(int(value)).replace("-", "−")
+        return fmt_number(value, formatter)
+    return str(value)
+
+
+def frame_text(frame, formats=None, missing=None, fmt=".4g", bools=("yes", "no")):
+    """A DataFrame for display: every cell a string, words where a number is undefined.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+    formats : dict, optional
+        Column → format spec (".2f") or a callable value → str (for words
+        that depend on the value, e.g. ``lambda v: verdict_word(v)``).
+    missing : str or dict, optional
+        What NaN / ∞ / None read as: one text for every column, or column →
+        text (e.g. ``{"rise_time_s": "never reached"}``); default "—".
+    fmt : str
+        Format spec of the numeric columns not in ``formats``.
+    bools : (str, str)
+        Words for True and False in columns not in ``formats``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Same index and columns, object dtype.
+
+    Examples
+    --------
+    >>> df = pd.DataFrame({"rise_time_s": [2.81, float("nan")], "SPR": [True, False]},
+    ...                   index=["k1 = 350", "k1 = 100"])
+    >>> frame_text(df, missing={"rise_time_s": "never reached"})
+             rise_time_s  SPR
+    k1 = 350        2.81  yes
+    k1 = 100  never reached   no
+    """
+    if not isinstance(frame, pd.DataFrame):
+        raise ValueError(f"frame_text: expected a pandas DataFrame, got {type(frame).__name__}")
+    formats = dict(formats or {})
+    unknown = [c for c in formats if c not in frame.columns]
+    if unknown:
+        raise ValueError(f"frame_text: formats name columns {unknown} that the frame does not "
+                         f"have; its columns are {list(frame.columns)}")
+    if isinstance(missing, dict):
+        unknown = [c for c in missing if c not in frame.columns]
+        if unknown:
+            raise ValueError(f"frame_text: missing names columns {unknown} that the frame "
+                             f"does not have; its columns are {list(frame.columns)}")
+        words = {c: missing.get(c, DASH) for c in frame.columns}
+    else:
+        words = {c: DASH if missing is None else missing for c in frame.columns}
+    out = pd.DataFrame(index=frame.index, columns=frame.columns, dtype=object)
+    for c in frame.columns:
+        spec = formats.get(c, fmt)
+        out[c] = [_cell(v, spec, words[c], bools) for v in frame[c].tolist()]
+    return out
+
+
+#: Tokens that must not reach a reader: Python's and numpy's spellings of the undefined and
+#: of booleans, standing alone (not inside a word, a name or a number).
+_SENTINEL = re.compile(r"(?<![\w.\-−'\"])[-+−]?(nan|NaN|NAN|inf|Inf|INF|True|False|<NA>|NaT)"
+                       r"(?![\w'\"(])")
+_CODE_SPANS = (re.compile(r"`[^`\n]*`"), re.compile(r"<code>.*?</code>", re.S),
+               re.compile(r"<pre>.*?</pre>", re.S))
+
+
+def sentinels(text, html=False):
+    """The raw ``nan`` / ``inf`` / ``True`` / ``False`` tokens left in a text a person reads.
+
+    Code is not prose: spans in backticks (and ``<code>``, ``<pre>`` in HTML)
+    are skipped, as are tokens inside a word or a quoted name. With
+    ``html=True`` tags are removed first (a table cell ``<td>NaN</td>`` counts).
+
+    Parameters
+    ----------
+    text : str
+    html : bool
+
+    Returns
+    -------
+    list of str
+        The offending tokens in order (empty when the text reads as sentences).
+
+    Examples
+    --------
+    >>> sentinels("rise time nan s; SPR True; information; `observer_sign=True`")
+    ['nan', 'True']
+    >>> sentinels("<td>inf [inf–inf]</td>", html=True)
+    ['inf', 'inf', 'inf']
+    >>> sentinels("never reached (within 5 s); agrees")
+    []
+    """
+    if html:
+        for span in _CODE_SPANS[1:]:
+            text = span.sub(" ", text)
+        text = re.sub(r"<[^>]+>", " ", text)
+        text = (text.replace("&nbsp;", " ").replace("&lt;", "<").replace("&gt;", ">")
+                .replace("&amp;", "&"))
+    text = _CODE_SPANS[0].sub(" ", text)
+    return [m.group(0) for m in _SENTINEL.finditer(text)]

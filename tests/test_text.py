@@ -1,0 +1,123 @@
+"""frictionlib.text: numbers in words, verdicts as words, and the sentinel finder."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from frictionlib import text
+
+NAN, INF = math.nan, math.inf
+
+
+@pytest.mark.parametrize("value", [None, NAN, INF, -INF, np.float64("nan"), pd.NA,
+                                   complex(NAN, 0)])
+def test_missing_values(value):
+    assert text.is_missing(value)
+
+
+@pytest.mark.parametrize("value", [0.0, -1.5, 3, np.int64(2), True, "text", np.float32(1e30)])
+def test_present_values(value):
+    assert not text.is_missing(value)
+
+
+def test_fmt_number_uses_a_true_minus_and_words_for_the_undefined():
+    assert text.fmt_number(-0.5, ".2f") == "−0.50"
+    assert text.fmt_number(1234.5, "{:.3g}") == "1.23e+03"
+    assert text.fmt_number(NAN) == text.DASH
+    assert text.fmt_number(INF, missing="not defined") == "not defined"
+    with pytest.raises(ValueError, match="boolean"):
+        text.fmt_number(True)
+    with pytest.raises(ValueError, match="format"):
+        text.fmt_number(1.0, fmt=3)
+
+
+def test_fmt_quantity():
+    assert text.fmt_quantity(0.1692, "s") == "0.169 s"
+    assert text.fmt_quantity(0.0, "µm") == "0 µm"
+    assert text.fmt_quantity(4.1e-3, "mm", fmt=".1f", scale=1e3) == "4.1 mm"
+    assert text.fmt_quantity(3.0) == "3"
+    assert text.fmt_quantity(NAN, "s") == text.NEVER
+    assert text.fmt_quantity(INF, "s", never="never (within 5 s)") == "never (within 5 s)"
+
+
+def test_verdict_words():
+    assert [text.verdict_word(v) for v in (True, False, np.bool_(True), None)] == \
+        ["agrees", "differs", "agrees", text.DASH]
+    assert text.yes_no(np.bool_(False)) == "no"
+    assert text.yes_no(True, yes="SPR", no="not SPR") == "SPR"
+    for bad in (1, 0.0, "True", NAN):
+        with pytest.raises(ValueError, match="not a boolean"):
+            text.verdict_word(bad)
+        with pytest.raises(ValueError, match="not a boolean"):
+            text.yes_no(bad)
+
+
+def test_spread_text_median_and_range():
+    assert text.spread_text([1.0, 3.0, 2.0]) == "2 [1–3]"
+    assert text.spread_text([0.25, 0.5], fmt=".2f", unit="V") == "0.38 [0.25–0.50] V"
+    # A negative bound: "to" so that the range's dash is not read as a minus sign.
+    assert text.spread_text([-16.3, 0.5], fmt=".3g", unit="%") == "−7.9 [−16.3 to 0.5] %"
+
+
+def test_spread_text_counts_the_phases_that_never_reach():
+    assert text.spread_text([3.0, NAN, 2.0, INF], fmt=".3g", unit="s") == \
+        "2.5 [2–3] s; never reached at 2 of 4 phases"
+    assert text.spread_text([INF, INF]) == text.NEVER
+    assert text.spread_text([NAN], never="never settles") == "never settles"
+    assert text.spread_text([1.0, NAN], never="no limit cycle", over="runs") == \
+        "1 [1–1]; no limit cycle at 1 of 2 runs"
+    with pytest.raises(ValueError, match="no values"):
+        text.spread_text([])
+
+
+def test_frame_text_turns_every_cell_into_words():
+    df = pd.DataFrame({"t": [0.5, NAN, INF], "ok": [True, False, True], "n": [1, -2, 3],
+                       "name": ["a", "b", None]}, index=["r1", "r2", "r3"])
+    out = text.frame_text(df, missing={"t": "never reached"},
+                          formats={"ok": lambda v: text.verdict_word(v), "t": ".2f"})
+    assert list(out.index) == ["r1", "r2", "r3"] and list(out.columns) == list(df.columns)
+    assert out["t"].tolist() == ["0.50", "never reached", "never reached"]
+    assert out["ok"].tolist() == ["agrees", "differs", "agrees"]
+    assert out["n"].tolist() == ["1", "−2", "3"]
+    assert out["name"].tolist() == ["a", "b", text.DASH]
+    assert text.frame_text(df[["ok"]])["ok"].tolist() == ["yes", "no", "yes"]
+    assert text.frame_text(df[["t"]], missing="—")["t"].tolist()[1] == "—"
+    # What a reader sees of the frame has no sentinel left, in plain text and in HTML.
+    assert text.sentinels(out.to_string()) == []
+    assert text.sentinels(out.to_html(), html=True) == []
+
+
+def test_frame_text_rejects_what_it_cannot_use():
+    df = pd.DataFrame({"a": [1.0]})
+    with pytest.raises(ValueError, match="columns"):
+        text.frame_text(df, formats={"b": ".2f"})
+    with pytest.raises(ValueError, match="columns"):
+        text.frame_text(df, missing={"b": "never"})
+    with pytest.raises(ValueError, match="DataFrame"):
+        text.frame_text([1.0])
+
+
+@pytest.mark.parametrize("line, found", [
+    ("rise time nan s", ["nan"]),
+    ("inf [inf–inf]", ["inf", "inf", "inf"]),
+    ("ratio_at_1s inf", ["inf"]),
+    ("SPR: analytic True, numeric False", ["True", "False"]),
+    ("x = -inf and +inf", ["-inf", "+inf"]),
+    ("value <NA>, time NaT", ["<NA>", "NaT"]),
+    ("NaN", ["NaN"]),
+    ("information, infinite, Truest, nanometre, inflow", []),
+    ("never reached (within 5 s); agrees; differs; yes", []),
+    ("`DynamicFeedback(observer_sign=True)` and np.nan and 'False' and \"inf\"", []),
+    ("math.inf", []),
+])
+def test_sentinels_in_plain_text(line, found):
+    assert text.sentinels(line) == found
+
+
+def test_sentinels_in_html():
+    html = ("<table><tr><td>NaN</td><td>2.5</td><td>True</td></tr></table>"
+            "<code>x = nan</code><pre>False</pre>")
+    assert text.sentinels(html, html=True) == ["NaN", "True"]
+    assert text.sentinels("<td>2.5 mm</td><td>never reached</td>", html=True) == []
