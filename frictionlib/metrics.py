@@ -14,7 +14,7 @@ from .params import validate_number
 __all__ = ["steady_state_error", "overshoot", "rise_time", "settling_time", "hunting",
            "tracking_error", "time_stuck", "saturation_fraction", "voltage_noise",
            "control_effort", "step_size", "summary", "time_to_reach", "breakaway_time",
-           "tracking_lag"]
+           "tracking_lag", "LIMIT_CYCLE_REVERSALS"]
 
 
 def _frame(result):
@@ -216,6 +216,11 @@ def _significant_reversals(e):
     return int(np.count_nonzero(np.diff(np.sign(significant)) != 0))
 
 
+#: Error sign reversals over the last half of a record (after arrival) that make a limit
+#: cycle: out and back. With fewer the error there is an approach or a rest (amplitude 0).
+LIMIT_CYCLE_REVERSALS = 2
+
+
 def hunting(result, arrival=0.5):
     """Hunting after first arrival: error sign reversals and limit-cycle amplitude.
 
@@ -229,8 +234,12 @@ def hunting(result, arrival=0.5):
         hunting; an underdamped approach contributes its overshoots here),
         ``late_reversals`` (the same over the last half of the record after
         arrival: a sustained limit cycle, hunting in the thesis's sense, once
-        the transient is over), ``amplitude`` [m] (half the peak-to-peak
-        error over that last half), ``arrived`` (bool).
+        the transient is over), ``amplitude`` [m] (the limit cycle's: half the
+        peak-to-peak error over that last half when the error reverses there at
+        least :data:`LIMIT_CYCLE_REVERSALS` times, out and back; 0.0 when it
+        does not — the last half is then a slow approach or a rest, whose range
+        is not an oscillation's amplitude; NaN without arrival), ``arrived``
+        (bool).
 
     Examples
     --------
@@ -256,10 +265,15 @@ def hunting(result, arrival=0.5):
         start = int(np.argmax(reached))
     tail = e[start:]
     late = tail[len(tail) // 2:]
-    amplitude = 0.5 * float(late.max() - late.min()) if len(late) else float("nan")
+    late_reversals = _significant_reversals(late)
+    if not len(late):
+        amplitude = float("nan")
+    elif late_reversals >= LIMIT_CYCLE_REVERSALS:
+        amplitude = 0.5 * float(late.max() - late.min())
+    else:
+        amplitude = 0.0  # no limit cycle: the error approaches or rests
     return {"reversals": _significant_reversals(tail),
-            "late_reversals": _significant_reversals(late), "amplitude": amplitude,
-            "arrived": True}
+            "late_reversals": late_reversals, "amplitude": amplitude, "arrived": True}
 
 
 def tracking_error(result, start=0.0, end=None):

@@ -99,7 +99,7 @@ def test_hunting_ignores_sub_micron_chatter():
     x = np.where(T < 1.0, T, 1.0 + chatter)
     h = metrics.hunting(frame(x))
     assert h["reversals"] == 0
-    assert h["amplitude"] == pytest.approx(5e-7, rel=1e-6)
+    assert h["amplitude"] == 0.0   # and no limit cycle
 
 
 def test_hunting_without_arrival():
@@ -123,6 +123,26 @@ def test_late_reversals_see_a_sustained_limit_cycle():
     # (t ≈ 5.25…10 s) holds the switches at 5.5, 6.0, …, 10.0 s: 10 sign changes.
     x = np.where(T < 1.0, T, 1.0 + 0.002 * np.where((T - 1.0) % 1.0 < 0.5, 1.0, -1.0))
     assert metrics.hunting(frame(x))["late_reversals"] == 10
+
+
+def test_no_limit_cycle_amplitude_without_late_reversals():
+    # A slow approach (C-O-A-L at k1 = 350, notebook 07 §6): arrival at half the step, then the
+    # error still shrinks by 4 mm over the last half without changing sign. That range is an
+    # approach, not a limit cycle: the amplitude is 0, not 2 mm.
+    x = 1.0 - 0.01 * np.exp(-T / 20.0) - np.where(T < 0.5, 1.0 - 2.0 * T, 0.0)
+    h = metrics.hunting(frame(x))
+    assert h["arrived"] and h["late_reversals"] == 0
+    assert np.ptp((x - 1.0)[len(T) // 2:]) > 1e-3
+    assert h["amplitude"] == 0.0
+    # One late crossing (a slow overshoot that stays) is not a cycle either: it needs out and back.
+    x = np.where(T < 1.0, T, 1.0 + 0.002 * np.tanh(T - 7.0))
+    h = metrics.hunting(frame(x))
+    assert h["late_reversals"] == 1 and h["amplitude"] == 0.0
+    # Two late crossings are: the amplitude is half the peak-to-peak error over the last half.
+    x = np.where(T < 1.0, T, 1.0 + 0.002 * np.sin(2 * np.pi * (T - 6.0) / 3.0))
+    h = metrics.hunting(frame(x))
+    assert h["late_reversals"] >= metrics.LIMIT_CYCLE_REVERSALS
+    assert h["amplitude"] == pytest.approx(0.002, rel=1e-3)
 
 
 # -- tracking, stiction at reversals ---------------------------------------------------------------
