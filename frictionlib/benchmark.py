@@ -85,7 +85,6 @@ import math
 import os
 import pickle
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -93,20 +92,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import metrics
+from . import metrics, thesis
 from .controllers import (
     ADRC,
     ADRC_OBSERVER_RATIO,
-    COAL,
     FEEDFORWARD_DEAD_BAND,
-    PD,
     AntiWindupPID,
-    DynamicFeedback,
     FeedforwardPD,
 )
-from .design import SPRWarning, check_pole
+from .design import check_pole
 from .params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
-from .references import Ramp, Sine, Step, thesis_composite_path
+from .references import Ramp
 from .simulate import SimulationError, simulate_batch
 
 __all__ = ["Task", "TASKS", "Contender", "CONTENDERS", "Case", "MISMATCHES", "RATES",
@@ -127,8 +123,8 @@ REVERSAL_WINDOW = 0.5
 #: |v| below which the cart counts as stuck while the reference moves faster [m/s].
 STUCK_SPEED = 2.5e-4
 #: The velocity estimate's window at every rate [s] and its filter [1/s] (§7.4.3).
-VELOCITY_WINDOW = 5e-3
-FILTER_A = 60.0
+VELOCITY_WINDOW = thesis.APPARATUS["DF"].velocity_every / thesis.APPARATUS["DF"].sample_rate
+FILTER_A = thesis.APPARATUS["DF"].filter_a
 
 
 # -- tasks --------------------------------------------------------------------------------------
@@ -168,12 +164,16 @@ class Task:
 
 
 def _tasks():
-    path = thesis_composite_path()
+    # The thesis's references by their names in the registry; the slow ramp is not the
+    # thesis's (it is the stick-slip region of fig. 5.10 as a tracking task).
+    path = thesis.reference("composite")
     end = path.segments[-1][0] + 2.0 * math.pi  # the sine segment runs one period
     return {t.key: t for t in (
-        Task("step_1cm", "regulation 1 cm", Step(0.01), 2.5, "regulation", ((1.5, 2.5),)),
-        Task("step_10cm", "regulation 10 cm", Step(0.1), 2.5, "regulation", ((1.5, 2.5),)),
-        Task("sine", "tracking 0.1 sin t", Sine(0.1, 1.0), 2.0 * math.pi, "tracking",
+        Task("step_1cm", "regulation 1 cm", thesis.reference("1 cm"), 2.5, "regulation",
+             ((1.5, 2.5),)),
+        Task("step_10cm", "regulation 10 cm", thesis.reference("10 cm"), 2.5, "regulation",
+             ((1.5, 2.5),)),
+        Task("sine", "tracking 0.1 sin t", thesis.reference("sine"), 2.0 * math.pi, "tracking",
              ((1.0, 2.0 * math.pi),)),
         Task("ramp", "slow ramp 1 mm/s", Ramp(0.001), 3.0, "tracking", ((1.0, 3.0),)),
         Task("composite", "composite path (§7.5.2)", path, end, "tracking",
@@ -196,15 +196,6 @@ def _pole_with_damping(pole, zeta):
     """The pole of the same natural frequency with damping ratio ζ (0 < ζ ≤ 1)."""
     w = abs(complex(pole))
     return complex(-zeta * w, w * math.sqrt(max(0.0, 1.0 - zeta * zeta)))
-
-
-def _quiet(factory):
-    def make(*args):
-        with warnings.catch_warnings():
-            # The rule puts C-O-A-L's k2 below the SPR bound on purpose (module doc).
-            warnings.simplefilter("ignore", SPRWarning)
-            return factory(*args)
-    return make
 
 
 @dataclass(frozen=True)
@@ -244,14 +235,14 @@ class Contender:
 
 def _c(key, label, family, model, knob, unit, rule, grid, make):
     return Contender(key, label, family, model, knob, unit, float(rule),
-                     tuple(float(g) for g in grid), _quiet(make))
+                     tuple(float(g) for g in grid), make)
 
 
 #: The contenders by key, in table order.
 CONTENDERS = {c.key: c for c in (
     _c("pd", "PD (eq. 6.2)", "linear", "none", "damping ζ", "", math.sqrt(0.5),
        (0.5, math.sqrt(0.5), 1.0),
-       lambda p, z, f, cart: PD.from_poles(_pole_with_damping(p, z), cart=cart)),
+       lambda p, z, f, cart: thesis.controller("PD", pole=_pole_with_damping(p, z), cart=cart)),
     _c("pid", "PID + anti-windup", "linear", "none", "integral pole / b1", "", 1.0,
        (0.25, 1.0, 4.0),
        lambda p, r, f, cart: AntiWindupPID.from_poles(p, integral_ratio=r, cart=cart)),
@@ -276,20 +267,23 @@ CONTENDERS = {c.key: c for c in (
        lambda p, r, f, cart: ADRC.from_poles(p, observer_ratio=r, cart=cart)),
     _c("coal", "C-O-A-L (§6.4)", "model-based", "LuGre", "observer gain k", "1/s", 1e-3,
        (1e-4, 1e-3, 1e-2),
-       lambda p, k, f, cart: COAL(*_coal_gains(p, cart), k, friction=f, cart=cart)),
+       # the registry builds C-O-A-L without the SPR warning the rule's k2 would raise
+       lambda p, k, f, cart: thesis.controller("COAL", **_coal_gains(p, cart), k=k,
+                                               friction=f, cart=cart)),
     _c("df", "new controller (eq. 7.49)", "model-based", "LuGre", "h", "", 20.0,
        (5.0, 20.0, 80.0),
-       lambda p, h, f, cart: DynamicFeedback.from_poles(p, h=h, friction=f, cart=cart)),
+       lambda p, h, f, cart: thesis.controller("DF", pole=p, h=h, friction=f, cart=cart)),
 )}
 
-#: C-O-A-L as the thesis published it (k1 = 350 N/m, k2 = 450 N·s/m, k = 0.001, §6.5).
-PUBLISHED_COAL = dict(k1=350.0, k2=450.0, k=1e-3)
+#: C-O-A-L as the thesis published it (the registry's defaults: k1 = 350 N/m, k2 = 450 N·s/m,
+#: k = 0.001, §6.5).
+PUBLISHED_COAL = dict(thesis.CONTROLLER_DEFAULTS["COAL"])
 
 
 def _coal_gains(pole, cart):
     b1, b2 = check_pole(pole)
     m = (cart or Cart()).m
-    return m * (b1 * b1 + b2 * b2), 2.0 * m * b1
+    return {"k1": m * (b1 * b1 + b2 * b2), "k2": 2.0 * m * b1}
 
 
 def rule_parameters(key):
@@ -339,7 +333,7 @@ def build(key, pole, bandwidth=1.0, knob=None, model=None, cart=None):
     bandwidth = validate_number("build", "bandwidth", bandwidth, low=0, low_open=True,
                                 allowed="the bandwidth factor must be > 0")
     if key == "published_coal":
-        return _quiet(lambda: COAL(**PUBLISHED_COAL, friction=model, cart=cart))()
+        return thesis.controller("COAL", friction=model, cart=cart)
     c = _contender(key)
     knob = c.knob_rule if knob is None else knob
     return c.make(_scaled_pole(pole, bandwidth), knob, model, cart)
@@ -348,13 +342,15 @@ def build(key, pole, bandwidth=1.0, knob=None, model=None, cart=None):
 def sensing_for(rate, phase=0.0):
     """The benchmark's apparatus at ``rate`` [Hz]: velocity over 5 ms (N ≥ 1), a = 60 1/s.
 
+    That is the new controller's estimator of §7.4.3 (every 25 cycles at 5 kHz) kept at the
+    same 5 ms at every rate — :func:`frictionlib.thesis.sensing` ``("DF", phase, rate)``.
+
     Examples
     --------
     >>> [sensing_for(r).velocity_every for r in (250.0, 1000.0, 3000.0, 5000.0)]
     [1, 5, 15, 25]
     """
-    every = max(1, int(round(rate * VELOCITY_WINDOW)))
-    return Sensing.quantised(every, FILTER_A, encoder_phase=phase)
+    return thesis.sensing("DF", phase=phase, rate=rate)
 
 
 # -- robustness cases ---------------------------------------------------------------------------
