@@ -849,7 +849,7 @@ class BenchmarkResult:
 _MEMORY = {}
 #: Modules whose source decides a result (their text is part of the cache key).
 _KEY_MODULES = ("benchmark", "controllers", "design", "engine", "friction", "metrics",
-                "params", "plant", "references", "sensing", "simulate")
+                "params", "plant", "references", "registry", "sensing", "simulate", "thesis")
 
 
 def _cache_key(config):

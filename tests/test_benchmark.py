@@ -274,7 +274,7 @@ def test_cache_key_follows_the_settings_and_the_code(monkeypatch):
     other = bm.BenchmarkConfig(**{**TINY.__dict__, "phases": 4})
     assert bm.cache_path(other) != bm.cache_path(TINY)
     before = bm._cache_key(TINY)
-    monkeypatch.setattr(bm, "_KEY_MODULES", bm._KEY_MODULES + ("thesis",))
+    monkeypatch.setattr(bm, "_KEY_MODULES", bm._KEY_MODULES + ("maps",))
     assert bm._cache_key(TINY) != before
 
 
