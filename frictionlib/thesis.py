@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import dataclass
 from importlib import resources
 
@@ -23,10 +22,20 @@ import numpy as np
 import pandas as pd
 
 from . import metrics
-from .controllers import COAL, PD, DynamicFeedback
-from .design import SPRWarning, dynamic_feedback_gains, integral_gain, lyapunov_P, spr_test
-from .params import Cart, LuGre, Sensing, validate_number
-from .references import Sine, Step, thesis_composite_path
+from .design import dynamic_feedback_gains, integral_gain, lyapunov_P, spr_test
+from .params import Cart, LuGre, Sensing
+from .registry import (
+    ALIASES,
+    APPARATUS,
+    CONTROLLER_DEFAULTS,
+    NAMES,
+    REFERENCE_ALIASES,
+    Apparatus,
+    controller,
+    controller_kind,
+    reference,
+    sensing,
+)
 from .simulate import simulate
 
 __all__ = ["Apparatus", "APPARATUS", "NAMES", "ALIASES", "CONTROLLER_DEFAULTS",
@@ -48,76 +57,6 @@ AGREEMENT_REL = 0.25
 MISMATCH_SCALES = (0.8, 1.2)
 #: Tracking metrics skip the first 2 s (initial transient from rest).
 TRACKING_START = 2.0
-
-
-@dataclass(frozen=True)
-class Apparatus:
-    """How the thesis runs one controller: control rate and velocity estimate.
-
-    PD at 250 Hz with the raw difference every cycle (§6.3); C-O-A-L at 3 kHz,
-    velocity every 10 cycles filtered with a = 80 (§6.4.3); the new controller
-    at 5 kHz, every 25 cycles with a = 60 (§7.4.3). The filter is the corrected
-    one of ERRATA E4.
-
-    Where the filter runs (``filter_placement``, see :class:`~frictionlib.params.Sensing`):
-    §6.4.3 says of the C-O-A-L that "velocity was estimated and smoothed every
-    10 cycles", so its filter steps once per new estimate ("estimate"). For the
-    new controller §7.4.3 says "velocity was estimated every 25 cycles" and
-    "the velocity signal was smoothed at each step with the first order filter"
-    written with δt. That sentence can be read as "at each control step" or as
-    "at each estimation step"; we keep "estimate" for it too, because the text
-    introduces the filter as the one of ch. 6 (the same recursion, only a
-    changed from 80 to 60 "to increase smoothing"), which ch. 6 ran at the
-    estimates, and because every DF result of the reproduction table and of
-    notebooks 07–08 was read against that setting. ``filter_placement=
-    "every_cycle"`` is the other reading; notebook 07 shows what it changes.
-
-    Attributes
-    ----------
-    sample_rate : float
-        Control rate [Hz].
-    velocity_every : int
-        N, control cycles per velocity estimate.
-    filter_a : float or None
-        Filter constant a [1/s] of the corrected low-pass (ERRATA E4), None for none.
-    filter_placement : {"estimate", "every_cycle"}
-        Where the filter runs: at each new estimate (step N δt) or at every control
-        cycle (step δt, on the held raw estimate).
-
-    Examples
-    --------
-    >>> APPARATUS["COAL"].sensing(phase=0.5).velocity_every
-    10
-    >>> APPARATUS["DF"].sensing(rate=10000.0).velocity_every  # still every 5 ms
-    50
-    """
-
-    sample_rate: float
-    velocity_every: int
-    filter_a: float | None
-    filter_placement: str = "estimate"
-
-    def sensing(self, phase=0.0, rate=None):
-        """The quantised apparatus with this estimator at encoder ``phase`` in [0, 1).
-
-        If the control ``rate`` [Hz] differs from :attr:`sample_rate`, N is scaled
-        (rounded, at least 1) so that the velocity is still estimated every
-        N δt seconds of the thesis; an estimator of N = 1 stays at 1.
-        """
-        every = self.velocity_every
-        if rate is not None:
-            rate = validate_number("Apparatus.sensing", "rate", rate, low=0, low_open=True,
-                                   allowed="control rate must be > 0 Hz")
-            if every > 1:
-                every = max(1, int(round(every * rate / self.sample_rate)))
-        return Sensing.quantised(every, self.filter_a, encoder_phase=phase,
-                                 filter_placement=self.filter_placement)
-
-
-#: The thesis's apparatus per controller kind (keys of :data:`NAMES`): the one statement
-#: of each controller's rate, velocity estimate and filter (§6.3, §6.4.3, §7.4.3).
-APPARATUS = {"PD": Apparatus(250.0, 1, None), "COAL": Apparatus(3000.0, 10, 80.0),
-             "DF": Apparatus(5000.0, 25, 60.0)}
 
 
 @dataclass(frozen=True)
@@ -156,245 +95,6 @@ def load_experiments():
             unit=r.unit, compare_with=None if pd.isna(r.compare_with) else r.compare_with,
             thesis_claim=r.thesis_claim))
     return rows
-
-
-# -- the registry: controllers, sensing and references by name ----------------------------------
-
-#: The controller kinds (canonical keys) and how the thesis names them.
-NAMES = {"PD": "PD", "COAL": "C-O-A-L", "DF": "new controller"}
-#: Other spellings of each kind, lower case (names are matched case-insensitively).
-ALIASES = {"c-o-a-l": "COAL", "coal": "COAL", "new": "DF", "new controller": "DF",
-           "dynamic feedback": "DF", "dynamicfeedback": "DF", "pd": "PD", "df": "DF"}
-
-#: Default settings of each kind (the first figures of ch. 6 and 7, and §6.5's C-O-A-L).
-CONTROLLER_DEFAULTS = {"PD": dict(pole=-4 + 4j), "COAL": dict(k1=350.0, k2=450.0, k=1e-3),
-                       "DF": dict(pole=-4 + 4j, gamma=1e9, h=20.0, l=0.1)}
-_OPTIONS = {"PD": ("pole", "k1", "k2", "cart"),
-            "COAL": ("k1", "k2", "k", "friction", "cart", "cutoff", "integrator"),
-            "DF": ("pole", "alpha", "beta", "gamma", "h", "l", "friction", "cart", "cutoff",
-                   "integrator", "observer_sign")}
-_TEXT_OPTIONS = ("integrator", "observer_sign")
-
-
-def controller_kind(name):
-    """The canonical kind ("PD", "COAL" or "DF") of a controller name or alias.
-
-    Accepts the keys of :data:`NAMES` and the spellings of :data:`ALIASES`
-    (the thesis's "C-O-A-L", "new controller", …), in any letter case.
-
-    Raises
-    ------
-    ValueError
-        For any other name; the message lists the allowed ones.
-
-    Examples
-    --------
-    >>> controller_kind("C-O-A-L"), controller_kind("new"), controller_kind("pd")
-    ('COAL', 'DF', 'PD')
-    """
-    if isinstance(name, str):
-        key = " ".join(name.split())
-        if key in NAMES:
-            return key
-        if key.lower() in ALIASES:
-            return ALIASES[key.lower()]
-    allowed = ", ".join(f"{k!r}" for k in NAMES)
-    aliases = ", ".join(f"{a!r}" for a in ALIASES if a.upper() not in NAMES)
-    raise ValueError(f"controller {name!r}: expected one of {allowed} (or, in any case, "
-                     f"{aliases})")
-
-
-def _parse_spec(spec):
-    """``"PD pole=-4+4j"`` → ("PD", {"pole": (-4+4j)}); numbers as float, poles complex."""
-    name, *pairs = spec.split()
-    options = {}
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        if not sep:
-            raise ValueError(f"controller spec {spec!r}: {pair!r} is not name=value")
-        try:
-            options[key] = text if key in _TEXT_OPTIONS else (
-                complex(text) if key == "pole" else float(text))
-        except ValueError:
-            raise ValueError(f"controller spec {spec!r}: {key} = {text!r} is not a "
-                             "number") from None
-    return name, options
-
-
-def controller(kind, **overrides):
-    """A fresh controller of ``kind`` with the thesis's defaults and any ``overrides``.
-
-    Parameters
-    ----------
-    kind : str
-        "PD", "COAL" or "DF", an alias (:func:`controller_kind`), or a spec
-        with settings as in the experiment table, e.g. ``"PD pole=-13+13j"``,
-        ``"COAL k1=350 k2=450 k=0.001"``.
-    **overrides
-        Settings of the kind (they win over the spec's). PD: ``pole`` (gains of
-        eq. 6.2) or ``k1``, ``k2``; ``cart``. COAL: ``k1``, ``k2``, ``k``,
-        ``friction``, ``cart``, ``cutoff``, ``integrator``. DF: ``pole``
-        (eqs. 7.47–7.48) or ``alpha``, ``beta``; ``gamma``, ``h``, ``l``,
-        ``friction``, ``cart``, ``cutoff``, ``integrator``, ``observer_sign``.
-        Defaults: :data:`CONTROLLER_DEFAULTS`.
-
-    Returns
-    -------
-    PD, COAL or DynamicFeedback
-
-    Raises
-    ------
-    ValueError
-        For an unknown kind or setting (the message lists the allowed ones) and
-        for invalid values (the controller's own checks).
-
-    Notes
-    -----
-    C-O-A-L gains that violate the SPR condition of §6.4.1 (k2 > σ0 m/σ1) are
-    built without an :class:`~frictionlib.design.SPRWarning`: the thesis runs
-    such gains on purpose (k1 = 100, figs. 6.21–6.22, and k2 below 404 in its
-    design discussion), and the studies that use them print
-    :func:`frictionlib.design.spr_test` themselves. Construct
-    :class:`~frictionlib.controllers.COAL` directly to get the warning.
-
-    Examples
-    --------
-    >>> controller("PD pole=-13+13j")
-    PD(k1=676.0, k2=47.4)
-    >>> controller("C-O-A-L", k1=100.0).k1
-    100.0
-    >>> controller("new", pole=-10 + 10j).alpha
-    -400.0
-    """
-    if not isinstance(kind, str):
-        raise ValueError(f"controller {kind!r}: expected a name such as 'PD', 'COAL', 'DF'")
-    name, options = _parse_spec(kind)
-    key = controller_kind(name)
-    options.update(overrides)
-    unknown = sorted(set(options) - set(_OPTIONS[key]))
-    if unknown:
-        raise ValueError(f"controller {NAMES[key]} ({key!r}): unknown setting(s) "
-                         f"{', '.join(unknown)}; allowed: {', '.join(_OPTIONS[key])}")
-    settings = {**CONTROLLER_DEFAULTS[key], **options}
-    if key == "PD":
-        if "k1" in options or "k2" in options:
-            if "pole" in options or not {"k1", "k2"} <= set(options):
-                raise ValueError("controller PD: give either pole or both k1 and k2")
-            return PD(settings["k1"], settings["k2"], cart=settings.get("cart"))
-        return PD.from_poles(settings["pole"], cart=settings.get("cart"))
-    if key == "COAL":
-        with warnings.catch_warnings():
-            # The thesis explores non-SPR gains on purpose (see Notes): not a user error here.
-            warnings.simplefilter("ignore", SPRWarning)
-            return COAL(**settings)
-    pole = settings.pop("pole")
-    if "alpha" in options or "beta" in options:
-        if "pole" in options or not {"alpha", "beta"} <= set(options):
-            raise ValueError("controller DF: give either pole or both alpha and beta")
-        return DynamicFeedback(**settings)
-    return DynamicFeedback.from_poles(pole, **settings)
-
-
-def sensing(setting, phase=0.0, rate=None, kind=None):
-    """The sensing of a run, from a name or a :class:`~frictionlib.params.Sensing`.
-
-    Parameters
-    ----------
-    setting : str, Sensing or None
-        A controller kind or alias (:func:`controller_kind`): the thesis's
-        quantised apparatus of that controller (:data:`APPARATUS`);
-        ``"quantised"``: the same for ``kind``; ``"ideal"`` or None: exact
-        position and velocity, no DAC; a Sensing: returned unchanged.
-    phase : float
-        Encoder phase in [0, 1) of the quantised apparatus.
-    rate : float, optional
-        Control rate [Hz]; if it is not the thesis's rate for the controller, the
-        velocity estimate keeps its interval N δt (:meth:`Apparatus.sensing`).
-    kind : str, optional
-        The controller of ``"quantised"``.
-
-    Raises
-    ------
-    ValueError
-        For an unknown name, or ``"quantised"`` without a ``kind``.
-
-    Examples
-    --------
-    >>> s = sensing("C-O-A-L", phase=0.25)
-    >>> (s.velocity_every, s.filter_a, s.encoder_phase)
-    (10, 80.0, 0.25)
-    >>> sensing("ideal").is_ideal
-    True
-    >>> sensing("quantised", kind="DF", rate=2500.0).velocity_every
-    12
-    """
-    if setting is None or isinstance(setting, Sensing):
-        return Sensing.ideal() if setting is None else setting
-    if isinstance(setting, str) and setting.strip().lower() == "ideal":
-        return Sensing.ideal()
-    if isinstance(setting, str) and setting.strip().lower() == "quantised":
-        if kind is None:
-            raise ValueError("sensing('quantised'): say whose apparatus with kind= "
-                             f"(one of {', '.join(NAMES)})")
-        setting = kind
-    try:
-        key = controller_kind(setting)
-    except ValueError:
-        raise ValueError(f"sensing {setting!r}: expected 'ideal', 'quantised' (with kind=), "
-                         f"a controller name ({', '.join(NAMES)} or an alias) or a "
-                         "Sensing") from None
-    return APPARATUS[key].sensing(phase, rate)
-
-
-#: Named references: alias → the experiment table's spelling.
-REFERENCE_ALIASES = {"sine": "sine 0.1 1", "path": "composite"}
-
-
-def reference(name):
-    """A reference trajectory from its name in the experiment table, or an alias.
-
-    Parameters
-    ----------
-    name : str or reference object
-        ``"step A"`` (a step of A [m]), ``"sine A ω"`` (A sin ωt [m], ω in rad/s),
-        ``"composite"`` (the path of §7.5.2, :func:`~frictionlib.references.
-        thesis_composite_path`); aliases ``"<x> cm"`` and ``"<x> mm"`` (steps),
-        ``"sine"`` (the thesis's 0.1 sin t) and ``"path"`` (composite); any case.
-        An object with ``evaluate`` (a reference) is returned unchanged.
-
-    Raises
-    ------
-    ValueError
-        For any other name; the message lists the allowed forms.
-
-    Examples
-    --------
-    >>> reference("10 cm"), reference("step 0.01")
-    (Step(amplitude=0.1, t0=0.0, initial=0.0), Step(amplitude=0.01, t0=0.0, initial=0.0))
-    >>> reference("sine")
-    Sine(amplitude=0.1, omega=1.0, phase=0.0, offset=0.0)
-    """
-    if hasattr(name, "evaluate"):
-        return name
-    allowed = ("expected 'step A' [m], 'sine A ω', 'composite', or '<x> cm', '<x> mm', "
-               "'sine' (0.1 sin t), 'path'")
-    if not isinstance(name, str):
-        raise ValueError(f"reference {name!r}: {allowed}")
-    text = " ".join(name.lower().split())
-    text = REFERENCE_ALIASES.get(text, text)
-    words = text.split()
-    try:
-        if len(words) == 2 and words[1] in ("cm", "mm"):
-            return Step(float(words[0]) * (1e-2 if words[1] == "cm" else 1e-3))
-        if words[:1] == ["step"] and len(words) == 2:
-            return Step(float(words[1]))
-        if words[:1] == ["sine"] and len(words) == 3:
-            return Sine(float(words[1]), float(words[2]))
-    except ValueError:
-        raise ValueError(f"reference {name!r}: {allowed}") from None
-    if words == ["composite"]:
-        return thesis_composite_path()
-    raise ValueError(f"reference {name!r}: {allowed}")
 
 
 def all_metrics(result):

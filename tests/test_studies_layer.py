@@ -2,9 +2,9 @@
 
 ``studies/`` holds the notebooks' experiments only: nothing in the library below the panels
 imports it, it defines no controller and none of the pieces that were moved to their layer,
-and the thesis's names (controllers, sensing, references) are looked up in one registry
-(:mod:`frictionlib.thesis`). Read from the source with ``ast``, so the test sees imports
-inside functions too.
+and controllers, sensing and references are looked up by name in one registry
+(:mod:`frictionlib.registry`, re-exported by :mod:`frictionlib.thesis`). Read from the
+source with ``ast``, so the test sees imports inside functions too.
 """
 
 import ast
@@ -102,9 +102,10 @@ MOVED = {"PID": "controllers", "time_to_reach": "metrics", "breakaway_time": "me
          "re_g_printed": "errata", "PrintedFeedforward": "errata",
          "filter_pole": "sensing", "max_stable_filter_a": "sensing",
          "filter_time_constant": "sensing", "counts_to_metres": "sensing"}
-#: Name-to-object lookups replaced by the registry (thesis.controller, sensing, reference).
-REPLACED = ("make_controller", "thesis_sensing", "reference", "coal_sensing", "pd_sensing",
-            "_coal", "_sensing", "build_controller", "build_reference")
+#: Name-to-object lookups replaced by the registry (registry.controller, sensing, reference).
+#: (maps.make_controller stays: it passes names to registry.controller, tests/test_registry.py.)
+REPLACED = ("thesis_sensing", "reference", "coal_sensing", "pd_sensing", "_coal",
+            "_dynamic_feedback", "_sensing", "build_controller", "build_reference")
 
 
 @pytest.mark.parametrize("name, home", sorted(MOVED.items()))
@@ -118,34 +119,29 @@ def test_moved_pieces_live_in_their_layer_only(name, home):
         assert name not in defined, f"{rel} still defines {name}"
 
 
-def _above_the_registry(rel, tree):
-    """Modules that may use the registry: studies, panels, exercises, and any importing it."""
-    return rel.parts[0] in ABOVE or any(m == "frictionlib.thesis" or "thesis" in n
-                                        for _, m, n in _imported_modules(rel, tree))
+REGISTRY = pathlib.Path("registry.py")
 
 
-def test_no_copy_of_the_registry_outside_thesis():
-    # Below the thesis layer (maps.py's gain grids, for one) a module cannot import the
-    # registry and may build controllers its own way; above it, the registry is the one way.
+def test_no_copy_of_the_registry_outside_it():
+    # The registry sits just above the controllers, so every layer may use it: no module
+    # keeps its own name-to-object table.
     checked = 0
     for rel, tree in _modules():
-        if rel == pathlib.Path("thesis.py") or not _above_the_registry(rel, tree):
+        if rel == REGISTRY:
             continue
         checked += 1
         defined = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
         assert not defined & set(REPLACED), f"{rel}: {sorted(defined & set(REPLACED))}"
-    assert checked >= 10                      # the studies, panels and exercises were seen
+    assert checked >= 30                      # the whole package was seen
 
 
 def test_spr_warning_is_muted_only_in_the_registry():
     muted = set()
-    for rel, tree in _modules():
+    for rel, _ in _modules():
         text = (ROOT / rel).read_text(encoding="utf-8")
         if any("simplefilter" in line and "SPRWarning" in line for line in text.splitlines()):
             muted.add(rel)
-            if rel != pathlib.Path("thesis.py"):
-                assert not _above_the_registry(rel, tree), f"{rel} mutes SPRWarning itself"
-    assert pathlib.Path("thesis.py") in muted
+    assert muted == {REGISTRY}, f"SPRWarning muted outside the registry: {sorted(muted)}"
 
 
 def test_apparatus_keeps_only_facts():

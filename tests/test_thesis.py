@@ -79,14 +79,14 @@ def test_every_row_builds_its_controller_and_reference(experiments):
 
 def test_controller_kinds_and_aliases():
     # One set of keys; the thesis's spellings are aliases, in any letter case.
-    assert list(thesis.NAMES) == ["PD", "COAL", "DF"]
+    assert list(thesis.NAMES)[:3] == ["PD", "COAL", "DF"]   # the thesis's three come first
     for name, key in [("PD", "PD"), ("pd", "PD"), ("COAL", "COAL"), ("C-O-A-L", "COAL"),
                       ("c-o-a-l", "COAL"), ("coal", "COAL"), ("DF", "DF"), ("new", "DF"),
                       ("New Controller", "DF"), ("new  controller", "DF"),
                       ("dynamic feedback", "DF")]:
         assert thesis.controller_kind(name) == key, name
     for bad in ("LQR", "", None, 3):
-        with pytest.raises(ValueError, match="expected one of 'PD', 'COAL', 'DF'"):
+        with pytest.raises(ValueError, match="expected one of 'PD', 'COAL', 'DF', 'PID'"):
             thesis.controller_kind(bad)
     # Every alias names a kind, and each kind's display name is one of its aliases.
     assert set(thesis.ALIASES.values()) == set(thesis.NAMES)
