@@ -263,20 +263,34 @@ class GMSPlant:
         2×2 step; stopped at its threshold if it gets there after all).
         """
         inv_m = self.inv_m
-        v_mid = v + 0.5 * h * (f - self.friction_force(v, z)) * inv_m
-        s = self._s(v_mid)
+        exp = math.exp
+        Fc, dF, inv_vs, delta, C, keep = (self._Fc, self._dF, self._inv_vs, self._delta,
+                                          self._C, self._keep)
+        blocks = self._blocks
+        # predictor: the friction force at the start (friction_force, inlined)
+        r = abs(v * inv_vs)
+        s = Fc + dF * exp(-(r * r if delta == 2.0 else r ** delta))
+        sg = 1 if v > 0.0 else (-1 if v < 0.0 else 0)
+        F = self._s2 * v
+        for (k, ak, c), zi in zip(blocks, z):
+            if sg * zi >= ak * s * keep:
+                F += k * zi + c * C * (ak * sg - zi / s)
+            else:
+                F += k * zi + c * v
+        v_mid = v + 0.5 * h * (f - F) * inv_m
+        r = abs(v_mid * inv_vs)
+        s = Fc + dF * exp(-(r * r if delta == 2.0 else r ** delta))
         sg = 1 if v_mid > 0.0 else (-1 if v_mid < 0.0 else 0)
-        rate_h = self._C / s * h
-        decay = math.exp(-rate_h)
+        rate_h = C / s * h
+        decay = exp(-rate_h)
         mean = -math.expm1(-rate_h) / rate_h          # (1/h) ∫₀ʰ e^{−rate t} dt
         reach = abs(v_mid) * h
-        keep = self._keep
         inv_h = 1.0 / h
         K = W = F_held = 0.0
         D = self._s2
         new = list(z)
-        modes = []                 # 0 sticking, 1 riding, 2 relaxing
-        for i, ((k, ak, c), zi) in enumerate(zip(self._blocks, z)):
+        stuck, riding = [], []
+        for i, ((k, ak, c), zi) in enumerate(zip(blocks, z)):
             ahead = sg * zi        # deflection in the direction of motion [m]
             limit = ak * s
             if ahead * keep > limit:                              # relaxing
@@ -284,16 +298,15 @@ class GMSPlant:
                 z_h = z_eq + (zi - z_eq) * decay
                 F_held += k * (z_eq + (zi - z_eq) * mean) + c * (z_h - zi) * inv_h
                 new[i] = z_h
-                modes.append(2)
             elif sg and ahead + reach >= limit * keep:            # riding
                 z_h = sg * limit
                 F_held += 0.5 * k * (zi + z_h) + c * (z_h - zi) * inv_h
-                modes.append(1)
+                riding.append(i)
             else:                                                 # sticking
                 K += k
                 D += c
                 W += k * zi
-                modes.append(0)
+                stuck.append(i)
         drive = f - F_held
         if K > 0.0:
             # m v' = drive − W − D v, W' = K v: exact, about the equilibrium v = 0, W = drive
@@ -305,27 +318,25 @@ class GMSPlant:
         elif D > 0.0:
             v_eq = drive / D
             lam = D * inv_m
-            v_h = v_eq + (v - v_eq) * math.exp(-lam * h)
+            v_h = v_eq + (v - v_eq) * exp(-lam * h)
             dx = v_eq * h + (v - v_eq) * (-math.expm1(-lam * h)) / lam
         else:
             acc = drive * inv_m
             v_h = v + acc * h
             dx = v * h + 0.5 * acc * h * h
-        s_end = self._s(v_h)
-        n_stuck = 0
-        for i, ((_, ak, _), mode) in enumerate(zip(self._blocks, modes)):
-            if mode == 1:
-                new[i] = sg * ak * s_end
-            elif mode == 0:
-                n_stuck += 1
-                zi = z[i] + dx
-                limit = ak * s_end
-                if dx > 0.0 and zi > limit:
-                    zi = limit
-                elif dx < 0.0 and zi < -limit:
-                    zi = -limit
-                new[i] = zi
-        return x + dx, v_h, new, (sg if n_stuck < len(modes) else 0), v_mid
+        r = abs(v_h * inv_vs)
+        s_end = Fc + dF * exp(-(r * r if delta == 2.0 else r ** delta))
+        for i in riding:
+            new[i] = sg * blocks[i][1] * s_end
+        for i in stuck:
+            zi = z[i] + dx
+            limit = blocks[i][1] * s_end
+            if dx > 0.0 and zi > limit:
+                zi = limit
+            elif dx < 0.0 and zi < -limit:
+                zi = -limit
+            new[i] = zi
+        return x + dx, v_h, new, (sg if len(stuck) < len(blocks) else 0), v_mid
 
     def substeps_for(self, dt):
         """Number of equal sub-steps used to cover a step of dt [s]."""

@@ -36,7 +36,6 @@ import pandas as pd
 from .. import friction as fr
 from .. import metrics
 from .. import thesis as th
-from ..controllers import COAL, PD, DynamicFeedback
 from ..params import FRICTION_MODELS, GMS, Cart, ElastoPlastic, LuGre, validate_number
 from ..references import Sine, Step
 from ..simulate import simulate, simulate_open_loop
@@ -384,7 +383,8 @@ class ControllerSetup:
         ``make()`` → a fresh controller without its own model (it is bound to
         the simulation's ``friction``, the LuGre model).
     apparatus : str
-        Key of :data:`frictionlib.thesis.APPARATUS` (rate, velocity estimate).
+        Controller kind of the thesis registry ("PD", "COAL", "DF"): its rate and
+        velocity estimate (:data:`frictionlib.thesis.APPARATUS`).
     """
 
     name: str
@@ -394,7 +394,7 @@ class ControllerSetup:
 
     def sensing(self, phase):
         """The quantised apparatus of this controller at encoder ``phase``."""
-        return th.APPARATUS[self.apparatus].sensing(phase)
+        return th.sensing(self.apparatus, phase)
 
     @property
     def sample_rate(self):
@@ -406,19 +406,22 @@ class ControllerSetup:
 #: (figs. 6.18–6.19, 6.23, 7.3, 7.6, 7.10): PD and the new controller at poles −10±10i,
 #: C-O-A-L with k1 = 350, k2 = 450, k = 0.001; each at its own rate and velocity estimate.
 CONTROLLERS = {
-    "PD": ControllerSetup("PD", "PD, poles −10±10i", lambda: PD.from_poles(-10 + 10j), "PD"),
+    "PD": ControllerSetup("PD", "PD, poles −10±10i",
+                          lambda: th.controller("PD", pole=-10 + 10j), "PD"),
     "C-O-A-L": ControllerSetup("C-O-A-L", "C-O-A-L, k1 = 350, k2 = 450, k = 0.001",
-                               lambda: COAL(350.0, 450.0, 1e-3), "COAL"),
+                               lambda: th.controller("COAL", k1=350.0, k2=450.0, k=1e-3),
+                               "COAL"),
     "new": ControllerSetup("new", "new controller, poles −10±10i",
-                           lambda: DynamicFeedback.from_poles(-10 + 10j), "DF"),
+                           lambda: th.controller("DF", pole=-10 + 10j), "DF"),
 }
 
 #: Tasks: reference, duration [s], metric name, unit. The step's metric is |e_ss| in % of the
 #: step ("%") (mean over the last second, :func:`frictionlib.metrics.steady_state_error`); the
-#: sine's the RMS tracking error after the first 2 s [mm].
+#: sine's the RMS tracking error over one full period after the first 2 s [mm] (the thesis
+#: runs two periods, 12.6 s; one keeps the notebook's cost down and still holds two reversals).
 TASKS = {
     "1 cm step": (Step(0.01), 5.0, "steady-state error", "%"),
-    "sine 0.1 sin t": (Sine(0.1, 1.0), 4 * math.pi, "RMS tracking error", "mm"),
+    "sine 0.1 sin t": (Sine(0.1, 1.0), 2.0 + 2 * math.pi, "RMS tracking error", "mm"),
 }
 
 #: The tracking metric skips the start-up from rest [s] (as :data:`frictionlib.thesis`).
