@@ -69,6 +69,12 @@ napoleon_numpy_docstring = True
 napoleon_use_ivar = True
 napoleon_use_rtype = False
 
+# The docstrings' type fields name things in words ("(friction, cart)", "str or reference"),
+# and Sphinx links each word to any attribute of that name: where several classes have one
+# (``LabPlant.friction``, ``Identification.friction``) it warns of an ambiguous target. Those
+# words were never meant as links; every other warning stays an error under -W.
+suppress_warnings = ["ref.python"]
+
 html_theme = "pydata_sphinx_theme"
 html_title = "Friction Compensation Lab"
 html_theme_options = {
