@@ -3,9 +3,10 @@
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from frictionlib import LuGre, metrics
+from frictionlib import Cart, LuGre, metrics
 from frictionlib import friction as fr
 from frictionlib.studies import phenomena as ph
 
@@ -140,3 +141,154 @@ def test_passivity_bounds_and_search():
     v, h = ph.pulse_cycle(1e-4, 0.5, 2.0, 2e-5)
     assert ph.cycle_work(v, h, friction=LuGre(sigma2=37.2))[-1] > 0
     assert ph.passivity_bounds(LuGre(sigma2=37.2))["v_margin"] == math.inf
+
+
+# -- definitions made explicit -------------------------------------------------------------------
+
+CLASSIC_SET = ph.PARAMETER_SETS["classic 1995"]
+THESIS_SET = ph.PARAMETER_SETS["thesis §5.4"]
+
+
+def test_parameter_sets():
+    assert CLASSIC_SET == (LuGre.canudas1995(), Cart.canudas1995())
+    assert THESIS_SET == (LuGre(), Cart())
+
+
+def test_presliding_definitions():
+    r = ph.presliding_run(displacement="first_ramp")
+    assert r["displacement"] == r["x_first_peak"] and "first ramp" in r["definition"]
+    assert ph.presliding_run()["displacement"] == r["x_max"]        # the default: cycle max
+    # The two readings differ because the cycle does not return the cart (LuGre creeps):
+    # 34.4 µm against 33.1 µm at 1.7 N (band: more than 1 µm apart).
+    assert r["x_max"] - r["x_first_peak"] > 1e-6
+    with pytest.raises(ValueError, match="cycle_max"):
+        ph.presliding_run(displacement="end")
+
+
+def test_stick_slip_definitions_at_the_thesis_settings():
+    # The numbers of issue 16 at k = 20 N/m, 0.01 m/s: onset 2.17 N with 1 mm/s, 2.11 N with
+    # 0.1 mm/s, peak spring force 2.20 N. Band 5 mN: the 0.5 ms sub-step moves break-away forces
+    # by ≤ 2 mN against 0.1 ms (test above).
+    run = ph.spring_pull(duration=16.0)
+    onset = ph.stick_slip_stats(run, v_threshold=1e-3)
+    early = ph.stick_slip_stats(run, v_threshold=1e-4)
+    peak = ph.stick_slip_stats(run, definition="peak")
+    assert onset["breakaway"][0] == pytest.approx(2.17, abs=5e-3)
+    assert early["breakaway"][0] == pytest.approx(2.11, abs=5e-3)
+    assert peak["breakaway"][0] == pytest.approx(2.20, abs=5e-3)
+    # The peak does not depend on the threshold; the onset does.
+    np.testing.assert_allclose(early["peak_force"][:1], onset["peak_force"][:1], atol=5e-3)
+    assert (onset["peak_force"] >= onset["onset_force"]).all()
+    with pytest.raises(ValueError, match="onset"):
+        ph.stick_slip_stats(run, definition="mean")
+
+
+def test_breakaway_definitions_and_thresholds():
+    base = ph.breakaway_force(1.0)
+    # The largest friction up to the stop grows with the stop (σ2 v at 0.2 m/s adds 0.9 N);
+    # the first peak and the applied force at slip do not depend on it (identical runs up to
+    # the first stop: equal to rounding).
+    later = ph.breakaway_force(1.0, stop_velocity=0.2)
+    assert later["peak_friction"] > base["peak_friction"] + 0.5
+    assert later["first_peak_friction"] == base["first_peak_friction"]
+    assert later["applied_at_slip"] == base["applied_at_slip"]
+    # A lower slip threshold is crossed earlier, at a lower applied force.
+    early = ph.breakaway_force(1.0, slip_velocity=1e-3)
+    assert early["applied_at_slip"] < base["applied_at_slip"]
+    # The first peak is the break-away of the friction: just below F_S at 1 N/s (2.147 N).
+    assert LuGre().Fs - 0.01 < base["first_peak_friction"] < LuGre().Fs
+    for name in ph.BREAKAWAY_DEFINITIONS:
+        r = ph.breakaway_force(3.0, definition=name)
+        assert r["breakaway"] == r[name] and r["definition"] == ph.BREAKAWAY_DEFINITIONS[name]
+    with pytest.raises(ValueError, match="applied_at_slip"):
+        ph.breakaway_force(1.0, definition="breakaway")
+    with pytest.raises(ValueError, match="slip_velocity"):
+        ph.breakaway_force(1.0, slip_velocity=0.1)          # above the stop
+    with pytest.raises(ValueError, match="peak_drop"):
+        ph.breakaway_force(1.0, peak_drop=0.0)
+
+
+def test_breakaway_falls_with_rate_for_the_classic_set_and_rises_for_the_thesis_set():
+    # Issue 16: with the force applied when sliding begins (v > v_s, the thesis's wording),
+    # the classic set of Canudas de Wit et al. (1995) gives the textbook result — the
+    # break-away force decreases with the force rate over 0.1–30 N/s (1.49 → 1.09 N
+    # measured) — and the thesis's §5.4 set the opposite (2.18 → 2.71 N).
+    rates = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0)
+    classic = ph.breakaway_versus_rate(rates, friction=CLASSIC_SET[0], cart=CLASSIC_SET[1])
+    thesis = ph.breakaway_versus_rate(rates, friction=THESIS_SET[0], cart=THESIS_SET[1])
+    c, t = ph.breakaway_trend(classic), ph.breakaway_trend(thesis)
+    assert c["trend"] == "decreases" and c["first"] - c["last"] > 0.3
+    assert t["trend"] == "rises" and t["last"] - t["first"] > 0.3
+    # The first friction peak falls with the rate for both sets (thesis: by 2 %).
+    assert ph.breakaway_trend(classic, "first_peak_friction")["trend"] == "decreases"
+    assert ph.breakaway_trend(thesis, "first_peak_friction")["trend"] == "decreases"
+    with pytest.raises(ValueError, match="fewer than two"):
+        ph.breakaway_trend(classic, low=100.0, high=200.0)
+
+
+def test_hysteresis_width_of_a_known_loop():
+    # An ellipse v = 1.5 + cos θ, F = 2 + 0.1 sin θ: the branches differ by 0.2 sin θ at
+    # the same v, largest (0.2 N) at the mean velocity.
+    theta = np.linspace(0.0, 2 * np.pi, 4001)
+    frame = pd.DataFrame({"v": 1.5 + np.cos(theta), "F": 2.0 - 0.1 * np.sin(theta)})
+    w = ph.hysteresis_width(frame)
+    assert w["width"] == pytest.approx(0.2, rel=1e-4)
+    assert w["v_at_width"] == pytest.approx(1.5, abs=0.005)
+    with pytest.raises(ValueError):
+        ph.hysteresis_width(frame, 0.9, 0.1)
+
+
+@pytest.mark.parametrize("name", ph.PARAMETER_SETS)
+def test_classic_memory_loop_widens_with_frequency(name):
+    # v = 1e-3 (cos ωt + 1.5) m/s never reverses: the loop is the frictional lag alone, wider
+    # at higher ω for both sets (classic 0.008, 0.069, 0.117 N; thesis 0.0003, 0.0032, 0.0065 N).
+    friction, _ = ph.PARAMETER_SETS[name]
+    widths = [w["width"] for w in ph.classic_memory(friction)["widths"].values()]
+    assert widths[0] < widths[1] < widths[2]
+    with pytest.raises(ValueError, match="shape"):
+        ph.frictional_memory(10.0, shape="square")
+
+
+@pytest.fixture(scope="module")
+def classic_runs():
+    return {name: ph.classic_runs(*pair) for name, pair in ph.PARAMETER_SETS.items()}
+
+
+def test_classic_presliding_below_break_away(classic_runs):
+    # Ramped to ±0.95 F_S without pauses both sets stay in presliding (|v| < v_s, x of tens of
+    # µm). Held there for 1 s the classic set creeps into sliding (0.95 F_S > F_C, and its
+    # Stribeck slope is steep): the cart runs away (0.61 m); the thesis set creeps by 8 µm.
+    for name, r in classic_runs.items():
+        friction = ph.PARAMETER_SETS[name][0]
+        assert r["presliding"]["data"]["v"].abs().max() < friction.vs
+        assert 1e-5 < r["presliding"]["x_max"] < 1e-4
+    assert classic_runs["classic 1995"]["held"]["x_max"] > 0.01
+    assert classic_runs["thesis §5.4"]["held"]["x_max"] < 1e-4
+
+
+def test_classic_stick_slip(classic_runs):
+    # k = 2 N/m pulled at 0.1 m/s: the classic set sticks and slips regularly (3 slips in 25 s,
+    # equal break-away forces to 1 mN, period 6.4 s); the thesis set breaks away once and
+    # then slides steadily — its viscous σ2 = 4.6 N·s/m outweighs the Stribeck drop — with
+    # the spring force at F_ss(0.1 m/s) = F_C + 0.1 σ2 = 2.46 N.
+    c = classic_runs["classic 1995"]["stick_slip"]
+    assert c["slips"] >= 3 and np.ptp(c["onset_force"]) < 1e-3
+    assert np.ptp(np.diff(c["slip_times"])) < 0.05
+    t = classic_runs["thesis §5.4"]
+    assert t["stick_slip"]["slips"] == 1
+    assert t["spring"]["spring_force"].iloc[-1] == pytest.approx(
+        float(fr.steady_state_friction(LuGre(), 0.1)), abs=0.01)
+
+
+def test_classic_pid_hunting(classic_runs):
+    # Kp = 3, Ki = 4, Kv = 6 on a 1 m step: with the classic set a limit cycle (equal
+    # intervals between error reversals, 12.2 s measured, within 2 %); with the thesis set
+    # the cart hunts too but sticks longer each time (intervals grow by ≈ 1.4×).
+    gaps = np.diff(classic_runs["classic 1995"]["reversal_times"])
+    late = gaps[len(gaps) // 2:]
+    assert len(late) >= 3 and np.ptp(late) < 0.02 * late.mean()
+    assert classic_runs["classic 1995"]["hunting"]["late_reversals"] >= 3
+    thesis_gaps = np.diff(classic_runs["thesis §5.4"]["reversal_times"])
+    assert len(thesis_gaps) >= 4 and np.all(np.diff(thesis_gaps[-4:]) > 0)
+    # The linear loop s³ + (Kv + σ2) s² + Kp s + Ki (unit mass) is stable: Routh–Hurwitz.
+    assert ph.pid_routh_limit(3.0, 6.0, m=1.0, sigma2=0.4) > 4.0

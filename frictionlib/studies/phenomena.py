@@ -12,6 +12,10 @@ data (DataFrames, dicts) and never plots.
 - rising static friction: :func:`breakaway_force`, :func:`breakaway_versus_rate`;
 - PID hunting (§4.2): :func:`pid_routh_limit`, :func:`pid_step_run` (the regulator is
   :class:`frictionlib.controllers.PID`);
+- the classic benchmark of Canudas de Wit, Olsson, Åström and Lischinsky (IEEE TAC
+  40(3), 1995) — the five experiments the thesis's §4.2 retells, run with either
+  parameter set: :data:`PARAMETER_SETS`, :data:`CLASSIC`, :func:`classic_runs`,
+  :func:`classic_memory`, :func:`hysteresis_width`, :func:`breakaway_trend`;
 - Properties 1 and 2 (§4.1) on seeded random inputs: :func:`random_velocity`,
   :func:`check_properties`;
 - passivity of the map v → F: :func:`passivity_bounds`,
@@ -24,6 +28,14 @@ segment, ``z(t) = z_ss + (z0 − z_ss) e^{−p t}``, and the integrals ∫z dt,
 ∫v z dt and ∫F v dt over the segment have closed forms. A staircase velocity
 is a legitimate input, so a work integral computed this way is a property of
 the model, not of a quadrature. SI units throughout (m, m/s, s, N, J).
+
+Every measured quantity says what it measures and exposes its threshold as a
+parameter with a documented default: the presliding displacement
+(:func:`presliding_run`, ``displacement``), the break-away force under a force
+ramp (:func:`breakaway_force`: ``definition``, ``slip_velocity``,
+``peak_drop``, ``stop_velocity``), the stick-slip break-away force
+(:func:`stick_slip_stats`: ``definition``, ``v_threshold``) and the width of a
+memory loop (:func:`loop_width`, :func:`hysteresis_width`: ``low``, ``high``).
 """
 
 from __future__ import annotations
@@ -35,6 +47,7 @@ import pandas as pd
 from scipy.optimize import brentq
 
 from .. import friction as fr
+from .. import metrics
 from ..controllers import PID
 from ..params import Cart, LuGre, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP, Plant
@@ -49,7 +62,9 @@ __all__ = ["classical_curves", "dahl_model", "dahl_vs_lugre",
            "pid_routh_limit", "pid_step_run",
            "bristle_segments", "random_velocity", "check_properties",
            "passivity_bounds", "dissipation_margin", "cycle_work", "pulse_cycle", "sine_cycle",
-           "passivity_search", "THESIS"]
+           "passivity_search", "THESIS", "CLASSIC", "PARAMETER_SETS", "classic_memory",
+           "hysteresis_width", "PRESLIDING_DEFINITIONS", "BREAKAWAY_DEFINITIONS",
+           "STICK_SLIP_DEFINITIONS", "breakaway_trend", "classic_runs"]
 
 #: Numbers the thesis states for these experiments (§5.4).
 THESIS = dict(presliding_force=1.7,            # N, figs. 5.5–5.7
@@ -57,6 +72,49 @@ THESIS = dict(presliding_force=1.7,            # N, figs. 5.5–5.7
               memory_omegas=(10.0, 25.0),      # rad/s, fig. 5.9
               spring_stiffness=20.0,           # N/m, fig. 5.10
               pull_rate=0.01)                  # m/s, fig. 5.10
+
+#: The settings of the five benchmark experiments of Canudas de Wit, Olsson, Åström and
+#: Lischinsky, "A new model for control of systems with friction", IEEE TAC 40(3), 1995
+#: (retold in thesis §4.2), to be run with either parameter set.
+CLASSIC = dict(presliding_fraction=0.95,          # force ramped to ±0.95 F_S
+               memory_omegas=(1.0, 10.0, 25.0),   # rad/s, v = 1e-3 (cos ωt + 1.5) m/s
+               memory_amplitude=1e-3,             # m/s
+               memory_offset=1.5e-3,              # m/s
+               breakaway_rates=(0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 50.0, 100.0, 300.0),  # N/s
+               spring_stiffness=2.0,              # N/m
+               pull_rate=0.1,                     # m/s
+               pid_gains=(3.0, 4.0, 6.0),         # Kp [N/m], Ki [N/(m·s)], Kv [N·s/m]
+               pid_step=1.0,                      # m (the size of the step is our choice)
+               pid_duration=150.0,                # s (the classic cycle's period is ≈ 24 s)
+               presliding_ramp=1.0,               # s per F_max of force change
+               presliding_hold=0.0,               # s: a triangle, no pauses (see classic_runs)
+               spring_duration=25.0)              # s
+
+#: The two parameter sets, each a (friction, cart) pair: the thesis's identified §5.4 values
+#: with its 2 kg cart, and the classic set of the 1995 paper with its unit mass.
+PARAMETER_SETS = {"thesis §5.4": (LuGre(), Cart()),
+                  "classic 1995": (LuGre.canudas1995(), Cart.canudas1995())}
+
+#: The definitions of the presliding displacement (:func:`presliding_run`).
+PRESLIDING_DEFINITIONS = {
+    "cycle_max": "the largest |x| over the whole force cycle",
+    "first_ramp": "x at the end of the first ramp up to F_max",
+}
+#: The definitions of the break-away force under a force ramp (:func:`breakaway_force`).
+BREAKAWAY_DEFINITIONS = {
+    "applied_at_slip": "the applied force when v first exceeds slip_velocity (sliding begins)",
+    "applied_at_first_peak": "the applied force when the friction reaches its first peak",
+    "first_peak_friction": "the friction force at its first peak (the first maximum after "
+                           "which it falls by peak_drop)",
+    "peak_friction": "the largest friction force up to the run's stop (v > stop_velocity): "
+                     "depends on where the run stops",
+}
+#: The definitions of the stick-slip break-away force (:func:`stick_slip_stats`).
+STICK_SLIP_DEFINITIONS = {
+    "onset": "the spring force when |v| first exceeds v_threshold in a slip",
+    "peak": "the largest spring force of each stick-slip cycle (it keeps rising a little "
+            "after the onset, until the cart has caught up)",
+}
 
 
 def _positive(owner, name, value, unit):
@@ -184,19 +242,47 @@ def presliding_force(F_max=1.7, ramp=1.0, hold=1.0):
 
 
 def presliding_run(F_max=1.7, ramp=1.0, hold=1.0, friction=None, cart=None,
-                   sample_rate=1000.0):
+                   sample_rate=1000.0, displacement="cycle_max"):
     """The cart from rest under the slow force cycle of :func:`presliding_force` (figs. 5.5–5.7).
 
     Open loop with exact sensing and no DAC (the force itself is the input).
+
+    The *presliding displacement* has two readings (:data:`PRESLIDING_DEFINITIONS`):
+    ``"cycle_max"``, the largest |x| over the cycle (default: the thesis's wording
+    fits it — "the maximum predicted deflection is approximately 3.2×10⁻⁵,
+    corresponding to the maximum applied force of approximately 1.7 N", §5.4),
+    and ``"first_ramp"``, x at the end of the first ramp up. They differ because
+    the cycle does not return the cart to where it was (LuGre's bristles creep).
+
+    Parameters
+    ----------
+    F_max, ramp, hold : float
+        As for :func:`presliding_force` [N, s, s].
+    friction : LuGre, optional
+    cart : Cart, optional
+    sample_rate : float
+        [Hz].
+    displacement : {"cycle_max", "first_ramp"}
+        Which definition ``displacement`` reports.
 
     Returns
     -------
     dict
         ``data``: DataFrame t [s], F_applied [N], x [m], v [m/s], z [m], F [N]
         (friction); ``x_max`` [m], the largest |x| (thesis: ≈ 3.2·10⁻⁵ m at 1.7 N);
-        ``x_first_peak`` [m], x at the end of the first ramp up; ``F_s`` [N]
+        ``x_first_peak`` [m], x at the end of the first ramp up; ``displacement``
+        [m], the one chosen, and ``definition`` (its wording); ``F_s`` [N]
         the model's static level (F_max < F_s: no sliding).
+
+    Examples
+    --------
+    >>> r = presliding_run(F_max=1.7)
+    >>> round(r["x_max"] * 1e6, 1), round(r["x_first_peak"] * 1e6, 1)   # [µm]
+    (34.4, 33.1)
     """
+    if displacement not in PRESLIDING_DEFINITIONS:
+        raise ValueError(f"presliding_run: displacement = {displacement!r}: expected one of "
+                         f"{', '.join(map(repr, PRESLIDING_DEFINITIONS))}")
     friction = _model(friction)
     cart = Cart() if cart is None else cart
     force, duration = presliding_force(F_max, ramp, hold)
@@ -207,8 +293,11 @@ def presliding_run(F_max=1.7, ramp=1.0, hold=1.0, friction=None, cart=None,
     out = pd.DataFrame({"t": d["t"], "F_applied": d["u"] * K, "x": d["x"], "v": d["v"],
                         "z": d["z"], "F": d["F"]})
     i_peak = int(np.argmin(np.abs(out["t"].to_numpy() - ramp)))
-    return {"data": out, "x_max": float(out["x"].abs().max()),
-            "x_first_peak": float(out["x"].iloc[i_peak]), "F_s": friction.Fs}
+    values = {"cycle_max": float(out["x"].abs().max()),
+              "first_ramp": float(out["x"].iloc[i_peak])}
+    return {"data": out, "x_max": values["cycle_max"], "x_first_peak": values["first_ramp"],
+            "displacement": values[displacement],
+            "definition": PRESLIDING_DEFINITIONS[displacement], "F_s": friction.Fs}
 
 
 def presliding_virgin_curves(F_max=1.7, ramp=1.0, friction=None, cart=None, sample_rate=1000.0):
@@ -235,13 +324,18 @@ def presliding_virgin_curves(F_max=1.7, ramp=1.0, friction=None, cart=None, samp
 
 # -- frictional memory (fig. 5.9) --------------------------------------------------------------
 
-def frictional_memory(omega=10.0, amplitude=0.01, cycles=3, friction=None, points_per_cycle=4000):
-    """Friction under the imposed velocity v = A sin(ωt) (fig. 5.9, after Hess and Soom).
+def frictional_memory(omega=10.0, amplitude=0.01, cycles=3, friction=None, points_per_cycle=4000,
+                      offset=0.0, shape="sin"):
+    """Friction under an imposed oscillating velocity (fig. 5.9, after Hess and Soom).
+
+    ``v = offset + A sin(ωt)`` (``shape="sin"``, the thesis's fig. 5.9 input
+    with offset 0) or ``v = offset + A cos(ωt)`` (``"cos"``: the 1995 paper's
+    v = 10⁻³ (cos ωt + 1.5) m/s is ``amplitude=1e-3, offset=1.5e-3``).
 
     Parameters
     ----------
     omega : float
-        ω [rad/s] (thesis: 10 and 25).
+        ω [rad/s] (thesis: 10 and 25; 1995 paper: 1, 10 and 25).
     amplitude : float
         A [m/s] (not given in the thesis; default 0.01 m/s = 2 v_s, where the
         bristle rate p(v) = |v|/g(v) ≈ 250–500 1/s is comparable to ω, so the lag shows).
@@ -249,6 +343,9 @@ def frictional_memory(omega=10.0, amplitude=0.01, cycles=3, friction=None, point
         Periods simulated; the last one is returned (transients from z(0) = 0 gone).
     friction : LuGre, optional
     points_per_cycle : int
+    offset : float
+        Mean velocity [m/s].
+    shape : {"sin", "cos"}
 
     Returns
     -------
@@ -259,12 +356,17 @@ def frictional_memory(omega=10.0, amplitude=0.01, cycles=3, friction=None, point
     friction = _model(friction)
     omega = _positive("frictional_memory", "omega", omega, "rad/s")
     amplitude = _positive("frictional_memory", "amplitude", amplitude, "m/s")
+    offset = validate_number("frictional_memory", "offset", offset, allowed="offset in m/s")
+    if shape not in ("sin", "cos"):
+        raise ValueError(f"frictional_memory: shape = {shape!r}: expected 'sin' or 'cos'")
     if not isinstance(cycles, int) or cycles < 2:
         raise ValueError(f"frictional_memory: cycles = {cycles!r} must be an integer >= 2")
     period = 2 * math.pi / omega
     rate = points_per_cycle / period
-    d = simulate_imposed_velocity(lambda t: amplitude * np.sin(omega * np.asarray(t, float)),
-                                  cycles * period, rate, friction)
+    wave = np.sin if shape == "sin" else np.cos
+    d = simulate_imposed_velocity(
+        lambda t: offset + amplitude * wave(omega * np.asarray(t, float)), cycles * period,
+        rate, friction)
     last = d[d["t"] >= (cycles - 1) * period - 0.5 / rate].reset_index(drop=True)
     last["t"] = last["t"] - last["t"].iloc[0]
     last["F_ss"] = fr.steady_state_friction(friction, last["v"].to_numpy())
@@ -308,10 +410,150 @@ def loop_width(frame, low=0.2, high=0.9):
     return {"width": float(gap[i]), "v_at_width": float(grid[i]), "amplitude": float(A)}
 
 
+def hysteresis_width(frame, low=0.1, high=0.9):
+    """Width of the friction–velocity loop of one period of any oscillating velocity [N].
+
+    The period is split at its lowest and highest velocity into an
+    accelerating and a decelerating branch; the width is the largest
+    |F_accelerating(v) − F_decelerating(v)| for v in [v_min + low·Δv,
+    v_min + high·Δv], Δv = v_max − v_min (the default leaves out the 10 % at
+    each turn, where the branches meet). For v = offset + A cos ωt that never
+    changes sign (the 1995 paper's memory experiment) there is no bristle
+    reversal, and the width is the frictional lag alone.
+
+    Returns
+    -------
+    dict
+        ``width`` [N], ``v_at_width`` [m/s], ``v_min``, ``v_max`` [m/s].
+
+    Examples
+    --------
+    >>> m = frictional_memory(10.0, amplitude=1e-3, offset=1.5e-3, shape="cos",
+    ...                       friction=LuGre.canudas1995())
+    >>> round(hysteresis_width(m)["width"], 3)
+    0.069
+    """
+    if not 0.0 <= low <= high <= 1.0:
+        raise ValueError(f"hysteresis_width: need 0 <= low <= high <= 1, got {low}, {high}")
+    v = frame["v"].to_numpy()
+    F = frame["F"].to_numpy()
+    i_lo, i_hi = int(np.argmin(v)), int(np.argmax(v))
+    v2, F2 = np.concatenate([v, v]), np.concatenate([F, F])   # one period, wrapped
+    if i_hi < i_lo:
+        i_hi += len(v)
+    up_v, up_F = v2[i_lo:i_hi + 1], F2[i_lo:i_hi + 1]
+    j_lo = i_lo + len(v) if i_lo < i_hi else i_lo
+    down_v, down_F = v2[i_hi:j_lo + 1][::-1], F2[i_hi:j_lo + 1][::-1]
+    v_min, v_max = float(v[i_lo % len(v)]), float(v2[i_hi])
+    grid = np.linspace(v_min + low * (v_max - v_min), v_min + high * (v_max - v_min), 400)
+    gap = np.abs(np.interp(grid, up_v, up_F) - np.interp(grid, down_v, down_F))
+    i = int(np.argmax(gap))
+    return {"width": float(gap[i]), "v_at_width": float(grid[i]), "v_min": v_min,
+            "v_max": v_max}
+
+
+def classic_memory(friction=None, omegas=None, cycles=3, points_per_cycle=4000):
+    """The 1995 paper's frictional-memory experiment, v = 10⁻³ (cos ωt + 1.5) m/s.
+
+    For each ω of :data:`CLASSIC` (1, 10, 25 rad/s, or ``omegas``): the last
+    period of :func:`frictional_memory` and its :func:`hysteresis_width`.
+
+    Returns
+    -------
+    dict
+        ``data``: DataFrame omega [rad/s] + the columns of :func:`frictional_memory`;
+        ``widths``: {ω: :func:`hysteresis_width` dict}.
+    """
+    friction = _model(friction)
+    omegas = CLASSIC["memory_omegas"] if omegas is None else tuple(omegas)
+    frames, widths = [], {}
+    for omega in omegas:
+        m = frictional_memory(omega, CLASSIC["memory_amplitude"], cycles, friction,
+                              points_per_cycle, offset=CLASSIC["memory_offset"], shape="cos")
+        widths[omega] = hysteresis_width(m)
+        frames.append(m.assign(omega=omega))
+    return {"data": pd.concat(frames, ignore_index=True), "widths": widths}
+
+
+def breakaway_trend(table, column="applied_at_slip", low=0.1, high=30.0):
+    """Whether a break-away definition falls or rises with the force rate over [low, high] N/s.
+
+    Returns
+    -------
+    dict
+        ``trend``: "decreases" (every step down), "rises" (every step up) or "is not
+        monotone"; ``first``, ``last`` [N] at the ends of the range; ``rates`` used.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"rate": [1.0, 10.0, 30.0], "applied_at_slip": [1.5, 1.3, 1.1]})
+    >>> breakaway_trend(t)["trend"]
+    'decreases'
+    """
+    if column not in table or "rate" not in table:
+        raise ValueError(f"breakaway_trend: the table has no {column!r} or 'rate' column")
+    t = table[(table["rate"] >= low) & (table["rate"] <= high)].sort_values("rate")
+    if len(t) < 2:
+        raise ValueError(f"breakaway_trend: fewer than two rates in [{low}, {high}] N/s")
+    steps = np.diff(t[column].to_numpy())
+    trend = ("decreases" if np.all(steps < 0) else "rises" if np.all(steps > 0)
+             else "is not monotone")
+    return {"trend": trend, "first": float(t[column].iloc[0]), "last": float(t[column].iloc[-1]),
+            "rates": (float(t["rate"].iloc[0]), float(t["rate"].iloc[-1]))}
+
+
+def classic_runs(friction=None, cart=None, settings=None):
+    """The five experiments of the 1995 benchmark (:data:`CLASSIC`) for one parameter set.
+
+    Parameters
+    ----------
+    friction, cart : LuGre, Cart
+        A parameter set (:data:`PARAMETER_SETS`; default the thesis's).
+    settings : dict, optional
+        Overrides of :data:`CLASSIC`.
+
+    Returns
+    -------
+    dict
+        ``presliding``: :func:`presliding_run` with the force ramped to ±0.95 F_S
+        (a triangle of ``presliding_ramp`` s per F_max, no pauses) and ``held``:
+        the same with a 1 s hold at each extreme, where the classic set creeps
+        into sliding (F_C < 0.95 F_S: LuGre has a steady creep speed there);
+        ``memory``: :func:`classic_memory`; ``breakaway``:
+        :func:`breakaway_versus_rate` over ``breakaway_rates``; ``spring`` and
+        ``stick_slip``: :func:`spring_pull` (k = 2 N/m, 0.1 m/s) and its
+        :func:`stick_slip_stats`; ``pid`` and ``hunting``: :func:`pid_step_run`
+        with Kp = 3, Ki = 4, Kv = 6 and its :func:`frictionlib.metrics.hunting`;
+        ``reversal_times`` [s], when the error e = x − x_d changes sign (equal
+        intervals: a limit cycle; growing ones: hunting that slows down).
+    """
+    friction = _model(friction)
+    cart = Cart() if cart is None else cart
+    c = {**CLASSIC, **(settings or {})}
+    F_max = c["presliding_fraction"] * friction.Fs
+    out = {"presliding": presliding_run(F_max, c["presliding_ramp"], c["presliding_hold"],
+                                        friction, cart),
+           "held": presliding_run(F_max, c["presliding_ramp"], 1.0, friction, cart),
+           "memory": classic_memory(friction, c["memory_omegas"]),
+           "breakaway": breakaway_versus_rate(c["breakaway_rates"], friction=friction,
+                                              cart=cart)}
+    out["spring"] = spring_pull(c["spring_stiffness"], c["pull_rate"], c["spring_duration"],
+                                friction=friction, cart=cart)
+    out["stick_slip"] = stick_slip_stats(out["spring"])
+    kp, ki, kd = c["pid_gains"]
+    out["pid"] = pid_step_run(kp, ki, kd, step=c["pid_step"], duration=c["pid_duration"],
+                              friction=friction, cart=cart)
+    out["hunting"] = metrics.hunting(out["pid"])
+    d = out["pid"].data
+    e = (d["x"] - d["x_d"]).to_numpy()
+    out["reversal_times"] = d["t"].to_numpy()[1:][np.diff(np.sign(e)) != 0]
+    return out
+
+
 # -- stick-slip (figs. 5.10, 5.11) ------------------------------------------------------------
 
 def spring_pull(stiffness=20.0, pull_rate=0.01, duration=None, slips=6, friction=None,
-                sample_rate=200.0, max_substep=5e-4):
+                sample_rate=200.0, max_substep=5e-4, cart=None):
     """The cart pulled through a spring whose end moves at a constant rate (fig. 5.10).
 
     Wraps :func:`frictionlib.simulate.simulate_spring_pull`. Without a
@@ -335,6 +577,8 @@ def spring_pull(stiffness=20.0, pull_rate=0.01, duration=None, slips=6, friction
     max_substep : float
         Integrator sub-step [s]. 0.5 ms reproduces the 0.1 ms run's break-away
         forces to 1 mN and slip times to 0.02 s (``tests/test_studies_phenomena.py``).
+    cart : Cart, optional
+        The mass (default the thesis's 2 kg; :meth:`Cart.canudas1995` for the classic 1 kg).
 
     Returns
     -------
@@ -348,55 +592,101 @@ def spring_pull(stiffness=20.0, pull_rate=0.01, duration=None, slips=6, friction
         force_rate = stiffness * pull_rate
         duration = (friction.Fs + 0.5 * (slips - 0.5)) / force_rate
     return simulate_spring_pull(stiffness, pull_rate, duration, sample_rate, friction,
-                                max_substep=max_substep)
+                                cart=cart, max_substep=max_substep)
 
 
-def stick_slip_stats(frame, v_threshold=1e-3):
+def stick_slip_stats(frame, v_threshold=1e-3, definition="onset"):
     """Stick phases and break-away forces of a spring-pull run.
 
     A *stick phase* is a maximal interval with |v| < ``v_threshold`` [m/s]
     (the cart creeps in presliding, ≪ 1 mm/s); a *slip* starts when |v| rises
-    above it. The break-away force is the spring force at the start of each slip.
+    above it. Two break-away forces per slip (:data:`STICK_SLIP_DEFINITIONS`):
+
+    - ``"onset"`` (default): the spring force at the start of each slip. It
+      depends on the threshold: at the thesis's settings (k = 20 N/m, 0.01 m/s)
+      2.17 N with 1 mm/s, 2.11 N with 0.1 mm/s (presliding creep reaches 0.1 mm/s
+      before the slip proper). The thesis's wording fits this one: "the force
+      applied by the spring increases linearly with time until it exceeds the
+      break-away force and the mass slides" (ch. 2);
+    - ``"peak"``: the largest spring force of each cycle (from one onset to the
+      next), 2.20 N there: the spring keeps stretching until the accelerating cart
+      has caught up. It does not depend on the threshold.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        A :func:`spring_pull` run (t, v, spring_force).
+    v_threshold : float
+        [m/s], > 0.
+    definition : {"onset", "peak"}
+        Which force ``breakaway`` and ``breakaway_mean`` report.
 
     Returns
     -------
     dict
-        ``stick_phases`` (int), ``slips`` (int), ``breakaway`` (array [N]),
-        ``breakaway_mean`` [N] (NaN without slip), ``slip_times`` (array [s]),
-        ``period`` [s] (mean time between slips, NaN with fewer than two),
-        ``v_max`` [m/s].
+        ``stick_phases`` (int), ``slips`` (int), ``onset_force`` and
+        ``peak_force`` (arrays [N], one per slip), ``breakaway`` (the chosen one)
+        and ``breakaway_mean`` [N] (NaN without slip), ``definition`` (its
+        wording), ``slip_times`` (array [s]), ``period`` [s] (mean time between
+        slips, NaN with fewer than two), ``v_max`` [m/s].
+
+    Examples
+    --------
+    >>> run = spring_pull(duration=12.0)
+    >>> [round(float(stick_slip_stats(run, th)["breakaway"][0]), 2) for th in (1e-3, 1e-4)]
+    [2.17, 2.11]
+    >>> round(float(stick_slip_stats(run, definition="peak")["breakaway"][0]), 2)
+    2.2
     """
     v_threshold = _positive("stick_slip_stats", "v_threshold", v_threshold, "m/s")
+    if definition not in STICK_SLIP_DEFINITIONS:
+        raise ValueError(f"stick_slip_stats: definition = {definition!r}: expected one of "
+                         f"{', '.join(map(repr, STICK_SLIP_DEFINITIONS))}")
     v = frame["v"].to_numpy()
     t = frame["t"].to_numpy()
     moving = np.abs(v) >= v_threshold
     onsets = np.flatnonzero(moving[1:] & ~moving[:-1]) + 1
     stuck = ~moving
     stick_phases = int(np.count_nonzero(stuck[1:] & ~stuck[:-1]) + (1 if stuck[0] else 0))
-    force = frame["spring_force"].to_numpy()[onsets]
+    spring = frame["spring_force"].to_numpy()
+    onset_force = spring[onsets]
+    ends = list(onsets[1:]) + [len(spring)]
+    peak_force = np.array([spring[a:b].max() for a, b in zip(onsets, ends)], dtype=float)
+    force = onset_force if definition == "onset" else peak_force
     times = t[onsets]
-    return {"stick_phases": stick_phases, "slips": int(len(onsets)), "breakaway": force,
+    return {"stick_phases": stick_phases, "slips": int(len(onsets)), "onset_force": onset_force,
+            "peak_force": peak_force, "breakaway": force,
             "breakaway_mean": float(force.mean()) if len(force) else float("nan"),
-            "slip_times": times,
+            "definition": STICK_SLIP_DEFINITIONS[definition], "slip_times": times,
             "period": float(np.diff(times).mean()) if len(times) > 1 else float("nan"),
             "v_max": float(np.abs(v).max())}
 
 
 # -- rising static friction ------------------------------------------------------------------
 
-def breakaway_force(force_rate, preload=0.0, friction=None, cart=None, stop_velocity=0.02):
+def breakaway_force(force_rate, preload=0.0, friction=None, cart=None, stop_velocity=0.02,
+                    slip_velocity=None, peak_drop=1e-3, definition="applied_at_slip"):
     """Break-away under a force ramp f = preload + r·t applied to the cart at rest.
 
     The cart starts at rest in equilibrium with the preload (z = preload/σ0).
-    Two definitions of "break-away force" are measured:
+    "Break-away force" needs a definition; four are measured
+    (:data:`BREAKAWAY_DEFINITIONS`):
 
-    - ``applied_at_peak`` [N]: the applied force at the instant the friction
-      force F = σ0 z + σ1 ż + σ2 v reaches its maximum (friction stops
-      following the applied force and drops to the sliding level);
-    - ``peak_friction`` [N]: that maximum friction force itself;
-    - ``applied_at_slip`` [N]: the applied force when v first exceeds v_s
-      (sliding, not presliding: presliding speeds are about ṙ/σ0 ≤ 1 mm/s
-      below 100 N/s).
+    - ``applied_at_slip`` [N] (default): the applied force when v first
+      exceeds ``slip_velocity`` (default the model's v_s): sliding, not
+      presliding. The thesis's wording fits this one — "the asperity junctions
+      will deflect until the applied force exceeds the break-away force and
+      sliding begins" (ch. 2). It is meaningful only while presliding speeds,
+      about r/σ0, stay well below the threshold (r ≪ σ0 v_s: 100 N/s for the
+      classic set, 500 N/s for the thesis's);
+    - ``first_peak_friction`` [N]: the friction force F = σ0 z + σ1 ż + σ2 v at
+      its first peak — the first maximum after which F falls by ``peak_drop``
+      [N] (friction stops following the applied force and drops towards the
+      sliding level); NaN if it never falls that much before the stop;
+    - ``applied_at_first_peak`` [N]: the applied force at that instant;
+    - ``peak_friction`` [N] (and ``applied_at_peak``): the largest friction up
+      to the run's stop. It depends on ``stop_velocity``: where σ2 v grows
+      faster than the Stribeck drop, raising the stop raises it.
 
     Parameters
     ----------
@@ -409,23 +699,52 @@ def breakaway_force(force_rate, preload=0.0, friction=None, cart=None, stop_velo
     cart : Cart, optional
     stop_velocity : float
         The run stops once v exceeds this [m/s] (well into sliding).
+    slip_velocity : float, optional
+        Threshold of ``applied_at_slip`` [m/s], < stop_velocity (default v_s).
+    peak_drop : float
+        Fall [N] that marks the first peak, > 0.
+    definition : str
+        Which of the four ``breakaway`` reports.
 
     Returns
     -------
     dict
-        The three forces above [N], ``rate`` [N/s] and ``time`` [s] of the stop.
+        The forces above [N], ``breakaway`` [N] (the chosen one), ``definition``
+        (its wording), ``rate`` [N/s], ``slip_velocity`` [m/s] and ``time`` [s]
+        of the stop.
+
+    Examples
+    --------
+    >>> r = breakaway_force(10.0)                                  # thesis set, 10 N/s
+    >>> round(r["applied_at_slip"], 3), round(r["first_peak_friction"], 3)
+    (2.495, 2.124)
+    >>> c = breakaway_force(10.0, friction=LuGre.canudas1995(), cart=Cart.canudas1995())
+    >>> round(c["breakaway"], 3)                                   # classic set
+    1.305
     """
+    owner = "breakaway_force"
+    if definition not in BREAKAWAY_DEFINITIONS:
+        raise ValueError(f"{owner}: definition = {definition!r}: expected one of "
+                         f"{', '.join(map(repr, BREAKAWAY_DEFINITIONS))}")
     friction = _model(friction)
     cart = Cart() if cart is None else cart
-    rate = _positive("breakaway_force", "force_rate", force_rate, "N/s")
-    preload = validate_number("breakaway_force", "preload", preload, low=0, high=friction.Fs,
+    rate = _positive(owner, "force_rate", force_rate, "N/s")
+    preload = validate_number(owner, "preload", preload, low=0, high=friction.Fs,
                               high_open=True, allowed=f"preload must be in [0, F_S = "
                                                       f"{friction.Fs} N)")
+    stop_velocity = _positive(owner, "stop_velocity", stop_velocity, "m/s")
+    slip_velocity = friction.vs if slip_velocity is None else slip_velocity
+    slip_velocity = validate_number(owner, "slip_velocity", slip_velocity, low=0,
+                                    high=stop_velocity, low_open=True,
+                                    allowed=f"slip_velocity must lie in (0, stop_velocity = "
+                                            f"{stop_velocity} m/s]")
+    peak_drop = _positive(owner, "peak_drop", peak_drop, "N")
     dt = min(1e-3, 0.01 / rate)           # the force changes by ≤ 10 mN per sample
     plant = Plant(friction, cart, min(DEFAULT_MAX_SUBSTEP, 0.1 * dt))
     x = v = 0.0
     z = preload / friction.sigma0
     t, peak, at_peak, at_slip = 0.0, -math.inf, math.nan, math.nan
+    first, at_first = math.nan, math.nan
     t_limit = 10.0 * (friction.Fs + 1.0) / rate + 1.0
     while v <= stop_velocity:
         if t > t_limit:
@@ -436,16 +755,27 @@ def breakaway_force(force_rate, preload=0.0, friction=None, cart=None, stop_velo
         F = plant.friction_force(v, z)
         if F > peak:
             peak, at_peak = F, f
-        if math.isnan(at_slip) and v > friction.vs:
+        elif math.isnan(first) and F < peak - peak_drop:
+            first, at_first = peak, at_peak
+        if math.isnan(at_slip) and v > slip_velocity:
             at_slip = f
-    return {"rate": rate, "applied_at_peak": at_peak, "peak_friction": peak,
-            "applied_at_slip": at_slip, "time": t}
+    out = {"rate": rate, "applied_at_slip": at_slip, "first_peak_friction": first,
+           "applied_at_first_peak": at_first, "peak_friction": peak, "applied_at_peak": at_peak,
+           "time": t, "slip_velocity": slip_velocity}
+    out["breakaway"] = out[definition]
+    out["definition"] = BREAKAWAY_DEFINITIONS[definition]
+    return out
 
 
 def breakaway_versus_rate(rates=(1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0), preload=0.0,
-                          friction=None):
-    """:func:`breakaway_force` for each force rate [N/s]; a DataFrame, one row per rate."""
-    return pd.DataFrame([breakaway_force(r, preload, friction) for r in rates])
+                          friction=None, cart=None, **definition):
+    """:func:`breakaway_force` for each force rate [N/s]; a DataFrame, one row per rate.
+
+    ``definition`` passes ``stop_velocity``, ``slip_velocity``, ``peak_drop``
+    and ``definition`` on (the ``definition`` column then holds its wording).
+    """
+    return pd.DataFrame([breakaway_force(r, preload, friction, cart, **definition)
+                         for r in rates])
 
 
 # -- PID hunting (§4.2) ----------------------------------------------------------------------
@@ -468,7 +798,7 @@ def pid_routh_limit(kp, kd, m=2.0, sigma2=4.6):
 
 
 def pid_step_run(kp=64.0, ki=400.0, kd=11.4, step=0.01, duration=30.0, sample_rate=500.0,
-                 friction=None, max_substep=5e-4):
+                 friction=None, max_substep=5e-4, cart=None):
     """A PID regulator moving the cart by ``step`` [m] with LuGre friction (§4.2 hunting).
 
     Ideal sensing (exact x and v, no DAC), so any limit cycle is due to the
@@ -477,14 +807,16 @@ def pid_step_run(kp=64.0, ki=400.0, kd=11.4, step=0.01, duration=30.0, sample_ra
     stability limit (kd + σ2) kp / m = 512.
 
     ``max_substep`` 0.5 ms: the hunting metrics agree with the 0.1 ms run to
-    1 % (``tests/test_studies_phenomena.py``).
+    1 % (``tests/test_studies_phenomena.py``). ``cart``: the mass and the force
+    constant (default the thesis's; :meth:`Cart.canudas1995` for the 1995 paper's
+    Kp = 3, Ki = 4, Kv = 6 on a unit mass, :data:`CLASSIC`).
 
     Returns
     -------
     SimulationResult
     """
     return simulate(PID(kp, ki, kd), Step(step), duration, sample_rate, friction=friction,
-                    max_substep=max_substep)
+                    cart=cart, max_substep=max_substep)
 
 
 # -- exact solution for piecewise-constant velocity ------------------------------------------
