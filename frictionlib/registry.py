@@ -6,19 +6,19 @@ the gain maps (:mod:`frictionlib.maps`) and the compensator benchmark. One set
 of canonical keys, with the thesis's spellings as aliases, matched in any
 letter case:
 
-==========  ==================================  ===========================================
-key         class                               aliases
-==========  ==================================  ===========================================
-``PD``      :class:`~frictionlib.controllers.PD`             ``pd``
-``COAL``    :class:`~frictionlib.controllers.COAL`           ``C-O-A-L``, ``coal``
-``DF``      :class:`~frictionlib.controllers.DynamicFeedback`  ``new``, ``new controller``,
-                                                              ``dynamic feedback``,
-                                                              ``dynamic_feedback``
-``PID``     :class:`~frictionlib.controllers.PID`            ``pid`` (§4.2's regulator)
-``AWPID``   :class:`~frictionlib.controllers.AntiWindupPID`  ``anti-windup PID``
-``FFPD``    :class:`~frictionlib.controllers.FeedforwardPD`  ``PD+FF``, ``feedforward PD``
-``ADRC``    :class:`~frictionlib.controllers.ADRC`           ``ESO``
-==========  ==================================  ===========================================
+==========  ==================================================  ====================================
+key         class                                               aliases
+==========  ==================================================  ====================================
+``PD``      :class:`~frictionlib.controllers.PD`                ``pd``
+``COAL``    :class:`~frictionlib.controllers.COAL`              ``C-O-A-L``, ``coal``
+``DF``      :class:`~frictionlib.controllers.DynamicFeedback`   ``new``, ``new controller``,
+                                                                ``dynamic feedback``,
+                                                                ``dynamic_feedback``
+``PID``     :class:`~frictionlib.controllers.PID`               ``pid`` (§4.2's regulator)
+``AWPID``   :class:`~frictionlib.controllers.AntiWindupPID`     ``anti-windup PID``
+``FFPD``    :class:`~frictionlib.controllers.FeedforwardPD`     ``PD+FF``, ``feedforward PD``
+``ADRC``    :class:`~frictionlib.controllers.ADRC`              ``ESO``
+==========  ==================================================  ====================================
 
 A controller is built either from its gains (the class's own constructor) or
 from closed-loop poles (its ``from_poles``); poles may be given as ``pole``
