@@ -563,6 +563,16 @@ def advantage_table(study):
         ``err_other``, ``err_other_min``, ``err_other_max``, ``adv_lugre``,
         ``adv_other``, ``surviving``, ``late_reversals_lugre``,
         ``late_reversals_other`` (medians).
+
+    Examples
+    --------
+    >>> runs = pd.DataFrame([dict(task="1 cm step", controller=c, plant=p, phase=0.0, error=e,
+    ...                           unit="%", late_reversals=0)
+    ...                      for c, p, e in (("PD", "LuGre", 48.0), ("PD", "GMS", 50.0),
+    ...                                      ("new", "LuGre", 8.0), ("new", "GMS", 30.0))])
+    >>> row = advantage_table(runs).iloc[0]
+    >>> [float(row[k]) for k in ("adv_lugre", "adv_other", "surviving")]  # half survives
+    [40.0, 20.0, 0.5]
     """
     t = study.table if isinstance(study, GMSStudy) else study
     if t.empty:
