@@ -14,6 +14,7 @@ finding from a run, not a guess.
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import dataclass
 from importlib import resources
@@ -210,7 +211,8 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
     phases : sequence of float, optional
         Encoder phases for the quantised runs.
     progress : callable, optional
-        Called as ``progress(i, n, experiment_id)`` before each row.
+        Called as ``progress(i, n, experiment_id)`` before each row, and once more as
+        ``progress(n, n, "done")`` when every row has run (a bar then ends at 100 %).
     figures_dir : path-like, optional
         If given, a PNG of each row's ideal and median quantised run is saved there.
     ids : sequence of str, optional
@@ -245,6 +247,8 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
                                 ideal_metrics=ideal, quantised_metrics=[q for _, q in quantised])
         if figures_dir is not None:
             _save_figure(figures_dir, exp, ideal_result, quantised[len(quantised) // 2][0])
+    if progress:
+        progress(len(experiments), len(experiments), "done")
     rows = []
     for exp in experiments:
         ideal_m, q_m = runs[exp.id]
@@ -276,8 +280,7 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
         else:
             verdict = "differs" if exp.predicate == "approx" else "fails"
             why = _explain(exp, target_q, phases, quick, holds_i)
-        spread = (f"{_fmt(q_med, exp.unit)} [{_fmt(float(np.nanmin(q)), exp.unit)}–"
-                  f"{_fmt(float(np.nanmax(q)), exp.unit)}]") if (~np.isnan(q)).any() else "—"
+        spread = spread_cell(q, exp.unit)
         rows.append(dict(figure=exp.figure, id=exp.id, claim=exp.thesis_claim, thesis=thesis,
                          ideal=_fmt(ideal, exp.unit), quantised=spread, verdict=verdict,
                          why=why))
@@ -285,6 +288,80 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
     table = pd.DataFrame(rows, columns=["figure", "id", "claim", "thesis", "ideal", "quantised",
                                         "verdict", "why"])
     return (table, kept) if keep_runs else table
+
+
+def spread_cell(values, unit):
+    """A quantised-column cell: the median and range over encoder phases, as a reader says it.
+
+    One value when every phase gives the same (to the digits shown); "not reached
+    in any phase" when none reached it; otherwise "median [min–max]", with the
+    phases that never reached it counted.
+
+    Examples
+    --------
+    >>> spread_cell([0.1, 0.3, 0.2], "%"), spread_cell([5.0, 5.0], "s")
+    ('0.2 % [0.1 %–0.3 %]', '5 s in every phase')
+    >>> spread_cell([float("inf")] * 2, "s"), spread_cell([1.0, float("inf")], "s")
+    ('not reached in any phase', '1 s (not reached in 1 of 2 phases)')
+    """
+    q = np.asarray(values, dtype=float)
+    if not len(q) or np.isnan(q).all():
+        return "—"
+    q = q[~np.isnan(q)]
+    reached = q[np.isfinite(q)]
+    if not len(reached):
+        return "not reached in any phase"
+    missing = len(q) - len(reached)
+    low, mid, high = (_fmt(float(v), unit) for v in (reached.min(), np.median(reached),
+                                                     reached.max()))
+    if missing:
+        spread = mid if low == high else f"{mid} [{low}–{high}]"
+        return f"{spread} (not reached in {missing} of {len(q)} phases)"
+    return f"{mid} in every phase" if low == high else f"{mid} [{low}–{high}]"
+
+
+#: Verdicts a summary counts as disagreements (each has its reason in ``why``).
+DISAGREE = ("differs", "fails")
+
+
+def summary(table, width=100):
+    """A terminal-width summary of a :func:`reproduce` table.
+
+    The counts of each verdict first, then every row that differs or fails with
+    its reason (whether a run explained it), wrapped to ``width`` columns.
+
+    Examples
+    --------
+    >>> rows = pd.DataFrame([dict(id="a", claim="x", thesis="≈ 2 %", ideal="2 %",
+    ...                           quantised="3 %", verdict="agrees", why=""),
+    ...                      dict(id="b", claim="y", thesis="≈ 5 %", ideal="1 %",
+    ...                           quantised="1 %", verdict="differs", why="too small")])
+    >>> print(summary(rows, width=60))
+    2 rows: 1 agrees, 1 differs (1 with a reason from the runs).
+    <BLANKLINE>
+    Rows that differ or fail:
+    - b (y): thesis ≈ 5 %; ideal sensing 1 %; quantised 1 %
+      → differs: too small
+    """
+    import textwrap
+
+    counts = table.verdict.value_counts()
+    order = ["agrees", "holds", "differs", "fails", "info"]
+    parts = [f"{counts[v]} {v}" for v in order if v in counts]
+    bad = table[table.verdict.isin(DISAGREE)]
+    explained = int((bad.why.str.len() > 0).sum())
+    lines = [f"{len(table)} rows: {', '.join(parts)} ({explained} with a reason from the runs)."]
+    if len(bad):
+        lines += ["", "Rows that differ or fail:"]
+        for r in bad.itertuples(index=False):
+            head = (f"- {r.id} ({r.claim}): thesis {r.thesis}; ideal sensing {r.ideal}"
+                    + (f"; quantised {r.quantised}" if r.quantised else ""))
+            # a number and its unit stay on one line
+            head = re.sub(r"(\d) (%|mm|µm|m|s|rad/s)\b", "\\1\u00a0\\2", head)
+            lines += textwrap.wrap(head, width, subsequent_indent="  ")
+            lines += textwrap.wrap(f"→ {r.verdict}: {r.why or 'no reason found'}", width,
+                                   initial_indent="  ", subsequent_indent="    ")
+    return "\n".join(lines)
 
 
 def _select(experiments, ids):
@@ -363,19 +440,41 @@ def configure_cli(parser):
     """Options of ``python -m frictionlib reproduce`` (see :mod:`frictionlib.cli`)."""
     parser.add_argument("--quick", action="store_true", help="two encoder phases, no probes")
     parser.add_argument("--figures", metavar="DIR", help="save a figure per experiment")
+    parser.add_argument("--format", choices=("summary", "markdown", "csv"), default="summary",
+                        help="what to print: the summary (default), or the full table")
+    parser.add_argument("--out", metavar="FILE",
+                        help="also write the full table (.csv, else Markdown)")
 
 
 def run_cli(args):
-    """Run ``reproduce`` with the parsed ``args``; print the table; return 0."""
+    """Run ``reproduce`` with the parsed ``args``; print the summary or table; return 0."""
+    import shutil
     import sys
 
     start = time.perf_counter()
 
     def progress(i, n, name):
-        print(f"[{i + 1}/{n}] {name}", file=sys.stderr, flush=True)
+        print(f"[{i}/{n}] {name}" if name == "done" else f"[{i + 1}/{n}] {name}",
+              file=sys.stderr, flush=True)
 
     table = reproduce(quick=args.quick, progress=progress, figures_dir=args.figures)
-    print(to_markdown(table))
-    print(f"\n({len(table)} rows in {time.perf_counter() - start:.1f} s; quantised: median "
-          f"[min–max] over encoder phases {QUICK_PHASES if args.quick else PHASES})")
+    if args.format == "csv":
+        print(table.to_csv(index=False), end="")
+    elif args.format == "markdown":
+        print(to_markdown(table))
+    else:
+        print(summary(table, width=min(100, shutil.get_terminal_size((100, 24)).columns)))
+    if args.out:
+        import pathlib
+
+        out = pathlib.Path(args.out)
+        out.write_text(table.to_csv(index=False) if out.suffix.lower() == ".csv"
+                       else to_markdown(table) + "\n", encoding="utf-8")
+    import textwrap
+
+    phases = QUICK_PHASES if args.quick else PHASES
+    print("\n" + textwrap.fill(
+        f"{len(table)} rows in {time.perf_counter() - start:.1f} s; quantised: median "
+        f"[min–max] over encoder phases {', '.join(f'{p:g}' for p in phases)}"
+        + (f"; full table in {args.out}" if args.out else ""), width=100))
     return 0

@@ -363,3 +363,43 @@ def test_reproduce_keep_runs_returns_the_runs_behind_the_table(experiments):
     assert table.set_index("id").loc["pd_20_1cm", "ideal"] == f"{value:.3g} %"
     assert isinstance(thesis.reproduce(quick=True, phases=(0.5,), ids=("pd_4_1cm",)),
                       pd.DataFrame)                               # default: the table only
+
+
+# -- the command line: a summary first, the full table on request --------------------------------
+
+def test_spread_cells_read_as_sentences():
+    inf = float("inf")
+    assert thesis.spread_cell([inf, inf, inf], "s") == "not reached in any phase"
+    assert thesis.spread_cell([0.2, 0.2], "%") == "0.2 % in every phase"
+    assert thesis.spread_cell([1.0, inf], "s") == "1 s (not reached in 1 of 2 phases)"
+    assert thesis.spread_cell([0.001, 0.003, 0.002], "m") == "2 mm [1 mm–3 mm]"
+    assert thesis.spread_cell([], "m") == "—"
+
+
+def test_progress_ends_at_the_last_row():
+    calls = []
+    thesis.reproduce(quick=True, phases=(0.5,), ids=("pd_20_1cm",),
+                     progress=lambda i, n, name: calls.append((i, n, name)))
+    n = calls[0][1]
+    assert calls[-1] == (n, n, "done") and [c[0] for c in calls[:-1]] == list(range(n))
+
+
+def test_reproduce_cli_prints_a_summary_that_fits_100_columns(tmp_path, monkeypatch, capsys):
+    # The CLI on a small subset (same code path as the full run): summary lines ≤ 100 columns,
+    # the rows that differ with their reason, the full table in --out.
+    real = thesis.reproduce
+    monkeypatch.setattr(thesis, "reproduce",
+                        lambda **kw: real(phases=(0.5,), ids=("pd_10_10cm", "pd_4_1cm"), **kw))
+    parser = __import__("frictionlib.cli", fromlist=["build_parser"]).build_parser()
+    out_file = tmp_path / "table.csv"
+    args = parser.parse_args(["reproduce", "--quick", "--out", str(out_file)])
+    assert thesis.run_cli(args) == 0
+    text = capsys.readouterr().out
+    assert max(len(line) for line in text.splitlines()) <= 100
+    assert "Rows that differ or fail:" in text and "pd_10_10cm" in text and "ERRATA E5" in text
+    assert "inf" not in text and "nan" not in text
+    full = __import__("pandas").read_csv(out_file)
+    assert {"pd_10_10cm", "pd_4_1cm", "ki"} <= set(full.id)
+    args = parser.parse_args(["reproduce", "--quick", "--format", "markdown"])
+    thesis.run_cli(args)
+    assert capsys.readouterr().out.startswith("| figure | id |")
