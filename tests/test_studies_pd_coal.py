@@ -9,6 +9,7 @@ from frictionlib import design
 from frictionlib.controllers import PD
 from frictionlib.params import LuGre
 from frictionlib.studies import pd_coal as s
+from frictionlib.text import sentinels
 
 
 def test_pd_step_error_matches_the_coulomb_oscillator():
@@ -83,8 +84,6 @@ def test_phase_spread_and_text():
                                                phase=ph), phases=(0.0, 0.5))
     assert list(df.phase) == [0.0, 0.5]
     assert {"error_pct", "reversals", "du_rms"} <= set(df.columns)
-    assert s.spread_text([1.0, 3.0, 2.0]) == "2 [1–3]"
-    assert s.spread_text([math.nan]) == "—"
 
 
 def test_raw_velocity_roughens_zhat():
@@ -118,3 +117,25 @@ def test_chapter6_table_reuses_the_reproduction_runs():
     assert set(runs["pd_20_1cm"]) >= {"ideal", "quantised"}
     with pytest.raises(ValueError, match="not among ids"):
         s.chapter6_table(phases=(0.5,), ids=("pd_20_1cm",))
+
+
+def test_chapter6_rows_say_why_they_differ_and_read_as_words():
+    # fig. 6.5 "truncated at the 24 V limit": the ideal voltage peaks a hair below 24 V, the
+    # 8-bit DAC's top level is 23.81 V: the claim holds with the quantised apparatus only.
+    # fig. 6.22 "very slow" at k1 = 100: the C-O-A-L never reaches 90 % of 10 cm in 5 s.
+    table, _ = s.chapter6_table(phases=(0.0,), ids=("pd_20_1cm_u", "coal_10cm",
+                                                    "coal_k100_slow"))
+    rows = table.set_index("id")
+    assert not rows.loc["pd_20_1cm_u", "holds_ideal"] and rows.loc["pd_20_1cm_u",
+                                                                     "holds_quantised"]
+    assert rows.loc["pd_20_1cm_u", "why"].startswith("agrees with the quantised apparatus only")
+    assert rows.loc["coal_k100_slow", "ideal"] == math.inf
+    assert rows.loc["coal_k100_slow", "quantised"] == \
+        "never reaches 90 % of the step within 5 s"
+    shown = s.chapter6_display(table).set_index("id")
+    assert shown.loc["pd_20_1cm_u", ["ideal sensing", "quantised sensing"]].tolist() == \
+        ["differs", "agrees"]
+    assert shown.loc["coal_k100_slow", "ideal"] == "never reaches 90 % of the step within 5 s"
+    # The simulated C-O-A-L does not hunt at 10 cm with either sensing (notebook 08 asks why).
+    assert shown.loc["coal_10cm", "why"].startswith("neither sensing reproduces it")
+    assert sentinels(shown.to_string()) == [] and sentinels(shown.to_html(), html=True) == []

@@ -15,7 +15,8 @@ import numpy as np
 from .. import friction as fr
 from .. import identification as idf
 from ..studies import identification_lab as il
-from ..widgets import LivePlot, choice, log_slider, panel
+from ..widgets import LivePlot, choice, panel
+from ._controls import exact_log_slider
 
 __all__ = ["glide_fit_panel", "open_loop_panel", "GLIDE_DEFAULTS", "OPEN_LOOP_DEFAULTS"]
 
@@ -59,7 +60,7 @@ def glide_fit_panel(vs_range=(1e-4, 0.2)):
     plot.add_line("residual", 1, "C3o", ms=4, label="F − A θ")
     plot.label(1, "steady velocity v [m/s]", "residual [N]", "residual per glide")
     controls = dict(
-        vs=log_slider("v_s [m/s]", GLIDE_DEFAULTS["vs"], *vs_range),
+        vs=exact_log_slider("v_s [m/s]", GLIDE_DEFAULTS["vs"], *vs_range),
         fit=choice("fit", ["symmetric", "per direction"], GLIDE_DEFAULTS["fit"]),
     )
     box = None

@@ -17,6 +17,7 @@ from ..design import integral_gain
 from ..simulate import SimulationError
 from ..studies import new_controller as nc
 from ..widgets import LivePlot, choice, float_slider, int_slider, log_slider, panel
+from ._controls import POLE_LABELS
 
 __all__ = ["new_controller_panel", "DEFAULTS", "SCENARIOS"]
 
@@ -30,10 +31,12 @@ SCENARIOS = {"1 cm": "1 cm", "10 cm": "10 cm", "0.1 sin t": "sine"}
 def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
     """Widget for the new controller against PD, with ẑ and U(t).
 
-    Controls: b1 [1/s] (1–20) and b2 [1/s] (0–20) of the poles −b1 ± b2 i;
-    γ (10⁶–10¹¹, log, one decade per step so that every step of the
-    slider changes the integral action k_i = σ0² h/(γ α) visibly); h (1–100)
-    and l (0.01–1, log); sensing (ideal / quantised: 45.4 µm encoder at
+    Controls: b1 [1/s] (1–20) and b2 [1/s] (0–20) of the poles −b1 ± b2 i
+    (the sign convention of notebook 06's PD panel too); γ (10⁶–10¹¹, log,
+    one decade per step so that every step of the slider changes the integral
+    action k_i = σ0² h/(γ α) visibly); h (1–100) and l (0.01–1, log: it
+    weights e2 in T, so it moves P and U(t) but hardly the response, and the
+    status line prints P); sensing (ideal / quantised: 45.4 µm encoder at
     phase ``phase``, 8-bit DAC, velocity every 5 ms filtered with a = 60);
     control rate (3–10 kHz: the Euler observer needs > 2.5 kHz, §6.4.3);
     scenario (1 cm, 10 cm, 0.1 sin t m). Each change simulates ``duration`` s.
@@ -48,25 +51,27 @@ def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
         ``k_i``; ``U_rise`` = largest rise of U above its running minimum
         relative to U(0); ``diverged``).
     """
-    plot = LivePlot(3, 1, figsize=(7.5, 7.0), sharex=True)
+    # Side by side, so that the sliders and U(t) fit one screen with the figure (a 1 000 px
+    # viewport: the stacked 7 in figure made the panel 1 114 px tall).
+    plot = LivePlot(1, 3, figsize=(12, 3.4))
     plot.add_line("x_d", 0, color="k", ls=":", label="reference x_d")
     plot.add_line("pd", 0, color="C7", label="PD, same poles, 250 Hz")
     plot.add_line("df", 0, color="C0", label="new controller (7.49)")
-    plot.label(0, None, "position x [mm]", "cf. thesis figs. 7.1–7.6 (new controller vs PD)")
+    plot.label(0, "time t [s]", "position x [mm]", "cf. thesis figs. 7.1–7.6")
     plot.add_line("z", 1, color="k", lw=1.0, label="true z")
     plot.add_line("z_hat", 1, color="C1", lw=1.0, label="observed ẑ")
-    plot.label(1, None, "bristle deflection [µm]")
+    plot.label(1, "time t [s]", "bristle deflection [µm]", "observer")
     plot.add_line("U", 2, color="C2", label="U = eᵀPe + γ z̃²/2")
     plot.add_line("V", 2, color="C0", lw=0.8, ls="--", label="eᵀPe")
     plot.axes[2].set_yscale("log")
-    plot.label(2, "time t [s]", "U [SI units]", "Lyapunov function (7.41) along the run")
+    plot.label(2, "time t [s]", "U [SI units]", "Lyapunov function (7.41)")
     d = DEFAULTS
     controls = dict(
-        b1=float_slider("pole real part b1 [1/s] (pole −b1 ± b2 i)", d["b1"], 1.0, 20.0, 0.5),
-        b2=float_slider("pole imaginary part b2 [1/s]", d["b2"], 0.0, 20.0, 0.5),
+        b1=float_slider(POLE_LABELS["b1"], d["b1"], 1.0, 20.0, 0.5),
+        b2=float_slider(POLE_LABELS["b2"], d["b2"], 0.0, 20.0, 0.5),
         gamma=log_slider("γ", d["gamma"], 1e6, 1e11, steps=5),
         h=float_slider("h (weight of e1 in T)", d["h"], 1.0, 100.0, 1.0),
-        l=log_slider("l (weight of e2 in T)", d["l"], 0.01, 1.0, steps=20),
+        l=log_slider("l (weight of e2 in T; moves P, U)", d["l"], 0.01, 1.0, steps=20),
         sensing=choice("sensing", ["ideal", "quantised"], d["sensing"]),
         sample_rate=int_slider("control rate f [Hz]", d["sample_rate"], 3000, 10000, 500),
         scenario=choice("scenario", list(SCENARIOS), d["scenario"]),
@@ -97,6 +102,7 @@ def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
                     z_hat=(a["t"], 1e6 * a["z_hat"]), U=(U["t"], U["U"]),
                     V=(U["t"], U["V"]))
         ctrl = df.settings["controller"]
+        P = ctrl.lyapunov_matrix()
         out["k_i"] = integral_gain(ctrl.alpha, gamma, h, ctrl.friction)
         if ref == "sine":
             out["error_mm"] = 1e3 * metrics.tracking_error(df, start=0.5)["max"]
@@ -112,7 +118,8 @@ def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
                 f"α = {ctrl.alpha:.4g} N/m, β = {ctrl.beta:.4g} N·s/m, "
                 f"k_i = σ0²h/(γα) = {out['k_i']:.3g} N/(m·s) (ERRATA E5); {what}: "
                 f"new controller <b>{out['error_mm']:.3g} mm</b>, PD {out['pd_error_mm']:.3g} mm; "
-                f"largest rise of U: {out['U_rise']:.2g}·U(0)")
+                f"largest rise of U: {out['U_rise']:.2g}·U(0); P = [[{P[0, 0]:.4g}, "
+                f"{P[0, 1]:.4g}], [{P[1, 0]:.4g}, {P[1, 1]:.4g}]] (l moves its diagonal)")
         return out
 
     box = panel(controls, update, plot, title="The new dynamic-feedback controller (ch. 7)")

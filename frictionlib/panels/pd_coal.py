@@ -12,21 +12,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import design
+from .. import design, text
 from ..design import pd_gains_from_poles
 from ..studies import pd_coal as study
-from ..widgets import LivePlot, choice, float_slider, log_slider, panel
+from ..widgets import LivePlot, choice, float_slider, panel
+from ._controls import POLE_LABELS, exact_log_slider
 
 __all__ = ["pd_panel", "spr_panel", "coal_panel", "PD_DEFAULTS", "SPR_DEFAULTS",
            "COAL_DEFAULTS"]
 
-#: Defaults of :func:`pd_panel`: fig. 6.1 (−4 ± 4i, 10 cm).
-PD_DEFAULTS = dict(real=-4.0, imag=4.0, step=0.1)
+#: Defaults of :func:`pd_panel`: fig. 6.1 (poles −4 ± 4i, 10 cm).
+PD_DEFAULTS = dict(b1=4.0, b2=4.0, step=0.1)
 #: Defaults of :func:`spr_panel`: the thesis's gains k1 = 350, k2 = 450.
 SPR_DEFAULTS = dict(k1=350.0, k2=450.0)
 #: Defaults of :func:`coal_panel`: fig. 6.16 (k1 = 350, k2 = 450, k = 0.001, 10 cm, quantised).
 COAL_DEFAULTS = dict(k1=350.0, k2=450.0, k=1e-3, step="10 cm", sensing="quantised")
 _STEPS = {"10 cm": 0.1, "1 cm": 0.01}
+
+
+def _poles_text(poles):
+    """Roots of m s² + k2 s + k1 as a reader writes them: "−224, −0.781" or "−112 ± 90.1i"."""
+    poles = np.asarray(poles)
+    if np.any(np.abs(np.imag(poles)) > 0):
+        p = poles[np.argmax(np.imag(poles))]
+        return f"{text.fmt_number(p.real, '.4g')} ± {text.fmt_number(abs(p.imag), '.4g')}i"
+    return ", ".join(text.fmt_number(float(np.real(p)), ".4g") for p in poles)
 
 
 def _voltage_axes(plot, ax, u_max=24.0):
@@ -37,13 +47,13 @@ def _voltage_axes(plot, ax, u_max=24.0):
 def pd_panel(duration=5.0):
     """Widget: PD step response at 250 Hz (ideal sensing) for a pole and a step size.
 
-    Controls: pole real part −b1 [1/s] (−30 … −1), imaginary part b2 [1/s]
-    (0 … 30), step [m] (0.005 … 0.2).
+    Controls: b1 [1/s] (1 … 30) and b2 [1/s] (0 … 30) of the poles −b1 ± b2 i
+    (the sign convention of notebook 07's panel too), step [m] (0.005 … 0.2).
 
     Returns
     -------
     (box, update)
-        ``update(real, imag, step)`` runs the PD, redraws and returns dict
+        ``update(b1, b2, step)`` runs the PD, redraws and returns dict
         ``k1``, ``k2``, ``error_pct`` (signed, % of step), ``band_low_pct``,
         ``band_high_pct`` (:func:`studies.pd_coal.static_error_band`),
         ``saturation``.
@@ -56,14 +66,14 @@ def pd_panel(duration=5.0):
     plot.label(1, "time t [s]", "voltage u [V]", "control voltage (cf. fig. 6.5)")
     _voltage_axes(plot, 1)
     controls = dict(
-        real=float_slider("pole real part −b1 [1/s]", PD_DEFAULTS["real"], -30.0, -1.0, 0.5),
-        imag=float_slider("pole imaginary part b2 [1/s]", PD_DEFAULTS["imag"], 0.0, 30.0, 0.5),
+        b1=float_slider(POLE_LABELS["b1"], PD_DEFAULTS["b1"], 1.0, 30.0, 0.5),
+        b2=float_slider(POLE_LABELS["b2"], PD_DEFAULTS["b2"], 0.0, 30.0, 0.5),
         step=float_slider("step [m]", PD_DEFAULTS["step"], 0.005, 0.2, 0.005),
     )
     box = None
 
-    def update(real, imag, step):
-        pole = complex(real, imag)
+    def update(b1, b2, step):
+        pole = complex(-b1, b2)
         k1, k2 = pd_gains_from_poles(pole)
         r = study.pd_step(pole, step, duration)
         d = r.data
@@ -96,7 +106,7 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
     -------
     (box, update)
         ``update(k1, k2)`` redraws and returns dict ``analytic``, ``numeric``
-        (SPR by Theorem 6.2 and by min Re G(iω) > 0), ``min_re_g`` [m/N],
+        (SPR by Theorem 6.2 and by min Re G(iω) > 0), ``min_re_g`` [-],
         ``complex_poles`` (bool), ``poles`` (ndarray).
     """
     plot = LivePlot(1, 2, figsize=(10, 4.0))
@@ -115,12 +125,12 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
     ax.set_xscale("log")
     ax.set_xlim(*k1_range)
     plot.add_line("chosen", 1, "ko", ms=7, label="chosen gains")
-    plot.label(0, "Re G(iω) [m/N]", "Im G(iω) [m/N]", "Nyquist plot of G(s), eq. (6.9)")
+    plot.label(0, "Re G(iω) [-]", "Im G(iω) [-]", "Nyquist plot of G(s), eq. (6.9)")
     plot.label(1, "k1 [N/m]", "k2 [N·s/m]",
                "Theorem 6.2: SPR region shaded (numeric test)")
     controls = dict(
-        k1=log_slider("k1 [N/m]", SPR_DEFAULTS["k1"], *k1_range, simulates=False),
-        k2=log_slider("k2 [N·s/m]", SPR_DEFAULTS["k2"], *k2_range, simulates=False),
+        k1=exact_log_slider("k1 [N/m]", SPR_DEFAULTS["k1"], *k1_range, simulates=False),
+        k2=exact_log_slider("k2 [N·s/m]", SPR_DEFAULTS["k2"], *k2_range, simulates=False),
     )
     omega = np.logspace(-3, 6, 1500)
     box = None
@@ -136,10 +146,10 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
         if box is not None:
             fails = "; ".join(res.failures()) or "both inequalities hold"
             box.status.value = (
-                f"SPR: analytic <b>{res.analytic}</b>, numeric <b>{res.numeric}</b> "
-                f"(min Re G = {res.min_re_g:.3g} m/N; {fails}); poles of G "
-                f"{', '.join(f'{p:.4g}' for p in poles)} → "
-                f"{'complex' if out['complex_poles'] else 'real (over-damped)'}; complex "
+                f"Theorem 6.2: <b>{text.yes_no(res.analytic, 'SPR', 'not SPR')}</b> ({fails}); "
+                f"numeric test: <b>{text.yes_no(res.numeric, 'SPR', 'not SPR')}</b> (min Re G "
+                f"= {text.fmt_number(res.min_re_g)}); poles of G {_poles_text(poles)} 1/s "
+                f"→ {'complex' if out['complex_poles'] else 'real (over-damped)'}; complex "
                 f"needs k1 > k2²/(4m) = {study.complex_pole_k1(k2):.0f} N/m")
         return out
 
@@ -171,9 +181,9 @@ def coal_panel(duration=3.0):
     _voltage_axes(plot, 1)
     d0 = COAL_DEFAULTS
     controls = dict(
-        k1=log_slider("k1 [N/m]", d0["k1"], 10.0, 2e4),
-        k2=log_slider("k2 [N·s/m]", d0["k2"], 50.0, 1000.0),
-        k=log_slider("observer k [1/s]", d0["k"], 1e-6, 1e-1),
+        k1=exact_log_slider("k1 [N/m]", d0["k1"], 10.0, 2e4),
+        k2=exact_log_slider("k2 [N·s/m]", d0["k2"], 50.0, 1000.0),
+        k=exact_log_slider("observer k [1/s]", d0["k"], 1e-6, 1e-1),
         step=choice("step", list(_STEPS), d0["step"]),
         sensing=choice("sensing", ["quantised", "ideal"], d0["sensing"]),
     )
@@ -191,7 +201,7 @@ def coal_panel(duration=3.0):
                 f"error after {duration:g} s <b>{out['error_pct']:+.2f} %</b>; hunting: "
                 f"{out['reversals']} error sign reversals; voltage noise RMS Δu = "
                 f"{out['du_rms']:.3g} V; at the limit {100 * out['saturation']:.2f} % of the "
-                f"time; G(s) SPR: {out['spr']}")
+                f"time; G(s) is {text.yes_no(out['spr'], 'SPR', 'not SPR (Theorem 6.2 fails)')}")
         return out
 
     box = panel(controls, update, plot, title="C-O-A-L: gains k1, k2 and observer gain k")

@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from .. import metrics
+from .. import metrics, text
 from .. import thesis as th
 from ..controllers import COAL
 from ..design import check_pole, pd_gains_from_poles, spr_im_g, spr_re_g
@@ -31,8 +31,8 @@ __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
            "pd_step", "static_error_band", "pd_stop_prediction", "pd_error_vs_poles",
            "sine_run", "reversal_metrics", "nyquist", "g_poles", "complex_pole_k1", "line_45_k1",
            "spr_region", "coal_step",
-           "coal_metrics", "phase_spread", "spread_text", "k_effect", "zhat_sign_changes",
-           "zhat_through_reversals", "chapter6_table", "CH6_IDS"]
+           "coal_metrics", "phase_spread", "k_effect", "zhat_sign_changes",
+           "zhat_through_reversals", "chapter6_table", "chapter6_display", "CH6_IDS"]
 
 #: PD sample rate of §6.3 [Hz].
 PD_RATE = th.APPARATUS["PD"].sample_rate
@@ -204,7 +204,8 @@ def nyquist(k1, k2, omega=None, friction=None, m=None):
     Returns
     -------
     pandas.DataFrame
-        Columns ``omega`` [rad/s], ``re``, ``im`` [m/N].
+        Columns ``omega`` [rad/s], ``re``, ``im`` [-] (G is dimensionless: σ0 and
+        k1 are both N/m).
     """
     omega = np.logspace(-2, 6, 2000) if omega is None else np.asarray(omega, dtype=float)
     return pd.DataFrame({"omega": omega, "re": spr_re_g(omega, k1, k2, friction, m),
@@ -302,15 +303,6 @@ def phase_spread(run, phases=PHASES, measure=coal_metrics):
     return pd.DataFrame(rows)
 
 
-def spread_text(values, fmt="{:.3g}"):
-    """``"median [min–max]"`` of ``values`` over encoder phases (NaN ignored, ∞ shown as inf)."""
-    v = np.asarray(values, dtype=float)
-    v = v[~np.isnan(v)]
-    if not len(v):
-        return "—"
-    return f"{fmt.format(np.median(v))} [{fmt.format(v.min())}–{fmt.format(v.max())}]"
-
-
 def k_effect(ks=(1e-3, 1e-5), k1=350.0, k2=450.0, step=0.1, duration=5.0, sensing=None):
     """Fig. 6.9: the C-O-A-L step response for several observer gains k [1/s].
 
@@ -370,19 +362,51 @@ def zhat_through_reversals(k1=300.0, k2=450.0, phase=0.0, duration=4 * math.pi):
 # The thesis's chapter-6 numbers beside the simulation
 # --------------------------------------------------------------------------------------
 
+#: What a metric reads as when the run never reached it (NaN or ∞ among its numbers).
+_NEVER = {"rise_time": "never reaches 90 % of the step", "settling_time": "never settles"}
+#: Units a reader needs no word for.
+_BARE_UNITS = ("count", "fraction", "")
+
+
+def _never(exp):
+    return f"{_NEVER.get(exp.metric, text.NEVER)} within {exp.duration:g} s"
+
+
+def _why(holds_ideal, holds_quantised, ideal, q):
+    """Why a row reads as it does: which sensing reproduces the claim ("" if nothing to say)."""
+    if holds_quantised is None:
+        return ""
+    if holds_ideal and holds_quantised:
+        if not np.isfinite(ideal) or not np.isfinite(q).all():
+            return "it never gets there within the run, so it is slower than any time"
+        return ""
+    if holds_quantised:
+        return ("agrees with the quantised apparatus only: the encoder, the velocity estimate "
+                "and the DAC produce the effect, not the control law")
+    if holds_ideal:
+        return "agrees with ideal sensing only: the quantised apparatus changes the outcome"
+    return ("neither sensing reproduces it: the simulated plant has exactly the controller's "
+            "friction model, so what the hardware showed needs something the model lacks "
+            "(notebook 08 tries a friction mismatch)")
+
+
 def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
     """Run the thesis table's chapter-6 rows (ideal and quantised over ``phases``).
 
     The runs are those of :func:`frictionlib.thesis.reproduce` (``keep_runs=True``,
     the same scenarios as ``python -m frictionlib reproduce``); this table shows
-    each row's metric as a number beside the thesis's statement.
+    each row's metric as a number beside the thesis's statement, and why a row
+    differs. :func:`chapter6_display` is the same table in words.
 
     Returns
     -------
     (table, runs)
         ``table``: DataFrame with columns figure, id, claim, thesis, metric,
-        unit, ideal, quantised (median [min–max] over phases), holds_ideal,
-        holds_quantised; ``runs``: id → dict(``ideal`` = SimulationResult,
+        unit, ideal (the number; NaN or ∞ where never reached), quantised
+        (median [min–max] over phases, as text), holds_ideal, holds_quantised
+        (bool: the claim holds for the simulated number; None for an info row)
+        and why (which sensing reproduces the claim, for a row that differs;
+        "" otherwise); ``runs``: id → dict(``ideal`` = SimulationResult,
         ``quantised`` = list of SimulationResults, one per phase, and their
         metrics, see :func:`frictionlib.thesis.reproduce`).
     """
@@ -406,18 +430,53 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
     for i in ids:
         exp = experiments[i]
         ideal, q_med, q = values[i]
+        bare = exp.unit in _BARE_UNITS
         if exp.predicate in ("lt_row", "gt_row"):
             t_ideal, t_q = values[exp.compare_with][0], values[exp.compare_with][1]
             thesis = f"{'<' if exp.predicate == 'lt_row' else '>'} {exp.compare_with}"
         else:
             t_ideal = t_q = exp.thesis_value
             thesis = {"approx": "≈ ", "below": "< ", "above": "> "}.get(exp.predicate, "") + \
-                f"{exp.thesis_value:g} {exp.unit}"
+                f"{exp.thesis_value:g}" + ("" if bare else f" {exp.unit}")
         scale = 1e3 if exp.unit == "m" else 1.0
         unit = "mm" if exp.unit == "m" else exp.unit
+        holds_ideal = th.holds(exp.predicate, ideal, t_ideal)
+        holds_q = th.holds(exp.predicate, q_med, t_q)
         rows.append(dict(figure=exp.figure, id=i, claim=exp.thesis_claim, thesis=thesis,
                          metric=exp.metric, unit=unit, ideal=round(ideal * scale, 4),
-                         quantised=spread_text(q * scale),
-                         holds_ideal=th.holds(exp.predicate, ideal, t_ideal),
-                         holds_quantised=th.holds(exp.predicate, q_med, t_q)))
+                         quantised=text.spread_text(q * scale, unit="" if bare else unit,
+                                                    never=_never(exp)),
+                         holds_ideal=None if holds_ideal is None else bool(holds_ideal),
+                         holds_quantised=None if holds_q is None else bool(holds_q),
+                         why=_why(holds_ideal, holds_q, ideal, q)))
     return pd.DataFrame(rows), {i: runs[i] for i in ids}
+
+
+def chapter6_display(table):
+    """:func:`chapter6_table` as a reader sees it: units, words, "agrees" / "differs".
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The first element of :func:`chapter6_table`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns figure, id, claim, thesis, ideal (number with its unit, or
+        "never … within T s"), quantised, "ideal sensing" and "quantised
+        sensing" (the verdicts: "agrees" / "differs"), why ("—" where a row
+        agrees under both).
+    """
+    experiments = {e.id: e for e in th.load_experiments()}
+    rows = []
+    for r in table.itertuples(index=False):
+        exp = experiments[r.id]
+        unit = "" if r.unit in _BARE_UNITS else r.unit
+        rows.append({"figure": r.figure, "id": r.id, "claim": r.claim, "thesis": r.thesis,
+                     "ideal": text.fmt_quantity(r.ideal, unit, ".4g", never=_never(exp)),
+                     "quantised": r.quantised,
+                     "ideal sensing": text.verdict_word(r.holds_ideal),
+                     "quantised sensing": text.verdict_word(r.holds_quantised),
+                     "why": r.why or text.DASH})
+    return pd.DataFrame(rows)
