@@ -9,6 +9,7 @@ import pytest
 from frictionlib import Sensing, Step, simulate
 from frictionlib.controllers import PD, DynamicFeedback
 from frictionlib.studies import new_controller as nc
+from frictionlib.text import sentinels
 
 RES = Sensing().resolution  # one encoder count, 45.4 µm
 
@@ -195,3 +196,24 @@ def test_filter_placement_effect_compares_the_two_readings_of_7_4_3():
     assert RES * 1e3 < abs(row["difference_mm"]) < 1.0
     with pytest.raises(ValueError, match="empty"):
         nc.filter_placement_effect(phases=())
+
+
+def test_readable_tables_say_never_and_no_limit_cycle():
+    # C-O-A-L at k1 = 350 on 10 cm approaches slowly without reversing (notebook 07 §6): its
+    # limit cycle is "no limit cycle", not the 4 mm the error still moves over the last half.
+    coal = nc.run("COAL", "10 cm", 5.0)
+    table = nc.metrics_table({"C-O-A-L 10 cm": coal})
+    assert table.loc["C-O-A-L 10 cm", "reversals"] == 0
+    assert table.loc["C-O-A-L 10 cm", "limit_cycle_um"] == 0.0
+    shown = nc.readable(table)
+    assert shown.loc["C-O-A-L 10 cm", "limit_cycle_um"] == "no limit cycle"
+    _, e2 = nc.e2_regression(phase=0.5, duration=2.0)
+    shown = nc.readable(e2)
+    assert shown.loc["printed", "breakaway_s"] == nc.NEVER_COLUMNS["breakaway_s"]
+    assert shown.loc["printed", "at_rest_last_2s"] == "yes"
+    summary = nc.readable(nc.regulator_summary({"7.3": {"PD": nc.run("PD", "1 cm", 1.0,
+                                                                    pole=-10 + 10j)}}))
+    assert summary.iloc[0]["thesis_ss_error_pct"] == "—"       # the thesis's claim is in words
+    assert summary.iloc[0]["time_to_90pct_s"] == "never reached (90 %)"
+    for frame in (shown, summary):
+        assert sentinels(frame.to_string()) == []

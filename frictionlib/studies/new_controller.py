@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .. import friction as fr
-from .. import metrics
+from .. import metrics, text
 from .. import thesis as th
 from ..controllers import DynamicFeedback
 from ..design import dynamic_feedback_gains, integral_gain, lyapunov_P, lyapunov_P_scipy
@@ -46,7 +46,7 @@ __all__ = ["THESIS_RATES", "THESIS_GAMMA", "E2_PHASE", "TRACKING_START", "design
            "lyapunov_derivative_samples", "lyapunov_function", "largest_rise", "run",
            "metrics_table", "Claim", "compare", "no_hunting", "hunts", "e2_regression",
            "first_count_distance", "ideal_lyapunov_run", "e3_comparison", "thesis_values",
-           "regulator_summary", "segment_errors", "filter_placement_effect"]
+           "regulator_summary", "segment_errors", "filter_placement_effect", "readable"]
 
 #: Control rates of the thesis [Hz]: PD §6.3, C-O-A-L §6.4.3, new controller §7.4.3.
 THESIS_RATES = {kind: a.sample_rate for kind, a in th.APPARATUS.items()}
@@ -307,7 +307,8 @@ def metrics_table(results, tracking=False, start=TRACKING_START):
     tracking : bool
         False: regulator metrics (steady-state error over the last second in
         mm and % of the step, rise time 10–90 % [s], overshoot [%], error sign
-        reversals after arrival, limit-cycle amplitude [µm]). True: tracking
+        reversals after arrival, limit-cycle amplitude [µm], 0 where there is none:
+        :func:`frictionlib.metrics.hunting`). True: tracking
         metrics from ``start`` s (max and RMS |e| [mm], time stuck [s]).
 
     Returns
@@ -351,9 +352,7 @@ class Claim:
 
 
 def _fmt(value, unit, scale):
-    if value is None or math.isnan(value) or math.isinf(value):
-        return "never (∞)"
-    return f"{value * scale:.3g} {unit}".strip()
+    return text.fmt_quantity(value, unit, ".3g", never="never reached", scale=scale)
 
 
 def compare(label, what, a_name, a, b_name, b, unit="", scale=1.0, margin=MARGIN):
@@ -597,3 +596,53 @@ def filter_placement_effect(pole=-4 + 4j, ref="10 cm", duration=5.0, phases=th.P
     columns = ["estimate_mm", "every_cycle_mm", "difference_mm", "estimate_pct",
                "every_cycle_pct"]
     return pd.DataFrame(rows).set_index("phase")[columns]
+
+
+# -- tables as a reader sees them ---------------------------------------------------------------
+
+#: Columns of this module's tables where NaN means the run never got there, and what it reads as.
+NEVER_COLUMNS = {"rise_time_s": "never reached (10 → 90 %)",
+                 "time_to_90pct_s": "never reached (90 %)",
+                 "breakaway_s": "never (no encoder count)",
+                 "settling_time_s": "never settles"}
+
+
+def _limit_cycle(value):
+    if text.is_missing(value):
+        return "not arrived"
+    return "no limit cycle" if value == 0 else text.fmt_number(value, ".4g")
+
+
+def readable(frame, digits=".4g"):
+    """A table of this module (:func:`metrics_table`, :func:`regulator_summary`,
+    :func:`e2_regression`, …) with words where a number is undefined.
+
+    A time the run never reached (:data:`NEVER_COLUMNS`) says so, a thesis value
+    the thesis does not give (its claim is in words) reads "—", a limit-cycle
+    amplitude of 0 (:func:`frictionlib.metrics.hunting`: no sustained
+    reversals) reads "no limit cycle", booleans read "yes" / "no".
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+    digits : str
+        Format spec of the other numbers.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Same index and columns, every cell a string.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"rise_time_s": [0.17, float("nan")], "limit_cycle_um": [0.0, 393.1],
+    ...                   "at_rest_last_2s": [True, False]}, index=["new", "C-O-A-L"])
+    >>> readable(t)
+                        rise_time_s  limit_cycle_um at_rest_last_2s
+    new                        0.17  no limit cycle             yes
+    C-O-A-L  never reached (10 → 90 %)          393.1              no
+    """
+    missing = {c: word for c, word in NEVER_COLUMNS.items() if c in frame.columns}
+    missing.update({c: text.DASH for c in frame.columns if str(c).startswith("thesis")})
+    formats = {c: _limit_cycle for c in frame.columns if str(c).startswith("limit_cycle")}
+    return text.frame_text(frame, formats=formats, missing=missing, fmt=digits)
