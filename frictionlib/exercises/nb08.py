@@ -25,7 +25,7 @@ EXERCISES = (
         "At a control rate of 800 Hz the observer's ẑ is advanced by forward Euler while the "
         "cart moves at the cut-off speed 0.1 m/s (§5.4 parameters). By what factor does one "
         "step multiply an error of ẑ, in magnitude |1 − p·δt|? (dimensionless)",
-        "-", lambda: abs(1.0 - fw.cutoff_p_dt(_RATE)),
+        "dimensionless", lambda: abs(1.0 - fw.cutoff_p_dt(_RATE)),
         mistakes=(
             Mistake(lambda: fw.cutoff_p_dt(_RATE),
                     "that is p·δt itself; the Euler step multiplies the error by (1 − p·δt)."),
@@ -59,7 +59,7 @@ EXERCISES = (
         "At 5 kHz with the raw velocity estimate (a position difference every cycle, no "
         "filter), the smallest nonzero speed the controller can see is one encoder count per "
         "sample. How many times the observer's cut-off speed 0.1 m/s is it? (dimensionless)",
-        "-", lambda: Sensing().resolution * _FAST / 0.1,
+        "dimensionless", lambda: Sensing().resolution * _FAST / 0.1,
         mistakes=(
             Mistake(lambda: Sensing().resolution * _FAST / 25 / 0.1,
                     "that is with the velocity every 25 cycles (N = 25); the raw estimate "
