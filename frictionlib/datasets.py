@@ -24,8 +24,9 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["LAB_FILES", "lab_data_path", "load_lab", "load_glides", "load_velocity_step",
-           "load_open_loop", "load_presliding", "load_lab_truth", "EmpsData", "EMPS_FILES",
-           "EMPS_ENV_VAR", "emps_dir", "load_emps"]
+           "load_open_loop", "load_presliding", "load_lab_truth", "LAB_RECORDS", "lab_record",
+           "EmpsData", "EMPS_FILES", "EMPS_ENV_VAR", "EMPS_COUNT", "emps_dir", "load_emps",
+           "load_emps_record"]
 
 #: Lab data files by short name (all in the package folder ``frictionlib/data``).
 LAB_FILES = {
@@ -48,6 +49,14 @@ EMPS_FILES = {"estimation": "DATA_EMPS.mat", "validation": "DATA_EMPS_PULSES.mat
 
 #: Environment variable naming the folder that holds the EMPS ``.mat`` files.
 EMPS_ENV_VAR = "FRICTIONLIB_EMPS_DIR"
+
+#: One count of the EMPS encoder on the load side [m]: 50 000 counts per revolution of the
+#: drive, 5·10⁻⁸ m (the data set's description).
+EMPS_COUNT = 5e-8
+
+#: Lab time series that :func:`lab_record` turns into identification records: name → file key.
+LAB_RECORDS = {"ramp": "open_loop_ramp", "decreasing": "open_loop_decreasing",
+               "sine": "open_loop_sine", "step": "velocity_step", "presliding": "presliding"}
 
 
 def lab_data_path(name):
@@ -152,6 +161,54 @@ def load_lab_truth():
         return json.load(fh)
 
 
+def lab_record(name):
+    """One lab time series as a validated :class:`frictionlib.identification.Record`.
+
+    The position is the encoder's ``x_meas`` [m] with its count size, the
+    input the applied voltage ``u`` [V] with K = 0.667 N/V (both from
+    ``lab_truth.json``: a user of a real cart knows the encoder and the force
+    constant, not the friction).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LAB_RECORDS` (``"ramp"``, ``"decreasing"``, ``"sine"``,
+        ``"step"``, ``"presliding"``) or the file key it maps to.
+
+    Returns
+    -------
+    identification.Record
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+
+    Notes
+    -----
+    ``"presliding"`` (200 Hz) is a valid record whose encoder reading moves
+    by a single count: the whole presliding motion lies below the
+    resolution, and :func:`~frictionlib.identification.identify` says what
+    such a record cannot determine.
+
+    Examples
+    --------
+    >>> rec = lab_record("sine")
+    >>> rec.n, rec.sample_rate, round(rec.resolution * 1e6, 2)      # samples, Hz, µm
+    (6284, 1000.0, 45.38)
+    """
+    from .identification import Record  # identification sits above datasets in the layers
+
+    key = LAB_RECORDS.get(name, name)
+    if key not in LAB_RECORDS.values():
+        raise ValueError(f"lab_record({name!r}): allowed: {', '.join(LAB_RECORDS)}")
+    truth = load_lab_truth()
+    return Record.from_frame(load_lab(key), {"t": "t", "x": "x_meas", "u": "u"},
+                             K=truth["cart"]["K"], resolution=truth["sensing"]["resolution"],
+                             name=next(k for k, v in LAB_RECORDS.items() if v == key),
+                             source=f"frictionlib/data/{LAB_FILES[key]}")
+
+
 # ---------------------------------------------------------------------------------------
 # EMPS
 # ---------------------------------------------------------------------------------------
@@ -199,6 +256,19 @@ class EmpsData:
     def force(self):
         """Drive force ``gtau · vir`` [N]."""
         return self.gtau * self.vir
+
+    def to_record(self):
+        """This record as a :class:`frictionlib.identification.Record` (closed loop).
+
+        Position ``qm`` [m] with the encoder count :data:`EMPS_COUNT`, input
+        ``vir`` [V] with K = ``gtau`` [N/V], reference ``qg`` [m].
+        """
+        from .identification import Record
+
+        return Record(t=self.t, x=self.qm, u=self.vir, K=self.gtau, x_ref=self.qg,
+                      resolution=EMPS_COUNT, name=Path(self.source).name,
+                      source=self.source, columns=(("t", "t"), ("x", "qm"), ("u", "vir"),
+                                                   ("x_ref", "qg")))
 
 
 def _repository_root():
@@ -276,3 +346,24 @@ def load_emps(kind="estimation"):
     return EmpsData(kind=kind, t=column("t"), qm=column("qm"), qg=column("qg"),
                     vir=column("vir"), gtau=scalar("gtau"), kp=scalar("kp"), kv=scalar("kv"),
                     pulses=pulses, source=str(path))
+
+
+def load_emps_record(kind="estimation"):
+    """One EMPS file as an identification :class:`~frictionlib.identification.Record`, or None.
+
+    Like :func:`load_emps`, but a missing file gives ``None`` and prints where
+    to get the benchmark (so that notebooks and studies run without it).
+
+    Parameters
+    ----------
+    kind : {"estimation", "validation"}
+
+    Returns
+    -------
+    identification.Record or None
+    """
+    try:
+        return load_emps(kind).to_record()
+    except FileNotFoundError as exc:
+        print(f"EMPS data not available.\n{exc}")
+        return None

@@ -123,3 +123,21 @@ def test_load_emps_reads_both_files(emps_dir):
         assert np.median(np.diff(rec.t)) == pytest.approx(1e-3, rel=1e-3)  # 1 kHz
         assert rec.gtau > 0 and rec.force.shape == (n,)
     assert est.pulses is None and val.pulses is not None and val.pulses.size == val.t.size
+
+
+def test_lab_records_carry_encoder_and_force_constant():
+    truth = ds.load_lab_truth()
+    for name in ds.LAB_RECORDS:
+        rec = ds.lab_record(name)
+        assert rec.resolution == truth["sensing"]["resolution"] and rec.K == truth["cart"]["K"]
+        raw = ds.load_lab(ds.LAB_RECORDS[name])
+        assert rec.n == len(raw) and np.array_equal(rec.x, raw.x_meas.to_numpy())
+    with pytest.raises(ValueError, match="allowed"):
+        ds.lab_record("glides")
+
+
+def test_emps_files_become_closed_loop_records(emps_dir):
+    rec = ds.load_emps("estimation").to_record()
+    assert rec.closed_loop and rec.resolution == ds.EMPS_COUNT and rec.n == 24841
+    assert rec.K == pytest.approx(35.15, rel=1e-3)
+    assert ds.load_emps_record("validation").n == 24841
