@@ -66,6 +66,13 @@ COMMANDS = {
         runtime="≈ 30 s on an idle 2-core machine (27 CPU-s), a second once cached "
                 "(--quick ≈ 7 CPU-s)",
         configure="frictionlib.benchmark:configure_cli", run="frictionlib.benchmark:run_cli"),
+    "identify": Command(
+        summary="identify a LuGre model from your own log (CSV, Parquet, .mat): parameters "
+                "with standard errors, intervals and verdicts, fit and validation; writes the "
+                "model JSON",
+        runtime="≈ 10–60 s for a few seconds of log at 1 kHz (more with --starts)",
+        configure="frictionlib.identification:configure_cli",
+        run="frictionlib.identification:run_cli"),
 }
 
 DESCRIPTION = """\
