@@ -81,3 +81,98 @@ def test_control_extremes_and_snapshots():
     plot.update(a=([0, 1], [0, np.nan]))
     assert not snapshots_equal(before, plot.snapshot())
     assert snapshots_equal(plot.snapshot(), plot.snapshot())  # NaN counts as equal to NaN
+
+
+def _pixels(png):
+    import io
+
+    from PIL import Image
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def _plain_draw(plot):
+    """The figure as matplotlib draws it in one go (every artist in order)."""
+    plot.fig.canvas.draw()
+    return np.asarray(plot.fig.canvas.buffer_rgba())[..., :3].astype(int)
+
+
+def test_render_pastes_what_did_not_change_and_matches_a_plain_draw():
+    plot = fw.LivePlot(2, 1, figsize=(6.0, 4.0))
+    plot.add_line("a", 0, label="a")
+    plot.add_line("b", 1, color="C1", label="b")
+    plot.label(0, None, "a [m]", "top")
+    plot.label(1, "t [s]", "b [V]")
+    t = np.linspace(0.0, 1.0, 200)
+    steps = [  # (a, b, what render must have done)
+        (np.sin(6 * t), np.cos(6 * t), "full"),          # first draw: layout and all axes
+        (0.95 * np.sin(6 * t), np.cos(6 * t), "lines"),   # ranges kept: only the lines
+        (np.sin(6 * t), 40 * np.cos(6 * t), "partial"),   # b outgrows its range: that axes
+        (np.sin(6 * t), 40 * np.cos(7 * t), "lines"),
+    ]
+    for a, b, expected in steps:
+        plot.update(a=(t, a), b=(t, b))
+        png = plot.render()
+        r = plot.last_render
+        done = "full" if r["full"] else ("partial" if r["axes_redrawn"] else "lines")
+        assert done == expected, (expected, r)
+        assert r["png_bytes"] == len(png) > 1000 and png[:4] == b"\x89PNG"
+        differ = np.any(_pixels(png) != _plain_draw(plot), axis=2).mean()
+        # The composite draws the lines after the axes' furniture and pastes the legends
+        # from pictures drawn on the line-free background: only antialiased pixels where a
+        # line crosses a spine or a legend's frame edge may differ. Measured over random
+        # control changes of every panel of the notebooks: ≤ 0.16 %, and 1 % where a legend
+        # sits on a trace that fills its area (03's raw velocity estimate). These two smooth
+        # curves stay far below 0.5 %, which leaves room for other fonts and versions.
+        assert differ < 0.005, f"{expected}: {100 * differ:.2f} % of the pixels differ"
+        if expected == "partial":
+            assert r["axes_redrawn"] == 1
+
+
+def test_render_lays_out_again_when_a_tick_label_outgrows_its_room():
+    plot = fw.LivePlot()
+    plot.add_line("y")
+    plot.update(y=([0, 1], [0, 1]))
+    plot.render()
+    assert plot.last_render["relayout"]
+    left = plot.axes[0].get_position().x0
+    plot.update(y=([0, 1], [0, 123456.0]))   # longer y tick labels need a wider margin
+    plot.render()
+    assert plot.last_render["relayout"] and plot.axes[0].get_position().x0 > left
+
+
+def test_update_keeps_an_axis_range_until_the_data_shrink_or_outgrow_it():
+    plot = fw.LivePlot()
+    plot.add_line("y")
+    plot.update(y=([0, 1], [0, 10]))
+    first = plot.axes[0].get_ylim()
+    plot.update(y=([0, 1], [0, 9]))          # fills 9/10.5 of it: kept
+    assert plot.axes[0].get_ylim() == first
+    plot.update(y=([0, 1], [0, 5]))          # less than KEEP_FILL: rescaled to the data
+    assert plot.axes[0].get_ylim()[1] < 6
+    plot.update(y=([0, 1], [0, 12]))         # outgrown: grows at once, with headroom
+    low, high = plot.axes[0].get_ylim()
+    assert high >= 12 + plot.GROW * 12 * 0.99 and low == pytest.approx(-0.6)
+
+
+def test_redraw_in_a_kernel_sends_the_png_and_the_log_times_it(monkeypatch):
+    monkeypatch.setattr(fw, "_in_ipython", lambda: True)
+    plot = fw.LivePlot()
+    plot.add_line("y")
+    x = fw.float_slider("x", 0.5, 0.0, 1.0)
+    box = fw.panel({"x": x}, lambda x: plot.update(y=([0, 1], [0, x])), plot, title="demo")
+    assert plot.output in box.children
+    fw.callback_log(clear=True)
+    x.value = 0.8
+    (record,) = fw.callback_log()
+    assert plot.output.value[:4] == b"\x89PNG" and len(plot.output.value) == record["png_bytes"]
+    assert record["panel"] == "demo" and record["control"] == "x" and record["value"] == "0.8"
+    assert record["start"] <= record["render_start"] <= record["figure_sent"]
+    assert record["callback_ms"] >= record["draw_ms"] + record["encode_ms"] > 0
+    assert len(fw.callback_log(clear=True)) == 1 and fw.callback_log() == []
+
+
+def test_liveplot_rejects_a_grid_without_axes_and_a_bad_dpi():
+    with pytest.raises(ValueError, match="at least one axes"):
+        fw.LivePlot(0, 1)
+    with pytest.raises(ValueError, match="dpi"):
+        fw.LivePlot(dpi=0)

@@ -1,59 +1,61 @@
-"""Real-browser test: the chapter-7 panel renders and responds in JupyterLab (issue 8, item 3).
+"""Real-browser test: every panel of notebooks 02–08 renders, responds, and how fast (issue 12).
 
-What a student does in the lab, done by headless Chromium through Playwright:
-start ``jupyter lab`` (same Python as the tests) on 127.0.0.1 with a random
-free port and a token, open the notebook, *Run → Run All Cells*, wait for the
-kernel, check that the ipywidgets sliders render, move the γ slider with the
-keyboard, and check that the panel's figure changes and that no cell shows an
-error. A screenshot of the panel is saved in ``test-artifacts/`` (git-ignored).
+What a student does in the lab, done by headless Chromium through Playwright
+(harness in ``harness.py``): start ``jupyter lab``, and per notebook open it,
+clear its outputs, *Run → Run All Cells*, wait for the kernel, check that no
+cell shows an error, find every panel in the page (an output area with a
+widget figure and sliders or choices) and check that they are exactly the
+panels :data:`frictionlib.panels.ALL` lists for that notebook. Then per panel
+drag its main slider with the mouse (press, move, release; a choice is
+clicked) :data:`REPEATS` times, alternately up and down, and check that the
+readout and the figure change and that no error appears.
 
-Chromium is Debian's ``chromium`` package (``/usr/bin/chromium``), driven
-through Playwright's ``executable_path``; Playwright never downloads a browser
-here (``.ci/run`` installs the Debian package). Without Chromium or without the
-``playwright`` package the test is skipped with the reason.
+The same drags are the latency measurement (issue 12, item 1), written to
+``test-artifacts/latency.json`` with one screenshot per panel
+(``test-artifacts/latency_<panel>.png``): release → new figure decoded in the
+page, and for the sliders that follow the drag (``continuous_update=True``)
+the interval between figures while dragging. Each change is split into where
+its time goes, from the page's clock (pointer release, websocket frames,
+figure decoded) and the kernel's (:func:`frictionlib.widgets.callback_log`:
+compute, drawing, PNG encoding and size). Nothing here asserts a duration
+(speed is reported, never asserted; ``benchmarks/latency.py`` turns the JSON
+into the README's table); what is asserted is that every move reached the
+figure and that every figure the JSON reports has its breakdown.
 
-Isolation from the rest of ``python -m pytest`` (which executes notebooks with
-nbmake): the server serves a temporary copy of ``notebooks/`` and keeps its
-runtime files, settings and workspaces in a temporary folder; it and the
-browser are shut down in the fixtures' finalizers, the server's process group
-killed if it does not stop by itself.
+Chromium is Debian's ``chromium`` package (``/usr/bin/chromium``); without it
+or without the ``playwright`` package the test is skipped with the reason.
+A full run takes about 2–3 minutes on the 2-core CI machine (most of it the
+notebooks' Run All).
 """
 
 from __future__ import annotations
 
+import datetime
 import json
 import os
+import platform
 import re
-import shutil
-import signal
-import socket
-import subprocess
-import sys
+import statistics
 import time
-import urllib.error
-import urllib.request
 from pathlib import Path
-from secrets import token_hex
 
 import pytest
-
-REPO_ROOT = Path(__file__).resolve().parents[2]
-#: The notebook and the label of the slider to move (one line each to switch).
-NOTEBOOK = "07_new_controller.ipynb"
-SLIDER_LABEL = "γ"
-CHROMIUM = Path("/usr/bin/chromium")
-ARTIFACTS = REPO_ROOT / "test-artifacts"
-#: Flags for a machine without network: no sandbox (root in CI), no GPU, no
-#: background traffic (component updates, sync, QUIC, first-run pages).
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                 "--no-first-run", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync"]
-
-# Timeouts (s): generous for a shared 2-core CI machine; a normal run takes about 25 s in all.
-SERVER_START = 60
-PAGE_LOAD = 60
-RUN_ALL = 180
-FIGURE_UPDATE = 60
+from harness import (
+    ALL_PROMPTS_EMPTY,
+    ARTIFACTS,
+    CHROMIUM,
+    FIND_PANELS,
+    INSTRUMENT,
+    RUN_ALL_DONE,
+    JupyterServer,
+    errors,
+    kernel_expression,
+    launch_chromium,
+    load_average,
+    menu,
+    prompts,
+    wait_kernel_idle,
+)
 
 if not CHROMIUM.exists():
     pytest.skip(f"{CHROMIUM} not found: install Debian's chromium package "
@@ -64,102 +66,44 @@ sync_api = pytest.importorskip(
     reason="the Python package playwright is not installed (pinned in environment.txt: "
            "python -m pip install -r environment.txt)")
 
+from frictionlib.panels import ALL  # noqa: E402
 
-def _free_port():
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+#: The notebooks whose panels are measured (00's one panel is the cheap steady-state curve).
+NOTEBOOKS = ["02_friction_phenomena.ipynb", "03_simulated_servo.ipynb",
+             "05_identification.ipynb", "06_pd_and_coal.ipynb", "07_new_controller.ipynb",
+             "08_conclusions_and_future_work.ipynb"]
+#: Drags per panel (median reported); ``benchmarks/latency.py --repeats`` sets more.
+REPEATS = int(os.environ.get("FRICTIONLIB_LATENCY_REPEATS", "5"))
+REPORT = Path(os.environ.get("FRICTIONLIB_LATENCY_JSON", ARTIFACTS / "latency.json"))
+#: Targets of issue 12 (reported in the JSON, not asserted).
+TARGET_MS = 300.0
+FOLLOW_TARGET_MS = 150.0
+#: An on-release drag moves the handle by this fraction of the track; a follow drag sweeps
+#: FOLLOW_SPAN of it in FOLLOW_MOVES moves FOLLOW_PAUSE_MS apart (faster than any redraw,
+#: so that the figure, not the mouse, sets the pace).
+DRAG_SPAN = 0.2
+FOLLOW_SPAN = 0.6
+FOLLOW_MOVES = 40
+FOLLOW_PAUSE_MS = 25
+#: After the last figure of a change: no new figure for this long means the change is done.
+QUIET_MS = 400
+
+# Timeouts (s): generous for a shared 2-core CI machine.
+SERVER_START = 60
+PAGE_LOAD = 60
+RUN_ALL = 180
+FIGURE_UPDATE = 30
 
 
-def _write_settings(folder):
-    """JupyterLab user settings: every cell in the DOM, no news or update checks."""
-    settings = {
-        # Windowed (virtual) notebooks leave off-screen cells out of the DOM.
-        "@jupyterlab/notebook-extension/tracker.jupyterlab-settings": {"windowingMode": "none"},
-        # No network here: no news fetch, no update check, no toast covering the screenshot.
-        "@jupyterlab/apputils-extension/notification.jupyterlab-settings":
-            {"fetchNews": "false", "checkForUpdates": False},
-    }
-    for name, value in settings.items():
-        path = folder / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(value), encoding="utf-8")
-
-
-class JupyterServer:
-    """A ``jupyter lab`` subprocess on 127.0.0.1 with a token, its log in a file."""
-
-    def __init__(self, base):
-        self.root = base / "notebooks"
-        shutil.copytree(REPO_ROOT / "notebooks", self.root,
-                        ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-        home = base / "jupyter"
-        _write_settings(home / "settings")
-        self.port = _free_port()
-        self.token = token_hex(16)
-        self.log_path = base / "jupyter-lab.log"
-        env = dict(os.environ)
-        # The kernel must use the inline backend, as in a student's JupyterLab
-        # (CI exports MPLBACKEND=Agg for nbmake; with it no figure is drawn).
-        env.pop("MPLBACKEND", None)
-        env.update(JUPYTER_RUNTIME_DIR=str(home / "runtime"),
-                   JUPYTER_CONFIG_DIR=str(home / "config"),
-                   JUPYTERLAB_WORKSPACES_DIR=str(home / "workspaces"),
-                   PYTHONUNBUFFERED="1")
-        cmd = [sys.executable, "-m", "jupyter", "lab", "--no-browser",
-               "--ServerApp.ip=127.0.0.1", f"--ServerApp.port={self.port}",
-               "--ServerApp.port_retries=0", f"--IdentityProvider.token={self.token}",
-               f"--ServerApp.root_dir={self.root}",
-               f"--LabApp.user_settings_dir={home / 'settings'}",
-               f"--LabApp.workspaces_dir={home / 'workspaces'}",
-               # No network: no news feed, update check or extension-manager queries.
-               "--LabApp.news_url=",
-               "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
-               "--LabApp.extension_manager=readonly"]
-        if hasattr(os, "geteuid") and os.geteuid() == 0:
-            cmd.append("--allow-root")   # CI runs as root
-        self._log = open(self.log_path, "wb")
-        # Own process group, so that the kernel dies with the server if it must be killed.
-        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, env=env, cwd=base,
-                                     start_new_session=True)
-        self.url = f"http://127.0.0.1:{self.port}"
-
-    def log(self):
-        self._log.flush()
-        return self.log_path.read_text(encoding="utf-8", errors="replace")
-
-    def wait_ready(self, timeout):
-        deadline = time.monotonic() + timeout
-        last = None
-        while time.monotonic() < deadline:
-            if self.proc.poll() is not None:
-                raise RuntimeError(f"jupyter lab exited with code {self.proc.returncode} before "
-                                   f"answering; its log:\n{self.log()}")
-            try:
-                with urllib.request.urlopen(f"{self.url}/api/status?token={self.token}",
-                                            timeout=2) as r:
-                    if r.status == 200:
-                        return
-            except (urllib.error.URLError, OSError) as exc:
-                last = exc
-            time.sleep(0.25)
-        raise RuntimeError(f"jupyter lab did not answer on {self.url} within {timeout} s "
-                           f"(last error: {last}); its log:\n{self.log()}")
-
-    def stop(self):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)   # the server shuts its kernels down
-            try:
-                self.proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                pass
-        try:  # anything left of this server's process group (a kernel)
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
-        self.proc.wait(timeout=10)
-        self._log.close()
+def _panel_facts(spec):
+    """What the page shows of a panel, from building it here: title, main control label."""
+    box, update = spec.build()
+    title = re.sub(r"<[^>]+>", "", box.children[0].value).strip()
+    control = update.controls[spec.main]
+    kind = "choice" if hasattr(control, "options") and not hasattr(control, "step") else "slider"
+    follows = kind == "slider" and bool(control.continuous_update)
+    return dict(name=spec.name, notebook=spec.notebook, title=title, control=spec.main,
+                label=control.description, kind=kind, follows=follows)
 
 
 @pytest.fixture(scope="module")
@@ -174,13 +118,7 @@ def jupyter_server(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def browser():
-    pw = sync_api.sync_playwright().start()
-    try:
-        b = pw.chromium.launch(executable_path=str(CHROMIUM), headless=True,
-                               args=CHROMIUM_ARGS, timeout=60_000)
-    except Exception:
-        pw.stop()
-        raise
+    pw, b = launch_chromium(sync_api)
     try:
         yield b
     finally:
@@ -190,170 +128,368 @@ def browser():
             pw.stop()
 
 
-# Code-cell prompts: "[ ]:" not run, "[*]:" queued or running, "[12]:" done.
-_RUN_ALL_DONE = """() => {
-    const prompts = [...document.querySelectorAll('.jp-Notebook .jp-CodeCell .jp-InputPrompt')]
-        .map(e => e.textContent.trim());
-    return prompts.length > 0 && !prompts.some(t => t.includes('*')) && /\\d/.test(prompts[0]);
-}"""
-
-_ALL_PROMPTS_EMPTY = """() => [...document.querySelectorAll(
-        '.jp-Notebook .jp-CodeCell .jp-InputPrompt')]
-    .every(e => !/[\\d*]/.test(e.textContent))"""
-
-# The status bar's kernel item reads "No Kernel | Initializing", then
-# "Python 3 (ipykernel) | Connecting", "... | Busy", "... | Idle".
-_KERNEL_IDLE = """() => {
-    const item = document.querySelector('.jp-StatusBar-TextItem[title^="Change kernel for"]');
-    const text = item ? item.textContent : '';
-    return !/No Kernel/.test(text) && /\\|\\s*Idle\\s*$/.test(text);
-}"""
-
-_IMG_CHANGED = """([cellIndex, before]) => {
-    const cell = document.querySelectorAll('.jp-Notebook .jp-Cell')[cellIndex];
-    const img = cell && cell.querySelector('.jupyter-widgets .jp-OutputArea-output img');
-    return !!img && !!img.src && img.src !== before;
-}"""
-
-
-def _menu(page, menu, item):
-    """Click JupyterLab's menu bar entry ``menu``, then its item labelled ``item``."""
-    page.locator(".lm-MenuBar-item", has_text=re.compile(rf"^{re.escape(menu)}$")).click()
-    page.locator(".lm-Menu-content .lm-Menu-itemLabel",
-                 has_text=re.compile(rf"^{re.escape(item)}$")).click()
-
-
-def _wait_kernel_idle(page, timeout, what):
-    try:
-        page.wait_for_function(_KERNEL_IDLE, timeout=timeout * 1000, polling=250)
-    except sync_api.TimeoutError:
-        kernel_item = '.jp-StatusBar-TextItem[title^="Change kernel for"]'
-        status = page.locator(kernel_item).all_text_contents()
-        dialogs = page.locator(".jp-Dialog").all_text_contents()
-        raise AssertionError(f"the kernel was not idle {what} within {timeout} s (status bar: "
-                             f"{status}; dialogs: {dialogs}; prompts: {_prompts(page)})") from None
-
-
-def _prompts(page):
-    return page.eval_on_selector_all(".jp-Notebook .jp-CodeCell .jp-InputPrompt",
-                                     "els => els.map(e => e.textContent.trim())")
-
-
-def _errors(page):
-    """Texts of error outputs anywhere in the notebook (stderr, tracebacks, widget errors)."""
-    return page.evaluate("""() => {
-        const found = [];
-        for (const el of document.querySelectorAll(
-                '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"]'))
-            found.push('stderr: ' + el.textContent.slice(0, 600));
-        for (const el of document.querySelectorAll('.jp-OutputArea-output')) {
-            const t = el.textContent;
-            if (/Traceback \\(most recent call last\\)|Error displaying widget/.test(t))
-                found.push('output: ' + t.slice(0, 600));
-        }
-        for (const el of document.querySelectorAll('.jupyter-widgets.widget-html'))
-            if (/error:/.test(el.textContent)) found.push('widget status: ' + el.textContent);
-        return found;
-    }""")
-
-
-def test_widgets_render_and_respond_in_jupyterlab(jupyter_server, browser):
-    assert (jupyter_server.root / NOTEBOOK).is_file(), f"notebooks/{NOTEBOOK} does not exist"
+@pytest.fixture(scope="module")
+def report():
+    """The latency report, written to :data:`REPORT` when the module's tests are done."""
+    data = dict(measured=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+                machine=platform.platform(), cpus=os.cpu_count(),
+                browser=f"{CHROMIUM} (headless, Playwright)", repeats=REPEATS,
+                target_ms=TARGET_MS, follow_target_ms=FOLLOW_TARGET_MS,
+                load_average_start=load_average(),
+                what=("release_ms: pointer release → the new figure decoded in the page "
+                      "(median of the drags); interval_ms: between figures while dragging a "
+                      "slider that follows the drag; breakdown_ms: medians of browser_send "
+                      "(release → the change leaves the page; negative for a slider that "
+                      "follows the drag when the change left before the release), "
+                      "to_kernel (→ the callback "
+                      "starts), compute (the callback before drawing: simulation, metrics), "
+                      "draw, encode (drawing the figure, PNG encoding), send (→ the PNG is "
+                      "handed to the widget's comm), from_kernel (→ the PNG's frame arrives "
+                      "in the page), browser_show (→ decoded); they add up to release_ms of "
+                      "an on-release change; full_redraws: how many changes drew the whole "
+                      "figure (axes ranges or texts changed) instead of only its lines; "
+                      "clocks: browser "
+                      "performance.timeOrigin + now() and the kernel's time.time(), both "
+                      "the system clock of this machine"),
+                notebooks={}, panels=[])
+    yield data
+    data["load_average_end"] = load_average()
     ARTIFACTS.mkdir(exist_ok=True)
-    stem = f"jupyterlab_{Path(NOTEBOOK).stem}"
+    REPORT.parent.mkdir(parents=True, exist_ok=True)
+    REPORT.write_text(json.dumps(data, indent=1, ensure_ascii=False), encoding="utf-8")
+    print(f"latency report: {REPORT}")
+
+
+def _now(page):
+    return page.evaluate("() => performance.timeOrigin + performance.now()")
+
+
+def _events_since(page, t0):
+    return page.evaluate("""t0 => {
+        const L = window.__latency;
+        return {input: L.input.filter(e => e.t >= t0),
+                images: L.images.filter(e => e.t_load >= t0)
+                                .map(({src, ...r}) => r),
+                frames: L.frames.filter(e => e.t >= t0)};
+    }""", t0)
+
+
+def _wait_settled(page, cell, t0, timeout):
+    """Wait until, after the release following ``t0``, a figure of ``cell`` was decoded, the
+    kernel is idle again and no new figure came for QUIET_MS. Returns False on timeout."""
+    try:
+        page.wait_for_function("""([cell, t0, quiet]) => {
+            const L = window.__latency, now = performance.timeOrigin + performance.now();
+            const up = L.input.find(e => e.kind === 'pointerup' && e.t >= t0);
+            if (!up) return false;
+            const imgs = L.images.filter(r => r.cell === cell && r.t_load >= t0);
+            if (!imgs.length || imgs.some(r => r.t_decoded === null)) return false;
+            // The kernel went idle after the last figure it sent (the status message
+            // follows the figure's comm message; the page decodes the figure later).
+            const pngs = L.frames.filter(f => f.dir === 'in' && f.buffer_bytes > 0 && f.t >= t0);
+            const sent = Math.max(up.t, ...pngs.map(f => f.t));
+            const idle = L.frames.find(f => f.dir === 'in' && f.type === 'status'
+                                            && f.state === 'idle' && f.t >= sent);
+            if (!idle) return false;
+            const last = Math.max(idle.t, ...imgs.map(r => r.t_decoded));
+            return now - last > quiet;
+        }""", arg=[cell, t0, QUIET_MS], timeout=timeout * 1000, polling=50)
+        return True
+    except sync_api.TimeoutError:
+        return False
+
+
+def _drag(page, handle, track, fraction_to, follow):
+    """Press the handle, move it to ``fraction_to`` of the track, release."""
+    hb, tb = handle.bounding_box(), track.bounding_box()
+    x0, y = hb["x"] + hb["width"] / 2, hb["y"] + hb["height"] / 2
+    x1 = tb["x"] + fraction_to * tb["width"]
+    page.mouse.move(x0, y)
+    page.mouse.down()
+    if follow:
+        for i in range(1, FOLLOW_MOVES + 1):
+            page.mouse.move(x0 + (x1 - x0) * i / FOLLOW_MOVES, y)
+            page.wait_for_timeout(FOLLOW_PAUSE_MS)
+    else:
+        page.mouse.move(x1, y, steps=4)
+    page.mouse.up()
+
+
+def _one_change(ev, cell, follows):
+    """Timings (ms, page clock) of one change from its events; None where absent."""
+    up = next((e["t"] for e in ev["input"] if e["kind"] == "pointerup"), None)
+    down = next((e["t"] for e in ev["input"] if e["kind"] == "pointerdown"), None)
+    imgs = sorted((r for r in ev["images"] if r["cell"] == cell and r["t_decoded"]),
+                  key=lambda r: r["t_decoded"])
+    after = [r for r in imgs if r["t_load"] > up] if up is not None else []
+    out = dict(t_up=up, figures=len(imgs), figures_after_release=len(after))
+    if up is None:
+        return out
+    if follows:
+        # The figure shows the final value at release, or when the last one after it arrives.
+        out["release_ms"] = max(0.0, after[-1]["t_decoded"] - up) if after else 0.0
+        during = [r["t_decoded"] for r in imgs if down is not None and down <= r["t_load"] <= up]
+        out["intervals_ms"] = [b - a for a, b in zip(during, during[1:])]
+        out["redraws_while_dragging"] = len(during)
+        last = after[-1] if after else None
+    else:
+        last = after[0] if after else None
+        if last is not None:
+            out["release_ms"] = last["t_decoded"] - up
+    if last is None:
+        return out
+    png = [f for f in ev["frames"] if f["dir"] == "in" and f.get("buffer_bytes", 0) > 0
+           and f["t"] <= last["t_load"]]
+    # The change that produced this figure: the last one that left the page before its PNG
+    # (on release: after the release; while dragging it may have left before the release).
+    sent = [f for f in ev["frames"] if f["dir"] == "out" and f.get("type") == "comm_msg"
+            and (follows or f["t"] >= up) and (not png or f["t"] <= png[-1]["t"])]
+    sent = sent[-1] if sent else None
+    out["t_sent"] = sent["t"] if sent else None
+    out["t_png_frame"] = png[-1]["t"] if png else None
+    out["png_frame_bytes"] = png[-1]["buffer_bytes"] if png else None
+    out["t_figure"] = last["t_decoded"]
+    window = [f for f in ev["frames"] if up <= f["t"] <= last["t_decoded"]]
+    out["comm_messages"] = dict(
+        sent=sum(f["dir"] == "out" and f.get("type") == "comm_msg" for f in window),
+        received=sum(f["dir"] == "in" and f.get("type") == "comm_msg" for f in window),
+        all_frames=len(window), bytes_in=sum(f["bytes"] for f in window if f["dir"] == "in"))
+    return out
+
+
+def _attach_kernel(change, log, title):
+    """Add the kernel's side of the callback that drew the change's figure, and the breakdown.
+
+    The callback: the last one of this panel that handed its PNG to the widget after the
+    change left the page and before the PNG's frame reached it (5 ms of slack for the two
+    clocks). The breakdown's parts add up to release → figure: browser_send + to_kernel +
+    compute (the callback before drawing) + draw + encode + send (PNG handed to the comm) +
+    from_kernel (→ frame in the page) + browser_show (→ decoded).
+    """
+    sent, png = change.get("t_sent"), change.get("t_png_frame")
+    if change.get("t_figure") is None or sent is None or png is None:
+        return
+    done = [r for r in log if r["panel"] == title and r.get("figure_sent")
+            and sent - 5.0 <= 1e3 * r["start"] and 1e3 * r["figure_sent"] <= png + 5.0]
+    if not done:
+        return
+    r = done[-1]
+    start, drawing, handed = (1e3 * r[k] for k in ("start", "render_start", "figure_sent"))
+    change["kernel"] = {k: r[k] for k in ("callback_ms", "compute_ms", "draw_ms", "encode_ms",
+                                          "png_bytes", "relayout", "full", "control",
+                                          "value")}
+    change["breakdown_ms"] = dict(
+        browser_send=sent - change["t_up"], to_kernel=start - sent, compute=drawing - start,
+        draw=r["draw_ms"], encode=r["encode_ms"],
+        send=handed - drawing - r["draw_ms"] - r["encode_ms"], from_kernel=png - handed,
+        browser_show=change["t_figure"] - png)
+
+
+def _median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def _summarise(facts, changes, load_before, load_after):
+    release = [c.get("release_ms") for c in changes]
+    row = dict(facts, load_average=[load_before, load_after], changes=changes,
+               release_ms=dict(median=_median(release),
+                               min=min((v for v in release if v is not None), default=None),
+                               max=max((v for v in release if v is not None), default=None),
+                               samples=release))
+    keys = ("browser_send", "to_kernel", "compute", "draw", "encode", "send", "from_kernel",
+            "browser_show")
+    parts = [c["breakdown_ms"] for c in changes if "breakdown_ms" in c]
+    row["breakdown_ms"] = {k: _median([p[k] for p in parts]) for k in keys} if parts else None
+    row["full_redraws"] = sum(bool(c["kernel"]["full"]) for c in changes if "kernel" in c)
+    row["png_kB"] = _median([c["kernel"]["png_bytes"] / 1e3 for c in changes if "kernel" in c])
+    row["comm_messages_received"] = _median([c["comm_messages"]["received"] for c in changes
+                                             if "comm_messages" in c])
+    if facts["follows"]:
+        intervals = [v for c in changes for v in c.get("intervals_ms", [])]
+        row["interval_ms"] = dict(median=_median(intervals), samples=len(intervals),
+                                  p90=(sorted(intervals)[int(0.9 * (len(intervals) - 1))]
+                                       if intervals else None))
+    row["verdict"] = _verdict(row)
+    return row
+
+
+def _verdict(row):
+    """One sentence: within the targets, or the measured time and where it goes."""
+    med = row["release_ms"]["median"]
+    if med is None:
+        return "not measured: no figure arrived after the release"
+    notes = []
+    if med <= TARGET_MS:
+        notes.append(f"release → figure {med:.0f} ms, within {TARGET_MS:.0f} ms")
+    else:
+        b = row["breakdown_ms"] or {}
+        where = ", ".join(f"{k.replace('_', ' ')} {v:.0f} ms" for k, v in b.items()
+                          if v is not None)
+        notes.append(f"release → figure {med:.0f} ms, over {TARGET_MS:.0f} ms; where it goes: "
+                     f"{where or 'no breakdown (see changes)'}; PNG {row['png_kB'] or 0:.0f} kB")
+    if row["follows"]:
+        iv = row["interval_ms"]["median"]
+        if iv is None:
+            notes.append("no two figures while dragging")
+        elif iv <= FOLLOW_TARGET_MS:
+            notes.append(f"redraws every {iv:.0f} ms while dragging, within "
+                         f"{FOLLOW_TARGET_MS:.0f} ms")
+        else:
+            b = row["breakdown_ms"] or {}
+            kernel = sum(b.get(k) or 0 for k in ("compute", "draw", "encode"))
+            notes.append(f"redraws every {iv:.0f} ms while dragging, over "
+                         f"{FOLLOW_TARGET_MS:.0f} ms (the kernel's part of one redraw "
+                         f"{kernel:.0f} ms)")
+    return "; ".join(notes)
+
+
+def _measure(page, cell_index, facts):
+    """Drag (or click) the panel's main control REPEATS times; returns the raw changes."""
+    cell = page.locator(".jp-Notebook .jp-Cell").nth(cell_index)
+    label = re.compile(rf"^\s*{re.escape(facts['label'])}\s*$")
+    selector = ".widget-slider" if facts["kind"] == "slider" else ".widget-toggle-buttons"
+    control = cell.locator(selector).filter(has=page.locator(".widget-label", has_text=label))
+    assert control.count() == 1, (f"{facts['name']}: expected one control labelled "
+                                  f"{facts['label']!r} in its cell, found {control.count()}")
+    control.scroll_into_view_if_needed()
+    changes, moved = [], []
+    for i in range(REPEATS):
+        t0 = _now(page)
+        if facts["kind"] == "slider":
+            readout = control.locator(".widget-readout")
+            before = readout.inner_text()
+            handle = control.locator(".noUi-handle").first
+            track = control.locator(".noUi-target").first
+            hb, tb = handle.bounding_box(), track.bounding_box()
+            where = (hb["x"] + hb["width"] / 2 - tb["x"]) / tb["width"]
+            span = FOLLOW_SPAN if facts["follows"] else DRAG_SPAN
+            up_first = where + span <= 1.0 if i % 2 == 0 else where - span < 0.0
+            target = where + span if up_first else where - span
+            _drag(page, handle, track, min(max(target, 0.0), 1.0), facts["follows"])
+        else:
+            buttons = control.locator("button")
+            before = control.locator("button.mod-active").inner_text()
+            names = buttons.all_inner_texts()
+            nxt = names[(names.index(before) + 1) % len(names)]
+            buttons.nth(names.index(nxt)).click()
+        settled = _wait_settled(page, cell_index, t0, FIGURE_UPDATE)
+        after = (control.locator(".widget-readout").inner_text() if facts["kind"] == "slider"
+                 else control.locator("button.mod-active").inner_text())
+        moved.append((before, after, settled))
+        changes.append(dict(_one_change(_events_since(page, t0), cell_index, facts["follows"]),
+                            value_before=before, value_after=after, settled=settled))
+    return changes, moved
+
+
+def _screenshot(page, cell_index, path):
+    cell = page.locator(".jp-Notebook .jp-Cell").nth(cell_index)
+    height = int(cell.bounding_box()["height"]) + 200
+    page.set_viewport_size({"width": 1400, "height": max(1000, min(height, 4000))})
+    cell.evaluate("c => c.scrollIntoView({block: 'start'})")
+    page.wait_for_timeout(200)   # let JupyterLab lay out after the resize
+    cell.screenshot(path=str(path))
+    page.set_viewport_size({"width": 1400, "height": 1000})
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS)
+def test_every_panel_renders_and_responds(notebook, jupyter_server, browser, report):
+    assert (jupyter_server.root / notebook).is_file(), f"notebooks/{notebook} does not exist"
+    specs = [s for s in ALL.values() if s.notebook == notebook]
+    assert specs, f"frictionlib.panels.ALL lists no panel of {notebook}"
+    facts = [_panel_facts(s) for s in specs]
+    ARTIFACTS.mkdir(exist_ok=True)
+    stem = Path(notebook).stem
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page.add_init_script(INSTRUMENT)
     console = []
     page.on("console",
             lambda m: console.append(f"{m.type}: {m.text}") if m.type == "error" else None)
     t0 = time.monotonic()
     step = "open"
     try:
-        page.goto(f"{jupyter_server.url}/lab/tree/{NOTEBOOK}?token={jupyter_server.token}",
+        # A workspace of its own: the default one would reopen the previous notebook's tab
+        # beside this one (its cells hidden, its prompts in the way).
+        page.goto(f"{jupyter_server.url}/lab/workspaces/{stem}/tree/{notebook}"
+                  f"?reset&token={jupyter_server.token}",
                   wait_until="domcontentloaded", timeout=PAGE_LOAD * 1000)
         page.locator(".jp-NotebookPanel .jp-Notebook .jp-Cell").first.wait_for(
             state="visible", timeout=PAGE_LOAD * 1000)
-        _wait_kernel_idle(page, PAGE_LOAD, "after opening the notebook")
-        n_code = page.locator(".jp-Notebook .jp-CodeCell").count()
-        assert n_code > 0, f"{NOTEBOOK} shows no code cells"
+        wait_kernel_idle(page, sync_api, PAGE_LOAD, "after opening the notebook")
 
         # Stored outputs or execution counts would fool the checks below: clear them first.
         step = "clear outputs"
-        _menu(page, "Edit", "Clear Outputs of All Cells")
-        page.wait_for_function(_ALL_PROMPTS_EMPTY, timeout=PAGE_LOAD * 1000, polling=250)
+        menu(page, "Edit", "Clear Outputs of All Cells")
+        page.wait_for_function(ALL_PROMPTS_EMPTY, timeout=PAGE_LOAD * 1000, polling=250)
 
         step = "run all"
         t_click = time.monotonic()
-        _menu(page, "Run", "Run All Cells")
+        menu(page, "Run", "Run All Cells")
         try:
-            page.wait_for_function(_RUN_ALL_DONE, timeout=RUN_ALL * 1000, polling=500)
+            page.wait_for_function(RUN_ALL_DONE, timeout=RUN_ALL * 1000, polling=250)
         except sync_api.TimeoutError:
             raise AssertionError(f"Run All Cells did not finish within {RUN_ALL} s; prompts: "
-                                 f"{_prompts(page)}; dialogs: "
+                                 f"{prompts(page)}; dialogs: "
                                  f"{page.locator('.jp-Dialog').all_text_contents()}") from None
-        _wait_kernel_idle(page, RUN_ALL, "after Run All Cells")
+        wait_kernel_idle(page, sync_api, RUN_ALL, "after Run All Cells")
         t_run = time.monotonic() - t_click
-        errors = _errors(page)
-        assert not errors, "error output after Run All Cells:\n" + "\n".join(errors)
-        prompts = _prompts(page)
-        not_run = [i for i, p in enumerate(prompts) if not re.search(r"\d", p)]
-        assert not not_run, f"code cells {not_run} did not run (prompts {prompts})"
+        report["notebooks"][notebook] = dict(run_all_in_browser_s=round(t_run, 1),
+                                             load_average=load_average())
+        found_errors = errors(page)
+        assert not found_errors, "error output after Run All Cells:\n" + "\n".join(found_errors)
+        ps = prompts(page)
+        not_run = [i for i, p in enumerate(ps) if not re.search(r"\d", p)]
+        assert not not_run, f"code cells {not_run} did not run (prompts {ps})"
 
-        step = "widgets"
-        assert page.locator(".jupyter-widgets").count() > 0, "no ipywidgets rendered"
-        sliders = page.locator(".widget-slider")
-        assert sliders.count() > 0, "no .widget-slider rendered (is jupyterlab_widgets installed?)"
-        slider = sliders.filter(has=page.locator(".widget-label", has_text=re.compile(
-            rf"^\s*{re.escape(SLIDER_LABEL)}\s*$")))
-        labels = page.locator(".widget-slider .widget-label").all_text_contents()
-        assert slider.count() == 1, (f"expected one slider labelled {SLIDER_LABEL!r}, found "
-                                     f"{slider.count()}; slider labels: {labels}")
-        cell = page.locator(".jp-Notebook .jp-Cell").filter(has=slider)
-        cell_index = cell.evaluate(
-            "c => [...document.querySelectorAll('.jp-Notebook .jp-Cell')].indexOf(c)")
-        img = cell.locator(".jupyter-widgets .jp-OutputArea-output img").first
-        img.wait_for(state="visible", timeout=FIGURE_UPDATE * 1000)
-        before = img.get_attribute("src")
-        assert before and before.startswith("data:image/png"), \
-            f"the panel's figure is {before!r:.80}"
-        readout = slider.locator(".widget-readout")
-        value_before = readout.inner_text()
+        step = "find panels"
+        in_page = page.evaluate(FIND_PANELS)
+        by_title = {p["title"]: p for p in in_page}
+        expected = [f["title"] for f in facts]
+        assert sorted(by_title) == sorted(expected), (
+            f"panels in the page {sorted(by_title)} are not those frictionlib.panels.ALL lists "
+            f"for {notebook}: {sorted(expected)}")
 
-        step = f"move {SLIDER_LABEL}"
-        cell.scroll_into_view_if_needed()
-        handle = slider.locator(".noUi-handle").first
-        handle.focus()
-        handle.press("ArrowLeft")   # one step down (γ: one decade)
-        try:
-            page.wait_for_function(_IMG_CHANGED, arg=[cell_index, before],
-                                   timeout=FIGURE_UPDATE * 1000, polling=250)
-        except sync_api.TimeoutError:
-            raise AssertionError(f"the figure did not change within {FIGURE_UPDATE} s after moving "
-                                 f"{SLIDER_LABEL} from {value_before} to {readout.inner_text()}; "
-                                 "status: "
-                                 f"{cell.locator('.widget-html').all_text_contents()}") from None
-        value_after = readout.inner_text()
-        assert value_after != value_before, f"{SLIDER_LABEL} readout stayed at {value_before}"
-        _wait_kernel_idle(page, FIGURE_UPDATE, f"after moving {SLIDER_LABEL}")
-        errors = _errors(page)
-        assert not errors, f"error output after moving {SLIDER_LABEL}:\n" + "\n".join(errors)
-        after = img.get_attribute("src")
-        assert after != before
+        not_moved = []
+        for f in facts:
+            step = f"drag {f['name']}.{f['control']}"
+            cell_index = by_title[f["title"]]["cell"]
+            load_before = load_average()
+            changes, moved = _measure(page, cell_index, f)
+            not_moved += [f"{f['name']}: {b} → {a}" + ("" if ok else " (no figure)")
+                          for b, a, ok in moved if b == a or not ok]
+            report["panels"].append(_summarise(f, changes, load_before, load_average()))
+            _screenshot(page, cell_index, ARTIFACTS / f"latency_{f['name']}.png")
+        found_errors = errors(page)
+        assert not found_errors, "error output after moving the controls:\n" + "\n".join(
+            found_errors)
+        assert not not_moved, f"moves that changed nothing or drew no figure: {not_moved}"
 
-        step = "screenshot"
-        page.screenshot(path=str(ARTIFACTS / f"{stem}_page.png"))
-        # Tall enough for the whole panel (sliders, status line, figure) in one picture.
-        height = int(cell.bounding_box()["height"]) + 300
-        page.set_viewport_size({"width": 1400, "height": max(1000, min(height, 4000))})
-        cell.evaluate("c => c.scrollIntoView({block: 'start'})")
-        page.wait_for_timeout(300)   # let JupyterLab lay out after the resize
-        cell.screenshot(path=str(ARTIFACTS / f"{stem}.png"))
-        print(f"{NOTEBOOK}: Run All {t_run:.1f} s, {sliders.count()} sliders, {SLIDER_LABEL} "
-              f"{value_before} → {value_after}, figure changed; "
-              f"total {time.monotonic() - t0:.1f} s; "
-              f"screenshot {ARTIFACTS / (stem + '.png')}")
+        step = "kernel timings"
+        log = json.loads(kernel_expression(
+            jupyter_server, notebook,
+            "__import__('json').dumps(__import__('frictionlib.widgets', "
+            "fromlist=['callback_log']).callback_log())"))
+        report["notebooks"][notebook]["kernel_log"] = log
+        for row in report["panels"]:
+            if row["notebook"] != notebook:
+                continue
+            for change in row["changes"]:
+                _attach_kernel(change, log, row["title"])
+            row.update(_summarise({k: row[k] for k in facts[0]}, row["changes"],
+                                  *row["load_average"]))
+            # Every figure the report times has its breakdown (the JSON explains each miss).
+            timed = [c for c in row["changes"] if c.get("release_ms") is not None
+                     and c.get("figures_after_release")]
+            assert all("breakdown_ms" in c for c in timed), (
+                f"{row['name']}: changes without a breakdown: "
+                f"{[c for c in timed if 'breakdown_ms' not in c]}")
+            print(f"{row['name']}: {row['verdict']}")
+        page.screenshot(path=str(ARTIFACTS / f"jupyterlab_{stem}_page.png"))
+        print(f"{notebook}: Run All {t_run:.1f} s, {len(facts)} panels, "
+              f"total {time.monotonic() - t0:.1f} s")
     except BaseException:
         try:
-            page.screenshot(path=str(ARTIFACTS / f"{stem}_FAILED.png"))
+            page.screenshot(path=str(ARTIFACTS / f"jupyterlab_{stem}_FAILED.png"))
         except Exception as exc:  # the page may be gone
             print(f"(no failure screenshot: {exc})")
         print(f"failed at step {step!r} after {time.monotonic() - t0:.1f} s")
@@ -362,3 +498,4 @@ def test_widgets_render_and_respond_in_jupyterlab(jupyter_server, browser):
         raise
     finally:
         page.close()
+        jupyter_server.shutdown_kernel(notebook)
