@@ -9,17 +9,17 @@ fraction of samples in saturation. Where a map is quick enough to recompute it
 can follow a widget; the 50 × 50 maps of notebooks 06–07 take seconds with the
 compiled engine (``benchmarks/run.py``).
 
-Controllers are built by name (:data:`KINDS`) from the grid's parameters plus
-``fixed`` ones:
+Controllers are built by name through :func:`frictionlib.registry.controller`
+(any key or alias of :data:`frictionlib.registry.KINDS`) from the grid's
+parameters plus ``fixed`` ones:
 
-- ``"pd"``: ``PD(k1, k2)`` [N/m, N·s/m];
-- ``"pid"``: ``PID(kp, ki, kd)``;
-- ``"coal"``: ``COAL(k1, k2, k, …)`` (``k`` default 10⁻³ 1/s); the SPR warning
-  of gains below k2 = σ0 m/σ1 is silenced: a map crosses that line on purpose;
-- ``"dynamic_feedback"``: ``DynamicFeedback`` from ``alpha``, ``beta`` or from
-  the pole: ``b`` for −b ± b i, or ``pole_radius`` r for −r/√2 (1 ∓ i) (the
-  thesis's 45° poles), with ``gamma``, ``h``, ``l``, ``integrator``, … as
-  keywords.
+- ``"pd"``: ``k1``, ``k2`` [N/m, N·s/m] (or a pole);
+- ``"pid"``: ``kp``, ``ki``, ``kd``;
+- ``"coal"``: ``k1``, ``k2``, ``k`` (``k`` default 10⁻³ 1/s); gains below the SPR
+  line k2 = σ0 m/σ1 build without a warning: a map crosses that line on purpose;
+- ``"dynamic_feedback"`` (``"DF"``): ``alpha``, ``beta``, or the pole as ``b``
+  for −b ± b i or ``pole_radius`` r for −r/√2 (1 ∓ i) (the thesis's 45° poles),
+  with ``gamma``, ``h``, ``l``, ``integrator``, … as keywords.
 
 Or ``kind`` may be any callable ``make(**params) -> controller``.
 """
@@ -29,14 +29,11 @@ from __future__ import annotations
 import itertools
 import math
 import time
-import warnings
 
 import numpy as np
 import pandas as pd
 
-from . import metrics
-from .controllers import COAL, PD, PID, DynamicFeedback
-from .design import SPRWarning
+from . import metrics, registry
 from .params import LuGre, Sensing
 from .references import Step
 from .simulate import SimulationError, simulate_batch
@@ -45,26 +42,9 @@ __all__ = ["KINDS", "METRICS", "gain_map", "make_controller", "spr_boundary",
            "complex_pole_boundary", "plot_gain_map"]
 
 
-def _dynamic_feedback(**p):
-    p = dict(p)
-    if "pole_radius" in p:
-        b = p.pop("pole_radius") / math.sqrt(2.0)
-        return DynamicFeedback.from_poles(complex(-b, b), **p)
-    if "b" in p:
-        b = p.pop("b")
-        return DynamicFeedback.from_poles(complex(-b, b), **p)
-    return DynamicFeedback(**p)
+#: Controller names a map accepts: the keys and aliases of :data:`frictionlib.registry.KINDS`.
+KINDS = tuple(registry.KINDS)
 
-
-def _coal(**p):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SPRWarning)
-        return COAL(**p)
-
-
-#: Controller factories by name (see the module docstring).
-KINDS = {"pd": lambda **p: PD(**p), "pid": lambda **p: PID(**p), "coal": _coal,
-         "dynamic_feedback": _dynamic_feedback}
 
 #: Metric columns of a map, per run (medians over phases; ``<name>_spread`` = max − min).
 METRICS = ("ss_error_m", "abs_ss_error_m", "ss_error_pct", "late_reversals", "limit_cycle_m",
@@ -81,11 +61,13 @@ def make_controller(kind, **params):
     >>> round(make_controller("dynamic_feedback", pole_radius=10 * 2 ** 0.5).alpha, 6)
     -400.0
     """
-    factory = KINDS.get(kind) if isinstance(kind, str) else kind
-    if factory is None or not callable(factory):
-        raise ValueError(f"gain_map: kind = {kind!r}: expected one of {', '.join(KINDS)} or a "
-                         "callable make(**params) -> controller")
-    return factory(**params)
+    if isinstance(kind, str):
+        return registry.controller(kind, **params)
+    if not callable(kind):
+        raise ValueError(f"gain_map: kind = {kind!r}: expected a controller name "
+                         f"({', '.join(KINDS)} or an alias) or a callable "
+                         "make(**params) -> controller")
+    return kind(**params)
 
 
 def _run_metrics(result, window):

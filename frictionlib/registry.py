@@ -196,7 +196,8 @@ KINDS = {
 #: How the thesis (or the benchmark) names each kind.
 NAMES = {key: kind.name for key, kind in KINDS.items()}
 #: Other spellings of each kind, lower case (names are matched case-insensitively).
-ALIASES = {alias: key for key, kind in KINDS.items() for alias in kind.aliases}
+ALIASES = {alias: key for key, kind in KINDS.items()
+           for alias in (*kind.aliases, " ".join(kind.name.lower().split()))}
 #: Default settings of each kind (the first figures of ch. 6 and 7, and §6.5's C-O-A-L).
 CONTROLLER_DEFAULTS = {key: dict(kind.defaults) for key, kind in KINDS.items()}
 _TEXT_OPTIONS = ("integrator", "observer_sign", "shape", "drive")
@@ -238,6 +239,9 @@ def _parse_spec(spec):
     words = spec.split()
     first = next((i for i, w in enumerate(words) if "=" in w), len(words))
     name, pairs = " ".join(words[:first]), words[first:]
+    if first > 1 and " ".join(name.lower().split()) not in ALIASES | {k.lower(): k for k in KINDS}:
+        pairs = words[1:]   # "PD -4+4j": a kind and a malformed setting, not a long name
+        name = words[0]
     options = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")

@@ -124,7 +124,7 @@ def test_controller_mutes_spr_warnings_only_in_the_registry():
 def test_controller_rejects_unknown_kinds_settings_and_values():
     with pytest.raises(ValueError, match="expected one of"):
         thesis.controller("LQR pole=-1+1j")
-    with pytest.raises(ValueError, match="allowed: pole, k1, k2, cart"):
+    with pytest.raises(ValueError, match="allowed: k1, k2, pole, b, pole_radius, m, beta, cart"):
         thesis.controller("PD", gamma=1e9)
     with pytest.raises(ValueError, match="unknown setting"):
         thesis.controller("COAL", pole=-4 + 4j)
@@ -132,9 +132,9 @@ def test_controller_rejects_unknown_kinds_settings_and_values():
         thesis.controller("PD -4+4j")
     with pytest.raises(ValueError, match="not a number"):
         thesis.controller("COAL k1=big")
-    with pytest.raises(ValueError, match="either pole or both"):
+    with pytest.raises(ValueError, match="give either a pole or all of"):
         thesis.controller("PD", k1=10.0)
-    with pytest.raises(ValueError, match="either pole or both"):
+    with pytest.raises(ValueError, match="give either a pole or all of"):
         thesis.controller("DF", pole=-4 + 4j, alpha=-64.0, beta=-16.0)
     with pytest.raises(ValueError, match="real part"):
         thesis.controller("PD pole=1+1j")                      # the design's own check
@@ -292,7 +292,8 @@ def test_reproduce_on_a_subset_of_pd_rows(experiments, monkeypatch, tmp_path):
     calls = []
     table = thesis.reproduce(quick=True, phases=(0.5,), figures_dir=tmp_path / "fig",
                              progress=lambda i, n, name: calls.append((i, n, name)))
-    assert calls == [(i, len(ids), name) for i, name in enumerate(ids)]
+    assert calls == [(i, len(ids), name) for i, name in enumerate(ids)] + \
+        [(len(ids), len(ids), "done")]
     assert sorted(p.name for p in (tmp_path / "fig").iterdir()) == sorted(f"{i}.png" for i in ids)
     assert list(table.columns) == ["figure", "id", "claim", "thesis", "ideal", "quantised",
                                    "verdict", "why"]

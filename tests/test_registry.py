@@ -1,0 +1,60 @@
+"""The one registry of names (frictionlib.registry): every controller kind builds by name."""
+
+import math
+
+import pytest
+
+from frictionlib import maps, registry, thesis
+from frictionlib.controllers import (
+    ADRC,
+    COAL,
+    PD,
+    PID,
+    AntiWindupPID,
+    DynamicFeedback,
+    FeedforwardPD,
+)
+
+
+def test_thesis_reexports_the_registry():
+    # One place: the thesis layer and the maps use the registry's objects, not copies.
+    for name in ("controller", "controller_kind", "sensing", "reference", "APPARATUS", "NAMES"):
+        assert getattr(thesis, name) is getattr(registry, name)
+    assert maps.KINDS == tuple(registry.KINDS)
+
+
+@pytest.mark.parametrize("key, cls", [("PD", PD), ("COAL", COAL), ("DF", DynamicFeedback),
+                                      ("PID", PID), ("AWPID", AntiWindupPID),
+                                      ("FFPD", FeedforwardPD), ("ADRC", ADRC)])
+def test_every_kind_builds_from_its_defaults_and_its_aliases(key, cls):
+    assert type(registry.controller(key)) is cls
+    for alias in registry.KINDS[key].aliases:
+        assert type(registry.controller(alias.upper())) is cls, alias
+
+
+def test_pole_forms_agree():
+    # −b ± b i given three ways gives the same gains (b = 10: radius 10·√2).
+    by_pole = registry.controller("DF", pole=-10 + 10j)
+    by_b = registry.controller("DF", b=10.0)
+    by_radius = registry.controller("DF", pole_radius=10.0 * math.sqrt(2.0))
+    assert by_pole.alpha == by_b.alpha == pytest.approx(by_radius.alpha, rel=1e-12)
+    assert registry.controller("PD", b=4.0).k1 == pytest.approx(64.0)
+    with pytest.raises(ValueError, match="one of pole, b, pole_radius"):
+        registry.controller("PD", pole=-4 + 4j, b=4.0)
+
+
+def test_gains_or_pole_not_both():
+    assert registry.controller("PID", kp=3.0, ki=4.0, kd=6.0).ki == 4.0
+    assert registry.controller("PID", pole=-4 + 4j, ki=100.0).kp == pytest.approx(64.0)
+    with pytest.raises(ValueError, match="give either a pole or all of kp, ki, kd"):
+        registry.controller("PID", kp=3.0, kd=6.0, pole=-4 + 4j)
+    with pytest.raises(ValueError, match="missing k2"):
+        registry.controller("PD", k1=10.0)
+    with pytest.raises(ValueError, match="unknown setting"):
+        registry.controller("COAL", gamma=1.0)
+
+
+def test_sensing_only_for_kinds_with_a_thesis_apparatus():
+    assert registry.sensing("new").velocity_every == 25
+    with pytest.raises(ValueError, match="thesis apparatus"):
+        registry.sensing("ADRC")
