@@ -667,12 +667,20 @@ CHUNK_SECONDS = 0.25
 _FIRST_CHUNK = 4096
 
 
-def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
+def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *, start=0,
+                  stop=None):
     """Run prepared scenarios through the kernel in chunks of about :data:`CHUNK_SECONDS`.
 
     Returns ``(records, status, errors)``: records of shape
     (n_scenarios, len(REC_ROWS), n_rec), status codes, and error vectors.
     One scenario runs the serial kernel; several run the parallel one.
+
+    ``start``/``stop`` run only the samples start ≤ k < stop of ``times``
+    (records of those samples; ``stop`` default all), and each scenario's
+    ``st``/``cs`` are left at the state reached, so that a further call resumes
+    it (a streamed run, on arrays of the next samples: :mod:`frictionlib.simulate`).
+    A KeyboardInterrupt between chunks is re-raised carrying ``engine_partial``
+    = (records, status, errors, k), the records complete for samples before k.
     """
     if CACHE_PROBLEMS and not _told_cache:
         _told_cache.append(True)
@@ -681,7 +689,9 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
                       "is compiled again in every process (seconds); set NUMBA_CACHE_DIR to "
                       f"a writable folder ({CACHE_PROBLEMS[0]})", EngineWarning, stacklevel=4)
     n = len(times)
-    n_rec = -(-n // record_every)
+    stop = n if stop is None else stop
+    rec_first = -(-start // record_every)
+    n_rec = -(-stop // record_every) - rec_first
     n_sc = len(scenarios)
     xd, vd, ad = (np.ascontiguousarray(a, dtype=np.float64) for a in ref_arrays)
     times = np.ascontiguousarray(times, dtype=np.float64)
@@ -703,29 +713,35 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None):
     # The first chunk: at most _FIRST_CHUNK samples and about 2·10⁵ scenario-samples (a few
     # hundredths of a second), so that even a large batch returns to Python quickly.
     first = int(min(_FIRST_CHUNK, max(64, 200_000 // n_sc)))
-    k0, chunk = 0, first
-    while k0 < n:
-        k1 = min(n, k0 + chunk)
-        start = time.perf_counter()
-        if n_sc == 1:
-            status[0] = run_chunk(k0, k1, times, xd, vd, ad, pv[0], sv[0], kinds[0], cp[0],
-                                  cs[0], st[0], z_bound[0], record_every, 0, rec[0], err[0])
-        else:
-            run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
-                            record_every, 0, rec, err, status)
-        elapsed = time.perf_counter() - start
-        k0 = k1
-        if progress is not None:
-            progress(k0, n, "samples")
-        if (status != OK).all():
-            break
-        # Grow (or shrink) the chunk towards CHUNK_SECONDS of wall time; the first call may
-        # include loading the compiled code, so never shrink below the first size.
-        if elapsed > 0:
-            chunk = int(min(max(chunk * CHUNK_SECONDS / elapsed, first), 64 * chunk))
-        else:
-            chunk *= 64
+    k0, chunk = start, first
+    try:
+        while k0 < stop:
+            k1 = min(stop, k0 + chunk)
+            began = time.perf_counter()
+            if n_sc == 1:
+                status[0] = run_chunk(k0, k1, times, xd, vd, ad, pv[0], sv[0], kinds[0], cp[0],
+                                      cs[0], st[0], z_bound[0], record_every, rec_first,
+                                      rec[0], err[0])
+            else:
+                run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
+                                record_every, rec_first, rec, err, status)
+            elapsed = time.perf_counter() - began
+            k0 = k1
+            if progress is not None:
+                progress(k0, stop, "samples")
+            if (status != OK).all():
+                break
+            # Grow (or shrink) the chunk towards CHUNK_SECONDS of wall time; the first call may
+            # include loading the compiled code, so never shrink below the first size.
+            if elapsed > 0:
+                chunk = int(min(max(chunk * CHUNK_SECONDS / elapsed, first), 64 * chunk))
+            else:
+                chunk *= 64
+    except KeyboardInterrupt as interrupt:  # Ctrl-C lands between chunks: say how far we got
+        interrupt.engine_partial = (rec, status, err, k0)
+        raise
     for i, s in enumerate(scenarios):
+        s.st, s.cs = st[i].copy(), cs[i].copy()
         s.write_back(cs[i])
     return rec, status, err
 

@@ -36,7 +36,16 @@ import pandas as pd
 from . import metrics, registry
 from .params import LuGre, Sensing
 from .references import Step
-from .simulate import SimulationError, simulate_batch
+from .simulate import (
+    SimulationError,
+    SimulationInterrupted,
+    _check_reference,
+    check_record_size,
+    estimate_record_bytes,
+    memory_limit,
+    simulate_batch,
+)
+
 
 __all__ = ["KINDS", "METRICS", "gain_map", "make_controller", "spr_boundary",
            "complex_pole_boundary", "plot_gain_map"]
@@ -100,7 +109,8 @@ def _grid_points(grid):
 
 def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, sensing=None,
              phases=None, fixed=None, friction=None, plant_friction=None, cart=None,
-             window=1.0, record_rate=1000.0, block=256, engine="auto", progress=None):
+             window=1.0, record_rate=1000.0, block=256, engine="auto", progress=None,
+             max_record_bytes=None):
     """Regulator metrics over a grid of controller parameters.
 
     Parameters
@@ -134,11 +144,18 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
         round(sample_rate/record_rate)-th sample; the loop runs every sample):
         1 kHz resolves settling times to 1 ms and limit cycles of up to 500 Hz.
     block : int
-        Scenarios per :func:`frictionlib.simulate_batch` call (bounds the memory).
+        Scenarios per :func:`frictionlib.simulate_batch` call (bounds the memory):
+        lowered, before any run, to as many as fit in the memory limit
+        (:func:`frictionlib.simulate.check_record_size`); ``attrs["block"]``
+        says what was used. If not even one run fits, a ValueError gives the
+        size, the limit and the ways out (a lower ``record_rate``, a shorter run).
     engine : {"auto", "python", "compiled"}
         As for :func:`frictionlib.simulate`.
     progress : callable, optional
         ``progress(done, total)`` in scenarios, after each block.
+    max_record_bytes : float, optional
+        Memory one block may take [bytes]; default
+        :func:`frictionlib.simulate.memory_limit`.
 
     Returns
     -------
@@ -158,6 +175,13 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
         ``<metric>_spread`` its max − min. ``attrs`` holds the settings and
         ``elapsed_s``, the wall time.
 
+    Raises
+    ------
+    frictionlib.simulate.SimulationInterrupted
+        Ctrl-C or the stop button (within about a second): ``.partial`` is the
+        table of the grid points whose runs had all finished (``attrs``
+        ``interrupted`` True), in grid order.
+
     Examples
     --------
     >>> m = gain_map("pd", {"k1": [200.0, 676.0], "k2": [20.0, 47.4]}, duration=1.0,
@@ -171,7 +195,7 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
     clash = set(fixed) & set(names)
     if clash:
         raise ValueError(f"gain_map: {sorted(clash)} both in grid and in fixed")
-    reference = Step(0.01) if reference is None else reference
+    reference = Step(0.01) if reference is None else _check_reference(reference, "gain_map")
     sensing = Sensing.quantised() if sensing is None else sensing
     if not isinstance(sensing, Sensing):
         raise ValueError(f"gain_map: sensing = {sensing!r} is not a Sensing")
@@ -183,27 +207,60 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
     block = int(block)
     if block < 1:
         raise ValueError(f"gain_map: block = {block} must be >= 1")
+    # Size before work: as many runs per block as the memory limit allows (at least one).
+    z_size = max(getattr(p, "n_blocks", 1) for p in (friction, plant_friction))
+    check_record_size(duration, sample_rate, record_every=record_every, engine="auto",
+                      max_record_bytes=max_record_bytes, owner="gain_map", z_size=z_size)
+    one = estimate_record_bytes(duration, sample_rate, record_every=record_every,
+                                z_size=z_size).bytes
+    block = max(1, min(block, int(memory_limit(max_record_bytes)[0] // one)))
     make_controller(kind, **fixed, **dict(zip(names, points[0])))  # fail early on bad kind/args
 
     scenarios = [(i, j) for i in range(len(points)) for j in range(len(sensings))]
     rows = [[] for _ in points]
     diverged = np.zeros(len(points))
-    for b0 in range(0, len(scenarios), block):
-        chunk = scenarios[b0:b0 + block]
-        controllers = [make_controller(kind, **fixed, **dict(zip(names, points[i])))
-                       for i, _ in chunk]
-        results = simulate_batch(controllers, reference, duration, sample_rate,
-                                 sensing=[sensings[j] for _, j in chunk], friction=friction,
-                                 plant_friction=plant_friction, cart=cart,
-                                 record_every=record_every, engine=engine, errors="return")
-        for (i, _), result in zip(chunk, results):
-            if isinstance(result, SimulationError):
-                diverged[i] += 1
-            else:
-                rows[i].append(_run_metrics(result, window))
-        if progress is not None:
-            progress(min(b0 + block, len(scenarios)), len(scenarios))
+    finished = 0  # scenarios whose metrics are in rows (whole blocks)
+    try:
+        for b0 in range(0, len(scenarios), block):
+            chunk = scenarios[b0:b0 + block]
+            controllers = [make_controller(kind, **fixed, **dict(zip(names, points[i])))
+                           for i, _ in chunk]
+            results = simulate_batch(controllers, reference, duration, sample_rate,
+                                     sensing=[sensings[j] for _, j in chunk], friction=friction,
+                                     plant_friction=plant_friction, cart=cart,
+                                     record_every=record_every, engine=engine, errors="return",
+                                     max_record_bytes=max_record_bytes)
+            metrics_of_block = [None if isinstance(r, SimulationError) else
+                                _run_metrics(r, window) for r in results]
+            for (i, _), m in zip(chunk, metrics_of_block):
+                if m is None:
+                    diverged[i] += 1
+                else:
+                    rows[i].append(m)
+            finished = b0 + len(chunk)
+            if progress is not None:
+                progress(min(b0 + block, len(scenarios)), len(scenarios))
+    except KeyboardInterrupt:
+        # Ctrl-C: the grid points whose runs all finished, as the table they make.
+        done = finished // len(sensings)
+        frame = _table(names, points[:done], rows[:done], diverged[:done], phases, sensings)
+        frame.attrs.update(interrupted=True, block=block, elapsed_s=time.perf_counter() - start)
+        raise SimulationInterrupted(
+            f"gain_map was interrupted (Ctrl-C or the stop button) after {done} of "
+            f"{len(points)} grid points; their table is this exception's .partial (in a "
+            "notebook: import sys; sys.last_value.partial)", frame) from None
 
+    frame = _table(names, points, rows, diverged, phases, sensings)
+    frame.attrs.update(kind=kind if isinstance(kind, str) else getattr(kind, "__name__", "make"),
+                       grid=names, fixed=fixed, reference=reference, duration=duration,
+                       sample_rate=sample_rate, sensing=sensing, phases=tuple(phase_list),
+                       window=window, record_every=record_every, block=block,
+                       elapsed_s=time.perf_counter() - start)
+    return frame
+
+
+def _table(names, points, rows, diverged, phases, sensings):
+    """The map's DataFrame from the metrics of each point's runs."""
     table = {name: [p[k] for p in points] for k, name in enumerate(names)}
     for metric in METRICS:
         values = [np.array([r[metric] for r in runs], dtype=float) for runs in rows]
@@ -211,14 +268,8 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
         table[metric] = [float(np.median(v)) if len(v) else math.nan for v in values]
         if phases is not None:
             table[metric + "_spread"] = [_spread(v) for v in values]
-    table["diverged"] = diverged / len(sensings)
-    frame = pd.DataFrame(table)
-    frame.attrs.update(kind=kind if isinstance(kind, str) else getattr(kind, "__name__", "make"),
-                       grid=names, fixed=fixed, reference=reference, duration=duration,
-                       sample_rate=sample_rate, sensing=sensing, phases=tuple(phase_list),
-                       window=window, record_every=record_every,
-                       elapsed_s=time.perf_counter() - start)
-    return frame
+    table["diverged"] = np.asarray(diverged, dtype=float) / len(sensings)
+    return pd.DataFrame(table)
 
 
 def _spread(values):
