@@ -1472,9 +1472,9 @@ class Record:
         path = _existing(path, "Parquet")
         if not any(importlib.util.find_spec(m) is not None for m in ("pyarrow", "fastparquet")):
             raise ImportError("Record.from_parquet: reading Parquet needs the optional package "
-                              "pyarrow (`python -m pip install pyarrow`, about 40 MB) or "
-                              "fastparquet; or save the record as CSV or .mat, which need "
-                              "nothing extra")
+                              "pyarrow (`python -m pip install pyarrow`, or the extra "
+                              "frictionlib[parquet]; about 40 MB) or fastparquet; or save the "
+                              "record as CSV or .mat, which need nothing extra")
         frame = pd.read_parquet(path)
         kwargs.setdefault("name", Path(str(path)).stem)
         kwargs.setdefault("source", str(path))
