@@ -113,6 +113,9 @@ def test_open_loop_reproduces_the_thesis_findings(comparisons):
     # The per-direction model is within 10 % at the end of every log (thesis: "within 10 %").
     assert (table.xs("lugre_directional", level="model")["final_error_pct"] < 10).all()
     assert table.loc[("decreasing", "linear_thesis"), "ratio_at_1s"] > 1.5  # thesis: ≈ 2
+    # The ramp log has not moved at 1 s (stiction): the ratio is not defined, not infinite.
+    assert comparisons["ramp"].data.set_index("t").x_log.loc[:1.0].abs().max() == 0
+    assert ramp.ratio_at_1s.isna().all()
     d = comparisons["ramp"].data
     assert {"t", "u", "x_log", "x_linear_thesis", "error_lugre_directional"} <= set(d.columns)
     with pytest.raises(ValueError):

@@ -133,7 +133,7 @@ def open_loop_panel(models=None, comparisons=None):
     plot.add_line("error", 1, color="C3", label="model − log")
     plot.add_line("zero", 1, color="0.6", lw=0.8)
     plot.label(0, None, "position x [m]", "cf. thesis figs. 5.2–5.4")
-    plot.label(1, "time t [s]", "position error [m]", legend=False)
+    plot.label(1, "time t [s]", "position error x_model − x_log [mm]", legend=False)
     controls = dict(
         kind=choice("log", list(il.OPEN_LOOP_FIGURES), OPEN_LOOP_DEFAULTS["kind"]),
         model=choice("model", list(models), OPEN_LOOP_DEFAULTS["model"]),
@@ -152,7 +152,7 @@ def open_loop_panel(models=None, comparisons=None):
         plot.axes[0].set_title(f"cf. thesis fig. {fig}: {text} — {label}",
                                fontsize="medium")
         plot.update(log=(d["t"], d["x_log"]), model=(d["t"], d[f"x_{model}"]),
-                    error=(d["t"], d[f"error_{model}"]), zero=(d["t"], 0 * d["t"]))
+                    error=(d["t"], 1e3 * d[f"error_{model}"]), zero=(d["t"], 0 * d["t"]))
         if box is not None:
             box.status.value = (f"RMS error <b>{m.rms * 1e3:.3g} mm</b> "
                                 f"({100 * m.relative_rms:.3g} % of the RMS position), largest "

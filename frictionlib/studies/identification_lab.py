@@ -433,9 +433,10 @@ def bristle_sensitivity(kind="ramp", sigma0_values=(0.5e5, 1e5, 2e5),
 
 
 def _ratio_at(data, key, t):
+    """x_model/x_log at time ``t``; NaN (not defined) while the log has not moved (x_log = 0)."""
     i = int(np.argmin(np.abs(data["t"].to_numpy() - t)))
     x_log = data["x_log"].iloc[i]
-    return float(data[f"x_{key}"].iloc[i] / x_log) if x_log != 0 else math.inf
+    return float(data[f"x_{key}"].iloc[i] / x_log) if x_log != 0 else math.nan
 
 
 def open_loop_table(comparisons):
@@ -453,7 +454,8 @@ def open_loop_table(comparisons):
         ``max_mm`` [mm], ``relative_rms`` [-] (RMS error / RMS position),
         ``final_ratio`` (x_model/x_log at the end [-]), ``final_error_pct``
         (|x_model − x_log|/|x_log| at the end [%]) and ``ratio_at_1s``
-        (x_model/x_log at t = 1 s [-], the thesis's fig. 5.3 statement).
+        (x_model/x_log at t = 1 s [-], the thesis's fig. 5.3 statement; NaN, not
+        defined, where the log has not moved yet at 1 s — the ramp of fig. 5.2).
     """
     rows = []
     for kind, comp in comparisons.items():
