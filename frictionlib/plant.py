@@ -24,15 +24,15 @@ costs one exponential instead of the half-step solve of the obvious
 predictor, and on the open-loop ramp it is three times more accurate
 (0.55 µm against 1.59 µm at h = 0.1 ms, thanks to its second-order v_mid).
 
-The same arithmetic serves single runs (Python floats, ``math``) and batches
-(numpy arrays over scenarios); only the elementary functions differ.
+A :class:`Plant` is one scenario: its state is three Python floats and its
+arithmetic uses ``math``. Many scenarios run side by side in the compiled
+kernel of :mod:`frictionlib.engine`, which repeats this arithmetic operation by
+operation; call :func:`frictionlib.simulate_batch` for that, not the kernel.
 """
 
 from __future__ import annotations
 
 import math
-
-import numpy as np
 
 from .params import Cart, DirectionalLuGre, LuGre
 
@@ -69,28 +69,6 @@ def _expm_coeffs_scalar(s, q, h):
     e = math.exp(s * h)
     c1 = e * math.sin(w * h) / w
     return e * math.cos(w * h) - s * c1, c1
-
-
-def _expm_coeffs_array(s, q, h):
-    """Vectorised :func:`_expm_coeffs_scalar` (same formulas, selected per element)."""
-    qh2 = q * h * h
-    taylor = np.abs(qh2) < _TAYLOR_LIMIT
-    real = (q > 0.0) & ~taylor
-    osc = (q <= 0.0) & ~taylor
-    e = np.exp(s * h)
-    c1_t = e * h * (1.0 + qh2 / 6.0)
-    c0_t = e * (1.0 + 0.5 * qh2) - s * c1_t
-    r = np.sqrt(np.where(real, q, 1.0))
-    e1 = np.exp((s + r) * h)
-    e2 = np.exp((s - r) * h)
-    c1_r = (e1 - e2) / (2.0 * r)
-    c0_r = 0.5 * (e1 + e2) - s * c1_r
-    w = np.sqrt(np.where(osc, -q, 1.0))
-    c1_o = e * np.sin(w * h) / w
-    c0_o = e * np.cos(w * h) - s * c1_o
-    c0 = np.where(taylor, c0_t, np.where(real, c0_r, c0_o))
-    c1 = np.where(taylor, c1_t, np.where(real, c1_r, c1_o))
-    return c0, c1
 
 
 def _fused_scalar(c, inv_m, substeps_for):
@@ -148,52 +126,32 @@ def _fused_scalar(c, inv_m, substeps_for):
     return rates, substep, step
 
 
-def _scalar_where(condition, a, b):
-    return a if condition else b
-
-
-class _Ops:
-    """Elementary functions for one backend: Python floats or numpy arrays."""
-
-    def __init__(self, exp, where, expm_coeffs):
-        self.exp = exp
-        self.where = where
-        self.expm_coeffs = expm_coeffs
-
-
-SCALAR_OPS = _Ops(math.exp, _scalar_where, _expm_coeffs_scalar)
-ARRAY_OPS = _Ops(np.exp, np.where, _expm_coeffs_array)
-
-
-def _friction_columns(frictions):
-    """Constants of one or several friction models as floats (one) or arrays (several)."""
-    names = ("Fc", "Fs", "vs", "sigma2", "delta")
-    single = not isinstance(frictions, (list, tuple))
-    models = [frictions] if single else list(frictions)
-    for fr in models:
-        if not isinstance(fr, (LuGre, DirectionalLuGre)):
-            raise ValueError(f"friction model {fr!r}: expected LuGre or DirectionalLuGre")
-    pos = [fr.for_direction(1) for fr in models]
-    neg = [fr.for_direction(-1) for fr in models]
-    cols = {"sigma0": [fr.sigma0 for fr in models], "sigma1": [fr.sigma1 for fr in models]}
-    for n in names:
-        cols[n + "_pos"] = [getattr(f, n) for f in pos]
-        cols[n + "_neg"] = [getattr(f, n) for f in neg]
-    symmetric = all(a == b for a, b in zip(pos, neg))
-    if single:
-        return {k: float(v[0]) for k, v in cols.items()}, symmetric
-    return {k: np.asarray(v, dtype=float) for k, v in cols.items()}, symmetric
+def _friction_columns(friction):
+    """Constants of one friction model as floats, per direction (``_pos``, ``_neg``)."""
+    if isinstance(friction, (list, tuple)):
+        raise ValueError(f"Plant: friction is a {type(friction).__name__} of "
+                         f"{len(friction)} models; a Plant is one scenario with one LuGre or "
+                         "DirectionalLuGre model (several scenarios: simulate_batch with a "
+                         "list of plant_friction)")
+    if not isinstance(friction, (LuGre, DirectionalLuGre)):
+        raise ValueError(f"Plant: friction model {friction!r}: expected LuGre or "
+                         "DirectionalLuGre (other models: plant_models.make_plant)")
+    pos, neg = friction.for_direction(1), friction.for_direction(-1)
+    cols = {"sigma0": float(friction.sigma0), "sigma1": float(friction.sigma1)}
+    for n in ("Fc", "Fs", "vs", "sigma2", "delta"):
+        cols[n + "_pos"] = float(getattr(pos, n))
+        cols[n + "_neg"] = float(getattr(neg, n))
+    return cols, pos == neg
 
 
 class Plant:
-    """Cart + LuGre friction integrator for one scenario or a batch of them.
+    """Cart + LuGre friction integrator for one scenario.
 
     Parameters
     ----------
-    friction : LuGre, DirectionalLuGre, or a list of them
-        The plant's friction. A list makes a batch: every state is then a
-        numpy array with one entry per model.
-    cart : Cart or list of Cart
+    friction : LuGre or DirectionalLuGre
+        The plant's friction (default :class:`~frictionlib.params.LuGre`, the thesis's).
+    cart : Cart
         Mass m [kg] (K and u_max are used by the simulator, not here).
     max_substep : float
         Longest sub-step of the integrator [s].
@@ -207,63 +165,60 @@ class Plant:
     >>> round(x * 1e6, 3), round(z * 1e6, 3)
     (0.23, 0.228)
 
-    A batch: one model per scenario, every state an array.
+    Held for 1 s, the bristles settle where σ0 z = f: 10 µm, and half that for a model
+    with every force (σ0 too) doubled:
 
-    >>> batch = Plant([LuGre(), LuGre().scaled(2.0)])
-    >>> x, v, z = batch.step(np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2), 1e-3)
-    >>> batch.size, bool(z[1] < z[0])          # stiffer bristles deflect less
-    (2, True)
+    >>> z_after = lambda model: Plant(model).step(0.0, 0.0, 0.0, 1.0, 1.0)[2]
+    >>> round(z_after(LuGre()) * 1e6, 3), round(z_after(LuGre().scaled(2.0)) * 1e6, 3)
+    (10.0, 5.0)
+
+    Several scenarios side by side: :func:`frictionlib.simulate_batch`.
     """
 
     def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
         friction = LuGre() if friction is None else friction
         cart = Cart() if cart is None else cart
-        if not (isinstance(max_substep, (int, float)) and math.isfinite(max_substep)
-                and max_substep > 0):
+        if not isinstance(cart, Cart):
+            raise ValueError(f"Plant: cart = {cart!r} is not a Cart (one cart per Plant)")
+        if isinstance(max_substep, bool) or not (isinstance(max_substep, (int, float))
+                                                 and math.isfinite(max_substep)
+                                                 and max_substep > 0):
             raise ValueError(f"Plant.max_substep = {max_substep!r}: must be > 0 s")
         self.max_substep = float(max_substep)
-        batch = isinstance(friction, (list, tuple)) or isinstance(cart, (list, tuple))
-        if batch:
-            n = len(friction) if isinstance(friction, (list, tuple)) else len(cart)
-            friction = list(friction) if isinstance(friction, (list, tuple)) else [friction] * n
-            cart = list(cart) if isinstance(cart, (list, tuple)) else [cart] * n
-            if len(friction) != len(cart):
-                raise ValueError(f"Plant: {len(friction)} friction models but {len(cart)} carts")
-            self.size = n
-            self.ops = ARRAY_OPS
-            self.inv_m = 1.0 / np.array([c.m for c in cart], dtype=float)
-        else:
-            self.size = None
-            self.ops = SCALAR_OPS
-            self.inv_m = 1.0 / cart.m
+        self.inv_m = 1.0 / cart.m
         self.c, self.symmetric = _friction_columns(friction)
-        self._quadratic = bool(np.all(np.asarray(self.c["delta_pos"]) == 2.0)
-                               and np.all(np.asarray(self.c["delta_neg"]) == 2.0))
-        if self.size is None and self.symmetric and self._quadratic:
-            # The hot path of single runs: the same arithmetic, fused into one
-            # closure over local constants (tests check it equals the generic path).
+        c = self.c
+        self._quadratic = c["delta_pos"] == 2.0 and c["delta_neg"] == 2.0
+        # (F_C, F_S − F_C, v_s, σ2, δ) of each direction, for rates()
+        self._pos, self._neg = ((c["Fc" + d], c["Fs" + d] - c["Fc" + d], c["vs" + d],
+                                 c["sigma2" + d], c["delta" + d]) for d in ("_pos", "_neg"))
+        if self.symmetric and self._quadratic:
+            # The hot path: the same arithmetic, fused into one closure over local
+            # constants (tests check it equals the generic path).
             self.rates, self.substep, self.step = _fused_scalar(self.c, self.inv_m,
                                                                 self.substeps_for)
 
     # -- friction rates ------------------------------------------------------------------
     def rates(self, v):
-        """p(v) = |v|/g(v) [1/s] and the viscous σ2 [N·s/m] that apply at velocity v."""
-        c, ops = self.c, self.ops
-        if self.symmetric:
-            Fc, dF, vs, s2 = c["Fc_pos"], c["Fs_pos"] - c["Fc_pos"], c["vs_pos"], c["sigma2_pos"]
-            delta = c["delta_pos"]
-        else:
-            pos = v >= 0.0
-            w = ops.where
-            Fc = w(pos, c["Fc_pos"], c["Fc_neg"])
-            dF = w(pos, c["Fs_pos"] - c["Fc_pos"], c["Fs_neg"] - c["Fc_neg"])
-            vs = w(pos, c["vs_pos"], c["vs_neg"])
-            s2 = w(pos, c["sigma2_pos"], c["sigma2_neg"])
-            delta = w(pos, c["delta_pos"], c["delta_neg"])
+        """p(v) = |v|/g(v) [1/s] and the viscous σ2 [N·s/m] that apply at velocity v [m/s].
+
+        g(v) = (F_C + (F_S − F_C) e^{−|v/v_s|^δ})/σ0 of eq. (4.3) (ERRATA E1), with the
+        constants of the direction of v for a :class:`~frictionlib.params.DirectionalLuGre`.
+
+        Examples
+        --------
+        >>> from frictionlib import DirectionalLuGre
+        >>> plant = Plant(DirectionalLuGre(LuGre(), LuGre(sigma2=3.0)))
+        >>> plant.rates(0.2)[1], plant.rates(-0.2)[1]    # σ2 of the direction of motion
+        (4.6, 3.0)
+        >>> round(plant.rates(0.2)[0])                   # 0.2 m/s · σ0 / F_C [1/s]
+        10000
+        """
+        Fc, dF, vs, s2, delta = self._pos if self.symmetric or v >= 0.0 else self._neg
         ratio = v / vs
         shape = ratio * ratio if self._quadratic else abs(ratio) ** delta
-        g_sigma0 = Fc + dF * ops.exp(-shape)
-        return abs(v) * c["sigma0"] / g_sigma0, s2
+        g_sigma0 = Fc + dF * math.exp(-shape)
+        return abs(v) * self.c["sigma0"] / g_sigma0, s2
 
     def friction_force(self, v, z):
         """F = σ0 z + σ1 (v − p z) + σ2 v [N], eq. (4.2)."""
@@ -279,7 +234,7 @@ class Plant:
         a22 = -p
         det = (s0 + s2 * p) * inv_m
         half_diff = 0.5 * (a11 - a22)
-        c0, c1 = self.ops.expm_coeffs(0.5 * (a11 + a22), half_diff * half_diff + a12, h)
+        c0, c1 = _expm_coeffs_scalar(0.5 * (a11 + a22), half_diff * half_diff + a12, h)
         z_eq = f * inv_m / det
         v_eq = p * z_eq
         dv = v - v_eq
@@ -316,9 +271,9 @@ class Plant:
 
         Parameters
         ----------
-        x, v, z : float or ndarray
+        x, v, z : float
             Position [m], velocity [m/s], bristle deflection [m].
-        f : float or ndarray
+        f : float
             Applied force K u plus external forces [N], held over the step.
         dt : float
             Step length [s].

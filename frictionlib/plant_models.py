@@ -82,8 +82,6 @@ class ElastoPlasticPlant:
     (5.0, 5.0)
     """
 
-    size = None
-
     def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
         friction = ElastoPlastic() if friction is None else friction
         if not isinstance(friction, ElastoPlastic):
@@ -196,8 +194,6 @@ class GMSPlant:
     >>> np.round(forces, 3).tolist()                       # slipped on the first overshoot
     [0.02, 0.093, 0.097, 0.097, 0.097, 0.097]
     """
-
-    size = None
 
     def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
         friction = GMS() if friction is None else friction
@@ -363,9 +359,9 @@ def make_plant(friction, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
 
     Parameters
     ----------
-    friction : LuGre, DirectionalLuGre, ElastoPlastic, GMS, or a list of LuGre models
-        A list (a batch of LuGre/DirectionalLuGre models) goes to
-        :class:`~frictionlib.plant.Plant`, as does a single LuGre model.
+    friction : LuGre, DirectionalLuGre, ElastoPlastic, GMS
+        One model (one scenario); LuGre and DirectionalLuGre go to
+        :class:`~frictionlib.plant.Plant`.
     cart : Cart, optional
     max_substep : float
         Longest sub-step [s].
@@ -379,7 +375,7 @@ def make_plant(friction, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
     >>> type(make_plant(LuGre())).__name__, type(make_plant(GMS())).__name__
     ('Plant', 'GMSPlant')
     """
-    if isinstance(friction, (list, tuple)) or isinstance(friction, (LuGre, DirectionalLuGre)):
+    if isinstance(friction, (LuGre, DirectionalLuGre)):
         return Plant(friction, cart, max_substep)
     if isinstance(friction, ElastoPlastic):
         return ElastoPlasticPlant(friction, cart, max_substep)

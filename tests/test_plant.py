@@ -54,7 +54,7 @@ def _jac(t, y, f):
             [0.0, dzdv, -p]]
 
 
-def radau_loop(control, duration=DURATION, rate=RATE):
+def radau_loop(control, duration=DURATION, rate=RATE, rhs=_rhs, jac=_jac):
     """States at t_k = k/rate; u = control(t_k, x, v) saturated to ±24 V and held until t_{k+1}."""
     n = int(round(duration * rate))
     dt = 1.0 / rate
@@ -64,8 +64,8 @@ def radau_loop(control, duration=DURATION, rate=RATE):
         t0 = k * dt
         u = min(U_MAX, max(-U_MAX, control(t0, y[0], y[1])))
         # Tight atol per component: x ~ 0.1 m, v ~ 0.3 m/s, z ~ 2e-5 m.
-        sol = solve_ivp(_rhs, (t0, t0 + dt), y, method="Radau", rtol=1e-10,
-                        atol=[1e-12, 1e-10, 1e-15], jac=_jac, args=(K * u,))
+        sol = solve_ivp(rhs, (t0, t0 + dt), y, method="Radau", rtol=1e-10,
+                        atol=[1e-12, 1e-10, 1e-15], jac=jac, args=(K * u,))
         assert sol.success, sol.message
         y = sol.y[:, -1]
         out.append(y.copy())
@@ -73,9 +73,9 @@ def radau_loop(control, duration=DURATION, rate=RATE):
 
 
 def plant_loop(voltage, duration=DURATION, rate=RATE, max_substep=DEFAULT_MAX_SUBSTEP,
-               state=(0.0, 0.0, 0.0)):
+               state=(0.0, 0.0, 0.0), plant=None):
     """The library's Plant driven by the same zero-order-held open-loop voltage."""
-    plant = Plant(LuGre(), Cart(), max_substep)
+    plant = Plant(LuGre(), Cart(), max_substep) if plant is None else plant
     n = int(round(duration * rate))
     dt = 1.0 / rate
     x, v, z = state
@@ -294,19 +294,66 @@ def test_directional_friction_in_the_plant():
     assert plant.rates(-0.2)[0] == pytest.approx(float(fr.lugre_p(neg, -0.2)), rel=1e-14)
 
 
-def test_batch_plant_equals_single_plants():
-    models = [LuGre(), LuGre().scaled(1.3), DirectionalLuGre(LuGre(), LuGre(Fc=1.5, Fs=1.8))]
-    carts = [Cart(), Cart(m=3.0), Cart()]
-    batch = Plant(models, carts)
-    singles = [Plant(m_, c_) for m_, c_ in zip(models, carts)]
-    xb, vb, zb = np.zeros(3), np.array([0.0, 0.3, -0.3]), np.zeros(3)
-    xs = [(0.0, float(v0), 0.0) for v0 in vb]
-    for k in range(100):
-        f = np.array([4.0 * math.sin(0.1 * k), -3.0, 3.0])
-        xb, vb, zb = batch.step(xb, vb, zb, f, 0.004)
-        xs = [p.step(*s, float(fi), 0.004) for p, s, fi in zip(singles, xs, f)]
-    # Only the last bit of exp() may differ between numpy and math: 1e-12 absolute.
-    np.testing.assert_allclose(np.array(xs), np.stack([xb, vb, zb], axis=1), rtol=0, atol=1e-12)
+# -- the generic path: direction-dependent friction, δ ≠ 2, another mass -------------------------
+
+# A DirectionalLuGre with δ = 1.5 on a 3 kg cart: the plant takes the generic rates() and
+# substep() (the fused closure serves only symmetric δ = 2 models), with the constants of the
+# direction of v. Written out again for the reference: (Fc, Fs, vs, σ2) for v ≥ 0 and v < 0.
+DIR_POS, DIR_NEG = (2.0, 2.15, 0.005, 4.6), (1.5, 1.8, 0.004, 3.0)
+DIR_DELTA, DIR_M = 1.5, 3.0
+
+
+def _directional_terms(v):
+    """p(v) [1/s], dp/dv, σ2 of the direction of v, eq. (4.3) with |v/vs|^δ."""
+    fc, fs, vs, s2 = DIR_POS if v >= 0.0 else DIR_NEG
+    r = abs(v) / vs
+    e = math.exp(-r ** DIR_DELTA)
+    G = fc + (fs - fc) * e
+    dG = (fs - fc) * e * (-DIR_DELTA * r ** (DIR_DELTA - 1.0)) * math.copysign(1.0, v) / vs
+    p = abs(v) * S0 / G
+    dp = S0 * (math.copysign(1.0, v) * G - abs(v) * dG) / G ** 2 if v != 0.0 else 0.0
+    return p, dp, s2
+
+
+def _rhs_directional(t, y, f):
+    _, v, z = y
+    p, _, s2 = _directional_terms(v)
+    zdot = v - p * z
+    return [v, (f - S0 * z - S1 * zdot - s2 * v) / DIR_M, zdot]
+
+
+def _jac_directional(t, y, f):
+    _, v, z = y
+    p, dp, s2 = _directional_terms(v)
+    dzdv = 1.0 - dp * z
+    return [[0.0, 1.0, 0.0],
+            [0.0, (-S1 * dzdv - s2) / DIR_M, (-S0 + S1 * p) / DIR_M],
+            [0.0, dzdv, -p]]
+
+
+def test_directional_plant_with_delta_and_mass_matches_radau():
+    voltage = OPEN_LOOP["6 sin 2t"]            # both directions, four reversals in 3 s
+    ref = radau_loop(lambda t, x, v: voltage(t), rhs=_rhs_directional, jac=_jac_directional)
+    model = DirectionalLuGre(LuGre(delta=DIR_DELTA),
+                             LuGre(Fc=1.5, Fs=1.8, vs=0.004, sigma2=3.0, delta=DIR_DELTA))
+    plant = Plant(model, Cart(m=DIR_M))
+    assert plant.substep.__func__ is Plant.substep        # the generic path is what runs
+    lib = plant_loop(voltage, plant=plant)
+    # Both directions are exercised, with sliding well above v_s in each.
+    assert ref[:, 1].max() > 0.05 and ref[:, 1].min() < -0.05
+    dx = np.abs(lib[:, 0] - ref[:, 0]).max()
+    # The 2 µm requirement of the symmetric plant (issue 2) holds here too: same scheme, same
+    # sub-step. Measured 0.20 µm; the symmetric model with the positive side's constants is
+    # 11 cm off, so the band does see the direction-dependent constants.
+    assert dx <= 2e-6, f"max |Δx| = {dx:.3g} m"
+    # v and z to the bands of test_open_loop_matches_radau (same scales: 0.3 m/s, Fs/σ0).
+    assert np.abs(lib[:, 1] - ref[:, 1]).max() <= 2e-5
+    assert np.abs(lib[:, 2] - ref[:, 2]).max() <= 1e-7
+    # Second order, as for the fused path: halving the sub-step divides the error by about 4
+    # (measured 3.8, order 1.93). 1.7–2.3 as in test_convergence_order_is_two.
+    finer = plant_loop(voltage, plant=Plant(model, Cart(m=DIR_M), DEFAULT_MAX_SUBSTEP / 2))
+    order = math.log2(dx / np.abs(finer[:, 0] - ref[:, 0]).max())
+    assert 1.7 <= order <= 2.3, order
 
 
 def test_substeps_for():
@@ -322,9 +369,14 @@ def test_max_substep_validation(bad):
         Plant(max_substep=bad)
 
 
-def test_batch_length_mismatch():
-    with pytest.raises(ValueError, match="friction"):
-        Plant([LuGre(), LuGre()], [Cart()] * 3)
+def test_a_plant_is_one_scenario():
+    # A list of models was a batch before the compiled engine; now it says where batches are.
+    with pytest.raises(ValueError, match="one scenario.*simulate_batch"):
+        Plant([LuGre(), LuGre().scaled(2.0)])
+    with pytest.raises(ValueError, match="cart .* is not a Cart"):
+        Plant(LuGre(), [Cart(), Cart()])
+    with pytest.raises(ValueError, match="expected LuGre or DirectionalLuGre"):
+        Plant("LuGre")
 
 
 def test_fused_scalar_path_equals_the_generic_substep():

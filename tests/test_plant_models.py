@@ -15,7 +15,7 @@ import pytest
 from frictionlib import friction as fr
 from frictionlib import simulate, simulate_batch, simulate_open_loop
 from frictionlib.controllers import COAL, PD, DynamicFeedback
-from frictionlib.params import GMS, Cart, ElastoPlastic, LuGre, Sensing
+from frictionlib.params import GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre, Sensing
 from frictionlib.plant import Plant
 from frictionlib.plant_models import ElastoPlasticPlant, GMSPlant, make_plant
 from frictionlib.references import Step
@@ -41,11 +41,13 @@ def _drift_per_cycle(model, bias=0.5, amplitude=0.4, cycles=8, rate=200.0):
 
 def test_make_plant_picks_the_integrator_of_the_model():
     assert type(make_plant(LuGre())) is Plant
-    assert type(make_plant([LuGre(), LuGre(Fs=2.5)])) is Plant
+    assert type(make_plant(DirectionalLuGre(LuGre(), LuGre(Fs=2.5)))) is Plant
     assert type(make_plant(EP)) is ElastoPlasticPlant
     assert type(make_plant(GMS6)) is GMSPlant
     with pytest.raises(ValueError, match="expected one of LuGre, DirectionalLuGre"):
         make_plant("LuGre")
+    with pytest.raises(ValueError, match="expected one of"):   # one model, one scenario
+        make_plant([LuGre(), LuGre(Fs=2.5)])
 
 
 def test_plant_argument_checks():
