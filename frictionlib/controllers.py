@@ -15,16 +15,15 @@ Euler at the control rate, and ẑ := g(v) sgn(v) while |v_est| exceeds the
 cut-off (0.1 m/s). ``integrator="exact"`` instead advances ẑ by the exact
 solution with v and e frozen over the sample (thesis §8.2, future work).
 
-Gains and other numeric parameters may be numpy arrays: ``Class.stack`` does
-that for a batch (see :func:`frictionlib.simulate_batch`).
+A controller instance is one scenario, its parameters and state Python
+floats. :func:`frictionlib.simulate_batch` runs many scenarios side by side: a
+built-in controller's arithmetic is repeated in the compiled kernel of
+:mod:`frictionlib.engine`, which reads its parameters through ``_engine_spec``.
 """
 
 from __future__ import annotations
 
-import copy
 import math
-
-import numpy as np
 
 from .design import (
     PD_MODEL_BETA,
@@ -51,8 +50,8 @@ def observer_step(z_hat, drive, p, dt, exact):
 
     Parameters
     ----------
-    z_hat, drive, p : float or ndarray
-        Observer state [m], forcing [m/s] and rate p(v) [1/s], frozen over dt.
+    z_hat, drive, p : float
+        Observer state [m], forcing [m/s] and rate p(v) ≥ 0 [1/s], frozen over dt.
     exact : bool
         False: forward Euler, ``ẑ + dt (drive − p ẑ)`` (the thesis; stable only
         for p dt < 2, ERRATA "consistent facts"). True: the exact solution,
@@ -72,25 +71,20 @@ def observer_step(z_hat, drive, p, dt, exact):
     if not exact:
         return z_hat + dt * rate
     x = p * dt
-    if isinstance(x, np.ndarray):
-        small = x < 1e-8
-        phi = np.where(small, 1.0 - 0.5 * x, -np.expm1(-x) / np.where(small, 1.0, x))
-    else:
-        phi = 1.0 - 0.5 * x if x < 1e-8 else -math.expm1(-x) / x
+    phi = 1.0 - 0.5 * x if x < 1e-8 else -math.expm1(-x) / x
     return z_hat + dt * rate * phi
 
 
 class _Controller:
-    """Shared plumbing: model binding, batching."""
+    """Shared plumbing: model binding, the controller's own model, repr."""
 
-    #: Names of the numeric parameters that ``stack`` turns into arrays.
+    #: Names of the numeric parameters (gains), shown by ``repr`` first.
     _numeric = ()
-    #: Names of the settings that must be equal across a stacked batch.
+    #: Names of the discrete settings (integrator, observer sign, …), shown by ``repr`` after.
     _settings = ()
 
     friction = None
     cart = None
-    _batch = None
 
     def bind_model(self, friction, cart):
         """Use the simulation's friction model and cart where none was given."""
@@ -99,36 +93,11 @@ class _Controller:
         if self.cart is None:
             self.cart = cart
 
-    @classmethod
-    def stack(cls, controllers):
-        """One controller whose numeric parameters are arrays over ``controllers``."""
-        controllers = list(controllers)
-        first = controllers[0]
-        for name in cls._settings:
-            values = {getattr(c, name) for c in controllers}
-            if len(values) > 1:
-                raise ValueError(f"{cls.__name__}.stack: {name} differs across the batch "
-                                 f"({sorted(map(str, values))}); run such groups separately")
-        stacked = copy.copy(first)
-        for name in cls._numeric:
-            setattr(stacked, name, np.array([float(getattr(c, name)) for c in controllers]))
-        stacked.friction = [c.friction or LuGre() for c in controllers]
-        stacked.cart = [c.cart or Cart() for c in controllers]
-        stacked._batch = len(controllers)
-        return stacked
-
     def _model(self):
-        """(plant-like evaluator of p(v), σ2 for the controller's model, m, K, ops)."""
-        if self._batch:
-            model = Plant(self.friction, self.cart)
-            m = np.array([c.m for c in self.cart])
-            K = np.array([c.K for c in self.cart])
-        else:
-            friction = self.friction or LuGre()
-            cart = self.cart or Cart()
-            model = Plant(friction, cart)
-            m, K = cart.m, cart.K
-        return model, m, K
+        """(Plant of the controller's model, the evaluator of p(v) and σ2; m [kg]; K [N/V])."""
+        friction = self.friction or LuGre()
+        cart = self.cart or Cart()
+        return Plant(friction, cart), cart.m, cart.K
 
     def __repr__(self):
         args = ", ".join(f"{n}={getattr(self, n)!r}" for n in self._numeric + self._settings)
@@ -206,9 +175,8 @@ class _ObserverController(_Controller):
         self._inv_K = 1.0 / K
         self._sigma0 = self._plant_model.c["sigma0"]
         self._sigma1 = self._plant_model.c["sigma1"]
-        zero = 0.0 if not self._batch else np.zeros(self._batch)
-        self._z_next = zero
-        self.z_hat = zero
+        self._z_next = 0.0
+        self.z_hat = 0.0
 
     def _model_terms(self, v):
         """p(v) [1/s], σ2 [N·s/m] of the model at v, and ẑ for this sample [m].
@@ -217,9 +185,6 @@ class _ObserverController(_Controller):
         |v| exceeds the cut-off (§6.4.3).
         """
         p, s2 = self._plant_model.rates(v)
-        if self._batch:
-            above = np.abs(v) > self.cutoff
-            return p, s2, np.where(above, v / np.where(above, p, 1.0), self._z_next)
         return p, s2, (v / p if abs(v) > self.cutoff else self._z_next)
 
     def _observer_spec(self, gains):

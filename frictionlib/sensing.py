@@ -119,7 +119,16 @@ def dac(u_max, bits, batch=False):
     """The DAC as a function ``u ↦ output`` [V] with its constants bound (the loop's hot path).
 
     Saturates to ±u_max, then rounds to the nearest of the 2^bits levels of
-    :func:`dac_levels`. ``batch=True`` gives the numpy version for arrays.
+    :func:`dac_levels`. ``batch=True`` gives the numpy version, for an array of
+    voltages such as a record's ``u_cmd`` (what :func:`apply_dac` uses on arrays).
+
+    Examples
+    --------
+    >>> to_dac = dac(24.0, 8)
+    >>> to_dac(1.0), to_dac(-100.0)                 # 8-bit steps of 0.1875 V
+    (0.9375, -24.0)
+    >>> dac(24.0, 8, batch=True)(np.array([1.0, 100.0])).tolist()
+    [0.9375, 23.8125]
     """
     step = 2.0 * u_max / 2 ** bits
     lo, hi = -(2 ** (bits - 1)), 2 ** (bits - 1) - 1
@@ -176,8 +185,9 @@ class VelocityEstimator:
     - printed eq. (6.14): ``v_s ← δt_f (a v_n − a v_s) + v_n``, unity DC gain
       but gain (1 + a δt_f)/(1 − a δt_f) > 1 at Nyquist.
 
-    With N = 1 the two placements are the same filter. Works on floats or
-    numpy arrays (one entry per scenario of a batch).
+    With N = 1 the two placements are the same filter. Works on floats (the
+    simulation loop) and equally on numpy arrays of positions (several records
+    stepped together).
 
     Parameters
     ----------

@@ -24,7 +24,6 @@ from frictionlib import (
     Step,
     metrics,
     simulate,
-    simulate_batch,
 )
 from frictionlib.controllers import (
     COAL,
@@ -34,7 +33,6 @@ from frictionlib.controllers import (
     DynamicFeedback,
     observer_step,
 )
-from frictionlib.simulate import COLUMNS
 
 # Thesis values (§5.4, ch. 5), written out so that the oracles do not read the library.
 S0, S1, S2, FC, FS, VS = 1e5, 495.0, 4.6, 2.0, 2.15, 0.005
@@ -204,9 +202,6 @@ def test_controllers_reject_bad_settings():
         COAL(cutoff=0.0)
     with pytest.raises(ValueError, match="k"):
         COAL(k=0.0)
-    with pytest.raises(ValueError, match="integrator differs"):
-        DynamicFeedback.stack([DynamicFeedback(-64.0, -16.0),
-                               DynamicFeedback(-64.0, -16.0, integrator="exact")])
 
 
 # -- E2 at the unit level: the integral action at rest ---------------------------------------------
@@ -340,15 +335,14 @@ def test_observer_step_exact_is_the_exact_solution():
     # p = 0 (at rest): both are ẑ + dt·drive, the integral action.
     assert observer_step(1e-6, 0.3, 0.0, 1e-3, exact=True) == pytest.approx(1e-6 + 3e-4,
                                                                              rel=1e-15)
-    # Arrays give the scalar results element-wise (incl. the p·dt → 0 branch).
-    z0 = np.array([1e-5, -2e-5, 0.0, 3e-6])
-    drive = np.array([0.02, -0.1, 0.3, 0.0])
-    p = np.array([3000.0, 5e4, 0.0, 1e-6])
-    for exact in (True, False):
-        arr = observer_step(z0, drive, p, 2e-4, exact)
-        scal = [observer_step(float(a), float(b), float(c), 2e-4, exact)
-                for a, b, c in zip(z0, drive, p)]
-        np.testing.assert_allclose(arr, scal, rtol=1e-15, atol=0)
+    # Around the switch at p·dt = x = 1e-8 (below it the series 1 − x/2 replaces
+    # (1 − e^{−x})/x, which is 0/0 at p = 0): both sides equal the closed form evaluated
+    # with expm1 here. The series drops x²/6 ≤ 1.7e-17 relative, so 1e-15 is rounding only.
+    z0, drive, dt = 3e-6, 0.05, 2e-4
+    for x in (2e-10, 0.999e-8, 1.001e-8, 1e-6):
+        p = x / dt
+        exact = z0 + dt * (drive - p * z0) * (-math.expm1(-x) / x)
+        assert observer_step(z0, drive, p, dt, exact=True) == pytest.approx(exact, rel=1e-15)
 
 
 @pytest.mark.parametrize("p_dt", [0.5, 1.0, 1.9, 2.1, 3.0, 10.0])
@@ -395,42 +389,9 @@ def test_exact_observer_keeps_tracking_where_euler_fails():
     assert exact.data.z_hat.abs().max() <= Z_MAX * (1 + 1e-9)
 
 
-# -- batches and model mismatch --------------------------------------------------------------------
-
-def _assert_same_record(batch, single):
-    b, s = batch.data, single.data
-    assert list(b.columns) == list(COLUMNS) == list(s.columns)
-    for col in COLUMNS:
-        if col == "z":
-            atol = 1e-12 * Z_MAX      # 1e-12 of its natural scale (z is ~1e-5 m)
-        elif col == "F":
-            # F = σ0 z + σ1 (v − p z) + σ2 v is recomputed from the record: it is a difference
-            # of terms of size σ0 Fs/σ0 and σ1|v|, which sets the scale of its rounding.
-            atol = 1e-12 * (FS + S1 * s.v.abs().max())
-        else:
-            atol = 1e-12              # SI units: m, m/s, V
-        np.testing.assert_allclose(b[col], s[col], rtol=0, atol=atol, err_msg=col)
-
-
-def test_stacked_dynamic_feedback_batch_equals_single_runs():
-    poles, phases = (-4 + 4j, -10 + 10j, -13 + 13j), (0.0, 0.3, 0.7)
-    sensings = [Sensing.quantised(25, 60, encoder_phase=ph) for ph in phases]
-    make = lambda: [DynamicFeedback.from_poles(p) for p in poles]  # noqa: E731
-    # 0.4 s: break-away, motion above the cut-off (v up to 0.6 m/s) and saturation.
-    batch = simulate_batch(make(), Step(0.1), 0.4, 5000, sensing=sensings)
-    for ctrl, sensing, b in zip(make(), sensings, batch):
-        single = simulate(ctrl, Step(0.1), 0.4, 5000, sensing=sensing)
-        _assert_same_record(b, single)
-        assert (single.data.v_est.abs() > 0.1).sum() > 100
-
-
-def test_stacked_coal_batch_equals_single_runs():
-    gains = ((350.0, 450.0, 1e-3), (100.0, 500.0, 1e-2), (200.0, 420.0, 5e-3))
-    make = lambda: [COAL(*g_) for g_ in gains]  # noqa: E731
-    batch = simulate_batch(make(), Step(0.1), 0.4, 3000, sensing=Sensing.ideal())
-    for ctrl, b in zip(make(), batch):
-        _assert_same_record(b, simulate(ctrl, Step(0.1), 0.4, 3000, sensing=Sensing.ideal()))
-
+# -- model mismatch --------------------------------------------------------------------------------
+# (Batches of these controllers equal their single runs: tests/test_engine.py, which runs every
+# built-in controller variant in one simulate_batch against simulate(engine="python").)
 
 def test_model_mismatch_is_one_keyword_away():
     plant = LuGre().scaled(1.2)

@@ -297,17 +297,13 @@ GAINS = [(64.0, 11.4), (676.0, 47.4), (40.0, 3.4)]
 
 
 def _assert_batch_equals_singles(batch, singles):
+    # The learner's controllers of this file run in the Python loop, one scenario after the
+    # other, so each record is simulate()'s for the same pieces bit for bit (no tolerance).
+    # Built-in controllers run in the compiled kernel: tests/test_engine.py checks those.
     assert len(batch) == len(singles)
     for b, s in zip(batch, singles):
-        assert list(b.data.columns) == list(s.data.columns)
-        diff = (b.data.drop(columns=["z_hat", "F"])
-                - s.data.drop(columns=["z_hat", "F"])).abs().max().max()
-        # Issue 2: identical to 1e-12 (only numpy vs math exp() may differ in the last bit).
-        assert diff <= 1e-12, diff
-        # F is recomputed from z through σ0 + σ1 p (up to ~2.5e7 N/m while sliding), which
-        # turns a last-bit difference of z (~1e-19 m) into ~1e-12 N: allow 1e-11 N (5e-12 Fs).
-        np.testing.assert_allclose(b.data["F"], s.data["F"], rtol=0, atol=1e-11)
-        np.testing.assert_allclose(b.data["z_hat"], s.data["z_hat"], rtol=0, atol=1e-12)
+        assert b.settings["engine"] == s.settings["engine"] == "python"
+        pd.testing.assert_frame_equal(b.data, s.data, check_exact=True)
 
 
 @pytest.mark.parametrize("kind", ["ideal", "quantised"])
