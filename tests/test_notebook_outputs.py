@@ -201,3 +201,14 @@ def test_exercise_cells_with_an_out_value_are_found():
 
 def test_nbmake_reuses_this_sessions_run():
     assert nb_run.NotebookRun.execute is _shared_execute
+
+
+def test_notebook_00_installs_as_the_readme_says():
+    # Issue 12.3: 00 said `pip install -e .` while the README's set-up installs environment.txt.
+    readme = (NOTEBOOK_DIR.parent / "README.md").read_text(encoding="utf-8")
+    setup = next(line.split("#")[0].strip() for line in readme.splitlines()
+                 if "pip install" in line and "environment.txt" in line)
+    start = json.loads((NOTEBOOK_DIR / "00_start_here.ipynb").read_text(encoding="utf-8"))
+    prose = "".join("".join(c["source"]) for c in start["cells"] if c["cell_type"] == "markdown")
+    assert f"`{setup}`" in prose, f"notebook 00 should tell the README's set-up: {setup}"
+    assert "pip install -e ." not in prose
