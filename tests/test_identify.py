@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from frictionlib import Cart, LuGre, simulate_open_loop
+from frictionlib import Cart, DirectionalLuGre, LuGre, simulate_open_loop
 from frictionlib import datasets as ds
 from frictionlib import identification as idf
 from frictionlib.studies import own_data
@@ -223,22 +223,35 @@ def _cli(*args):
                           capture_output=True, text=True, timeout=600)
 
 
-def test_cli_identifies_from_a_csv_validates_and_writes_the_model(tmp_path):
-    est, val, out = tmp_path / "est.csv", tmp_path / "val.csv", tmp_path / "model.json"
-    _write_log(est, 2.5, seed=1)
-    _write_log(val, 2.0, seed=2)
-    run = _cli(est, "--columns", "t=time,x=pos,u=volt", "--K", 0.667, "--resolution", 1e-6,
-               "--fix", "sigma0=1e5,sigma1=495", "--starts", 1, "--validate", val,
+def test_cli_identifies_the_lab_data_from_a_csv_written_here(tmp_path):
+    # The lab sine and ramp logs, written under a user's own column names; the lab glides for
+    # stage (i). The CLI must label what the data cannot determine and keep the truth inside
+    # every interval it claims, as identify() does.
+    est, val = tmp_path / "sine.csv", tmp_path / "ramp.csv"
+    names = {"t": "time", "x_meas": "pos", "u": "volt"}
+    for path, kind in ((est, "sine"), (val, "ramp")):
+        ds.load_open_loop(kind).rename(columns=names).to_csv(path, index=False)
+    glides = tmp_path / "glides.csv"
+    ds.load_glides().to_csv(glides, index=False)
+    out = tmp_path / "model.json"
+    run = _cli(est, "--columns", "t=time,x=pos,u=volt", "--K", 0.667, "--resolution", COUNT,
+               "--directional", "--glides", glides, "--starts", 1, "--validate", val,
                "--out", out)
     assert run.returncode == 0, run.stderr
     text = run.stdout
-    for phrase in ("95 % interval", "identified", "fit index [%]", "Validation", "val",
-                   "model written to"):
+    for phrase in ("95 % interval", "not identifiable from this record", "encoder count",
+                   "fit index [%]", "Validation", "ramp", "model written to"):
         assert phrase in text, phrase
-    assert "nan" not in text and "inf" not in text
+    for sentinel in ("nan", "inf ", "None"):
+        assert sentinel not in text, sentinel
     model = idf.load_model(out)
-    assert model.cart.m == pytest.approx(2.0, rel=0.01)
-    assert model.friction.Fc == pytest.approx(2.0, rel=0.01)
+    truth = own_data.truth_values(directional=True)
+    verdicts = {p["name"]: p["verdict"] for p in model.parameters}
+    assert verdicts["sigma0"] == verdicts["sigma1"] == NOT and verdicts["m"] == IDENTIFIED
+    for p in model.parameters:
+        if p["verdict"] in (IDENTIFIED, WEAK):
+            assert p["lower"] <= truth[p["name"]] <= p["upper"], p["name"]
+    assert isinstance(model.friction, DirectionalLuGre)
 
 
 def test_cli_bad_file_and_bad_columns_exit_nonzero_with_a_message(tmp_path):
