@@ -2541,14 +2541,20 @@ def identify(records, *, directional=False, glides=None, offset=False, fixed=Non
 
     Examples
     --------
+    Mass and viscous friction from 2 s of an exactly measured sine response, the rest held
+    (a full fit of all seven parameters takes tens of seconds; notebook 05b runs one):
+
     >>> from frictionlib import LuGre, Cart, simulate_open_loop
-    >>> import numpy as np
     >>> true = LuGre(sigma2=4.0, Fc=1.5, Fs=1.5, vs=0.01)
     >>> run = simulate_open_loop(lambda t: 4.0 * np.sin(3 * t), 2.0, 500.0, friction=true,
     ...                          cart=Cart(m=1.5))
     >>> rec = Record.from_frame(run.data, {"t": "t", "x": "x", "u": "u"}, K=0.667)
-    >>> fit = identify(rec, starts=1, fixed={"sigma0": 1e5, "sigma1": 400.0, "Fs": 1.5,
-    ...                                      "vs": 0.01})   # doctest: +SKIP
+    >>> held = {"sigma0": 1e5, "sigma1": 400.0, "Fc": 1.5, "Fs": 1.5, "vs": 0.01}
+    >>> fit = identify(rec, starts=1, fixed=held)
+    >>> fit.parameters.loc[["m", "sigma2"], "estimate"].round(2).tolist()
+    [1.5, 4.0]
+    >>> fit.parameters.loc[["m", "sigma2", "Fc"], "verdict"].tolist()
+    ['identified', 'identified', 'fixed']
     """
     if isinstance(records, Record):
         records = (records,)
