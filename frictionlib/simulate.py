@@ -24,6 +24,15 @@ cores). ``simulate(..., engine="auto")`` (the default) uses the compiled one
 when every piece is built in and numba is installed, the Python loop
 otherwise; the record and the errors are the same either way
 (``tests/test_engine.py``), and ``settings["engine"]`` says which ran.
+
+Reliability: before any work a call estimates the memory it will take
+(:func:`estimate_record_bytes`) and refuses one above :func:`memory_limit`
+with the size, the limit and the ways out — ``record_every`` (keep every N-th
+sample) and ``stream_to`` (the record to disk in chunks, :class:`StreamedRecord`).
+``update`` must return one real finite number (else :class:`ControllerError`);
+an exception in ``reset`` or ``update`` gets a note saying where; an initial
+state must exist (|z0| ≤ Fs/σ0); Ctrl-C raises :class:`SimulationInterrupted`
+carrying what was computed (``tests/test_reliability.py``).
 """
 
 from __future__ import annotations
@@ -199,6 +208,9 @@ _PY_RECORD_BYTES = 8 * 32
 PY_SEGMENT = 1 << 16
 #: Memory a streamed run (``stream_to``) holds per chunk, at most [bytes].
 STREAM_CHUNK_BYTES = 32 * 10**6
+#: A call estimated below this [bytes] is not weighed against the available memory (reading
+#: it costs about 30 µs, a tenth of a short compiled run); an explicit limit still applies.
+ALWAYS_FITS_BYTES = 16 * 10**6
 
 
 def _fmt_bytes(n):
@@ -467,7 +479,9 @@ def check_record_size(duration, sample_rate, *, record_every=1, scenarios=1, eng
     ValueError
         Above the limit: the message gives the size, the limit and where it
         comes from, and the ways out (``record_every``, ``stream_to``, fewer
-        scenarios, a shorter run).
+        scenarios, a shorter run). A call estimated below
+        :data:`ALWAYS_FITS_BYTES` is only held to an explicit limit
+        (``max_record_bytes``, :data:`MEMORY_LIMIT_ENV`).
 
     Examples
     --------
@@ -479,6 +493,9 @@ def check_record_size(duration, sample_rate, *, record_every=1, scenarios=1, eng
     size = estimate_record_bytes(duration, sample_rate, record_every=record_every,
                                  scenarios=scenarios, engine=engine,
                                  stream=stream_to is not None, z_size=z_size)
+    if (size.bytes <= ALWAYS_FITS_BYTES and stream_to is None and max_record_bytes is None
+            and not os.environ.get(MEMORY_LIMIT_ENV, "").strip()):
+        return size  # a short run: not worth reading the system's memory (30 µs)
     limit, source = memory_limit(max_record_bytes)
     engine = "python" if engine == "auto" else engine
     if stream_to is not None:
