@@ -11,7 +11,7 @@
   eqs. (5.14)–(5.15), with ω_n = √(σ0/m) (ERRATA E6).
 - :func:`idim_ls`, :func:`idim_predict` — inverse-dynamic-model least squares
   (zero-phase Butterworth, central differences, parallel filtering and
-  decimation), the recipe of ``../shared/data/emps/README.md``.
+  decimation), the recipe published with the EMPS benchmark (Janot, Gautier, Brunot 2019).
 - :func:`compare_open_loop` — replay a logged open-loop voltage on models and
   compare positions (figs. 5.2–5.4).
 - :class:`Record` — a user's own log (DataFrame, CSV, Parquet, ``.mat``) with
@@ -807,7 +807,7 @@ def idim_ls(t, q, force, *, asymmetric=False, cutoff_hz=100.0, order=4, decimati
             edge=None):
     """Inverse-dynamic-model least squares on a servo record (EMPS recipe).
 
-    Steps (``../shared/data/emps/README.md``): zero-phase Butterworth low-pass
+    Steps (the EMPS benchmark's published recipe): zero-phase Butterworth low-pass
     of ``q``; central differences for q̇, q̈; drop ``edge`` samples at both
     ends (the filter's start-up); low-pass and decimate every column of Φ and
     the force alike (parallel filtering); solve ``y = Φ θ`` by least squares,
