@@ -46,7 +46,6 @@ from .simulate import (
     simulate_batch,
 )
 
-
 __all__ = ["KINDS", "METRICS", "gain_map", "make_controller", "spr_boundary",
            "complex_pole_boundary", "plot_gain_map"]
 
