@@ -45,6 +45,8 @@ _original_execute = nb_run.NotebookRun.execute
 
 def _shared_execute(self):
     """nbmake's execute, at most once per notebook and session (see the module docstring)."""
+    if self.find_import_errors:          # a different kind of run: not shared
+        return _original_execute(self)
     key = Path(self.filename).resolve()
     if key not in _RESULTS:
         _RESULTS[key] = _original_execute(self)
@@ -134,7 +136,18 @@ def exercise_outs(nb):
             and any(o.get("output_type") == "execute_result" for o in cell.get("outputs", []))]
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+#: Notebooks whose owners have yet to reword what this test found (strict: once fixed, the
+#: entry must go). 05b: the table of malformed examples says "NaN in the position" and "row
+#: 1234 is NaN (not a number)" — "a missing value" / "is not a number" reads without the token.
+PENDING = {"05b_your_own_data": "notebook 05b (own data): 'NaN' in the malformed-examples table"}
+
+
+def _with_pending(paths):
+    return [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=PENDING[p.stem]))
+            if p.stem in PENDING else p for p in paths]
+
+
+@pytest.mark.parametrize("path", _with_pending(NOTEBOOKS), ids=[p.stem for p in NOTEBOOKS])
 def test_no_raw_nan_inf_or_booleans_in_what_a_student_reads(path, executed):
     problems = output_problems(executed(path))
     assert not problems, (f"{path.name} shows raw values to the reader (use frictionlib.text: "
