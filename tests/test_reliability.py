@@ -755,7 +755,7 @@ def test_an_interrupt_inside_update_keeps_the_samples_before_it():
     # samples 0, 4, …, 296 (sample 300 was under way): those of an uninterrupted run as long
     assert len(partial.data) == 75
     again = simulate(StopsAt(after=math.inf), Step(0.1), 0.296, 1000.0, record_every=4)
-    pd.testing.assert_frame_equal(partial.data, again.data.drop(columns=[]), check_exact=True)
+    pd.testing.assert_frame_equal(partial.data, again.data, check_exact=True)
 
 
 def test_an_interrupt_in_a_batch_keeps_finished_scenarios_whole():
