@@ -70,6 +70,10 @@ def make_controller(kind, **params):
     -400.0
     """
     if isinstance(kind, str):
+        try:
+            registry.controller_kind(kind)
+        except ValueError as error:
+            raise ValueError(f"gain_map: kind = {kind!r}: {error}") from None
         return registry.controller(kind, **params)
     if not callable(kind):
         raise ValueError(f"gain_map: kind = {kind!r}: expected a controller name "
