@@ -5,13 +5,16 @@ The companion library of the Friction Compensation Lab, after the thesis
 Experiment*. SI units throughout.
 """
 
-from .params import Cart, DirectionalLuGre, LuGre, Sensing
+from .params import GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre, Sensing
 from .plant import Plant
 from .references import Composite, Hold, Ramp, RefSample, Sine, Step, thesis_composite_path
 from .simulate import (
+    ControllerError,
     OpenLoop,
     SimulationError,
+    SimulationInterrupted,
     SimulationResult,
+    load_record,
     simulate,
     simulate_batch,
     simulate_imposed_velocity,
@@ -20,9 +23,10 @@ from .simulate import (
 )
 
 __all__ = [
-    "Cart", "DirectionalLuGre", "LuGre", "Sensing", "Plant",
+    "Cart", "DirectionalLuGre", "LuGre", "ElastoPlastic", "GMS", "Sensing", "Plant",
     "Composite", "Hold", "Ramp", "RefSample", "Sine", "Step", "thesis_composite_path",
-    "OpenLoop", "SimulationError", "SimulationResult", "simulate", "simulate_batch",
+    "OpenLoop", "SimulationError", "ControllerError", "SimulationInterrupted",
+    "SimulationResult", "load_record", "simulate", "simulate_batch",
     "simulate_imposed_velocity", "simulate_open_loop", "simulate_spring_pull",
 ]
 
