@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .design import (
     PD_MODEL_BETA,
     check_pole,
@@ -39,7 +41,7 @@ from .plant import Plant
 
 __all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CUTOFF",
            "AntiWindupPID", "FeedforwardPD", "ADRC", "FEEDFORWARD_SHAPES",
-           "FEEDFORWARD_DRIVES", "FEEDFORWARD_DEAD_BAND", "ADRC_OBSERVER_RATIO"]
+           "FEEDFORWARD_DRIVES", "FEEDFORWARD_DEAD_BAND", "ADRC_OBSERVER_RATIO", "EmpsCascade"]
 
 #: Velocity above which ẑ is set to its steady state g(v) sgn(v) [m/s] (§6.4.3).
 VELOCITY_CUTOFF = 0.1
@@ -869,3 +871,58 @@ class ADRC(_Controller):
         return ("adrc", (self._dt, self._half_dt2, self._b0, self._inv_b0, self._kp, self._kd,
                          self._u_max, self._L1, self._L2, self._L3),
                 ("_x_pred", "_v_pred", "f_hat", "_started"))
+
+
+class EmpsCascade:
+    """The EMPS drive's position/velocity cascade, as a controller for :func:`frictionlib.simulate`.
+
+    ``vir[k] = kv (kp (qg[k] − q[k]) − v̂[k]) + pulse[k]`` with the two-tap
+    velocity estimate ``v̂[k] = (q[k] − q[k−2])/(2 δt)`` (a two-sample average
+    of q followed by a backward difference, the data set's description).
+    :func:`frictionlib.studies.own_data.emps_control_law` checks this law against the logged
+    ``vir`` (notebook 05b). Not a controller of the thesis: the drive of the EMPS benchmark
+    (Janot, Gautier, Brunot 2019), here so that its records can be simulated in closed loop.
+
+    Parameters
+    ----------
+    kp : float
+        Position-loop gain [1/s].
+    kv : float
+        Velocity-loop gain [V/(m/s)].
+    reference : array_like
+        qg [m], one value per control sample.
+    pulses : array_like, optional
+        Voltage added to the output [V] per sample (the validation file's
+        pulses, scaled by
+        :attr:`frictionlib.studies.own_data.ControlLawCheck.pulse_gain`).
+    """
+
+    def __init__(self, kp, kv, reference, pulses=None):
+        self.kp = validate_number("EmpsCascade", "kp", kp, low=0, low_open=True,
+                                  allowed="position gain must be > 0 1/s")
+        self.kv = validate_number("EmpsCascade", "kv", kv, low=0, low_open=True,
+                                  allowed="velocity gain must be > 0 V/(m/s)")
+        self.reference = np.asarray(reference, dtype=float)
+        self.pulses = None if pulses is None else np.asarray(pulses, dtype=float)
+        if self.pulses is not None and self.pulses.shape != self.reference.shape:
+            raise ValueError("EmpsCascade: pulses need one value per reference sample")
+
+    def reset(self, dt):
+        """Start: no past positions (the first two estimates use the first position)."""
+        self._dt = dt
+        self._k = 0
+        self._q1 = self._q2 = None
+
+    def update(self, t, x_meas, v_est, ref):
+        """vir [V] at sample k from the measured position [m] (``v_est`` is not used)."""
+        k = self._k
+        self._k += 1
+        q2 = x_meas if self._q2 is None else self._q2
+        velocity = (x_meas - q2) / (2.0 * self._dt)
+        self._q2 = x_meas if self._q1 is None else self._q1
+        self._q1 = x_meas
+        kk = min(k, self.reference.size - 1)
+        u = self.kv * (self.kp * (self.reference[kk] - x_meas) - velocity)
+        if self.pulses is not None:
+            u += self.pulses[kk]
+        return u

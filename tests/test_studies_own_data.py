@@ -7,6 +7,7 @@ import pytest
 
 from frictionlib import datasets as ds
 from frictionlib import identification as idf
+from frictionlib.controllers import EmpsCascade
 from frictionlib.studies import own_data
 
 
@@ -67,7 +68,7 @@ def test_the_cascade_law_reproduces_the_logged_drive_input(emps_dir):
     assert pulsed.rms < 0.01 and pulsed.pulse_gain == pytest.approx(1.0, abs=0.05)
     assert "mV RMS" in pulsed.sentence() and "pulses_N" in pulsed.sentence()
     # The controller object computes the same law sample by sample.
-    cascade = own_data.EmpsCascade(est.kp, est.kv, est.qg)
+    cascade = EmpsCascade(est.kp, est.kv, est.qg)
     cascade.reset(float(np.median(np.diff(est.t))))
     u = np.array([cascade.update(t, q, 0.0, None) for t, q in zip(est.t, est.qm)])
     assert np.sqrt(np.mean((u[2:] - est.vir[2:]) ** 2)) == pytest.approx(check.rms, rel=1e-3)

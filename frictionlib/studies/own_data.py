@@ -7,7 +7,8 @@ validation) and :mod:`frictionlib.datasets`, and returns data:
   :func:`lab_identification`, :func:`truth_values`, :func:`truth_table`,
   :func:`lab_validation`, :func:`malformed_examples`, :func:`fine_encoder_record`;
 - the EMPS benchmark (Janot, Gautier, Brunot 2019), a real servo under a
-  position/velocity cascade: :class:`EmpsCascade` and :func:`emps_control_law`
+  position/velocity cascade: :class:`~frictionlib.controllers.EmpsCascade` and
+  :func:`emps_control_law`
   (the drive's control law, checked against the logged ``vir``),
   :func:`emps_fit` (models identified by closed-loop output error, cached
   in ``frictionlib/data/emps_*_fit.json``) and :func:`emps_comparison` (the
@@ -35,10 +36,11 @@ import pandas as pd
 
 from .. import datasets as ds
 from .. import identification as idf
+from ..controllers import EmpsCascade
 from ..params import Cart, LuGre, Sensing, validate_number
 
 __all__ = ["LAB_PLANT_NOTE", "lab_identification", "truth_values", "truth_table",
-           "lab_validation", "malformed_examples", "fine_encoder_record", "EmpsCascade",
+           "lab_validation", "malformed_examples", "fine_encoder_record",
            "emps_controller", "ControlLawCheck", "emps_control_law", "cascade_stiffness",
            "idim_as_lugre", "EMPS_CACHE", "EMPS_FIT_SETTINGS", "emps_fit", "EMPS_MODELS",
            "EmpsComparison", "emps_comparison", "markdown_table", "main"]
@@ -236,61 +238,9 @@ def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=No
 # EMPS: the drive's cascade, checked against the log
 # ---------------------------------------------------------------------------------------
 
-class EmpsCascade:
-    """The EMPS drive's position/velocity cascade, as a controller for :func:`frictionlib.simulate`.
-
-    ``vir[k] = kv (kp (qg[k] − q[k]) − v̂[k]) + pulse[k]`` with the two-tap
-    velocity estimate ``v̂[k] = (q[k] − q[k−2])/(2 δt)`` (a two-sample average
-    of q followed by a backward difference, the data set's description).
-    :func:`emps_control_law` checks this law against the logged ``vir``.
-
-    Parameters
-    ----------
-    kp : float
-        Position-loop gain [1/s].
-    kv : float
-        Velocity-loop gain [V/(m/s)].
-    reference : array_like
-        qg [m], one value per control sample.
-    pulses : array_like, optional
-        Voltage added to the output [V] per sample (the validation file's
-        pulses, scaled by :attr:`ControlLawCheck.pulse_gain`).
-    """
-
-    def __init__(self, kp, kv, reference, pulses=None):
-        self.kp = validate_number("EmpsCascade", "kp", kp, low=0, low_open=True,
-                                  allowed="position gain must be > 0 1/s")
-        self.kv = validate_number("EmpsCascade", "kv", kv, low=0, low_open=True,
-                                  allowed="velocity gain must be > 0 V/(m/s)")
-        self.reference = np.asarray(reference, dtype=float)
-        self.pulses = None if pulses is None else np.asarray(pulses, dtype=float)
-        if self.pulses is not None and self.pulses.shape != self.reference.shape:
-            raise ValueError("EmpsCascade: pulses need one value per reference sample")
-
-    def reset(self, dt):
-        """Start: no past positions (the first two estimates use the first position)."""
-        self._dt = dt
-        self._k = 0
-        self._q1 = self._q2 = None
-
-    def update(self, t, x_meas, v_est, ref):
-        """vir [V] at sample k from the measured position [m] (``v_est`` is not used)."""
-        k = self._k
-        self._k += 1
-        q2 = x_meas if self._q2 is None else self._q2
-        velocity = (x_meas - q2) / (2.0 * self._dt)
-        self._q2 = x_meas if self._q1 is None else self._q1
-        self._q1 = x_meas
-        kk = min(k, self.reference.size - 1)
-        u = self.kv * (self.kp * (self.reference[kk] - x_meas) - velocity)
-        if self.pulses is not None:
-            u += self.pulses[kk]
-        return u
-
-
 @dataclass(frozen=True)
 class ControlLawCheck:
-    """The cascade law of :class:`EmpsCascade` against one file's logged ``vir``.
+    """The cascade law of :class:`~frictionlib.controllers.EmpsCascade` against a logged ``vir``.
 
     Attributes
     ----------
@@ -356,7 +306,8 @@ def emps_control_law(data):
 def emps_controller(data):
     """``controller(record)`` factory for :func:`identification.identify`/`simulate_record`.
 
-    The cascade of :class:`EmpsCascade` with the file's kp, kv, its reference
+    The cascade of :class:`~frictionlib.controllers.EmpsCascade` with the file's kp, kv, its
+    reference
     (the record's ``x_ref``) and, for the validation file, its pulses scaled
     by the gain :func:`emps_control_law` finds in the log.
     """
