@@ -1093,7 +1093,9 @@ def _column_values(owner, role, source, values):
     bad = np.nonzero(~np.isfinite(arr))[0]
     if bad.size:
         i = int(bad[0])
-        what = "NaN (not a number)" if math.isnan(arr[i]) else f"{arr[i]:+} (infinite)"
+        # In words, not as the float's repr: a reader meets this message in a table.
+        what = ("a missing value (not a number)" if math.isnan(arr[i])
+                else f"an infinite value ({'+' if arr[i] > 0 else '−'}∞)")
         count = "it is the only one" if bad.size == 1 else f"{bad.size} such rows in all"
         raise ValueError(f"{owner}: column {source!r} ({role}): row {i} is {what} ({count}); "
                          "nothing was dropped: fix the file or cut the record explicitly "

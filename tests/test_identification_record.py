@@ -12,6 +12,7 @@ import pytest
 import scipy.io
 
 from frictionlib.identification import MIN_RECORD_SAMPLES, Record
+from frictionlib.text import sentinels
 
 COLS = {"t": "time", "x": "pos", "u": "volt"}
 
@@ -50,6 +51,8 @@ def test_non_finite_value_names_column_and_first_row(bad):
     msg = _error(df)
     assert "column 'pos'" in msg and "row 123" in msg and "2 such rows" in msg
     assert "nothing was dropped" in msg
+    # Notebook 05b shows these messages in a table: words ("a missing value", "+∞"), no token.
+    assert not sentinels(msg) and ("missing value" in msg or "∞" in msg)
 
 
 def test_text_in_a_numeric_column_names_the_row():

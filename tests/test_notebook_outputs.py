@@ -137,9 +137,8 @@ def exercise_outs(nb):
 
 
 #: Notebooks whose owners have yet to reword what this test found (strict: once fixed, the
-#: entry must go). 05b: the table of malformed examples says "NaN in the position" and "row
-#: 1234 is NaN (not a number)" — "a missing value" / "is not a number" reads without the token.
-PENDING = {"05b_your_own_data": "notebook 05b (own data): 'NaN' in the malformed-examples table"}
+#: entry must go). Empty: every notebook reads as sentences.
+PENDING = {}
 
 
 def _with_pending(paths):

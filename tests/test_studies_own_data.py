@@ -14,7 +14,7 @@ from frictionlib.studies import own_data
 def test_every_broken_copy_of_the_lab_log_is_refused_with_its_row():
     table = own_data.malformed_examples()
     assert "accepted" not in set(table.message)
-    assert "row 1234" in table.message["NaN in the position"]
+    assert "row 1234" in table.message["a missing value in the position"]
     assert "row 500" in table.message["time goes backwards"]
     assert "row 2000" in table.message["ten samples missing"]
 

@@ -166,7 +166,7 @@ def malformed_examples():
     cases["missing column"] = good.drop(columns="u")
     nan = good.copy()
     nan.loc[1234, "x_meas"] = np.nan
-    cases["NaN in the position"] = nan
+    cases["a missing value in the position"] = nan
     back = good.copy()
     back.loc[500, "t"] = back.loc[498, "t"]
     cases["time goes backwards"] = back
