@@ -111,7 +111,18 @@ def spr_re_g(omega, k1, k2, friction=None, m=None):
     """Re G(iω) for G(s) = (σ1 s + σ0)/(m s² + k2 s + k1), eq. (6.9) with H = k2 s + k1.
 
     ``Re G(iω) = [σ0 (k1 − m ω²) + σ1 k2 ω²] / [(k1 − m ω²)² + k2² ω²]``
-    (denominator corrected, ERRATA E9).
+    (denominator corrected, ERRATA E9). Parameters as in :func:`spr_im_g`.
+
+    Returns
+    -------
+    ndarray
+        Re G(iω) [-]: G is dimensionless (σ1 s + σ0 and m s² + k2 s + k1 are both
+        in N/m).
+
+    Examples
+    --------
+    >>> round(float(spr_re_g(10.0, 350.0, 450.0)), 6)    # Re G(10i), as in spr_im_g's example
+    1.838698
     """
     friction = LuGre() if friction is None else friction
     m = Cart().m if m is None else m
@@ -142,12 +153,13 @@ def spr_im_g(omega, k1, k2, friction=None, m=None):
     Returns
     -------
     ndarray
-        Im G(iω) [m/N].
+        Im G(iω) [-]: G is dimensionless (σ1 s + σ0 and m s² + k2 s + k1 are both
+        in N/m).
 
     Examples
     --------
     >>> w = 10.0
-    >>> complex(spr_re_g(w, 350.0, 450.0), spr_im_g(w, 350.0, 450.0))   # G(10i) [m/N]
+    >>> complex(spr_re_g(w, 350.0, 450.0), spr_im_g(w, 350.0, 450.0))   # G(10i) [-]
     (1.8386977432482428-22.16093229744728j)
     >>> s = 1j * w
     >>> (495.0 * s + 1e5) / (2.0 * s * s + 450.0 * s + 350.0)            # the same, directly
@@ -175,7 +187,7 @@ class SPRResult:
     analytic : bool
         Both hold.
     min_re_g : float
-        Minimum of Re G(iω) over a logarithmic grid of ω [m/N].
+        Minimum of Re G(iω) over a logarithmic grid of ω [-] (G is dimensionless).
     numeric : bool
         G strictly stable and Re G(iω) > 0 on the whole grid.
     """

@@ -167,8 +167,12 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
         :data:`METRICS` — ``ss_error_m`` (mean x − x_d over the final
         ``window`` [m]), ``abs_ss_error_m``, ``ss_error_pct`` (% of the step),
         ``late_reversals`` (error sign changes over the last half after
-        arrival: hunting), ``limit_cycle_m`` (half the peak-to-peak error
-        there; NaN if the cart never arrived), ``settling_time_s`` (5 % band
+        arrival: hunting), ``limit_cycle_m`` (the limit cycle's amplitude
+        [m], :func:`~frictionlib.metrics.hunting`: half the peak-to-peak error over that
+        last half when the error reverses there at least
+        ``metrics.LIMIT_CYCLE_REVERSALS`` times, else 0.0 — a slow approach or
+        a rest is no oscillation; NaN if the cart never arrived),
+        ``settling_time_s`` (5 % band
         [s]; **+inf if never reached**, e.g. when hunting or stuck outside the
         band), ``overshoot_pct``, ``saturation`` (fraction of samples the
         apparatus cannot output) — and ``diverged`` (fraction of the runs at

@@ -116,6 +116,8 @@ def test_dimensionless_units_read_as_a_sentence(unit, monkeypatch):
     for answer in (None, "x", ex.solution(), 1e9):
         message = verdict("08.1", answer).message
         assert "plain number" in message and " in -" not in message and "in ." not in message
+    # ... and says it once (it read "replace None by a number, as a plain number (…)").
+    assert verdict("08.1", None).message.count("number") == 1
 
 
 def test_check_returns_nothing_so_no_out_prompt(capsys):

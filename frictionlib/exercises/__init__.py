@@ -197,11 +197,23 @@ def _as_number(answer):
     return value if math.isfinite(value) else None
 
 
+def _dimensionless(unit):
+    return unit.strip() in ("", "-", "1", "dimensionless")
+
+
 def _in_unit(unit):
     """How a message names the unit: "in N", or "as a plain number" when dimensionless."""
-    if unit.strip() in ("", "-", "1", "dimensionless"):
+    if _dimensionless(unit):
         return "as a plain number (dimensionless)"
     return f"in {unit}"
+
+
+def _a_number(unit, finite=False):
+    """What to type: "a number, in N", or "a plain number (dimensionless)" (said once)."""
+    kind = "finite " if finite else ""
+    if _dimensionless(unit):
+        return f"a {kind}plain number (dimensionless)"
+    return f"a {kind}number, in {unit}" + (" (without the unit)" if finite else "")
 
 
 @dataclass(frozen=True)
@@ -233,9 +245,9 @@ def _verdict(ex, answer):
     value = _as_number(answer)
     if value is None:
         if answer is None:
-            return False, f"✗ {ex.id}: no answer yet — replace None by a number, {unit}."
-        return False, (f"✗ {ex.id}: {answer!r} is not a number; give a finite number, {unit} "
-                       "(without the unit).")
+            return False, f"✗ {ex.id}: no answer yet — replace None by {_a_number(ex.unit)}."
+        return False, (f"✗ {ex.id}: {answer!r} is not a number; give "
+                       f"{_a_number(ex.unit, finite=True)}.")
     expected = float(ex.solution())
     if _near(value, expected, ex.rtol):
         return True, f"✓ {ex.id}: correct — within {tol} of the library's value, {unit}."
