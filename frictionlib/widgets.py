@@ -452,7 +452,7 @@ class LivePlot:
                                 encode_ms=1e3 * (time.perf_counter() - drawn),
                                 png_bytes=len(png), relayout=relayout, full=full,
                                 axes_redrawn=len(self.axes) if full else len(changed),
-                                start=wall, sent=None)
+                                start=wall, ready=None, sent=None)
         return png
 
     def redraw(self):
@@ -463,18 +463,20 @@ class LivePlot:
         :meth:`render` for the PNG).
         """
         if _in_ipython():
-            self.output.value = self.render()
+            png = self.render()
+            self.last_render["ready"] = time.time()
+            self.output.value = png   # sends the comm message (unless the picture is the same)
             self.last_render["sent"] = time.time()
 
 
 def _next_range(old, new, data, log, fill, grow):
     """The range to show after autoscaling proposed ``new`` in place of ``old``.
 
-    ``old`` if ``new`` lies within it (to rounding) and fills at least
-    ``fill`` of it; else ``new``, widened by ``grow`` of its span on each
-    side where the data (``data``: their smallest and largest value) went
-    beyond ``old``, so that the next small growth fits. Spans are measured
-    in decades on a log axis.
+    ``old`` if the data (``data``: their smallest and largest value) lie
+    within it (to rounding) and ``new`` spans at least ``fill`` of it; else
+    ``new``, widened by ``grow`` of its span on each side where the data
+    went beyond ``old``, so that the next small growth fits. Spans are
+    measured in decades on a log axis.
     """
     if log:
         if min(old) <= 0 or min(new) <= 0 or min(data) <= 0:
@@ -482,7 +484,7 @@ def _next_range(old, new, data, log, fill, grow):
         old, new, data = np.log10(old), np.log10(new), np.log10(data)
     (a, b), (c, d), (lo, hi) = sorted(old), sorted(new), sorted(data)
     tol = 1e-9 * max(b - a, d - c)
-    if a - tol <= c and d <= b + tol and (d - c) >= fill * (b - a):
+    if a - tol <= lo and hi <= b + tol and (d - c) >= fill * (b - a):
         out = (a, b)
     else:
         pad = grow * (d - c)
@@ -551,7 +553,8 @@ def _record(panel, control, callback_ms, value, start, render):
                      draw_ms=draw, encode_ms=encode, png_bytes=render.get("png_bytes", 0),
                      relayout=render.get("relayout", False), full=render.get("full", False),
                      axes_redrawn=render.get("axes_redrawn", 0),
-                     render_start=render.get("start"), figure_sent=render.get("sent")))
+                     render_start=render.get("start"), figure_ready=render.get("ready"),
+                     figure_sent=render.get("sent")))
 
 
 def callback_log(clear=False):
@@ -564,8 +567,9 @@ def callback_log(clear=False):
     update), ``draw_ms`` and ``encode_ms`` (drawing the figure and encoding
     the PNG, 0 outside a kernel), ``compute_ms`` (the rest: simulation,
     metrics, status line), ``png_bytes``, ``relayout``, ``full`` and ``axes_redrawn`` (see
-    :meth:`LivePlot.render`), ``render_start`` and ``figure_sent`` (wall-clock
-    times when drawing began and when the PNG was handed to the widget; None
+    :meth:`LivePlot.render`), ``render_start``, ``figure_ready`` and
+    ``figure_sent`` (wall-clock times when drawing began, when the PNG was
+    ready and when handing it to the widget, which sends it, returned; None
     if the callback drew nothing).
 
     Parameters

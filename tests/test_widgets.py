@@ -166,7 +166,8 @@ def test_redraw_in_a_kernel_sends_the_png_and_the_log_times_it(monkeypatch):
     (record,) = fw.callback_log()
     assert plot.output.value[:4] == b"\x89PNG" and len(plot.output.value) == record["png_bytes"]
     assert record["panel"] == "demo" and record["control"] == "x" and record["value"] == "0.8"
-    assert record["start"] <= record["render_start"] <= record["figure_sent"]
+    assert record["start"] <= record["render_start"] <= record["figure_ready"]
+    assert record["figure_ready"] <= record["figure_sent"]
     assert record["callback_ms"] >= record["draw_ms"] + record["encode_ms"] > 0
     assert len(fw.callback_log(clear=True)) == 1 and fw.callback_log() == []
 

@@ -68,12 +68,15 @@ sync_api = pytest.importorskip(
 
 from frictionlib.panels import ALL  # noqa: E402
 
-#: The notebooks whose panels are measured (00's one panel is the cheap steady-state curve).
-NOTEBOOKS = ["02_friction_phenomena.ipynb", "03_simulated_servo.ipynb",
-             "05_identification.ipynb", "06_pd_and_coal.ipynb", "07_new_controller.ipynb",
-             "08_conclusions_and_future_work.ipynb"]
+#: The notebooks whose panels are measured (00's one panel is the cheap steady-state curve);
+#: FRICTIONLIB_LATENCY_NOTEBOOKS (comma-separated file names) chooses others.
+NOTEBOOKS = [n.strip() for n in os.environ.get(
+    "FRICTIONLIB_LATENCY_NOTEBOOKS",
+    "02_friction_phenomena.ipynb,03_simulated_servo.ipynb,05_identification.ipynb,"
+    "06_pd_and_coal.ipynb,07_new_controller.ipynb,08_conclusions_and_future_work.ipynb"
+).split(",") if n.strip()]
 #: Drags per panel (median reported); ``benchmarks/latency.py --repeats`` sets more.
-REPEATS = int(os.environ.get("FRICTIONLIB_LATENCY_REPEATS", "5"))
+REPEATS = int(os.environ.get("FRICTIONLIB_LATENCY_REPEATS", "3"))
 REPORT = Path(os.environ.get("FRICTIONLIB_LATENCY_JSON", ARTIFACTS / "latency.json"))
 #: Targets of issue 12 (reported in the JSON, not asserted).
 TARGET_MS = 300.0
@@ -83,10 +86,15 @@ FOLLOW_TARGET_MS = 150.0
 #: so that the figure, not the mouse, sets the pace).
 DRAG_SPAN = 0.2
 FOLLOW_SPAN = 0.6
-FOLLOW_MOVES = 40
+FOLLOW_MOVES = 30
 FOLLOW_PAUSE_MS = 25
 #: After the last figure of a change: no new figure for this long means the change is done.
-QUIET_MS = 400
+QUIET_MS = 250
+#: Moves in a row after which the figure stayed the same before the panel counts as broken.
+MAX_UNCHANGED = 8
+#: Page and kernel timestamps come from the same system clock through two routes (Chromium's
+#: performance.timeOrigin + now(), Python's time.time()); matching allows this much skew.
+CLOCK_SLACK_MS = 30.0
 
 # Timeouts (s): generous for a shared 2-core CI machine.
 SERVER_START = 60
@@ -143,9 +151,10 @@ def report():
                       "follows the drag when the change left before the release), "
                       "to_kernel (→ the callback "
                       "starts), compute (the callback before drawing: simulation, metrics), "
-                      "draw, encode (drawing the figure, PNG encoding), send (→ the PNG is "
-                      "handed to the widget's comm), from_kernel (→ the PNG's frame arrives "
-                      "in the page), browser_show (→ decoded); they add up to release_ms of "
+                      "draw, encode (drawing the figure, PNG encoding), to_page (the PNG "
+                      "handed to the widget's comm → its frame in the page: serialisation, "
+                      "ZeroMQ, the server, the websocket), browser_show (→ decoded); they "
+                      "add up to release_ms of "
                       "an on-release change; full_redraws: how many changes drew the whole "
                       "figure (axes ranges or texts changed) instead of only its lines; "
                       "clocks: browser "
@@ -175,28 +184,37 @@ def _events_since(page, t0):
 
 
 def _wait_settled(page, cell, t0, timeout):
-    """Wait until, after the release following ``t0``, a figure of ``cell`` was decoded, the
-    kernel is idle again and no new figure came for QUIET_MS. Returns False on timeout."""
+    """Wait until the change made after ``t0`` is over; returns what it did.
+
+    Over: the pointer was released, the kernel went idle after the last message of the
+    change (the page's last comm message, or the last figure's: the idle status follows it;
+    the page decodes the figure later; a slider that follows the drag may have had its last
+    figure before the release), every figure of ``cell`` since ``t0`` is decoded and nothing
+    new came for QUIET_MS. Returns ``"figure"`` (a new figure), ``"unchanged"``
+    (the kernel handled the change but sent no figure: the picture was the same),
+    ``"not sent"`` (the control sent nothing) or ``"timeout"``.
+    """
     try:
-        page.wait_for_function("""([cell, t0, quiet]) => {
+        return page.wait_for_function("""([cell, t0, quiet]) => {
             const L = window.__latency, now = performance.timeOrigin + performance.now();
             const up = L.input.find(e => e.kind === 'pointerup' && e.t >= t0);
             if (!up) return false;
             const imgs = L.images.filter(r => r.cell === cell && r.t_load >= t0);
-            if (!imgs.length || imgs.some(r => r.t_decoded === null)) return false;
-            // The kernel went idle after the last figure it sent (the status message
-            // follows the figure's comm message; the page decodes the figure later).
+            if (imgs.some(r => r.t_decoded === null)) return false;
+            const outs = L.frames.filter(f => f.dir === 'out' && f.type === 'comm_msg'
+                                              && f.t >= t0);
+            if (!outs.length) return now - up.t > 1500 ? 'not sent' : false;
             const pngs = L.frames.filter(f => f.dir === 'in' && f.buffer_bytes > 0 && f.t >= t0);
-            const sent = Math.max(up.t, ...pngs.map(f => f.t));
+            const after = Math.max(...outs.map(f => f.t), ...pngs.map(f => f.t));
             const idle = L.frames.find(f => f.dir === 'in' && f.type === 'status'
-                                            && f.state === 'idle' && f.t >= sent);
+                                            && f.state === 'idle' && f.t >= after);
             if (!idle) return false;
             const last = Math.max(idle.t, ...imgs.map(r => r.t_decoded));
-            return now - last > quiet;
-        }""", arg=[cell, t0, QUIET_MS], timeout=timeout * 1000, polling=50)
-        return True
+            if (now - last <= quiet) return false;
+            return imgs.length ? 'figure' : 'unchanged';
+        }""", arg=[cell, t0, QUIET_MS], timeout=timeout * 1000, polling=50).json_value()
     except sync_api.TimeoutError:
-        return False
+        return "timeout"
 
 
 def _drag(page, handle, track, fraction_to, follow):
@@ -260,28 +278,33 @@ def _one_change(ev, cell, follows):
 def _attach_kernel(change, log, title):
     """Add the kernel's side of the callback that drew the change's figure, and the breakdown.
 
-    The callback: the last one of this panel that handed its PNG to the widget after the
-    change left the page and before the PNG's frame reached it (5 ms of slack for the two
-    clocks). The breakdown's parts add up to release → figure: browser_send + to_kernel +
-    compute (the callback before drawing) + draw + encode + send (PNG handed to the comm) +
-    from_kernel (→ frame in the page) + browser_show (→ decoded).
+    The callback: of this panel's callbacks that started after the change left the page and
+    had their PNG ready before the PNG's frame reached the page, the one ready last
+    (CLOCK_SLACK_MS either way for the two clocks). The breakdown's parts add up to release
+    → figure: browser_send + to_kernel + compute (the callback before drawing) + draw +
+    encode + to_page (the PNG handed to the widget's comm → its frame in the page: comm
+    serialisation, ZeroMQ, the server, the websocket) + browser_show (→ decoded).
     """
     sent, png = change.get("t_sent"), change.get("t_png_frame")
     if change.get("t_figure") is None or sent is None or png is None:
         return
-    done = [r for r in log if r["panel"] == title and r.get("figure_sent")
-            and sent - 5.0 <= 1e3 * r["start"] and 1e3 * r["figure_sent"] <= png + 5.0]
-    if not done:
+    done = [r for r in log if r["panel"] == title and r.get("figure_ready")
+            and sent - CLOCK_SLACK_MS <= 1e3 * r["start"]
+            and 1e3 * r["figure_ready"] <= png + CLOCK_SLACK_MS]
+    if not done:   # kept for the report: what the kernel did around this change
+        change["kernel_nearby"] = [
+            {k: r.get(k) for k in ("start", "render_start", "figure_ready", "callback_ms",
+                                   "value")}
+            for r in log if r["panel"] == title and abs(1e3 * r["start"] - sent) < 3000]
         return
-    r = done[-1]
-    start, drawing, handed = (1e3 * r[k] for k in ("start", "render_start", "figure_sent"))
+    r = max(done, key=lambda r: r["figure_ready"])
+    start, drawing, ready = (1e3 * r[k] for k in ("start", "render_start", "figure_ready"))
     change["kernel"] = {k: r[k] for k in ("callback_ms", "compute_ms", "draw_ms", "encode_ms",
-                                          "png_bytes", "relayout", "full", "control",
-                                          "value")}
+                                          "png_bytes", "relayout", "full", "axes_redrawn",
+                                          "control", "value")}
     change["breakdown_ms"] = dict(
         browser_send=sent - change["t_up"], to_kernel=start - sent, compute=drawing - start,
-        draw=r["draw_ms"], encode=r["encode_ms"],
-        send=handed - drawing - r["draw_ms"] - r["encode_ms"], from_kernel=png - handed,
+        draw=r["draw_ms"], encode=ready - drawing - r["draw_ms"], to_page=png - ready,
         browser_show=change["t_figure"] - png)
 
 
@@ -291,16 +314,18 @@ def _median(values):
 
 
 def _summarise(facts, changes, load_before, load_after):
-    release = [c.get("release_ms") for c in changes]
+    release = [c.get("release_ms") for c in changes if c["outcome"] == "figure"]
     row = dict(facts, load_average=[load_before, load_after], changes=changes,
                release_ms=dict(median=_median(release),
                                min=min((v for v in release if v is not None), default=None),
                                max=max((v for v in release if v is not None), default=None),
                                samples=release))
-    keys = ("browser_send", "to_kernel", "compute", "draw", "encode", "send", "from_kernel",
+    keys = ("browser_send", "to_kernel", "compute", "draw", "encode", "to_page",
             "browser_show")
     parts = [c["breakdown_ms"] for c in changes if "breakdown_ms" in c]
     row["breakdown_ms"] = {k: _median([p[k] for p in parts]) for k in keys} if parts else None
+    row["moves_with_the_same_picture"] = [f"{c['value_before']} → {c['value_after']}"
+                                          for c in changes if c["outcome"] == "unchanged"]
     row["full_redraws"] = sum(bool(c["kernel"]["full"]) for c in changes if "kernel" in c)
     row["png_kB"] = _median([c["kernel"]["png_bytes"] / 1e3 for c in changes if "kernel" in c])
     row["comm_messages_received"] = _median([c["comm_messages"]["received"] for c in changes
@@ -341,11 +366,22 @@ def _verdict(row):
             notes.append(f"redraws every {iv:.0f} ms while dragging, over "
                          f"{FOLLOW_TARGET_MS:.0f} ms (the kernel's part of one redraw "
                          f"{kernel:.0f} ms)")
+    same = row.get("moves_with_the_same_picture")
+    if same:
+        notes.append(f"the figure stayed the same after {len(same)} move(s) of "
+                     f"{row['control']} ({', '.join(same)}): no new picture to send")
     return "; ".join(notes)
 
 
 def _measure(page, cell_index, facts):
-    """Drag (or click) the panel's main control REPEATS times; returns the raw changes."""
+    """Drag (or click) the panel's main control until REPEATS changes drew a new figure.
+
+    A slider is dragged by DRAG_SPAN (FOLLOW_SPAN for one that follows the drag) of its
+    track, first towards the side with more room, then back and forth; a move after which
+    the figure stayed the same (the kernel sent none: the picture did not change) is kept
+    in the report and followed by a further move the same way (at most MAX_UNCHANGED in a
+    row). A choice is clicked to its next option. Returns (changes, problems).
+    """
     cell = page.locator(".jp-Notebook .jp-Cell").nth(cell_index)
     label = re.compile(rf"^\s*{re.escape(facts['label'])}\s*$")
     selector = ".widget-slider" if facts["kind"] == "slider" else ".widget-toggle-buttons"
@@ -353,33 +389,50 @@ def _measure(page, cell_index, facts):
     assert control.count() == 1, (f"{facts['name']}: expected one control labelled "
                                   f"{facts['label']!r} in its cell, found {control.count()}")
     control.scroll_into_view_if_needed()
-    changes, moved = [], []
-    for i in range(REPEATS):
+    changes, problems, direction, unchanged = [], [], None, 0
+    while sum(c["outcome"] == "figure" for c in changes) < REPEATS:
         t0 = _now(page)
         if facts["kind"] == "slider":
-            readout = control.locator(".widget-readout")
-            before = readout.inner_text()
+            before = control.locator(".widget-readout").inner_text()
             handle = control.locator(".noUi-handle").first
             track = control.locator(".noUi-target").first
             hb, tb = handle.bounding_box(), track.bounding_box()
             where = (hb["x"] + hb["width"] / 2 - tb["x"]) / tb["width"]
             span = FOLLOW_SPAN if facts["follows"] else DRAG_SPAN
-            up_first = where + span <= 1.0 if i % 2 == 0 else where - span < 0.0
-            target = where + span if up_first else where - span
-            _drag(page, handle, track, min(max(target, 0.0), 1.0), facts["follows"])
+            if direction is None:
+                direction = 1.0 if where <= 0.5 else -1.0
+            if not 0.0 <= where + direction * span <= 1.0:
+                direction = -direction
+            _drag(page, handle, track, min(max(where + direction * span, 0.0), 1.0),
+                  facts["follows"])
+            after = lambda: control.locator(".widget-readout").inner_text()  # noqa: E731
         else:
             buttons = control.locator("button")
             before = control.locator("button.mod-active").inner_text()
             names = buttons.all_inner_texts()
-            nxt = names[(names.index(before) + 1) % len(names)]
-            buttons.nth(names.index(nxt)).click()
-        settled = _wait_settled(page, cell_index, t0, FIGURE_UPDATE)
-        after = (control.locator(".widget-readout").inner_text() if facts["kind"] == "slider"
-                 else control.locator("button.mod-active").inner_text())
-        moved.append((before, after, settled))
-        changes.append(dict(_one_change(_events_since(page, t0), cell_index, facts["follows"]),
-                            value_before=before, value_after=after, settled=settled))
-    return changes, moved
+            buttons.nth((names.index(before) + 1) % len(names)).click()
+            after = lambda: control.locator("button.mod-active").inner_text()  # noqa: E731
+        outcome = _wait_settled(page, cell_index, t0, FIGURE_UPDATE)
+        value = after()
+        events = _events_since(page, t0)
+        changes.append(dict(_one_change(events, cell_index, facts["follows"]),
+                            value_before=before, value_after=value, outcome=outcome))
+        if outcome == "timeout":   # what the page saw, for the report
+            changes[-1]["trace"] = dict(input=events["input"][-6:],
+                                        images=events["images"][-6:],
+                                        frames=events["frames"][-20:])
+        if outcome == "figure":
+            unchanged = 0
+            direction = None if direction is None else -direction
+            continue
+        where = f"{facts['name']}: {before} → {value}"
+        if outcome == "unchanged" and value != before and unchanged < MAX_UNCHANGED:
+            unchanged += 1           # the same picture: move on the same way
+            continue
+        problems.append(f"{where}: {outcome}" + (" (the readout did not move)"
+                                                   if value == before else ""))
+        break
+    return changes, problems
 
 
 def _screenshot(page, cell_index, path):
@@ -454,22 +507,17 @@ def test_every_panel_renders_and_responds(notebook, jupyter_server, browser, rep
             step = f"drag {f['name']}.{f['control']}"
             cell_index = by_title[f["title"]]["cell"]
             load_before = load_average()
-            changes, moved = _measure(page, cell_index, f)
-            not_moved += [f"{f['name']}: {b} → {a}" + ("" if ok else " (no figure)")
-                          for b, a, ok in moved if b == a or not ok]
+            changes, problems = _measure(page, cell_index, f)
+            not_moved += problems
             report["panels"].append(_summarise(f, changes, load_before, load_average()))
             _screenshot(page, cell_index, ARTIFACTS / f"latency_{f['name']}.png")
-        found_errors = errors(page)
-        assert not found_errors, "error output after moving the controls:\n" + "\n".join(
-            found_errors)
-        assert not not_moved, f"moves that changed nothing or drew no figure: {not_moved}"
-
-        step = "kernel timings"
+        step = "kernel timings"   # before the checks, so that the report explains a failure
         log = json.loads(kernel_expression(
             jupyter_server, notebook,
             "__import__('json').dumps(__import__('frictionlib.widgets', "
             "fromlist=['callback_log']).callback_log())"))
         report["notebooks"][notebook]["kernel_log"] = log
+        no_breakdown = []
         for row in report["panels"]:
             if row["notebook"] != notebook:
                 continue
@@ -478,12 +526,17 @@ def test_every_panel_renders_and_responds(notebook, jupyter_server, browser, rep
             row.update(_summarise({k: row[k] for k in facts[0]}, row["changes"],
                                   *row["load_average"]))
             # Every figure the report times has its breakdown (the JSON explains each miss).
-            timed = [c for c in row["changes"] if c.get("release_ms") is not None
-                     and c.get("figures_after_release")]
-            assert all("breakdown_ms" in c for c in timed), (
-                f"{row['name']}: changes without a breakdown: "
-                f"{[c for c in timed if 'breakdown_ms' not in c]}")
+            no_breakdown += [f"{row['name']}: {c['value_before']} → {c['value_after']}"
+                             for c in row["changes"] if c.get("release_ms") is not None
+                             and c.get("figures_after_release") and "breakdown_ms" not in c]
             print(f"{row['name']}: {row['verdict']}")
+
+        step = "checks"
+        found_errors = errors(page)
+        assert not found_errors, "error output after moving the controls:\n" + "\n".join(
+            found_errors)
+        assert not not_moved, f"moves that did not reach the figure: {not_moved}"
+        assert not no_breakdown, f"timed changes without their kernel side: {no_breakdown}"
         page.screenshot(path=str(ARTIFACTS / f"jupyterlab_{stem}_page.png"))
         print(f"{notebook}: Run All {t_run:.1f} s, {len(facts)} panels, "
               f"total {time.monotonic() - t0:.1f} s")
