@@ -26,7 +26,7 @@ def test_a_plain_log_slider_misses_the_thesis_gain():
 
 
 #: Panels not yet moved to exact_log_slider, with whose they are (issue 12: defaults exact).
-PENDING = {"stick_slip": "notebook 02's panel, with the friction-models colleague"}
+PENDING = {}
 
 
 @pytest.mark.parametrize("name", [

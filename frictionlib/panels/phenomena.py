@@ -15,7 +15,8 @@ from .. import metrics
 from ..params import LuGre
 from ..simulate import SimulationError
 from ..studies import phenomena as ph
-from ..widgets import LivePlot, float_slider, log_slider, panel
+from ..widgets import LivePlot, float_slider, panel
+from ._controls import exact_log_slider
 
 __all__ = ["stribeck_panel", "memory_panel", "stick_slip_panel", "pid_panel",
            "STRIBECK_DEFAULTS", "MEMORY_DEFAULTS", "STICK_SLIP_DEFAULTS", "PID_DEFAULTS"]
@@ -132,23 +133,27 @@ def stick_slip_panel(slips=4, max_substep=2e-3):
     plot.add_line("y", 0, color="k", ls="--", label="spring end y = ẏ t")
     plot.add_line("x", 0, color="C0", label="cart position x")
     plot.add_line("force", 1, color="C3", label="spring force k (y − x)")
-    plot.label(0, None, "position [m]", "cf. thesis fig. 5.10 (stick-slip)")
+    plot.label(0, None, "position [cm]", "cf. thesis fig. 5.10 (stick-slip)")  # as notebook 02 §5
     plot.label(1, "time t [s]", "force [N]")
     controls = dict(
         stiffness=float_slider("k [N/m]", STICK_SLIP_DEFAULTS["stiffness"], 10.0, 100.0, 1.0),
-        pull_rate=log_slider("ẏ [m/s]", STICK_SLIP_DEFAULTS["pull_rate"], 0.005, 0.05),
+        pull_rate=exact_log_slider("ẏ [m/s]", STICK_SLIP_DEFAULTS["pull_rate"], 0.005, 0.05),
     )
     box = None
 
     def update(stiffness, pull_rate):
         d = ph.spring_pull(stiffness, pull_rate, slips=slips, max_substep=max_substep)
-        plot.update(y=(d["t"], d["y"]), x=(d["t"], d["x"]), force=(d["t"], d["spring_force"]))
+        plot.update(y=(d["t"], d["y"] * 100), x=(d["t"], d["x"] * 100),
+                    force=(d["t"], d["spring_force"]))
         out = ph.stick_slip_stats(d)
         if box is not None:
-            box.status.value = (f"{out['stick_phases']} stick phases, {out['slips']} slips in "
-                                f"{d['t'].iloc[-1]:.1f} s; break-away spring force "
-                                f"{out['breakaway_mean']:.3f} N (F_S = {_D.Fs} N); "
-                                f"period {out['period']:.2f} s")
+            period = (f"period {out['period']:.2f} s" if np.isfinite(out["period"])
+                      else "period not defined (fewer than two slips in the run)")
+            force = (f"{out['breakaway_mean']:.3f} N" if np.isfinite(out["breakaway_mean"])
+                     else "not reached (no slip)")
+            box.status.value = (f"{out['stick_phases']} stick phase(s), {out['slips']} slip(s) in "
+                                f"{d['t'].iloc[-1]:.1f} s; break-away spring force {force} "
+                                f"(F_S = {_D.Fs} N); {period}")
         return out
 
     box = panel(controls, update, plot, title="Stick-slip: a spring pulled at constant rate")
