@@ -29,9 +29,11 @@ KNOWN_IN_COURSE_TEXT = {
         "02 states Property 1's bound F_S/σ0 = 21.5 µm; 00.2 is pre-lab work done before 02",
     ("00.2", "03_simulated_servo.ipynb"): "03 quotes the same bound, after 00",
     ("00.2", "07_new_controller.ipynb"): "07 quotes the same bound, after 00",
-    ("05.1", "05_identification.ipynb"):
-        "05 §5 hard-codes σ1 = 442.6 (ξ = 0.5) in its sensitivity cell: a real leak of 05.1, "
-        "reported under issue 13 (the notebook should compute it)",
+    ("00.2", "05b_your_own_data.ipynb"):
+        "05b compares the same bound with one encoder count (why σ0, σ1 are not identifiable), "
+        "after 00",
+    ("09.3", "02_friction_phenomena.ipynb"):
+        "a coincidence: '10.1' is the number of a section heading of 02, not 09.3's answer",
 }
 
 

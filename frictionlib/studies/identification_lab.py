@@ -389,7 +389,7 @@ def open_loop_validation(kind, models=None):
 
 
 def bristle_sensitivity(kind="ramp", sigma0_values=(0.5e5, 1e5, 2e5),
-                        sigma1_values=(442.6, 495.0), base=None):
+                        sigma1_values=None, base=None):
     """RMS open-loop error for several σ0, σ1.
 
     Thesis §5.3: "minor variations … have little affect".
@@ -399,7 +399,10 @@ def bristle_sensitivity(kind="ramp", sigma0_values=(0.5e5, 1e5, 2e5),
     kind : {"ramp", "decreasing", "sine"}
         The lab log.
     sigma0_values, sigma1_values : sequence of float
-        Bristle stiffness [N/m] and damping [N·s/m] to try.
+        Bristle stiffness [N/m] and damping [N·s/m] to try; the default σ1 values
+        are eq. (5.15)'s at ξ = 0.5 with ω_n = √(σ0/m) (ERRATA E6), computed by
+        :func:`frictionlib.identification.bristle_damping` for the thesis's m,
+        σ0, σ2, and the thesis's 495 N·s/m.
     base : (model, Cart), optional
         The model whose σ0, σ1 are varied; default the per-direction
         identified LuGre of :func:`identified_models`.
@@ -410,6 +413,10 @@ def bristle_sensitivity(kind="ramp", sigma0_values=(0.5e5, 1e5, 2e5),
         RMS position error [mm], index σ0 [N/m], columns σ1 [N·s/m].
     """
     base = identified_models()["lugre_directional"] if base is None else base
+    if sigma1_values is None:
+        thesis_model = LuGre()
+        sigma1_values = (idf.bristle_damping(Cart().m, thesis_model.sigma0, 0.5,
+                                             thesis_model.sigma2).sigma1, thesis_model.sigma1)
     model, cart = base
     if not isinstance(model, (LuGre, DirectionalLuGre)):
         raise ValueError(f"bristle_sensitivity: base model {model!r} must be LuGre or "
