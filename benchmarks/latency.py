@@ -61,9 +61,11 @@ def table(report):
         f"({load}; other sessions were using the same cores), {report['repeats']} drags per "
         f"panel: release of the mouse → the new figure decoded in the page, median "
         f"(min–max); for a slider that follows the drag, also the median interval between "
-        f"figures while dragging. The kernel's part of the median change: compute "
-        f"(simulation, metrics), draw and encode (the figure, PNG); transport is page → "
-        f"kernel → page, browser the decoding. Targets: {report['target_ms']:.0f} ms after "
+        f"figures while dragging. Where the time goes, medians of each part: in the kernel, "
+        f"compute (simulation, metrics), draw and encode (the figure, PNG); transport is "
+        f"page → kernel (while dragging, also waiting for the kernel to finish the previous "
+        f"change) and kernel → page; browser is decoding the PNG. Targets: "
+        f"{report['target_ms']:.0f} ms after "
         f"release, a figure at least every {report['follow_target_ms']:.0f} ms while "
         f"dragging. The figures are in `test-artifacts/latency.json`.",
         "",

@@ -161,8 +161,8 @@ def main(argv=None):
     for name, row in report["notebooks"].items():
         samples = row["run_all_s_samples"]
         spread = (f" ({min(samples):.1f}–{max(samples):.1f})" if len(samples) > 1 else "")
-        slow = "; ".join(f"{c['section'] or 'top'}: `{c['first_line'][:40]}` {c['seconds']:.1f} s"
-                         for c in row["slow_cells"]) or "none"
+        slow = "; ".join(f"{c['section'] or 'first cells'}: `{c['first_line'][:40]}` "
+                         f"{c['seconds']:.1f} s" for c in row["slow_cells"]) or "none"
         if row["errors"]:
             spread += f" — stopped early: {row['errors'][0]}"
         print(f"| `{name.removesuffix('.ipynb')}` | {row['run_all_s']:.1f} s{spread} | "
