@@ -24,8 +24,8 @@ figure and that every figure the JSON reports has its breakdown.
 
 Chromium is Debian's ``chromium`` package (``/usr/bin/chromium``); without it
 or without the ``playwright`` package the test is skipped with the reason.
-A full run takes about 2–3 minutes on the 2-core CI machine (most of it the
-notebooks' Run All).
+A full run (3 drags per panel) took 3.0–3.5 minutes on the shared 2-core machine at load
+averages 4–6, about half of it the notebooks' Run All in the page.
 """
 
 from __future__ import annotations
