@@ -10,6 +10,8 @@ kernel → page and decoding). A panel over its target gets a line saying where 
 goes. The machine's load average is part of the header: on a shared machine other work
 slows every figure down.
 
+The report goes to ``--json`` (default ``test-artifacts/latency.json``) and, without the
+kernels' raw callback logs, to ``benchmarks/latency.json``, which the README's table cites.
 ``--from-json FILE`` only formats an existing report; ``--readme`` also writes the table
 into README.md between the ``<!-- latency:begin -->`` and ``<!-- latency:end -->`` marks.
 Speed is reported here, never asserted in tests (the test asserts that every move reached
@@ -32,6 +34,8 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DEFAULT_JSON = ROOT / "test-artifacts" / "latency.json"
+#: The report without the kernels' raw logs, kept with the project (the README's source).
+SUMMARY_JSON = pathlib.Path(__file__).with_name("latency.json")
 BEGIN, END = "<!-- latency:begin -->", "<!-- latency:end -->"
 
 
@@ -67,7 +71,7 @@ def table(report):
         f"change) and kernel → page; browser is decoding the PNG. Targets: "
         f"{report['target_ms']:.0f} ms after "
         f"release, a figure at least every {report['follow_target_ms']:.0f} ms while "
-        f"dragging. The figures are in `test-artifacts/latency.json`.",
+        f"dragging. The figures are in `benchmarks/latency.json`.",
         "",
         "| panel (notebook) | control moved | release → figure | while dragging | "
         "compute / draw / encode | PNG | transport / browser | met |",
@@ -126,8 +130,14 @@ def main(argv=None):
                                 args.notebooks.split(",") if args.notebooks else None)
     if not path.is_file():
         raise SystemExit(f"no report at {path} (the browser test skipped or failed early)")
-    markdown = table(json.loads(path.read_text(encoding="utf-8")))
+    report = json.loads(path.read_text(encoding="utf-8"))
+    markdown = table(report)
     print(markdown)
+    if not args.from_json:
+        for notebook in report.get("notebooks", {}).values():
+            notebook.pop("kernel_log", None)   # raw; the full report stays at --json
+        SUMMARY_JSON.write_text(json.dumps(report, indent=1, ensure_ascii=False),
+                                encoding="utf-8")
     if code:
         print(f"\n(the browser test failed, exit code {code}: the table shows what it measured)",
               file=sys.stderr)
