@@ -55,7 +55,7 @@ def stribeck_panel(v_max=0.03):
         Fs=float_slider("F_S [N]", _D.Fs, 0.5, 5.0, 0.05, simulates=False),
         vs=float_slider("v_s [m/s]", _D.vs, 0.001, 0.02, 0.0005, simulates=False),
         delta=float_slider("δ [-]", _D.delta, 0.5, 4.0, 0.1, simulates=False),
-        sigma2=float_slider("σ2 [N·s/m]", _D.sigma2, 0.0, 50.0, 0.5, simulates=False),
+        sigma2=float_slider("σ2 [N·s/m]", _D.sigma2, 0.0, 50.0, 0.1, simulates=False),
     )
     box = None
 
