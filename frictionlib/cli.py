@@ -30,7 +30,9 @@ class Command:
     summary : str
         One line for ``--help``.
     runtime : str
-        The run time to expect on a 2-core laptop, e.g. ``"≈ 30 s (--quick ≈ 8 s)"``.
+        The run time to expect on a 2-core machine, e.g. ``"≈ 6 s (--quick ≈ 4 s)"``
+        (measured with ``time python -m frictionlib COMMAND``; the notebooks' times are
+        measured by ``benchmarks/notebooks.py``).
     configure, run : str
         ``"module:function"`` of the functions that add the options and run the command.
     """
@@ -50,7 +52,7 @@ class Command:
 COMMANDS = {
     "reproduce": Command(
         summary="re-run the thesis's experiments of ch. 6–7 and compare with its numbers",
-        runtime="≈ 30 s (--quick ≈ 10 s)",
+        runtime="≈ 6 s (--quick ≈ 4 s) with the compiled engine",
         configure="frictionlib.thesis:configure_cli", run="frictionlib.thesis:run_cli"),
     "handout": Command(
         summary="write the student hand-out OUT/ and OUT.zip (notebooks, wheel; no solutions)",
