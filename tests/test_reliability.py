@@ -651,7 +651,10 @@ INTERRUPTED_CODE = """
             fl.simulate_batch([make(), make(), make()], fl.Step(0.1), 200.0, 5000.0, **kw)
         else:
             grid = {"pole_radius": [10.0, 14.0, 20.0, 28.0, 40.0, 56.0], "gamma": [1e8, 1e9]}
-            gain_map("dynamic_feedback", grid, duration=60.0, engine=engine, block=2)
+            # 6 M samples per run (about a second a block on two idle cores): the map cannot
+            # finish before the Ctrl-C a second after "ready", however quiet the machine
+            gain_map("dynamic_feedback", grid, duration=120.0, sample_rate=50000.0,
+                     engine=engine, block=2)
         out["finished"] = True
     except SimulationInterrupted as stop:
         out["caught"] = time.time()
