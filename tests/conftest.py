@@ -54,3 +54,19 @@ def built_panel():
         return cache[name]
 
     return build
+
+
+@pytest.fixture(scope="module")
+def benchmark_cache_dir(tmp_path_factory):
+    """A fresh FRICTIONLIB_CACHE_DIR for one test module (the benchmark's disk cache); the
+    caller's value is restored afterwards."""
+    folder = tmp_path_factory.mktemp("benchmark_cache")
+    old = os.environ.get("FRICTIONLIB_CACHE_DIR")
+    os.environ["FRICTIONLIB_CACHE_DIR"] = str(folder)
+    try:
+        yield folder
+    finally:
+        if old is None:
+            os.environ.pop("FRICTIONLIB_CACHE_DIR", None)
+        else:
+            os.environ["FRICTIONLIB_CACHE_DIR"] = old

@@ -7,7 +7,6 @@ check the numbers against oracles written here (synthetic records, the rule's fo
 
 import argparse
 import math
-import os
 
 import numpy as np
 import pandas as pd
@@ -26,19 +25,7 @@ TINY = bm.BenchmarkConfig(phases=2, search_phases=(0.5,), robust_phases=1,
 
 
 @pytest.fixture(scope="module")
-def cache_dir(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("benchmark_cache")
-    old = os.environ.get("FRICTIONLIB_CACHE_DIR")
-    os.environ["FRICTIONLIB_CACHE_DIR"] = str(folder)
-    yield folder
-    if old is None:
-        os.environ.pop("FRICTIONLIB_CACHE_DIR", None)
-    else:
-        os.environ["FRICTIONLIB_CACHE_DIR"] = old
-
-
-@pytest.fixture(scope="module")
-def tiny(cache_dir):
+def tiny(benchmark_cache_dir):
     return bm.run(TINY)
 
 
@@ -257,12 +244,12 @@ def test_format_value_and_spread():
 
 # -- cache ------------------------------------------------------------------------------------
 
-def test_cache_in_memory_and_on_disk(tiny, cache_dir):
+def test_cache_in_memory_and_on_disk(tiny, benchmark_cache_dir):
     again = bm.run(TINY)
     assert again.source == "memory cache"
     pd.testing.assert_frame_equal(again.runs, tiny.runs)
     path = bm.cache_path(TINY)
-    assert path.parent == cache_dir and path.is_file()
+    assert path.parent == benchmark_cache_dir and path.is_file()
     bm._MEMORY.clear()
     loaded = bm.run(TINY)
     assert loaded.source.startswith("disk cache") and not loaded.interrupted
@@ -278,7 +265,7 @@ def test_cache_key_follows_the_settings_and_the_code(monkeypatch):
     assert bm._cache_key(TINY) != before
 
 
-def test_an_interrupted_run_is_partial_and_not_cached(cache_dir):
+def test_an_interrupted_run_is_partial_and_not_cached(benchmark_cache_dir):
     cfg = bm.BenchmarkConfig(**{**TINY.__dict__, "search": False, "robustness": False,
                                 "phases": 1, "robust_phases": 1})
 

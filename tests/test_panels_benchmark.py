@@ -6,7 +6,6 @@ benchmark's run, the status line quotes the table, and the best-tuned choice app
 with a result.
 """
 
-import os
 
 import numpy as np
 import pytest
@@ -22,17 +21,8 @@ TINY = bm.BenchmarkConfig(phases=2, search_phases=(0.5,), robust_phases=2,
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("cache")
-    old = os.environ.get("FRICTIONLIB_CACHE_DIR")
-    os.environ["FRICTIONLIB_CACHE_DIR"] = str(folder)
-    try:
-        yield cs.run_benchmark(TINY)
-    finally:
-        if old is None:
-            os.environ.pop("FRICTIONLIB_CACHE_DIR", None)
-        else:
-            os.environ["FRICTIONLIB_CACHE_DIR"] = old
+def tiny(benchmark_cache_dir):
+    return cs.run_benchmark(TINY)
 
 
 def test_without_a_result_only_the_rule_is_offered():

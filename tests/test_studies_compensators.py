@@ -1,7 +1,6 @@
 """Tests of frictionlib.studies.compensators (notebook 09's experiments) on a tiny benchmark."""
 
 import math
-import os
 
 import numpy as np
 import pandas as pd
@@ -17,17 +16,8 @@ TINY = bm.BenchmarkConfig(phases=2, search_phases=(0.5,), robust_phases=1,
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("cache")
-    old = os.environ.get("FRICTIONLIB_CACHE_DIR")
-    os.environ["FRICTIONLIB_CACHE_DIR"] = str(folder)
-    try:
-        yield cs.run_benchmark(TINY)
-    finally:
-        if old is None:
-            os.environ.pop("FRICTIONLIB_CACHE_DIR", None)
-        else:
-            os.environ["FRICTIONLIB_CACHE_DIR"] = old
+def tiny(benchmark_cache_dir):
+    return cs.run_benchmark(TINY)
 
 
 def test_the_notebook_runs_the_command_lines_configuration():
