@@ -65,6 +65,20 @@ def _set(obj, name, value):
     object.__setattr__(obj, name, value)
 
 
+def _stribeck_fields(obj, owner):
+    """Validate σ2, Fc, Fs, vs and δ: the steady-state curve LuGre shares with the later models."""
+    _set(obj, "sigma2", validate_number(owner, "sigma2", obj.sigma2, low=0,
+                                        allowed="viscous coefficient must be >= 0 N·s/m"))
+    _set(obj, "Fc", validate_number(owner, "Fc", obj.Fc, low=0, low_open=True,
+                                    allowed="Coulomb friction must be > 0 N"))
+    _set(obj, "Fs", validate_number(owner, "Fs", obj.Fs, low=obj.Fc,
+                                    allowed=f"static friction must be >= Fc = {obj.Fc} N"))
+    _set(obj, "vs", validate_number(owner, "vs", obj.vs, low=0, low_open=True,
+                                    allowed="Stribeck velocity must be > 0 m/s"))
+    _set(obj, "delta", validate_number(owner, "delta", obj.delta, low=0, low_open=True,
+                                       allowed="Stribeck exponent must be > 0"))
+
+
 @dataclass(frozen=True)
 class LuGre:
     """LuGre (bristle) friction model, eqs. (4.1)–(4.3), thesis values of §5.4.
@@ -113,16 +127,7 @@ class LuGre:
                                              allowed="bristle stiffness must be > 0 N/m"))
         _set(self, "sigma1", validate_number(owner, "sigma1", self.sigma1, low=0,
                                              allowed="bristle damping must be >= 0 N·s/m"))
-        _set(self, "sigma2", validate_number(owner, "sigma2", self.sigma2, low=0,
-                                             allowed="viscous coefficient must be >= 0 N·s/m"))
-        _set(self, "Fc", validate_number(owner, "Fc", self.Fc, low=0, low_open=True,
-                                         allowed="Coulomb friction must be > 0 N"))
-        _set(self, "Fs", validate_number(owner, "Fs", self.Fs, low=self.Fc,
-                                         allowed=f"static friction must be >= Fc = {self.Fc} N"))
-        _set(self, "vs", validate_number(owner, "vs", self.vs, low=0, low_open=True,
-                                         allowed="Stribeck velocity must be > 0 m/s"))
-        _set(self, "delta", validate_number(owner, "delta", self.delta, low=0, low_open=True,
-                                            allowed="Stribeck exponent must be > 0"))
+        _stribeck_fields(self, owner)
 
     @property
     def z_max(self):
@@ -229,20 +234,6 @@ class DirectionalLuGre:
     def scaled(self, factor):
         """Both directions scaled by ``factor`` (see :meth:`LuGre.scaled`)."""
         return DirectionalLuGre(self.positive.scaled(factor), self.negative.scaled(factor))
-
-
-def _stribeck_fields(obj, owner):
-    """Validate Fc, Fs, vs, δ and σ2, the steady-state curve shared by the models after LuGre."""
-    _set(obj, "sigma2", validate_number(owner, "sigma2", obj.sigma2, low=0,
-                                        allowed="viscous coefficient must be >= 0 N·s/m"))
-    _set(obj, "Fc", validate_number(owner, "Fc", obj.Fc, low=0, low_open=True,
-                                    allowed="Coulomb friction must be > 0 N"))
-    _set(obj, "Fs", validate_number(owner, "Fs", obj.Fs, low=obj.Fc,
-                                    allowed=f"static friction must be >= Fc = {obj.Fc} N"))
-    _set(obj, "vs", validate_number(owner, "vs", obj.vs, low=0, low_open=True,
-                                    allowed="Stribeck velocity must be > 0 m/s"))
-    _set(obj, "delta", validate_number(owner, "delta", obj.delta, low=0, low_open=True,
-                                       allowed="Stribeck exponent must be > 0"))
 
 
 @dataclass(frozen=True)
