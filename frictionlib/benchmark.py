@@ -92,7 +92,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import metrics, thesis
+from . import metrics, text, thesis
 from .controllers import (
     ADRC_OBSERVER_RATIO,
     FEEDFORWARD_DEAD_BAND,
@@ -970,9 +970,17 @@ def run(config=STANDARD, progress=None, cache=True):
 
 # -- formatting: sentences, not sentinels -------------------------------------------------------
 
+#: A METRICS unit → (the unit printed, the factor from the stored value): "%" metrics are
+#: stored as fractions, "% of step" ones already in percent.
+_SHOWN = {"mm": ("mm", 1e3), "%": ("%", 100.0), "% of step": ("%", 1.0)}
+
+
 def format_value(value, unit, never=None):
     """One metric value as text: SI value shown in ``unit``; NaN → "—"; +inf → "never
     reached (why)".
+
+    The benchmark's name for :func:`frictionlib.text.fmt_quantity` with its units (the
+    library's one rule for printing a quantity: 3 significant digits, a true minus sign).
 
     Parameters
     ----------
@@ -990,19 +998,9 @@ def format_value(value, unit, never=None):
     >>> format_value(float("nan"), "V"), format_value(0.25, "%"), format_value(3.0, "")
     ('—', '25 %', '3')
     """
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "—"
-    if value == math.inf:
-        return f"never reached ({never})" if never else "never reached"
-    if unit == "mm":
-        return f"{value * 1e3:.3g} mm"
-    if unit == "%":
-        return f"{value * 100:.3g} %"
-    if unit == "% of step":
-        return f"{value:.3g} %"
-    if unit == "":
-        return f"{value:.3g}"
-    return f"{value:.3g} {unit}"
+    shown, scale = _SHOWN.get(unit, (unit, 1.0))
+    return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH,
+                             never=f"{text.NEVER} ({never})" if never else text.NEVER)
 
 
 def format_spread(values, unit, never=None, statuses=None):

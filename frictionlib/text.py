@@ -90,7 +90,7 @@ def fmt_number(value, fmt=".3g", missing=DASH):
     return format(float(value), _spec(fmt)).replace("-", "−")
 
 
-def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0):
+def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0, missing=None):
     """A number with its unit, or the sentence ``never`` when it is NaN or ∞.
 
     Parameters
@@ -105,6 +105,10 @@ def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0):
         What an undefined value reads as, e.g. "never reached (within 5 s)".
     scale : float
         Multiplies the value first (1e3 for m → mm).
+    missing : str, optional
+        Given, NaN, None and −∞ read as ``missing`` (e.g. :data:`DASH`: the
+        metric does not apply) and only +∞ as ``never``: for callers whose
+        NaN means "does not apply" rather than "the run never got there".
 
     Returns
     -------
@@ -116,8 +120,12 @@ def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0):
     ('2.81 s', 'never (within 5 s)')
     >>> fmt_quantity(0.0041, "mm", scale=1e3, fmt=".2f")
     '4.10 mm'
+    >>> [fmt_quantity(v, "s", missing=DASH) for v in (float("nan"), float("inf"))]
+    ['—', 'never reached']
     """
     if is_missing(value):
+        if missing is not None and not (isinstance(value, numbers.Real) and value == math.inf):
+            return missing
         return never
     number = fmt_number(float(value) * scale, fmt)
     return f"{number} {unit}" if unit else number

@@ -22,7 +22,7 @@ from importlib import resources
 import numpy as np
 import pandas as pd
 
-from . import metrics
+from . import metrics, text
 from .design import dynamic_feedback_gains, integral_gain, lyapunov_P, spr_test
 from .params import Cart, LuGre, Sensing
 from .registry import (
@@ -160,20 +160,19 @@ def holds(predicate, value, target):
     return None
 
 
-def _fmt(value, unit):
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "—"
-    if value == math.inf:
-        return "not reached"
-    if unit == "m":
-        return f"{value * 1e3:.3g} mm"
-    if unit == "%":
-        return f"{value:.3g} %"
-    if unit == "s":
-        return f"{value:.3g} s"
-    if unit == "fraction":
-        return f"{value:.3g}"
-    return f"{value:.3g}"
+#: A CSV unit → (the unit printed, the factor from the stored value); "count" and "fraction"
+#: print as bare numbers.
+_SHOWN = {"m": ("mm", 1e3), "%": ("%", 1.0), "s": ("s", 1.0)}
+#: Why a metric is +∞ (the run never got there: :func:`all_metrics`), for "never reached (why)".
+_NEVER_WHY = {"rise_time": "stays below 90 % of the step"}
+
+
+def _fmt(value, unit, never=None):
+    """A cell's number in the row's unit (:func:`frictionlib.text.fmt_quantity`); NaN → "—",
+    +∞ → "never reached (``never``)"."""
+    shown, scale = _SHOWN.get(unit, ("", 1.0))
+    return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH,
+                             never=f"{text.NEVER} ({never})" if never else text.NEVER)
 
 
 def analytic_checks():
@@ -253,6 +252,7 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
     for exp in experiments:
         ideal_m, q_m = runs[exp.id]
         ideal = ideal_m[exp.metric]
+        why_never = _NEVER_WHY.get(exp.metric)
         q = np.array([m[exp.metric] for m in q_m], dtype=float)
         q_med = float(np.nanmedian(q)) if (~np.isnan(q)).any() else float("nan")
         if exp.predicate in ("lt_row", "gt_row"):
@@ -261,8 +261,8 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
             other = np.array([m[exp.metric] for m in other_q], dtype=float)
             target_q = float(np.nanmedian(other)) if (~np.isnan(other)).any() else float("nan")
             word = "<" if exp.predicate == "lt_row" else ">"
-            thesis = f"{word} {exp.compare_with} ({_fmt(target_ideal, exp.unit)} / " \
-                     f"{_fmt(target_q, exp.unit)})"
+            thesis = f"{word} {exp.compare_with} ({_fmt(target_ideal, exp.unit, why_never)} / " \
+                     f"{_fmt(target_q, exp.unit, why_never)})"
         else:
             target_ideal = target_q = exp.thesis_value
             thesis = "—" if exp.thesis_value is None else (
@@ -280,9 +280,9 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
         else:
             verdict = "differs" if exp.predicate == "approx" else "fails"
             why = _explain(exp, target_q, phases, quick, holds_i)
-        spread = spread_cell(q, exp.unit)
+        spread = spread_cell(q, exp.unit, why_never)
         rows.append(dict(figure=exp.figure, id=exp.id, claim=exp.thesis_claim, thesis=thesis,
-                         ideal=_fmt(ideal, exp.unit), quantised=spread, verdict=verdict,
+                         ideal=_fmt(ideal, exp.unit, why_never), quantised=spread, verdict=verdict,
                          why=why))
     rows.extend(analytic_checks())
     table = pd.DataFrame(rows, columns=["figure", "id", "claim", "thesis", "ideal", "quantised",
@@ -290,33 +290,36 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
     return (table, kept) if keep_runs else table
 
 
-def spread_cell(values, unit):
+def spread_cell(values, unit, never=None):
     """A quantised-column cell: the median and range over encoder phases, as a reader says it.
 
-    One value when every phase gives the same (to the digits shown); "not reached
+    One value when every phase gives the same (to the digits shown); "never reached
     in any phase" when none reached it; otherwise "median [min–max]", with the
-    phases that never reached it counted.
+    phases that never reached it counted. ``never``: why +∞ means never reached.
 
     Examples
     --------
     >>> spread_cell([0.1, 0.3, 0.2], "%"), spread_cell([5.0, 5.0], "s")
     ('0.2 % [0.1 %–0.3 %]', '5 s in every phase')
     >>> spread_cell([float("inf")] * 2, "s"), spread_cell([1.0, float("inf")], "s")
-    ('not reached in any phase', '1 s (not reached in 1 of 2 phases)')
+    ('never reached in any phase', '1 s (never reached in 1 of 2 phases)')
+    >>> spread_cell([1.0, float("inf")], "s", "stays below 90 % of the step")
+    '1 s (never reached in 1 of 2 phases: stays below 90 % of the step)'
     """
     q = np.asarray(values, dtype=float)
     if not len(q) or np.isnan(q).all():
-        return "—"
+        return text.DASH
     q = q[~np.isnan(q)]
     reached = q[np.isfinite(q)]
     if not len(reached):
-        return "not reached in any phase"
+        return f"{text.NEVER} in any phase" + (f" ({never})" if never else "")
     missing = len(q) - len(reached)
     low, mid, high = (_fmt(float(v), unit) for v in (reached.min(), np.median(reached),
                                                      reached.max()))
     if missing:
         spread = mid if low == high else f"{mid} [{low}–{high}]"
-        return f"{spread} (not reached in {missing} of {len(q)} phases)"
+        return (f"{spread} ({text.NEVER} in {missing} of {len(q)} phases"
+                + (f": {never})" if never else ")"))
     return f"{mid} in every phase" if low == high else f"{mid} [{low}–{high}]"
 
 
@@ -394,12 +397,13 @@ def _explain(exp, target, phases, quick, holds_ideal):
     mid_phase = phases[len(phases) // 2]
     probe = {s: run_experiment(exp, phase=mid_phase, plant_scale=s)[1][exp.metric]
              for s in MISMATCH_SCALES}
-    text = ", ".join(f"plant friction ×{s}: {_fmt(v, exp.unit)}" for s, v in probe.items())
+    probed = ", ".join(f"plant friction ×{s}: {_fmt(v, exp.unit, _NEVER_WHY.get(exp.metric))}"
+                       for s, v in probe.items())
     explained = [s for s, v in probe.items() if holds(exp.predicate, v, target)]
     if explained:
-        parts.append(f"consistent with model mismatch ({text})")
+        parts.append(f"consistent with model mismatch ({probed})")
     else:
-        parts.append(f"not explained by ±20 % friction mismatch ({text}): hardware effects "
+        parts.append(f"not explained by ±20 % friction mismatch ({probed}): hardware effects "
                      "the model lacks (unmodelled dynamics, non-uniform track friction, "
                      "sliding below Fs seen in fig. 5.8)")
     return "; ".join(parts)

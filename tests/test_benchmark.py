@@ -233,6 +233,9 @@ def test_robustness_table_takes_its_nominal_column_from_the_main_runs(tiny):
 def test_format_value_and_spread():
     assert bm.format_value(math.nan, "mm") == "—"
     assert bm.format_value(math.inf, "s", "why") == "never reached (why)"
+    # one formatter for the library (frictionlib.text): a true minus sign, "—" for -inf
+    assert bm.format_value(-0.002, "mm") == "−2 mm"
+    assert bm.format_value(-math.inf, "s", "why") == "—"
     assert bm.format_spread([math.nan, math.nan], "mm") == "—"
     assert bm.format_spread([math.inf, math.inf], "s", "why") == "never reached (why)"
     assert bm.format_spread([1.0, 2.0], "s", statuses=["ok", "diverged at t = 1 s"]) == \

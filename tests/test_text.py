@@ -42,6 +42,19 @@ def test_fmt_quantity():
     assert text.fmt_quantity(INF, "s", never="never (within 5 s)") == "never (within 5 s)"
 
 
+@pytest.mark.parametrize("value", [None, NAN, -INF, pd.NA, np.float32("nan")])
+def test_fmt_quantity_missing_is_for_does_not_apply(value):
+    # thesis and benchmark cells: NaN is "does not apply" ("—"), only +∞ "never reached (why)"
+    assert text.fmt_quantity(value, "s", never="never reached (why)", missing=text.DASH) == \
+        text.DASH
+
+
+@pytest.mark.parametrize("value", [INF, np.float64("inf"), np.float32("inf")])
+def test_fmt_quantity_missing_leaves_plus_infinity_to_never(value):
+    assert text.fmt_quantity(value, "s", never="never reached (why)", missing=text.DASH) == \
+        "never reached (why)"
+
+
 def test_verdict_words():
     assert [text.verdict_word(v) for v in (True, False, np.bool_(True), None)] == \
         ["agrees", "differs", "agrees", text.DASH]

@@ -337,7 +337,7 @@ def test_a_cart_that_never_reaches_90_percent_counts_as_slowest():
     # (it was shown as "—" and the claim "k1 = 100 is very slow" was marked as failing).
     table = thesis.reproduce(quick=True, phases=(0.5,), ids=["coal_k100_slow"])
     row = table.set_index("id").loc["coal_k100_slow"]
-    assert row["quantised"].startswith("not reached")
+    assert row["quantised"].startswith("never reached")
     assert row["verdict"] == "holds"
 
 
@@ -370,11 +370,22 @@ def test_reproduce_keep_runs_returns_the_runs_behind_the_table(experiments):
 
 def test_spread_cells_read_as_sentences():
     inf = float("inf")
-    assert thesis.spread_cell([inf, inf, inf], "s") == "not reached in any phase"
+    assert thesis.spread_cell([inf, inf, inf], "s") == "never reached in any phase"
     assert thesis.spread_cell([0.2, 0.2], "%") == "0.2 % in every phase"
-    assert thesis.spread_cell([1.0, inf], "s") == "1 s (not reached in 1 of 2 phases)"
+    assert thesis.spread_cell([1.0, inf], "s") == "1 s (never reached in 1 of 2 phases)"
     assert thesis.spread_cell([0.001, 0.003, 0.002], "m") == "2 mm [1 mm–3 mm]"
     assert thesis.spread_cell([], "m") == "—"
+
+
+def test_cells_print_through_frictionlib_text():
+    inf = float("inf")
+    assert thesis._fmt(0.00123, "m") == "1.23 mm" and thesis._fmt(3.0, "count") == "3"
+    assert thesis._fmt(float("nan"), "%") == "—" and thesis._fmt(None, "s") == "—"
+    # the library's sentence for +∞ (it read "not reached" before frictionlib.text served it)
+    assert thesis._fmt(inf, "s") == "never reached"
+    assert thesis._fmt(inf, "s", thesis._NEVER_WHY["rise_time"]) == \
+        "never reached (stays below 90 % of the step)"
+    assert thesis.spread_cell([inf, inf], "s", "why") == "never reached in any phase (why)"
 
 
 def test_progress_ends_at_the_last_row():
