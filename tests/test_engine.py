@@ -5,11 +5,11 @@ Agreement: a matrix of controllers × sensing × references × model mismatch ru
 Python loop's arithmetic operation by operation (same libm exp/sin/cos/pow, no fastmath), so
 the records are expected to be identical; the test allows |Δx| ≤ 1e-12 m (the issue's bound,
 10⁻⁷ of one encoder count) and requires identical encoder counts (x_meas) and DAC outputs (u),
-which a last-bit difference of x could flip only at an exact count edge.
+which a last-bit difference of x could flip only at an exact count edge. The matrix and the
+checks: ``tests/engine_agreement.py`` (shared with ``test_engine_benchmark_controllers.py``).
 """
 
 import importlib
-import itertools
 import math
 import os
 import subprocess
@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from engine_agreement import Matrix, assert_agree, assert_same_state
 
 import frictionlib as fl
 from frictionlib import engine as eng
@@ -83,69 +84,25 @@ MISMATCH = {
 }
 
 
-def _make(name, model=None, model_cart=None):
-    ctrl = CONTROLLERS[name]()
-    if model is not None and hasattr(ctrl, "friction"):
-        ctrl.friction = model
-    if model_cart is not None:
-        ctrl.cart = model_cart
-    return ctrl
+MATRIX = Matrix(CONTROLLERS, SENSINGS, REFERENCES, MISMATCH)
 
 
-def _cases():
-    """Every controller × every sensing (references and mismatch rotate), then every
-    reference × every mismatch (controllers rotate): each pair of factors meets once."""
-    refs, mism, ctrls = list(REFERENCES), list(MISMATCH), list(CONTROLLERS)
-    cases = []
-    for i, (c, s) in enumerate(itertools.product(CONTROLLERS, SENSINGS)):
-        cases.append((c, s, refs[i % len(refs)], mism[i % len(mism)]))
-    for i, (r, m) in enumerate(itertools.product(REFERENCES, MISMATCH)):
-        cases.append((ctrls[i % len(ctrls)], list(SENSINGS)[i % len(SENSINGS)], r, m))
-    return cases
-
-
-def _run(case, engine, duration=0.8, rate=2000.0):
-    c, s, r, m = case
-    plant_friction, model, model_cart = MISMATCH[m]
-    ctrl = _make(c, model, model_cart)
-    return simulate(ctrl, REFERENCES[r], duration, rate, sensing=SENSINGS[s],
-                    plant_friction=plant_friction, engine=engine), ctrl
-
-
-def _assert_agree(py, co):
-    a, b = py.data, co.data
-    assert list(a.columns) == list(b.columns) == list(sim.COLUMNS)
-    assert len(a) == len(b)
-    dx = float(np.max(np.abs(a.x.to_numpy() - b.x.to_numpy())))
-    assert dx <= 1e-12, dx
-    # Identical encoder counts and DAC codes.
-    np.testing.assert_array_equal(a.x_meas.to_numpy(), b.x_meas.to_numpy())
-    np.testing.assert_array_equal(a.u.to_numpy(), b.u.to_numpy())
-    # The rest to the same 1e-12 of its SI unit (z: of its natural scale Fs/σ0 ≈ 2e-5 m; F is
-    # recomputed from z through σ0 + σ1 p, up to ~2.5e7 N/m, hence 1e-12 of that scale).
-    for col, atol in (("v", 1e-12), ("z", 1e-12 * LuGre().z_max), ("u_cmd", 1e-12),
-                      ("v_est", 1e-12), ("z_hat", 1e-12 * LuGre().z_max), ("F", 1e-9)):
-        np.testing.assert_allclose(a[col], b[col], rtol=0, atol=atol, err_msg=col)
-
-
-@pytest.mark.parametrize("case", _cases(), ids=lambda c: "-".join(c))
+@pytest.mark.parametrize("case", MATRIX.cases(), ids=lambda c: "-".join(c))
 def test_engines_agree(case):
-    py, ctrl_py = _run(case, "python")
-    co, ctrl_co = _run(case, "compiled")
+    py, ctrl_py = MATRIX.run(case, "python")
+    co, ctrl_co = MATRIX.run(case, "compiled")
     assert py.settings["engine"] == "python" and co.settings["engine"] == "compiled"
-    _assert_agree(py, co)
+    assert_agree(py, co)
     # In practice they are bit-identical: record it, so that a regression is noticed.
     pd.testing.assert_frame_equal(py.data, co.data, check_exact=True)
     # The controller's state is left as the Python loop leaves it.
-    for name in ("z_hat", "_z_next", "integral"):
-        if hasattr(ctrl_py, name):
-            assert getattr(ctrl_py, name) == getattr(ctrl_co, name), name
+    assert_same_state(ctrl_py, ctrl_co, ("z_hat", "_z_next", "integral"))
 
 
 def test_settings_equal_but_for_engine():
     case = ("df", "every25_filter", "step", "none")
-    py, _ = _run(case, "python", 0.1)
-    co, _ = _run(case, "compiled", 0.1)
+    py, _ = MATRIX.run(case, "python", 0.1)
+    co, _ = MATRIX.run(case, "compiled", 0.1)
     a = {k: v for k, v in py.settings.items() if k not in ("engine", "controller")}
     b = {k: v for k, v in co.settings.items() if k not in ("engine", "controller")}
     assert a == b

@@ -1,19 +1,18 @@
 """The benchmark's controllers (AntiWindupPID, FeedforwardPD, ADRC) agree between the engines.
 
-The same matrix idea as ``tests/test_engine.py``: every controller variant × every sensing
-(references and model mismatch rotate), then every reference × every mismatch (controllers
-rotate). The kernel repeats each ``update`` operation by operation, so the records are
-expected to be identical; the bound is the issue's |Δx| ≤ 1e-12 m (10⁻⁷ of an encoder count)
-with identical encoder counts and DAC codes, and the controller's state left as the Python
-loop leaves it.
+The same matrix idea as ``tests/test_engine.py`` (the helpers of both:
+``tests/engine_agreement.py``): every controller variant × every sensing (references and
+model mismatch rotate), then every reference × every mismatch (controllers rotate). The
+kernel repeats each ``update`` operation by operation, so the records are expected to be
+identical; the bound is the issue's |Δx| ≤ 1e-12 m (10⁻⁷ of an encoder count) with identical
+encoder counts and DAC codes, and the controller's state left as the Python loop leaves it.
 """
 
-import itertools
 import warnings
 
-import numpy as np
 import pandas as pd
 import pytest
+from engine_agreement import Matrix, assert_agree, assert_same_state
 
 from frictionlib import engine as eng
 from frictionlib.controllers import ADRC, AntiWindupPID, FeedforwardPD
@@ -73,50 +72,21 @@ MISMATCH = {
 }
 
 
-def _make(name, model=None, model_cart=None):
-    ctrl = CONTROLLERS[name]()
-    if model is not None and hasattr(ctrl, "friction"):
-        ctrl.friction = model
-    if model_cart is not None:
-        ctrl.cart = model_cart
-    return ctrl
-
-
-def _cases():
-    refs, mism, ctrls = list(REFERENCES), list(MISMATCH), list(CONTROLLERS)
-    cases = []
-    for i, (c, s) in enumerate(itertools.product(CONTROLLERS, SENSINGS)):
-        cases.append((c, s, refs[i % len(refs)], mism[i % len(mism)]))
-    for i, (r, m) in enumerate(itertools.product(REFERENCES, MISMATCH)):
-        cases.append((ctrls[i % len(ctrls)], list(SENSINGS)[i % len(SENSINGS)], r, m))
-    return cases
-
-
-def _run(case, engine, duration=0.8, rate=2000.0):
-    c, s, r, m = case
-    plant_friction, model, model_cart = MISMATCH[m]
-    ctrl = _make(c, model, model_cart)
-    return simulate(ctrl, REFERENCES[r], duration, rate, sensing=SENSINGS[s],
-                    plant_friction=plant_friction, engine=engine), ctrl
+MATRIX = Matrix(CONTROLLERS, SENSINGS, REFERENCES, MISMATCH)
 
 
 STATE = ("integral", "_x_pred", "_v_pred", "f_hat", "_started")
 
 
-@pytest.mark.parametrize("case", _cases(), ids=lambda c: "-".join(c))
+@pytest.mark.parametrize("case", MATRIX.cases(), ids=lambda c: "-".join(c))
 def test_engines_agree(case):
-    py, ctrl_py = _run(case, "python")
-    co, ctrl_co = _run(case, "compiled")
+    py, ctrl_py = MATRIX.run(case, "python")
+    co, ctrl_co = MATRIX.run(case, "compiled")
     assert py.settings["engine"] == "python" and co.settings["engine"] == "compiled"
-    a, b = py.data, co.data
-    assert float(np.max(np.abs(a.x.to_numpy() - b.x.to_numpy()))) <= 1e-12
-    np.testing.assert_array_equal(a.x_meas.to_numpy(), b.x_meas.to_numpy())
-    np.testing.assert_array_equal(a.u.to_numpy(), b.u.to_numpy())
+    assert_agree(py, co)
     # In practice bit-identical: recorded, so that a regression is noticed.
-    pd.testing.assert_frame_equal(a, b, check_exact=True)
-    for name in STATE:
-        if hasattr(ctrl_py, name):
-            assert getattr(ctrl_py, name) == getattr(ctrl_co, name), name
+    pd.testing.assert_frame_equal(py.data, co.data, check_exact=True)
+    assert_same_state(ctrl_py, ctrl_co, STATE)
 
 
 def test_the_kernel_runs_them():
