@@ -8,7 +8,9 @@ against the same loop with the plant integrated by scipy's Radau (rtol 1e-10,
 analytic Jacobian), and the max |Δx| to Radau under ideal sensing; batches of
 1 to 1 000 such runs on all cores, a 50 × 50 gain map of 3 s runs, and the
 first compiled call in a fresh process with the warm cache and cold.
-Prints a Markdown table and writes the same figures to a JSON file.
+Prints a Markdown table and writes the same figures to a JSON file. What a learner waits
+for after moving a slider is measured in a real browser by ``benchmarks/latency.py`` (the
+README's panel latency table); ``--panels`` here times the panels' Python side only.
 Speed is reported here, never asserted in tests.
 """
 
@@ -270,43 +272,6 @@ def bench_compile():
     return figures, rows
 
 
-def bench_widgets():
-    """Latency from a control's value change to the drawn figure, for every panel builder."""
-    import importlib
-    import inspect
-    import pkgutil
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import frictionlib.panels as panels
-    from frictionlib.widgets import control_extremes
-
-    figures, rows = {}, []
-    for info in pkgutil.iter_modules(panels.__path__):
-        module = importlib.import_module(f"frictionlib.panels.{info.name}")
-        for name, builder in inspect.getmembers(module, inspect.isfunction):
-            if not name.endswith("_panel") or builder.__module__ != module.__name__:
-                continue
-            if any(p.default is inspect.Parameter.empty and p.kind == p.POSITIONAL_OR_KEYWORD
-                   for p in inspect.signature(builder).parameters.values()):
-                continue
-            box, _ = builder()
-            controls = getattr(box, "controls", {})
-            worst = 0.0
-            for control in controls.values():
-                for value in reversed(control_extremes(control)):
-                    start = time.perf_counter()
-                    control.value = value
-                    worst = max(worst, time.perf_counter() - start)
-            if not controls:
-                continue
-            key = f"{info.name}.{name}"
-            figures[f"widget_{key}_worst_s"] = worst
-            rows.append((f"widget {key}: slowest control change → figure drawn",
-                         f"{worst * 1e3:.0f} ms", "≤ 250 ms", worst <= 0.25))
-    return figures, rows
-
-
 def bench_panels(repeats=3):
     """`--panels`: each panel of frictionlib.panels.ALL, build and update times.
 
@@ -438,8 +403,7 @@ def main():
                 lambda: bench_batches((1, 100) if args.quick else (1, 100, 1000),
                                       1.0 if args.quick else 10.0, 10),
                 lambda: bench_map(10 if args.quick else 50),
-                bench_compile,
-                bench_widgets]
+                bench_compile]
     if args.suite:
         sections.append(bench_suite)
     if args.panels:  # quick on its own, and kept apart from the simulation core's figures
