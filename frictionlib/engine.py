@@ -29,13 +29,21 @@ What the kernel covers
 - plant: symmetric or directional LuGre with any δ, the sub-step rule of
   :meth:`Plant.substeps_for`, the same divergence bounds; the kernel returns an
   error code with the time and state and Python raises the same
-  :class:`~frictionlib.simulate.SimulationError` as the Python loop.
+  :class:`~frictionlib.simulate.SimulationError` as the Python loop;
+- the models after LuGre (:mod:`frictionlib.plant_models`): the
+  elasto-plastic plant (LuGre's exact frozen step with α(z, v) p(v)) and the
+  GMS plant (its N block deflections in the scenario state after the eight
+  scalars, one record row per block after :data:`REC_ROWS`), each with the
+  event refinement of its Python plant — the recursive halving of a sub-step
+  that contradicts its frozen regime becomes a stack of pending sub-step
+  lengths, which visits the same sub-steps in the same order.
 
 Not covered (``engine="auto"`` then runs the Python loop): a learner's own
 controller (or a subclass of a built-in one that does not define
 ``_engine_spec`` itself), ``external_force``, a custom ``plant``, friction
-models or carts other than exactly :class:`LuGre`, :class:`DirectionalLuGre`
-and :class:`Cart`.
+models or carts other than exactly :class:`LuGre`, :class:`DirectionalLuGre`,
+:class:`ElastoPlastic`, :class:`GMS` and :class:`Cart` (a subclass may change
+what its plant computes).
 
 The kernel is resumable: :func:`run_chunk` advances one scenario from sample
 k0 to k1 with its whole state in arrays (``st``: plant, measurement and
@@ -106,6 +114,8 @@ import warnings
 
 import numpy as np
 
+from .plant_models import ALPHA_JUMP, EVENT_STEP
+
 try:  # numba is optional (pip install frictionlib[fast]); nothing is compiled at import
     import numba
     from numba import njit, prange
@@ -171,6 +181,18 @@ _FV_LEN = 16
 # Plant vector: friction vector, then inv_m, m (= 1/inv_m as the fused path computes it),
 # a11 = −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m (fused constants), K [N/V], sub-steps, h [s].
 _PV_LEN = _FV_LEN + 9
+# The models after LuGre (plant_models) put their mode in pv[0] and their constants after
+# _PV_LEN. Elasto-plastic: the friction vector is that of its LuGre twin (the exact frozen step
+# uses its σ0, σ1), then σ0, σ1, σ2, F_C, F_S − F_C, v_s, δ, z_ba, the |z| bound of the event
+# test. GMS: N, F_C, F_S − F_C, 1/v_s, δ, C, σ2, 1 − slip tolerance, then (k_i, α_i/k_i, c_i)
+# per block; its N deflections live in the scenario state after _ST_LEN.
+_MODE_EP, _MODE_GMS = 3.0, 4.0
+_GMS_BLOCKS = _PV_LEN + 8
+# Scenario state: x, v, z, x_meas, v_est, estimator x_last, value, raw (then GMS blocks).
+_ST_LEN = 8
+# Depth of the event refinement's stack of pending sub-step lengths: each halving adds one, so
+# 64 covers a sub-step of 2⁶² EVENT_STEP.
+_EVENT_STACK = 64
 # Sensing vector: has_encoder, res, 1/res, phase, has_dac, step, 1/step, lo, hi, u_max,
 # exact_velocity, every, dt_est, has_filter, a·δt_f, printed, filter every cycle.
 _SV_LEN = 17
@@ -191,8 +213,7 @@ def model_vector(model_plant):
     sub-step for one symmetric model with δ = 2, else the generic one).
     """
     c = model_plant.c
-    fused = bool(model_plant.symmetric and model_plant._quadratic
-                 and getattr(model_plant, "size", None) is None)
+    fused = bool(model_plant.symmetric and model_plant._quadratic)
     mode = 0.0 if fused else (1.0 if model_plant.symmetric else 2.0)
     vec = [mode, float(model_plant._quadratic), c["sigma0"], c["sigma1"]]
     for d in ("pos", "neg"):
@@ -202,14 +223,41 @@ def model_vector(model_plant):
 
 
 def plant_vector(plant, cart, dt):
-    """Constants of the plant integrator for one scenario (see ``_PV_LEN``)."""
+    """Constants of the plant integrator for one scenario (see ``_PV_LEN``).
+
+    ``plant`` is a :class:`~frictionlib.plant.Plant`, an
+    :class:`~frictionlib.plant_models.ElastoPlasticPlant` or a
+    :class:`~frictionlib.plant_models.GMSPlant` (what
+    :func:`~frictionlib.plant_models.make_plant` builds); the constants are read
+    from the plant object itself, so that the kernel computes with the very
+    floats the Python plant does.
+    """
+    from .plant_models import ElastoPlasticPlant, GMSPlant
     inv_m = plant.inv_m
+    n_sub = plant.substeps_for(dt)
+    tail = [cart.K, float(n_sub), dt / n_sub]
+    if isinstance(plant, GMSPlant):
+        vec = [_MODE_GMS] + [0.0] * (_FV_LEN - 1) + [inv_m, 1.0 / inv_m] + [0.0] * 4 + tail
+        vec += [float(len(plant._blocks)), plant._Fc, plant._dF, plant._inv_vs, plant._delta,
+                plant._C, plant._s2, plant._keep]
+        for block in plant._blocks:
+            vec += list(block)
+        return np.array(vec, dtype=np.float64)
+    if isinstance(plant, ElastoPlasticPlant):
+        vec = [_MODE_EP] + model_vector(plant._base)[1:] + [inv_m, 1.0 / inv_m] + [0.0] * 4
+        vec += tail + [plant._s0, plant._s1, plant._s2, plant._Fc, plant._dF, plant._vs,
+                       plant._delta, plant._z_ba, plant._z_bound]
+        return np.array(vec, dtype=np.float64)
     c = plant.c
     s0, s1, s2 = c["sigma0"], c["sigma1"], c["sigma2_pos"]
-    n_sub = plant.substeps_for(dt)
     vec = model_vector(plant) + [inv_m, 1.0 / inv_m, -(s1 + s2) * inv_m, s0 * inv_m,
-                                 s1 * inv_m, s2 * inv_m, cart.K, float(n_sub), dt / n_sub]
+                                 s1 * inv_m, s2 * inv_m] + tail
     return np.array(vec, dtype=np.float64)
+
+
+def n_blocks(pv):
+    """Number of GMS block deflections a plant vector's scenario carries (0: one scalar z)."""
+    return int(pv[_PV_LEN]) if pv[0] == _MODE_GMS else 0
 
 
 def sensing_vector(sensing, cart, dt):
@@ -329,12 +377,8 @@ def _substep_fused(pv, x, v, z, f, h):
 
 
 @_jit()
-def _substep_generic(pv, x, v, z, f, h):
-    """Plant.substep → Plant.acceleration, Plant.rates, Plant._frozen_step."""
-    s0, s1, inv_m = pv[2], pv[3], pv[_FV_LEN]
-    p, s2 = _rates(pv, v)
-    v_mid = v + 0.5 * h * ((f - s0 * z - s1 * (v - p * z) - s2 * v) * inv_m)
-    p, s2 = _rates(pv, v_mid)
+def _frozen_step(s0, s1, inv_m, x, v, z, f, h, p, s2):
+    """Plant._frozen_step: the exact step of length h with p and σ2 frozen."""
     a11 = -(s1 + s2) * inv_m
     a12 = -(s0 - s1 * p) * inv_m
     a22 = -p
@@ -352,13 +396,223 @@ def _substep_generic(pv, x, v, z, f, h):
 
 
 @_jit()
-def _plant_step(pv, x, v, z, f):
-    """Plant.step over one control period: n equal sub-steps of h (from the plant vector)."""
+def _substep_generic(pv, x, v, z, f, h):
+    """Plant.substep → Plant.acceleration, Plant.rates, Plant._frozen_step."""
+    s0, s1, inv_m = pv[2], pv[3], pv[_FV_LEN]
+    p, s2 = _rates(pv, v)
+    v_mid = v + 0.5 * h * ((f - s0 * z - s1 * (v - p * z) - s2 * v) * inv_m)
+    p, s2 = _rates(pv, v_mid)
+    return _frozen_step(s0, s1, inv_m, x, v, z, f, h, p, s2)
+
+
+# -- the elasto-plastic plant (plant_models.ElastoPlasticPlant, the same arithmetic) -----------
+
+@_jit()
+def _ep_rates(pv, v, z):
+    """ElastoPlasticPlant.rates: α(z, v) p(v) [1/s] and σ2."""
+    o = _PV_LEN
+    s2 = pv[o + 2]
+    if v == 0.0 or z * v <= 0.0:
+        return 0.0, s2
+    g = (pv[o + 3] + pv[o + 4] * math.exp(-abs(v / pv[o + 5]) ** pv[o + 6])) / pv[o]
+    p = abs(v) / g
+    a = abs(z)
+    z_ba = pv[o + 7]
+    if a <= z_ba:
+        return 0.0, s2
+    if a >= g:
+        return p, s2
+    return p * (0.5 + 0.5 * math.sin(math.pi * (a - 0.5 * (g + z_ba)) / (g - z_ba))), s2
+
+
+@_jit()
+def _ep_alpha(pv, v, z):
+    """ElastoPlasticPlant.alpha."""
+    if v == 0.0:
+        return 0.0
+    o = _PV_LEN
+    p, _ = _ep_rates(pv, v, z)
+    g = (pv[o + 3] + pv[o + 4] * math.exp(-abs(v / pv[o + 5]) ** pv[o + 6])) / pv[o]
+    return p * g / abs(v)
+
+
+@_jit()
+def _ep_substep(pv, x, v, z, f, h, stack):
+    """ElastoPlasticPlant.substep, its recursive halving as a stack of pending lengths.
+
+    The recursion does the first half (itself perhaps halved again) and then the
+    second from where the first ended; popping the top of a stack of lengths
+    visits the same sub-steps in the same order.
+    """
+    o = _PV_LEN
+    s0, s1, inv_m, z_bound = pv[o], pv[o + 1], pv[_FV_LEN], pv[o + 8]
+    stack[0] = h
+    top = 1
+    while top > 0:
+        top -= 1
+        h = stack[top]
+        p, s2 = _ep_rates(pv, v, z)
+        zdot = v - p * z
+        v_mid = v + 0.5 * h * (f - s0 * z - s1 * zdot - s2 * v) * inv_m
+        z_mid = z + 0.5 * h * zdot
+        p_mid, s2_mid = _ep_rates(pv, v_mid, z_mid)
+        x1, v1, z1 = _frozen_step(pv[2], pv[3], inv_m, x, v, z, f, h, p_mid, s2_mid)
+        a_mid = _ep_alpha(pv, v_mid, z_mid)
+        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0
+                                     or abs(_ep_alpha(pv, v1, z1) - a_mid) > ALPHA_JUMP
+                                     or abs(z1) > max(abs(z), z_bound)):
+            stack[top] = 0.5 * h
+            stack[top + 1] = 0.5 * h
+            top += 2
+        else:
+            x, v, z = x1, v1, z1
+    return x, v, z
+
+
+# -- the GMS plant (plant_models.GMSPlant, the same arithmetic) ---------------------------------
+
+@_jit()
+def _gms_s(pv, v):
+    """The Stribeck curve s(v) [N] of GMSPlant._frozen."""
+    o = _PV_LEN
+    r = abs(v * pv[o + 3])
+    delta = pv[o + 4]
+    return pv[o + 1] + pv[o + 2] * math.exp(-(r * r if delta == 2.0 else r ** delta))
+
+
+@_jit()
+def _gms_frozen(pv, x, v, z, f, h, new, mode):
+    """GMSPlant._frozen: the step with modes, s and sgn frozen; the new deflections go to
+    ``new``; returns (x, v, sign the held forces assumed (0: none), v_mid)."""
+    o = _PV_LEN
+    nb = int(pv[o])
+    C, s2, keep, inv_m = pv[o + 5], pv[o + 6], pv[o + 7], pv[_FV_LEN]
+    s = _gms_s(pv, v)
+    sg = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    F = s2 * v
+    for i in range(nb):
+        k, ak, c = pv[_GMS_BLOCKS + 3 * i], pv[_GMS_BLOCKS + 3 * i + 1], pv[_GMS_BLOCKS + 3 * i + 2]
+        zi = z[i]
+        if sg * zi >= ak * s * keep:
+            F += k * zi + c * C * (ak * sg - zi / s)
+        else:
+            F += k * zi + c * v
+    v_mid = v + 0.5 * h * (f - F) * inv_m
+    s = _gms_s(pv, v_mid)
+    sg = 1.0 if v_mid > 0.0 else (-1.0 if v_mid < 0.0 else 0.0)
+    rate_h = C / s * h
+    decay = math.exp(-rate_h)
+    mean = -math.expm1(-rate_h) / rate_h
+    reach = abs(v_mid) * h
+    inv_h = 1.0 / h
+    K = W = F_held = 0.0
+    D = s2
+    n_stuck = 0
+    for i in range(nb):
+        k, ak, c = pv[_GMS_BLOCKS + 3 * i], pv[_GMS_BLOCKS + 3 * i + 1], pv[_GMS_BLOCKS + 3 * i + 2]
+        zi = z[i]
+        ahead = sg * zi
+        limit = ak * s
+        if ahead * keep > limit:                              # relaxing
+            z_eq = sg * limit
+            z_h = z_eq + (zi - z_eq) * decay
+            F_held += k * (z_eq + (zi - z_eq) * mean) + c * (z_h - zi) * inv_h
+            new[i] = z_h
+            mode[i] = 0.0
+        elif sg != 0.0 and ahead + reach >= limit * keep:     # riding
+            z_h = sg * limit
+            F_held += 0.5 * k * (zi + z_h) + c * (z_h - zi) * inv_h
+            mode[i] = 1.0
+        else:                                                 # sticking
+            K += k
+            D += c
+            W += k * zi
+            mode[i] = 2.0
+            n_stuck += 1
+    drive = f - F_held
+    if K > 0.0:
+        half_trace = -0.5 * D * inv_m
+        c0, c1 = _expm_coeffs(half_trace, half_trace * half_trace - K * inv_m, h)
+        dW = W - drive
+        v_h = c0 * v + c1 * (-D * inv_m * v - inv_m * dW)
+        dx = (c1 * K * v + (c0 - 1.0) * dW) / K
+    elif D > 0.0:
+        v_eq = drive / D
+        lam = D * inv_m
+        v_h = v_eq + (v - v_eq) * math.exp(-lam * h)
+        dx = v_eq * h + (v - v_eq) * (-math.expm1(-lam * h)) / lam
+    else:
+        acc = drive * inv_m
+        v_h = v + acc * h
+        dx = v * h + 0.5 * acc * h * h
+    s_end = _gms_s(pv, v_h)
+    for i in range(nb):
+        ak = pv[_GMS_BLOCKS + 3 * i + 1]
+        if mode[i] == 1.0:
+            new[i] = sg * ak * s_end
+        elif mode[i] == 2.0:
+            zi = z[i] + dx
+            limit = ak * s_end
+            if dx > 0.0 and zi > limit:
+                zi = limit
+            elif dx < 0.0 and zi < -limit:
+                zi = -limit
+            new[i] = zi
+    return x + dx, v_h, (sg if n_stuck < nb else 0.0), v_mid
+
+
+@_jit()
+def _gms_substep(pv, x, v, z, f, h, new, mode, stack):
+    """GMSPlant.substep (z advanced in place), its halving as in :func:`_ep_substep`."""
+    nb = int(pv[_PV_LEN])
+    stack[0] = h
+    top = 1
+    while top > 0:
+        top -= 1
+        h = stack[top]
+        x1, v1, sg, v_mid = _gms_frozen(pv, x, v, z, f, h, new, mode)
+        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0 or (sg != 0.0 and v1 * sg < 0.0)):
+            stack[top] = 0.5 * h
+            stack[top + 1] = 0.5 * h
+            top += 2
+        else:
+            x, v = x1, v1
+            for i in range(nb):
+                z[i] = new[i]
+    return x, v
+
+
+@_jit()
+def _largest(z):
+    """max |z_i| as np.abs(z).max() gives it (NaN if any entry is NaN)."""
+    m = 0.0
+    for zi in z:
+        a = abs(zi)
+        if a > m or a != a:
+            m = a
+            if a != a:
+                break
+    return m
+
+
+@_jit()
+def _plant_step(pv, x, v, z, f, zb, new, mode, stack):
+    """The plant's step over one control period: n equal sub-steps of h (from the plant
+    vector). GMS advances its blocks ``zb`` in place and returns max |z_i| as z (what the
+    divergence test bounds)."""
     n_sub = int(pv[_FV_LEN + 7])
     h = pv[_FV_LEN + 8]
-    if pv[0] == 0.0:
+    mode_ = pv[0]
+    if mode_ == 0.0:
         for _ in range(n_sub):
             x, v, z = _substep_fused(pv, x, v, z, f, h)
+    elif mode_ == _MODE_GMS:
+        for _ in range(n_sub):
+            x, v = _gms_substep(pv, x, v, zb, f, h, new, mode, stack)
+        z = _largest(zb)
+    elif mode_ == _MODE_EP:
+        for _ in range(n_sub):
+            x, v, z = _ep_substep(pv, x, v, z, f, h, stack)
     else:
         for _ in range(n_sub):
             x, v, z = _substep_generic(pv, x, v, z, f, h)
@@ -574,18 +828,26 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
               rec_offset, rec, err):
     """Advance one scenario over control samples k0 ≤ k < k1 (of len(times)).
 
-    ``st`` = (x, v, z, x_meas, v_est, estimator x_last, value, raw) is read and
-    written; ``cs`` is the controller state. Samples with k % record_every == 0
-    go to column k // record_every − rec_offset of ``rec`` (rows REC_ROWS).
-    Returns OK, DIVERGED (``err`` = t, x, v, z of the new state) or
-    BAD_VOLTAGE (``err`` = t, x, v, z, u_cmd); ``st`` then holds the
-    state of the failing sample.
+    ``st`` = (x, v, z, x_meas, v_est, estimator x_last, value, raw, then the
+    N block deflections of a GMS plant) is read and written; for GMS ``z``
+    (st[2]) is max |z_i|, the value the divergence test bounds. ``cs`` is the
+    controller state. Samples with k % record_every == 0 go to column
+    k // record_every − rec_offset of ``rec`` (rows REC_ROWS, then a GMS
+    plant's N deflections). Returns OK, DIVERGED (``err`` = t, x, v, z of the
+    new state) or BAD_VOLTAGE (``err`` = t, x, v, z, u_cmd); ``st`` then holds
+    the state of the failing sample.
     """
     n = len(times)
     x, v, z = st[0], st[1], st[2]
     x_meas, v_est = st[3], st[4]
     K = pv[_FV_LEN + 6]
     exact_velocity = sv[10] != 0.0
+    nb = int(pv[_PV_LEN]) if pv[0] == _MODE_GMS else 0
+    zb = st[_ST_LEN:_ST_LEN + nb]
+    new = np.empty(nb)
+    mode = np.empty(nb)
+    stack = np.empty(_EVENT_STACK)
+    n_rows = len(REC_ROWS)
     for k in range(k0, k1):
         t = times[k]
         if k == 0:
@@ -593,7 +855,7 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
             if exact_velocity:
                 v_est = v
             else:
-                v_est = 0.0 * v
+                v_est = 0.0
                 st[5] = x_meas
                 st[6] = v_est
                 st[7] = v_est
@@ -616,8 +878,10 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
             rec[5, j] = x_meas
             rec[6, j] = v_est
             rec[7, j] = z_hat
+            for i in range(nb):
+                rec[n_rows + i, j] = zb[i]
         if k + 1 < n:
-            x, v, z = _plant_step(pv, x, v, z, K * u)
+            x, v, z = _plant_step(pv, x, v, z, K * u, zb, new, mode, stack)
             if not (-POSITION_BOUND < x < POSITION_BOUND
                     and -VELOCITY_BOUND < v < VELOCITY_BOUND and -z_bound < z < z_bound):
                 err[0], err[1], err[2], err[3] = times[k + 1], x, v, z
@@ -643,16 +907,28 @@ def run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_boun
 class Scenario:
     """One run prepared for the kernel (all pieces packed into arrays)."""
 
-    __slots__ = ("kind", "cp", "cs", "state_names", "controller", "pv", "sv", "st", "z_bound")
+    __slots__ = ("kind", "cp", "cs", "state_names", "controller", "pv", "sv", "st", "z_bound",
+                 "n_blocks")
 
     def __init__(self, controller, plant, cart, sensing, dt, initial_state, z_bound):
         self.controller = controller
         self.kind, self.cp, self.state_names, self.cs = controller_spec(controller)
         self.pv = plant_vector(plant, cart, dt)
         self.sv = sensing_vector(sensing, cart, dt)
+        self.n_blocks = n_blocks(self.pv)
         x0, v0, z0 = initial_state
-        self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        blocks = []
+        if self.n_blocks:  # GMS: z0 (a float or the N deflections) as the Python loop takes it
+            from .friction import initial_deflection
+            blocks = initial_deflection(plant.friction, z0).tolist()
+            z0 = float(np.abs(blocks).max())
+        self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0, 0.0] + blocks)
         self.z_bound = z_bound
+
+    def blocks(self, st=None):
+        """The GMS block deflections [m] of a state vector (this scenario's by default)."""
+        st = self.st if st is None else st
+        return np.array(st[_ST_LEN:_ST_LEN + self.n_blocks])
 
     def write_back(self, cs):
         """Leave the controller's state attributes as the Python loop would."""
@@ -661,6 +937,14 @@ class Scenario:
 
 
 _told_cache = []
+
+
+def _padded(vectors):
+    """Vectors of different lengths as the rows of one array, zero-padded on the right."""
+    out = np.zeros((len(vectors), max(len(v) for v in vectors)))
+    for i, v in enumerate(vectors):
+        out[i, :len(v)] = v
+    return out
 
 #: Wall time per chunk [s] between which Python runs (and a KeyboardInterrupt lands).
 CHUNK_SECONDS = 0.25
@@ -697,17 +981,12 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
     times = np.ascontiguousarray(times, dtype=np.float64)
     # Every column of a completed run is written by the kernel; a failed run's record is
     # discarded, so no fill is needed (a fill is a full pass over pages not yet touched).
-    rec = np.empty((n_sc, len(REC_ROWS), n_rec))
+    rec = np.empty((n_sc, len(REC_ROWS) + max(s.n_blocks for s in scenarios), n_rec))
     err = np.zeros((n_sc, 5))
     status = np.zeros(n_sc, dtype=np.int64)
-    width = max(len(s.cp) for s in scenarios)
-    cp = np.zeros((n_sc, width))
-    for i, s in enumerate(scenarios):
-        cp[i, :len(s.cp)] = s.cp
-    pv = np.stack([s.pv for s in scenarios])
+    cp, pv, st = (_padded([getattr(s, name) for s in scenarios]) for name in ("cp", "pv", "st"))
     sv = np.stack([s.sv for s in scenarios])
     cs = np.stack([s.cs for s in scenarios])
-    st = np.stack([s.st for s in scenarios])
     z_bound = np.array([s.z_bound for s in scenarios], dtype=np.float64)
     kinds = np.array([s.kind for s in scenarios], dtype=np.int64)
     # The first chunk: at most _FIRST_CHUNK samples and about 2·10⁵ scenario-samples (a few
@@ -741,7 +1020,7 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
         interrupt.engine_partial = (rec, status, err, k0)
         raise
     for i, s in enumerate(scenarios):
-        s.st, s.cs = st[i].copy(), cs[i].copy()
+        s.st, s.cs = st[i, :len(s.st)].copy(), cs[i].copy()
         s.write_back(cs[i])
     return rec, status, err
 

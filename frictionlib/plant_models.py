@@ -23,7 +23,10 @@ stable at any velocity and any step size.
   the direction of motion (the return mapping of elasto-plasticity).
 
 :func:`make_plant` builds the right plant for a friction model; it is what
-:func:`frictionlib.simulate` uses.
+:func:`frictionlib.simulate` uses. These classes are the readable reference: the
+compiled engine (:mod:`frictionlib.engine`) repeats their arithmetic operation by
+operation, event refinement included, and ``tests/test_plant_models.py`` checks
+that both engines give the same record under every sensing option.
 """
 
 from __future__ import annotations

@@ -50,7 +50,16 @@ import numpy as np
 import pandas as pd
 
 from . import friction as fr
-from .params import FRICTION_MODELS, Cart, DirectionalLuGre, LuGre, Sensing, validate_number
+from .params import (
+    FRICTION_MODELS,
+    GMS,
+    Cart,
+    DirectionalLuGre,
+    ElastoPlastic,
+    LuGre,
+    Sensing,
+    validate_number,
+)
 from .plant import DEFAULT_MAX_SUBSTEP, Plant
 from .plant_models import make_plant
 from .references import Hold, RefSample
@@ -909,7 +918,7 @@ def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, sta
             if k:
                 v_est = v if exact_velocity else estimator.update(k, x_meas)
             else:
-                v_est = v if exact_velocity else estimator.reset(x_meas, 0.0 * v)
+                v_est = v if exact_velocity else estimator.reset(x_meas, 0.0)
             try:
                 u_cmd = update(t, x_meas, v_est, refs[k])
             except Exception as error:  # the learner's bug, with where and when it happened
@@ -1155,6 +1164,11 @@ ENGINES = ("auto", "python", "compiled")
 _told_no_numba = []
 
 
+#: The plant friction models the compiled kernel integrates (exactly these types, not subclasses:
+#: a subclass may change what the Python plant computes).
+KERNEL_PLANT_FRICTIONS = (LuGre, DirectionalLuGre, ElastoPlastic, GMS)
+
+
 def _kernel_blockers(controller, cart, plant_friction, external_force=None, plant=None):
     """Why the compiled kernel cannot run these pieces (empty if it can)."""
     reasons = []
@@ -1174,7 +1188,7 @@ def _kernel_blockers(controller, cart, plant_friction, external_force=None, plan
         reasons.append("a custom plant")
     if type(cart) is not Cart:
         reasons.append(f"a cart of type {type(cart).__name__}")
-    if type(plant_friction) not in (LuGre, DirectionalLuGre):
+    if type(plant_friction) not in KERNEL_PLANT_FRICTIONS:
         reasons.append(f"plant friction of type {type(plant_friction).__name__}")
     return reasons
 
@@ -1229,9 +1243,14 @@ def _kernel_records(engine, scenarios, rec, status, err):
             out.append(_divergence(t, x, v, z))
         elif status[i] == engine.BAD_VOLTAGE:
             t, x, v, z, u_cmd = (float(e) for e in err[i])
+            if s.n_blocks:  # GMS: the loop's state holds the N deflections, as Python's does
+                z = s.blocks()
             out.append(_bad_voltage(t, u_cmd, x, v, z, controller=s.controller))
         else:
             r = dict(zip(engine.REC_ROWS, rec[i]))
+            if s.n_blocks:  # GMS: one row per block after REC_ROWS, as (samples, N)
+                rows = len(engine.REC_ROWS)
+                r["z"] = np.ascontiguousarray(rec[i, rows:rows + s.n_blocks].T)
             if not hasattr(s.controller, "z_hat"):
                 r["z_hat"] = None
             out.append(r)
@@ -1418,9 +1437,10 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         Which loop runs: ``"python"`` the readable loop of this module;
         ``"compiled"`` the numba kernel of :mod:`frictionlib.engine` (the same
         arithmetic, 20–40× faster; only for the built-in controllers, sensing,
-        friction models and references, without ``external_force`` or
-        ``plant``); ``"auto"`` the kernel when every piece is built in and
-        numba is installed, else the Python loop. Same record and errors either
+        friction models (LuGre, DirectionalLuGre, ElastoPlastic, GMS) and
+        references, without ``external_force`` or ``plant``); ``"auto"`` the
+        kernel when every piece is built in and numba is installed, else the
+        Python loop. Same record and errors either
         way (``tests/test_engine.py``); ``settings["engine"]`` says which ran.
     record_every : int
         Keep every N-th control sample in the record (≥ 1, default all): the

@@ -3,13 +3,13 @@
 The defining properties of the two models as plants (no drift below break-away; the
 Coulomb/Stribeck steady state at constant velocity; non-local memory), the stability and
 accuracy of their integrators, and their use in :func:`frictionlib.simulate` under every
-sensing option and both engines, with the controllers keeping their LuGre model.
+sensing option and both engines (the compiled kernel gives the Python loop's record), with the
+controllers keeping their LuGre model.
 """
 
 import math
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from frictionlib import friction as fr
@@ -18,7 +18,7 @@ from frictionlib.controllers import COAL, PD, DynamicFeedback
 from frictionlib.params import GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre, Sensing
 from frictionlib.plant import Plant
 from frictionlib.plant_models import ElastoPlasticPlant, GMSPlant, make_plant
-from frictionlib.references import Step
+from frictionlib.references import Sine, Step
 from frictionlib.simulate import SimulationError
 
 EP = ElastoPlastic()
@@ -224,20 +224,46 @@ CONTROLLERS = {"PD": (lambda: PD.from_poles(-10 + 10j), 250.0),
                "new": (lambda: DynamicFeedback.from_poles(-10 + 10j), 5000.0)}
 
 
+#: |Δx| allowed between the engines [m]. The kernel repeats the Python plant's arithmetic
+#: operation by operation (measured: bit-identical records); the band leaves room for a libm
+#: whose exp/sin differ in the last bit from the one numba links, and is 10⁷ times below one
+#: encoder count (45 µm), so identical counts and DAC codes are asserted on top.
+ENGINE_BAND = 1e-12
+
+
+def _assert_engines_agree(python, compiled):
+    """The records of both engines: positions to ENGINE_BAND, sensing and voltages identical."""
+    assert python.settings["engine"] == "python" and compiled.settings["engine"] == "compiled"
+    a, b = python.data, compiled.data
+    assert a.shape == b.shape and list(a.columns) == list(b.columns)
+    assert np.abs(a["x"] - b["x"]).max() <= ENGINE_BAND
+    for column in ("x_meas", "u", "u_cmd"):   # encoder counts, DAC codes, commands
+        np.testing.assert_array_equal(a[column], b[column], err_msg=column)
+    # the deflection columns and friction follow x at the same rounding
+    for column in ("v", "z", "F", "v_est", "z_hat"):
+        np.testing.assert_allclose(a[column], b[column], rtol=0, atol=1e-9, err_msg=column)
+
+
+def _both_engines(make, *args, **kw):
+    return (simulate(make(), *args, engine="python", **kw),
+            simulate(make(), *args, engine="compiled", **kw))
+
+
 @pytest.mark.parametrize("sensing", SENSINGS)
 @pytest.mark.parametrize("name", NEW_MODELS)
-def test_every_sensing_option_runs_the_new_plants(sensing, name):
+def test_every_sensing_option_runs_the_new_plants_in_both_engines(sensing, name):
     # Each controller keeps the LuGre model (mismatch of structure) and moves the cart towards
     # the 1 cm target (past 1 mm in 0.3 s: every controller's initial force exceeds F_S); the
-    # record is complete and finite.
+    # record is complete and finite, and the compiled kernel gives the Python loop's record.
     for cname, (make, rate) in CONTROLLERS.items():
-        run = simulate(make(), Step(0.01), 0.3, rate, sensing=SENSINGS[sensing],
-                       friction=LuGre(), plant_friction=NEW_MODELS[name])
-        d = run.data
-        assert run.settings["engine"] == "python"
-        assert run.settings["plant_friction"] is NEW_MODELS[name]
+        python, compiled = _both_engines(make, Step(0.01), 0.3, rate,
+                                         sensing=SENSINGS[sensing], friction=LuGre(),
+                                         plant_friction=NEW_MODELS[name])
+        d = python.data
+        assert python.settings["plant_friction"] is NEW_MODELS[name]
         assert np.isfinite(d[["x", "v", "z", "F", "u"]].to_numpy()).all(), cname
         assert d["x"].iloc[-1] > 1e-3, cname
+        _assert_engines_agree(python, compiled)
 
 
 @pytest.mark.parametrize("name", NEW_MODELS)
@@ -248,28 +274,83 @@ def test_the_controller_keeps_its_lugre_model(name):
 
 
 @pytest.mark.parametrize("name", NEW_MODELS)
-def test_both_engines(name):
-    # "auto" picks the Python loop for a non-LuGre plant (the compiled kernel knows LuGre
-    # only); "python" gives the identical record; "compiled" refuses and says why.
-    args = (PD.from_poles(-10 + 10j), Step(0.01), 0.5, 250.0)
+def test_auto_picks_the_compiled_engine_and_a_subclass_is_refused(name):
+    # "auto" runs the kernel for the built-in models; a subclass of one (it may change what
+    # the plant computes) is not in the kernel: "auto" falls back, "compiled" says why.
+    args = (Step(0.01), 0.5, 250.0)
     kw = dict(sensing=Sensing(), friction=LuGre(), plant_friction=NEW_MODELS[name])
-    auto = simulate(*args, engine="auto", **kw)
-    python = simulate(PD.from_poles(-10 + 10j), *args[1:], engine="python", **kw)
-    assert auto.settings["engine"] == "python"
-    pd.testing.assert_frame_equal(auto.data, python.data)
-    kind = type(kw["plant_friction"]).__name__
-    with pytest.raises(ValueError, match=f"plant friction of type {kind}"):
-        simulate(PD.from_poles(-10 + 10j), *args[1:], engine="compiled", **kw)
+    auto = simulate(PD.from_poles(-10 + 10j), *args, engine="auto", **kw)
+    python = simulate(PD.from_poles(-10 + 10j), *args, engine="python", **kw)
+    assert auto.settings["engine"] == "compiled"
+    _assert_engines_agree(python, auto)
+    model = NEW_MODELS[name]
+    own = type("Own" + type(model).__name__, (type(model),), {})(
+        **{f.name: getattr(model, f.name) for f in model.__dataclass_fields__.values()})
+    kw["plant_friction"] = own
+    assert simulate(PD.from_poles(-10 + 10j), *args, engine="auto", **kw) \
+        .settings["engine"] == "python"
+    with pytest.raises(ValueError, match=f"plant friction of type {type(own).__name__}"):
+        simulate(PD.from_poles(-10 + 10j), *args, engine="compiled", **kw)
+
+
+#: Variants that take the kernel's other branches: δ ≠ 2 (a power instead of a square), a
+#: GMS of three unequal blocks (fewer blocks than the default six, in one batch with it).
+VARIANTS = {"elasto-plastic δ = 1.5": ElastoPlastic(delta=1.5),
+            "GMS δ = 1, 3 blocks": GMS(stiffness=(2e4, 3e4, 5e4), alpha=(0.2, 0.3, 0.5),
+                                       delta=1.0)}
+
+
+@pytest.mark.parametrize("name", VARIANTS)
+def test_variants_agree_between_engines(name):
+    python, compiled = _both_engines(lambda: COAL(350.0, 450.0, 1e-3), Step(0.01), 0.5,
+                                     3000.0, sensing=Sensing.quantised(10, 80.0),
+                                     friction=LuGre(), plant_friction=VARIANTS[name])
+    _assert_engines_agree(python, compiled)
+
+
+@pytest.mark.parametrize("name", NEW_MODELS)
+def test_event_refinement_agrees_between_engines(name):
+    # Long sub-steps (2 ms) through the velocity reversals of a 1 Hz sine: the halving of
+    # sub-steps whose end contradicts their frozen regime (plant_models.EVENT_STEP) runs
+    # (measured in the Python plants: 156 of the 1 668 sub-steps of either model are halves or
+    # shorter), and the kernel's stack of pending lengths visits the same sub-steps as the
+    # recursion.
+    python, compiled = _both_engines(lambda: PD.from_poles(-20 + 20j), Sine(0.005, 2 * math.pi),
+                                     3.0, 250.0, sensing=Sensing.ideal(), friction=LuGre(),
+                                     plant_friction=NEW_MODELS[name], max_substep=2e-3)
+    assert (np.diff(np.sign(python.data["v"].to_numpy()[50:])) != 0).sum() >= 2  # reversals
+    _assert_engines_agree(python, compiled)
 
 
 def test_batch_with_new_plants_equals_single_runs():
-    plants = [EP, GMS6, LuGre()]
+    # One compiled batch mixing LuGre, both new models and a 3-block GMS (state and constants
+    # padded to the longest scenario) gives each scenario's single Python run.
+    plants = [EP, GMS6, LuGre(), VARIANTS["GMS δ = 1, 3 blocks"]]
     batch = simulate_batch([PD.from_poles(-10 + 10j) for _ in plants], Step(0.01), 0.5, 250.0,
-                           sensing=Sensing(), friction=LuGre(), plant_friction=plants)
+                           sensing=Sensing(), friction=LuGre(), plant_friction=plants,
+                           engine="compiled")
     for run, plant in zip(batch, plants):
         single = simulate(PD.from_poles(-10 + 10j), Step(0.01), 0.5, 250.0, sensing=Sensing(),
                           friction=LuGre(), plant_friction=plant, engine="python")
-        pd.testing.assert_frame_equal(run.data, single.data)
+        run.settings["engine"] = "compiled"
+        _assert_engines_agree(single, run)
+
+
+@pytest.mark.parametrize("name", NEW_MODELS)
+def test_streamed_compiled_run_of_the_new_plants(name, tmp_path):
+    # The kernel resumes a scenario chunk after chunk from its state vector (the GMS blocks
+    # included): the streamed record equals the in-memory one of the Python loop.
+    args = (Step(0.01), 1.0, 1000.0)
+    kw = dict(sensing=Sensing.quantised(5, 60.0), friction=LuGre(),
+              plant_friction=NEW_MODELS[name], record_every=3)
+    python = simulate(PD.from_poles(-10 + 10j), *args, engine="python", **kw)
+    streamed = simulate(PD.from_poles(-10 + 10j), *args, engine="compiled",
+                        stream_to=tmp_path / "run", **kw)
+    data = streamed.data
+    assert streamed.settings["engine"] == "compiled"
+    assert np.abs(data["x"].to_numpy() - python.data["x"].to_numpy()).max() <= ENGINE_BAND
+    np.testing.assert_allclose(data["z"], python.data["z"], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(data["u"], python.data["u"])
 
 
 def test_open_loop_record_of_a_gms_plant():
@@ -292,3 +373,26 @@ def test_gms_initial_deflection_and_divergence():
     with pytest.raises(SimulationError, match="diverged"):
         simulate(PD(-400.0, 0.0), Step(0.01), 5.0, 250.0, friction=LuGre(),
                  plant_friction=GMS6)
+
+
+@pytest.mark.parametrize("name", NEW_MODELS)
+def test_both_engines_start_from_the_same_deflection_and_diverge_alike(name):
+    # The kernel starts GMS from the blocks initial_deflection gives (as the Python loop) and
+    # stops a diverging run with the same SimulationError: time, state (for GMS the largest
+    # block deflection, the value the bound tests) and message.
+    model = NEW_MODELS[name]
+    z0 = 0.5 * model.z_max
+    python, compiled = _both_engines(lambda: PD.from_poles(-10 + 10j), Step(0.01), 0.2,
+                                     1000.0, friction=LuGre(), plant_friction=model,
+                                     initial_state=(0.0, 0.0, z0))
+    _assert_engines_agree(python, compiled)
+    assert compiled.data["z"].iloc[0] == pytest.approx(
+        float(fr.recorded_deflection(model, fr.initial_deflection(model, z0))), rel=1e-15)
+    errors = []
+    for engine in ("python", "compiled"):
+        with pytest.raises(SimulationError, match="diverged") as caught:
+            simulate(PD(-400.0, 0.0), Step(0.01), 5.0, 250.0, friction=LuGre(),
+                     plant_friction=model, engine=engine)
+        errors.append(caught.value)
+    assert str(errors[0]) == str(errors[1])
+    assert errors[0].t == errors[1].t

@@ -166,6 +166,14 @@ def test_report_words_a_missing_advantage():
     assert "no advantage on LuGre to begin with" in bl.advantage_sentences(adv)[0]
 
 
+def test_controllers_on_gms_is_the_same_table_in_both_engines(study):
+    # The default "auto" runs both plants in the compiled kernel; the readable loop gives the
+    # same errors (the kernel is bit-identical on these runs; the band is rounding only).
+    assert study.settings["engine"] == "auto"
+    python = bl.controllers_on_gms(phases=(0.5,), tasks=("1 cm step",), engine="python")
+    pd.testing.assert_frame_equal(study.table, python.table, check_exact=False, rtol=1e-12)
+
+
 def test_controllers_on_gms_validation_and_interrupt():
     with pytest.raises(ValueError, match="task 'ramp'"):
         bl.controllers_on_gms(tasks=("ramp",))

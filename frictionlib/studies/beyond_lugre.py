@@ -459,7 +459,7 @@ class GMSStudy:
 
 
 def controllers_on_gms(plant=None, model=None, phases=(0.0, 0.25, 0.5, 0.75),
-                       tasks=tuple(TASKS), controllers=tuple(CONTROLLERS), engine="python",
+                       tasks=tuple(TASKS), controllers=tuple(CONTROLLERS), engine="auto",
                        progress=None):
     """The three thesis controllers on the LuGre plant they model, and on a GMS plant.
 
@@ -481,10 +481,10 @@ def controllers_on_gms(plant=None, model=None, phases=(0.0, 0.25, 0.5, 0.75),
         every task or per task.
     tasks, controllers : sequence of str
         Keys of :data:`TASKS` and :data:`CONTROLLERS`.
-    engine : {"python", "auto", "compiled"}
-        Passed to :func:`frictionlib.simulate` for the LuGre plant ("python"
-        by default: the GMS plant runs in the Python loop anyway, so both
-        plants run in the same loop and nothing needs compiling).
+    engine : {"auto", "python", "compiled"}
+        Passed to :func:`frictionlib.simulate` for both plants ("auto": the
+        compiled kernel, which integrates the GMS plant as well; "python"
+        gives the same table from the readable loop).
     progress : callable, optional
         ``progress(i, n, label)`` before run i of n.
 
