@@ -7,7 +7,8 @@ the compiled kernel (frictionlib.engine) — their speed-up and agreement,
 against the same loop with the plant integrated by scipy's Radau (rtol 1e-10,
 analytic Jacobian), and the max |Δx| to Radau under ideal sensing; batches of
 1 to 1 000 such runs on all cores, a 50 × 50 gain map of 3 s runs, and the
-first compiled call in a fresh process with the warm cache and cold.
+first compiled call in a fresh process with the warm cache and cold; the same run on the
+elasto-plastic and GMS plants in both engines, and the elasto-plastic plant against Radau.
 Prints a Markdown table and writes the same figures to a JSON file. What a learner waits
 for after moving a slider is measured in a real browser by ``benchmarks/latency.py`` (the
 README's panel latency table); ``--panels`` here times the panels' Python side only.
@@ -69,10 +70,31 @@ class RadauPlant:
         return tuple(float(c) for c in sol.y[:, -1])
 
 
-def closed_loop(sensing, plant=None, duration=10.0, engine="python"):
+class RadauElastoPlasticPlant(RadauPlant):
+    """Reference integrator for the elasto-plastic cart: its model's own ż
+    (:func:`frictionlib.friction.ep_zdot`, not the plant's scalar code) by Radau, numerical
+    Jacobian."""
+
+    def __init__(self, friction=None, cart=None, rtol=1e-10):
+        super().__init__(friction or fl.ElastoPlastic(), cart, rtol)
+        self.atol = [1e-12, 1e-10, 1e-15]  # x ~ 0.1 m, v ~ 0.3 m/s, z ~ 1e-5 m
+
+    def _rhs(self, t, y, f):
+        fr, m = self.fr, self.cart.m
+        _, v, z = y
+        zdot = float(fl.friction.ep_zdot(fr, z, v))
+        return [v, (f - fr.sigma0 * z - fr.sigma1 * zdot - fr.sigma2 * v) / m, zdot]
+
+    def step(self, x, v, z, f, dt):
+        sol = solve_ivp(self._rhs, (0.0, dt), [x, v, z], method="Radau", rtol=self.rtol,
+                        atol=self.atol, args=(f,))
+        return tuple(float(c) for c in sol.y[:, -1])
+
+
+def closed_loop(sensing, plant=None, duration=10.0, engine="python", plant_friction=None):
     controller = DynamicFeedback.from_poles(-10 + 10j)
     return fl.simulate(controller, fl.Step(0.1), duration, 5000.0, sensing=sensing, plant=plant,
-                       engine=engine)
+                       engine=engine, friction=fl.LuGre(), plant_friction=plant_friction)
 
 
 def timed(fn, repeats):
@@ -167,6 +189,54 @@ def bench_single(repeats, radau_seconds):
              f"{dx * 1e6:.3f} µm", "≤ 2 µm", dx <= 2e-6),
             (f"max |Δx| compiled engine vs Radau, ideal sensing, {radau_seconds:g} s",
              f"{dx_comp * 1e6:.3f} µm", "≤ 2 µm", dx_comp <= 2e-6)]
+    return figures, rows
+
+
+def bench_plant_models(repeats, radau_seconds):
+    """The run of bench_single on the models after LuGre as the plant (the controller keeps
+    its LuGre model): both engines, and the elasto-plastic plant against Radau."""
+    quantised = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)
+    figures, rows = {}, []
+    for name, model in (("elasto-plastic", fl.ElastoPlastic()), ("GMS", fl.GMS())):
+        key = name.replace("-", "_").lower()
+        closed_loop(quantised, duration=0.1, engine="compiled", plant_friction=model)  # load
+        t_py, py = timed(lambda m=model: closed_loop(quantised, plant_friction=m), repeats)
+        t_co, cpu_co, co = timed_cpu(lambda m=model: closed_loop(quantised, engine="compiled",
+                                                                 plant_friction=m), 4 * repeats)
+        dx = _max_dx(py.data, co.data)
+        same = bool((py.data.u == co.data.u).all() and (py.data.x_meas == co.data.x_meas).all())
+        figures.update({f"{key}_python_loop_10s_5kHz_s": t_py,
+                        f"{key}_compiled_10s_5kHz_s": t_co,
+                        f"{key}_compiled_10s_5kHz_cpu_s": cpu_co,
+                        f"{key}_speedup_compiled_over_python_loop": t_py / t_co,
+                        f"{key}_max_abs_dx_compiled_vs_python_m": dx,
+                        f"{key}_identical_codes_and_counts": same})
+        rows += [(f"{name} plant: the same run, Python loop / compiled (CPU time in "
+                  "parentheses)", f"{t_py:.3f} s / {t_co * 1e3:.1f} ms ({cpu_co * 1e3:.1f} ms)",
+                  "", None),
+                 (f"{name} plant: speed-up compiled / Python loop", f"{t_py / t_co:.0f}×",
+                  "≥ 15×", t_py / t_co >= 15),
+                 (f"{name} plant: compiled vs Python loop, max |Δx|; DAC codes and counts",
+                  f"{dx:.1e} m; {'identical' if same else '**differ**'}",
+                  "≤ 1e-12 m; identical", dx <= 1e-12 and same)]
+    ideal, model = fl.Sensing.ideal(), fl.ElastoPlastic()
+    t_radau, radau = timed(lambda: closed_loop(ideal, RadauElastoPlasticPlant(model),
+                                               radau_seconds, plant_friction=model), 1)
+    t_co, _, co = timed_cpu(lambda: closed_loop(ideal, duration=radau_seconds,
+                                                engine="compiled", plant_friction=model),
+                            4 * repeats)
+    dx = _max_dx(co.data, radau.data)
+    figures.update({f"elasto_plastic_radau_loop_{radau_seconds:g}s_s": t_radau,
+                    "elasto_plastic_speed_ratio_radau_over_compiled": t_radau / t_co,
+                    f"elasto_plastic_max_abs_dx_compiled_vs_radau_{radau_seconds:g}s_m": dx})
+    rows += [(f"elasto-plastic plant by Radau (rtol 1e-10), ideal sensing, {radau_seconds:g} s "
+              "/ compiled", f"{t_radau:.2f} s / {t_co * 1e3:.2f} ms", "", None),
+             ("ratio Radau / compiled, elasto-plastic", f"{t_radau / t_co:.0f}×", "", None),
+             (f"max |Δx| compiled vs Radau, elasto-plastic, ideal, {radau_seconds:g} s",
+              f"{dx * 1e6:.3f} µm", "≤ 2 µm", dx <= 2e-6),
+             ("GMS against Radau", "no reference: its blocks ride their thresholds (a sliding "
+              "mode, a discontinuous right-hand side); tests/test_plant_models.py checks it "
+              "against a 100× finer run of itself and its defining properties", "", None)]
     return figures, rows
 
 
@@ -400,6 +470,7 @@ def main():
                "date": time.strftime("%Y-%m-%d")}
     rows = []
     sections = [lambda: bench_single(3 if args.quick else 5, 1.0 if args.quick else 10.0),
+                lambda: bench_plant_models(3 if args.quick else 5, 0.5 if args.quick else 2.0),
                 lambda: bench_batches((1, 100) if args.quick else (1, 100, 1000),
                                       1.0 if args.quick else 10.0, 10),
                 lambda: bench_map(10 if args.quick else 50),

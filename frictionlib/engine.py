@@ -114,7 +114,7 @@ import warnings
 
 import numpy as np
 
-from .plant_models import ALPHA_JUMP, EVENT_STEP
+from .plant_models import ALPHA_JUMP, EVENT_STEP, VELOCITY_FLUSH
 
 try:  # numba is optional (pip install frictionlib[fast]); nothing is compiled at import
     import numba
@@ -409,31 +409,24 @@ def _substep_generic(pv, x, v, z, f, h):
 
 @_jit()
 def _ep_rates(pv, v, z):
-    """ElastoPlasticPlant.rates: α(z, v) p(v) [1/s] and σ2."""
+    """ElastoPlasticPlant.rates, α(z, v) p(v) [1/s], and its α (ElastoPlasticPlant.alpha).
+
+    The Python plant's ``alpha`` calls ``rates`` again and recomputes g; the
+    kernel returns the α of the same p and g instead (the same floats, two
+    exponentials fewer).
+    """
     o = _PV_LEN
-    s2 = pv[o + 2]
     if v == 0.0 or z * v <= 0.0:
-        return 0.0, s2
+        return 0.0, 0.0
     g = (pv[o + 3] + pv[o + 4] * math.exp(-abs(v / pv[o + 5]) ** pv[o + 6])) / pv[o]
     p = abs(v) / g
     a = abs(z)
     z_ba = pv[o + 7]
     if a <= z_ba:
-        return 0.0, s2
-    if a >= g:
-        return p, s2
-    return p * (0.5 + 0.5 * math.sin(math.pi * (a - 0.5 * (g + z_ba)) / (g - z_ba))), s2
-
-
-@_jit()
-def _ep_alpha(pv, v, z):
-    """ElastoPlasticPlant.alpha."""
-    if v == 0.0:
-        return 0.0
-    o = _PV_LEN
-    p, _ = _ep_rates(pv, v, z)
-    g = (pv[o + 3] + pv[o + 4] * math.exp(-abs(v / pv[o + 5]) ** pv[o + 6])) / pv[o]
-    return p * g / abs(v)
+        return 0.0, 0.0
+    if a < g:
+        p = p * (0.5 + 0.5 * math.sin(math.pi * (a - 0.5 * (g + z_ba)) / (g - z_ba)))
+    return p, p * g / abs(v)
 
 
 @_jit()
@@ -445,21 +438,20 @@ def _ep_substep(pv, x, v, z, f, h, stack):
     visits the same sub-steps in the same order.
     """
     o = _PV_LEN
-    s0, s1, inv_m, z_bound = pv[o], pv[o + 1], pv[_FV_LEN], pv[o + 8]
+    s0, s1, s2, inv_m, z_bound = pv[o], pv[o + 1], pv[o + 2], pv[_FV_LEN], pv[o + 8]
     stack[0] = h
     top = 1
     while top > 0:
         top -= 1
         h = stack[top]
-        p, s2 = _ep_rates(pv, v, z)
+        p, _ = _ep_rates(pv, v, z)
         zdot = v - p * z
         v_mid = v + 0.5 * h * (f - s0 * z - s1 * zdot - s2 * v) * inv_m
         z_mid = z + 0.5 * h * zdot
-        p_mid, s2_mid = _ep_rates(pv, v_mid, z_mid)
-        x1, v1, z1 = _frozen_step(pv[2], pv[3], inv_m, x, v, z, f, h, p_mid, s2_mid)
-        a_mid = _ep_alpha(pv, v_mid, z_mid)
+        p_mid, a_mid = _ep_rates(pv, v_mid, z_mid)
+        x1, v1, z1 = _frozen_step(pv[2], pv[3], inv_m, x, v, z, f, h, p_mid, s2)
         if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0
-                                     or abs(_ep_alpha(pv, v1, z1) - a_mid) > ALPHA_JUMP
+                                     or abs(_ep_rates(pv, v1, z1)[1] - a_mid) > ALPHA_JUMP
                                      or abs(z1) > max(abs(z), z_bound)):
             stack[top] = 0.5 * h
             stack[top + 1] = 0.5 * h
@@ -545,6 +537,8 @@ def _gms_frozen(pv, x, v, z, f, h, new, mode):
         acc = drive * inv_m
         v_h = v + acc * h
         dx = v * h + 0.5 * acc * h * h
+    if -VELOCITY_FLUSH < v_h < VELOCITY_FLUSH:
+        v_h = 0.0
     s_end = _gms_s(pv, v_h)
     for i in range(nb):
         ak = pv[_GMS_BLOCKS + 3 * i + 1]

@@ -39,7 +39,8 @@ from . import friction as fr
 from .params import FRICTION_MODELS, GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre
 from .plant import DEFAULT_MAX_SUBSTEP, Plant, _expm_coeffs_scalar
 
-__all__ = ["ElastoPlasticPlant", "GMSPlant", "make_plant", "EVENT_STEP"]
+__all__ = ["ElastoPlasticPlant", "GMSPlant", "make_plant", "EVENT_STEP", "ALPHA_JUMP",
+           "VELOCITY_FLUSH"]
 
 #: Shortest step [s] of the event refinement. A sub-step whose end contradicts the regime it
 #: was frozen in — a velocity reversal under a frozen direction (GMS: slipping blocks hold
@@ -51,6 +52,13 @@ EVENT_STEP = 1e-7
 #: The elasto-plastic regime is "contradicted" when α at the end of a sub-step differs from
 #: the α it was frozen at by more than this.
 ALPHA_JUMP = 0.25
+#: A GMS velocity [m/s] below this in magnitude at the end of a sub-step is set to exactly 0.
+#: With every block sticking the exact step makes v decay geometrically, and within seconds it
+#: reaches subnormal floats, whose arithmetic costs about a hundred times more: in a 10 s
+#: closed loop at 5 kHz (PD, 10 cm step) two thirds of the samples were subnormal and the
+#: compiled run took 84 ms; with this flush, 31 ms. 1e-200 m/s is far below anything physical
+#: and far above the subnormal range (< 2.2e-308), so no product of the step reaches it.
+VELOCITY_FLUSH = 1e-200
 
 
 def _check_args(owner, cart, max_substep):
@@ -323,6 +331,8 @@ class GMSPlant:
             acc = drive * inv_m
             v_h = v + acc * h
             dx = v * h + 0.5 * acc * h * h
+        if -VELOCITY_FLUSH < v_h < VELOCITY_FLUSH:
+            v_h = 0.0
         r = abs(v_h * inv_vs)
         s_end = Fc + dF * exp(-(r * r if delta == 2.0 else r ** delta))
         for i in riding:

@@ -186,12 +186,66 @@ def test_elasto_plastic_integrator_is_second_order():
     assert e4 / e2 > 3.0 and e2 / e1 > 3.0
 
 
+def _ep_rhs(t, y, f):
+    """The elasto-plastic cart from the model's own definitions (friction.ep_zdot), not the
+    plant's scalar code: the independent side of the Radau comparison."""
+    _, v, z = y
+    zdot = float(fr.ep_zdot(EP, z, v))
+    return [v, (f - EP.sigma0 * z - EP.sigma1 * zdot - EP.sigma2 * v) / CART.m, zdot]
+
+
+#: Open-loop inputs [V] of the Radau comparison (3 s at 250 Hz, zero-order hold): a ramp
+#: through break-away (K u = F_S at 1.6 s) and a sine with two reversals per second.
+EP_OPEN_LOOP = {"u = 2t": lambda t: 2 * t, "u = 6 sin 2t": lambda t: 6 * math.sin(2 * t)}
+
+
+@pytest.fixture(scope="module")
+def ep_radau():
+    """x(t_k) [m] of scipy's Radau (rtol 1e-10, atol per component) for each EP_OPEN_LOOP input,
+    one solve per held period (about 2 s each)."""
+    from scipy.integrate import solve_ivp
+    out = {}
+    for name, voltage in EP_OPEN_LOOP.items():
+        y, xs = np.zeros(3), [0.0]
+        for k in range(750):
+            t0 = k / 250.0
+            # atol per component: x ~ 0.1 m, v ~ 0.3 m/s, z ~ 1e-5 m
+            sol = solve_ivp(_ep_rhs, (t0, t0 + 1 / 250.0), y, method="Radau", rtol=1e-10,
+                            atol=[1e-12, 1e-10, 1e-15], args=(CART.K * voltage(t0),))
+            assert sol.success, sol.message
+            y = sol.y[:, -1]
+            xs.append(y[0])
+        out[name] = np.array(xs)
+    return out
+
+
+@pytest.mark.parametrize("name", EP_OPEN_LOOP)
+def test_elasto_plastic_plant_matches_radau(name, ep_radau):
+    # The requirement of DEFAULT_MAX_SUBSTEP (max |Δx| ≤ 2 µm against a high-accuracy
+    # reference), met as for LuGre: measured 0.56 µm (ramp) and 0.37 µm (sine) at 0.1 ms, and
+    # 2.06 / 1.32 µm at 0.2 ms, so the band also catches a sub-step rule that doubled.
+    x = simulate_open_loop(EP_OPEN_LOOP[name], 3.0, 250.0, friction=EP, cart=CART)
+    assert np.abs(x.data["x"].to_numpy() - ep_radau[name]).max() < 1e-6
+
+
 def test_gms_integrator_is_accurate_at_the_default_substep():
     # Piecewise linear between events (sticking blocks exact, slipping ones exact
     # exponentials): against a 10 µs run the ramp agrees within a few nm at 0.1 ms and 1 ms
     # (measured against 1 µs: 2.5 nm and 29 nm; band 0.1 µm, 20 times below the 2 µm
     # requirement).
     assert max(_ramp_errors(GMS6, (1e-4, 1e-3))) < 1e-7
+
+
+def test_a_stuck_gms_cart_never_reaches_subnormal_velocities():
+    # Stuck after a 10 cm PD step, the exact step makes v decay geometrically; without
+    # plant_models.VELOCITY_FLUSH two thirds of these 50 001 samples were subnormal floats
+    # (a run 3× slower); now |v| is either 0 or above the flush.
+    from frictionlib.plant_models import VELOCITY_FLUSH
+    run = simulate(PD.from_poles(-10 + 10j), Step(0.1), 10.0, 5000.0, friction=LuGre(),
+                   plant_friction=GMS6, sensing=Sensing.ideal())
+    v = np.abs(run.data["v"].to_numpy())
+    assert (v == 0).sum() > 1000                       # it did get stuck and flushed
+    assert not ((v > 0) & (v < VELOCITY_FLUSH)).any()
 
 
 def test_gms_blocks_never_exceed_their_thresholds():
