@@ -999,48 +999,31 @@ def format_value(value, unit, never=None):
     ('—', '25 %', '3')
     """
     shown, scale = _SHOWN.get(unit, (unit, 1.0))
-    return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH,
-                             never=f"{text.NEVER} ({never})" if never else text.NEVER)
+    return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH, why=never)
 
 
 def format_spread(values, unit, never=None, statuses=None):
     """``median [min–max]`` of a metric over encoder phases, as text.
 
-    NaN entries (the metric does not apply) are left out; if all are NaN: "—". +inf
-    (never reached) counts in the order statistics; a bound that is +inf reads "never", and
-    the cell says in how many phases and why. Diverged runs (``statuses`` not "ok") are
-    named instead of counted.
+    The library's spread sentence (:func:`frictionlib.text.spread_text`) in the metric's
+    unit (:func:`format_value`): NaN entries (the metric does not apply) are left out, "—"
+    if all are; the median and range are over the phases that reached a value, and the
+    phases that never did (+inf) are counted, with ``never`` saying why. Diverged runs
+    (``statuses`` not "ok") are left out and counted as diverged.
 
     Examples
     --------
     >>> format_spread([0.001, 0.002, 0.004], "mm")
-    '2 mm [1 mm – 4 mm]'
+    '2 [1–4] mm'
     >>> format_spread([0.3, 0.4, float("inf")], "s", "stays outside ±5 %")
-    '0.4 s [0.3 s – never; never reached in 1 of 3 phases: stays outside ±5 %]'
+    '0.35 [0.3–0.4] s; never reached in 1 of 3 phases (stays outside ±5 %)'
+    >>> format_spread([0.3, float("nan")], "s", statuses=["ok", "diverged at t = 1.2 s"])
+    '0.3 s; diverged in 1 of 2 phases'
     """
-    v = np.asarray(values, dtype=float)
-    note, n_bad, n_all = "", 0, len(v)
-    if statuses is not None:
-        n_bad = sum(1 for s in statuses if s != "ok")
-        if n_bad:
-            note = f"; {n_bad} of {n_all} phases diverged"
-            v = v[np.asarray([s == "ok" for s in statuses])]
-    v = v[~np.isnan(v)]
-    if len(v) == 0:
-        return f"diverged in {n_bad} of {n_all} phases" if n_bad else "—"
-    med, lo, hi = (float(np.median(v)), float(np.min(v)), float(np.max(v)))
-    if lo == math.inf:
-        return format_value(math.inf, unit, never) + note
-    n_inf = int(np.sum(v == math.inf))
-    if n_inf:
-        note = f"; never reached in {n_inf} of {len(v)} phases" + (f": {never}" if never
-                                                                    else "") + note
-    if med == math.inf:
-        return f"never reached [{format_value(lo, unit)} – never{note}]"
-    if hi == math.inf:
-        return f"{format_value(med, unit)} [{format_value(lo, unit)} – never{note}]"
-    return f"{format_value(med, unit)} [{format_value(lo, unit)} – {format_value(hi, unit)}]" \
-        + note
+    shown, scale = _SHOWN.get(unit, (unit, 1.0))
+    excluded = None if statuses is None else {"diverged": [s != "ok" for s in statuses]}
+    return text.spread_text(values, ".3g", shown, scale=scale, why=never, missing=text.DASH,
+                            excluded=excluded)
 
 
 _LABELS = {**{k: c.label for k, c in CONTENDERS.items()},

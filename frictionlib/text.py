@@ -90,7 +90,7 @@ def fmt_number(value, fmt=".3g", missing=DASH):
     return format(float(value), _spec(fmt)).replace("-", "−")
 
 
-def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0, missing=None):
+def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0, missing=None, why=None):
     """A number with its unit, or the sentence ``never`` when it is NaN or ∞.
 
     Parameters
@@ -109,6 +109,9 @@ def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0, missing=None
         Given, NaN, None and −∞ read as ``missing`` (e.g. :data:`DASH`: the
         metric does not apply) and only +∞ as ``never``: for callers whose
         NaN means "does not apply" rather than "the run never got there".
+    why : str, optional
+        Why the value was never reached, in parentheses after ``never``:
+        "never reached (stays below 90 % of the step)".
 
     Returns
     -------
@@ -122,13 +125,23 @@ def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0, missing=None
     '4.10 mm'
     >>> [fmt_quantity(v, "s", missing=DASH) for v in (float("nan"), float("inf"))]
     ['—', 'never reached']
+    >>> fmt_quantity(float("inf"), "s", why="stays outside ±5 %")
+    'never reached (stays outside ±5 %)'
     """
     if is_missing(value):
-        if missing is not None and not (isinstance(value, numbers.Real) and value == math.inf):
+        if missing is not None and not _is_plus_inf(value):
             return missing
-        return never
+        return _never(never, why)
     number = fmt_number(float(value) * scale, fmt)
     return f"{number} {unit}" if unit else number
+
+
+def _is_plus_inf(value):
+    return isinstance(value, numbers.Real) and value == math.inf
+
+
+def _never(never, why):
+    return f"{never} ({why})" if why else never
 
 
 def _as_bool(ok, name):
@@ -163,34 +176,52 @@ def yes_no(ok, yes="yes", no="no"):
     return yes if _as_bool(ok, "yes_no") else no
 
 
-def _values(values):
-    v = np.asarray(values, dtype=float).ravel()
-    if v.size == 0:
-        raise ValueError("spread_text: no values")
-    return v
+def _all(n, over):
+    return f"both {over}" if n == 2 else f"all {n} {over}"
 
 
-def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases"):
+def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases", *, why=None,
+                scale=1.0, missing=None, excluded=None):
     """``"median [min–max] unit"`` of values over encoder phases, in words where undefined.
 
-    NaN and ∞ (a level never reached, a time that never came) are left out of
-    the median and the range, and the text says at how many of the values
-    that happened; when all are undefined it is ``never``. With a negative
-    bound the range reads "[−3.2 to −3.1]" so that no dash is mistaken for a
-    minus sign.
+    The library's one sentence for a quantity spread over phases (the thesis
+    table's quantised column, the benchmark's cells and the notebooks print it):
+
+    - the median and range are those of the phases that reached a value; when
+      the range collapses to one printed number, that number alone ("5 s in all
+      3 phases" when every phase gave it);
+    - the phases that never reached it (NaN or ∞) are counted, "never reached in
+      2 of 5 phases (why)"; when none did, "never reached in any of the 5 phases
+      (why)";
+    - phases left out for another reason (``excluded``) are counted the same
+      way, "diverged in 1 of 5 phases";
+    - a single phase reads as :func:`fmt_quantity` would print it;
+    - with a negative bound the range reads "[−3.2 to −3.1]" so that no dash is
+      mistaken for a minus sign.
 
     Parameters
     ----------
     values : sequence of float
-        One value per phase (≥ 1).
+        One value per phase (≥ 1 unless ``missing`` is given).
     fmt : str
         Format spec of each number.
     unit : str
         Printed once, after the range.
     never : str
-        The text when no value is defined.
+        What a phase that never reached the quantity reads as.
     over : str
-        What the values are spread over ("phases"), for the count of undefined ones.
+        What the values are spread over, a plural noun ("phases", "runs").
+    why : str, optional
+        Why a phase never reached it, in parentheses after the count.
+    scale : float
+        Multiplies the values first (1e3 for m → mm).
+    missing : str, optional
+        Given, NaN, None and −∞ mean "does not apply": they are left out (and
+        out of the counts), only +∞ is never reached, and a spread with no
+        value that applies (all NaN, or none at all) reads ``missing``.
+    excluded : dict of str to sequence of bool, optional
+        Phases to leave out and count under a word, e.g. ``{"diverged": mask}``
+        with one entry per value.
 
     Returns
     -------
@@ -203,21 +234,57 @@ def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases"):
     >>> spread_text([-3.16, -3.12, -3.14])
     '−3.14 [−3.16 to −3.12]'
     >>> spread_text([3.0, float("nan"), 2.0, float("inf")], unit="s")
-    '2.5 [2–3] s; never reached at 2 of 4 phases'
+    '2.5 [2–3] s; never reached in 2 of 4 phases'
     >>> spread_text([float("inf"), float("inf")], never="never settles")
-    'never settles'
+    'never settles in any of the 2 phases'
+    >>> spread_text([0.002, 0.002, 0.002], unit="mm", scale=1e3)
+    '2 mm in all 3 phases'
+    >>> spread_text([0.4, float("inf"), float("nan")], unit="s", why="stays outside ±5 %",
+    ...             missing=DASH, excluded={"diverged": [False, False, True]})
+    '0.4 s; never reached in 1 of 3 phases (stays outside ±5 %); diverged in 1 of 3 phases'
     """
-    v = _values(values)
-    ok = np.isfinite(v)
-    if not ok.any():
-        return never
-    f = v[ok]
-    lo, med, hi = (fmt_number(x, fmt) for x in (f.min(), np.median(f), f.max()))
-    sep = " to " if f.min() < 0 else "–"
-    text = f"{med} [{lo}{sep}{hi}]" + (f" {unit}" if unit else "")
-    if not ok.all():
-        text += f"; {never} at {int((~ok).sum())} of {v.size} {over}"
-    return text
+    v = np.asarray(values, dtype=float).ravel()
+    left = {word: np.asarray(mask, dtype=bool).ravel() for word, mask in (excluded or {}).items()}
+    for word, mask in left.items():
+        if mask.shape != v.shape:
+            raise ValueError(f"spread_text: excluded[{word!r}] has {mask.size} entries for "
+                             f"{v.size} values")
+    out = np.zeros(v.shape, dtype=bool)
+    for mask in left.values():
+        out |= mask
+    counted = ~out
+    if missing is not None:
+        # does not apply: neither a phase that reached it nor one that never did
+        counted &= ~(np.isnan(v) | (v == -math.inf))
+    n = int((counted | out).sum())
+    if n == 0:
+        if missing is None:
+            raise ValueError("spread_text: no values")
+        return missing
+    reached = v[counted & np.isfinite(v)] * scale
+    n_never = int(counted.sum()) - reached.size
+    parts = []
+    if reached.size:
+        lo, med, hi = (fmt_number(x, fmt) for x in (reached.min(), np.median(reached),
+                                                    reached.max()))
+        tail = f" {unit}" if unit else ""
+        if lo != hi:
+            sep = " to " if "−" in lo + hi else "–"
+            parts.append(f"{med} [{lo}{sep}{hi}]{tail}")
+        elif reached.size == n > 1:
+            parts.append(f"{med}{tail} in {_all(n, over)}")
+        else:
+            parts.append(f"{med}{tail}")
+    if n_never:
+        where = "" if n == 1 else (f" in any of the {n} {over}" if n_never == n
+                                   else f" in {n_never} of {n} {over}")
+        parts.append(_never(f"{never}{where}", why))
+    for word, mask in left.items():
+        k = int(mask.sum())
+        if k:
+            where = _all(n, over) if k == n else f"{k} of {n} {over}"
+            parts.append(word if n == 1 else f"{word} in {where}")
+    return "; ".join(parts)
 
 
 def _cell(value, formatter, missing, bools):

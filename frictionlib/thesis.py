@@ -44,7 +44,7 @@ __all__ = ["Apparatus", "APPARATUS", "NAMES", "ALIASES", "CONTROLLER_DEFAULTS",
            "load_experiments", "Experiment", "run_experiment", "reproduce", "analytic_checks",
            "to_markdown", "PHASES",
            "QUICK_PHASES", "AGREEMENT_ABS_PP", "AGREEMENT_REL", "all_metrics", "agrees",
-           "holds"]
+           "holds", "SHOWN_UNITS", "NEVER_WHY", "shown_unit", "spread_cell"]
 
 #: Encoder phases of the quantised runs (the phase at start is not given, ERRATA).
 PHASES = (0.0, 0.2, 0.4, 0.6, 0.8)
@@ -161,18 +161,28 @@ def holds(predicate, value, target):
 
 
 #: A CSV unit → (the unit printed, the factor from the stored value); "count" and "fraction"
-#: print as bare numbers.
-_SHOWN = {"m": ("mm", 1e3), "%": ("%", 1.0), "s": ("s", 1.0)}
+#: print as bare numbers (:func:`shown_unit`).
+SHOWN_UNITS = {"m": ("mm", 1e3), "%": ("%", 1.0), "s": ("s", 1.0)}
 #: Why a metric is +∞ (the run never got there: :func:`all_metrics`), for "never reached (why)".
-_NEVER_WHY = {"rise_time": "stays below 90 % of the step"}
+NEVER_WHY = {"rise_time": "stays below 90 % of the step"}
+
+
+def shown_unit(unit):
+    """The unit a CSV unit prints in and the factor from the stored value.
+
+    Examples
+    --------
+    >>> shown_unit("m"), shown_unit("count")
+    (('mm', 1000.0), ('', 1.0))
+    """
+    return SHOWN_UNITS.get(unit, ("", 1.0))
 
 
 def _fmt(value, unit, never=None):
     """A cell's number in the row's unit (:func:`frictionlib.text.fmt_quantity`); NaN → "—",
     +∞ → "never reached (``never``)"."""
-    shown, scale = _SHOWN.get(unit, ("", 1.0))
-    return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH,
-                             never=f"{text.NEVER} ({never})" if never else text.NEVER)
+    shown, scale = shown_unit(unit)
+    return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH, why=never)
 
 
 def analytic_checks():
@@ -252,7 +262,7 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
     for exp in experiments:
         ideal_m, q_m = runs[exp.id]
         ideal = ideal_m[exp.metric]
-        why_never = _NEVER_WHY.get(exp.metric)
+        why_never = NEVER_WHY.get(exp.metric)
         q = np.array([m[exp.metric] for m in q_m], dtype=float)
         q_med = float(np.nanmedian(q)) if (~np.isnan(q)).any() else float("nan")
         if exp.predicate in ("lt_row", "gt_row"):
@@ -293,34 +303,21 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
 def spread_cell(values, unit, never=None):
     """A quantised-column cell: the median and range over encoder phases, as a reader says it.
 
-    One value when every phase gives the same (to the digits shown); "never reached
-    in any phase" when none reached it; otherwise "median [min–max]", with the
-    phases that never reached it counted. ``never``: why +∞ means never reached.
+    The library's spread sentence (:func:`frictionlib.text.spread_text`) in the row's
+    unit: NaN does not apply ("—" if no phase has a value), +∞ is never reached,
+    ``never`` says why.
 
     Examples
     --------
     >>> spread_cell([0.1, 0.3, 0.2], "%"), spread_cell([5.0, 5.0], "s")
-    ('0.2 % [0.1 %–0.3 %]', '5 s in every phase')
-    >>> spread_cell([float("inf")] * 2, "s"), spread_cell([1.0, float("inf")], "s")
-    ('never reached in any phase', '1 s (never reached in 1 of 2 phases)')
+    ('0.2 [0.1–0.3] %', '5 s in both phases')
+    >>> spread_cell([float("inf")] * 3, "s"), spread_cell([1.0, float("inf")], "s")
+    ('never reached in any of the 3 phases', '1 s; never reached in 1 of 2 phases')
     >>> spread_cell([1.0, float("inf")], "s", "stays below 90 % of the step")
-    '1 s (never reached in 1 of 2 phases: stays below 90 % of the step)'
+    '1 s; never reached in 1 of 2 phases (stays below 90 % of the step)'
     """
-    q = np.asarray(values, dtype=float)
-    if not len(q) or np.isnan(q).all():
-        return text.DASH
-    q = q[~np.isnan(q)]
-    reached = q[np.isfinite(q)]
-    if not len(reached):
-        return f"{text.NEVER} in any phase" + (f" ({never})" if never else "")
-    missing = len(q) - len(reached)
-    low, mid, high = (_fmt(float(v), unit) for v in (reached.min(), np.median(reached),
-                                                     reached.max()))
-    if missing:
-        spread = mid if low == high else f"{mid} [{low}–{high}]"
-        return (f"{spread} ({text.NEVER} in {missing} of {len(q)} phases"
-                + (f": {never})" if never else ")"))
-    return f"{mid} in every phase" if low == high else f"{mid} [{low}–{high}]"
+    shown, scale = shown_unit(unit)
+    return text.spread_text(values, ".3g", shown, scale=scale, why=never, missing=text.DASH)
 
 
 #: Verdicts a summary counts as disagreements (each has its reason in ``why``).
@@ -397,7 +394,7 @@ def _explain(exp, target, phases, quick, holds_ideal):
     mid_phase = phases[len(phases) // 2]
     probe = {s: run_experiment(exp, phase=mid_phase, plant_scale=s)[1][exp.metric]
              for s in MISMATCH_SCALES}
-    probed = ", ".join(f"plant friction ×{s}: {_fmt(v, exp.unit, _NEVER_WHY.get(exp.metric))}"
+    probed = ", ".join(f"plant friction ×{s}: {_fmt(v, exp.unit, NEVER_WHY.get(exp.metric))}"
                        for s, v in probe.items())
     explained = [s for s, v in probe.items() if holds(exp.predicate, v, target)]
     if explained:

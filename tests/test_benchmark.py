@@ -237,12 +237,17 @@ def test_format_value_and_spread():
     assert bm.format_value(-0.002, "mm") == "−2 mm"
     assert bm.format_value(-math.inf, "s", "why") == "—"
     assert bm.format_spread([math.nan, math.nan], "mm") == "—"
-    assert bm.format_spread([math.inf, math.inf], "s", "why") == "never reached (why)"
+    # the library's spread sentence (frictionlib.text.spread_text), as the thesis table says it
+    assert bm.format_spread([math.inf, math.inf], "s", "why") == \
+        "never reached in any of the 2 phases (why)"
     assert bm.format_spread([1.0, 2.0], "s", statuses=["ok", "diverged at t = 1 s"]) == \
-        "1 s [1 s – 1 s]; 1 of 2 phases diverged"
-    assert bm.format_spread([math.nan], "s", statuses=["diverged at t = 1 s"]) == \
-        "diverged in 1 of 1 phases"
-    assert "never reached in 2 of 3" in bm.format_spread([1.0, math.inf, math.inf], "s", "w")
+        "1 s; diverged in 1 of 2 phases"
+    assert bm.format_spread([math.nan], "s", statuses=["diverged at t = 1 s"]) == "diverged"
+    assert bm.format_spread([math.nan] * 3, "s", statuses=["diverged at t = 1 s"] * 3) == \
+        "diverged in all 3 phases"
+    assert bm.format_spread([1.0, math.inf, math.inf], "s", "w") == \
+        "1 s; never reached in 2 of 3 phases (w)"
+    assert bm.format_spread([0.1, 0.2, 0.3], "%") == "20 [10–30] %"
 
 
 # -- cache ------------------------------------------------------------------------------------

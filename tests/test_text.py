@@ -40,6 +40,8 @@ def test_fmt_quantity():
     assert text.fmt_quantity(3.0) == "3"
     assert text.fmt_quantity(NAN, "s") == text.NEVER
     assert text.fmt_quantity(INF, "s", never="never (within 5 s)") == "never (within 5 s)"
+    assert text.fmt_quantity(INF, "s", why="stays below 90 % of the step") == \
+        "never reached (stays below 90 % of the step)"
 
 
 @pytest.mark.parametrize("value", [None, NAN, -INF, pd.NA, np.float32("nan")])
@@ -76,13 +78,54 @@ def test_spread_text_median_and_range():
 
 def test_spread_text_counts_the_phases_that_never_reach():
     assert text.spread_text([3.0, NAN, 2.0, INF], fmt=".3g", unit="s") == \
-        "2.5 [2–3] s; never reached at 2 of 4 phases"
-    assert text.spread_text([INF, INF]) == text.NEVER
+        "2.5 [2–3] s; never reached in 2 of 4 phases"
+    assert text.spread_text([INF, INF]) == "never reached in any of the 2 phases"
     assert text.spread_text([NAN], never="never settles") == "never settles"
     assert text.spread_text([1.0, NAN], never="no limit cycle", over="runs") == \
-        "1 [1–1]; no limit cycle at 1 of 2 runs"
+        "1; no limit cycle in 1 of 2 runs"
+    assert text.spread_text([1.0, INF], unit="s", why="stays below 90 % of the step") == \
+        "1 s; never reached in 1 of 2 phases (stays below 90 % of the step)"
+    assert text.spread_text([INF, INF, INF], why="why") == \
+        "never reached in any of the 3 phases (why)"
     with pytest.raises(ValueError, match="no values"):
         text.spread_text([])
+
+
+def test_spread_text_says_when_every_phase_gives_the_same():
+    assert text.spread_text([0.2, 0.2], unit="%") == "0.2 % in both phases"
+    assert text.spread_text([5.0, 5.0, 5.0], unit="s") == "5 s in all 3 phases"
+    # equal as printed, not as floats: the reader sees one number
+    assert text.spread_text([0.12301, 0.12299]) == "0.123 in both phases"
+    assert text.spread_text([0.7], unit="s") == "0.7 s"
+
+
+def test_spread_text_scales_and_marks_negative_exponents_as_a_range_in_words():
+    assert text.spread_text([0.001, 0.003, 0.002], unit="mm", scale=1e3) == "2 [1–3] mm"
+    assert text.spread_text([1e-9, 3e-9]) == "2e−09 [1e−09 to 3e−09]"
+
+
+def test_spread_text_missing_is_for_does_not_apply():
+    # thesis and benchmark cells: NaN does not apply (out of the counts), +∞ is never reached
+    assert text.spread_text([NAN, NAN], missing=text.DASH) == text.DASH
+    assert text.spread_text([], missing=text.DASH) == text.DASH
+    assert text.spread_text([1.0, NAN, INF], unit="s", missing=text.DASH) == \
+        "1 s; never reached in 1 of 2 phases"
+    assert text.spread_text([-INF, 2.0], missing=text.DASH) == "2"
+
+
+def test_spread_text_counts_excluded_phases_under_their_word():
+    diverged = [False, True, False]
+    assert text.spread_text([1.0, NAN, 3.0], unit="s", missing=text.DASH,
+                            excluded={"diverged": diverged}) == \
+        "2 [1–3] s; diverged in 1 of 3 phases"
+    assert text.spread_text([NAN, NAN], excluded={"diverged": [True, True]}) == \
+        "diverged in both phases"
+    assert text.spread_text([NAN], excluded={"diverged": [True]}) == "diverged"
+    assert text.spread_text([INF, NAN, 1.0], missing=text.DASH,
+                            excluded={"diverged": [False, True, False]}) == \
+        "1; never reached in 1 of 3 phases; diverged in 1 of 3 phases"
+    with pytest.raises(ValueError, match="2 entries for 3 values"):
+        text.spread_text([1.0, 2.0, 3.0], excluded={"diverged": [True, False]})
 
 
 def test_frame_text_turns_every_cell_into_words():

@@ -370,11 +370,14 @@ def test_reproduce_keep_runs_returns_the_runs_behind_the_table(experiments):
 
 def test_spread_cells_read_as_sentences():
     inf = float("inf")
-    assert thesis.spread_cell([inf, inf, inf], "s") == "never reached in any phase"
-    assert thesis.spread_cell([0.2, 0.2], "%") == "0.2 % in every phase"
-    assert thesis.spread_cell([1.0, inf], "s") == "1 s (never reached in 1 of 2 phases)"
-    assert thesis.spread_cell([0.001, 0.003, 0.002], "m") == "2 mm [1 mm–3 mm]"
+    # the library's spread sentence (frictionlib.text.spread_text): the unit once, the count
+    # of phases that never reached it after "; " with its reason in parentheses
+    assert thesis.spread_cell([inf, inf, inf], "s") == "never reached in any of the 3 phases"
+    assert thesis.spread_cell([0.2, 0.2], "%") == "0.2 % in both phases"
+    assert thesis.spread_cell([1.0, inf], "s") == "1 s; never reached in 1 of 2 phases"
+    assert thesis.spread_cell([0.001, 0.003, 0.002], "m") == "2 [1–3] mm"
     assert thesis.spread_cell([], "m") == "—"
+    assert thesis.spread_cell([float("nan"), 3.0, 3.0], "count") == "3 in both phases"
 
 
 def test_cells_print_through_frictionlib_text():
@@ -383,9 +386,10 @@ def test_cells_print_through_frictionlib_text():
     assert thesis._fmt(float("nan"), "%") == "—" and thesis._fmt(None, "s") == "—"
     # the library's sentence for +∞ (it read "not reached" before frictionlib.text served it)
     assert thesis._fmt(inf, "s") == "never reached"
-    assert thesis._fmt(inf, "s", thesis._NEVER_WHY["rise_time"]) == \
+    assert thesis._fmt(inf, "s", thesis.NEVER_WHY["rise_time"]) == \
         "never reached (stays below 90 % of the step)"
-    assert thesis.spread_cell([inf, inf], "s", "why") == "never reached in any phase (why)"
+    assert thesis.spread_cell([inf, inf], "s", "why") == \
+        "never reached in any of the 2 phases (why)"
 
 
 def test_progress_ends_at_the_last_row():
