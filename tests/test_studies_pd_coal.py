@@ -130,12 +130,15 @@ def test_chapter6_rows_say_why_they_differ_and_read_as_words():
                                                                      "holds_quantised"]
     assert rows.loc["pd_20_1cm_u", "why"].startswith("agrees with the quantised apparatus only")
     assert rows.loc["coal_k100_slow", "ideal"] == math.inf
-    assert rows.loc["coal_k100_slow", "quantised"] == \
-        "never reaches 90 % of the step within 5 s"
+    # the thesis table's sentence (frictionlib.thesis.spread_cell), with the run's length
+    never = "never reached (stays below 90 % of the step in the 5 s run)"
+    assert rows.loc["coal_k100_slow", "quantised"] == never
     shown = s.chapter6_display(table).set_index("id")
     assert shown.loc["pd_20_1cm_u", ["ideal sensing", "quantised sensing"]].tolist() == \
         ["differs", "agrees"]
-    assert shown.loc["coal_k100_slow", "ideal"] == "never reaches 90 % of the step within 5 s"
+    assert shown.loc["coal_k100_slow", "ideal"] == never
+    # a count and a fraction print bare (frictionlib.thesis.shown_unit)
+    assert shown.loc[["coal_10cm", "pd_20_1cm_u"], "thesis"].tolist() == ["> 0", "> 0"]
     # The simulated C-O-A-L does not hunt at 10 cm with either sensing (notebook 08 asks why).
     assert shown.loc["coal_10cm", "why"].startswith("neither sensing reproduces it")
     assert sentinels(shown.to_string()) == [] and sentinels(shown.to_html(), html=True) == []

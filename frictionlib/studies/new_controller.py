@@ -351,10 +351,6 @@ class Claim:
         return f"{self.label}? {mark} — {self.evidence}"
 
 
-def _fmt(value, unit, scale):
-    return text.fmt_quantity(value, unit, ".3g", never="never reached", scale=scale)
-
-
 def compare(label, what, a_name, a, b_name, b, unit="", scale=1.0, margin=MARGIN):
     """Claim that quantity ``what`` is smaller for ``a`` than for ``b`` by more than ``margin``.
 
@@ -369,8 +365,8 @@ def compare(label, what, a_name, a, b_name, b, unit="", scale=1.0, margin=MARGIN
         return math.inf if x is None or math.isnan(x) else abs(x)
 
     holds = mag(a) < (1.0 - margin) * mag(b)
-    evidence = (f"{what}: {a_name} {_fmt(mag(a), unit, scale)}, "
-                f"{b_name} {_fmt(mag(b), unit, scale)}"
+    evidence = (f"{what}: {a_name} {text.fmt_quantity(mag(a), unit, scale=scale)}, "
+                f"{b_name} {text.fmt_quantity(mag(b), unit, scale=scale)}"
                 f" (needs a {margin:.0%} margin)")
     return Claim(label, bool(holds), evidence)
 

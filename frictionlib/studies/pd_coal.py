@@ -362,14 +362,10 @@ def zhat_through_reversals(k1=300.0, k2=450.0, phase=0.0, duration=4 * math.pi):
 # The thesis's chapter-6 numbers beside the simulation
 # --------------------------------------------------------------------------------------
 
-#: What a metric reads as when the run never reached it (NaN or ∞ among its numbers).
-_NEVER = {"rise_time": "never reaches 90 % of the step", "settling_time": "never settles"}
-#: Units a reader needs no word for.
-_BARE_UNITS = ("count", "fraction", "")
-
-
-def _never(exp):
-    return f"{_NEVER.get(exp.metric, text.NEVER)} within {exp.duration:g} s"
+def _why_never(exp):
+    """Why the row's metric can be +∞ (:data:`frictionlib.thesis.NEVER_WHY`), in the run's time."""
+    why = th.NEVER_WHY.get(exp.metric)
+    return f"{why} in the {exp.duration:g} s run" if why else None
 
 
 def _why(holds_ideal, holds_quantised, ideal, q):
@@ -430,22 +426,20 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
     for i in ids:
         exp = experiments[i]
         ideal, q_med, q = values[i]
-        bare = exp.unit in _BARE_UNITS
+        shown, scale = th.shown_unit(exp.unit)
         if exp.predicate in ("lt_row", "gt_row"):
             t_ideal, t_q = values[exp.compare_with][0], values[exp.compare_with][1]
             thesis = f"{'<' if exp.predicate == 'lt_row' else '>'} {exp.compare_with}"
         else:
             t_ideal = t_q = exp.thesis_value
             thesis = {"approx": "≈ ", "below": "< ", "above": "> "}.get(exp.predicate, "") + \
-                f"{exp.thesis_value:g}" + ("" if bare else f" {exp.unit}")
-        scale = 1e3 if exp.unit == "m" else 1.0
+                text.fmt_quantity(exp.thesis_value, shown, "g", scale=scale, missing=text.DASH)
         unit = "mm" if exp.unit == "m" else exp.unit
         holds_ideal = th.holds(exp.predicate, ideal, t_ideal)
         holds_q = th.holds(exp.predicate, q_med, t_q)
         rows.append(dict(figure=exp.figure, id=i, claim=exp.thesis_claim, thesis=thesis,
                          metric=exp.metric, unit=unit, ideal=round(ideal * scale, 4),
-                         quantised=text.spread_text(q * scale, unit="" if bare else unit,
-                                                    never=_never(exp)),
+                         quantised=th.spread_cell(q, exp.unit, _why_never(exp)),
                          holds_ideal=None if holds_ideal is None else bool(holds_ideal),
                          holds_quantised=None if holds_q is None else bool(holds_q),
                          why=_why(holds_ideal, holds_q, ideal, q)))
@@ -464,17 +458,19 @@ def chapter6_display(table):
     -------
     pandas.DataFrame
         Columns figure, id, claim, thesis, ideal (number with its unit, or
-        "never … within T s"), quantised, "ideal sensing" and "quantised
-        sensing" (the verdicts: "agrees" / "differs"), why ("—" where a row
-        agrees under both).
+        "never reached (stays below 90 % of the step in the T s run)"), quantised
+        (as :func:`frictionlib.thesis.spread_cell` says it), "ideal sensing" and
+        "quantised sensing" (the verdicts: "agrees" / "differs"), why ("—" where a
+        row agrees under both).
     """
     experiments = {e.id: e for e in th.load_experiments()}
     rows = []
     for r in table.itertuples(index=False):
         exp = experiments[r.id]
-        unit = "" if r.unit in _BARE_UNITS else r.unit
+        shown, _ = th.shown_unit(exp.unit)   # r.ideal is already in the shown unit
         rows.append({"figure": r.figure, "id": r.id, "claim": r.claim, "thesis": r.thesis,
-                     "ideal": text.fmt_quantity(r.ideal, unit, ".4g", never=_never(exp)),
+                     "ideal": text.fmt_quantity(r.ideal, shown, ".4g", missing=text.DASH,
+                                                why=_why_never(exp)),
                      "quantised": r.quantised,
                      "ideal sensing": text.verdict_word(r.holds_ideal),
                      "quantised sensing": text.verdict_word(r.holds_quantised),
