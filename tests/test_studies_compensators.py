@@ -8,6 +8,7 @@ import pytest
 
 from frictionlib import benchmark as bm
 from frictionlib.studies import compensators as cs
+from frictionlib.text import spread_text
 
 TINY = bm.BenchmarkConfig(phases=2, search_phases=(0.5,), robust_phases=1,
                           bandwidth_factors=(1.0, 2.0), tasks=("step_1cm", "sine"),
@@ -124,6 +125,11 @@ def test_costs_and_discussion_are_numbers_from_the_result(tiny):
     v = cs.verdicts(tiny)
     first = v.iloc[0]
     assert f"{first['no friction model median']:.3g}" in lines[0]
+    # the spread reads as the library says it (frictionlib.text.spread_text), as in the tables
+    key = cs.leaders(tiny, TINY.tasks[0])["no friction model"]
+    g = tiny.runs[(tiny.runs.task == TINY.tasks[0]) & (tiny.runs.contender == key)
+                  & (tiny.runs.variant == "best-tuned")]
+    assert spread_text(g.ss_error, unit="% of the step") in lines[0]
 
 
 def test_tables_are_the_benchmarks(tiny):

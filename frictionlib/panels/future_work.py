@@ -12,8 +12,8 @@
 from __future__ import annotations
 
 import ipywidgets as widgets
-import numpy as np
 
+from .. import text
 from .. import thesis as th
 from ..studies import future_work as fw
 from ..widgets import LivePlot, choice, float_slider, int_slider, panel
@@ -133,7 +133,7 @@ def integrator_panel(duration=1.5, phase=0.5):
         plot.update(**lines)
         if box is not None:
             def fmt(v):
-                return "diverged" if not np.isfinite(v) else f"{v * 1e3:.3g} mm"
+                return text.fmt_quantity(v, "mm", scale=1e3, never="diverged")
             box.status.value = (f"p·δt at the 0.1 m/s cut-off = {out['p_dt']:.2f} "
                                 f"({'Euler stable' if out['p_dt'] < 2 else '<b>Euler unstable</b>'}"
                                 f" for p·δt > 2); max |error| after 0.5 s: Euler "

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import metrics
+from .. import metrics, text
 from ..params import LuGre
 from ..simulate import SimulationError
 from ..studies import phenomena as ph
@@ -147,10 +147,9 @@ def stick_slip_panel(slips=4, max_substep=2e-3):
                     force=(d["t"], d["spring_force"]))
         out = ph.stick_slip_stats(d)
         if box is not None:
-            period = (f"period {out['period']:.2f} s" if np.isfinite(out["period"])
-                      else "period not defined (fewer than two slips in the run)")
-            force = (f"{out['breakaway_mean']:.3f} N" if np.isfinite(out["breakaway_mean"])
-                     else "not reached (no slip)")
+            period = "period " + text.fmt_quantity(
+                out["period"], "s", ".2f", never="not defined (fewer than two slips in the run)")
+            force = text.fmt_quantity(out["breakaway_mean"], "N", ".3f", why="no slip")
             box.status.value = (f"{out['stick_phases']} stick phase(s), {out['slips']} slip(s) in "
                                 f"{d['t'].iloc[-1]:.1f} s; break-away spring force {force} "
                                 f"(F_S = {_D.Fs} N); {period}")

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .. import benchmark as bm
+from .. import text
 from ..params import Cart, LuGre
 from ..simulate import simulate, simulate_batch
 
@@ -418,15 +419,22 @@ def discussion(result):
     """
     lines = []
     v = verdicts(result)
-    scale = {"regulation": (1.0, " % of the step"), "tracking": (1e3, " mm")}
+    variant = _sweep_variant(result)       # the variant verdicts() judged
+    scale = {"regulation": (1.0, "% of the step"), "tracking": (1e3, "mm")}
     for _, row in v.iterrows():
         task = next(t for t in bm.TASKS.values() if t.label == row.task)
         k, unit = scale[task.kind]
+        best = leaders(result, task.key)
         parts = []
         for cls in CLASSES:
-            if row[cls] != "—":
-                med, lo, hi = (k * row[f"{cls} {s}"] for s in ("median", "min", "max"))
-                parts.append(f"{cls}: {row[cls]} {med:.3g} [{lo:.3g} – {hi:.3g}]{unit}")
+            if cls in best:
+                runs = result.runs
+                g = runs[(runs.task == task.key) & (runs.contender == best[cls])
+                         & (runs.variant == variant)]
+                cell = text.spread_text(
+                    g[task.primary].to_numpy(dtype=float), unit=unit, scale=k,
+                    missing=text.DASH, excluded={"diverged": (g.status != "ok").to_numpy()})
+                parts.append(f"{cls}: {row[cls]} {cell}")
         lines.append(f"{row.task} ({row.primary}, best-tuned, median [min–max] over "
                      f"{result.config.phases} phases) — " + "; ".join(parts)
                      + f". Static model against none: {row['static vs none']}; "
