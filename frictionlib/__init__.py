@@ -9,6 +9,7 @@ from .params import GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre, Sensing
 from .plant import Plant
 from .references import Composite, Hold, Ramp, RefSample, Sine, Step, thesis_composite_path
 from .simulate import (
+    ConstantForce,
     ControllerError,
     OpenLoop,
     SimulationError,
@@ -25,7 +26,7 @@ from .simulate import (
 __all__ = [
     "Cart", "DirectionalLuGre", "LuGre", "ElastoPlastic", "GMS", "Sensing", "Plant",
     "Composite", "Hold", "Ramp", "RefSample", "Sine", "Step", "thesis_composite_path",
-    "OpenLoop", "SimulationError", "ControllerError", "SimulationInterrupted",
+    "OpenLoop", "ConstantForce", "SimulationError", "ControllerError", "SimulationInterrupted",
     "SimulationResult", "load_record", "simulate", "simulate_batch",
     "simulate_imposed_velocity", "simulate_open_loop", "simulate_spring_pull",
 ]

@@ -26,6 +26,11 @@ What the kernel covers
   saturation, velocity every N cycles, filter (corrected or printed form, at
   each estimate or every cycle), exact velocity;
 - any reference: it is sampled once before the loop into arrays (x_d, ẋ_d, ẍ_d);
+- :class:`~frictionlib.simulate.OpenLoop` (``simulate_open_loop``, the
+  identification's output-error fits): its voltage u(t) is sampled at every
+  control time before the loop, by the same calls the Python loop makes;
+- a :class:`~frictionlib.simulate.ConstantForce` as ``external_force`` (the
+  identification's force offset), added to K u as the Python loop adds it;
 - plant: symmetric or directional LuGre with any δ, the sub-step rule of
   :meth:`Plant.substeps_for`, the same divergence bounds; the kernel returns an
   error code with the time and state and Python raises the same
@@ -40,7 +45,8 @@ What the kernel covers
 
 Not covered (``engine="auto"`` then runs the Python loop): a learner's own
 controller (or a subclass of a built-in one that does not define
-``_engine_spec`` itself), ``external_force``, a custom ``plant``, friction
+``_engine_spec`` itself), an ``external_force`` other than a
+:class:`~frictionlib.simulate.ConstantForce`, a custom ``plant``, friction
 models or carts other than exactly :class:`LuGre`, :class:`DirectionalLuGre`,
 :class:`ElastoPlastic`, :class:`GMS` and :class:`Cart` (a subclass may change
 what its plant computes).
@@ -158,7 +164,11 @@ INSTALL_HINT = ("install numba for the compiled engine (pip install 'frictionlib
 #: Controller kind name → integer code dispatched by :func:`_controller_update`.
 KINDS = {"pd": 0, "pid": 1, "coal": 2, "dynamic_feedback": 3,
          # the benchmark's controllers (issue 14): AntiWindupPID, FeedforwardPD, ADRC
-         "pid_aw": 4, "feedforward_pd": 5, "adrc": 6}
+         "pid_aw": 4, "feedforward_pd": 5, "adrc": 6,
+         # simulate.OpenLoop: plays its voltage, sampled at every control time before the run
+         # (run_scenarios: ``played``); run_chunk reads it instead of calling an update
+         "open_loop": 7}
+_OPEN_LOOP = 7
 #: Length of the per-scenario controller state array.
 MAX_CTRL_STATE = 4
 
@@ -179,8 +189,9 @@ _TAYLOR_LIMIT = 1e-8
 # Fc, Fs − Fc, vs, 1/vs, σ2, δ.
 _FV_LEN = 16
 # Plant vector: friction vector, then inv_m, m (= 1/inv_m as the fused path computes it),
-# a11 = −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m (fused constants), K [N/V], sub-steps, h [s].
-_PV_LEN = _FV_LEN + 9
+# a11 = −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m (fused constants), K [N/V], sub-steps, h [s], then
+# has a constant external force (simulate.ConstantForce), its value [N].
+_PV_LEN = _FV_LEN + 11
 # The models after LuGre (plant_models) put their mode in pv[0] and their constants after
 # _PV_LEN. Elasto-plastic: the friction vector is that of its LuGre twin (the exact frozen step
 # uses its σ0, σ1), then σ0, σ1, σ2, F_C, F_S − F_C, v_s, δ, z_ba, the |z| bound of the event
@@ -222,8 +233,11 @@ def model_vector(model_plant):
     return vec
 
 
-def plant_vector(plant, cart, dt):
+def plant_vector(plant, cart, dt, external_force=None):
     """Constants of the plant integrator for one scenario (see ``_PV_LEN``).
+
+    ``external_force`` is None or a :class:`~frictionlib.simulate.ConstantForce`
+    (added to K u as the Python loop adds it).
 
     ``plant`` is a :class:`~frictionlib.plant.Plant`, an
     :class:`~frictionlib.plant_models.ElastoPlasticPlant` or a
@@ -236,6 +250,7 @@ def plant_vector(plant, cart, dt):
     inv_m = plant.inv_m
     n_sub = plant.substeps_for(dt)
     tail = [cart.K, float(n_sub), dt / n_sub]
+    tail += [0.0, 0.0] if external_force is None else [1.0, float(external_force.force)]
     if isinstance(plant, GMSPlant):
         vec = [_MODE_GMS] + [0.0] * (_FV_LEN - 1) + [inv_m, 1.0 / inv_m] + [0.0] * 4 + tail
         vec += [float(len(plant._blocks)), plant._Fc, plant._dF, plant._inv_vs, plant._delta,
@@ -819,8 +834,11 @@ def _estimate(sv, st, k, x_meas):
 
 @_jit()
 def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, record_every,
-              rec_offset, rec, err):
+              rec_offset, rec, err, played):
     """Advance one scenario over control samples k0 ≤ k < k1 (of len(times)).
+
+    ``played`` holds the voltage of an open-loop scenario at each of ``times``
+    (kind ``open_loop``; empty for the others).
 
     ``st`` = (x, v, z, x_meas, v_est, estimator x_last, value, raw, then the
     N block deflections of a GMS plant) is read and written; for GMS ``z``
@@ -835,6 +853,7 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
     x, v, z = st[0], st[1], st[2]
     x_meas, v_est = st[3], st[4]
     K = pv[_FV_LEN + 6]
+    has_force, force = pv[_FV_LEN + 9] != 0.0, pv[_FV_LEN + 10]
     exact_velocity = sv[10] != 0.0
     nb = int(pv[_PV_LEN]) if pv[0] == _MODE_GMS else 0
     zb = st[_ST_LEN:_ST_LEN + nb]
@@ -856,7 +875,11 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
         else:
             x_meas = _measure(sv, x)
             v_est = v if exact_velocity else _estimate(sv, st, k, x_meas)
-        u_cmd, z_hat = _controller_update(kind, cp, cs, t, x_meas, v_est, xd[k], vd[k], ad[k])
+        if kind == _OPEN_LOOP:
+            u_cmd, z_hat = played[k], np.nan
+        else:
+            u_cmd, z_hat = _controller_update(kind, cp, cs, t, x_meas, v_est, xd[k], vd[k],
+                                              ad[k])
         if not (-1e300 < u_cmd < 1e300):
             err[0], err[1], err[2], err[3], err[4] = t, x, v, z, u_cmd
             st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
@@ -875,7 +898,8 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
             for i in range(nb):
                 rec[n_rows + i, j] = zb[i]
         if k + 1 < n:
-            x, v, z = _plant_step(pv, x, v, z, K * u, zb, new, mode, stack)
+            f = K * u + force if has_force else K * u
+            x, v, z = _plant_step(pv, x, v, z, f, zb, new, mode, stack)
             if not (-POSITION_BOUND < x < POSITION_BOUND
                     and -VELOCITY_BOUND < v < VELOCITY_BOUND and -z_bound < z < z_bound):
                 err[0], err[1], err[2], err[3] = times[k + 1], x, v, z
@@ -887,13 +911,13 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
 
 @_jit(parallel=True)
 def run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
-                    record_every, rec_offset, rec, err, status):
+                    record_every, rec_offset, rec, err, status, played):
     """:func:`run_chunk` for every scenario i whose ``status[i]`` is OK, in parallel."""
     for i in prange(len(kinds)):
         if status[i] == OK:
             status[i] = run_chunk(k0, k1, times, xd, vd, ad, pv[i], sv[i], kinds[i], cp[i],
                                   cs[i], st[i], z_bound[i], record_every, rec_offset, rec[i],
-                                  err[i])
+                                  err[i], played[i])
 
 
 # -- Python driver ------------------------------------------------------------------------------
@@ -904,10 +928,11 @@ class Scenario:
     __slots__ = ("kind", "cp", "cs", "state_names", "controller", "pv", "sv", "st", "z_bound",
                  "n_blocks")
 
-    def __init__(self, controller, plant, cart, sensing, dt, initial_state, z_bound):
+    def __init__(self, controller, plant, cart, sensing, dt, initial_state, z_bound,
+                 external_force=None):
         self.controller = controller
         self.kind, self.cp, self.state_names, self.cs = controller_spec(controller)
-        self.pv = plant_vector(plant, cart, dt)
+        self.pv = plant_vector(plant, cart, dt, external_force)
         self.sv = sensing_vector(sensing, cart, dt)
         self.n_blocks = n_blocks(self.pv)
         x0, v0, z0 = initial_state
@@ -918,6 +943,12 @@ class Scenario:
             z0 = float(np.abs(blocks).max())
         self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0, 0.0] + blocks)
         self.z_bound = z_bound
+
+    def played(self, times):
+        """The open-loop voltage [V] at each of ``times`` (empty for a controller)."""
+        if self.kind != _OPEN_LOOP:
+            return np.empty(0)
+        return self.controller.played(times)
 
     def blocks(self, st=None):
         """The GMS block deflections [m] of a state vector (this scenario's by default)."""
@@ -979,6 +1010,7 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
     err = np.zeros((n_sc, 5))
     status = np.zeros(n_sc, dtype=np.int64)
     cp, pv, st = (_padded([getattr(s, name) for s in scenarios]) for name in ("cp", "pv", "st"))
+    played = _padded([s.played(times) for s in scenarios])
     sv = np.stack([s.sv for s in scenarios])
     cs = np.stack([s.cs for s in scenarios])
     z_bound = np.array([s.z_bound for s in scenarios], dtype=np.float64)
@@ -994,10 +1026,10 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
             if n_sc == 1:
                 status[0] = run_chunk(k0, k1, times, xd, vd, ad, pv[0], sv[0], kinds[0], cp[0],
                                       cs[0], st[0], z_bound[0], record_every, rec_first,
-                                      rec[0], err[0])
+                                      rec[0], err[0], played[0])
             else:
                 run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
-                                record_every, rec_first, rec, err, status)
+                                record_every, rec_first, rec, err, status, played)
             elapsed = time.perf_counter() - began
             k0 = k1
             if progress is not None:

@@ -1815,7 +1815,7 @@ def simulate_record(record, friction, cart, *, offset=0.0, controller=None, max_
         If the run diverges.
     """
     from .plant import DEFAULT_MAX_SUBSTEP
-    from .simulate import simulate, simulate_open_loop
+    from .simulate import ConstantForce, simulate, simulate_open_loop
 
     if not isinstance(record, Record):
         raise ValueError(f"simulate_record: record = {record!r} must be a Record")
@@ -1828,7 +1828,7 @@ def simulate_record(record, friction, cart, *, offset=0.0, controller=None, max_
     kw = dict(max_substep=DEFAULT_MAX_SUBSTEP if max_substep is None else max_substep,
               **_engine_kwargs())
     if offset:
-        kw["external_force"] = lambda t, x, v, f=-float(offset): f
+        kw["external_force"] = ConstantForce(-float(offset))
     if controller is None:
         n = record.n
 

@@ -67,7 +67,8 @@ from .sensing import VelocityEstimator, dac, saturate
 
 __all__ = ["SimulationError", "ControllerError", "SimulationInterrupted", "SimulationResult",
            "StreamedResult", "StreamedRecord", "load_record", "simulate", "simulate_batch",
-           "OpenLoop", "simulate_open_loop", "simulate_imposed_velocity", "simulate_spring_pull",
+           "OpenLoop", "ConstantForce", "simulate_open_loop", "simulate_imposed_velocity",
+           "simulate_spring_pull",
            "COLUMNS", "ENGINES", "EngineWarning", "RecordSize", "estimate_record_bytes",
            "check_record_size", "memory_limit", "available_memory", "MEMORY_LIMIT_FRACTION",
            "MEMORY_LIMIT_ENV"]
@@ -1182,8 +1183,8 @@ def _kernel_blockers(controller, cart, plant_friction, external_force=None, plan
         if replaced:
             reasons.append(f"a {cls.__name__} whose {', '.join(replaced)} was replaced on "
                            "the instance")
-    if external_force is not None:
-        reasons.append("an external_force callable")
+    if external_force is not None and type(external_force) is not ConstantForce:
+        reasons.append("an external_force callable (other than a ConstantForce)")
     if plant is not None:
         reasons.append("a custom plant")
     if type(cart) is not Cart:
@@ -1545,7 +1546,8 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         if chosen == "compiled":
             from .engine import Scenario
             rec = _compiled_runs([Scenario(controller, plant, cart, sensing, dt, (x0, v0, z0),
-                                           z_bound)], times, ref_arrays, record_every)[0]
+                                           z_bound, external_force)], times, ref_arrays,
+                                 record_every)[0]
             if isinstance(rec, SimulationError):
                 raise rec
         else:
@@ -1580,7 +1582,7 @@ def _stream_run(folder, chosen, controller, reference, samples, dt, sensing, car
         if chosen == "compiled":
             from .engine import Scenario
             scenario = Scenario(controller, plant, cart, sensing, dt,
-                                settings["initial_state"], z_bound)
+                                settings["initial_state"], z_bound, external_force)
             _compiled_segments(scenario, sample, samples, record_every, sink.add, length)
         else:
             _python_segments(controller, sample, samples, dt, sensing, cart, plant, state,
@@ -1816,6 +1818,61 @@ class OpenLoop:
     def update(self, t, x_meas, v_est, ref):
         """u(t) [V]."""
         return float(self.voltage(t))
+
+    def _engine_spec(self):
+        """Kind ``open_loop`` for the compiled engine, which plays :meth:`played`."""
+        return "open_loop", (), ()
+
+    def played(self, times):
+        """u(t) [V] at each of ``times`` [s]: the calls :meth:`update` makes, made before the
+        run (the compiled engine plays them).
+
+        Examples
+        --------
+        >>> OpenLoop(lambda t: 2.0 * t).played(np.array([0.0, 0.5, 1.0])).tolist()
+        [0.0, 1.0, 2.0]
+        """
+        voltage = self.voltage
+        out = np.empty(len(times))
+        t = 0.0
+        try:
+            for k, t in enumerate(np.asarray(times, dtype=float).tolist()):
+                out[k] = float(voltage(t))
+        except Exception as error:
+            error.add_note(f"(raised in OpenLoop.voltage(t) at t = {t:.6g} s, sampled before "
+                           "the run by the compiled engine)")
+            raise
+        return out
+
+
+class ConstantForce:
+    """A constant external force [N] on the cart: ``external_force=ConstantForce(f)``.
+
+    The same as ``lambda t, x, v: f``, but the compiled engine knows it (any
+    other callable makes :func:`simulate` run the Python loop); the
+    identification's force offset is one.
+
+    Parameters
+    ----------
+    force : float
+        Force [N], positive along x.
+
+    Examples
+    --------
+    >>> ConstantForce(-0.5)(0.0, 0.1, 0.0)
+    -0.5
+    """
+
+    def __init__(self, force):
+        self.force = validate_number("ConstantForce", "force", force,
+                                     allowed="a finite force in N")
+
+    def __call__(self, t, x, v):
+        """The force [N], whatever t [s], x [m] and v [m/s]."""
+        return self.force
+
+    def __repr__(self):
+        return f"ConstantForce({self.force!r})"
 
 
 def simulate_open_loop(voltage, duration, sample_rate=1000.0, friction=None, cart=None,

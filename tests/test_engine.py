@@ -225,14 +225,14 @@ def test_record_every_with_offset_streams_in_chunks():
     err = np.zeros(5)
     full = np.full((8, -(-1001 // 7)), np.nan)
     assert eng.run_chunk(0, 1001, times, *refs, scen.pv, scen.sv, scen.kind, cp, cs, st,
-                         scen.z_bound, 7, 0, full, err) == eng.OK
+                         scen.z_bound, 7, 0, full, err, scen.played(times)) == eng.OK
     cp, cs, st = scen.cp.copy(), scen.cs.copy(), scen.st.copy()
     parts = []
     for k0, k1 in ((0, 350), (350, 1001)):
         first = -(-k0 // 7)
         buf = np.full((8, -(-k1 // 7) - first), np.nan)
         assert eng.run_chunk(k0, k1, times, *refs, scen.pv, scen.sv, scen.kind, cp, cs, st,
-                             scen.z_bound, 7, first, buf, err) == eng.OK
+                             scen.z_bound, 7, first, buf, err, scen.played(times)) == eng.OK
         parts.append(buf)
     np.testing.assert_array_equal(np.concatenate(parts, axis=1), full)
 
@@ -385,3 +385,72 @@ def test_python_regains_control_between_chunks():
         simulate_batch([PD(64.0, 11.4), PD(676.0, 47.4)], Step(0.1), 10.0, 5000.0,
                        progress=stop)
     assert seen == [(4096, 50001, "samples")]
+
+
+# -- open loop and a constant force (the identification's output-error fits) --------------------
+
+OPEN_LOOP_INPUTS = {"4 sin 3t": lambda t: 4.0 * math.sin(3.0 * t),
+                    "ramp 2t": lambda t: 2.0 * t,
+                    "steps": lambda t: 6.0 if (t % 1.0) < 0.5 else -6.0}
+
+
+@pytest.mark.parametrize("name", OPEN_LOOP_INPUTS)
+@pytest.mark.parametrize("force", [None, -0.3])
+def test_open_loop_and_constant_force_agree(name, force):
+    # OpenLoop is a kernel kind (its u(t) sampled before the run by the calls the Python loop
+    # makes) and a ConstantForce is added to K u as the loop adds it: the records agree to the
+    # matrix's bound, for the directional model and quantised sensing too.
+    kw = dict(friction=DirectionalLuGre(LuGre(), LuGre(Fc=1.8, Fs=2.0)), sensing=Sensing(),
+              external_force=None if force is None else fl.ConstantForce(force))
+    py = fl.simulate_open_loop(OPEN_LOOP_INPUTS[name], 2.0, 1000.0, engine="python", **kw)
+    co = fl.simulate_open_loop(OPEN_LOOP_INPUTS[name], 2.0, 1000.0, engine="auto", **kw)
+    assert co.settings["engine"] == "compiled"
+    assert_agree(py, co)
+
+
+def test_open_loop_batch_and_stream(tmp_path):
+    # Each scenario of a batch plays its own voltage; a streamed run samples it chunk by chunk.
+    from frictionlib.simulate import OpenLoop
+    inputs = list(OPEN_LOOP_INPUTS.values())
+    batch = simulate_batch([OpenLoop(u) for u in inputs] + [PD(64.0, 11.4)], None, 2.0, 1000.0,
+                           engine="compiled")
+    for u, run in zip(inputs, batch):
+        single = fl.simulate_open_loop(u, 2.0, 1000.0, engine="python")
+        assert_agree(single, run)
+    streamed = simulate(OpenLoop(inputs[0]), None, 2.0, 1000.0, engine="compiled",
+                        stream_to=tmp_path / "run", record_every=7)
+    single = fl.simulate_open_loop(inputs[0], 2.0, 1000.0, engine="python", record_every=7)
+    np.testing.assert_array_equal(streamed.data["x"], single.data["x"])
+
+
+def test_open_loop_errors_in_both_engines():
+    # A non-finite voltage stops both engines with the same SimulationError; an exception in
+    # u(t) propagates from either, the compiled engine's note saying it was sampled before.
+    def bad(t):
+        return math.nan if t >= 0.5 else 1.0
+
+    messages = []
+    for engine in ("python", "compiled"):
+        with pytest.raises(SimulationError) as caught:
+            fl.simulate_open_loop(bad, 1.0, 100.0, engine=engine)
+        messages.append(str(caught.value))
+    assert messages[0] == messages[1] and "t = 0.5 s" in messages[0]
+
+    def broken(t):
+        if t > 0.2:
+            raise RuntimeError("no data after 0.2 s")
+        return 0.0
+
+    with pytest.raises(RuntimeError, match="no data") as caught:
+        fl.simulate_open_loop(broken, 1.0, 100.0, engine="compiled")
+    assert any("sampled before the run" in note for note in caught.value.__notes__)
+
+
+def test_constant_force_validation_and_other_forces_stay_python():
+    with pytest.raises(ValueError, match="ConstantForce.force"):
+        fl.ConstantForce(math.inf)
+    assert simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0,
+                    external_force=fl.ConstantForce(0.1)).settings["engine"] == "compiled"
+    with pytest.raises(ValueError, match="other than a ConstantForce"):
+        simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0, engine="compiled",
+                 external_force=lambda t, x, v: 0.1)
