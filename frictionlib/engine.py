@@ -176,6 +176,8 @@ MAX_CTRL_STATE = 4
 REC_ROWS = ("x", "v", "z", "u", "u_cmd", "x_meas", "v_est", "z_hat")
 # Status codes returned by the kernel.
 OK, DIVERGED, BAD_VOLTAGE = 0, 1, 2
+# Error vector of a failed scenario: t, x, v, z, u_cmd, samples recorded before the failure.
+ERR_LEN = 6
 
 # Bounds: the same constants as frictionlib.simulate (duplicated to avoid an import cycle;
 # tests/test_engine.py checks they agree).
@@ -846,8 +848,9 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
     controller state. Samples with k % record_every == 0 go to column
     k // record_every − rec_offset of ``rec`` (rows REC_ROWS, then a GMS
     plant's N deflections). Returns OK, DIVERGED (``err`` = t, x, v, z of the
-    new state) or BAD_VOLTAGE (``err`` = t, x, v, z, u_cmd); ``st`` then holds
-    the state of the failing sample.
+    new state) or BAD_VOLTAGE (``err`` = t, x, v, z, u_cmd); ``err[5]`` is then
+    the number of samples recorded in full before the failure (k of this
+    call's ``times``) and ``st`` holds the state of the failing sample.
     """
     n = len(times)
     x, v, z = st[0], st[1], st[2]
@@ -881,7 +884,7 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
             u_cmd, z_hat = _controller_update(kind, cp, cs, t, x_meas, v_est, xd[k], vd[k],
                                               ad[k])
         if not (-1e300 < u_cmd < 1e300):
-            err[0], err[1], err[2], err[3], err[4] = t, x, v, z, u_cmd
+            err[0], err[1], err[2], err[3], err[4], err[5] = t, x, v, z, u_cmd, k
             st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
             return BAD_VOLTAGE
         u = _dac(sv, u_cmd)
@@ -902,7 +905,7 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
             x, v, z = _plant_step(pv, x, v, z, f, zb, new, mode, stack)
             if not (-POSITION_BOUND < x < POSITION_BOUND
                     and -VELOCITY_BOUND < v < VELOCITY_BOUND and -z_bound < z < z_bound):
-                err[0], err[1], err[2], err[3] = times[k + 1], x, v, z
+                err[0], err[1], err[2], err[3], err[5] = times[k + 1], x, v, z, k + 1
                 st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
                 return DIVERGED
     st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
@@ -1007,7 +1010,7 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
     # Every column of a completed run is written by the kernel; a failed run's record is
     # discarded, so no fill is needed (a fill is a full pass over pages not yet touched).
     rec = np.empty((n_sc, len(REC_ROWS) + max(s.n_blocks for s in scenarios), n_rec))
-    err = np.zeros((n_sc, 5))
+    err = np.zeros((n_sc, ERR_LEN))
     status = np.zeros(n_sc, dtype=np.int64)
     cp, pv, st = (_padded([getattr(s, name) for s in scenarios]) for name in ("cp", "pv", "st"))
     played = _padded([s.played(times) for s in scenarios])

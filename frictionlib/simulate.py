@@ -947,6 +947,11 @@ def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, sta
         # Ctrl-C (the notebook's stop button): hand up the record of the samples before k.
         interrupt.loop_record = (rec, k)
         raise
+    except SimulationError as error:
+        # Diverged after recording sample k (the error's time is the next sample's), or a bad
+        # voltage at sample k before recording it: hand up the samples recorded in full.
+        error.loop_record = (rec, k + 1 if error.t is not None and error.t > times[k] else k)
+        raise
     rec["state"] = (x, v, z)
     return rec
 
@@ -1099,8 +1104,10 @@ def _python_segments(controller, sample, n, dt, sensing, cart, plant, state, ext
                             times.tolist(), dt, cart, measure, dac_fn, estimator, state,
                             external_force, check, sensing.exact_velocity, record_every, start,
                             stop)
-            except KeyboardInterrupt as interrupt:
-                rec, k = getattr(interrupt, "loop_record", (None, start))
+            except (KeyboardInterrupt, SimulationError) as stop_:
+                # what was recorded before the stop (Ctrl-C, divergence) is emitted: a stream
+                # keeps it
+                rec, k = stop_.__dict__.pop("loop_record", (None, start))
                 if rec is not None:
                     rows = max(0, -(-k // record_every) - first // record_every)
                     emit(_as_arrays(rec, rows), times[first:k:record_every],
@@ -1235,6 +1242,17 @@ def _select_engine(engine, reasons, owner):
     return "compiled"
 
 
+def _kernel_record(engine, scenario, rec):
+    """The record dict of one scenario from its rows of the kernel's record (views)."""
+    r = dict(zip(engine.REC_ROWS, rec))
+    if scenario.n_blocks:  # GMS: one row per block after REC_ROWS, as (samples, N)
+        rows = len(engine.REC_ROWS)
+        r["z"] = np.ascontiguousarray(rec[rows:rows + scenario.n_blocks].T)
+    if not hasattr(scenario.controller, "z_hat"):
+        r["z_hat"] = None
+    return r
+
+
 def _kernel_records(engine, scenarios, rec, status, err):
     """One record dict (views of ``rec``) or SimulationError per scenario of the kernel."""
     out = []
@@ -1243,18 +1261,12 @@ def _kernel_records(engine, scenarios, rec, status, err):
             t, x, v, z = (float(e) for e in err[i, :4])
             out.append(_divergence(t, x, v, z))
         elif status[i] == engine.BAD_VOLTAGE:
-            t, x, v, z, u_cmd = (float(e) for e in err[i])
+            t, x, v, z, u_cmd = (float(e) for e in err[i, :5])
             if s.n_blocks:  # GMS: the loop's state holds the N deflections, as Python's does
                 z = s.blocks()
             out.append(_bad_voltage(t, u_cmd, x, v, z, controller=s.controller))
         else:
-            r = dict(zip(engine.REC_ROWS, rec[i]))
-            if s.n_blocks:  # GMS: one row per block after REC_ROWS, as (samples, N)
-                rows = len(engine.REC_ROWS)
-                r["z"] = np.ascontiguousarray(rec[i, rows:rows + s.n_blocks].T)
-            if not hasattr(s.controller, "z_hat"):
-                r["z_hat"] = None
-            out.append(r)
+            out.append(_kernel_record(engine, s, rec[i]))
     return out
 
 
@@ -1306,6 +1318,11 @@ def _compiled_segments(scenario, sample, n, record_every, emit, length):
                 raise
             r = _kernel_records(engine, [scenario], rec, status, err)[0]
             if isinstance(r, SimulationError):
+                # the samples recorded before the failure are emitted (a stream keeps them)
+                k = int(err[0, 5])
+                rows = max(0, -(-k // record_every) - first // record_every)
+                emit(_kernel_record(engine, scenario, rec[0, :, :rows]),
+                     times[first:k:record_every], tuple(a[first:k:record_every] for a in refs))
                 raise r
             emit(r, times[first:stop:record_every],
                  tuple(a[first:stop:record_every] for a in refs))
@@ -1451,7 +1468,8 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         A new (or empty) folder: the record is written there in chunks of
         about :data:`STREAM_CHUNK_BYTES` as it is computed (``.npy`` files and
         ``meta.json``, see :class:`StreamedRecord`), so memory stays at one
-        chunk however long the run, and every finished chunk survives a stop.
+        chunk however long the run; a run that stops (Ctrl-C, a divergence)
+        leaves there every sample recorded before it.
         Returns a :class:`StreamedResult` whose ``data`` loads the record
         lazily. Reopen a folder later with :func:`load_record`.
     max_record_bytes : float, optional
@@ -1595,6 +1613,9 @@ def _stream_run(folder, chosen, controller, reference, samples, dt, sensing, car
         raise SimulationInterrupted(message, partial) from None
     except BaseException as error:
         sink.close(stopped=f"{type(error).__name__}: {error}")
+        if isinstance(error, SimulationError):
+            error.add_note(f"(the {sink.meta['rows']:,} samples recorded before it are in "
+                           f"{str(folder)!r}: frictionlib.load_record(folder))")
         raise
     sink.close()
     return StreamedResult(StreamedRecord(folder), settings)

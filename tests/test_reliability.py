@@ -532,14 +532,26 @@ def test_stream_to_refuses_what_it_would_overwrite_or_cannot_write(tmp_path):
     assert (tmp_path / "used" / "notes.txt").read_text() == "mine"
 
 
-def test_a_streamed_run_that_diverges_keeps_its_chunks_and_says_why(tmp_path, monkeypatch):
-    # PD with positive feedback runs away at 24 V and leaves |x| < 5 m after about 2 s.
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("every", [1, 7])
+def test_a_streamed_run_that_diverges_keeps_every_sample_before_it(tmp_path, monkeypatch,
+                                                                   engine, every):
+    # PD with positive feedback runs away at 24 V and leaves |x| < 5 m after about 2 s. The
+    # folder keeps every recorded sample before the divergence, the failing chunk's included:
+    # the same rows as the in-memory record of the run stopped just before it.
     monkeypatch.setattr(sim, "STREAM_CHUNK_BYTES", 100_000)
-    with pytest.raises(SimulationError, match="diverged"):
-        simulate(PD(-5000.0, -100.0), Step(0.1), 10.0, 1000.0, stream_to=tmp_path / "run")
+    monkeypatch.setattr(sim, "PY_SEGMENT", 300)
+    args = (Step(0.1), 10.0, 1000.0)
+    with pytest.raises(SimulationError, match="diverged") as caught:
+        simulate(PD(-5000.0, -100.0), *args, stream_to=tmp_path / "run", engine=engine,
+                 record_every=every)
     record = load_record(tmp_path / "run")
     assert not record.complete and record.stopped.startswith("SimulationError: ")
-    assert 0 < len(record) < 10_001
+    assert any("samples recorded before it" in note for note in caught.value.__notes__)
+    k = int(round(caught.value.t * 1000.0))           # the first sample beyond the bounds
+    before = simulate(PD(-5000.0, -100.0), Step(0.1), (k - 1) / 1000.0, 1000.0, engine=engine)
+    expected = before.data.iloc[::every].reset_index(drop=True)
+    pd.testing.assert_frame_equal(record.load(), expected, check_exact=True)
     assert np.all(np.abs(record.column("x")) < sim.POSITION_BOUND)
 
 
