@@ -17,7 +17,9 @@ Prints a Markdown table and writes the figures to ``benchmarks/notebooks.json``
 Examples
 --------
 ``python benchmarks/notebooks.py`` (all notebooks), ``python benchmarks/notebooks.py
-08_conclusions_and_future_work.ipynb --repeats 3``.
+08_conclusions_and_future_work.ipynb --repeats 3``, ``python benchmarks/notebooks.py
+09_compensator_benchmark.ipynb --cold-cache`` (a student's first run of a notebook whose
+results are cached, figures to ``notebooks_cold.json``).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import platform
 import re
 import statistics
 import sys
+import tempfile
 import time
 
 import nbformat
@@ -122,9 +125,15 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=1, help="runs per notebook (median)")
     parser.add_argument("--slow", type=float, default=0.5,
                         help="list cells slower than this many seconds (default 0.5)")
-    parser.add_argument("--json", default=str(pathlib.Path(__file__).with_name(
-        "notebooks.json")))
+    parser.add_argument("--cold-cache", action="store_true",
+                        help="give each run an empty results cache (FRICTIONLIB_CACHE_DIR: a "
+                             "new temporary folder), as on a student's first run; figures to "
+                             "notebooks_cold.json beside this file unless --json")
+    parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
+    if args.json is None:
+        args.json = str(pathlib.Path(__file__).with_name(
+            "notebooks_cold.json" if args.cold_cache else "notebooks.json"))
     if args.repeats < 1:
         parser.error(f"--repeats {args.repeats}: must be at least 1")
     names = args.notebooks or sorted(p.name for p in NOTEBOOKS.glob("*.ipynb"))
@@ -134,10 +143,13 @@ def main(argv=None):
     report = dict(measured=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                   machine=platform.platform(), cpus=os.cpu_count(),
                   python=platform.python_version(), repeats=args.repeats,
+                  cache="cold" if args.cold_cache else "as found",
                   load_average_start=_load(), notebooks={})
     for name in names:
         runs = []
         for _ in range(args.repeats):
+            if args.cold_cache:  # the kernel inherits this environment
+                os.environ["FRICTIONLIB_CACHE_DIR"] = tempfile.mkdtemp(prefix="frictionlib-cold-")
             runs.append(run_notebook(NOTEBOOKS / name))
             print(f"{name}: Run All {runs[-1]['run_all_s']:.1f} s "
                   f"(kernel start {runs[-1]['kernel_start_s']:.1f} s)"
@@ -156,7 +168,8 @@ def main(argv=None):
     load = report["load_average_start"]
     print(f"Run All in a fresh kernel (nbclient), {report['measured'][:10]}, "
           f"{report['cpus']} cores, load average {load[0] if load else '—'} at the start; "
-          f"median of {args.repeats} run{'s' if args.repeats > 1 else ''}\n")
+          f"median of {args.repeats} run{'s' if args.repeats > 1 else ''}"
+          + ("; each run with an empty results cache" if args.cold_cache else "") + "\n")
     print(f"| notebook | Run All | kernel start | cells over {args.slow:g} s |\n|---|---|---|---|")
     for name, row in report["notebooks"].items():
         samples = row["run_all_s_samples"]

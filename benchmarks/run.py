@@ -157,6 +157,10 @@ def bench_single(repeats, radau_seconds):
     dx_comp = _max_dx(closed_loop(ideal, duration=radau_seconds, engine="compiled").data,
                       radau_ideal)
     ratio = t_radau / t_fast_short
+    # the compiled engine on the same quantised run of radau_seconds, for its ratio to Radau
+    t_comp_short, _, _ = timed_cpu(lambda: closed_loop(quantised, duration=radau_seconds,
+                                                       engine="compiled"), 4 * repeats)
+    ratio_compiled = t_radau / t_comp_short
     figures = {"single_run_10s_5kHz_quantised_s": t_fast,
                "compiled_single_run_10s_5kHz_quantised_s": t_comp,
                "compiled_single_run_10s_5kHz_quantised_cpu_s": cpu_comp,
@@ -167,6 +171,7 @@ def bench_single(repeats, radau_seconds):
                f"library_loop_{radau_seconds:g}s_s": t_fast_short,
                f"radau_loop_{radau_seconds:g}s_s": t_radau,
                "speed_ratio_radau_over_library": ratio,
+               "speed_ratio_radau_over_compiled": ratio_compiled,
                f"max_abs_dx_ideal_{radau_seconds:g}s_m": dx,
                f"max_abs_dx_compiled_ideal_{radau_seconds:g}s_m": dx_comp}
     rows = [("1-minute load average when this section ran (other work on the cores)",
@@ -185,6 +190,8 @@ def bench_single(repeats, radau_seconds):
             (f"same loop, plant by Radau (rtol 1e-10, analytic Jacobian), {radau_seconds:g} s",
              f"{t_radau:.2f} s", "", None),
             ("ratio Radau / Python loop", f"{ratio:.0f}×", "≥ 50×", ratio >= 50),
+            (f"ratio Radau / compiled engine (the same {radau_seconds:g} s run)",
+             f"{ratio_compiled:.0f}×", "≥ 50×", ratio_compiled >= 50),
             (f"max |Δx| Python loop vs Radau, ideal sensing, {radau_seconds:g} s",
              f"{dx * 1e6:.3f} µm", "≤ 2 µm", dx <= 2e-6),
             (f"max |Δx| compiled engine vs Radau, ideal sensing, {radau_seconds:g} s",
