@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from frictionlib import friction as fr
 from frictionlib import simulate, simulate_batch, simulate_open_loop
@@ -373,6 +375,48 @@ def test_event_refinement_agrees_between_engines(name):
                                      3.0, 250.0, sensing=Sensing.ideal(), friction=LuGre(),
                                      plant_friction=NEW_MODELS[name], max_substep=2e-3)
     assert (np.diff(np.sign(python.data["v"].to_numpy()[50:])) != 0).sum() >= 2  # reversals
+    _assert_engines_agree(python, compiled)
+
+
+#: Deterministic examples (the same on every run), no example database, no per-example deadline.
+PROPERTY = settings(max_examples=25, derandomize=True, deadline=None, database=None)
+
+
+@PROPERTY
+@given(n=st.integers(1, 8), seed=st.integers(0, 2**16), fs_ratio=st.floats(1.0, 1.6),
+       delta=st.sampled_from([0.7, 1.0, 2.0]), sigma1=st.floats(0.0, 800.0),
+       C=st.floats(50.0, 5000.0), pole=st.floats(5.0, 30.0),
+       sensing=st.sampled_from(list(SENSINGS)), sine=st.booleans())
+def test_random_gms_plants_agree_between_engines(n, seed, fs_ratio, delta, sigma1, C, pole,
+                                                  sensing, sine):
+    # Any valid GMS (1 to 8 blocks of random stiffness and threshold, any Stribeck shape,
+    # damping and attraction rate) under any sensing option and a step or a sine with
+    # reversals: the kernel's copy of GMSPlant gives the Python loop's record.
+    rng = np.random.default_rng(seed)
+    k = rng.uniform(0.2, 1.0, n)
+    a = rng.uniform(0.1, 1.0, n)
+    model = GMS(stiffness=tuple(1e5 * k / k.sum()), alpha=tuple(a / a.sum()), Fc=2.0,
+                Fs=2.0 * fs_ratio, delta=delta, sigma1=sigma1, C=C)
+    reference = Sine(0.005, 2 * math.pi) if sine else Step(0.01)
+    python, compiled = _both_engines(lambda: PD.from_poles(complex(-pole, pole)), reference,
+                                     0.4, 1000.0, sensing=SENSINGS[sensing], friction=LuGre(),
+                                     plant_friction=model)
+    _assert_engines_agree(python, compiled)
+
+
+@PROPERTY
+@given(z_ba=st.floats(0.05, 0.95), fs_ratio=st.floats(1.0, 1.6),
+       delta=st.sampled_from([0.7, 1.0, 2.0]), sigma1=st.floats(0.0, 800.0),
+       pole=st.floats(5.0, 30.0), sensing=st.sampled_from(list(SENSINGS)), sine=st.booleans())
+def test_random_elasto_plastic_plants_agree_between_engines(z_ba, fs_ratio, delta, sigma1, pole,
+                                                             sensing, sine):
+    # Any valid elasto-plastic model (z_ba anywhere in (0, F_C/σ0), any Stribeck shape and
+    # damping): the kernel's copy of ElastoPlasticPlant gives the Python loop's record.
+    model = ElastoPlastic(sigma1=sigma1, Fs=2.0 * fs_ratio, delta=delta, z_ba=z_ba * 2e-5)
+    reference = Sine(0.005, 2 * math.pi) if sine else Step(0.01)
+    python, compiled = _both_engines(lambda: PD.from_poles(complex(-pole, pole)), reference,
+                                     0.4, 1000.0, sensing=SENSINGS[sensing], friction=LuGre(),
+                                     plant_friction=model)
     _assert_engines_agree(python, compiled)
 
 
