@@ -397,16 +397,24 @@ def test_property_two_passivity(amps, omegas, phases, z0_fraction):
     amps = [a * min(1.0, scale) for a in amps]
     z0 = z0_fraction * Z_MAX
     rate = 1e5
-    data = simulate_imposed_velocity(_velocity_profile(amps, omegas, phases), 1.0, rate, z0=z0)
-    v, z = data["v"].to_numpy(), data["z"].to_numpy()
+    velocity = _velocity_profile(amps, omegas, phases)
+    data = simulate_imposed_velocity(velocity, 1.0, rate, z0=z0)
+    z = data["z"].to_numpy()
     h = 1.0 / rate
-    vz = v * z
-    supply = np.concatenate([[0.0], np.cumsum(0.5 * h * (vz[1:] + vz[:-1]))])
-    scale_int = np.concatenate([[0.0], np.cumsum(0.5 * h * (np.abs(vz[1:]) + np.abs(vz[:-1])))])
+    # The scheme holds v at each step's midpoint value (simulate_imposed_velocity), so the
+    # supply it delivers is v_mid ∫ z dt per step: with V = z²/2, ΔV = v_mid ∫ z dt − ∫ p z² dt
+    # exactly. (The samples' own v would add the error of sampling v, not of the scheme: at a
+    # start where v is small and changing fast, e.g. v = −0.05 sin t + 0.0008 sin(t + 1), it
+    # was 2.3e-4 relative on the first step.)
+    v_mid = np.asarray(velocity(data["t"].to_numpy()[:-1] + 0.5 * h), dtype=float)
+    step_z = 0.5 * h * (z[1:] + z[:-1])
+    supply = np.concatenate([[0.0], np.cumsum(v_mid * step_z)])
+    scale_int = np.concatenate([[0.0], np.cumsum(np.abs(v_mid) * 0.5 * h
+                                                 * (np.abs(z[1:]) + np.abs(z[:-1])))])
     stored = 0.5 * z ** 2 - 0.5 * z0 ** 2
-    # Tolerance: the trapezoid rule on v·z, whose fastest part decays like e^{-p t}, errs by
+    # Tolerance: the trapezoid rule on z, whose fastest part decays like e^{-p t}, errs by
     # (p h)²/12 relative per step; p ≤ 0.05·σ0/Fc = 2500 1/s and h = 1e-5 s give 5.2e-5, hence
-    # 1e-4 of ∫|v z| dt, plus 1e-22 m² for rounding of z² ≈ 4.6e-10 m².
+    # 1e-4 of ∫|v_mid z| dt, plus 1e-22 m² for rounding of z² ≈ 4.6e-10 m².
     tol = 1e-4 * scale_int + 1e-22
     assert np.all(supply - stored >= -tol), (supply - stored + tol).min()
 
