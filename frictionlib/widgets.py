@@ -201,6 +201,7 @@ class LivePlot:
         self.axes = list(axes.ravel())
         self.output = widgets.Image(format="png")
         self.lines = {}
+        self.meshes = {}
         self._fixed_ylim = {}
         self._layout = ConstrainedLayoutEngine()
         self._label_sizes = None  # text lengths at the last layout; None: never laid out
@@ -215,6 +216,64 @@ class LivePlot:
         (line,) = self.axes[ax].plot([], [], *args, **style)
         self.lines[name] = line
         return line
+
+    def add_mesh(self, name, ax, x_edges, y_edges, *, cmap="viridis", norm=None, bad="0.75"):
+        """Create an (empty) colour mesh called ``name`` over cells with these edges.
+
+        For a map such as a gain map: :meth:`update` with ``name=values``
+        (a 2-D array, one row per y cell, one column per x cell; NaN drawn in
+        the ``bad`` colour) recolours the cells and nothing else. The axes
+        ``ax`` keeps the range of the edges (it is not autoscaled), and the
+        mesh is drawn under the lines, like them on the kept background.
+
+        Parameters
+        ----------
+        name : str
+        ax : int
+            Number of the axes.
+        x_edges, y_edges : array_like
+            Cell edges, increasing (n + 1 for n cells).
+        cmap : str or Colormap
+        norm : matplotlib.colors.Normalize, optional
+            Fixed colour scale (a colour bar drawn for it stays right).
+        bad : color
+            Colour of NaN cells.
+
+        Returns
+        -------
+        matplotlib.collections.QuadMesh
+
+        Examples
+        --------
+        >>> plot = LivePlot()
+        >>> _ = plot.add_mesh("map", 0, [0.0, 1.0, 2.0], [0.0, 1.0])
+        >>> plot.update(map=[[1.0, np.nan]])
+        >>> plot.mesh_data("map").tolist(), [float(x) for x in plot.axes[0].get_xlim()]
+        ([[1.0, nan]], [0.0, 2.0])
+        """
+        import matplotlib as mpl
+
+        if name in self.lines or name in self.meshes:
+            raise ValueError(f"LivePlot: a line or mesh named {name!r} exists already")
+        x_edges, y_edges = np.asarray(x_edges, dtype=float), np.asarray(y_edges, dtype=float)
+        colours = mpl.colormaps[cmap] if isinstance(cmap, str) else cmap
+        colours = colours.with_extremes(bad=bad)
+        axes = self.axes[ax]
+        empty = np.ma.masked_invalid(np.full((len(y_edges) - 1, len(x_edges) - 1), np.nan))
+        mesh = axes.pcolormesh(x_edges, y_edges, empty, cmap=colours, norm=norm, shading="flat",
+                               zorder=0.5)
+        axes.set_xlim(x_edges[0], x_edges[-1])
+        axes.set_ylim(y_edges[0], y_edges[-1])
+        axes.set_autoscale_on(False)
+        self.meshes[name] = mesh
+        return mesh
+
+    def mesh_data(self, name):
+        """A copy of a mesh's values as a 2-D float array (NaN where masked; for tests)."""
+        mesh = self.meshes[name]
+        values = np.ma.filled(np.ma.asarray(mesh.get_array(), dtype=float), np.nan)
+        rows, cols = mesh.get_coordinates().shape[:2]
+        return np.array(values, dtype=float).reshape(rows - 1, cols - 1)
 
     def label(self, ax=0, xlabel=None, ylabel=None, title=None, legend=True):
         """Axis labels (with units), title (e.g. "cf. thesis fig. 6.12") and legend.
@@ -249,16 +308,24 @@ class LivePlot:
         does not move every tick). Dragging a slider then mostly leaves the
         axes as they are, and :meth:`render` redraws only the lines.
         """
-        for name, (x, y) in data.items():
+        for name, value in data.items():
+            if name in self.meshes:
+                values = np.asarray(value, dtype=float)
+                with np.errstate(invalid="ignore"):
+                    self.meshes[name].set_array(np.ma.masked_invalid(values).ravel())
+                continue
             if name not in self.lines:
-                raise ValueError(f"LivePlot.update: no line named {name!r} "
-                                 f"(have {sorted(self.lines)})")
+                raise ValueError(f"LivePlot.update: no line or mesh named {name!r} "
+                                 f"(have {sorted(self.lines) + sorted(self.meshes)})")
+            x, y = value
             with np.errstate(invalid="ignore", over="ignore"):
                 y = np.asarray(y, dtype=float)
                 # Non-finite points (a blown-up estimate) are not drawable.
                 y = np.where(np.isfinite(y) & (np.abs(y) < 1e12), y, np.nan)
             self.lines[name].set_data(np.asarray(x, dtype=float), y)
         for i, ax in enumerate(self.axes):
+            if not (ax.get_autoscalex_on() or ax.get_autoscaley_on()):
+                continue  # a fixed range (a mesh's axes): the lines on it do not move it
             before = (ax.get_xlim(), ax.get_ylim()) if self._scaled else None
             ax.relim()
             ax.autoscale_view()
@@ -282,8 +349,13 @@ class LivePlot:
         return np.array(line.get_xdata(), dtype=float), np.array(line.get_ydata(), dtype=float)
 
     def snapshot(self):
-        """{name: (x, y)} copies of every line, to tell whether an update changed the figure."""
-        return {name: self.line_data(name) for name in self.lines}
+        """{name: (x, y)} copies of every line (and ``(shape, values)`` of every mesh), to tell
+        whether an update changed the figure."""
+        shot = {name: self.line_data(name) for name in self.lines}
+        for name in self.meshes:
+            values = self.mesh_data(name)
+            shot[name] = (np.array(values.shape, dtype=float), values.ravel())
+        return shot
 
     def _text_sizes(self, ax):
         """Lengths of the texts the layout makes room for in ``ax`` (after a draw)."""
@@ -318,8 +390,9 @@ class LivePlot:
     @contextlib.contextmanager
     def _hidden(self, axes=()):
         """Lines and legends hidden (and ``axes``) inside the block, restored afterwards."""
-        artists = list(self.lines.values()) + [ax.get_legend() for ax in self.axes
-                                               if ax.get_legend() is not None] + list(axes)
+        artists = (list(self.meshes.values()) + list(self.lines.values())
+                   + [ax.get_legend() for ax in self.axes if ax.get_legend() is not None]
+                   + list(axes))
         shown = [a.get_visible() for a in artists]
         for a in artists:
             a.set_visible(False)
@@ -434,9 +507,11 @@ class LivePlot:
             relayout = self._draw_background()
         bg = self._background
         canvas.restore_region(bg["pixels"])
-        for line in sorted(self.lines.values(), key=lambda a: a.get_zorder()):
-            if line.get_visible():
-                line.axes.draw_artist(line)
+        # meshes under lines (their axes' grid and ticks are on the background below them)
+        for artist in sorted(self.meshes.values(), key=lambda a: a.get_zorder()) + \
+                sorted(self.lines.values(), key=lambda a: a.get_zorder()):
+            if artist.get_visible():
+                artist.axes.draw_artist(artist)
         for picture in bg["legends"].values():
             canvas.restore_region(picture)
         drawn = time.perf_counter()

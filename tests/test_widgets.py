@@ -9,7 +9,7 @@ import pytest
 
 from frictionlib import errata
 from frictionlib import widgets as fw
-from frictionlib.widgets import control_extremes
+from frictionlib.widgets import LivePlot, control_extremes, snapshots_equal
 
 
 def test_callback_errors_are_shown_not_swallowed():
@@ -53,7 +53,7 @@ def test_liveplot_updates_lines_and_hides_non_finite():
     assert np.isnan(plot.line_data("b")[1][0])
     assert plot.axes[1].get_ylim() == (-1, 1)
     assert plot.axes[0].get_ylim()[1] >= 4
-    with pytest.raises(ValueError, match="no line named"):
+    with pytest.raises(ValueError, match="no line or mesh named"):
         plot.update(c=([0], [0]))
     with pytest.raises(ValueError, match="exists already"):
         plot.add_line("a")
@@ -177,3 +177,27 @@ def test_liveplot_rejects_a_grid_without_axes_and_a_bad_dpi():
         fw.LivePlot(0, 1)
     with pytest.raises(ValueError, match="dpi"):
         fw.LivePlot(dpi=0)
+
+
+def test_liveplot_mesh_recolours_on_the_kept_background():
+    # A mesh update draws on the kept background (no full redraw) and changes the pixels; the
+    # axes keep the edges' range; NaN cells take the "bad" colour; the snapshot sees the values.
+    from matplotlib.colors import LogNorm
+    plot = LivePlot(figsize=(3, 2))
+    plot.add_mesh("map", 0, [1.0, 10.0, 100.0], [1.0, 10.0, 100.0], norm=LogNorm(0.1, 100.0))
+    plot.add_line("best", 0, "wo")
+    ax = plot.axes[0]
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    plot.update(map=[[1.0, 2.0], [3.0, np.nan]], best=([3.0], [3.0]))
+    first = plot.render()
+    assert plot.last_render["full"]
+    before = plot.snapshot()
+    plot.update(map=[[50.0, 2.0], [3.0, 4.0]], best=([3.0], [3.0]))
+    second = plot.render()
+    assert not plot.last_render["full"] and second != first
+    assert not snapshots_equal(before, plot.snapshot())
+    assert [float(v) for v in ax.get_xlim()] == [1.0, 10.0 ** 2]
+    np.testing.assert_array_equal(plot.mesh_data("map"), [[50.0, 2.0], [3.0, 4.0]])
+    with pytest.raises(ValueError, match="exists already"):
+        plot.add_mesh("best", 0, [0, 1], [0, 1])
