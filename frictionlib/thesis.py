@@ -336,11 +336,16 @@ def summary(table, width=100):
     ...                           quantised="3 %", verdict="agrees", why=""),
     ...                      dict(id="b", claim="y", thesis="≈ 5 %", ideal="1 %",
     ...                           quantised="1 %", verdict="differs", why="too small")])
-    >>> print(summary(rows, width=60))
+
+    A number keeps its unit on its line: the space between them is a
+    non-breaking one (shown here as "~": the doctest's whitespace rule would
+    not see it otherwise).
+
+    >>> print(summary(rows, width=60).replace("\\u00a0", "~"))
     2 rows: 1 agrees, 1 differs (1 with a reason from the runs).
     <BLANKLINE>
     Rows that differ or fail:
-    - b (y): thesis ≈ 5 %; ideal sensing 1 %; quantised 1 %
+    - b (y): thesis ≈ 5~%; ideal sensing 1~%; quantised 1~%
       → differs: too small
     """
     import textwrap
@@ -356,8 +361,9 @@ def summary(table, width=100):
         for r in bad.itertuples(index=False):
             head = (f"- {r.id} ({r.claim}): thesis {r.thesis}; ideal sensing {r.ideal}"
                     + (f"; quantised {r.quantised}" if r.quantised else ""))
-            # a number and its unit stay on one line
-            head = re.sub(r"(\d) (%|mm|µm|m|s|rad/s)\b", "\\1\u00a0\\2", head)
+            # a number (or a range's closing bracket) and its unit stay on one line; a
+            # lookahead, not \b, ends the unit: \b never matched after "%"
+            head = re.sub(r"([\d\]]) (%|mm|µm|m|s|rad/s)(?!\w)", "\\1\u00a0\\2", head)
             lines += textwrap.wrap(head, width, subsequent_indent="  ")
             lines += textwrap.wrap(f"→ {r.verdict}: {r.why or 'no reason found'}", width,
                                    initial_indent="  ", subsequent_indent="    ")

@@ -392,6 +392,21 @@ def test_cells_print_through_frictionlib_text():
         "never reached in any of the 2 phases (why)"
 
 
+def test_summary_keeps_a_number_with_its_unit():
+    # The non-breaking space between a number and "%" was never written: the pattern ended
+    # the unit with \b, which needs a word character on one side, and "%" is none.
+    rows = pd.DataFrame([dict(id="b", claim="a claim long enough to wrap " * 2,
+                              thesis="≈ 30 %", ideal="28.3 %", quantised="0.2 [0.1–0.3] mm",
+                              verdict="differs", why="")])
+    out = thesis.summary(rows, width=40)
+    # after a range (text.spread_text's "median [min–max] unit") the bracket carries the unit
+    assert "30\u00a0%" in out and "28.3\u00a0%" in out and "0.3]\u00a0mm" in out
+    # at every width no line starts with a unit torn from its number
+    for width in range(30, 61):
+        lines = thesis.summary(rows, width=width).splitlines()
+        assert not any(line.lstrip().startswith(("%", "mm")) for line in lines), width
+
+
 def test_progress_ends_at_the_last_row():
     calls = []
     thesis.reproduce(quick=True, phases=(0.5,), ids=("pd_20_1cm",),
