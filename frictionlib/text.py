@@ -11,6 +11,8 @@ functions:
 - :func:`verdict_word`, :func:`yes_no`: a boolean as a word;
 - :func:`spread_text`: "median [min–max] unit" over encoder phases, saying
   how many phases never reached the quantity;
+- :func:`range_text`: the same "median [min–max] unit" from the three
+  numbers alone, for a caller that kept only the summary;
 - :func:`frame_text`: a DataFrame for display, every cell a string;
 - :func:`sentinels`: the raw tokens a printed text still contains (the
   notebook-output test, ``tests/test_notebook_outputs.py``, uses it).
@@ -28,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["NEVER", "DASH", "is_missing", "fmt_number", "fmt_quantity", "verdict_word",
-           "yes_no", "spread_text", "frame_text", "sentinels"]
+           "yes_no", "spread_text", "range_text", "frame_text", "sentinels"]
 
 #: What an undefined time or level that the run never got to reads as.
 NEVER = "never reached"
@@ -265,16 +267,11 @@ def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases", *, why=N
     n_never = int(counted.sum()) - reached.size
     parts = []
     if reached.size:
-        lo, med, hi = (fmt_number(x, fmt) for x in (reached.min(), np.median(reached),
-                                                    reached.max()))
-        tail = f" {unit}" if unit else ""
-        if lo != hi:
-            sep = " to " if "−" in lo + hi else "–"
-            parts.append(f"{med} [{lo}{sep}{hi}]{tail}")
-        elif reached.size == n > 1:
-            parts.append(f"{med}{tail} in {_all(n, over)}")
-        else:
-            parts.append(f"{med}{tail}")
+        lo, hi = reached.min(), reached.max()
+        body = range_text(np.median(reached), lo, hi, fmt, unit)
+        if reached.size == n > 1 and fmt_number(lo, fmt) == fmt_number(hi, fmt):
+            body += f" in {_all(n, over)}"
+        parts.append(body)
     if n_never:
         where = "" if n == 1 else (f" in any of the {n} {over}" if n_never == n
                                    else f" in {n_never} of {n} {over}")
@@ -285,6 +282,57 @@ def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases", *, why=N
             where = _all(n, over) if k == n else f"{k} of {n} {over}"
             parts.append(word if n == 1 else f"{word} in {where}")
     return "; ".join(parts)
+
+
+def range_text(median, low, high, fmt=".3g", unit="", scale=1.0, missing=DASH):
+    """``"median [low–high] unit"`` from the three numbers, by :func:`spread_text`'s rule.
+
+    For a caller that kept a spread's median and range but not the values
+    behind them (a table of medians, minima and maxima). With the values at
+    hand, :func:`spread_text` says more: how many phases never reached it.
+
+    - a range that collapses to one printed number reads as that number;
+    - with a negative (or missing) bound the range reads "[−3.2 to −3.1]", so
+      that no dash is mistaken for a minus sign;
+    - a missing bound (NaN, None, ±∞) reads "—".
+
+    Parameters
+    ----------
+    median, low, high : float
+        In the unit ``scale`` converts from.
+    fmt : str
+        Format spec of each number.
+    unit : str
+        Printed once, after the range.
+    scale : float
+        Multiplies the numbers first (1e3 for m → mm).
+    missing : str
+        The whole text when the median is not a finite number.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> range_text(1.0, 0.5, 2.0, unit="%")
+    '1 [0.5–2] %'
+    >>> range_text(-0.25, -0.5, 0.1, fmt=".2f", unit="mm")
+    '−0.25 [−0.50 to 0.10] mm'
+    >>> range_text(0.0021, 0.00205, 0.00214, unit="mm", scale=1e3)
+    '2.1 [2.05–2.14] mm'
+    >>> range_text(2.0, 2.001, 1.999), range_text(float("nan"), 1.0, 2.0)
+    ('2', '—')
+    """
+    if is_missing(median):
+        return missing
+    med, lo, hi = (fmt_number(x if is_missing(x) else float(x) * scale, fmt)
+                   for x in (median, low, high))
+    tail = f" {unit}" if unit else ""
+    if lo == hi:
+        return f"{med}{tail}"
+    sep = " to " if "−" in lo + hi or DASH in (lo, hi) else "–"
+    return f"{med} [{lo}{sep}{hi}]{tail}"
 
 
 def _cell(value, formatter, missing, bools):

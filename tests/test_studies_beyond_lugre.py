@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from frictionlib import text as text_lib
 from frictionlib.params import GMS, ElastoPlastic, LuGre
 from frictionlib.studies import beyond_lugre as bl
 
@@ -149,7 +150,10 @@ def test_advantage_table_and_report(study):
     report = bl.advantage_report(adv)
     text = report.to_string()
     assert "nan" not in text.lower() and "inf" not in text.lower()
-    assert f"{row['err_lugre']:.1f} %" in report.set_index("controller").loc["new", "on LuGre"]
+    # the spread over phases is the library's sentence (frictionlib.text), from the table's
+    # median, min and max
+    assert report.set_index("controller").loc["new", "on LuGre"] == text_lib.range_text(
+        row["err_lugre"], row["err_lugre_min"], row["err_lugre_max"], unit="%")
     sentences = bl.advantage_sentences(adv)
     assert len(sentences) == 2
     assert f"{row['pd_lugre']:.1f} %" in sentences[1] and f"{row['adv_other']:.1f}" in sentences[1]
@@ -164,6 +168,23 @@ def test_report_words_a_missing_advantage():
     assert math.isnan(adv["surviving"].iloc[0])
     assert "no advantage on LuGre" in bl.advantage_report(adv)["surviving"].iloc[0]
     assert "no advantage on LuGre to begin with" in bl.advantage_sentences(adv)[0]
+    # worse than PD on LuGre: a negative advantage, printed with a true minus sign
+    report = bl.advantage_report(adv).iloc[0]
+    assert report["advantage over PD"] == "−2.0 → 2.0 %"
+    assert report["on LuGre"] == "12 %" and report["on GMS"] == "8 %"
+    assert "from −2.0 to 2.0 %" in bl.advantage_sentences(adv)[0]
+
+
+def test_report_prints_a_negative_range_and_share_with_true_minus_signs():
+    adv = pd.DataFrame([dict(task="1 cm step", controller="new", unit="mm", pd_lugre=1.0,
+                             pd_other=1.0, err_lugre=0.5, err_lugre_min=-0.25,
+                             err_lugre_max=0.75, err_other=1.5, err_other_min=1.25,
+                             err_other_max=2.0, adv_lugre=0.5, adv_other=-0.5,
+                             surviving=-1.0)])
+    row = bl.advantage_report(adv).iloc[0]
+    assert row["on LuGre"] == "0.5 [−0.25 to 0.75] mm"
+    assert row["advantage over PD"] == "0.50 → −0.50 mm" and row["surviving"] == "−100 %"
+    assert "-" not in "".join(row.astype(str))
 
 
 def test_controllers_on_gms_is_the_same_table_in_both_engines(study):

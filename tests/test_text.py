@@ -128,6 +128,27 @@ def test_spread_text_counts_excluded_phases_under_their_word():
         text.spread_text([1.0, 2.0, 3.0], excluded={"diverged": [True, False]})
 
 
+def test_range_text_reads_as_spread_text_from_the_summary_numbers():
+    # the same sentence as spread_text when only the median, min and max were kept
+    for values, kw in (([1.0, 3.0, 2.0], {}), ([0.25, 0.5], dict(fmt=".2f", unit="V")),
+                       ([-16.3, 0.5], dict(unit="%")), ([0.7], dict(unit="s")),
+                       ([0.001, 0.003, 0.002], dict(unit="mm", scale=1e3)),
+                       ([1e-9, 3e-9], {})):
+        v = np.asarray(values)
+        assert text.range_text(np.median(v), v.min(), v.max(), **kw) == \
+            text.spread_text(values, **kw)
+    # collapsed as printed: one number (the phase count is spread_text's, not known here)
+    assert text.range_text(0.123, 0.12299, 0.12301, unit="%") == "0.123 %"
+
+
+def test_range_text_words_the_undefined():
+    assert text.range_text(NAN, 1.0, 2.0) == text.DASH
+    assert text.range_text(None, 1.0, 2.0, missing="no runs") == "no runs"
+    # a bound that is not a number: a dash of its own, so the range says "to"
+    assert text.range_text(1.0, 0.5, INF, unit="%") == "1 [0.5 to —] %"
+    assert text.range_text(-2.5, -3.0, -2.0, fmt="+.1f") == "−2.5 [−3.0 to −2.0]"
+
+
 def test_frame_text_turns_every_cell_into_words():
     df = pd.DataFrame({"t": [0.5, NAN, INF], "ok": [True, False, True], "n": [1, -2, 3],
                        "name": ["a", "b", None]}, index=["r1", "r2", "r3"])

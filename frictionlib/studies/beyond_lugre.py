@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from .. import friction as fr
-from .. import metrics
+from .. import metrics, text
 from .. import thesis as th
 from ..params import FRICTION_MODELS, GMS, Cart, ElastoPlastic, LuGre, validate_number
 from ..references import Sine, Step
@@ -608,8 +608,14 @@ def _digits(unit):
     return 2 if unit == "mm" else 1
 
 
-def _spread(med, lo, hi, digits, unit):
-    return f"{med:.{digits}f} {unit} ({lo:.{digits}f}–{hi:.{digits}f})"
+def _num(value, digits):
+    """One of the table's numbers at the unit's decimals, with a true minus (an advantage < 0)."""
+    return text.fmt_number(value, f".{digits}f")
+
+
+def _spread(med, lo, hi, unit):
+    """A controller's error over the phases: the library's "median [min–max] unit" sentence."""
+    return text.range_text(med, lo, hi, unit=unit)
 
 
 def advantage_report(adv):
@@ -632,8 +638,13 @@ def advantage_report(adv):
     >>> adv.attrs["plants"] = ("LuGre", "GMS")
     >>> advantage_report(adv).iloc[0].to_dict()  # doctest: +NORMALIZE_WHITESPACE
     {'task': '1 cm step', 'controller': 'new', 'PD': '48.0 → 55.0 %',
-     'on LuGre': '1.0 % (0.5–2.0)', 'on GMS': '1.0 % (0.9–1.2)',
+     'on LuGre': '1 [0.5–2] %', 'on GMS': '1 [0.9–1.2] %',
      'advantage over PD': '47.0 → 54.0 %', 'surviving': '115 %'}
+
+    The spread is :func:`frictionlib.text.range_text`'s (three significant
+    digits, so a small error keeps its digits: "0.0123 [0.00511–0.0984] %");
+    the PD and advantage columns keep the unit's decimals, a negative
+    advantage (worse than PD) with a true minus sign.
     """
     _, short = adv.attrs.get("plants", ("LuGre", "other"))
     rows = []
@@ -642,14 +653,15 @@ def advantage_report(adv):
         if math.isnan(r.surviving):
             surviving = "— (no advantage on LuGre to keep)"
         else:
-            surviving = f"{100 * r.surviving:.0f} %"
+            surviving = f"{_num(100 * r.surviving, 0)} %"   # < 0: worse than PD there
         rows.append({"task": r.task, "controller": r.controller,
-                     "PD": f"{r.pd_lugre:.{d}f} → {r.pd_other:.{d}f} {r.unit}",
-                     "on LuGre": _spread(r.err_lugre, r.err_lugre_min, r.err_lugre_max, d,
+                     "PD": f"{_num(r.pd_lugre, d)} → {_num(r.pd_other, d)} {r.unit}",
+                     "on LuGre": _spread(r.err_lugre, r.err_lugre_min, r.err_lugre_max,
                                          r.unit),
-                     f"on {short}": _spread(r.err_other, r.err_other_min, r.err_other_max, d,
+                     f"on {short}": _spread(r.err_other, r.err_other_min, r.err_other_max,
                                             r.unit),
-                     "advantage over PD": f"{r.adv_lugre:.{d}f} → {r.adv_other:.{d}f} {r.unit}",
+                     "advantage over PD": (f"{_num(r.adv_lugre, d)} → {_num(r.adv_other, d)} "
+                                           f"{r.unit}"),
                      "surviving": surviving})
     return pd.DataFrame(rows)
 
@@ -672,10 +684,10 @@ def advantage_sentences(adv):
     for r in adv.itertuples(index=False):
         d = _digits(r.unit)
         who = "the new controller" if r.controller == "new" else f"the {r.controller}"
-        head = (f"{r.task}, {r.controller}: PD leaves {r.pd_lugre:.{d}f} {r.unit} on LuGre and "
-                f"{r.pd_other:.{d}f} on {short}; {who} {r.err_lugre:.{d}f} and "
-                f"{r.err_other:.{d}f}, so its advantage goes from {r.adv_lugre:.{d}f} to "
-                f"{r.adv_other:.{d}f} {r.unit}: ")
+        head = (f"{r.task}, {r.controller}: PD leaves {_num(r.pd_lugre, d)} {r.unit} on LuGre "
+                f"and {_num(r.pd_other, d)} on {short}; {who} {_num(r.err_lugre, d)} and "
+                f"{_num(r.err_other, d)}, so its advantage goes from {_num(r.adv_lugre, d)} to "
+                f"{_num(r.adv_other, d)} {r.unit}: ")
         if math.isnan(r.surviving):
             tail = "it had no advantage on LuGre to begin with."
         elif r.surviving >= 1.0:
