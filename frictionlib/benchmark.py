@@ -1111,7 +1111,8 @@ def search_table(result):
 
 
 def _fmt_j(value):
-    return "diverged" if value == math.inf else f"{value:+.2f}"
+    """A search objective J [-] as text: "+0.00", "−1.21", "diverged" for +∞, "—" for NaN."""
+    return text.fmt_quantity(value, fmt="+.2f", never="diverged", missing=text.DASH)
 
 
 def robustness_table(result, task_key, metric=None):

@@ -183,6 +183,16 @@ def test_objective_scores_a_diverged_point_infinite():
     assert table.set_index("contender").J.to_dict() == {"pd": 0.0, "pid": math.inf}
 
 
+def test_search_table_prints_j_through_frictionlib_text(tiny):
+    # J < 0 (better than PD's rule point) read "-1.21" with a hyphen before; +∞ a diverged
+    # point, NaN none at all
+    assert bm._fmt_j(-1.214) == "−1.21" and bm._fmt_j(0.0) == "+0.00"
+    assert bm._fmt_j(math.inf) == "diverged" and bm._fmt_j(math.nan) == "—"
+    cells = bm.search_table(tiny)[["J rule", "J best"]].to_numpy().ravel()
+    assert all(c == "diverged" or c[0] in "+−" for c in cells), cells
+    assert not any("-" in c for c in cells), cells
+
+
 def test_objective_floors_errors_at_one_encoder_count():
     base = pd.DataFrame([dict(contender="pd", bandwidth=1.0, knob=0.7, task="sine",
                               rms_error=1e-7, noise=0.1, status="ok", ss_error=np.nan)])

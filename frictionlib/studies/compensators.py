@@ -251,18 +251,28 @@ def _median_ok(frame, metric):
 
 
 def ratio_text(value):
-    """A ratio as text: "2.3×", "diverged" for +inf, "—" for NaN.
+    """A ratio as text: "2.35×", "diverged" for +∞, "—" for NaN, None or −∞.
+
+    :func:`frictionlib.text.fmt_quantity` with the benchmark's word for +∞
+    ("diverged") and "does not apply" for the rest, the "×" written against
+    the number.
+
+    Parameters
+    ----------
+    value : float or None
+        A ratio of two errors or noises [-].
+
+    Returns
+    -------
+    str
 
     Examples
     --------
     >>> ratio_text(2.345), ratio_text(float("inf")), ratio_text(float("nan"))
     ('2.35×', 'diverged', '—')
     """
-    if value is None or math.isnan(value):
-        return "—"
-    if value == math.inf:
-        return "diverged"
-    return f"{value:.3g}×"
+    shown = text.fmt_quantity(value, never="diverged", missing=text.DASH)
+    return shown if text.is_missing(value) else f"{shown}×"
 
 
 def rate_table(result, task_key):
