@@ -1,6 +1,7 @@
 """Experiment functions of notebook 06 (frictionlib.studies.pd_coal)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -84,6 +85,43 @@ def test_phase_spread_and_text():
                                                phase=ph), phases=(0.0, 0.5))
     assert list(df.phase) == [0.0, 0.5]
     assert {"error_pct", "reversals", "du_rms"} <= set(df.columns)
+
+
+def test_notebook_lines_print_through_frictionlib_text():
+    # Notebook 06 printed these with its own f-strings: "error -36.81 %" (a hyphen for the
+    # minus) and "never reached (90 % within 5 s)"; they are the library's rule now.
+    stuck = s.pd_step(-4 + 4j, 0.01, duration=1.0)   # k1·1 cm < F_S: never breaks away
+    pct = s.metrics.steady_state_error(stuck)["percent"]
+    assert pct < -99      # k1·1 cm = 0.64 N < F_S: presliding alone, well under 1 % of the step
+    assert s.error_text(stuck) == s.error_text(pct) == f"−{abs(pct):.3g} %"
+    assert s.error_text(0.0) == "+0 %" and s.error_text(None) == "—"
+    assert s.pd_gains_text(-13 + 13j) == "poles −13 ± 13i: k1 = 676.0 N/m, k2 = 47.4 N·s/m"
+    assert s.g_poles_text(350, 450).endswith("1/s: real, over-damped")
+    assert "complex" in s.g_poles_text(3e4, 450)
+    slow = s.coal_step(k1=100, duration=1.0)               # far from 90 % after 1 s
+    line = s.coal_metrics_text(slow)
+    assert line.startswith("error −") and "hunting reversals 0" in line
+    assert "rise time never reached (stays below 90 % of the step in the 1 s run)" in line
+    for shown in (line, s.pd_gains_text(-4 + 4j), s.g_poles_text(350, 450)):
+        assert not re.search(r"-\d", shown) and not sentinels(shown), shown
+
+
+def test_phase_spread_display_words_every_cell():
+    df = s.phase_spread(lambda ph: s.coal_step(k1=100, step=0.01, duration=1.0,
+                                               sensing="quantised", phase=ph),
+                        phases=(0.0, 0.5))
+    out = s.phase_spread_display(df, duration=1.0)
+    assert list(out.columns) == list(df.columns) and out.map(type).eq(str).all().all()
+    assert (out.rise_time == "never reached (stays below 90 % of the step in the 1 s run)").all()
+    cells = " ".join(out.to_numpy().ravel())
+    assert not re.search(r"-\d", cells) and not sentinels(cells), cells
+    # a run that never got half-way has no limit cycle to measure
+    never = df.assign(amplitude=math.nan, rise_time=2.0)
+    shown = s.phase_spread_display(never)
+    assert (shown.amplitude == "— (never got half-way)").all()
+    assert (shown.rise_time == "2.00 s").all()
+    assert s.phase_spread_display(df).rise_time.iloc[0] == \
+        "never reached (stays below 90 % of the step)"
 
 
 def test_raw_velocity_roughens_zhat():

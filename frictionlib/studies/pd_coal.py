@@ -15,6 +15,7 @@ given"), so quantised results are reported over several phases.
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 import pandas as pd
@@ -32,7 +33,9 @@ __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
            "sine_run", "reversal_metrics", "nyquist", "g_poles", "complex_pole_k1", "line_45_k1",
            "spr_region", "coal_step",
            "coal_metrics", "phase_spread", "k_effect", "zhat_sign_changes",
-           "zhat_through_reversals", "chapter6_table", "chapter6_display", "CH6_IDS"]
+           "zhat_through_reversals", "chapter6_table", "chapter6_display", "CH6_IDS",
+           "error_text", "pd_gains_text", "g_poles_text", "coal_metrics_text",
+           "phase_spread_display"]
 
 #: PD sample rate of §6.3 [Hz].
 PD_RATE = th.APPARATUS["PD"].sample_rate
@@ -359,13 +362,165 @@ def zhat_through_reversals(k1=300.0, k2=450.0, phase=0.0, duration=4 * math.pi):
 
 
 # --------------------------------------------------------------------------------------
+# The numbers as notebook 06 prints them (frictionlib.text's rule)
+# --------------------------------------------------------------------------------------
+
+def _never_why(metric, duration=None):
+    """Why ``metric`` can be undefined (:data:`frictionlib.thesis.NEVER_WHY`), in the run's time."""
+    why = th.NEVER_WHY.get(metric)
+    return f"{why} in the {duration:g} s run" if why and duration is not None else why
+
+
+def _pole_text(pole, fmt="g"):
+    """``−b1 ± b2 i`` of a pole [1/s], with a true minus sign."""
+    pole = complex(pole)
+    return f"{text.fmt_number(pole.real, fmt)} ± {text.fmt_number(abs(pole.imag), fmt)}i"
+
+
+def error_text(error, window=1.0):
+    """A signed steady-state error in % of the step: "−28.3 %" (short of the target).
+
+    Parameters
+    ----------
+    error : SimulationResult or float
+        A run (its mean error over the last ``window`` s,
+        :func:`frictionlib.metrics.steady_state_error`), or that error already
+        in % of the step (e.g. :func:`pd_error_vs_poles`'s ``predicted_pct``).
+    window : float
+        [s], for a run.
+
+    Returns
+    -------
+    str
+        Three significant digits, always signed ("+" past the target, "−"
+        short of it); "—" where there is no error (NaN, a zero step).
+
+    Examples
+    --------
+    >>> error_text(pd_step(-4 + 4j, 0.1, duration=3.0))
+    '−28.3 %'
+    >>> error_text(0.51), error_text(float("nan"))
+    ('+0.51 %', '—')
+    """
+    if error is None or isinstance(error, numbers.Real):
+        pct = error
+    else:
+        pct = metrics.steady_state_error(error, window)["percent"]
+    return text.fmt_quantity(pct, "%", "+.3g", missing=text.DASH)
+
+
+def pd_gains_text(pole, m=None):
+    """The PD gains of eq. (6.2) for ``pole`` [1/s], as one line.
+
+    Examples
+    --------
+    >>> pd_gains_text(-4 + 4j)
+    'poles −4 ± 4i: k1 = 64.0 N/m, k2 = 11.4 N·s/m'
+    """
+    k1, k2 = pd_gains_from_poles(pole, m)
+    return (f"poles {_pole_text(pole)}: k1 = {text.fmt_quantity(k1, 'N/m', '.1f')}, "
+            f"k2 = {text.fmt_quantity(k2, 'N·s/m', '.1f')}")
+
+
+def g_poles_text(k1, k2, m=None):
+    """The poles of G(s) (:func:`g_poles`) [1/s] as text, and what they make of the approach.
+
+    Examples
+    --------
+    >>> g_poles_text(350, 450)
+    '−224 and −0.78 1/s: real, over-damped'
+    >>> g_poles_text(25_500, 450)
+    '−112 ± 9.68i 1/s: complex, under-damped'
+    """
+    poles = g_poles(k1, k2, m)
+    if np.any(np.iscomplex(poles)):
+        return f"{_pole_text(poles[0], '.3g')} 1/s: complex, under-damped"
+    slow, fast = sorted(poles.real, key=abs)
+    return f"{text.fmt_number(fast)} and {text.fmt_number(slow)} 1/s: real, over-damped"
+
+
+def coal_metrics_text(result, window=1.0):
+    """:func:`coal_metrics` of a run as one line of text.
+
+    The error is signed (:func:`error_text`); a rise time the run never
+    reaches says so, with the library's reason and the run's length.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    window : float
+        [s] over which the steady-state error is averaged.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> print(coal_metrics_text(coal_step(k1=100, duration=1.0)))
+    error −89.7 %, rise time never reached (stays below 90 % of the step in the 1 s run),
+    hunting reversals 0, RMS Δu 0.0441 V, saturated 0 %
+    """
+    m = coal_metrics(result, window)
+    rise = text.fmt_quantity(m["rise_time"], "s",
+                             why=_never_why("rise_time", float(result.data.t.iloc[-1])))
+    return (f"error {error_text(m['error_pct'])}, rise time {rise}, "
+            f"hunting reversals {m['reversals']}, RMS Δu {text.fmt_quantity(m['du_rms'], 'V')}, "
+            f"saturated {text.fmt_quantity(100 * m['saturation'], '%')}")
+
+
+def _amplitude_text(a):
+    """A limit cycle's amplitude [m] (:func:`frictionlib.metrics.hunting`) for a table cell."""
+    if text.is_missing(a):
+        return f"{text.DASH} (never got half-way)"
+    return "no limit cycle" if a == 0 else text.fmt_quantity(a, "µm", ".0f", scale=1e6)
+
+
+def phase_spread_display(spread, duration=None):
+    """:func:`phase_spread` of :func:`coal_metrics` as a reader sees it: every cell text.
+
+    Parameters
+    ----------
+    spread : pandas.DataFrame
+        One row per encoder phase: ``phase``, ``error_pct`` [% of the step],
+        ``reversals``, ``amplitude`` [m], ``du_rms`` [V], ``saturation``
+        (fraction), ``rise_time`` [s] (NaN: never reached).
+    duration : float, optional
+        Length of the runs [s], for the reason a rise time is never reached.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Same columns: the error signed (true minus), the amplitude in µm or
+        "no limit cycle", the rise time in s or "never reached (stays below
+        90 % of the step …)".
+
+    Examples
+    --------
+    >>> spread = pd.DataFrame({"phase": [0.0, 0.5], "error_pct": [0.49, -16.32],
+    ...     "reversals": [1, 0], "amplitude": [0.0, 2.5e-5], "du_rms": [0.293, 0.263],
+    ...     "saturation": [0.0, 0.0], "rise_time": [2.6, float("nan")]})
+    >>> phase_spread_display(spread, duration=5.0).loc[1].to_dict()
+    ... # doctest: +NORMALIZE_WHITESPACE
+    {'phase': '0.50', 'error_pct': '−16.32', 'reversals': '0', 'amplitude': '25 µm',
+     'du_rms': '0.263', 'saturation': '0.000',
+     'rise_time': 'never reached (stays below 90 % of the step in the 5 s run)'}
+    """
+    why = _never_why("rise_time", duration)
+    formats = {"phase": ".2f", "error_pct": "+.2f", "du_rms": ".3f", "saturation": ".3f",
+               "amplitude": _amplitude_text,
+               "rise_time": lambda t: text.fmt_quantity(t, "s", ".2f", why=why)}
+    return text.frame_text(spread, formats={c: f for c, f in formats.items()
+                                            if c in spread.columns})
+
+
+# --------------------------------------------------------------------------------------
 # The thesis's chapter-6 numbers beside the simulation
 # --------------------------------------------------------------------------------------
 
 def _why_never(exp):
     """Why the row's metric can be +∞ (:data:`frictionlib.thesis.NEVER_WHY`), in the run's time."""
-    why = th.NEVER_WHY.get(exp.metric)
-    return f"{why} in the {exp.duration:g} s run" if why else None
+    return _never_why(exp.metric, exp.duration)
 
 
 def _why(holds_ideal, holds_quantised, ideal, q):
