@@ -11,7 +11,8 @@ argument name (with their ranges, for the tests).
 - :mod:`frictionlib.panels.phenomena`: notebook 02 (Stribeck curve, memory, stick-slip, PID).
 - :mod:`frictionlib.panels.servo`: notebook 03 (velocity estimate, Euler observer).
 - :mod:`frictionlib.panels.identification`: notebook 05 (glide fit, open-loop validation).
-- :mod:`frictionlib.panels.pd_coal`: notebook 06 (PD poles, SPR region, C-O-A-L gains).
+- :mod:`frictionlib.panels.pd_coal`: notebook 06 (PD poles, SPR region, C-O-A-L gains, a
+  live C-O-A-L gain map).
 - :mod:`frictionlib.panels.new_controller`: notebook 07 (poles, γ, h, l, sensing).
 - :mod:`frictionlib.panels.future_work`: notebook 08 (model mismatch, observer integrator).
 - :mod:`frictionlib.panels.benchmark`: notebook 09 (task, controller, tuning, plant).
@@ -139,6 +140,8 @@ ALL = {s.name: s for s in (
           defaults="SPR_DEFAULTS"),
     _spec("coal", "pd_coal", "coal_panel", "06_pd_and_coal.ipynb", "k2",
           {"k1", "k2", "k", "step", "sensing"}, "COAL_DEFAULTS"),
+    _spec("coal_map", "pd_coal", "coal_map_panel", "06_pd_and_coal.ipynb", "k",
+          {"k", "phase"}, "COAL_MAP_DEFAULTS"),
     _spec("new_controller", "new_controller", "new_controller_panel",
           "07_new_controller.ipynb", "gamma",
           {"b1", "b2", "gamma", "h", "l", "sensing", "sample_rate", "scenario"}, "DEFAULTS"),

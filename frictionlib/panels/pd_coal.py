@@ -5,21 +5,25 @@
 - :func:`spr_panel`: the Nyquist plot of G(iω) and the admissible (k1, k2)
   region of Theorem 6.2 for chosen gains (no simulation);
 - :func:`coal_panel`: C-O-A-L step response for chosen k1, k2, k, step and
-  sensing (figs. 6.16–6.22), with the control voltage.
+  sensing (figs. 6.16–6.22), with the control voltage;
+- :func:`coal_map_panel`: a live C-O-A-L gain map over (k1, k2) for a chosen
+  observer gain k and encoder phase (the coarse, live version of §4's map).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.colors import LogNorm
 
-from .. import design, text
+from .. import design, maps, text
 from ..design import pd_gains_from_poles
+from ..studies import maps_notebooks as map_study
 from ..studies import pd_coal as study
 from ..widgets import LivePlot, choice, float_slider, panel
 from ._controls import POLE_LABELS, exact_log_slider
 
-__all__ = ["pd_panel", "spr_panel", "coal_panel", "PD_DEFAULTS", "SPR_DEFAULTS",
-           "COAL_DEFAULTS"]
+__all__ = ["pd_panel", "spr_panel", "coal_panel", "coal_map_panel", "PD_DEFAULTS",
+           "SPR_DEFAULTS", "COAL_DEFAULTS", "COAL_MAP_DEFAULTS", "COAL_MAP_CELLS"]
 
 #: Defaults of :func:`pd_panel`: fig. 6.1 (poles −4 ± 4i, 10 cm).
 PD_DEFAULTS = dict(b1=4.0, b2=4.0, step=0.1)
@@ -28,6 +32,14 @@ SPR_DEFAULTS = dict(k1=350.0, k2=450.0)
 #: Defaults of :func:`coal_panel`: fig. 6.16 (k1 = 350, k2 = 450, k = 0.001, 10 cm, quantised).
 COAL_DEFAULTS = dict(k1=350.0, k2=450.0, k=1e-3, step="10 cm", sensing="quantised")
 _STEPS = {"10 cm": 0.1, "1 cm": 0.01}
+#: Defaults of :func:`coal_map_panel`: the thesis's observer gain, encoder phase 0.
+COAL_MAP_DEFAULTS = dict(k=1e-3, phase=0.0)
+#: Cells per axis of the live map: 8 × 8 = 64 runs of 3 s at 3 kHz, about 0.2 s on the
+#: compiled engine (the 16 × 16 map of §4 over two phases takes about 2 s, too slow to follow
+#: a slider; benchmarks/latency.py measures the panel in the browser).
+COAL_MAP_CELLS = 8
+#: Gain ranges of the live map, those of §4's map (maps_notebooks.coal_map) [N/m, N·s/m].
+_COAL_MAP_K1, _COAL_MAP_K2 = (50.0, 1000.0), (10.0, 1000.0)
 
 
 def _poles_text(poles):
@@ -205,4 +217,104 @@ def coal_panel(duration=3.0):
         return out
 
     box = panel(controls, update, plot, title="C-O-A-L: gains k1, k2 and observer gain k")
+    return box, update
+
+
+def _log_edges(centres):
+    """Cell edges around log-spaced centres: geometric midpoints, half a step beyond the ends."""
+    c = np.log(np.asarray(centres, dtype=float))
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.exp(np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]]))
+
+
+def coal_map_panel(cells=COAL_MAP_CELLS):
+    """Widget: a live C-O-A-L gain map — |e_ss| over (k1, k2) for a chosen k and encoder phase.
+
+    Each change runs ``cells`` × ``cells`` 1 cm steps of 3 s at the C-O-A-L's
+    apparatus (3 kHz, velocity every 10 cycles, a = 80 1/s; one encoder
+    phase) through :func:`frictionlib.studies.maps_notebooks.coal_map` on the
+    compiled engine and recolours the map; the SPR bound k2 = σ0 m/σ1
+    (Theorem 6.2) and the complex-pole line k1 = k2²/(4m) are drawn on it, the
+    best cell is marked. Controls: observer gain k [1/s] (10⁻⁵ … 10⁻¹, log)
+    and encoder phase (0 … 0.95), both acting on release.
+
+    Parameters
+    ----------
+    cells : int
+        Grid points per axis (2 … 16).
+
+    Returns
+    -------
+    (box, update)
+        ``update(k, phase)`` computes the map, redraws and returns dict
+        ``table`` (the :func:`frictionlib.maps.gain_map` frame), ``error_pct``
+        (2-D, |e_ss| in % of the step, rows k2, columns k1; NaN where the run
+        diverged), ``best_k1``, ``best_k2``, ``best_error_pct``,
+        ``small_cells`` (cells below 1 % of the step), ``diverged_cells``,
+        ``elapsed_s``.
+    """
+    if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) \
+            or not 2 <= cells <= 16:
+        raise ValueError(f"coal_map_panel: cells = {cells!r} must be an integer from 2 to 16 "
+                         "(16 × 16 runs take seconds per change)")
+    k1s, k2s = np.geomspace(*_COAL_MAP_K1, cells), np.geomspace(*_COAL_MAP_K2, cells)
+    plot = LivePlot(1, 1, figsize=(6.4, 4.6))
+    ax = plot.axes[0]
+    norm = LogNorm(0.01, 100.0)
+    mesh = plot.add_mesh("error", 0, _log_edges(k1s), _log_edges(k2s), cmap="viridis_r",
+                         norm=norm)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    # the colour bar as an inset beside the map: part of the map's axes for the layout
+    plot.fig.colorbar(mesh, cax=ax.inset_axes([1.03, 0.0, 0.04, 1.0]), extend="both",
+                      label="|e_ss| [% of the 1 cm step] (grey: diverged)")
+    # The analytic lines are LivePlot lines (drawn over the mesh, which is drawn over the
+    # kept background); their data never change.
+    x_edges, y_edges = _log_edges(k1s), _log_edges(k2s)
+    spr = maps.spr_boundary()
+    k2_line = np.geomspace(y_edges[0], y_edges[-1], 50)
+    fixed_lines = dict(spr=([x_edges[0], x_edges[-1]], [spr, spr]),
+                       complex=(study.complex_pole_k1(k2_line), k2_line))
+    plot.add_line("spr", 0, color="w", ls="--", lw=1.2)
+    plot.add_line("complex", 0, color="w", ls=":", lw=1.2)
+    plot.add_line("best", 0, "o", mfc="none", mec="r", ms=12, mew=2)
+    # no legend: a "best" placement would follow the marker and force a full redraw
+    plot.label(0, "k1 [N/m]", "k2 [N·s/m]", "C-O-A-L gain map, 1 cm step\nred ring: best "
+               "cell; dashed: SPR bound k2 = σ0 m/σ1; dotted: k1 = k2²/(4m)", legend=False)
+    controls = dict(
+        k=exact_log_slider("observer k [1/s]", COAL_MAP_DEFAULTS["k"], 1e-5, 1e-1),
+        phase=float_slider("encoder phase", COAL_MAP_DEFAULTS["phase"], 0.0, 0.95, 0.05),
+    )
+    box = None
+
+    def update(k, phase):
+        table = map_study.coal_map(n=cells, phases=(phase,), k=k)
+        grid = table.pivot_table(index="k2", columns="k1", values="abs_ss_error_m",
+                                 aggfunc="first", dropna=False)
+        grid = grid.reindex(index=k2s, columns=k1s)
+        error = 100.0 * grid.to_numpy(dtype=float) / map_study.STEP
+        finite = np.isfinite(error)
+        out = dict(table=table, error_pct=error, small_cells=int((error < 1.0).sum()),
+                   diverged_cells=int((table["diverged"] > 0).sum()),
+                   elapsed_s=float(table.attrs.get("elapsed_s", float("nan"))),
+                   best_k1=None, best_k2=None, best_error_pct=None)
+        if finite.any():
+            j, i = np.unravel_index(np.nanargmin(error), error.shape)
+            out.update(best_k1=float(k1s[i]), best_k2=float(k2s[j]),
+                       best_error_pct=float(error[j, i]))
+        plot.update(error=error, best=([out["best_k1"] or np.nan], [out["best_k2"] or np.nan]),
+                    **fixed_lines)
+        if box is not None:
+            best = ("every run diverged" if out["best_k1"] is None else
+                    f"best |e_ss| <b>{text.fmt_quantity(out['best_error_pct'], '%')}</b> at "
+                    f"k1 = {text.fmt_quantity(out['best_k1'], 'N/m')}, "
+                    f"k2 = {text.fmt_quantity(out['best_k2'], 'N·s/m')}")
+            box.status.value = (
+                f"{best}; {out['small_cells']} of {cells * cells} cells below 1 % of the step; "
+                f"diverged in {out['diverged_cells']}; {cells * cells} runs in "
+                f"{text.fmt_quantity(out['elapsed_s'], 's', '.2g')}")
+        return out
+
+    box = panel(controls, update, plot, title="C-O-A-L gain map, live: observer gain k and "
+                                              "encoder phase")
     return box, update
