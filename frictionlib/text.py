@@ -198,8 +198,8 @@ def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases", *, why=N
     - phases left out for another reason (``excluded``) are counted the same
       way, "diverged in 1 of 5 phases";
     - a single phase reads as :func:`fmt_quantity` would print it;
-    - with a negative bound the range reads "[−3.2 to −3.1]" so that no dash is
-      mistaken for a minus sign.
+    - with a negative (or signed, "+.2f") bound the range reads "[−3.2 to −3.1]"
+      so that no dash is mistaken for a minus sign.
 
     Parameters
     ----------
@@ -292,8 +292,9 @@ def range_text(median, low, high, fmt=".3g", unit="", scale=1.0, missing=DASH):
     hand, :func:`spread_text` says more: how many phases never reached it.
 
     - a range that collapses to one printed number reads as that number;
-    - with a negative (or missing) bound the range reads "[−3.2 to −3.1]", so
-      that no dash is mistaken for a minus sign;
+    - with a negative, signed ("+.2f") or missing bound the range reads
+      "[−3.2 to −3.1]", so that no dash is mistaken for a minus sign or run
+      into a plus;
     - a missing bound (NaN, None, ±∞) reads "—".
 
     Parameters
@@ -319,6 +320,8 @@ def range_text(median, low, high, fmt=".3g", unit="", scale=1.0, missing=DASH):
     '1 [0.5–2] %'
     >>> range_text(-0.25, -0.5, 0.1, fmt=".2f", unit="mm")
     '−0.25 [−0.50 to 0.10] mm'
+    >>> range_text(0.98, 0.02, 1.95, fmt="+.2f", unit="%")
+    '+0.98 [+0.02 to +1.95] %'
     >>> range_text(0.0021, 0.00205, 0.00214, unit="mm", scale=1e3)
     '2.1 [2.05–2.14] mm'
     >>> range_text(2.0, 2.001, 1.999), range_text(float("nan"), 1.0, 2.0)
@@ -331,7 +334,8 @@ def range_text(median, low, high, fmt=".3g", unit="", scale=1.0, missing=DASH):
     tail = f" {unit}" if unit else ""
     if lo == hi:
         return f"{med}{tail}"
-    sep = " to " if "−" in lo + hi or DASH in (lo, hi) else "–"
+    signed = "−" in lo + hi or lo.startswith("+") or hi.startswith("+")
+    sep = " to " if signed or DASH in (lo, hi) else "–"
     return f"{med} [{lo}{sep}{hi}]{tail}"
 
 

@@ -149,6 +149,13 @@ def test_range_text_words_the_undefined():
     assert text.range_text(-2.5, -3.0, -2.0, fmt="+.1f") == "−2.5 [−3.0 to −2.0]"
 
 
+def test_a_signed_range_reads_to_not_a_dash_before_a_plus():
+    # "+0.02–+1.95" runs the dash into the sign: a signed format says "to", as a negative does
+    assert text.range_text(0.98, 0.02, 1.95, fmt="+.2f", unit="%") == "+0.98 [+0.02 to +1.95] %"
+    assert text.spread_text([0.5, 1.5], fmt="+.1f") == "+1.0 [+0.5 to +1.5]"
+    assert text.spread_text([0.5, 1.5], fmt=".1f") == "1.0 [0.5–1.5]"
+
+
 def test_frame_text_turns_every_cell_into_words():
     df = pd.DataFrame({"t": [0.5, NAN, INF], "ok": [True, False, True], "n": [1, -2, 3],
                        "name": ["a", "b", None]}, index=["r1", "r2", "r3"])
