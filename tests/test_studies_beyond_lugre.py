@@ -1,6 +1,7 @@
 """Tests of frictionlib.studies.beyond_lugre, the experiments of notebook 04."""
 
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -56,6 +57,20 @@ def test_presliding_drift_record(drift):
     assert list(d.columns) == ["model", "t", "F_applied", "x", "F"]
     one = d[d.model == "GMS"]
     assert len(one) == 6 * 200 + 1 and one["t"].iloc[-1] == pytest.approx(6.0)
+
+
+def test_drift_sentences_say_who_drifts(drift):
+    lines = dict(zip(drift["table"].model, bl.drift_sentences(drift["table"])))
+    assert lines["LuGre"].startswith("LuGre: drifts +4.")           # ≈ 4.1 µm per period
+    for name in ("elasto-plastic", "GMS"):
+        assert "does not drift (|change per period| = " in lines[name], lines[name]
+        assert ", rounding); largest applied force 0.90 N" in lines[name]
+    # backwards and to rounding: true minus signs, in the mantissa and in the exponent
+    t = drift["table"].assign(drift_per_cycle_m=[-2e-6, 3e-20, 0.0])
+    back, tiny, zero = bl.drift_sentences(t)
+    assert "drifts −2.00 µm per period" in back and "= 3.0e−20 m, rounding" in tiny
+    assert "= 0.0e+00 m" in zero
+    assert not re.search(r"-\d", back + tiny + zero)
 
 
 def test_presliding_drift_validation():

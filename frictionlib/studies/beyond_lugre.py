@@ -40,7 +40,7 @@ from ..params import FRICTION_MODELS, GMS, Cart, ElastoPlastic, LuGre, validate_
 from ..references import Sine, Step
 from ..simulate import simulate, simulate_open_loop
 
-__all__ = ["compared_models", "drift_force", "presliding_drift", "imposed_path",
+__all__ = ["compared_models", "drift_force", "presliding_drift", "drift_sentences", "imposed_path",
            "inner_loop_knots", "inner_loops", "closure_sentences", "cycle_energy",
            "ControllerSetup", "CONTROLLERS", "TASKS", "GMSStudy", "controllers_on_gms",
            "advantage_table", "advantage_report", "advantage_sentences", "CLOSURE_TOLERANCE"]
@@ -189,6 +189,48 @@ def presliding_drift(models=None, bias=0.5, amplitude=0.4, frequency=1.0, cycles
         frames.append(pd.DataFrame({"model": name, "t": d["t"], "F_applied": d["u"] * cart.K,
                                     "x": d["x"], "F": d["F"]}))
     return {"data": pd.concat(frames, ignore_index=True), "table": pd.DataFrame(rows)}
+
+
+def drift_sentences(table, rounding=1e-12):
+    """One line per model of a :func:`presliding_drift` table: does it drift, and how far.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        ``presliding_drift(...)["table"]``.
+    rounding : float
+        [m] per period: a smaller change is floating-point rounding, not a drift.
+
+    Returns
+    -------
+    list of str
+        The drift signed (a true minus sign when the cart creeps backwards).
+
+    Examples
+    --------
+    >>> t = pd.DataFrame([dict(model="LuGre", drift_per_cycle_m=-1.234e-6, F_max_N=0.9,
+    ...                        max_abs_z_m=9e-6),
+    ...                   dict(model="GMS", drift_per_cycle_m=1.4e-20, F_max_N=0.9,
+    ...                        max_abs_z_m=9e-6)])
+    >>> for line in drift_sentences(t):
+    ...     print(line)
+    LuGre: drifts −1.23 µm per period; largest applied force 0.90 N, largest |z| 9.00 µm
+    GMS: does not drift (|change per period| = 1.4e−20 m, rounding); largest applied force
+    0.90 N, largest |z| 9.00 µm
+    """
+    out = []
+    for r in table.itertuples(index=False):
+        moved = abs(r.drift_per_cycle_m)
+        if moved > rounding:
+            verdict = (f"drifts {text.fmt_quantity(r.drift_per_cycle_m, 'µm', '+.2f', scale=1e6)}"
+                       " per period")
+        else:
+            verdict = (f"does not drift (|change per period| = "
+                       f"{text.fmt_quantity(moved, 'm', '.1e')}, rounding)")
+        out.append(f"{r.model}: {verdict}; largest applied force "
+                   f"{text.fmt_quantity(r.F_max_N, 'N', '.2f')}, largest |z| "
+                   f"{text.fmt_quantity(r.max_abs_z_m, 'µm', '.2f', scale=1e6)}")
+    return out
 
 
 # -- hysteresis with inner loops (Al-Bender et al. 2005) ---------------------------------------
