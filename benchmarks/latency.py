@@ -59,10 +59,16 @@ def table(report):
     start, end = report.get("load_average_start"), report.get("load_average_end")
     load = (f"1-minute load average {start[0]:.1f} at the start and {end[0]:.1f} at the end"
             if start and end else "load average not available")
+    # Below one runnable process per core at the start nothing else was competing; the rise
+    # during the run is the browser, the server and the kernel themselves.
+    if start and start[0] < 0.5 * report["cpus"]:
+        load += "; no other work on the machine when it started"
+    elif start:
+        load += "; other work was using the same cores"
     lines = [
         f"Measured by `python benchmarks/latency.py` on {report['measured'][:10]} on this "
         f"project's {report['cpus']}-core machine in JupyterLab in headless Chromium "
-        f"({load}; other sessions were using the same cores), {report['repeats']} drags per "
+        f"({load}), {report['repeats']} drags per "
         f"panel: release of the mouse → the new figure decoded in the page, median "
         f"(min–max); for a slider that follows the drag, also the median interval between "
         f"figures while dragging. Where the time goes, medians of each part: in the kernel, "
