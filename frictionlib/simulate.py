@@ -1456,7 +1456,9 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
         ``"compiled"`` the numba kernel of :mod:`frictionlib.engine` (the same
         arithmetic, 20–40× faster; only for the built-in controllers, sensing,
         friction models (LuGre, DirectionalLuGre, ElastoPlastic, GMS) and
-        references, without ``external_force`` or ``plant``); ``"auto"`` the
+        references, with :class:`OpenLoop` and a :class:`ConstantForce` as
+        ``external_force``, without another ``external_force`` or a
+        ``plant``); ``"auto"`` the
         kernel when every piece is built in and numba is installed, else the
         Python loop. Same record and errors either
         way (``tests/test_engine.py``); ``settings["engine"]`` says which ran.
