@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import maps
+from .. import maps, text
 from ..design import PD_MODEL_BETA
 from ..params import Cart, LuGre
 from ..references import Step
@@ -78,8 +78,14 @@ def _small(m):
 def _best(m, x, y):
     ok = m[m.diverged == 0]
     row = ok.loc[ok.abs_ss_error_m.idxmin()]
-    return (f"The smallest median |e_ss| is {_mm(row.abs_ss_error_m)} at {x} = {row[x]:.3g}, "
-            f"{y} = {row[y]:.3g}")
+    return (f"The smallest median |e_ss| is {_mm(row.abs_ss_error_m)} at {x} = {_gain(row[x])}, "
+            f"{y} = {_gain(row[y])}")
+
+
+def _gain(value):
+    """A gain as a reader writes it: 4 significant digits without an exponent below 10⁴
+    (2000, 676, 47.4), else 1e+05 style through frictionlib.text."""
+    return text.fmt_number(float(value), ".4g" if 1e-3 <= abs(value) < 1e4 else ".3g")
 
 
 def _hunting(m):
@@ -96,8 +102,8 @@ def read_pd_map(m, cart=None, friction=None):
     # The PD stops where k1 |e| no longer beats the friction: |e_ss| ≤ Fs/k1, the dead band.
     inside = by_k1.to_numpy() <= np.minimum(band, STEP) * (1 + 1e-9)
     lines = [f"Steady-state error falls as k1 grows: the median |e_ss| over k2 is "
-             f"{_mm(by_k1.iloc[0])} at k1 = {by_k1.index[0]:.3g} N/m and "
-             f"{_mm(by_k1.iloc[-1])} at k1 = {by_k1.index[-1]:.3g} N/m; at {_share(inside)} "
+             f"{_mm(by_k1.iloc[0])} at k1 = {_gain(by_k1.index[0])} N/m and "
+             f"{_mm(by_k1.iloc[-1])} at k1 = {_gain(by_k1.index[-1])} N/m; at {_share(inside)} "
              f"values of k1 it lies within the dead band min(Fs/k1, step) of a PD against "
              f"static friction (Fs = {friction.Fs:g} N).",
              f"{_best(m, 'k1', 'k2')}."]
@@ -110,8 +116,8 @@ def read_pd_map(m, cart=None, friction=None):
     settled = np.isfinite(ok.settling_time_s)
     short = ok.ss_error_m[~settled] < 0
     lines.append(f"Settled within 5 % of the step at {_share(settled)} grid points; the others "
-                 f"never do (settling time +∞), {_share(short)} of them stuck short of the "
-                 "target.")
+                 f"never do (their settling time: never reached), {_share(short)} of them stuck "
+                 "short of the target.")
     lines.append(f"Hunting (late error reversals) at {_share(_hunting(ok))} points: a PD has no "
                  "integral action to wind up against static friction.")
     if (m.diverged > 0).any():
