@@ -367,7 +367,7 @@ def compare(label, what, a_name, a, b_name, b, unit="", scale=1.0, margin=MARGIN
     holds = mag(a) < (1.0 - margin) * mag(b)
     evidence = (f"{what}: {a_name} {text.fmt_quantity(mag(a), unit, scale=scale)}, "
                 f"{b_name} {text.fmt_quantity(mag(b), unit, scale=scale)}"
-                f" (needs a {margin:.0%} margin)")
+                f" (needs a {text.fmt_number(100 * margin, '.3g')} % margin)")
     return Claim(label, bool(holds), evidence)
 
 
