@@ -191,7 +191,8 @@ def analytic_checks():
     alpha, beta = dynamic_feedback_gains(-4 + 4j, m)
     rows = [
         dict(figure="§7.4.2", id="ki", claim="integral gain k_i ≈ 6.3 at -4±4i",
-             thesis="6.3", ideal=f"{integral_gain(alpha, 1e9, 20.0, fr):.4g}", quantised="",
+             thesis="6.3", ideal=text.fmt_number(integral_gain(alpha, 1e9, 20.0, fr), ".4g"),
+             quantised="",
              verdict="differs",
              why="ERRATA E5: k_i = σ0² h/(γ α) = 200/α with α = −m(b1²+b2²) = −64 → −3.125; "
                  "6.25 only if m is dropped"),
@@ -203,7 +204,8 @@ def analytic_checks():
              ideal=f"{spr_test(350, 450).k2_min:.2f}", quantised="", verdict="agrees",
              why="analytic bound σ0 m/σ1; the numeric test agrees"),
         dict(figure="§7.4", id="P", claim="closed-form P solves PA + AᵀP = −T", thesis="—",
-             ideal=f"P11 = {lyapunov_P(alpha, beta, 20, 0.1, m)[0, 0]:.4g}", quantised="",
+             ideal=f"P11 = {text.fmt_number(lyapunov_P(alpha, beta, 20, 0.1, m)[0, 0], '.4g')}",
+             quantised="",
              verdict="agrees", why="checked against scipy in tests/test_design.py"),
     ]
     return rows

@@ -270,7 +270,7 @@ def test_run_experiment_with_plant_mismatch(experiments):
 
 def test_analytic_checks():
     rows = {r["id"]: r for r in thesis.analytic_checks()}
-    assert rows["ki"]["ideal"] == "-3.125" and rows["ki"]["verdict"] == "differs"
+    assert rows["ki"]["ideal"] == "−3.125" and rows["ki"]["verdict"] == "differs"
     assert "E5" in rows["ki"]["why"]
     assert rows["omega_n"]["ideal"] == "223.6 rad/s" and "E6" in rows["omega_n"]["why"]
     assert rows["spr"]["ideal"] == "404.04" and rows["spr"]["verdict"] == "agrees"
