@@ -26,7 +26,7 @@ import pandas as pd
 __all__ = ["LAB_FILES", "lab_data_path", "load_lab", "load_glides", "load_velocity_step",
            "load_open_loop", "load_presliding", "load_lab_truth", "LAB_RECORDS", "lab_record",
            "EmpsData", "EMPS_FILES", "EMPS_ENV_VAR", "EMPS_COUNT", "emps_dir", "load_emps",
-           "load_emps_record"]
+           "load_emps_record", "load_emps_pair"]
 
 #: Lab data files by short name (all in the package folder ``frictionlib/data``).
 LAB_FILES = {
@@ -366,4 +366,27 @@ def load_emps_record(kind="estimation"):
         return load_emps(kind).to_record()
     except FileNotFoundError as exc:
         print(f"EMPS data not available.\n{exc}")
+        return None
+
+
+def load_emps_pair(skipped="this section"):
+    """Both EMPS files, ``(estimation, validation)``, or None if one is absent.
+
+    Like :func:`load_emps_record`: a missing file gives ``None`` and prints
+    ``"EMPS data not available — <skipped> is skipped."`` with where to get the
+    benchmark, so that a notebook or study without it still runs.
+
+    Parameters
+    ----------
+    skipped : str
+        What the caller leaves out without the data (e.g. "this comparison").
+
+    Returns
+    -------
+    tuple of EmpsData or None
+    """
+    try:
+        return load_emps("estimation"), load_emps("validation")
+    except FileNotFoundError as exc:
+        print(f"EMPS data not available — {skipped} is skipped.\n{exc}")
         return None

@@ -100,7 +100,7 @@ def test_bad_names_raise_value_errors():
         ds.load_emps("training")
 
 
-def test_missing_emps_files_say_where_to_get_them(tmp_path, monkeypatch):
+def test_missing_emps_files_say_where_to_get_them(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv(ds.EMPS_ENV_VAR, str(tmp_path))
     with pytest.raises(FileNotFoundError) as info:
         ds.load_emps("estimation")
@@ -108,6 +108,11 @@ def test_missing_emps_files_say_where_to_get_them(tmp_path, monkeypatch):
     assert "Nonlinear System Identification Benchmarks" in message
     assert "data/external/emps" in message and ds.EMPS_ENV_VAR in message
     assert str(tmp_path) in message
+    # the studies' form: None, and the same hint printed after what is skipped
+    assert ds.load_emps_pair("this comparison") is None
+    printed = capsys.readouterr().out
+    assert printed.startswith("EMPS data not available — this comparison is skipped.\n")
+    assert "Nonlinear System Identification Benchmarks" in printed
 
 
 def test_default_emps_folder_is_in_the_repository(monkeypatch):

@@ -557,12 +557,10 @@ def emps_study(**idim_kwargs):
         download them (from :func:`datasets.load_emps`) are printed, so that a
         notebook without the data still runs.
     """
-    try:
-        est = ds.load_emps("estimation")
-        val = ds.load_emps("validation")
-    except FileNotFoundError as exc:
-        print(f"EMPS data not available — this section is skipped.\n{exc}")
+    pair = ds.load_emps_pair("this section")
+    if pair is None:
         return None
+    est, val = pair
     fits = {name: idf.idim_ls(est.t, est.qm, est.force, asymmetric=(name == "asymmetric"),
                               **idim_kwargs)
             for name in ("symmetric", "asymmetric")}

@@ -486,12 +486,10 @@ def emps_comparison(refit=False):
     EmpsComparison or None
         None when the EMPS files are absent (the reason is printed).
     """
-    try:
-        est = ds.load_emps("estimation")
-        val = ds.load_emps("validation")
-    except FileNotFoundError as exc:
-        print(f"EMPS data not available — this comparison is skipped.\n{exc}")
+    pair = ds.load_emps_pair("this comparison")
+    if pair is None:
         return None
+    est, val = pair
     idim = idf.idim_ls(est.t, est.qm, est.force)
     fitted = {key: emps_fit(key, refit) for key in ("coulomb", "lugre")}
     models = {"idim": idim_as_lugre(idim)}
