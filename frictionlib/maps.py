@@ -47,7 +47,7 @@ from .simulate import (
 )
 
 __all__ = ["KINDS", "METRICS", "gain_map", "make_controller", "spr_boundary",
-           "complex_pole_boundary", "plot_gain_map"]
+           "complex_pole_boundary", "map_grid", "plot_gain_map"]
 
 
 #: Controller names a map accepts: the keys and aliases of :data:`frictionlib.registry.KINDS`.
@@ -315,6 +315,30 @@ def complex_pole_boundary(k1, m=2.0, beta=0.0):
     return 2.0 * np.sqrt(m * np.asarray(k1, dtype=float)) - beta
 
 
+def map_grid(frame, x, y, metric):
+    """A :func:`gain_map` metric as a 2-D array over its (x, y) grid.
+
+    Returns
+    -------
+    xs, ys : ndarray
+        The grid values of ``x`` and ``y``, increasing.
+    values : ndarray, shape (len(ys), len(xs))
+        ``metric`` at (xs[j], ys[i]) in row i, column j (NaN where a point is missing).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> m = pd.DataFrame({"k1": [1.0, 1.0, 2.0, 2.0], "k2": [5.0, 6.0, 5.0, 6.0],
+    ...                   "e": [0.1, 0.2, 0.3, 0.4]})
+    >>> xs, ys, values = map_grid(m, "k1", "k2", "e")
+    >>> xs.tolist(), ys.tolist(), values.tolist()
+    ([1.0, 2.0], [5.0, 6.0], [[0.1, 0.3], [0.2, 0.4]])
+    """
+    table = frame.pivot_table(index=y, columns=x, values=metric, aggfunc="first",
+                              dropna=False)
+    return table.columns.to_numpy(float), table.index.to_numpy(float), table.to_numpy(float)
+
+
 def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label=None,
                   logx=False, logy=False):
     """Draw ``metric`` of a :func:`gain_map` over the (x, y) grid; returns the mesh.
@@ -326,10 +350,7 @@ def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label
     import matplotlib.pyplot as plt
 
     ax = plt.gca() if ax is None else ax
-    table = frame.pivot_table(index=y, columns=x, values=metric, aggfunc="first",
-                              dropna=False)
-    xs, ys = table.columns.to_numpy(float), table.index.to_numpy(float)
-    z = table.to_numpy(float)
+    xs, ys, z = map_grid(frame, x, y, metric)
     finite = z[np.isfinite(z)]
     cm = plt.get_cmap(cmap).with_extremes(over="white", bad="0.6")
     if log:

@@ -289,10 +289,8 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
 
     def update(k, phase):
         table = map_study.coal_map(n=cells, phases=(phase,), k=k)
-        grid = table.pivot_table(index="k2", columns="k1", values="abs_ss_error_m",
-                                 aggfunc="first", dropna=False)
-        grid = grid.reindex(index=k2s, columns=k1s)
-        error = 100.0 * grid.to_numpy(dtype=float) / map_study.STEP
+        xs, ys, abs_error = maps.map_grid(table, "k1", "k2", "abs_ss_error_m")
+        error = 100.0 * abs_error / map_study.STEP
         finite = np.isfinite(error)
         out = dict(table=table, error_pct=error, small_cells=int((error < 1.0).sum()),
                    diverged_cells=int((table["diverged"] > 0).sum()),
@@ -300,7 +298,7 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
                    best_k1=None, best_k2=None, best_error_pct=None)
         if finite.any():
             j, i = np.unravel_index(np.nanargmin(error), error.shape)
-            out.update(best_k1=float(k1s[i]), best_k2=float(k2s[j]),
+            out.update(best_k1=float(xs[i]), best_k2=float(ys[j]),
                        best_error_pct=float(error[j, i]))
         plot.update(error=error, best=([out["best_k1"] or np.nan], [out["best_k2"] or np.nan]),
                     **fixed_lines)
