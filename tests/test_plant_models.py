@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from engine_agreement import assert_agree
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -280,24 +281,17 @@ CONTROLLERS = {"PD": (lambda: PD.from_poles(-10 + 10j), 250.0),
                "new": (lambda: DynamicFeedback.from_poles(-10 + 10j), 5000.0)}
 
 
-#: |Δx| allowed between the engines [m]. The kernel repeats the Python plant's arithmetic
-#: operation by operation (measured: bit-identical records); the band leaves room for a libm
-#: whose exp/sin differ in the last bit from the one numba links, and is 10⁷ times below one
-#: encoder count (45 µm), so identical counts and DAC codes are asserted on top.
+#: |Δx| allowed between the engines [m]: the bound of tests/engine_agreement.py (10⁻⁷ of one
+#: encoder count; the kernel repeats the plants' arithmetic, measured bit-identical).
 ENGINE_BAND = 1e-12
 
 
 def _assert_engines_agree(python, compiled):
-    """The records of both engines: positions to ENGINE_BAND, sensing and voltages identical."""
+    """The records of both engines agree to the matrix bound of tests/engine_agreement.py
+    (|Δx| ≤ 1e-12 m, identical encoder counts and DAC codes), and the commands are identical."""
     assert python.settings["engine"] == "python" and compiled.settings["engine"] == "compiled"
-    a, b = python.data, compiled.data
-    assert a.shape == b.shape and list(a.columns) == list(b.columns)
-    assert np.abs(a["x"] - b["x"]).max() <= ENGINE_BAND
-    for column in ("x_meas", "u", "u_cmd"):   # encoder counts, DAC codes, commands
-        np.testing.assert_array_equal(a[column], b[column], err_msg=column)
-    # the deflection columns and friction follow x at the same rounding
-    for column in ("v", "z", "F", "v_est", "z_hat"):
-        np.testing.assert_allclose(a[column], b[column], rtol=0, atol=1e-9, err_msg=column)
+    assert_agree(python, compiled)
+    np.testing.assert_array_equal(python.data["u_cmd"], compiled.data["u_cmd"])
 
 
 def _both_engines(make, *args, **kw):
