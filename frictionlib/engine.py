@@ -953,10 +953,9 @@ class Scenario:
             return np.empty(0)
         return self.controller.played(times)
 
-    def blocks(self, st=None):
-        """The GMS block deflections [m] of a state vector (this scenario's by default)."""
-        st = self.st if st is None else st
-        return np.array(st[_ST_LEN:_ST_LEN + self.n_blocks])
+    def blocks(self):
+        """The GMS block deflections [m] of this scenario's state (where its run stopped)."""
+        return np.array(self.st[_ST_LEN:_ST_LEN + self.n_blocks])
 
     def write_back(self, cs):
         """Leave the controller's state attributes as the Python loop would."""
