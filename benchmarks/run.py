@@ -75,6 +75,8 @@ class RadauElastoPlasticPlant(RadauPlant):
     (:func:`frictionlib.friction.ep_zdot`, not the plant's scalar code) by Radau, numerical
     Jacobian."""
 
+    _jac = None  # Radau's finite differences
+
     def __init__(self, friction=None, cart=None, rtol=1e-10):
         super().__init__(friction or fl.ElastoPlastic(), cart, rtol)
         self.atol = [1e-12, 1e-10, 1e-15]  # x ~ 0.1 m, v ~ 0.3 m/s, z ~ 1e-5 m
@@ -84,11 +86,6 @@ class RadauElastoPlasticPlant(RadauPlant):
         _, v, z = y
         zdot = float(fl.friction.ep_zdot(fr, z, v))
         return [v, (f - fr.sigma0 * z - fr.sigma1 * zdot - fr.sigma2 * v) / m, zdot]
-
-    def step(self, x, v, z, f, dt):
-        sol = solve_ivp(self._rhs, (0.0, dt), [x, v, z], method="Radau", rtol=self.rtol,
-                        atol=self.atol, args=(f,))
-        return tuple(float(c) for c in sol.y[:, -1])
 
 
 def closed_loop(sensing, plant=None, duration=10.0, engine="python", plant_friction=None):
