@@ -3,7 +3,7 @@
 Measures on this machine (medians of repeated runs) a 10 s closed loop at
 5 kHz with the dynamic-feedback controller and quantised sensing (velocity
 every 25 cycles, a = 60) in both engines side by side — the Python loop and
-the compiled kernel (frictionlib.engine) — their speed-up and agreement,
+the compiled kernel (frictionlib.simulation.kernel) — their speed-up and agreement,
 against the same loop with the plant integrated by scipy's Radau (rtol 1e-10,
 analytic Jacobian), and the max |Δx| to Radau under ideal sensing; batches of
 1 to 1 000 such runs on all cores, a 50 × 50 gain map of 3 s runs, and the

@@ -8,7 +8,7 @@ Experiment*. SI units throughout.
 from .params import GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre, Sensing
 from .plant import Plant
 from .references import Composite, Hold, Ramp, RefSample, Sine, Step, thesis_composite_path
-from .simulate import (
+from .simulation import (
     ConstantForce,
     ControllerError,
     OpenLoop,

@@ -100,7 +100,7 @@ from .controllers import (
 from .design import check_pole
 from .params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
 from .references import Ramp
-from .simulate import SimulationError, simulate_batch
+from .simulation import SimulationError, simulate_batch
 
 __all__ = ["Task", "TASKS", "Contender", "CONTENDERS", "Case", "MISMATCHES", "RATES",
            "LOW_RATE", "BenchmarkConfig", "STANDARD", "QUICK", "NOISE_WEIGHT",

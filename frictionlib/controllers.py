@@ -18,7 +18,7 @@ solution with v and e frozen over the sample (thesis §8.2, future work).
 A controller instance is one scenario, its parameters and state Python
 floats. :func:`frictionlib.simulate_batch` runs many scenarios side by side: a
 built-in controller's arithmetic is repeated in the compiled kernel of
-:mod:`frictionlib.engine`, which reads its parameters through ``_engine_spec``.
+:mod:`frictionlib.simulation.kernel`, which reads its parameters through ``_engine_spec``.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from .design import (
     warn_if_not_spr,
 )
 from .params import Cart, LuGre, validate_number
-from .plant import Plant
+from .plant import Plant, model_vector
 
 __all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CUTOFF",
            "AntiWindupPID", "FeedforwardPD", "ADRC", "FEEDFORWARD_SHAPES",
@@ -163,7 +163,7 @@ class PD(_Controller):
         return (-self.k1 * (x_meas - ref.x) - self.k2 * (v_est - ref.v)) * self._inv_K
 
     def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
         return "pd", (self.k1, self.k2, self._inv_K), ()
 
 
@@ -190,8 +190,7 @@ class _ObserverController(_Controller):
         return p, s2, (v / p if abs(v) > self.cutoff else self._z_next)
 
     def _observer_spec(self, gains):
-        """:mod:`frictionlib.engine` parameters: shared constants, ``gains``, the model."""
-        from .engine import model_vector
+        """:mod:`frictionlib.simulation.kernel` parameters: shared constants, ``gains``, the model."""
         return (self.cutoff, self._dt, float(self._exact), self._sigma0, self._sigma1, self._m,
                 self._inv_K, *gains, *model_vector(self._plant_model))
 
@@ -269,7 +268,7 @@ class COAL(_ObserverController):
         return (-self.k1 * e - self.k2 * e_dot + F_hat + self._m * ref.a) * self._inv_K
 
     def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
         return "coal", self._observer_spec((self.k1, self.k2, self.k)), ("_z_next", "z_hat")
 
 
@@ -375,7 +374,7 @@ class DynamicFeedback(_ObserverController):
         return u_nom * self._inv_K
 
     def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
         gains = (self.alpha, self.beta, self._q_e1, self._q_e2, self._q_sign)
         return "dynamic_feedback", self._observer_spec(gains), ("_z_next", "z_hat")
 
@@ -448,7 +447,7 @@ class PID:
         return (-self.kp * e - self.ki * self.integral - self.kd * (v_est - ref.v)) * self._inv_K
 
     def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
         return "pid", (self.kp, self.ki, self.kd, self._dt, self._inv_K), ("integral",)
 
     def __repr__(self):
@@ -585,7 +584,7 @@ class AntiWindupPID(_Controller):
         return f_next * self._inv_K
 
     def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
         return ("pid_aw", (self.kp, self.ki, self.kd, self._dt, self._inv_K, self._f_limit),
                 ("integral",))
 
@@ -731,7 +730,7 @@ class FeedforwardPD(_Controller):
         return (f + s2 * ref.v + self._m * ref.a) * self._inv_K
 
     def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
         return ("feedforward_pd", (self.k1, self.k2, self._inv_K, self._m, self.dead_band,
                                    float(self._estimated), float(self._stribeck),
                                    *self._pos, *self._neg), ())
@@ -867,7 +866,7 @@ class ADRC(_Controller):
         return u
 
     def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.engine` (after reset)."""
+        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
         return ("adrc", (self._dt, self._half_dt2, self._b0, self._inv_b0, self._kp, self._kd,
                          self._u_max, self._L1, self._L2, self._L3),
                 ("_x_pred", "_v_pred", "f_hat", "_started"))

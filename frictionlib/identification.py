@@ -976,7 +976,7 @@ def _simulate_linear(beta, cart, t, u):
 
 
 def _simulate_lugre(friction, cart, t, u):
-    from .simulate import simulate_open_loop
+    from .simulation import simulate_open_loop
 
     fs = 1.0 / float(np.median(np.diff(t)))
     t0 = float(t[0])
@@ -1764,7 +1764,7 @@ def fit_metrics(measured, simulated, name="record"):
 
 def _engine_kwargs():
     """``engine="auto"`` once :func:`frictionlib.simulate` accepts it (the compiled engine)."""
-    from .simulate import simulate
+    from .simulation import simulate
 
     return {"engine": "auto"} if "engine" in inspect.signature(simulate).parameters else {}
 
@@ -1800,7 +1800,7 @@ def simulate_record(record, friction, cart, *, offset=0.0, controller=None, max_
         Constant force opposing the drive [N] (the IDIM offset:
         ``K u = m ẍ + F + offset``).
     controller : callable, optional
-        ``controller(record)`` → a controller (see :mod:`frictionlib.simulate`).
+        ``controller(record)`` → a controller (see :mod:`frictionlib.simulation`).
     max_substep : float, optional
         Longest integrator sub-step [s] (default the library's, 0.1 ms).
 
@@ -1815,7 +1815,7 @@ def simulate_record(record, friction, cart, *, offset=0.0, controller=None, max_
         If the run diverges.
     """
     from .plant import DEFAULT_MAX_SUBSTEP
-    from .simulate import ConstantForce, simulate, simulate_open_loop
+    from .simulation import ConstantForce, simulate, simulate_open_loop
 
     if not isinstance(record, Record):
         raise ValueError(f"simulate_record: record = {record!r} must be a Record")
@@ -1899,7 +1899,7 @@ def predict_force(friction, cart, record, *, offset=0.0, cutoff_hz=100.0, order=
     -------
     IdimPrediction
     """
-    from .simulate import simulate_imposed_velocity
+    from .simulation import simulate_imposed_velocity
 
     if not isinstance(record, Record):
         raise ValueError(f"predict_force: record = {record!r} must be a Record")
@@ -2622,7 +2622,7 @@ def identify(records, *, directional=False, glides=None, offset=False, fixed=Non
         return fr, Cart(m=values["m"], K=K, u_max=cart_u_max), values.get("offset", 0.0)
 
     def residuals(theta, substep=max_substep):
-        from .simulate import SimulationError
+        from .simulation import SimulationError
 
         fr, cart, off = split(space.values(theta))
         out = np.empty(n_total)

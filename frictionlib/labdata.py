@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from .params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
-from .simulate import simulate_open_loop
+from .simulation import simulate_open_loop
 
 __all__ = ["SEED", "LabPlant", "DEFAULT_LAB_PLANT", "GLIDE_VOLTAGES", "run", "make_glides",
            "make_velocity_step", "make_open_loop", "make_presliding", "write_all", "main"]

@@ -36,15 +36,15 @@ import pandas as pd
 from . import metrics, registry
 from .params import LuGre, Sensing
 from .references import Step
-from .simulate import (
+from .simulation import (
     SimulationError,
     SimulationInterrupted,
-    _check_reference,
     check_record_size,
     estimate_record_bytes,
     memory_limit,
     simulate_batch,
 )
+from .simulation.prepare import _check_reference
 
 __all__ = ["KINDS", "METRICS", "gain_map", "make_controller", "spr_boundary",
            "complex_pole_boundary", "map_grid", "plot_gain_map"]
@@ -149,7 +149,7 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
     block : int
         Scenarios per :func:`frictionlib.simulate_batch` call (bounds the memory):
         lowered, before any run, to as many as fit in the memory limit
-        (:func:`frictionlib.simulate.check_record_size`); ``attrs["block"]``
+        (:func:`frictionlib.simulation.check_record_size`); ``attrs["block"]``
         says what was used. If not even one run fits, a ValueError gives the
         size, the limit and the ways out (a lower ``record_rate``, a shorter run).
     engine : {"auto", "python", "compiled"}
@@ -158,7 +158,7 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
         ``progress(done, total)`` in scenarios, after each block.
     max_record_bytes : float, optional
         Memory one block may take [bytes]; default
-        :func:`frictionlib.simulate.memory_limit`.
+        :func:`frictionlib.simulation.memory_limit`.
 
     Returns
     -------
@@ -176,7 +176,7 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
         [s]; **+inf if never reached**, e.g. when hunting or stuck outside the
         band), ``overshoot_pct``, ``saturation`` (fraction of samples the
         apparatus cannot output) — and ``diverged`` (fraction of the runs at
-        that point that raised :class:`~frictionlib.simulate.SimulationError`;
+        that point that raised :class:`~frictionlib.simulation.SimulationError`;
         their metrics are left out; all-diverged points have NaN metrics).
         With ``phases``, each metric is the median over phases and
         ``<metric>_spread`` its max − min. ``attrs`` holds the settings and
@@ -184,7 +184,7 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
 
     Raises
     ------
-    frictionlib.simulate.SimulationInterrupted
+    frictionlib.simulation.SimulationInterrupted
         Ctrl-C or the stop button (within about a second): ``.partial`` is the
         table of the grid points whose runs had all finished (``attrs``
         ``interrupted`` True), in grid order.

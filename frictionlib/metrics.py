@@ -1,4 +1,4 @@
-"""Measurements on a :class:`~frictionlib.simulate.SimulationResult` (SI units).
+"""Measurements on a :class:`~frictionlib.simulation.SimulationResult` (SI units).
 
 Error convention e = x − x_d. Every function takes the result (or its
 ``data`` frame) and returns plain floats, so notebooks print what a run

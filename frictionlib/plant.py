@@ -26,7 +26,7 @@ predictor, and on the open-loop ramp it is three times more accurate
 
 A :class:`Plant` is one scenario: its state is three Python floats and its
 arithmetic uses ``math``. Many scenarios run side by side in the compiled
-kernel of :mod:`frictionlib.engine`, which repeats this arithmetic operation by
+kernel of :mod:`frictionlib.simulation.kernel`, which repeats this arithmetic operation by
 operation; call :func:`frictionlib.simulate_batch` for that, not the kernel.
 """
 
@@ -36,7 +36,7 @@ import math
 
 from .params import Cart, DirectionalLuGre, LuGre
 
-__all__ = ["Plant", "DEFAULT_MAX_SUBSTEP"]
+__all__ = ["Plant", "DEFAULT_MAX_SUBSTEP", "model_vector"]
 
 #: Longest sub-step [s] of the plant integrator. The scheme is second order and
 #: its error is largest at break-away, where the Stribeck drop amplifies it:
@@ -288,3 +288,20 @@ class Plant:
         for _ in range(n):
             x, v, z = self.substep(x, v, z, f, h)
         return x, v, z
+
+
+def model_vector(model_plant):
+    """The friction constants of a :class:`~frictionlib.plant.Plant` as a float vector.
+
+    Used for the plant and for a controller's own model (``_plant_model``):
+    the mode says which arithmetic the Python ``Plant`` uses (the fused
+    sub-step for one symmetric model with δ = 2, else the generic one).
+    """
+    c = model_plant.c
+    fused = bool(model_plant.symmetric and model_plant._quadratic)
+    mode = 0.0 if fused else (1.0 if model_plant.symmetric else 2.0)
+    vec = [mode, float(model_plant._quadratic), c["sigma0"], c["sigma1"]]
+    for d in ("pos", "neg"):
+        vec += [c["Fc_" + d], c["Fs_" + d] - c["Fc_" + d], c["vs_" + d], 1.0 / c["vs_" + d],
+                c["sigma2_" + d], c["delta_" + d]]
+    return vec

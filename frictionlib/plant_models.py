@@ -24,7 +24,7 @@ stable at any velocity and any step size.
 
 :func:`make_plant` builds the right plant for a friction model; it is what
 :func:`frictionlib.simulate` uses. These classes are the readable reference: the
-compiled engine (:mod:`frictionlib.engine`) repeats their arithmetic operation by
+compiled engine (:mod:`frictionlib.simulation.kernel`) repeats their arithmetic operation by
 operation, event refinement included, and ``tests/test_plant_models.py`` checks
 that both engines give the same record under every sensing option.
 """

@@ -26,7 +26,7 @@ from closed-loop poles (its ``from_poles``); poles may be given as ``pole``
 (r: −r/√2 (1 ∓ i)).
 
 This module sits just above the controllers, sensing and references and
-below :mod:`frictionlib.simulate`, so that every layer above may use it;
+below :mod:`frictionlib.simulation`, so that every layer above may use it;
 :mod:`frictionlib.thesis` re-exports it.
 """
 

@@ -37,7 +37,7 @@ from .registry import (
     reference,
     sensing,
 )
-from .simulate import simulate
+from .simulation import simulate
 
 __all__ = ["Apparatus", "APPARATUS", "NAMES", "ALIASES", "CONTROLLER_DEFAULTS",
            "REFERENCE_ALIASES", "controller_kind", "controller", "sensing", "reference",

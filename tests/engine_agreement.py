@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from frictionlib.params import LuGre
-from frictionlib.simulate import COLUMNS, simulate
+from frictionlib.simulation import COLUMNS, simulate
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The compiled engine (frictionlib.engine) agrees with the Python loop, and is optional.
+"""The compiled engine (frictionlib.simulation.kernel) agrees with the Python loop, and is optional.
 
 Agreement: a matrix of controllers × sensing × references × model mismatch runs through
 ``simulate(engine="python")`` and ``simulate(engine="compiled")``. The kernel repeats the
@@ -23,13 +23,13 @@ import pytest
 from engine_agreement import Matrix, assert_agree, assert_same_state
 
 import frictionlib as fl
-from frictionlib import engine as eng
 from frictionlib.controllers import COAL, PD, PID, DynamicFeedback
 from frictionlib.params import Cart, DirectionalLuGre, LuGre, Sensing
 from frictionlib.references import Composite, Hold, Ramp, Sine, Step, thesis_composite_path
-from frictionlib.simulate import SimulationError, simulate, simulate_batch
+from frictionlib.simulation import SimulationError, simulate, simulate_batch
+from frictionlib.simulation import kernel as eng
 
-sim = importlib.import_module("frictionlib.simulate")  # the module (fl.simulate is the function)
+prep = importlib.import_module("frictionlib.simulation.prepare")
 
 pytestmark = pytest.mark.skipif(not eng.available(), reason="numba is not installed")
 
@@ -218,9 +218,9 @@ def test_record_every_with_offset_streams_in_chunks():
     ctrl = DynamicFeedback.from_poles(-10 + 10j)
     ctrl.bind_model(LuGre(), Cart())
     ctrl.reset(1e-3)
-    times, refs = sim._reference_samples(Step(0.1), 1000, 1000.0)
+    times, refs = prep._reference_samples(Step(0.1), 1000, 1000.0)
     scen = eng.Scenario(ctrl, fl.Plant(), Cart(), SENSINGS["every25_filter"], 1e-3,
-                        (0.0, 0.0, 0.0), sim._z_bound(0.0, LuGre()))
+                        (0.0, 0.0, 0.0), prep._z_bound(0.0, LuGre()))
     cp, cs, st = scen.cp.copy(), scen.cs.copy(), scen.st.copy()
     err = np.zeros(5)
     full = np.full((8, -(-1001 // 7)), np.nan)
@@ -261,10 +261,6 @@ def test_compiled_refuses_a_learner_controller_and_says_what_to_use():
     assert simulate(Learner(), Step(0.1), 0.1, 1000.0).settings["engine"] == "python"
 
 
-def test_bounds_agree_with_simulate():
-    assert (eng.POSITION_BOUND, eng.VELOCITY_BOUND) == (sim.POSITION_BOUND, sim.VELOCITY_BOUND)
-
-
 # -- import, cache, numba hidden -----------------------------------------------------------------
 
 def _python(code, env=None, cwd=ROOT, timeout=600):
@@ -280,8 +276,8 @@ def test_importing_frictionlib_compiles_nothing():
     out = _python("""
         import sys
         import frictionlib
-        assert "numba" not in sys.modules and "frictionlib.engine" not in sys.modules
-        from frictionlib import engine
+        assert "numba" not in sys.modules and "frictionlib.simulation.kernel" not in sys.modules
+        from frictionlib.simulation import kernel as engine
         assert engine.compiled_signatures() == {"run_chunk": 0, "run_batch_chunk": 0}
         print("ok")
     """)
@@ -309,7 +305,7 @@ def test_read_only_install(tmp_path):
     env = {"PYTHONPATH": str(tmp_path / "site"), "NUMBA_CACHE_DIR": ""}
     out = _python(code, dict(env, XDG_CACHE_HOME=str(tmp_path / "xdg")), cwd=tmp_path)
     assert "compiled" in out and "EngineWarning" not in out
-    cached = list((tmp_path / "xdg" / "numba").glob("frictionlib_*/engine.run_chunk-*.nbi"))
+    cached = list((tmp_path / "xdg" / "numba").glob("frictionlib_*/kernel.run_chunk-*.nbi"))
     assert cached, list((tmp_path / "xdg").rglob("*"))[:5]
     # Nothing writable at all: still runs, compiled without a disk cache, and says so once.
     out = _python(code, dict(env, XDG_CACHE_HOME=str(tmp_path / "blocked" / "x")), cwd=tmp_path)
@@ -325,7 +321,7 @@ def test_core_checks_with_numba_hidden():
         import sys, warnings
         sys.modules["numba"] = None
         import frictionlib as fl
-        from frictionlib import engine
+        from frictionlib.simulation import kernel as engine
         from frictionlib.controllers import PD
         assert not engine.available()
         with warnings.catch_warnings(record=True) as caught:
@@ -334,7 +330,7 @@ def test_core_checks_with_numba_hidden():
                 run = fl.simulate(PD(64.0, 11.4), fl.Step(0.1), 0.1, 1000.0)
                 assert run.settings["engine"] == "python"
             batch = fl.simulate_batch([PD(64.0, 11.4), PD(64.0, 11.4)], fl.Step(0.1), 0.1, 1000.0)
-        from frictionlib.simulate import EngineWarning
+        from frictionlib.simulation import EngineWarning
         told = [w for w in caught if issubclass(w.category, EngineWarning)]
         assert len(told) == 1 and "pip install" in str(told[0].message), caught
         try:
@@ -345,14 +341,14 @@ def test_core_checks_with_numba_hidden():
             raise AssertionError("no ImportError")
         import pytest
         sys.exit(pytest.main(["-q", "-o", "addopts=", "-p", "no:cacheprovider",
-                              "-W", "ignore::frictionlib.simulate.EngineWarning",
+                              "-W", "ignore::frictionlib.simulation.EngineWarning",
                               "tests/test_simulate.py", "tests/test_controllers.py"]))
     """)
     assert " passed" in out and "failed" not in out, out[-2000:]
 
 
 def test_without_numba_compiled_batch_raises_import_error(monkeypatch):
-    monkeypatch.setattr(sim, "_engine_module", lambda: None)
+    monkeypatch.setattr(prep, "kernel_module", lambda: None)
     with pytest.raises(ImportError, match="numba"):
         simulate_batch([PD(64.0, 11.4)], Step(0.1), 0.1, 1000.0, engine="compiled")
 
@@ -410,7 +406,7 @@ def test_open_loop_and_constant_force_agree(name, force):
 
 def test_open_loop_batch_and_stream(tmp_path):
     # Each scenario of a batch plays its own voltage; a streamed run samples it chunk by chunk.
-    from frictionlib.simulate import OpenLoop
+    from frictionlib.simulation import OpenLoop
     inputs = list(OPEN_LOOP_INPUTS.values())
     batch = simulate_batch([OpenLoop(u) for u in inputs] + [PD(64.0, 11.4)], None, 2.0, 1000.0,
                            engine="compiled")

@@ -14,12 +14,12 @@ import pandas as pd
 import pytest
 from engine_agreement import Matrix, assert_agree, assert_same_state
 
-from frictionlib import engine as eng
 from frictionlib.controllers import ADRC, AntiWindupPID, FeedforwardPD
 from frictionlib.design import SPRWarning
 from frictionlib.params import Cart, DirectionalLuGre, LuGre, Sensing
 from frictionlib.references import Composite, Hold, Ramp, Sine, Step, thesis_composite_path
-from frictionlib.simulate import SimulationError, simulate, simulate_batch
+from frictionlib.simulation import SimulationError, simulate, simulate_batch
+from frictionlib.simulation import kernel as eng
 
 pytestmark = pytest.mark.skipif(not eng.available(), reason="numba is not installed")
 

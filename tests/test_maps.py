@@ -19,7 +19,7 @@ from frictionlib.maps import (
 )
 from frictionlib.params import LuGre, Sensing
 from frictionlib.references import Step
-from frictionlib.simulate import simulate
+from frictionlib.simulation import simulate
 
 matplotlib.use("Agg")
 

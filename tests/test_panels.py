@@ -26,7 +26,7 @@ from frictionlib.widgets import control_extremes, snapshots_equal
 #: Every warning is an error here, except the engine's once-per-process install hint (numba
 #: absent: the Python loop runs, slower but the same numbers), which says nothing about a panel.
 pytestmark = pytest.mark.filterwarnings("error",
-                                        "ignore::frictionlib.simulate.EngineWarning")
+                                        "ignore::frictionlib.simulation.EngineWarning")
 
 NAMES = list(panels.ALL)
 SLIDERS = (widgets.FloatSlider, widgets.IntSlider, widgets.FloatLogSlider)

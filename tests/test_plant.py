@@ -17,7 +17,7 @@ from frictionlib import friction as fr
 from frictionlib.params import Cart, DirectionalLuGre, LuGre
 from frictionlib.plant import DEFAULT_MAX_SUBSTEP, Plant
 from frictionlib.references import Step
-from frictionlib.simulate import simulate
+from frictionlib.simulation import simulate
 
 # Thesis values (§5.4, ch. 5), written out again so that the reference does not read the library.
 S0, S1, S2, FC, FS, VS = 1e5, 495.0, 4.6, 2.0, 2.15, 0.005

@@ -22,7 +22,7 @@ from frictionlib.params import GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre
 from frictionlib.plant import Plant
 from frictionlib.plant_models import ElastoPlasticPlant, GMSPlant, make_plant
 from frictionlib.references import Sine, Step
-from frictionlib.simulate import SimulationError
+from frictionlib.simulation import SimulationError
 
 EP = ElastoPlastic()
 GMS6 = GMS()

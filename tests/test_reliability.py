@@ -30,7 +30,7 @@ from frictionlib.controllers import COAL, PD, DynamicFeedback
 from frictionlib.maps import gain_map
 from frictionlib.params import GMS, LuGre
 from frictionlib.references import Hold, Sine, Step, thesis_composite_path
-from frictionlib.simulate import (
+from frictionlib.simulation import (
     ControllerError,
     SimulationError,
     SimulationInterrupted,
@@ -43,8 +43,9 @@ from frictionlib.simulate import (
     simulate,
     simulate_batch,
 )
+from frictionlib.simulation.contract import POSITION_BOUND
 
-sim = importlib.import_module("frictionlib.simulate")  # the module (fl.simulate is the function)
+sim = importlib.import_module("frictionlib.simulation.memory")  # the guard's settings
 
 LINUX_PROC = os.path.exists("/proc/self/clear_refs") and os.path.exists("/proc/self/status")
 needs_proc = pytest.mark.skipif(not LINUX_PROC, reason="RSS measured through Linux /proc")
@@ -552,7 +553,7 @@ def test_a_streamed_run_that_diverges_keeps_every_sample_before_it(tmp_path, mon
     before = simulate(PD(-5000.0, -100.0), Step(0.1), (k - 1) / 1000.0, 1000.0, engine=engine)
     expected = before.data.iloc[::every].reset_index(drop=True)
     pd.testing.assert_frame_equal(record.load(), expected, check_exact=True)
-    assert np.all(np.abs(record.column("x")) < sim.POSITION_BOUND)
+    assert np.all(np.abs(record.column("x")) < POSITION_BOUND)
 
 
 LONG_RECORDING = """
@@ -598,6 +599,7 @@ def test_a_long_recording_goes_through_within_the_limit(tmp_path):
 
 ESTIMATE_CODE = """
     from frictionlib.params import GMS, LuGre
+    from frictionlib.simulation import estimate_record_bytes
     engine, duration, every, n, plant, stream = CASE
     kw = dict(engine=engine, sensing=fl.Sensing.quantised(), record_every=every)
     if plant:
@@ -610,7 +612,7 @@ ESTIMATE_CODE = """
                                          5000.0, **kw)
     run = measured(call)
     assert "returned" in run, run
-    run["estimate"] = importlib.import_module("frictionlib.simulate").estimate_record_bytes(
+    run["estimate"] = estimate_record_bytes(
         duration, 5000.0, record_every=every, scenarios=n, engine=engine, stream=stream,
         z_size=6 if plant else 1).bytes
     print(json.dumps(run))
@@ -643,7 +645,7 @@ INTERRUPTED_CODE = """
     import frictionlib as fl
     from frictionlib.controllers import DynamicFeedback
     from frictionlib.maps import gain_map
-    from frictionlib.simulate import SimulationInterrupted
+    from frictionlib.simulation import SimulationInterrupted
 
     engine, what, folder = sys.argv[1], sys.argv[2], sys.argv[3]
     S = fl.Sensing.quantised(velocity_every=25, filter_a=60.0)

@@ -14,7 +14,7 @@ from frictionlib.params import Cart, DirectionalLuGre, LuGre, Sensing
 from frictionlib.plant import Plant
 from frictionlib.references import Sine, Step, thesis_composite_path
 from frictionlib.sensing import apply_dac, dac_levels
-from frictionlib.simulate import (
+from frictionlib.simulation import (
     COLUMNS,
     OpenLoop,
     SimulationError,

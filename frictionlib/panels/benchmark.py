@@ -13,7 +13,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from .. import benchmark as bm
-from ..simulate import SimulationError
+from ..simulation import SimulationError
 from ..studies import compensators as study
 from ..widgets import LivePlot, choice, panel
 from .future_work import progress_bar

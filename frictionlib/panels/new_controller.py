@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import metrics
 from ..design import integral_gain
-from ..simulate import SimulationError
+from ..simulation import SimulationError
 from ..studies import new_controller as nc
 from ..widgets import LivePlot, choice, float_slider, int_slider, log_slider, panel
 from ._controls import POLE_LABELS

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import metrics, text
 from ..params import LuGre
-from ..simulate import SimulationError
+from ..simulation import SimulationError
 from ..studies import phenomena as ph
 from ..widgets import LivePlot, float_slider, panel
 from ._controls import exact_log_slider

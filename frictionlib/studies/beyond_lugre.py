@@ -38,7 +38,7 @@ from .. import metrics, text
 from .. import thesis as th
 from ..params import FRICTION_MODELS, GMS, Cart, ElastoPlastic, LuGre, validate_number
 from ..references import Sine, Step
-from ..simulate import simulate, simulate_open_loop
+from ..simulation import simulate, simulate_open_loop
 
 __all__ = ["compared_models", "drift_force", "presliding_drift", "drift_sentences", "imposed_path",
            "inner_loop_knots", "inner_loops", "closure_sentences", "cycle_energy",

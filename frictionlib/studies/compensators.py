@@ -28,7 +28,7 @@ import pandas as pd
 from .. import benchmark as bm
 from .. import text
 from ..params import Cart, LuGre
-from ..simulate import simulate, simulate_batch
+from ..simulation import simulate, simulate_batch
 
 __all__ = ["CONFIG", "CLASSES", "CLASS_OF", "run_benchmark", "tables", "contender_table",
            "linear_part_poles", "spread", "example_runs", "example_run", "robustness_ratios",
@@ -175,8 +175,8 @@ def example_runs(result, task_key, keys=None, variant="best-tuned", phase=0.5,
     Returns
     -------
     dict
-        controller label → :class:`~frictionlib.simulate.SimulationResult` (a
-        :class:`~frictionlib.simulate.SimulationError` if that run diverged).
+        controller label → :class:`~frictionlib.simulation.SimulationResult` (a
+        :class:`~frictionlib.simulation.SimulationError` if that run diverged).
     """
     cfg = result.config
     keys = list(cfg.contenders) if keys is None else list(keys)

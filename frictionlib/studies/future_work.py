@@ -42,7 +42,7 @@ from .. import thesis as th
 from ..controllers import VELOCITY_CUTOFF
 from ..params import DirectionalLuGre, LuGre, Sensing, validate_number
 from ..references import Sine, Step
-from ..simulate import SimulationError, simulate, simulate_batch
+from ..simulation import SimulationError, simulate, simulate_batch
 
 __all__ = ["ControllerSetup", "CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HARDWARE_1CM_PCT",
            "reproduction_subset", "disagreements", "MismatchSweep", "mismatch_sweep",

@@ -40,7 +40,7 @@ from ..design import dynamic_feedback_gains, integral_gain, lyapunov_P, lyapunov
 from ..errata import PrintedFeedforward
 from ..params import Cart, LuGre, Sensing, validate_number
 from ..references import RefSample, Sine, Step
-from ..simulate import simulate
+from ..simulation import simulate
 
 __all__ = ["THESIS_RATES", "THESIS_GAMMA", "E2_PHASE", "TRACKING_START", "design_summary",
            "lyapunov_derivative_samples", "lyapunov_function", "largest_rise", "run",

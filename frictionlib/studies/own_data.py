@@ -223,7 +223,7 @@ def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=No
             return -1.2
         return 4.0 * math.sin(2 * math.pi * 0.8 * (t - 0.5))
 
-    from ..simulate import simulate_open_loop
+    from ..simulation import simulate_open_loop
 
     sensing = Sensing(counts_per_rev=1, pulley_radius=resolution / (2 * math.pi),
                       dac_bits=None, encoder_phase=encoder_phase)

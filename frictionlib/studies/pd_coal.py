@@ -26,7 +26,7 @@ from ..controllers import COAL
 from ..design import check_pole, pd_gains_from_poles, spr_im_g, spr_re_g
 from ..params import Cart, LuGre, Sensing, validate_number
 from ..references import Sine, Step
-from ..simulate import simulate
+from ..simulation import simulate
 
 __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
            "pd_step", "static_error_band", "pd_stop_prediction", "pd_error_vs_poles",

@@ -52,7 +52,12 @@ from ..controllers import PID
 from ..params import Cart, LuGre, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP, Plant
 from ..references import Step
-from ..simulate import simulate, simulate_imposed_velocity, simulate_open_loop, simulate_spring_pull
+from ..simulation import (
+    simulate,
+    simulate_imposed_velocity,
+    simulate_open_loop,
+    simulate_spring_pull,
+)
 
 __all__ = ["classical_curves", "dahl_model", "dahl_vs_lugre",
            "presliding_force", "presliding_run", "presliding_virgin_curves",
@@ -556,7 +561,7 @@ def spring_pull(stiffness=20.0, pull_rate=0.01, duration=None, slips=6, friction
                 sample_rate=200.0, max_substep=5e-4, cart=None):
     """The cart pulled through a spring whose end moves at a constant rate (fig. 5.10).
 
-    Wraps :func:`frictionlib.simulate.simulate_spring_pull`. Without a
+    Wraps :func:`frictionlib.simulation.simulate_spring_pull`. Without a
     ``duration``, it is chosen for about ``slips`` slips: the first break-away
     comes when k·ẏ·t reaches F_S, then each cycle needs the spring force to climb
     back by roughly 0.5 N (k·ẏ times the 2.3 s period at the thesis's settings).

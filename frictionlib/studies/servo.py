@@ -29,7 +29,7 @@ from ..controllers import VELOCITY_CUTOFF, observer_step
 from ..params import Cart, LuGre, Sensing, validate_number
 from ..references import Step
 from ..sensing import apply_dac, dac_levels
-from ..simulate import SimulationError, simulate, simulate_open_loop
+from ..simulation import SimulationError, simulate, simulate_open_loop
 
 __all__ = ["step_voltage", "velocity_estimate_run", "velocity_error", "dac_transfer",
            "euler_observer_trace", "observer_rate_comparison"]

@@ -1,6 +1,6 @@
-"""The compiled sampled-data loop: the same arithmetic as :mod:`frictionlib.simulate`, in numba.
+"""The compiled sampled-data loop: the same arithmetic as :mod:`frictionlib.simulation`, in numba.
 
-The Python loop ``frictionlib.simulate._loop`` is the readable reference that
+The Python loop ``frictionlib.simulation._loop`` is the readable reference that
 learners study and extend; this module is the same loop for the built-in
 pieces, compiled with numba (``@njit(cache=True)``, no ``fastmath``), so that
 a 10 s run at 5 kHz costs milliseconds instead of a third of a second and a
@@ -26,15 +26,15 @@ What the kernel covers
   saturation, velocity every N cycles, filter (corrected or printed form, at
   each estimate or every cycle), exact velocity;
 - any reference: it is sampled once before the loop into arrays (x_d, ẋ_d, ẍ_d);
-- :class:`~frictionlib.simulate.OpenLoop` (``simulate_open_loop``, the
+- :class:`~frictionlib.simulation.OpenLoop` (``simulate_open_loop``, the
   identification's output-error fits): its voltage u(t) is sampled at every
   control time before the loop, by the same calls the Python loop makes;
-- a :class:`~frictionlib.simulate.ConstantForce` as ``external_force`` (the
+- a :class:`~frictionlib.simulation.ConstantForce` as ``external_force`` (the
   identification's force offset), added to K u as the Python loop adds it;
 - plant: symmetric or directional LuGre with any δ, the sub-step rule of
   :meth:`Plant.substeps_for`, the same divergence bounds; the kernel returns an
   error code with the time and state and Python raises the same
-  :class:`~frictionlib.simulate.SimulationError` as the Python loop;
+  :class:`~frictionlib.simulation.SimulationError` as the Python loop;
 - the models after LuGre (:mod:`frictionlib.plant_models`): the
   elasto-plastic plant (LuGre's exact frozen step with α(z, v) p(v)) and the
   GMS plant (its N block deflections in the scenario state after the eight
@@ -46,7 +46,7 @@ What the kernel covers
 Not covered (``engine="auto"`` then runs the Python loop): a learner's own
 controller (or a subclass of a built-in one that does not define
 ``_engine_spec`` itself), an ``external_force`` other than a
-:class:`~frictionlib.simulate.ConstantForce`, a custom ``plant``, friction
+:class:`~frictionlib.simulation.ConstantForce`, a custom ``plant``, friction
 models or carts other than exactly :class:`LuGre`, :class:`DirectionalLuGre`,
 :class:`ElastoPlastic`, :class:`GMS` and :class:`Cart` (a subclass may change
 what its plant computes).
@@ -103,13 +103,13 @@ its per-user folder instead, ``$XDG_CACHE_HOME/numba/`` (default
 ``~/.cache/numba/``), in a sub-folder named after the package folder. If no
 folder at all is writable, numba refuses ``cache=True``; this module then
 compiles without a disk cache, so every process pays the compile time, and
-the first run warns once (:class:`~frictionlib.simulate.EngineWarning`) to
+the first run warns once (:class:`~frictionlib.simulation.EngineWarning`) to
 set ``NUMBA_CACHE_DIR``. Both cases are tested
 (``tests/test_engine.py::test_read_only_install``).
 
 numba is optional: :func:`available` says whether it can be imported; without
 it this module still imports (the kernels are then plain Python functions that
-nothing calls) and :mod:`frictionlib.simulate` runs the Python loop.
+nothing calls) and :mod:`frictionlib.simulation` runs the Python loop.
 """
 
 from __future__ import annotations
@@ -120,7 +120,23 @@ import warnings
 
 import numpy as np
 
-from .plant_models import ALPHA_JUMP, EVENT_STEP, VELOCITY_FLUSH
+from ..plant_models import ALPHA_JUMP, EVENT_STEP, VELOCITY_FLUSH
+from .contract import (
+    BAD_VOLTAGE,
+    DIVERGED,
+    ERR_LEN,
+    INSTALL_HINT,
+    OK,
+    POSITION_BOUND,
+    REC_ROWS,
+    VELOCITY_BOUND,
+    EngineWarning,
+    SimulationError,
+    _bad_voltage,
+    _divergence,
+)
+from ..plant import model_vector
+from .memory import segments
 
 try:  # numba is optional (pip install frictionlib[fast]); nothing is compiled at import
     import numba
@@ -157,9 +173,6 @@ __all__ = ["available", "KINDS", "MAX_CTRL_STATE", "unsupported_reason", "contro
            "model_vector", "plant_vector", "sensing_vector", "run_chunk", "run_batch_chunk",
            "Scenario", "run_scenarios", "compiled_signatures", "INSTALL_HINT"]
 
-#: What to do to get the compiled engine (used in messages).
-INSTALL_HINT = ("install numba for the compiled engine (pip install 'frictionlib[fast]' or "
-                "pip install numba)")
 
 #: Controller kind name → integer code dispatched by :func:`_controller_update`.
 KINDS = {"pd": 0, "pid": 1, "coal": 2, "dynamic_feedback": 3,
@@ -172,17 +185,7 @@ _OPEN_LOOP = 7
 #: Length of the per-scenario controller state array.
 MAX_CTRL_STATE = 4
 
-# Record rows, in this order.
-REC_ROWS = ("x", "v", "z", "u", "u_cmd", "x_meas", "v_est", "z_hat")
-# Status codes returned by the kernel.
-OK, DIVERGED, BAD_VOLTAGE = 0, 1, 2
-# Error vector of a failed scenario: t, x, v, z, u_cmd, samples recorded before the failure.
-ERR_LEN = 6
 
-# Bounds: the same constants as frictionlib.simulate (duplicated to avoid an import cycle;
-# tests/test_engine.py checks they agree).
-POSITION_BOUND = 5.0
-VELOCITY_BOUND = 100.0
 # The Taylor limit of plant._expm_coeffs_scalar.
 _TAYLOR_LIMIT = 1e-8
 
@@ -218,27 +221,10 @@ def available():
 
 # -- Python side: pack the pieces into float vectors ---------------------------------------------
 
-def model_vector(model_plant):
-    """The friction constants of a :class:`~frictionlib.plant.Plant` as a float vector.
-
-    Used for the plant and for a controller's own model (``_plant_model``):
-    the mode says which arithmetic the Python ``Plant`` uses (the fused
-    sub-step for one symmetric model with δ = 2, else the generic one).
-    """
-    c = model_plant.c
-    fused = bool(model_plant.symmetric and model_plant._quadratic)
-    mode = 0.0 if fused else (1.0 if model_plant.symmetric else 2.0)
-    vec = [mode, float(model_plant._quadratic), c["sigma0"], c["sigma1"]]
-    for d in ("pos", "neg"):
-        vec += [c["Fc_" + d], c["Fs_" + d] - c["Fc_" + d], c["vs_" + d], 1.0 / c["vs_" + d],
-                c["sigma2_" + d], c["delta_" + d]]
-    return vec
-
-
 def plant_vector(plant, cart, dt, external_force=None):
     """Constants of the plant integrator for one scenario (see ``_PV_LEN``).
 
-    ``external_force`` is None or a :class:`~frictionlib.simulate.ConstantForce`
+    ``external_force`` is None or a :class:`~frictionlib.simulation.ConstantForce`
     (added to K u as the Python loop adds it).
 
     ``plant`` is a :class:`~frictionlib.plant.Plant`, an
@@ -248,7 +234,7 @@ def plant_vector(plant, cart, dt, external_force=None):
     from the plant object itself, so that the kernel computes with the very
     floats the Python plant does.
     """
-    from .plant_models import ElastoPlasticPlant, GMSPlant
+    from ..plant_models import ElastoPlasticPlant, GMSPlant
     inv_m = plant.inv_m
     n_sub = plant.substeps_for(dt)
     tail = [cart.K, float(n_sub), dt / n_sub]
@@ -308,9 +294,9 @@ def unsupported_reason(controller):
     itself defines ``_engine_spec`` and the instance replaces none of
     ``reset``, ``update``, ``_engine_spec``.
     """
-    from .params import Cart, LuGre
-    from .simulate import _kernel_blockers
-    reasons = _kernel_blockers(controller, Cart(), LuGre())
+    from ..params import Cart, LuGre
+    from .kinds import kernel_blockers
+    reasons = kernel_blockers(controller, Cart(), LuGre())
     return "; ".join(reasons) if reasons else None
 
 
@@ -319,7 +305,7 @@ def controller_spec(controller):
     kind, params, state = controller._engine_spec()
     if kind not in KINDS:
         raise ValueError(f"{type(controller).__name__}._engine_spec: unknown kind {kind!r} "
-                         f"(known: {', '.join(KINDS)}; see the recipe in frictionlib.engine)")
+                         f"(known: {', '.join(KINDS)}; see the recipe in frictionlib.simulation.kernel)")
     if len(state) > MAX_CTRL_STATE:
         raise ValueError(f"{type(controller).__name__}: {len(state)} state values, the engine "
                          f"holds {MAX_CTRL_STATE} (raise engine.MAX_CTRL_STATE)")
@@ -941,7 +927,7 @@ class Scenario:
         x0, v0, z0 = initial_state
         blocks = []
         if self.n_blocks:  # GMS: z0 (a float or the N deflections) as the Python loop takes it
-            from .friction import initial_deflection
+            from ..friction import initial_deflection
             blocks = initial_deflection(plant.friction, z0).tolist()
             z0 = float(np.abs(blocks).max())
         self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0, 0.0] + blocks)
@@ -989,13 +975,12 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
     ``start``/``stop`` run only the samples start ≤ k < stop of ``times``
     (records of those samples; ``stop`` default all), and each scenario's
     ``st``/``cs`` are left at the state reached, so that a further call resumes
-    it (a streamed run, on arrays of the next samples: :mod:`frictionlib.simulate`).
+    it (a streamed run, on arrays of the next samples: :mod:`frictionlib.simulation`).
     A KeyboardInterrupt between chunks is re-raised carrying ``engine_partial``
     = (records, status, errors, k), the records complete for samples before k.
     """
     if CACHE_PROBLEMS and not _told_cache:
         _told_cache.append(True)
-        from .simulate import EngineWarning
         warnings.warn("numba found no writable folder for its cache, so the compiled engine "
                       "is compiled again in every process (seconds); set NUMBA_CACHE_DIR to "
                       f"a writable folder ({CACHE_PROBLEMS[0]})", EngineWarning, stacklevel=4)
@@ -1059,3 +1044,95 @@ def compiled_signatures():
         return {}
     return {"run_chunk": len(run_chunk.signatures),
             "run_batch_chunk": len(run_batch_chunk.signatures)}
+
+
+# -- from the kernel's arrays to records and errors ------------------------------------------
+
+def kernel_record(scenario, rec):
+    """The record dict of one scenario from its rows of the kernel's record (views)."""
+    r = dict(zip(REC_ROWS, rec))
+    if scenario.n_blocks:  # GMS: one row per block after REC_ROWS, as (samples, N)
+        rows = len(REC_ROWS)
+        r["z"] = np.ascontiguousarray(rec[rows:rows + scenario.n_blocks].T)
+    if not hasattr(scenario.controller, "z_hat"):
+        r["z_hat"] = None
+    return r
+
+
+def kernel_records(scenarios, rec, status, err):
+    """One record dict (views of ``rec``) or SimulationError per scenario of the kernel."""
+    out = []
+    for i, s in enumerate(scenarios):
+        if status[i] == DIVERGED:
+            t, x, v, z = (float(e) for e in err[i, :4])
+            out.append(_divergence(t, x, v, z))
+        elif status[i] == BAD_VOLTAGE:
+            t, x, v, z, u_cmd = (float(e) for e in err[i, :5])
+            if s.n_blocks:  # GMS: the loop's state holds the N deflections, as Python's does
+                z = s.blocks()
+            out.append(_bad_voltage(t, u_cmd, x, v, z, controller=s.controller))
+        else:
+            out.append(kernel_record(s, rec[i]))
+    return out
+
+
+def compiled_runs(scenarios, times, ref_arrays, record_every, progress=None):
+    """Run :class:`Scenario` objects: one record dict (or SimulationError) per scenario.
+
+    Ctrl-C (delivered between the kernel's chunks): the KeyboardInterrupt carries
+    ``partial_records`` (the samples before it, per scenario) and ``samples_done``.
+    """
+    try:
+        rec, status, err = run_scenarios(scenarios, times, ref_arrays, record_every,
+                                                progress)
+    except KeyboardInterrupt as interrupt:
+        partial = getattr(interrupt, "engine_partial", None)
+        if partial is not None:
+            rec, status, err, done = partial
+            interrupt.partial_records = kernel_records(
+                scenarios, rec[:, :, :-(-done // record_every)], status, err)
+            interrupt.samples_done = done
+        raise
+    return kernel_records(scenarios, rec, status, err)
+
+
+def compiled_segments(scenario, sample, n, record_every, emit, length):
+    """The kernel over samples 0 ≤ k < n segment by segment (a streamed run); see
+    :func:`_python_segments` for ``sample``, ``emit`` and Ctrl-C."""
+    align = math.lcm(record_every, int(scenario.sv[11]))  # sv[11]: the estimator's period
+    done = 0  # samples whose record was emitted
+    try:
+        for begin, k0, k1, end in segments(n, length, align):
+            times, refs = sample(begin, end)
+            start, stop = k0 - begin, k1 - begin
+            first = -(-start // record_every) * record_every
+            try:
+                rec, status, err = run_scenarios([scenario], times, refs, record_every,
+                                                        start=start, stop=stop)
+            except KeyboardInterrupt as interrupt:
+                partial = getattr(interrupt, "engine_partial", None)
+                if partial is not None and partial[1][0] == OK:
+                    k = partial[3]
+                    rows = max(0, -(-k // record_every) - first // record_every)
+                    r = kernel_records([scenario], partial[0][:, :, :rows],
+                                        partial[1], partial[2])[0]
+                    emit(r, times[first:k:record_every],
+                         tuple(a[first:k:record_every] for a in refs))
+                    done = begin + k
+                raise
+            r = kernel_records([scenario], rec, status, err)[0]
+            if isinstance(r, SimulationError):
+                # the samples recorded before the failure are emitted (a stream keeps them)
+                k = int(err[0, 5])
+                rows = max(0, -(-k // record_every) - first // record_every)
+                emit(kernel_record(scenario, rec[0, :, :rows]),
+                     times[first:k:record_every], tuple(a[first:k:record_every] for a in refs))
+                raise r
+            emit(r, times[first:stop:record_every],
+                 tuple(a[first:stop:record_every] for a in refs))
+            done = k1
+    except KeyboardInterrupt as interrupt:
+        interrupt.samples_done = done
+        raise
+
+

@@ -1,0 +1,256 @@
+"""The sampled-data loop in plain Python: the readable reference of both engines.
+
+At t_k = k/f_s the controller sees the measurements taken at t_k; its voltage passes
+saturation and the DAC and is held until t_{k+1}, while the plant is integrated by its
+``step``. One record per control sample (or per ``record_every``). The compiled kernel,
+:mod:`frictionlib.simulation.kernel`, runs the same arithmetic for the built-in pieces.
+
+This module knows no controller, no plant class and no experiment: it calls
+``controller.update``, ``plant.step`` and the sensing functions it is given.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from ..references import RefSample
+from ..sensing import VelocityEstimator, dac, saturate
+from . import memory
+from .contract import (
+    POSITION_BOUND,
+    VELOCITY_BOUND,
+    SimulationError,
+    _bad_voltage,
+    _controller_name,
+    _divergence,
+    _not_a_voltage,
+)
+from .memory import segments
+
+__all__ = ["python_run", "python_segments", "segments"]
+
+def _checked_voltage(controller, t, u_cmd, x, v, z):
+    """u_cmd [V] as a float if it is one real finite number, else the error (the slow path).
+
+    The loop calls it only when ``type(u_cmd) is not float`` or it is out of range, so a
+    controller that returns floats costs one type test per sample.
+    """
+    if isinstance(u_cmd, np.ndarray) and u_cmd.ndim == 0 and u_cmd.dtype.kind in "fiu":
+        u_cmd = u_cmd[()]
+    if isinstance(u_cmd, (bool, np.bool_)) or not isinstance(u_cmd, numbers.Real):
+        raise _not_a_voltage(t, u_cmd, x, v, z, controller=controller)
+    u = float(u_cmd)
+    if not -1e300 < u < 1e300:
+        raise _bad_voltage(t, u, x, v, z, controller=controller)
+    return u
+
+
+
+
+def _note_where(error, controller, call, t, state):
+    """Say on ``error`` (add_note, the traceback kept) which call raised it, when and where."""
+    x, v, z = state
+    error.add_note(f"(raised in {_controller_name(controller)}.{call} at t = {t:.6g} s of the "
+                   f"simulation, state x = {x!r} m, v = {v!r} m/s, z = {z!r} m)")
+
+
+
+
+def _scalar_checker(z_bound):
+    def check(t, x, v, z):
+        if not (-POSITION_BOUND < x < POSITION_BOUND and -VELOCITY_BOUND < v < VELOCITY_BOUND
+                and -z_bound < z < z_bound):
+            raise _divergence(t, x, v, z)
+    return check
+
+
+def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, state,
+          external_force, check, exact_velocity, record_every=1, start=0, stop=None):
+    """The sampled-data loop of one run (Python floats): the readable reference.
+
+    Runs the control samples ``start ≤ k < stop`` of ``times`` (all by
+    default) and records every ``record_every``-th one; returns the record
+    (lists) with ``"state"``, the (x, v, z) the plant reached. Long runs call
+    it once per segment (:func:`_python_segments`).
+    ``frictionlib/engine.py`` compiles the same loop for the built-in pieces.
+    """
+    n = len(times)
+    stop = n if stop is None else stop
+    first = -(-start // record_every)
+    n_rec = -(-stop // record_every) - first
+    x, v, z = state
+    K = cart.K
+    update = controller.update
+    step = plant.step
+    has_zhat = hasattr(controller, "z_hat")
+    rec = {name: [None] * n_rec for name in ("x", "v", "z", "u", "u_cmd", "x_meas", "v_est")}
+    rec["z_hat"] = [None] * n_rec if has_zhat else None
+    rx, rv, rz, ru, ruc, rxm, rve = (rec[k] for k in ("x", "v", "z", "u", "u_cmd", "x_meas",
+                                                      "v_est"))
+    rzh = rec["z_hat"]
+    k = start
+    try:
+        for k in range(start, stop):
+            t = times[k]
+            x_meas = measure(x)
+            if k:
+                v_est = v if exact_velocity else estimator.update(k, x_meas)
+            else:
+                v_est = v if exact_velocity else estimator.reset(x_meas, 0.0)
+            try:
+                u_cmd = update(t, x_meas, v_est, refs[k])
+            except Exception as error:  # the learner's bug, with where and when it happened
+                _note_where(error, controller, "update", t, (x, v, z))
+                raise
+            if type(u_cmd) is not float or not -1e300 < u_cmd < 1e300:
+                u_cmd = _checked_voltage(controller, t, u_cmd, x, v, z)
+            u = dac(u_cmd)
+            if not k % record_every:
+                j = k // record_every - first
+                rx[j] = x
+                rv[j] = v
+                rz[j] = z
+                ru[j] = u
+                ruc[j] = u_cmd
+                rxm[j] = x_meas
+                rve[j] = v_est
+                if has_zhat:
+                    rzh[j] = controller.z_hat
+            if k + 1 < n:
+                f = K * u if external_force is None else K * u + external_force(t, x, v)
+                x, v, z = step(x, v, z, f, dt)
+                check(times[k + 1], x, v, z)
+    except KeyboardInterrupt as interrupt:
+        # Ctrl-C (the notebook's stop button): hand up the record of the samples before k.
+        interrupt.loop_record = (rec, k)
+        raise
+    except SimulationError as error:
+        # Diverged after recording sample k (the error's time is the next sample's), or a bad
+        # voltage at sample k before recording it: hand up the samples recorded in full.
+        error.loop_record = (rec, k + 1 if error.t is not None and error.t > times[k] else k)
+        raise
+    rec["state"] = (x, v, z)
+    return rec
+
+
+
+def _make_dac(sensing, cart):
+    if sensing.dac_bits is None:
+        return lambda u: saturate(u, cart.u_max)
+    return dac(cart.u_max, sensing.dac_bits)
+
+
+def _as_arrays(rec, rows=None):
+    """A record of lists as float arrays (the first ``rows``); z_hat stays None if absent."""
+    return {name: None if values is None else np.array(values[:rows], dtype=float)
+            for name, values in rec.items() if name != "state"}
+
+
+def python_segments(controller, sample, n, dt, sensing, cart, plant, state, external_force,
+                     z_bound, record_every, emit, length=None):
+    """Run the Python loop over samples 0 ≤ k < n segment by segment (:func:`_segments`).
+
+    ``sample(B, E)`` gives the times and reference arrays of samples B ≤ k < E;
+    ``emit(record, times, refs)`` gets each segment's record (float arrays)
+    with the times and reference of its recorded samples. Only one segment's
+    Python lists exist at a time. Ctrl-C: the part of the segment recorded so
+    far is emitted and the KeyboardInterrupt re-raised with ``samples_done``.
+    """
+    res = sensing.resolution
+    if res is None:
+        measure = float
+    else:
+        inv_res, phase = 1.0 / res, sensing.encoder_phase
+        measure = lambda x: math.floor(x * inv_res + phase) * res  # noqa: E731
+    check = scalar_check = _scalar_checker(z_bound)
+    if np.ndim(state[2]):  # a GMS plant: z holds one deflection per block; bound the largest
+
+        def check(t, x, v, z):
+            scalar_check(t, x, v, float(np.abs(z).max()))
+
+    dac_fn = _make_dac(sensing, cart)
+    estimator = VelocityEstimator(sensing, dt)
+    length = memory.PY_SEGMENT if length is None else length
+    done = 0  # samples whose record was emitted
+    try:
+        for begin, k0, k1, end in segments(n, length, math.lcm(record_every,
+                                                               sensing.velocity_every)):
+            times, refs = sample(begin, end)
+            start, stop = k0 - begin, k1 - begin
+            first = -(-start // record_every) * record_every  # first recorded sample, local
+            try:
+                rec = _loop(plant, controller, list(map(RefSample, *(a.tolist() for a in refs))),
+                            times.tolist(), dt, cart, measure, dac_fn, estimator, state,
+                            external_force, check, sensing.exact_velocity, record_every, start,
+                            stop)
+            except (KeyboardInterrupt, SimulationError) as stop_:
+                # what was recorded before the stop (Ctrl-C, divergence) is emitted: a stream
+                # keeps it
+                rec, k = stop_.__dict__.pop("loop_record", (None, start))
+                if rec is not None:
+                    rows = max(0, -(-k // record_every) - first // record_every)
+                    emit(_as_arrays(rec, rows), times[first:k:record_every],
+                         tuple(a[first:k:record_every] for a in refs))
+                    done = begin + k
+                raise
+            state = rec["state"]
+            emit(_as_arrays(rec), times[first:stop:record_every],
+                 tuple(a[first:stop:record_every] for a in refs))
+            done = k1
+    except KeyboardInterrupt as interrupt:
+        interrupt.samples_done = done
+        raise
+
+
+class _MemorySink:
+    """Collects the segments of a run's record; ``record()`` joins them."""
+
+    def __init__(self):
+        self.parts = []
+
+    def add(self, rec, times=None, refs=None):
+        self.parts.append(rec)
+
+    def record(self):
+        if not self.parts:
+            return {name: np.empty(0) for name in ("x", "v", "z", "u", "u_cmd", "x_meas",
+                                                   "v_est", "z_hat")}
+        out = {}
+        for name in self.parts[0]:
+            if self.parts[0][name] is None:
+                out[name] = None
+            else:
+                out[name] = np.concatenate([p[name] for p in self.parts])
+                for p in self.parts:  # free each segment as soon as it is copied
+                    p[name] = None
+        self.parts = []
+        return out
+
+
+def _slices(times, ref_arrays):
+    """sample(B, E) over arrays sampled before the run."""
+    def sample(begin, end):
+        return times[begin:end], tuple(a[begin:end] for a in ref_arrays)
+    return sample
+
+
+def python_run(controller, times, ref_arrays, dt, sensing, cart, plant, state, external_force,
+                z_bound, record_every=1):
+    """One run through the Python loop: the record as a dict of float arrays.
+
+    Ctrl-C: the KeyboardInterrupt carries ``partial_record`` (the samples before
+    it) and ``samples_done``.
+    """
+    sink = _MemorySink()
+    try:
+        python_segments(controller, _slices(times, ref_arrays), len(times), dt, sensing, cart,
+                         plant, state, external_force, z_bound, record_every, sink.add)
+    except KeyboardInterrupt as interrupt:
+        interrupt.partial_record = sink.record()
+        raise
+    return sink.record()
+
+

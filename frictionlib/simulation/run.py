@@ -1,0 +1,512 @@
+"""The runs: :func:`simulate`, :func:`simulate_batch` and the open-loop experiments.
+
+Both runs share one preparation (:func:`frictionlib.simulation.prepare.prepare`: every check,
+the reference sampled, the engine chosen, the plants built) and one runner
+(:func:`_run_cases`): the readable Python loop (:mod:`~frictionlib.simulation.loop`) for a
+scenario the kernel does not contain, the compiled kernel
+(:mod:`~frictionlib.simulation.kernel`) for the others.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import pandas as pd
+
+from .. import friction as fr
+from ..params import Cart, LuGre, validate_number
+from ..plant import DEFAULT_MAX_SUBSTEP, Plant
+from .contract import (
+    SimulationError,
+    SimulationInterrupted,
+    SimulationResult,
+    _frame,
+    _in_scenario,
+    _interrupted,
+    check_run_args,
+)
+from .inputs import OpenLoop
+from .loop import _scalar_checker, python_run, python_segments
+from .memory import _stream_segment
+from .prepare import _call_controller, _reference_range, _sample_times, kernel_module, prepare
+from .streaming import StreamedRecord, StreamedResult, _DiskSink
+
+__all__ = ["simulate", "simulate_batch", "simulate_open_loop", "simulate_imposed_velocity",
+           "simulate_spring_pull"]
+
+
+def simulate(controller, reference, duration, sample_rate, sensing=None, friction=None,
+             cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
+             max_substep=DEFAULT_MAX_SUBSTEP, external_force=None, plant=None, engine="auto",
+             record_every=1, stream_to=None, max_record_bytes=None):
+    """Run the closed loop of controller, apparatus and cart.
+
+    Parameters
+    ----------
+    controller : object
+        See the module docstring for the interface.
+    reference : object, float or None
+        Has ``evaluate(t) -> (x_d, ẋ_d, ẍ_d)`` on an array of times [s]
+        (see :mod:`frictionlib.references`: ``Step``, ``Hold``, …); a number r
+        is a set point, ``Hold(r)`` (x_d = r m from t = 0, the same as
+        ``Step(r)``); ``None`` means hold 0 m. Anything else is refused
+        before the run, as is an evaluate that does not give three finite
+        arrays.
+    duration : float
+        Length of the run [s]; samples at t_k = k/f_s for k = 0 … round(duration f_s).
+    sample_rate : float
+        Control rate f_s [Hz].
+    sensing : Sensing, optional
+        What the controller sees; default :meth:`Sensing.ideal`.
+    friction : LuGre or DirectionalLuGre, optional
+        The friction model: the plant's, and the controller's unless the
+        controller was built with its own (default §5.4 values).
+    cart : Cart, optional
+        Mass, force constant and voltage limit (default m = 2 kg, K = 0.667 N/V, 24 V).
+    plant_friction : LuGre or DirectionalLuGre, optional
+        The plant's friction if it differs from the model (model mismatch).
+    initial_state : tuple of float
+        (x, v, z) at t = 0 in m, m/s, m: finite, inside the divergence bounds
+        (|x| < 5 m, |v| < 100 m/s), and |z| ≤ Fs/σ0 of the plant's friction
+        (Property 1: no other deflection can exist; the model's own bound for
+        GMS); else a ValueError giving the bound.
+    max_substep : float
+        Longest integrator sub-step [s].
+    external_force : callable, optional
+        ``f(t, x, v)`` [N] added to K u, held over each control period.
+    plant : object, optional
+        Replaces the built-in integrator: anything with
+        ``step(x, v, z, f, dt) -> (x, v, z)`` for the plant friction (used by
+        ``benchmarks/run.py`` to run the same loop with scipy's Radau).
+    engine : {"auto", "python", "compiled"}
+        Which loop runs: ``"python"`` the readable loop of this module;
+        ``"compiled"`` the numba kernel of :mod:`frictionlib.simulation.kernel` (the same
+        arithmetic, 20–40× faster; only for the built-in controllers, sensing,
+        friction models (LuGre, DirectionalLuGre, ElastoPlastic, GMS) and
+        references, with :class:`OpenLoop` and a :class:`ConstantForce` as
+        ``external_force``, without another ``external_force`` or a
+        ``plant``); ``"auto"`` the
+        kernel when every piece is built in and numba is installed, else the
+        Python loop. Same record and errors either
+        way (``tests/test_engine.py``); ``settings["engine"]`` says which ran.
+    record_every : int
+        Keep every N-th control sample in the record (≥ 1, default all): the
+        loop itself still runs every sample, so the kept rows equal those of
+        the full record.
+    stream_to : str or path, optional
+        A new (or empty) folder: the record is written there in chunks of
+        about :data:`STREAM_CHUNK_BYTES` as it is computed (``.npy`` files and
+        ``meta.json``, see :class:`StreamedRecord`), so memory stays at one
+        chunk however long the run; a run that stops (Ctrl-C, a divergence)
+        leaves there every sample recorded before it.
+        Returns a :class:`StreamedResult` whose ``data`` loads the record
+        lazily. Reopen a folder later with :func:`load_record`.
+    max_record_bytes : float, optional
+        Memory this call may take [bytes]; default :func:`memory_limit`
+        (:data:`MEMORY_LIMIT_FRACTION` of the memory available).
+
+    Returns
+    -------
+    SimulationResult
+        (:class:`StreamedResult` with ``stream_to``.)
+
+    Raises
+    ------
+    SimulationError
+        If the state leaves the bounds or becomes non-finite, or the
+        controller returns a non-finite voltage; the message names the time
+        and the state.
+    ControllerError
+        ``update`` returned something that is not one real number (None, a
+        string, an array, a complex); a :class:`SimulationError` and a
+        :class:`TypeError`, naming the controller, time, state and value.
+        An exception raised inside the controller's ``reset`` or ``update``
+        propagates as it is, with a note (``add_note``) saying which call, at
+        what time and in what state.
+    SimulationInterrupted
+        Ctrl-C or the notebook's stop button (a :class:`KeyboardInterrupt`,
+        within about 0.25 s in the compiled engine, at once in the Python
+        loop): ``.partial`` is the result of the samples run before it,
+        ``settings["interrupted"]`` True (with ``stream_to``, the folder holds
+        them).
+    ValueError
+        Before any work: the record would exceed the memory limit (the
+        message gives the size, the limit and the ways out: ``record_every``,
+        ``stream_to``); ``engine="compiled"`` with a piece the kernel does not
+        contain (the message says which, and to use ``engine="python"`` or
+        ``"auto"``); an impossible initial state or a reference that is not
+        one; any other bad argument.
+    ImportError
+        ``engine="compiled"`` without numba.
+
+    Examples
+    --------
+    >>> from frictionlib import simulate, Step, Sensing
+    >>> from frictionlib.controllers import PD
+    >>> run = simulate(PD(676.0, 47.4), Step(0.01), 1.0, 1000.0, sensing=Sensing.ideal(),
+    ...                engine="python")
+    >>> round(float(run.data.x.iloc[-1]) * 1e3, 1), run.settings["engine"]  # stuck short [mm]
+    (7.3, 'python')
+    """
+    prepared = prepare("simulate", [controller], reference, duration, sample_rate, sensing,
+                       friction, cart, plant_friction, initial_state=initial_state,
+                       max_substep=max_substep, record_every=record_every, engine=engine,
+                       external_force=external_force, plant=plant, stream_to=stream_to,
+                       max_record_bytes=max_record_bytes)
+    settings = prepared.settings(0)
+    if stream_to is not None:
+        settings["stream_to"] = str(stream_to)
+        return _stream_run(prepared, settings, external_force)
+    records, interrupt, partial_ids = _run_cases(prepared, external_force=external_force,
+                                                 raise_errors=True)
+    if interrupt is not None:
+        partial = (_result(prepared, 0, records[0], settings, interrupt)
+                   if isinstance(records[0], dict) else None)
+        raise SimulationInterrupted(_interrupted("simulate", interrupt, prepared.duration,
+                                                 prepared.sample_rate), partial) from None
+    return _result(prepared, 0, records[0], settings)
+
+
+def _result(prepared, i, record, settings, interrupt=None):
+    """The SimulationResult of scenario ``i`` from its record (marked partial after a Ctrl-C)."""
+    every = prepared.record_every
+    if interrupt is not None:
+        settings = dict(settings, interrupted=True,
+                        samples_done=getattr(interrupt, "samples_done", 0))
+    return SimulationResult(_frame(prepared.times[::every], record,
+                                   tuple(a[::every] for a in prepared.ref_arrays),
+                                   prepared.cases[i].plant_friction), settings)
+
+
+def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=False):
+    """Run every scenario: the kernel's together, then the Python loop's one by one.
+
+    Returns ``(records, interrupt, partial_ids)``: per scenario its record (a dict of
+    arrays), its SimulationError, or None if it had not started; the KeyboardInterrupt that
+    stopped the run (or None); the scenarios whose records stop at the interrupt. With
+    ``raise_errors`` a SimulationError of the Python loop propagates at once (a single run:
+    its traceback stays the loop's).
+    """
+    cases, dt, state = prepared.cases, prepared.dt, prepared.state
+    owner = prepared.owner
+    records = [None] * len(cases)
+    partial_ids = set()
+    kernel_ids = [i for i, c in enumerate(cases) if c.engine == "compiled"]
+    python_ids = [i for i, c in enumerate(cases) if c.engine != "compiled"]
+    current = None
+    try:
+        if kernel_ids:
+            kernel = kernel_module()
+            scenarios = []
+            for i in kernel_ids:
+                case = cases[i]
+                _call_controller(case.controller, "reset", (dt,), owner, state)
+                scenarios.append(kernel.Scenario(case.controller, case.plant, prepared.cart,
+                                                 case.sensing, dt, state, case.z_bound,
+                                                 external_force))
+            current = kernel_ids
+            for i, r in zip(kernel_ids, kernel.compiled_runs(
+                    scenarios, prepared.times, prepared.ref_arrays, prepared.record_every,
+                    progress)):
+                records[i] = r
+        for done, i in enumerate(python_ids, 1):
+            current = [i]
+            case = cases[i]
+            _call_controller(case.controller, "reset", (dt,), owner, state)
+            try:
+                records[i] = python_run(case.controller, prepared.times, prepared.ref_arrays,
+                                        dt, case.sensing, prepared.cart, case.plant,
+                                        prepared.initial_state(i), external_force,
+                                        case.z_bound, prepared.record_every)
+            except SimulationError as error:
+                if raise_errors:
+                    raise
+                records[i] = error
+            if progress is not None:
+                progress(done, len(python_ids), "scenarios")
+        current = None
+    except KeyboardInterrupt as stop:
+        if current is not None:
+            partial = getattr(stop, "partial_records", None)
+            if partial is None and getattr(stop, "partial_record", None) is not None:
+                partial = [stop.partial_record]
+            for i, r in zip(current, partial or []):
+                records[i] = r
+                if isinstance(r, dict):
+                    partial_ids.add(i)
+        return records, stop, partial_ids
+    if raise_errors:
+        for r in records:
+            if isinstance(r, SimulationError):
+                raise r
+    return records, None, partial_ids
+
+
+def _stream_run(prepared, settings, external_force):
+    """simulate(..., stream_to=folder): the run in chunks, each written as it is done."""
+    case = prepared.cases[0]
+    record_every, sample_rate = prepared.record_every, prepared.sample_rate
+    folder = settings["stream_to"]
+    sink = _DiskSink(pathlib.Path(folder), case.plant_friction, settings)
+    sample = _reference_range(prepared.reference, sample_rate)
+    samples = prepared.n + 1
+    length = _stream_segment(record_every, case.engine)
+    dt, state = prepared.dt, prepared.state
+    _call_controller(case.controller, "reset", (dt,), "simulate", state)
+    try:
+        if case.engine == "compiled":
+            kernel = kernel_module()
+            scenario = kernel.Scenario(case.controller, case.plant, prepared.cart,
+                                       case.sensing, dt, state, case.z_bound, external_force)
+            kernel.compiled_segments(scenario, sample, samples, record_every, sink.add, length)
+        else:
+            python_segments(case.controller, sample, samples, dt, case.sensing, prepared.cart,
+                            case.plant, prepared.initial_state(0), external_force,
+                            case.z_bound, record_every, sink.add, length)
+    except KeyboardInterrupt as interrupt:
+        message = _interrupted("simulate", interrupt, prepared.duration, sample_rate)
+        sink.close(stopped=message)
+        partial = StreamedResult(StreamedRecord(folder), dict(
+            settings, interrupted=True, samples_done=getattr(interrupt, "samples_done", 0)))
+        raise SimulationInterrupted(message, partial) from None
+    except BaseException as error:
+        sink.close(stopped=f"{type(error).__name__}: {error}")
+        if isinstance(error, SimulationError):
+            error.add_note(f"(the {sink.meta['rows']:,} samples recorded before it are in "
+                           f"{str(folder)!r}: frictionlib.load_record(folder))")
+        raise
+    sink.close()
+    return StreamedResult(StreamedRecord(folder), settings)
+
+
+def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, friction=None,
+                   cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
+                   max_substep=DEFAULT_MAX_SUBSTEP, record_every=1, progress=None,
+                   engine="auto", errors="raise", max_record_bytes=None):
+    """Run N scenarios (one per controller), in parallel on all cores where possible.
+
+    Scenarios whose pieces are all built in run in the compiled kernel of
+    :mod:`frictionlib.simulation.kernel`, side by side on all cores (``numba.prange``);
+    the others (a learner's controller) run one after the other in the Python
+    loop of :func:`simulate`. Either way each scenario's record is the one
+    :func:`simulate` gives for the same pieces (``tests/test_engine.py``), and
+    controllers of different classes may be mixed.
+
+    Parameters
+    ----------
+    controllers : sequence
+        N controllers (fresh instances; each is bound and reset).
+    reference, duration, sample_rate, initial_state, max_substep
+        As for :func:`simulate` (shared by all scenarios).
+    sensing : Sensing or sequence of Sensing
+        One for all, or one per scenario (they may differ in anything).
+    friction, plant_friction : model or sequence of models
+        Per scenario.
+    cart : Cart
+        Shared by all scenarios.
+    record_every : int
+        Keep every ``record_every``-th control sample in the records (≥ 1; the
+        loop still runs every sample). A sweep of 1 000 scenarios of 10 s at
+        5 kHz would otherwise hold about 3 GB of records.
+    progress : callable, optional
+        ``progress(done, total, unit)``: after each chunk of the kernel
+        (``unit="samples"``) and after each scenario of the Python loop
+        (``unit="scenarios"``).
+    engine : {"auto", "python", "compiled"}
+        As for :func:`simulate`; ``"compiled"`` requires every scenario to be
+        built in. Without numba, ``"auto"`` runs every scenario through the
+        Python loop.
+    errors : {"raise", "return"}
+        ``"raise"``: a diverging scenario raises its :class:`SimulationError`
+        (the earliest in time, then the lowest index, named "scenario i"), after
+        all scenarios ran. ``"return"``: its entry in the list is that error
+        instead of a result (gain maps chart where runs diverge).
+    max_record_bytes : float, optional
+        Memory the whole batch may take [bytes]; default :func:`memory_limit`.
+        Above it the call refuses to start (ValueError with the size, the
+        limit and the ways out: ``record_every``, fewer scenarios per call).
+
+    Returns
+    -------
+    list of SimulationResult (or SimulationError with ``errors="return"``)
+
+    Raises
+    ------
+    SimulationInterrupted
+        Ctrl-C or the stop button: ``.partial`` is the list so far, per
+        scenario its result (those cut short have ``settings["interrupted"]``
+        True), its SimulationError, or None if it had not started.
+
+    Examples
+    --------
+    >>> from frictionlib import simulate_batch, Step, Sensing
+    >>> from frictionlib.controllers import PD
+    >>> runs = simulate_batch([PD(64.0, 11.4), PD(676.0, 47.4)], Step(0.01), 1.0, 1000.0,
+    ...                       sensing=Sensing.ideal(), engine="python")
+    >>> [round(float(r.data.x.iloc[-1]) * 1e3, 1) for r in runs]  # k1 e < Fs: 64 N/m never moves
+    [0.0, 7.3]
+    """
+    controllers = list(controllers)
+    if not controllers:
+        raise ValueError("simulate_batch: no controllers given")
+    if errors not in ("raise", "return"):
+        raise ValueError(f"simulate_batch: errors = {errors!r}: expected 'raise' or 'return'")
+    prepared = prepare("simulate_batch", controllers, reference, duration, sample_rate,
+                       sensing, friction, cart, plant_friction, initial_state=initial_state,
+                       max_substep=max_substep, record_every=record_every, engine=engine,
+                       max_record_bytes=max_record_bytes)
+    records, interrupt, partial_ids = _run_cases(prepared, progress=progress)
+    failed = [(r.t, i) for i, r in enumerate(records) if isinstance(r, SimulationError)]
+    if failed and errors == "raise" and interrupt is None:
+        raise _in_scenario(records[min(failed)[1]], min(failed)[1])
+    results = []
+    for i, record in enumerate(records):
+        if record is None or isinstance(record, SimulationError):
+            results.append(None if record is None else _in_scenario(record, i))
+            continue
+        results.append(_result(prepared, i, record, prepared.settings(i, batch_index=i),
+                               interrupt if i in partial_ids else None))
+        records[i] = None  # the record's arrays are in the frame now
+    if interrupt is not None:
+        finished = sum(r is not None and i not in partial_ids for i, r in enumerate(results))
+        raise SimulationInterrupted(
+            _interrupted("simulate_batch", interrupt, prepared.duration,
+                         prepared.sample_rate).replace(
+                " samples run)", f" samples run in the scenario(s) then running; {finished} of "
+                f"{len(results)} scenarios finished)"), results) from None
+    return results
+
+
+def simulate_open_loop(voltage, duration, sample_rate=1000.0, friction=None, cart=None,
+                       sensing=None, **kwargs):
+    """Apply u(t) [V], sampled and held at ``sample_rate`` [Hz], to the cart.
+
+    Returns the :class:`SimulationResult` of :func:`simulate` with an
+    :class:`OpenLoop` controller (x_d = 0 throughout).
+
+    Examples
+    --------
+    4 V for 1 s (the open-loop run of figs. 6.12–6.15): K u = 2.67 N breaks the cart away
+    and it speeds up towards the glide (K u − F_C)/σ2 = 0.145 m/s:
+
+    >>> run = simulate_open_loop(lambda t: 4.0, 1.0)
+    >>> round(float(run.data.v.iloc[-1]), 3)            # velocity at 1 s [m/s]
+    0.131
+    """
+    return simulate(OpenLoop(voltage), None, duration, sample_rate, sensing=sensing,
+                    friction=friction, cart=cart, **kwargs)
+
+
+def simulate_imposed_velocity(velocity, duration, sample_rate=10000.0, friction=None, z0=0.0):
+    """Friction under a prescribed velocity v(t) (frictional memory, fig. 5.9).
+
+    The bristle equation (4.1) is advanced exactly with v frozen at each
+    step's midpoint: ``z ← z_ss + (z − z_ss) e^{−p h}`` (second order, stable
+    at any p).
+
+    Parameters
+    ----------
+    velocity : callable
+        Vectorised ``v(t)`` [m/s].
+    duration : float
+        [s].
+    sample_rate : float
+        Output rate [Hz] (also the integration step).
+    friction : LuGre or DirectionalLuGre
+    z0 : float
+        Initial deflection [m].
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns t [s], v [m/s], z [m], F [N].
+
+    Examples
+    --------
+    At a constant 1 cm/s the friction settles on the steady-state curve (5.2):
+
+    >>> d = simulate_imposed_velocity(lambda t: 0.01 + 0 * t, 0.1)
+    >>> round(float(d.F.iloc[-1]), 4), round(float(fr.steady_state_friction(LuGre(), 0.01)), 4)
+    (2.0487, 2.0487)
+    """
+    duration, sample_rate, n = check_run_args(duration, sample_rate)
+    friction = LuGre() if friction is None else friction
+    h = 1.0 / sample_rate
+    t = _sample_times(n, sample_rate)
+    v_mid = np.asarray(velocity(t[:-1] + 0.5 * h), dtype=float) * np.ones(n)
+    p = fr.lugre_p(friction, v_mid)
+    decay = np.exp(-p * h)
+    moving = p > 0
+    z_ss = np.where(moving, v_mid / np.where(moving, p, 1.0), 0.0)
+    drift = np.where(moving, 0.0, v_mid * h)
+    z = np.empty(n + 1)
+    z[0] = zk = float(z0)
+    for k in range(n):
+        zk = z_ss[k] + (zk - z_ss[k]) * decay[k] + drift[k]
+        z[k + 1] = zk
+    v = np.asarray(velocity(t), dtype=float) * np.ones(n + 1)
+    return pd.DataFrame({"t": t, "v": v, "z": z, "F": fr.lugre_force(friction, z, v)})
+
+
+def simulate_spring_pull(stiffness=20.0, pull_rate=0.01, duration=10.0, sample_rate=1000.0,
+                         friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
+    """Stick-slip: the cart pulled through a spring whose end moves at constant rate (fig. 5.10).
+
+    The spring force k (y − x) with y = rate·t is evaluated at each
+    sub-step's predicted midpoint and held over the sub-step; no motor force.
+
+    Parameters
+    ----------
+    stiffness : float
+        Spring constant k [N/m], > 0 (thesis: 20 N/m).
+    pull_rate : float
+        ẏ [m/s] (thesis: 0.01 m/s).
+    duration, sample_rate : float
+        [s], output rate [Hz].
+    friction, cart, max_substep
+        As for :func:`simulate`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns t [s], x [m], v [m/s], z [m], F [N], y [m], spring_force [N].
+
+    Examples
+    --------
+    A stiff spring pulled fast (force rate k ẏ = 5 N/s): the cart breaks away at 0.65 s,
+    at a spring force above F_S = 2.15 N (LuGre's break-away force grows with the rate):
+
+    >>> d = simulate_spring_pull(stiffness=100.0, pull_rate=0.05, duration=1.0)
+    >>> peak = d.spring_force.idxmax()
+    >>> round(float(d.t[peak]), 2), round(float(d.spring_force[peak]), 2)
+    (0.65, 2.8)
+    """
+    stiffness = validate_number("simulate_spring_pull", "stiffness", stiffness, low=0,
+                                low_open=True, allowed="spring constant must be > 0 N/m")
+    pull_rate = validate_number("simulate_spring_pull", "pull_rate", pull_rate,
+                                allowed="rate in m/s")
+    duration, sample_rate, n = check_run_args(duration, sample_rate)
+    friction = LuGre() if friction is None else friction
+    plant = Plant(friction, Cart() if cart is None else cart, max_substep)
+    dt = 1.0 / sample_rate
+    m_sub = plant.substeps_for(dt)
+    h = dt / m_sub
+    t = _sample_times(n, sample_rate)
+    x = v = z = 0.0
+    xs, vs, zs = [x], [v], [z]
+    check = _scalar_checker(max(friction.z_max * 10, 1e-3))
+    for k in range(n):
+        tk = t[k]
+        for j in range(m_sub):
+            t_mid = tk + (j + 0.5) * h
+            f = stiffness * (pull_rate * t_mid - (x + 0.5 * h * v))
+            x, v, z = plant.substep(x, v, z, f, h)
+        check(t[k + 1], x, v, z)
+        xs.append(x)
+        vs.append(v)
+        zs.append(z)
+    x, v, z = np.array(xs), np.array(vs), np.array(zs)
+    y = pull_rate * t
+    return pd.DataFrame({"t": t, "x": x, "v": v, "z": z, "F": fr.lugre_force(friction, z, v),
+                         "y": y, "spring_force": stiffness * (y - x)})
