@@ -16,9 +16,12 @@ cut-off (0.1 m/s). ``integrator="exact"`` instead advances ẑ by the exact
 solution with v and e frozen over the sample (thesis §8.2, future work).
 
 A controller instance is one scenario, its parameters and state Python
-floats. :func:`frictionlib.simulate_batch` runs many scenarios side by side: a
-built-in controller's arithmetic is repeated in the compiled kernel of
-:mod:`frictionlib.simulation.kernel`, which reads its parameters through ``_engine_spec``.
+floats. Each built-in controller keeps its arithmetic in one function, its *law*
+(:func:`pd_law`, :func:`coal_law`, …), which its ``update`` calls; its class
+attribute ``kernel`` (a :class:`~frictionlib.kernelspec.ControllerKernel`) names the
+law's parameters and state, so that the compiled engine of
+:mod:`frictionlib.simulation.kernel` runs the same law, compiled from the same source
+(:func:`frictionlib.simulate_batch` runs many scenarios side by side there).
 """
 
 from __future__ import annotations
@@ -36,17 +39,21 @@ from .design import (
     pd_gains_from_poles,
     warn_if_not_spr,
 )
+from .kernelspec import ControllerKernel, shared
 from .params import Cart, LuGre, validate_number
-from .plant import Plant, model_vector
+from .plant import MV_LEN, Plant, lugre_rates, model_vector
 
 __all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CUTOFF",
            "AntiWindupPID", "FeedforwardPD", "ADRC", "FEEDFORWARD_SHAPES",
-           "FEEDFORWARD_DRIVES", "FEEDFORWARD_DEAD_BAND", "ADRC_OBSERVER_RATIO", "EmpsCascade"]
+           "FEEDFORWARD_DRIVES", "FEEDFORWARD_DEAD_BAND", "ADRC_OBSERVER_RATIO", "EmpsCascade",
+           "observer_terms", "pd_law", "pid_law", "coal_law", "dynamic_feedback_law",
+           "anti_windup_pid_law", "feedforward_force_law", "feedforward_pd_law", "adrc_law"]
 
 #: Velocity above which ẑ is set to its steady state g(v) sgn(v) [m/s] (§6.4.3).
 VELOCITY_CUTOFF = 0.1
 
 
+@shared
 def observer_step(z_hat, drive, p, dt, exact):
     """Advance ``dẑ/dt = drive − p ẑ`` over one control period dt [s].
 
@@ -70,11 +77,142 @@ def observer_step(z_hat, drive, p, dt, exact):
     19.865
     """
     rate = drive - p * z_hat
-    if not exact:
+    if exact == 0.0:  # a bool in Python, a float in the kernel's parameter vector
         return z_hat + dt * rate
     x = p * dt
     phi = 1.0 - 0.5 * x if x < 1e-8 else -math.expm1(-x) / x
     return z_hat + dt * rate * phi
+
+
+@shared
+def observer_terms(cutoff, model, z_next, v):
+    """p(v) [1/s], σ2 [N·s/m] of the model vector ``model`` at v [m/s], and ẑ for this sample [m].
+
+    ẑ is the observer state ``z_next``, or its steady state g(v) sgn(v) = v/p while |v|
+    exceeds the cut-off [m/s] (§6.4.3).
+    """
+    p, s2 = lugre_rates(model, v)
+    if abs(v) > cutoff:
+        return p, s2, v / p
+    return p, s2, z_next
+
+
+@shared
+def pd_law(k1, k2, inv_K, t, x_meas, v_est, xd, vd, ad):
+    """u = (−k1 (x − x_d) − k2 (v − ẋ_d))/K [V] of eq. (6.1); returns (u, NaN: no ẑ)."""
+    return (-k1 * (x_meas - xd) - k2 * (v_est - vd)) * inv_K, math.nan
+
+
+@shared
+def pid_law(kp, ki, kd, dt, inv_K, integral, t, x_meas, v_est, xd, vd, ad):
+    """K u = −kp e − ki ∫e dt − kd ė (rectangle sum); returns (u [V], NaN, the new ∫e dt [m·s])."""
+    e = x_meas - xd
+    integral = integral + e * dt
+    return (-kp * e - ki * integral - kd * (v_est - vd)) * inv_K, math.nan, integral
+
+
+@shared
+def coal_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, k, model, z_next, z_hat,
+             t, x_meas, v_est, xd, vd, ad):
+    """Eqs. (6.4)–(6.6): returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m])."""
+    e = x_meas - xd
+    e_dot = v_est - vd
+    p, s2, z_hat = observer_terms(cutoff, model, z_next, v_est)
+    drive = v_est - k * e
+    z_dot = drive - p * z_hat
+    F_hat = sigma0 * z_hat + sigma1 * z_dot + s2 * v_est
+    z_next = observer_step(z_hat, drive, p, dt, exact)
+    return (-k1 * e - k2 * e_dot + F_hat + m * ad) * inv_K, z_hat, z_next, z_hat
+
+
+@shared
+def dynamic_feedback_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, alpha, beta, q_e1, q_e2,
+                         q_sign, model, z_next, z_hat, t, x_meas, v_est, xd, vd, ad):
+    """Eq. (7.49) with ERRATA E2, E3: returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m]).
+
+    q(e) = (−σ0 + σ1 p)(q_e1 e1 + q_e2 e2) enters the observer with ``q_sign``
+    (−1 corrected, +1 as printed).
+    """
+    e1 = x_meas - xd
+    e2 = v_est - vd
+    p, s2, z_hat = observer_terms(cutoff, model, z_next, v_est)
+    u_nom = (alpha * e1 + beta * e2 + sigma0 * z_hat
+             + sigma1 * (v_est - p * z_hat) + s2 * v_est + m * ad)
+    drive = v_est + q_sign * ((-sigma0 + sigma1 * p) * (q_e1 * e1 + q_e2 * e2))
+    z_next = observer_step(z_hat, drive, p, dt, exact)
+    return u_nom * inv_K, z_hat, z_next, z_hat
+
+
+@shared
+def anti_windup_pid_law(kp, ki, kd, dt, inv_K, f_limit, integral, t, x_meas, v_est, xd, vd, ad):
+    """PID with conditional integration: returns (u [V], NaN, the new ∫e dt [m·s]).
+
+    The increment of ∫e dt is skipped where the force it would command lies beyond
+    ``f_limit`` = |K| u_max [N] and it would push further that way.
+    """
+    e = x_meas - xd
+    f_pd = -kp * e - kd * (v_est - vd)
+    i_next = integral + e * dt
+    f_next = f_pd - ki * i_next
+    if (f_next > f_limit and e < 0.0) or (f_next < -f_limit and e > 0.0):
+        return (f_pd - ki * integral) * inv_K, math.nan, integral
+    return f_next * inv_K, math.nan, i_next
+
+
+@shared
+def feedforward_force_law(w, dead_band, stribeck, pos, neg):
+    """s(w) F_ss(w) [N] for a driving velocity w [m/s]: 0 inside the dead band [m/s].
+
+    ``pos``, ``neg``: (F_C, F_S − F_C, 1/v_s, δ == 2, δ, σ2) of each direction
+    (``_static_branch``); ``stribeck`` false: F_C alone, else eq. (4.3).
+    """
+    if w > dead_band:
+        c = pos
+        s = 1.0
+    elif w < -dead_band:
+        c = neg
+        s = -1.0
+    else:
+        return 0.0
+    if stribeck == 0.0:
+        return s * c[0]
+    r = w * c[2]
+    shape = r * r if c[3] != 0.0 else abs(r) ** c[4]
+    return s * (c[0] + c[1] * math.exp(-shape))
+
+
+@shared
+def feedforward_pd_law(k1, k2, inv_K, m, dead_band, estimated, stribeck, pos, neg,
+                       t, x_meas, v_est, xd, vd, ad):
+    """PD plus static friction feed-forward, σ2 ẋ_d and m ẍ_d: returns (u [V], NaN)."""
+    f = -k1 * (x_meas - xd) - k2 * (v_est - vd)
+    w = v_est if estimated != 0.0 else vd
+    f = f + feedforward_force_law(w, dead_band, stribeck, pos, neg)
+    s2 = pos[5] if vd >= 0.0 else neg[5]
+    return (f + s2 * vd + m * ad) * inv_K, math.nan
+
+
+@shared
+def adrc_law(dt, half_dt2, b0, inv_b0, kp, kd, u_max, L1, L2, L3, x_pred, v_pred, f_hat,
+             started, t, x_meas, v_est, xd, vd, ad):
+    """The current discrete ESO and the PD on its estimates (:class:`ADRC`).
+
+    Returns (u [V], NaN, x̄ [m], v̄ [m/s] of the next sample, f̂ [m/s²], started).
+    """
+    if started == 0.0:
+        x_pred = x_meas
+        v_pred = 0.0
+        f_hat = 0.0
+        started = 1.0
+    innov = x_meas - x_pred
+    x1 = x_pred + L1 * innov
+    x2 = v_pred + L2 * innov
+    x3 = f_hat + L3 * innov
+    u = (kp * (xd - x1) + kd * (vd - x2) + ad - x3) * inv_b0
+    u_a = u if u < u_max else u_max
+    u_a = u_a if u_a > -u_max else -u_max
+    acc = x3 + b0 * u_a
+    return u, math.nan, x1 + dt * x2 + half_dt2 * acc, x2 + dt * acc, x3, started
 
 
 class _Controller:
@@ -130,6 +268,7 @@ class PD(_Controller):
     """
 
     _numeric = ("k1", "k2")
+    kernel = ControllerKernel("pd", pd_law, params=("k1", "k2", "_inv_K"))
 
     def __init__(self, k1, k2, cart=None):
         self.k1 = validate_number("PD", "k1", k1, allowed="gain in N/m")
@@ -159,12 +298,13 @@ class PD(_Controller):
         self._inv_K = 1.0 / K
 
     def update(self, t, x_meas, v_est, ref):
-        """u = (−k1 (x − x_d) − k2 (v − ẋ_d))/K [V]."""
-        return (-self.k1 * (x_meas - ref.x) - self.k2 * (v_est - ref.v)) * self._inv_K
+        """u = (−k1 (x − x_d) − k2 (v − ẋ_d))/K [V] (:func:`pd_law`)."""
+        return pd_law(self.k1, self.k2, self._inv_K, t, x_meas, v_est, ref.x, ref.v, ref.a)[0]
 
-    def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
-        return "pd", (self.k1, self.k2, self._inv_K), ()
+
+#: The parameters that C-O-A-L's and the dynamic feedback's laws start with (after reset):
+#: cut-off [m/s], δt [s], exact integrator, σ0 [N/m], σ1 [N·s/m], model m [kg], 1/K [V/N].
+_OBSERVER_PARAMS = ("cutoff", "_dt", "_exact", "_sigma0", "_sigma1", "_m", "_inv_K")
 
 
 class _ObserverController(_Controller):
@@ -177,22 +317,14 @@ class _ObserverController(_Controller):
         self._inv_K = 1.0 / K
         self._sigma0 = self._plant_model.c["sigma0"]
         self._sigma1 = self._plant_model.c["sigma1"]
+        self._model_vector = tuple(model_vector(self._plant_model))
         self._z_next = 0.0
         self.z_hat = 0.0
 
     def _model_terms(self, v):
-        """p(v) [1/s], σ2 [N·s/m] of the model at v, and ẑ for this sample [m].
-
-        ẑ is the observer state, or its steady state g(v) sgn(v) = v/p while
-        |v| exceeds the cut-off (§6.4.3).
-        """
-        p, s2 = self._plant_model.rates(v)
-        return p, s2, (v / p if abs(v) > self.cutoff else self._z_next)
-
-    def _observer_spec(self, gains):
-        """:mod:`frictionlib.simulation.kernel` parameters: shared constants, ``gains``, the model."""
-        return (self.cutoff, self._dt, float(self._exact), self._sigma0, self._sigma1, self._m,
-                self._inv_K, *gains, *model_vector(self._plant_model))
+        """p(v) [1/s], σ2 [N·s/m] of the model at v, and ẑ for this sample [m]
+        (:func:`observer_terms`)."""
+        return observer_terms(self.cutoff, self._model_vector, self._z_next, v)
 
     def _check_common(self):
         if self.integrator not in ("euler", "exact"):
@@ -237,6 +369,9 @@ class COAL(_ObserverController):
 
     _numeric = ("k1", "k2", "k")
     _settings = ("cutoff", "integrator")
+    kernel = ControllerKernel(
+        "coal", coal_law, params=(*_OBSERVER_PARAMS, "k1", "k2", "k", "_model_vector"),
+        state=("_z_next", "z_hat"), vectors={"_model_vector": MV_LEN})
 
     def __init__(self, k1=350.0, k2=450.0, k=1e-3, friction=None, cart=None,
                  cutoff=VELOCITY_CUTOFF, integrator="euler"):
@@ -256,20 +391,12 @@ class COAL(_ObserverController):
         self._setup_observer(dt)
 
     def update(self, t, x_meas, v_est, ref):
-        """Voltage of eq. (6.6) [V]; advances ẑ for the next sample."""
-        e = x_meas - ref.x
-        e_dot = v_est - ref.v
-        p, s2, z_hat = self._model_terms(v_est)
-        drive = v_est - self.k * e
-        z_dot = drive - p * z_hat
-        F_hat = self._sigma0 * z_hat + self._sigma1 * z_dot + s2 * v_est
-        self.z_hat = z_hat
-        self._z_next = observer_step(z_hat, drive, p, self._dt, self._exact)
-        return (-self.k1 * e - self.k2 * e_dot + F_hat + self._m * ref.a) * self._inv_K
-
-    def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
-        return "coal", self._observer_spec((self.k1, self.k2, self.k)), ("_z_next", "z_hat")
+        """Voltage of eq. (6.6) [V] (:func:`coal_law`); advances ẑ for the next sample."""
+        u, self.z_hat, self._z_next, _ = coal_law(
+            self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,
+            self._inv_K, self.k1, self.k2, self.k, self._model_vector, self._z_next, self.z_hat,
+            t, x_meas, v_est, ref.x, ref.v, ref.a)
+        return u
 
 
 class DynamicFeedback(_ObserverController):
@@ -298,6 +425,11 @@ class DynamicFeedback(_ObserverController):
 
     _numeric = ("alpha", "beta", "gamma", "h", "l")
     _settings = ("cutoff", "integrator", "observer_sign")
+    kernel = ControllerKernel(
+        "dynamic_feedback", dynamic_feedback_law,
+        params=(*_OBSERVER_PARAMS, "alpha", "beta", "_q_e1", "_q_e2", "_q_sign",
+                "_model_vector"),
+        state=("_z_next", "z_hat"), vectors={"_model_vector": MV_LEN})
 
     def __init__(self, alpha, beta, gamma=1e9, h=20.0, l=0.1, friction=None, cart=None,
                  cutoff=VELOCITY_CUTOFF, integrator="euler", observer_sign="corrected"):
@@ -362,21 +494,12 @@ class DynamicFeedback(_ObserverController):
         return (-self._sigma0 + self._sigma1 * p) * (self._q_e1 * e1 + self._q_e2 * e2)
 
     def update(self, t, x_meas, v_est, ref):
-        """Voltage of eq. (7.49) [V]; advances ẑ for the next sample."""
-        e1 = x_meas - ref.x
-        e2 = v_est - ref.v
-        p, s2, z_hat = self._model_terms(v_est)
-        u_nom = (self.alpha * e1 + self.beta * e2 + self._sigma0 * z_hat
-                 + self._sigma1 * (v_est - p * z_hat) + s2 * v_est + self._m * ref.a)
-        self.z_hat = z_hat
-        drive = v_est + self._q_sign * self.q(e1, e2, p)
-        self._z_next = observer_step(z_hat, drive, p, self._dt, self._exact)
-        return u_nom * self._inv_K
-
-    def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
-        gains = (self.alpha, self.beta, self._q_e1, self._q_e2, self._q_sign)
-        return "dynamic_feedback", self._observer_spec(gains), ("_z_next", "z_hat")
+        """Voltage of eq. (7.49) [V] (:func:`dynamic_feedback_law`); advances ẑ."""
+        u, self.z_hat, self._z_next, _ = dynamic_feedback_law(
+            self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,
+            self._inv_K, self.alpha, self.beta, self._q_e1, self._q_e2, self._q_sign,
+            self._model_vector, self._z_next, self.z_hat, t, x_meas, v_est, ref.x, ref.v, ref.a)
+        return u
 
 
 class PID:
@@ -410,6 +533,9 @@ class PID:
     -2e-05
     """
 
+    kernel = ControllerKernel("pid", pid_law, params=("kp", "ki", "kd", "_dt", "_inv_K"),
+                              state=("integral",))
+
     def __init__(self, kp, ki, kd, cart=None):
         self.kp = validate_number("PID", "kp", kp, allowed="gain in N/m")
         self.ki = validate_number("PID", "ki", ki, allowed="gain in N/(m·s)")
@@ -441,14 +567,10 @@ class PID:
         self.integral = 0.0
 
     def update(self, t, x_meas, v_est, ref):
-        """u [V] from the error, its integral and its derivative."""
-        e = x_meas - ref.x
-        self.integral += e * self._dt
-        return (-self.kp * e - self.ki * self.integral - self.kd * (v_est - ref.v)) * self._inv_K
-
-    def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
-        return "pid", (self.kp, self.ki, self.kd, self._dt, self._inv_K), ("integral",)
+        """u [V] from the error, its integral and its derivative (:func:`pid_law`)."""
+        u, _, self.integral = pid_law(self.kp, self.ki, self.kd, self._dt, self._inv_K,
+                                      self.integral, t, x_meas, v_est, ref.x, ref.v, ref.a)
+        return u
 
     def __repr__(self):
         return f"PID(kp={self.kp!r}, ki={self.ki!r}, kd={self.kd!r})"
@@ -517,6 +639,9 @@ class AntiWindupPID(_Controller):
     """
 
     _numeric = ("kp", "ki", "kd")
+    kernel = ControllerKernel("pid_aw", anti_windup_pid_law,
+                              params=("kp", "ki", "kd", "_dt", "_inv_K", "_f_limit"),
+                              state=("integral",))
 
     def __init__(self, kp, ki, kd, cart=None):
         self.kp = validate_number("AntiWindupPID", "kp", kp, low=0, low_open=True,
@@ -573,20 +698,12 @@ class AntiWindupPID(_Controller):
         self.integral = 0.0
 
     def update(self, t, x_meas, v_est, ref):
-        """u [V]; integrates e unless that would push further into saturation."""
-        e = x_meas - ref.x
-        f_pd = -self.kp * e - self.kd * (v_est - ref.v)
-        i_next = self.integral + e * self._dt
-        f_next = f_pd - self.ki * i_next
-        if (f_next > self._f_limit and e < 0.0) or (f_next < -self._f_limit and e > 0.0):
-            return (f_pd - self.ki * self.integral) * self._inv_K
-        self.integral = i_next
-        return f_next * self._inv_K
-
-    def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
-        return ("pid_aw", (self.kp, self.ki, self.kd, self._dt, self._inv_K, self._f_limit),
-                ("integral",))
+        """u [V]; integrates e unless that would push further into saturation
+        (:func:`anti_windup_pid_law`)."""
+        u, _, self.integral = anti_windup_pid_law(
+            self.kp, self.ki, self.kd, self._dt, self._inv_K, self._f_limit, self.integral,
+            t, x_meas, v_est, ref.x, ref.v, ref.a)
+        return u
 
 
 #: Feed-forward shapes of :class:`FeedforwardPD`: eq. (4.3) without or with the Stribeck drop.
@@ -661,6 +778,10 @@ class FeedforwardPD(_Controller):
 
     _numeric = ("k1", "k2", "dead_band")
     _settings = ("shape", "drive")
+    kernel = ControllerKernel(
+        "feedforward_pd", feedforward_pd_law,
+        params=("k1", "k2", "_inv_K", "_m", "dead_band", "_estimated", "_stribeck", "_pos",
+                "_neg"), vectors={"_pos": 6, "_neg": 6})
 
     def __init__(self, k1, k2, shape="coulomb", drive="desired", dead_band=0.0, friction=None,
                  cart=None):
@@ -708,32 +829,15 @@ class FeedforwardPD(_Controller):
         self._stribeck = self.shape == "stribeck"
 
     def feedforward_force(self, w):
-        """The static part ``s(w) F_ss(w)`` [N] for a driving velocity w [m/s] (after reset)."""
-        db = self.dead_band
-        if w > db:
-            c, s = self._pos, 1.0
-        elif w < -db:
-            c, s = self._neg, -1.0
-        else:
-            return 0.0
-        if not self._stribeck:
-            return s * c[0]
-        r = w * c[2]
-        shape = r * r if c[3] else abs(r) ** c[4]
-        return s * (c[0] + c[1] * math.exp(-shape))
+        """The static part ``s(w) F_ss(w)`` [N] for a driving velocity w [m/s] (after reset;
+        :func:`feedforward_force_law`)."""
+        return feedforward_force_law(w, self.dead_band, self._stribeck, self._pos, self._neg)
 
     def update(self, t, x_meas, v_est, ref):
-        """Voltage [V]: PD plus the feed-forward of the model."""
-        f = -self.k1 * (x_meas - ref.x) - self.k2 * (v_est - ref.v)
-        f = f + self.feedforward_force(v_est if self._estimated else ref.v)
-        s2 = self._pos[5] if ref.v >= 0.0 else self._neg[5]
-        return (f + s2 * ref.v + self._m * ref.a) * self._inv_K
-
-    def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
-        return ("feedforward_pd", (self.k1, self.k2, self._inv_K, self._m, self.dead_band,
-                                   float(self._estimated), float(self._stribeck),
-                                   *self._pos, *self._neg), ())
+        """Voltage [V]: PD plus the feed-forward of the model (:func:`feedforward_pd_law`)."""
+        return feedforward_pd_law(self.k1, self.k2, self._inv_K, self._m, self.dead_band,
+                                  self._estimated, self._stribeck, self._pos, self._neg,
+                                  t, x_meas, v_est, ref.x, ref.v, ref.a)[0]
 
 
 #: The benchmark's rule for the ESO: observer bandwidth ω_o = this × |pole| (the controller's
@@ -790,6 +894,10 @@ class ADRC(_Controller):
     """
 
     _numeric = ("k1", "k2", "omega_o")
+    kernel = ControllerKernel(
+        "adrc", adrc_law, params=("_dt", "_half_dt2", "_b0", "_inv_b0", "_kp", "_kd", "_u_max",
+                                  "_L1", "_L2", "_L3"),
+        state=("_x_pred", "_v_pred", "f_hat", "_started"))
 
     def __init__(self, k1, k2, omega_o, cart=None):
         self.k1 = validate_number("ADRC", "k1", k1, low=0, low_open=True,
@@ -848,28 +956,13 @@ class ADRC(_Controller):
         self._started = 0.0
 
     def update(self, t, x_meas, v_est, ref):
-        """Correct the estimates with x_meas, return u [V], predict the next sample."""
-        if self._started == 0.0:
-            self._x_pred, self._v_pred, self.f_hat = x_meas, 0.0, 0.0
-            self._started = 1.0
-        innov = x_meas - self._x_pred
-        x1 = self._x_pred + self._L1 * innov
-        x2 = self._v_pred + self._L2 * innov
-        x3 = self.f_hat + self._L3 * innov
-        u = (self._kp * (ref.x - x1) + self._kd * (ref.v - x2) + ref.a - x3) * self._inv_b0
-        u_a = u if u < self._u_max else self._u_max
-        u_a = u_a if u_a > -self._u_max else -self._u_max
-        acc = x3 + self._b0 * u_a
-        self._x_pred = x1 + self._dt * x2 + self._half_dt2 * acc
-        self._v_pred = x2 + self._dt * acc
-        self.f_hat = x3
+        """Correct the estimates with x_meas, return u [V], predict the next sample
+        (:func:`adrc_law`)."""
+        u, _, self._x_pred, self._v_pred, self.f_hat, self._started = adrc_law(
+            self._dt, self._half_dt2, self._b0, self._inv_b0, self._kp, self._kd, self._u_max,
+            self._L1, self._L2, self._L3, self._x_pred, self._v_pred, self.f_hat,
+            self._started, t, x_meas, v_est, ref.x, ref.v, ref.a)
         return u
-
-    def _engine_spec(self):
-        """Kind, parameters and state names for :mod:`frictionlib.simulation.kernel` (after reset)."""
-        return ("adrc", (self._dt, self._half_dt2, self._b0, self._inv_b0, self._kp, self._kd,
-                         self._u_max, self._L1, self._L2, self._L3),
-                ("_x_pred", "_v_pred", "f_hat", "_started"))
 
 
 class EmpsCascade:

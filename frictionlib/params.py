@@ -13,7 +13,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 __all__ = ["LuGre", "DirectionalLuGre", "ElastoPlastic", "GMS", "FRICTION_MODELS", "Cart",
-           "Sensing", "validate_number"]
+           "Sensing", "validate_number", "Transmission", "Ripple", "Amplifier", "EncoderFaults",
+           "Rig"]
 
 
 def validate_number(owner, name, value, *, low=None, high=None, low_open=False,
@@ -695,6 +696,365 @@ class Sensing:
         if self.counts_per_rev is None:
             return None
         return 2.0 * math.pi * self.pulley_radius / self.counts_per_rev
+
+    def replace(self, **changes):
+        """Copy with some fields changed (validated again)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(changes)
+        return type(self)(**values)
+
+
+# -- the rig: what the real apparatus adds to the model (issue 23) ------------------------------
+
+def _choice(owner, name, value, choices, meaning):
+    if value not in choices:
+        raise ValueError(f"{owner}.{name} = {value!r}: must be one of "
+                         f"{', '.join(repr(c) for c in choices)} ({meaning})")
+
+
+@dataclass(frozen=True)
+class Transmission:
+    """A compliant belt between motor and cart: two masses joined by a spring and a damper.
+
+    ``m_m ẍ_m = K u − k_b (x_m − x) − c_b (ẋ_m − ẋ) − F_m``,
+    ``m_c ẍ = k_b (x_m − x) + c_b (ẋ_m − ẋ) − F_c``, with m_m + m_c = ``Cart.m`` (the rigid
+    model's mass, so the two agree at low frequency), F_m and F_c the friction at the motor
+    and at the cart: a share ``motor_friction_share`` of the plant's friction model acts at the
+    motor (``LuGre.scaled``), the rest at the cart. The encoder reads the motor's pulley
+    (``encoder="motor"``, the thesis's rig) or the cart.
+
+    The defaults put the belt resonance at f_r = √(k_b (1/m_m + 1/m_c))/2π ≈ 149 Hz with a
+    damping ratio ≈ 0.05 (for the 2 kg cart): inside the control bandwidth of the 3–5 kHz
+    loops, far above the position loops' 1–3 Hz.
+
+    *Estimating f_r from a record*: in a velocity-step or a voltage-step record of your rig
+    the motor-side encoder shows a decaying ringing at f_r on top of the rigid response — its
+    period in the velocity estimate (or the peak of the FFT of the velocity minus a smoothed
+    copy) gives f_r; a swept-sine (chirp) record gives the resonance and, on the motor side,
+    the antiresonance f_a = √(k_b/m_c)/2π, from which k_b = (2π f_a)² m_c and
+    m_m = k_b/((2π f_r)² − k_b/m_c). The damping ratio is the decay of the ringing:
+    ζ ≈ ln(A_k/A_{k+1})/(2π).
+
+    Parameters
+    ----------
+    motor_mass : float
+        m_m [kg], the motor's and pulley's inertia seen at the belt (J/r²), > 0 and below
+        the cart's total mass (checked when the plant is built).
+    stiffness : float
+        k_b [N/m], > 0.
+    damping : float
+        c_b [N·s/m], > 0.
+    motor_friction_share : float
+        Share of the plant's friction acting at the motor, in [0, 1] (0: all at the cart).
+    encoder : {"motor", "cart"}
+        Which side the encoder reads.
+
+    Examples
+    --------
+    >>> round(Transmission().resonance(Cart()), 1)       # f_r [Hz] with the 2 kg cart
+    149.3
+    >>> Transmission(stiffness=0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: Transmission.stiffness = 0.0 is not allowed: belt stiffness must be > 0 N/m
+    """
+
+    motor_mass: float = 0.5
+    stiffness: float = 3.3e5
+    damping: float = 35.0
+    motor_friction_share: float = 0.0
+    encoder: str = "motor"
+
+    def __post_init__(self):
+        owner = "Transmission"
+        _set(self, "motor_mass", validate_number(owner, "motor_mass", self.motor_mass, low=0,
+                                                 low_open=True,
+                                                 allowed="motor mass must be > 0 kg"))
+        _set(self, "stiffness", validate_number(owner, "stiffness", self.stiffness, low=0,
+                                                low_open=True,
+                                                allowed="belt stiffness must be > 0 N/m"))
+        _set(self, "damping", validate_number(owner, "damping", self.damping, low=0,
+                                              low_open=True,
+                                              allowed="belt damping must be > 0 N·s/m"))
+        _set(self, "motor_friction_share", validate_number(
+            owner, "motor_friction_share", self.motor_friction_share, low=0, high=1,
+            allowed="the share of friction at the motor must lie in [0, 1]"))
+        _choice(owner, "encoder", self.encoder, ("motor", "cart"), "the side the encoder reads")
+
+    def cart_mass(self, cart):
+        """m_c = m − m_m [kg] for a cart of total mass m (ValueError if m_m ≥ m)."""
+        if self.motor_mass >= cart.m:
+            raise ValueError(f"Transmission.motor_mass = {self.motor_mass!r} kg: must be below "
+                             f"the cart's total mass m = {cart.m!r} kg (m_m + m_c = m)")
+        return cart.m - self.motor_mass
+
+    def resonance(self, cart):
+        """The belt resonance f_r = √(k_b (1/m_m + 1/m_c))/2π [Hz] for this cart."""
+        inv_mu = 1.0 / self.motor_mass + 1.0 / self.cart_mass(cart)
+        return math.sqrt(self.stiffness * inv_mu) / (2.0 * math.pi)
+
+    def damping_ratio(self, cart):
+        """ζ = c_b/(2 √(k_b μ)) of the belt mode, μ = m_m m_c/(m_m + m_c) [-]."""
+        mu = 1.0 / (1.0 / self.motor_mass + 1.0 / self.cart_mass(cart))
+        return self.damping / (2.0 * math.sqrt(self.stiffness * mu))
+
+
+@dataclass(frozen=True)
+class Ripple:
+    """Friction that varies along the track: F_C, F_S (and σ0) as a periodic ripple in x.
+
+    ``F_C(x) = F_C (1 + a_C s(x))``, ``F_S(x) = F_S (1 + a_S s(x))``,
+    ``σ0(x) = σ0 (1 + a_0 s(x))`` with ``s(x) = sin(2π x/period + phase)``, for each direction
+    of a :class:`DirectionalLuGre` alike (the direction dependence stays); or a user's
+    ``profile(x) -> (k_C, k_S, k_0)``, the three factors as functions of position (the Python
+    engine only: the compiled one cannot run a Python function). The amplitudes are fractions
+    of the nominal values: 0.1 is ±10 %.
+
+    Parameters
+    ----------
+    fc_amplitude, fs_amplitude : float
+        a_C, a_S [-], in [0, 1).
+    sigma0_amplitude : float
+        a_0 [-], in [0, 1) (0: σ0 uniform).
+    period : float
+        Ripple period along the track [m], > 0.
+    phase : float
+        Phase at x = 0 [rad].
+    profile : callable, optional
+        x [m] (float or array) → (k_C, k_S, k_0); replaces the sine.
+
+    Examples
+    --------
+    >>> Ripple(fc_amplitude=0.1, fs_amplitude=0.1).factors(0.0125)   # a quarter period
+    (1.1, 1.1, 1.0)
+    >>> Ripple(fc_amplitude=0.5, fs_amplitude=0.0).check(LuGre())  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: Ripple: F_S(x) < F_C(x) somewhere on the track for LuGre(...
+    """
+
+    fc_amplitude: float = 0.1
+    fs_amplitude: float = 0.1
+    sigma0_amplitude: float = 0.0
+    period: float = 0.05
+    phase: float = 0.0
+    profile: object = None
+
+    def __post_init__(self):
+        owner = "Ripple"
+        for name in ("fc_amplitude", "fs_amplitude", "sigma0_amplitude"):
+            _set(self, name, validate_number(owner, name, getattr(self, name), low=0, high=1,
+                                             high_open=True,
+                                             allowed="a ripple amplitude must lie in [0, 1)"))
+        _set(self, "period", validate_number(owner, "period", self.period, low=0, low_open=True,
+                                             allowed="the ripple period must be > 0 m"))
+        _set(self, "phase", validate_number(owner, "phase", self.phase,
+                                            allowed="the phase in rad"))
+        if self.profile is not None and not callable(self.profile):
+            raise ValueError(f"Ripple.profile = {self.profile!r}: must be a function of the "
+                             "position x [m] giving the factors (k_C, k_S, k_0), or None")
+
+    def factors(self, x):
+        """(k_C, k_S, k_0) at position x [m] (floats, or arrays for an array x)."""
+        if self.profile is not None:
+            kc, ks, k0 = self.profile(x)
+            return kc, ks, k0
+        s = np.sin(2.0 * math.pi * np.asarray(x, dtype=float) / self.period + self.phase)
+        if np.ndim(s) == 0:
+            s = float(s)
+            return (1.0 + self.fc_amplitude * s, 1.0 + self.fs_amplitude * s,
+                    1.0 + self.sigma0_amplitude * s)
+        return (1.0 + self.fc_amplitude * s, 1.0 + self.fs_amplitude * s,
+                1.0 + self.sigma0_amplitude * s)
+
+    def check(self, friction, track=5.0):
+        """ValueError unless F_C(x) > 0, F_S(x) ≥ F_C(x) and σ0(x) > 0 everywhere on the track.
+
+        The sine is checked exactly (F_S − F_C + (a_S F_S − a_C F_C) s ≥ 0 for s in [−1, 1]);
+        a profile on 20 001 points over |x| ≤ ``track`` [m] (the divergence bound).
+        """
+        directions = {id(friction.for_direction(s)): friction.for_direction(s)
+                      for s in (1, -1)}.values()
+        if self.profile is None:
+            s = np.array([-1.0, 1.0])
+        else:
+            s = None
+        x = np.linspace(-track, track, 20_001)
+        for model in directions:
+            if s is not None:
+                kc, ks, k0 = 1.0 + self.fc_amplitude * s, 1.0 + self.fs_amplitude * s, \
+                    1.0 + self.sigma0_amplitude * s
+            else:
+                kc, ks, k0 = (np.broadcast_to(np.asarray(f, dtype=float), x.shape)
+                              for f in self.profile(x))
+            fc, fs = model.Fc * kc, model.Fs * ks
+            if not (np.all(np.isfinite(fc)) and np.all(np.isfinite(fs))
+                    and np.all(np.isfinite(k0))):
+                raise ValueError(f"Ripple: the profile gives a non-finite factor on the track "
+                                 f"|x| ≤ {track} m")
+            if np.any(fc <= 0) or np.any(np.asarray(k0) <= 0):
+                raise ValueError(f"Ripple: F_C(x) or σ0(x) ≤ 0 somewhere on the track for "
+                                 f"{model!r}; the factors must keep both > 0")
+            if np.any(fs < fc * (1.0 - 1e-12)):
+                swing = abs(self.fs_amplitude * model.Fs - self.fc_amplitude * model.Fc)
+                raise ValueError(f"Ripple: F_S(x) < F_C(x) somewhere on the track for "
+                                 f"{model!r}; keep |a_S F_S − a_C F_C| ≤ F_S − F_C "
+                                 f"(here {swing:.4g} N against {model.Fs - model.Fc:.4g} N)")
+
+
+@dataclass(frozen=True)
+class Amplifier:
+    """The power amplifier as it is, not as designed: an offset, a dead zone, a gain error.
+
+    The coil sees ``a(u) = 0`` for ``|u + offset| ≤ dead_zone`` and
+    ``a(u) = u + offset − dead_zone sgn(u + offset)`` beyond; the force is
+    ``(1 + gain_error) K a(u)``. The controller's model keeps K.
+
+    Parameters
+    ----------
+    offset : float
+        [V] added to the DAC's output.
+    dead_zone : float
+        [V], ≥ 0.
+    gain_error : float
+        Relative error of K [-], > −1 (−0.1: the force constant is 10 % low).
+
+    Examples
+    --------
+    >>> Amplifier(offset=0.1, dead_zone=0.2).coil_voltage(0.05)   # inside the dead zone [V]
+    0.0
+    >>> round(Amplifier(offset=0.1, dead_zone=0.2).coil_voltage(1.0), 3)
+    0.9
+    """
+
+    offset: float = 0.0
+    dead_zone: float = 0.0
+    gain_error: float = 0.0
+
+    def __post_init__(self):
+        owner = "Amplifier"
+        _set(self, "offset", validate_number(owner, "offset", self.offset,
+                                             allowed="an offset in V"))
+        _set(self, "dead_zone", validate_number(owner, "dead_zone", self.dead_zone, low=0,
+                                                allowed="the dead zone must be >= 0 V"))
+        _set(self, "gain_error", validate_number(owner, "gain_error", self.gain_error, low=-1,
+                                                 low_open=True,
+                                                 allowed="the gain error must be > -1 (a "
+                                                         "force constant that keeps its sign)"))
+
+    def coil_voltage(self, u):
+        """a(u) [V] for the DAC's output u [V] (a float)."""
+        w = u + self.offset
+        if abs(w) <= self.dead_zone:
+            return 0.0
+        return w - self.dead_zone if w > 0.0 else w + self.dead_zone
+
+
+@dataclass(frozen=True)
+class EncoderFaults:
+    """Encoder count errors: a count missed or an extra one at a stated rate, seeded.
+
+    At each control sample, with probability ``rate``, the count is off by one (up or down
+    alike). ``mode="slip"``: the error stays (a missed or spurious edge shifts the count for
+    good, as on a real quadrature counter); ``mode="jitter"``: it lasts that sample only
+    (electrical noise on a latched reading). The errors are drawn before the run from
+    ``numpy.random.default_rng(seed)``, so both engines see the same ones.
+
+    Parameters
+    ----------
+    rate : float
+        Probability per control sample, in [0, 1].
+    mode : {"slip", "jitter"}
+    seed : int
+
+    Examples
+    --------
+    >>> EncoderFaults(rate=0.5, mode="jitter", seed=1).count_offsets(6).tolist()
+    [0.0, 0.0, -1.0, 0.0, 1.0, 1.0]
+    >>> EncoderFaults(rate=0.5, mode="slip", seed=1).count_offsets(6).tolist()   # they stay
+    [0.0, 0.0, -1.0, -1.0, 0.0, 1.0]
+    >>> EncoderFaults(rate=1.5)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: EncoderFaults.rate = 1.5 is not allowed: the rate is a probability per ...
+    """
+
+    rate: float = 0.0
+    mode: str = "slip"
+    seed: int = 0
+
+    def __post_init__(self):
+        _set(self, "rate", validate_number("EncoderFaults", "rate", self.rate, low=0, high=1,
+                                           allowed="the rate is a probability per sample, "
+                                                   "in [0, 1]"))
+        _choice("EncoderFaults", "mode", self.mode, ("slip", "jitter"),
+                "errors that stay, or last one sample")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) \
+                or self.seed < 0:
+            raise ValueError(f"EncoderFaults.seed = {self.seed!r}: must be an integer >= 0")
+
+    def count_offsets(self, n):
+        """The count error [counts] at each of n control samples (floats)."""
+        draw = np.random.default_rng(int(self.seed)).random(n)
+        # one uniform draw per sample: below rate/2 a count down, below rate a count up
+        step = np.where(draw < 0.5 * self.rate, -1.0, np.where(draw < self.rate, 1.0, 0.0))
+        return np.cumsum(step) if self.mode == "slip" else step
+
+
+@dataclass(frozen=True)
+class Rig:
+    """What the real apparatus adds to the model: delay, compliance, ripple and faults.
+
+    Every field is an effect the thesis's rig may have (§8.2: asymmetric, non-uniform
+    friction, noisy velocity) and the controllers and the identifier do not model; ``None``
+    (or 0) is its absence, and ``Rig()`` is the model itself. A plant option of
+    :func:`frictionlib.simulate`, :func:`frictionlib.simulate_batch`, the gain maps and the
+    benchmark (``rig=``), in both engines; the controller's model stays ``friction``/``cart``.
+
+    Parameters
+    ----------
+    delay : float
+        Transport delay d [s] between the DAC and the force, ≥ 0 (fractional control
+        periods allowed: the force changes at t_k + d).
+    transmission : Transmission, optional
+        A compliant belt (two masses).
+    ripple : Ripple, optional
+        Friction that varies along the track.
+    amplifier : Amplifier, optional
+        Offset, dead zone, gain error.
+    encoder_faults : EncoderFaults, optional
+        Missed or extra counts.
+
+    Examples
+    --------
+    >>> Rig().is_ideal, Rig(delay=2e-3).is_ideal
+    (True, False)
+    >>> Rig(delay=-1e-3)
+    Traceback (most recent call last):
+    ...
+    ValueError: Rig.delay = -0.001 is not allowed: the delay must be >= 0 s
+    """
+
+    delay: float = 0.0
+    transmission: Transmission | None = None
+    ripple: Ripple | None = None
+    amplifier: Amplifier | None = None
+    encoder_faults: EncoderFaults | None = None
+
+    def __post_init__(self):
+        _set(self, "delay", validate_number("Rig", "delay", self.delay, low=0,
+                                            allowed="the delay must be >= 0 s"))
+        for name, kind in (("transmission", Transmission), ("ripple", Ripple),
+                           ("amplifier", Amplifier), ("encoder_faults", EncoderFaults)):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, kind):
+                raise ValueError(f"Rig.{name} = {value!r}: must be a {kind.__name__} or None")
+
+    @property
+    def is_ideal(self):
+        """True when the rig adds nothing to the model."""
+        return (self.delay == 0.0 and self.transmission is None and self.ripple is None
+                and self.amplifier is None and self.encoder_faults is None)
 
     def replace(self, **changes):
         """Copy with some fields changed (validated again)."""

@@ -34,9 +34,12 @@ from __future__ import annotations
 
 import math
 
+from .kernelspec import PlantKernel, shared
 from .params import Cart, DirectionalLuGre, LuGre
 
-__all__ = ["Plant", "DEFAULT_MAX_SUBSTEP", "model_vector"]
+__all__ = ["Plant", "DEFAULT_MAX_SUBSTEP", "model_vector", "expm_coeffs", "frozen_step",
+           "lugre_rates", "lugre_substep", "lugre_fused_substep", "LUGRE_KERNEL",
+           "LUGRE_FUSED_KERNEL", "MV_LEN"]
 
 #: Longest sub-step [s] of the plant integrator. The scheme is second order and
 #: its error is largest at break-away, where the Stribeck drop amplifies it:
@@ -50,8 +53,18 @@ DEFAULT_MAX_SUBSTEP = 1e-4
 _TAYLOR_LIMIT = 1e-8
 
 
-def _expm_coeffs_scalar(s, q, h):
-    """c0, c1 with exp(M h) = c0 I + c1 M for a 2×2 M of eigenvalues s ± √q."""
+@shared
+def expm_coeffs(s, q, h):
+    """c0, c1 with exp(M h) = c0 I + c1 M for a 2×2 M of eigenvalues s ± √q (h [s]).
+
+    Examples
+    --------
+    A pure decay at 10 s⁻¹ (s = −10, q = 0): exp(M h) for h = 0.1 s.
+
+    >>> c0, c1 = expm_coeffs(-10.0, 0.0, 0.1)
+    >>> round(c0 + c1 * -10.0, 6)             # the eigenvalue's e^{−1}
+    0.367879
+    """
     qh2 = q * h * h
     if -_TAYLOR_LIMIT < qh2 < _TAYLOR_LIMIT:
         e = math.exp(s * h)
@@ -71,59 +84,116 @@ def _expm_coeffs_scalar(s, q, h):
     return e * math.cos(w * h) - s * c1, c1
 
 
-def _fused_scalar(c, inv_m, substeps_for):
-    """:meth:`Plant.rates`, :meth:`Plant.substep` and :meth:`Plant.step` for one symmetric
-    LuGre model with δ = 2, as closures over local constants (the single-run hot path).
+@shared
+def frozen_step(s0, s1, inv_m, x, v, z, f, h, p, s2):
+    """The exact step of length h [s] of (x, v, z) with p [1/s] and σ2 [N·s/m] frozen.
 
-    The arithmetic is that of the generic methods with the constants folded
-    (it agrees with them to rounding, ``tests/test_plant.py``).
+    With p and σ2 frozen, eqs. (5.1), (4.1), (4.2) are linear in (v, z) with the constant
+    input f [N]: advanced by the closed-form 2×2 matrix exponential about the equilibrium,
+    and x by the exact integral of v. s0, s1 [N/m, N·s/m], inv_m = 1/m [1/kg].
+    Returns the new (x [m], v [m/s], z [m]).
     """
-    s0, s1, s2 = c["sigma0"], c["sigma1"], c["sigma2_pos"]
-    Fc, dF, inv_vs = c["Fc_pos"], c["Fs_pos"] - c["Fc_pos"], 1.0 / c["vs_pos"]
-    exp, expm = math.exp, _expm_coeffs_scalar
     a11 = -(s1 + s2) * inv_m
+    a12 = -(s0 - s1 * p) * inv_m
+    a22 = -p
+    det = (s0 + s2 * p) * inv_m
+    half_diff = 0.5 * (a11 - a22)
+    c0, c1 = expm_coeffs(0.5 * (a11 + a22), half_diff * half_diff + a12, h)
+    z_eq = f * inv_m / det
+    v_eq = p * z_eq
+    dv = v - v_eq
+    dz = z - z_eq
+    dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
+    dz_h = c0 * dz + c1 * (dv + a22 * dz)
+    x_h = x + v_eq * h + (a22 * (dv_h - dv) - a12 * (dz_h - dz)) / det
+    return x_h, v_eq + dv_h, z_eq + dz_h
 
-    def rates(v):
-        r = v * inv_vs
-        return abs(v) * s0 / (Fc + dF * exp(-r * r)), s2
 
-    s0m, s1m, s2m = s0 * inv_m, s1 * inv_m, s2 * inv_m
-    m = 1.0 / inv_m
+# Layout of a model vector (model_vector): mode (0 fused δ = 2 symmetric, 1 generic
+# symmetric, 2 generic directional), quadratic flag, σ0, σ1, then per direction (positive at
+# MV_POS, negative at MV_NEG): F_C, F_S − F_C, v_s, 1/v_s, σ2, δ.
+MV_LEN = 16
+MV_POS, MV_NEG = 4, 10
 
-    def substep(x, v, z, f, h):
-        # predictor: v at h/2 from the exact acceleration at the start
-        r = v * inv_vs
-        p = abs(v) * s0 / (Fc + dF * exp(-r * r))
-        v_mid = v + 0.5 * h * (f * inv_m - s0m * z - s1m * (v - p * z) - s2m * v)
-        # the full step with p frozen at the midpoint
-        r = v_mid * inv_vs
-        p = abs(v_mid) * s0 / (Fc + dF * exp(-r * r))
-        a12 = s1m * p - s0m
-        stiffness = s0 + s2 * p  # m · det of the frozen matrix
-        half_diff = 0.5 * (a11 + p)
-        c0, c1 = expm(0.5 * (a11 - p), half_diff * half_diff + a12, h)
-        z_eq = f / stiffness
-        v_eq = p * z_eq
-        dv = v - v_eq
-        dz = z - z_eq
-        dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
-        dz_h = c0 * dz + c1 * (dv - p * dz)
-        return (x + v_eq * h + (-p * (dv_h - dv) - a12 * (dz_h - dz)) * m / stiffness,
-                v_eq + dv_h, z_eq + dz_h)
 
-    split = {}
+@shared
+def lugre_rates(fv, v):
+    """p(v) = |v|/g(v) [1/s] and σ2 [N·s/m] at v [m/s] from a model vector (:func:`model_vector`).
 
-    def step(x, v, z, f, dt):
-        try:
-            n, h = split[dt]
-        except KeyError:
-            n = substeps_for(dt)
-            n, h = split.setdefault(dt, (n, dt / n))
-        for _ in range(n):
-            x, v, z = substep(x, v, z, f, h)
-        return x, v, z
+    g(v) = (F_C + (F_S − F_C) e^{−|v/v_s|^δ})/σ0 of eq. (4.3) (ERRATA E1), with the
+    constants of the direction of v for a directional model. The fused mode (symmetric,
+    δ = 2) computes v·(1/v_s), the others v/v_s, as the two Python paths always did.
+    """
+    if fv[0] == 0.0:
+        r = v * fv[MV_POS + 3]
+        return abs(v) * fv[2] / (fv[MV_POS] + fv[MV_POS + 1] * math.exp(-r * r)), fv[MV_POS + 4]
+    o = MV_POS if (fv[0] == 1.0 or v >= 0.0) else MV_NEG
+    ratio = v / fv[o + 2]
+    if fv[1] != 0.0:
+        shape = ratio * ratio
+    else:
+        shape = abs(ratio) ** fv[o + 5]
+    return abs(v) * fv[2] / (fv[o] + fv[o + 1] * math.exp(-shape)), fv[o + 4]
 
-    return rates, substep, step
+
+@shared
+def lugre_substep(pv, x, v, z, f, h, zs, work):
+    """One sub-step of length h [s] of the cart with LuGre friction (the generic path).
+
+    p frozen at the predicted midpoint v_mid = v + (h/2) dv/dt (the exact acceleration at
+    the start), then :func:`frozen_step`. ``pv`` is the model vector followed by 1/m
+    [1/kg] (:meth:`Plant.kernel_vector`); ``zs`` and ``work`` are unused (the plant-kernel
+    signature, :class:`~frictionlib.kernelspec.PlantKernel`).
+    """
+    s0, s1, inv_m = pv[2], pv[3], pv[MV_LEN]
+    p, s2 = lugre_rates(pv, v)
+    v_mid = v + 0.5 * h * ((f - s0 * z - s1 * (v - p * z) - s2 * v) * inv_m)
+    p, s2 = lugre_rates(pv, v_mid)
+    return frozen_step(s0, s1, inv_m, x, v, z, f, h, p, s2)
+
+
+@shared
+def lugre_fused_substep(pv, x, v, z, f, h, zs, work):
+    """:func:`lugre_substep` for one symmetric model with δ = 2, constants folded (the hot path).
+
+    ``pv`` = (σ0, σ2, F_C, F_S − F_C, 1/v_s, 1/m, m, −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m)
+    (:meth:`Plant.kernel_vector`). The same scheme as the generic path; it agrees with it
+    to rounding (``tests/test_plant.py``).
+    """
+    s0, s2, Fc, dF, inv_vs = pv[0], pv[1], pv[2], pv[3], pv[4]
+    inv_m, m, a11, s0m, s1m, s2m = pv[5], pv[6], pv[7], pv[8], pv[9], pv[10]
+    # predictor: v at h/2 from the exact acceleration at the start
+    r = v * inv_vs
+    p = abs(v) * s0 / (Fc + dF * math.exp(-r * r))
+    v_mid = v + 0.5 * h * (f * inv_m - s0m * z - s1m * (v - p * z) - s2m * v)
+    # the full step with p frozen at the midpoint
+    r = v_mid * inv_vs
+    p = abs(v_mid) * s0 / (Fc + dF * math.exp(-r * r))
+    a12 = s1m * p - s0m
+    stiffness = s0 + s2 * p  # m · det of the frozen matrix
+    half_diff = 0.5 * (a11 + p)
+    c0, c1 = expm_coeffs(0.5 * (a11 - p), half_diff * half_diff + a12, h)
+    z_eq = f / stiffness
+    v_eq = p * z_eq
+    dv = v - v_eq
+    dz = z - z_eq
+    dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
+    dz_h = c0 * dz + c1 * (dv - p * dz)
+    return (x + v_eq * h + (-p * (dv_h - dv) - a12 * (dz_h - dz)) * m / stiffness,
+            v_eq + dv_h, z_eq + dz_h)
+
+
+#: The compiled engine's kernels of :class:`Plant`: the generic sub-step and the fused one.
+LUGRE_KERNEL = PlantKernel("lugre", lugre_substep)
+LUGRE_FUSED_KERNEL = PlantKernel("lugre_fused", lugre_fused_substep)
+_NO_STATE = ()
+
+
+def _fused_vector(c, inv_m):
+    """The constants of :func:`lugre_fused_substep` (symmetric δ = 2 model, mass 1/inv_m)."""
+    s0, s1, s2 = c["sigma0"], c["sigma1"], c["sigma2_pos"]
+    return (s0, s2, c["Fc_pos"], c["Fs_pos"] - c["Fc_pos"], 1.0 / c["vs_pos"], inv_m,
+            1.0 / inv_m, -(s1 + s2) * inv_m, s0 * inv_m, s1 * inv_m, s2 * inv_m)
 
 
 def _friction_columns(friction):
@@ -175,6 +245,10 @@ class Plant:
     Several scenarios side by side: :func:`frictionlib.simulate_batch`.
     """
 
+    #: The compiled engine's kernels: the generic sub-step, and the fused one that an instance
+    #: with one symmetric δ = 2 model uses (its ``kernel``).
+    kernels = (LUGRE_KERNEL, LUGRE_FUSED_KERNEL)
+
     def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
         friction = LuGre() if friction is None else friction
         cart = Cart() if cart is None else cart
@@ -189,21 +263,36 @@ class Plant:
         self.c, self.symmetric = _friction_columns(friction)
         c = self.c
         self._quadratic = c["delta_pos"] == 2.0 and c["delta_neg"] == 2.0
-        # (F_C, F_S − F_C, v_s, σ2, δ) of each direction, for rates()
-        self._pos, self._neg = ((c["Fc" + d], c["Fs" + d] - c["Fc" + d], c["vs" + d],
-                                 c["sigma2" + d], c["delta" + d]) for d in ("_pos", "_neg"))
+        self._fv = tuple(model_vector(self))
+        self._generic = (*self._fv, self.inv_m)
+        self._split = {}
         if self.symmetric and self._quadratic:
-            # The hot path: the same arithmetic, fused into one closure over local
-            # constants (tests check it equals the generic path).
-            self.rates, self.substep, self.step = _fused_scalar(self.c, self.inv_m,
-                                                                self.substeps_for)
+            # The hot path: the same scheme with the constants folded (tests check that it
+            # equals the generic path), bound to this instance.
+            self.kernel = LUGRE_FUSED_KERNEL
+            fused = _fused_vector(c, self.inv_m)
+            self._pv = fused
+
+            def substep(x, v, z, f, h):
+                return lugre_fused_substep(fused, x, v, z, f, h, _NO_STATE, _NO_STATE)
+
+            self.substep = substep
+            self.step = self._fused_step
+        else:
+            self.kernel = LUGRE_KERNEL
+            self._pv = self._generic
+
+    def kernel_vector(self):
+        """The constants of this plant's sub-step law (what the compiled engine is given)."""
+        return list(self._pv)
 
     # -- friction rates ------------------------------------------------------------------
     def rates(self, v):
         """p(v) = |v|/g(v) [1/s] and the viscous σ2 [N·s/m] that apply at velocity v [m/s].
 
         g(v) = (F_C + (F_S − F_C) e^{−|v/v_s|^δ})/σ0 of eq. (4.3) (ERRATA E1), with the
-        constants of the direction of v for a :class:`~frictionlib.params.DirectionalLuGre`.
+        constants of the direction of v for a :class:`~frictionlib.params.DirectionalLuGre`
+        (:func:`lugre_rates`).
 
         Examples
         --------
@@ -214,11 +303,7 @@ class Plant:
         >>> round(plant.rates(0.2)[0])                   # 0.2 m/s · σ0 / F_C [1/s]
         10000
         """
-        Fc, dF, vs, s2, delta = self._pos if self.symmetric or v >= 0.0 else self._neg
-        ratio = v / vs
-        shape = ratio * ratio if self._quadratic else abs(ratio) ** delta
-        g_sigma0 = Fc + dF * math.exp(-shape)
-        return abs(v) * self.c["sigma0"] / g_sigma0, s2
+        return lugre_rates(self._fv, v)
 
     def friction_force(self, v, z):
         """F = σ0 z + σ1 (v − p z) + σ2 v [N], eq. (4.2)."""
@@ -228,21 +313,7 @@ class Plant:
     # -- integration -----------------------------------------------------------------------
     def _frozen_step(self, x, v, z, f, h, p, s2):
         """Exact step of length h [s] of the (x, v, z) system with p and σ2 frozen."""
-        s0, s1, inv_m = self.c["sigma0"], self.c["sigma1"], self.inv_m
-        a11 = -(s1 + s2) * inv_m
-        a12 = -(s0 - s1 * p) * inv_m
-        a22 = -p
-        det = (s0 + s2 * p) * inv_m
-        half_diff = 0.5 * (a11 - a22)
-        c0, c1 = _expm_coeffs_scalar(0.5 * (a11 + a22), half_diff * half_diff + a12, h)
-        z_eq = f * inv_m / det
-        v_eq = p * z_eq
-        dv = v - v_eq
-        dz = z - z_eq
-        dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
-        dz_h = c0 * dz + c1 * (dv + a22 * dz)
-        x_h = x + v_eq * h + (a22 * (dv_h - dv) - a12 * (dz_h - dz)) / det
-        return x_h, v_eq + dv_h, z_eq + dz_h
+        return frozen_step(self.c["sigma0"], self.c["sigma1"], self.inv_m, x, v, z, f, h, p, s2)
 
     def acceleration(self, v, z, f):
         """dv/dt = (f − σ0 z − σ1 (v − p z) − σ2 v)/m [m/s²], eqs. (5.1), (4.1), (4.2)."""
@@ -252,9 +323,7 @@ class Plant:
 
     def substep(self, x, v, z, f, h):
         """One second-order step of length h [s]: p frozen at the predicted midpoint."""
-        v_mid = v + 0.5 * h * self.acceleration(v, z, f)
-        p_mid, s2_mid = self.rates(v_mid)
-        return self._frozen_step(x, v, z, f, h, p_mid, s2_mid)
+        return lugre_substep(self._generic, x, v, z, f, h, _NO_STATE, _NO_STATE)
 
     def substeps_for(self, dt):
         """Number of equal sub-steps used to cover a step of dt [s].
@@ -287,6 +356,18 @@ class Plant:
         h = dt / n
         for _ in range(n):
             x, v, z = self.substep(x, v, z, f, h)
+        return x, v, z
+
+    def _fused_step(self, x, v, z, f, dt):
+        """:meth:`step` through the fused sub-step, its split of dt remembered (the hot path)."""
+        try:
+            n, h = self._split[dt]
+        except KeyError:
+            n = self.substeps_for(dt)
+            n, h = self._split.setdefault(dt, (n, dt / n))
+        pv = self._pv
+        for _ in range(n):
+            x, v, z = lugre_fused_substep(pv, x, v, z, f, h, _NO_STATE, _NO_STATE)
         return x, v, z
 
 

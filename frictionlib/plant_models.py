@@ -36,11 +36,15 @@ import math
 import numpy as np
 
 from . import friction as fr
+from .kernelspec import PlantKernel, shared
 from .params import FRICTION_MODELS, GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre
-from .plant import DEFAULT_MAX_SUBSTEP, Plant, _expm_coeffs_scalar
+from .plant import DEFAULT_MAX_SUBSTEP, Plant, expm_coeffs, frozen_step
+from .plant_rig import CompliantPlant, RipplePlant
 
 __all__ = ["ElastoPlasticPlant", "GMSPlant", "make_plant", "EVENT_STEP", "ALPHA_JUMP",
-           "VELOCITY_FLUSH"]
+           "VELOCITY_FLUSH", "EVENT_STACK", "ep_rates", "ep_substep", "gms_stribeck",
+           "gms_advance", "gms_substep", "gms_friction_force", "largest_magnitude",
+           "EP_KERNEL", "GMS_KERNEL"]
 
 #: Shortest step [s] of the event refinement. A sub-step whose end contradicts the regime it
 #: was frozen in — a velocity reversal under a frozen direction (GMS: slipping blocks hold
@@ -61,6 +65,13 @@ ALPHA_JUMP = 0.25
 VELOCITY_FLUSH = 1e-200
 
 
+#: Depth of the event refinement's stack of pending sub-step lengths: each halving adds one, so
+#: 64 covers a sub-step of 2⁶² EVENT_STEP. The recursion of halving a sub-step (the first half,
+#: itself perhaps halved again, then the second from where the first ended) is this stack:
+#: popping its top visits the same sub-steps in the same order.
+EVENT_STACK = 64
+
+
 def _check_args(owner, cart, max_substep):
     cart = Cart() if cart is None else cart
     if not isinstance(cart, Cart):
@@ -69,6 +80,77 @@ def _check_args(owner, cart, max_substep):
                                              and math.isfinite(max_substep) and max_substep > 0):
         raise ValueError(f"{owner}.max_substep = {max_substep!r}: must be > 0 s")
     return cart, float(max_substep)
+
+
+def _substeps(dt, max_substep):
+    return max(1, math.ceil(dt / max_substep - 1e-9))
+
+
+# -- elasto-plastic ----------------------------------------------------------------------------
+
+# Elasto-plastic vector (ElastoPlasticPlant.kernel_vector): 1/m, σ0 and σ1 of the LuGre twin
+# (the exact frozen step), σ0, σ1, σ2, F_C, F_S − F_C, v_s, δ, z_ba, the |z| bound of the event
+# test.
+_EP_S0, _EP_S2, _EP_FC = 3, 5, 6
+
+
+@shared
+def ep_rates(pv, v, z):
+    """α(z, v) p(v) [1/s] and α(z, v) ∈ [0, 1] of the elasto-plastic model (its vector ``pv``).
+
+    α = 0 where z and v disagree in sign or |z| ≤ z_ba (elastic), 1 for |z| ≥ g(v),
+    a smooth sine in between (Dupont et al. 2002); p(v) = |v|/g(v) as in LuGre.
+    """
+    if v == 0.0 or z * v <= 0.0:
+        return 0.0, 0.0
+    g = (pv[_EP_FC] + pv[_EP_FC + 1] * math.exp(-abs(v / pv[_EP_FC + 2]) ** pv[_EP_FC + 3])) \
+        / pv[_EP_S0]
+    p = abs(v) / g
+    a = abs(z)
+    z_ba = pv[_EP_FC + 4]
+    if a <= z_ba:
+        return 0.0, 0.0
+    if a < g:
+        p = p * (0.5 + 0.5 * math.sin(math.pi * (a - 0.5 * (g + z_ba)) / (g - z_ba)))
+    return p, p * g / abs(v)
+
+
+@shared
+def ep_substep(pv, x, v, z, f, h, zs, work):
+    """One sub-step of length h [s] of the cart with elasto-plastic friction (``work``: a stack).
+
+    α p frozen at the predicted midpoint (v_mid, z_mid), then the exact frozen step of
+    LuGre. Done again in two halves (down to :data:`EVENT_STEP`) where the step contradicts
+    its frozen regime: a predicted reversal (v_mid against v), α at the end differing from
+    the frozen α by more than :data:`ALPHA_JUMP`, or |z| growing beyond max(|z(0)|, F_S/σ0).
+    ``work`` holds at least :data:`EVENT_STACK` floats; ``zs`` is unused.
+    """
+    inv_m, s0, s1, s2 = pv[0], pv[_EP_S0], pv[_EP_S0 + 1], pv[_EP_S2]
+    z_bound = pv[_EP_FC + 5]
+    work[0] = h
+    top = 1
+    while top > 0:
+        top -= 1
+        h = work[top]
+        p, _ = ep_rates(pv, v, z)
+        zdot = v - p * z
+        v_mid = v + 0.5 * h * (f - s0 * z - s1 * zdot - s2 * v) * inv_m
+        z_mid = z + 0.5 * h * zdot
+        p_mid, a_mid = ep_rates(pv, v_mid, z_mid)
+        x1, v1, z1 = frozen_step(pv[1], pv[2], inv_m, x, v, z, f, h, p_mid, s2)
+        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0
+                                     or abs(ep_rates(pv, v1, z1)[1] - a_mid) > ALPHA_JUMP
+                                     or abs(z1) > max(abs(z), z_bound)):
+            work[top] = 0.5 * h
+            work[top + 1] = 0.5 * h
+            top += 2
+        else:
+            x, v, z = x1, v1, z1
+    return x, v, z
+
+
+#: The compiled engine's kernel of :class:`ElastoPlasticPlant`.
+EP_KERNEL = PlantKernel("elasto_plastic", ep_substep)
 
 
 class ElastoPlasticPlant:
@@ -93,6 +175,9 @@ class ElastoPlasticPlant:
     (5.0, 5.0)
     """
 
+    kernel = EP_KERNEL
+    kernels = (EP_KERNEL,)
+
     def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
         friction = ElastoPlastic() if friction is None else friction
         if not isinstance(friction, ElastoPlastic):
@@ -101,33 +186,27 @@ class ElastoPlasticPlant:
         cart, self.max_substep = _check_args("ElastoPlasticPlant", cart, max_substep)
         self.friction = friction
         self.inv_m = 1.0 / cart.m
-        # The LuGre plant with the same numbers supplies p(v) and the exact frozen 2×2 step.
-        self._base = Plant(friction.lugre, cart, self.max_substep)
+        # The LuGre plant with the same numbers supplies the exact frozen 2×2 step's σ0, σ1.
+        base = Plant(friction.lugre, cart, self.max_substep).c
         f = friction
-        self._s0, self._s1, self._s2 = f.sigma0, f.sigma1, f.sigma2
-        self._Fc, self._dF, self._vs, self._delta = f.Fc, f.Fs - f.Fc, f.vs, f.delta
-        self._z_ba = f.z_ba
-        self._z_bound = f.z_max * (1.0 + 1e-9)
+        self._s2 = f.sigma2
+        self._pv = (self.inv_m, base["sigma0"], base["sigma1"], f.sigma0, f.sigma1, f.sigma2,
+                    f.Fc, f.Fs - f.Fc, f.vs, f.delta, f.z_ba, f.z_max * (1.0 + 1e-9))
+        self._work = [0.0] * EVENT_STACK
+
+    def kernel_vector(self):
+        """The constants of this plant's sub-step law (what the compiled engine is given)."""
+        return list(self._pv)
 
     def rates(self, v, z):
         """α(z, v) p(v) [1/s] and σ2 [N·s/m] at velocity v [m/s] and deflection z [m]."""
-        if v == 0.0 or z * v <= 0.0:
-            return 0.0, self._s2
-        g = (self._Fc + self._dF * math.exp(-abs(v / self._vs) ** self._delta)) / self._s0
-        p = abs(v) / g
-        a = abs(z)
-        if a <= self._z_ba:
-            return 0.0, self._s2
-        if a >= g:
-            return p, self._s2
-        z_ba = self._z_ba
-        return p * (0.5 + 0.5 * math.sin(math.pi * (a - 0.5 * (g + z_ba)) / (g - z_ba))), \
-            self._s2
+        return ep_rates(self._pv, v, z)[0], self._s2
 
     def friction_force(self, v, z):
         """F = σ0 z + σ1 ż + σ2 v [N] (:func:`frictionlib.friction.ep_force`)."""
+        pv = self._pv
         p, s2 = self.rates(v, z)
-        return self._s0 * z + self._s1 * (v - p * z) + s2 * v
+        return pv[_EP_S0] * z + pv[_EP_S0 + 1] * (v - p * z) + s2 * v
 
     def acceleration(self, v, z, f):
         """dv/dt [m/s²] under the force f [N]."""
@@ -135,49 +214,196 @@ class ElastoPlasticPlant:
 
     def alpha(self, v, z):
         """α(z, v) ∈ [0, 1] (:func:`frictionlib.friction.ep_alpha`), scalar."""
-        if v == 0.0:
-            return 0.0
-        p, _ = self.rates(v, z)
-        g = (self._Fc + self._dF * math.exp(-abs(v / self._vs) ** self._delta)) / self._s0
-        return p * g / abs(v)
-
-    def _frozen(self, x, v, z, f, h):
-        p, s2 = self.rates(v, z)
-        zdot = v - p * z
-        v_mid = v + 0.5 * h * (f - self._s0 * z - self._s1 * zdot - s2 * v) * self.inv_m
-        z_mid = z + 0.5 * h * zdot
-        p_mid, s2_mid = self.rates(v_mid, z_mid)
-        return (self._base._frozen_step(x, v, z, f, h, p_mid, s2_mid), v_mid,
-                self.alpha(v_mid, z_mid))
+        return ep_rates(self._pv, v, z)[1]
 
     def substep(self, x, v, z, f, h):
-        """One step of length h [s]: α p frozen at the predicted midpoint, then the exact step.
-
-        Done again in two halves (down to :data:`EVENT_STEP`) where the step
-        contradicts its frozen regime: a predicted reversal (v_mid against v),
-        α at the end differing from the frozen α by more than
-        :data:`ALPHA_JUMP` (break-away from the stiction region, a reversal),
-        or |z| growing beyond max(|z(0)|, F_S/σ0), which the model cannot do.
-        """
-        (x1, v1, z1), v_mid, a_mid = self._frozen(x, v, z, f, h)
-        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0
-                                     or abs(self.alpha(v1, z1) - a_mid) > ALPHA_JUMP
-                                     or abs(z1) > max(abs(z), self._z_bound)):
-            x, v, z = self.substep(x, v, z, f, 0.5 * h)
-            return self.substep(x, v, z, f, 0.5 * h)
-        return x1, v1, z1
+        """One step of length h [s] (:func:`ep_substep`: event refinement included)."""
+        return ep_substep(self._pv, x, v, z, f, h, (), self._work)
 
     def substeps_for(self, dt):
         """Number of equal sub-steps used to cover a step of dt [s]."""
-        return max(1, math.ceil(dt / self.max_substep - 1e-9))
+        return _substeps(dt, self.max_substep)
 
     def step(self, x, v, z, f, dt):
         """Advance (x [m], v [m/s], z [m]) by dt [s] under the constant force f [N]."""
         n = self.substeps_for(dt)
         h = dt / n
+        pv, work = self._pv, self._work
         for _ in range(n):
-            x, v, z = self.substep(x, v, z, f, h)
+            x, v, z = ep_substep(pv, x, v, z, f, h, (), work)
         return x, v, z
+
+
+# -- generalized Maxwell-slip -----------------------------------------------------------------
+
+# GMS vector (GMSPlant.kernel_vector): 1/m, N, F_C, F_S − F_C, 1/v_s, δ, C, σ2, 1 − slip
+# tolerance, then (k_i, α_i/k_i, c_i) per block from _GMS_BLOCKS.
+_GMS_BLOCKS = 9
+
+
+@shared
+def gms_stribeck(pv, v):
+    """The Stribeck curve s(v) = F_C + (F_S − F_C) e^{−|v/v_s|^δ} [N] of a GMS vector."""
+    r = abs(v * pv[4])
+    delta = pv[5]
+    return pv[2] + pv[3] * math.exp(-(r * r if delta == 2.0 else r ** delta))
+
+
+@shared
+def gms_friction_force(pv, v, z):
+    """F = Σ (k_i z_i + c_i ż_i) + σ2 v [N] of the blocks' deflections z [m] at v [m/s]."""
+    nb = int(pv[1])
+    C, keep = pv[6], pv[8]
+    s = gms_stribeck(pv, v)
+    sg = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    F = pv[7] * v
+    for i in range(nb):
+        k, ak, c = pv[_GMS_BLOCKS + 3 * i], pv[_GMS_BLOCKS + 3 * i + 1], pv[_GMS_BLOCKS + 3 * i + 2]
+        zi = z[i]
+        if sg * zi >= ak * s * keep:       # slipping: k ż = C (α sgn v − k z/s)
+            F += k * zi + c * C * (ak * sg - zi / s)
+        else:
+            F += k * zi + c * v
+    return F
+
+
+@shared
+def _gms_frozen(pv, x, v, z, f, h, new, mode):
+    """The step with modes, s and sgn frozen; the new deflections go to ``new``; returns
+    (x, v, the sign the held forces assumed (0: none), v_mid).
+
+    Each block is, for the whole step, one of: *relaxing* (beyond its threshold in the
+    direction of motion: the slip law's exact exponential), *riding* (on its threshold, or
+    reaching it within the step at the predicted speed |v_mid| h: it ends on the threshold of
+    the final velocity — the sliding mode of the stick/slip switch; its force over the step
+    is the mean of start and end and its damping that of its actual motion, not c_i v) or
+    *sticking* (ż_i = v: part of the exact 2×2 step; stopped at its threshold if it gets there
+    after all).
+    """
+    nb = int(pv[1])
+    C, s2, keep, inv_m = pv[6], pv[7], pv[8], pv[0]
+    # predictor: the friction force at the start
+    v_mid = v + 0.5 * h * (f - gms_friction_force(pv, v, z)) * inv_m
+    s = gms_stribeck(pv, v_mid)
+    sg = 1.0 if v_mid > 0.0 else (-1.0 if v_mid < 0.0 else 0.0)
+    rate_h = C / s * h
+    decay = math.exp(-rate_h)
+    mean = -math.expm1(-rate_h) / rate_h          # (1/h) ∫₀ʰ e^{−rate t} dt
+    reach = abs(v_mid) * h
+    inv_h = 1.0 / h
+    K = W = F_held = 0.0
+    D = s2
+    n_stuck = 0
+    for i in range(nb):
+        k, ak, c = pv[_GMS_BLOCKS + 3 * i], pv[_GMS_BLOCKS + 3 * i + 1], pv[_GMS_BLOCKS + 3 * i + 2]
+        zi = z[i]
+        ahead = sg * zi        # deflection in the direction of motion [m]
+        limit = ak * s
+        if ahead * keep > limit:                              # relaxing
+            z_eq = sg * limit
+            z_h = z_eq + (zi - z_eq) * decay
+            F_held += k * (z_eq + (zi - z_eq) * mean) + c * (z_h - zi) * inv_h
+            new[i] = z_h
+            mode[i] = 0.0
+        elif sg != 0.0 and ahead + reach >= limit * keep:     # riding
+            z_h = sg * limit
+            F_held += 0.5 * k * (zi + z_h) + c * (z_h - zi) * inv_h
+            mode[i] = 1.0
+        else:                                                 # sticking
+            K += k
+            D += c
+            W += k * zi
+            mode[i] = 2.0
+            n_stuck += 1
+    drive = f - F_held
+    if K > 0.0:
+        # m v' = drive − W − D v, W' = K v: exact, about the equilibrium v = 0, W = drive
+        half_trace = -0.5 * D * inv_m
+        c0, c1 = expm_coeffs(half_trace, half_trace * half_trace - K * inv_m, h)
+        dW = W - drive
+        v_h = c0 * v + c1 * (-D * inv_m * v - inv_m * dW)
+        dx = (c1 * K * v + (c0 - 1.0) * dW) / K
+    elif D > 0.0:
+        v_eq = drive / D
+        lam = D * inv_m
+        v_h = v_eq + (v - v_eq) * math.exp(-lam * h)
+        dx = v_eq * h + (v - v_eq) * (-math.expm1(-lam * h)) / lam
+    else:
+        acc = drive * inv_m
+        v_h = v + acc * h
+        dx = v * h + 0.5 * acc * h * h
+    if -VELOCITY_FLUSH < v_h < VELOCITY_FLUSH:
+        v_h = 0.0
+    s_end = gms_stribeck(pv, v_h)
+    for i in range(nb):
+        ak = pv[_GMS_BLOCKS + 3 * i + 1]
+        if mode[i] == 1.0:
+            new[i] = sg * ak * s_end
+        elif mode[i] == 2.0:
+            zi = z[i] + dx
+            limit = ak * s_end
+            if dx > 0.0 and zi > limit:
+                zi = limit
+            elif dx < 0.0 and zi < -limit:
+                zi = -limit
+            new[i] = zi
+    return x + dx, v_h, (sg if n_stuck < nb else 0.0), v_mid
+
+
+@shared
+def largest_magnitude(z):
+    """max |z_i| as ``np.abs(z).max()`` gives it (NaN if any entry is NaN)."""
+    m = 0.0
+    for zi in z:
+        a = abs(zi)
+        if a > m or a != a:
+            m = a
+            if a != a:
+                break
+    return m
+
+
+@shared
+def gms_advance(pv, x, v, f, h, zs, stack, new, mode):
+    """One sub-step of length h [s] of the cart with GMS friction; the blocks ``zs`` in place.
+
+    If the predicted v_mid is against v, or blocks held a force in the direction of v_mid
+    and the velocity ends the other way, the step is done again as two halves (down to
+    :data:`EVENT_STEP`): the reversal is located instead of carried through. ``stack`` holds
+    :data:`EVENT_STACK` floats, ``new`` and ``mode`` N each (scratch). Returns (x, v).
+    """
+    nb = int(pv[1])
+    stack[0] = h
+    top = 1
+    while top > 0:
+        top -= 1
+        h = stack[top]
+        x1, v1, sg, v_mid = _gms_frozen(pv, x, v, zs, f, h, new, mode)
+        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0 or (sg != 0.0 and v1 * sg < 0.0)):
+            stack[top] = 0.5 * h
+            stack[top + 1] = 0.5 * h
+            top += 2
+        else:
+            x, v = x1, v1
+            for i in range(nb):
+                zs[i] = new[i]
+    return x, v
+
+
+@shared
+def gms_substep(pv, x, v, z, f, h, zs, work):
+    """:func:`gms_advance` with the plant-kernel signature: ``work`` holds the stack, then the
+    N new deflections and the N modes; returns (x, v, max |z_i|), the last what the
+    divergence test bounds."""
+    nb = int(pv[1])
+    x, v = gms_advance(pv, x, v, f, h, zs, work[:EVENT_STACK],
+                       work[EVENT_STACK:EVENT_STACK + nb],
+                       work[EVENT_STACK + nb:EVENT_STACK + 2 * nb])
+    return x, v, largest_magnitude(zs)
+
+
+#: The compiled engine's kernel of :class:`GMSPlant`.
+GMS_KERNEL = PlantKernel("gms", gms_substep)
 
 
 class GMSPlant:
@@ -206,6 +432,9 @@ class GMSPlant:
     [0.02, 0.093, 0.097, 0.097, 0.097, 0.097]
     """
 
+    kernel = GMS_KERNEL
+    kernels = (GMS_KERNEL,)
+
     def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
         friction = GMS() if friction is None else friction
         if not isinstance(friction, GMS):
@@ -215,141 +444,44 @@ class GMSPlant:
         self.m = cart.m
         self.inv_m = 1.0 / cart.m
         g = friction
-        # per block: k_i, α_i/k_i (threshold deflection per newton of s), c_i
-        self._blocks = tuple((k, a / k, c) for k, a, c in zip(g.stiffness, g.alpha, g.damping))
-        self._Fc, self._dF, self._inv_vs, self._delta = g.Fc, g.Fs - g.Fc, 1.0 / g.vs, g.delta
-        self._C, self._s2 = g.C, g.sigma2
-        self._keep = 1.0 - fr.GMS_SLIP_TOLERANCE
+        self.n_blocks = len(g.stiffness)
+        pv = [self.inv_m, float(self.n_blocks), g.Fc, g.Fs - g.Fc, 1.0 / g.vs, g.delta, g.C,
+              g.sigma2, 1.0 - fr.GMS_SLIP_TOLERANCE]
+        for k, a, c in zip(g.stiffness, g.alpha, g.damping):
+            pv += [k, a / k, c]   # per block: k_i, α_i/k_i (threshold per newton of s), c_i
+        self._pv = tuple(pv)
+        self._stack = [0.0] * EVENT_STACK
+        self._new = [0.0] * self.n_blocks
+        self._mode = [0.0] * self.n_blocks
 
-    def _s(self, v):
-        r = abs(v * self._inv_vs)
-        return self._Fc + self._dF * math.exp(-(r * r if self._delta == 2.0 else r ** self._delta))
+    def kernel_vector(self):
+        """The constants of this plant's sub-step law (what the compiled engine is given)."""
+        return list(self._pv)
 
     def friction_force(self, v, z):
         """F = Σ (k_i z_i + c_i ż_i) + σ2 v [N] (:func:`frictionlib.friction.gms_force`)."""
-        s = self._s(v)
-        sg = 1 if v > 0.0 else (-1 if v < 0.0 else 0)
-        C, keep = self._C, self._keep
-        F = self._s2 * v
-        for (k, ak, c), zi in zip(self._blocks, z):
-            if sg * zi >= ak * s * keep:       # slipping: k ż = C (α sgn v − k z/s)
-                F += k * zi + c * C * (ak * sg - zi / s)
-            else:
-                F += k * zi + c * v
-        return F
+        return gms_friction_force(self._pv, v, z)
 
     def acceleration(self, v, z, f):
         """dv/dt [m/s²] under the force f [N]."""
         return (f - self.friction_force(v, z)) * self.inv_m
 
+    def _blocks(self, z):
+        blocks = [float(zi) for zi in z]
+        if len(blocks) != self.n_blocks:
+            raise ValueError(f"GMSPlant.step: z has {len(blocks)} entries for "
+                             f"{self.n_blocks} blocks")
+        return blocks
+
     def substep(self, x, v, z, f, h):
-        """One step of length h [s] (z a sequence of N deflections; returns a list).
-
-        If the predicted v_mid is against v, or blocks held a force in the
-        direction of v_mid and the velocity ends the other way, the step is done
-        again as two halves (down to :data:`EVENT_STEP`): the reversal is
-        located instead of carried through.
-        """
-        x1, v1, z1, sg, v_mid = self._frozen(x, v, z, f, h)
-        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0 or (sg and v1 * sg < 0.0)):
-            x, v, z = self.substep(x, v, z, f, 0.5 * h)
-            return self.substep(x, v, z, f, 0.5 * h)
-        return x1, v1, z1
-
-    def _frozen(self, x, v, z, f, h):
-        """The step with modes, s and sgn frozen; also the sign the held forces assumed (0: none)
-        and v_mid.
-
-        Each block is, for the whole step, one of: *relaxing* (beyond its
-        threshold in the direction of motion: the slip law's exact
-        exponential), *riding* (on its threshold, or reaching it within the
-        step at the predicted speed |v_mid| h: it ends on the threshold of the
-        final velocity — the sliding mode of the stick/slip switch; its force
-        over the step is the mean of start and end and its damping that of its
-        actual motion, not c_i v) or *sticking* (ż_i = v: part of the exact
-        2×2 step; stopped at its threshold if it gets there after all).
-        """
-        inv_m = self.inv_m
-        exp = math.exp
-        Fc, dF, inv_vs, delta, C, keep = (self._Fc, self._dF, self._inv_vs, self._delta,
-                                          self._C, self._keep)
-        blocks = self._blocks
-        # predictor: the friction force at the start (friction_force, inlined)
-        r = abs(v * inv_vs)
-        s = Fc + dF * exp(-(r * r if delta == 2.0 else r ** delta))
-        sg = 1 if v > 0.0 else (-1 if v < 0.0 else 0)
-        F = self._s2 * v
-        for (k, ak, c), zi in zip(blocks, z):
-            if sg * zi >= ak * s * keep:
-                F += k * zi + c * C * (ak * sg - zi / s)
-            else:
-                F += k * zi + c * v
-        v_mid = v + 0.5 * h * (f - F) * inv_m
-        r = abs(v_mid * inv_vs)
-        s = Fc + dF * exp(-(r * r if delta == 2.0 else r ** delta))
-        sg = 1 if v_mid > 0.0 else (-1 if v_mid < 0.0 else 0)
-        rate_h = C / s * h
-        decay = exp(-rate_h)
-        mean = -math.expm1(-rate_h) / rate_h          # (1/h) ∫₀ʰ e^{−rate t} dt
-        reach = abs(v_mid) * h
-        inv_h = 1.0 / h
-        K = W = F_held = 0.0
-        D = self._s2
-        new = list(z)
-        stuck, riding = [], []
-        for i, ((k, ak, c), zi) in enumerate(zip(blocks, z)):
-            ahead = sg * zi        # deflection in the direction of motion [m]
-            limit = ak * s
-            if ahead * keep > limit:                              # relaxing
-                z_eq = sg * limit
-                z_h = z_eq + (zi - z_eq) * decay
-                F_held += k * (z_eq + (zi - z_eq) * mean) + c * (z_h - zi) * inv_h
-                new[i] = z_h
-            elif sg and ahead + reach >= limit * keep:            # riding
-                z_h = sg * limit
-                F_held += 0.5 * k * (zi + z_h) + c * (z_h - zi) * inv_h
-                riding.append(i)
-            else:                                                 # sticking
-                K += k
-                D += c
-                W += k * zi
-                stuck.append(i)
-        drive = f - F_held
-        if K > 0.0:
-            # m v' = drive − W − D v, W' = K v: exact, about the equilibrium v = 0, W = drive
-            half_trace = -0.5 * D * inv_m
-            c0, c1 = _expm_coeffs_scalar(half_trace, half_trace * half_trace - K * inv_m, h)
-            dW = W - drive
-            v_h = c0 * v + c1 * (-D * inv_m * v - inv_m * dW)
-            dx = (c1 * K * v + (c0 - 1.0) * dW) / K
-        elif D > 0.0:
-            v_eq = drive / D
-            lam = D * inv_m
-            v_h = v_eq + (v - v_eq) * exp(-lam * h)
-            dx = v_eq * h + (v - v_eq) * (-math.expm1(-lam * h)) / lam
-        else:
-            acc = drive * inv_m
-            v_h = v + acc * h
-            dx = v * h + 0.5 * acc * h * h
-        if -VELOCITY_FLUSH < v_h < VELOCITY_FLUSH:
-            v_h = 0.0
-        r = abs(v_h * inv_vs)
-        s_end = Fc + dF * exp(-(r * r if delta == 2.0 else r ** delta))
-        for i in riding:
-            new[i] = sg * blocks[i][1] * s_end
-        for i in stuck:
-            zi = z[i] + dx
-            limit = blocks[i][1] * s_end
-            if dx > 0.0 and zi > limit:
-                zi = limit
-            elif dx < 0.0 and zi < -limit:
-                zi = -limit
-            new[i] = zi
-        return x + dx, v_h, new, (sg if len(stuck) < len(blocks) else 0), v_mid
+        """One step of length h [s] (z a sequence of N deflections; returns a new list)."""
+        blocks = self._blocks(z)
+        x, v = gms_advance(self._pv, x, v, f, h, blocks, self._stack, self._new, self._mode)
+        return x, v, blocks
 
     def substeps_for(self, dt):
         """Number of equal sub-steps used to cover a step of dt [s]."""
-        return max(1, math.ceil(dt / self.max_substep - 1e-9))
+        return _substeps(dt, self.max_substep)
 
     def step(self, x, v, z, f, dt):
         """Advance (x [m], v [m/s], z [N-vector, m]) by dt [s] under the constant force f [N].
@@ -358,16 +490,14 @@ class GMSPlant:
         """
         n = self.substeps_for(dt)
         h = dt / n
-        z = [float(zi) for zi in z]
-        if len(z) != len(self._blocks):
-            raise ValueError(f"GMSPlant.step: z has {len(z)} entries for "
-                             f"{len(self._blocks)} blocks")
+        blocks = self._blocks(z)
+        pv, stack, new, mode = self._pv, self._stack, self._new, self._mode
         for _ in range(n):
-            x, v, z = self.substep(x, v, z, f, h)
-        return x, v, np.array(z)
+            x, v = gms_advance(pv, x, v, f, h, blocks, stack, new, mode)
+        return x, v, np.array(blocks)
 
 
-def make_plant(friction, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
+def make_plant(friction, cart=None, max_substep=DEFAULT_MAX_SUBSTEP, rig=None):
     """The plant integrator for a friction model (what :func:`frictionlib.simulate` uses).
 
     Parameters
@@ -378,16 +508,28 @@ def make_plant(friction, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
     cart : Cart, optional
     max_substep : float
         Longest sub-step [s].
+    rig : Rig, optional
+        What the real apparatus adds: a ``transmission`` gives a
+        :class:`~frictionlib.plant_rig.CompliantPlant`, a ``ripple`` alone a
+        :class:`~frictionlib.plant_rig.RipplePlant` (both need a LuGre or DirectionalLuGre
+        model); the delay, the amplifier and the encoder faults act outside the plant.
 
     Returns
     -------
-    Plant, ElastoPlasticPlant or GMSPlant
+    Plant, ElastoPlasticPlant, GMSPlant, RipplePlant or CompliantPlant
 
     Examples
     --------
     >>> type(make_plant(LuGre())).__name__, type(make_plant(GMS())).__name__
     ('Plant', 'GMSPlant')
+    >>> from frictionlib.params import Rig, Transmission
+    >>> type(make_plant(LuGre(), rig=Rig(transmission=Transmission()))).__name__
+    'CompliantPlant'
     """
+    if rig is not None and rig.transmission is not None:
+        return CompliantPlant(friction, rig.transmission, cart, max_substep, rig.ripple)
+    if rig is not None and rig.ripple is not None:
+        return RipplePlant(friction, rig.ripple, cart, max_substep)
     if isinstance(friction, (LuGre, DirectionalLuGre)):
         return Plant(friction, cart, max_substep)
     if isinstance(friction, ElastoPlastic):

@@ -11,11 +11,66 @@ import math
 
 import numpy as np
 
-from .params import Sensing, validate_number
+from .kernelspec import EstimatorKernel, shared
+from .params import Cart, Rig, Sensing, validate_number
 
 __all__ = ["encoder_count", "quantise_position", "counts_to_metres", "dac_levels", "dac",
            "apply_dac", "saturate", "VelocityEstimator", "filter_gain", "filter_pole",
-           "max_stable_filter_a", "filter_time_constant", "estimate_velocity", "describe"]
+           "max_stable_filter_a", "filter_time_constant", "estimate_velocity", "describe",
+           "encoder_position", "dac_output", "clip_voltage", "fd_velocity_start",
+           "fd_velocity_update", "FINITE_DIFFERENCE_KERNEL", "coil_voltage", "delay_push",
+           "Actuator"]
+
+
+@shared
+def encoder_position(x, res, inv_res, phase):
+    """The measured position floor(x/res + phase)·res [m] of a position x [m] (res [m]).
+
+    The loop's hot path (both engines): ``inv_res`` = 1/res is passed in.
+
+    Examples
+    --------
+    >>> res = Sensing().resolution
+    >>> round(encoder_position(1e-3, res, 1.0 / res, 0.0) * 1e6, 2)   # 22 counts [µm]
+    998.33
+    """
+    return math.floor(x * inv_res + phase) * res
+
+
+@shared
+def clip_voltage(u, u_max):
+    """u [V] clipped to ±u_max [V] (a finite float; :func:`saturate` for arrays).
+
+    Examples
+    --------
+    >>> clip_voltage(30.0, 24.0), clip_voltage(-30.0, 24.0), clip_voltage(1.0, 24.0)
+    (24.0, -24.0, 1.0)
+    """
+    lim = u if u < u_max else u_max
+    return lim if lim > -u_max else -u_max
+
+
+@shared
+def dac_output(u, step, inv_step, lo, hi):
+    """The DAC's output [V] for a request u [V]: the code floor(u/step + ½) clamped to [lo, hi].
+
+    Clamping the code is the same as saturating u first: the code is monotone in u, and
+    ±u_max map to codes at or beyond the ends. Comparing before floor() also handles
+    u = ±inf. ``step`` [V] = 2 u_max/2^bits, ``inv_step`` its inverse, ``lo``, ``hi`` the
+    lowest and highest codes.
+
+    Examples
+    --------
+    >>> step = 2 * 24.0 / 2**8
+    >>> dac_output(1.0, step, 1 / step, -128, 127), dac_output(-100.0, step, 1 / step, -128, 127)
+    (0.9375, -24.0)
+    """
+    level = u * inv_step + 0.5
+    if level >= hi + 1.0:
+        return hi * step
+    if level < lo:
+        return lo * step
+    return math.floor(level) * step
 
 
 def encoder_count(x, resolution, phase=0.0):
@@ -95,7 +150,7 @@ def saturate(u, u_max):
     """
     if isinstance(u, np.ndarray):
         return np.clip(u, -u_max, u_max)
-    return max(-u_max, min(u_max, u))
+    return clip_voltage(u, u_max)
 
 
 def dac_levels(u_max, bits):
@@ -137,20 +192,8 @@ def dac(u_max, bits, batch=False):
         def convert(u):
             return np.clip(np.floor(u * inv_step + 0.5), lo, hi) * step
     else:
-        floor = math.floor
-
-        top = hi + 1
-
         def convert(u):
-            # Clamping the code is the same as saturating u first: the code
-            # floor(u/step + 1/2) is monotone in u, and ±u_max map to codes at or
-            # beyond the ends. Comparing before floor() also handles u = ±inf.
-            level = u * inv_step + 0.5
-            if level >= top:
-                return hi * step
-            if level < lo:
-                return lo * step
-            return floor(level) * step
+            return dac_output(u, step, inv_step, lo, hi)
     return convert
 
 
@@ -163,6 +206,45 @@ def apply_dac(u, u_max, bits):
     (0.9375, 23.8125)
     """
     return dac(u_max, bits, isinstance(u, np.ndarray))(u)
+
+
+@shared
+def fd_velocity_start(ep, es, x_meas, v0):
+    """Start :func:`fd_velocity_update` at x_meas [m] with the estimate v0 [m/s]."""
+    es[0] = x_meas
+    es[1] = v0
+    es[2] = v0
+    return v0
+
+
+@shared
+def fd_velocity_update(ep, es, k, x_meas, u_prev):
+    """The finite-difference estimate [m/s] at cycle k ≥ 1 (the law of :class:`VelocityEstimator`).
+
+    ``ep`` = (N, N δt [s], has filter, a δt_f, printed form, filter every cycle),
+    ``es`` = (x_last [m], value [m/s], raw [m/s]) advanced in place; ``u_prev`` unused.
+    """
+    every = int(ep[0])
+    if k % every:
+        if ep[5] == 0.0:
+            return es[1]
+        raw = es[2]
+    else:
+        raw = (x_meas - es[0]) / ep[1]
+        es[0] = x_meas
+        es[2] = raw
+    if ep[2] == 0.0:
+        es[1] = raw
+    elif ep[4] != 0.0:
+        es[1] = raw + ep[3] * (raw - es[1])
+    else:
+        es[1] = es[1] + ep[3] * (raw - es[1])
+    return es[1]
+
+
+#: The compiled engine's kernel of :class:`VelocityEstimator`.
+FINITE_DIFFERENCE_KERNEL = EstimatorKernel("finite_difference", fd_velocity_update,
+                                           fd_velocity_start)
 
 
 class VelocityEstimator:
@@ -210,6 +292,8 @@ class VelocityEstimator:
     [0.0, 0.05, 0.075, 0.0875]
     """
 
+    kernel = FINITE_DIFFERENCE_KERNEL
+
     def __init__(self, sensing, dt):
         self.every = sensing.velocity_every
         self.dt_est = self.every * dt
@@ -219,34 +303,34 @@ class VelocityEstimator:
         step = dt if self.every_cycle else self.dt_est
         self.a_dt = None if sensing.filter_a is None else sensing.filter_a * step
         self.printed = sensing.filter_form == "printed"
-        self.x_last = 0.0
-        self.raw = 0.0
-        self.value = 0.0
+        # the law's constants and state (fd_velocity_update): (x_last, value, raw)
+        self._ep = (float(self.every), self.dt_est, float(self.a_dt is not None),
+                    0.0 if self.a_dt is None else self.a_dt, float(self.printed),
+                    float(self.every_cycle))
+        self._es = [0.0, 0.0, 0.0]
+
+    x_last = property(lambda self: self._es[0], doc="Position of the last estimate [m].")
+    value = property(lambda self: self._es[1], doc="The estimate [m/s].")
+    raw = property(lambda self: self._es[2], doc="The unfiltered finite difference [m/s].")
+
+    def kernel_vector(self):
+        """The constants of the estimator's law (what the compiled engine is given)."""
+        return list(self._ep)
+
+    def kernel_state(self):
+        """The law's state (x_last [m], value [m/s], raw [m/s])."""
+        return list(self._es)
 
     def reset(self, x_meas, v0=0.0):
         """Start from the measured position x_meas [m] and velocity estimate v0 [m/s]."""
-        self.x_last = x_meas
-        self.raw = v0
-        self.value = v0
-        return self.value
+        return fd_velocity_start(self._ep, self._es, x_meas, v0)
 
-    def update(self, k, x_meas):
-        """The estimate [m/s] at control cycle k ≥ 1 given the measured position [m]."""
-        if k % self.every:
-            if not self.every_cycle:
-                return self.value
-            raw = self.raw
-        else:
-            raw = (x_meas - self.x_last) / self.dt_est
-            self.x_last = x_meas
-            self.raw = raw
-        if self.a_dt is None:
-            self.value = raw
-        elif self.printed:
-            self.value = raw + self.a_dt * (raw - self.value)
-        else:
-            self.value = self.value + self.a_dt * (raw - self.value)
-        return self.value
+    def update(self, k, x_meas, u_prev=0.0):
+        """The estimate [m/s] at control cycle k ≥ 1 given the measured position [m]
+        (``u_prev``, the voltage applied over the last period, is not used)."""
+        return fd_velocity_update(self._ep, self._es, k, x_meas, u_prev)
+
+
 
 
 def estimate_velocity(x_meas, sensing, dt, v0=0.0):
@@ -413,3 +497,105 @@ def describe(sensing: Sensing) -> str:
     if sensing.dac_bits is not None:
         parts.append(f"{sensing.dac_bits}-bit DAC")
     return ", ".join(parts)
+
+
+# -- the drive as it is: amplifier faults and a transport delay (params.Rig) --------------------
+
+@shared
+def coil_voltage(u, offset, dead_zone):
+    """The amplifier's output a(u) [V] for the DAC's output u [V] (``params.Amplifier``).
+
+    Examples
+    --------
+    >>> coil_voltage(0.05, 0.1, 0.2), round(coil_voltage(1.0, 0.1, 0.2), 3)
+    (0.0, 0.9)
+    """
+    w = u + offset
+    if abs(w) <= dead_zone:
+        return 0.0
+    return w - dead_zone if w > 0.0 else w + dead_zone
+
+
+@shared
+def delay_push(buf, head, n_d, f):
+    """Write the force f [N] of this sample into the delay line ``buf`` at ``head`` (the count
+    of forces written before it); returns the forces (f_{k−n_d−1}, f_{k−n_d}) [N] that act over
+    the two parts of this control period (:class:`Actuator`)."""
+    n = len(buf)
+    i = head % n
+    buf[i] = f
+    return buf[(i - n_d - 1) % n], buf[(i - n_d) % n]
+
+
+class Actuator:
+    """From the DAC's output u [V] to the force on the motor [N]: amplifier and transport delay.
+
+    The force is ``(1 + gain_error) K a(u)`` (:func:`coil_voltage`; ``K u`` without an
+    amplifier). A delay d = (n + φ) δt (n whole control periods, 0 ≤ φ < 1) makes the force
+    over the period [t_k, t_{k+1}) the one commanded at sample k − n − 1 for the first φ δt
+    and at sample k − n for the rest; before the first command the amplifier's rest output
+    acts (its offset through the dead zone). :meth:`pieces` gives the (force, duration) pairs
+    of one period; both engines integrate the plant over them, the compiled one with the
+    same numbers (:meth:`kernel_vector`).
+
+    Parameters
+    ----------
+    rig : Rig or None
+    cart : Cart
+    dt : float
+        Control period δt [s].
+
+    Examples
+    --------
+    A delay of 1.5 periods: the first half-period still carries the force of two samples ago.
+
+    >>> act = Actuator(Rig(delay=1.5e-3), Cart(K=1.0), 1e-3)
+    >>> for u in (1.0, 2.0, 3.0):
+    ...     print(act.pieces(u))
+    ((0.0, 0.0005), (0.0, 0.0005))
+    ((0.0, 0.0005), (1.0, 0.0005))
+    ((1.0, 0.0005), (2.0, 0.0005))
+    """
+
+    def __init__(self, rig, cart, dt):
+        rig = Rig() if rig is None else rig
+        if not isinstance(rig, Rig) or not isinstance(cart, Cart):
+            raise ValueError(f"Actuator: rig = {rig!r} and cart = {cart!r}: expected a Rig and "
+                             "a Cart")
+        amp = rig.amplifier
+        self.gain = cart.K if amp is None else cart.K * (1.0 + amp.gain_error)
+        self.offset, self.dead_zone = (0.0, 0.0) if amp is None else (amp.offset,
+                                                                         amp.dead_zone)
+        self.has_amplifier = amp is not None
+        periods = rig.delay / dt
+        self.n_d = int(math.floor(periods + 1e-9))
+        phi = periods - self.n_d
+        self.phi = 0.0 if phi < 1e-9 else phi
+        self.spans = (dt,) if self.phi == 0.0 else (self.phi * dt, dt - self.phi * dt)
+        self.rest = self.force(0.0) if self.has_amplifier else 0.0
+        self.buf = [self.rest] * (self.n_d + 2)
+        self.head = 0
+
+    @property
+    def is_ideal(self):
+        """True when the force is K u at once (no amplifier, no delay)."""
+        return not self.has_amplifier and self.n_d == 0 and self.phi == 0.0
+
+    def force(self, u):
+        """The force [N] that the DAC's output u [V] commands (before the delay)."""
+        if not self.has_amplifier:
+            return self.gain * u
+        return self.gain * coil_voltage(u, self.offset, self.dead_zone)
+
+    def pieces(self, u):
+        """((force [N], duration [s]), ...) over this control period, u the DAC's output [V]."""
+        f_old, f_new = delay_push(self.buf, self.head, self.n_d, self.force(u))
+        self.head += 1
+        if self.phi == 0.0:
+            return ((f_new, self.spans[0]),)
+        return ((f_old, self.spans[0]), (f_new, self.spans[1]))
+
+    def kernel_vector(self):
+        """(gain [N/V], has amplifier, offset [V], dead zone [V], n, has φ, rest force [N])."""
+        return [self.gain, float(self.has_amplifier), self.offset, self.dead_zone,
+                float(self.n_d), float(self.phi != 0.0), self.rest]

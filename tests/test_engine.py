@@ -213,28 +213,25 @@ def test_batch_progress_and_python_engine():
 
 
 def test_record_every_with_offset_streams_in_chunks():
-    # The kernel can be resumed: two chunks into two small record buffers (rec_offset) give
-    # the record of one call: what a streaming writer will do.
-    ctrl = DynamicFeedback.from_poles(-10 + 10j)
-    ctrl.bind_model(LuGre(), Cart())
-    ctrl.reset(1e-3)
+    # The kernel can be resumed: two chunks into two small record buffers (start/stop, the
+    # record offset) give the record of one call: what a streaming writer does.
+    def scenario():
+        ctrl = DynamicFeedback.from_poles(-10 + 10j)
+        ctrl.bind_model(LuGre(), Cart())
+        ctrl.reset(1e-3)
+        return eng.Scenario(ctrl, fl.Plant(), Cart(), SENSINGS["every25_filter"], 1e-3,
+                            (0.0, 0.0, 0.0), prep._z_bound(0.0, LuGre()))
+
     times, refs = prep._reference_samples(Step(0.1), 1000, 1000.0)
-    scen = eng.Scenario(ctrl, fl.Plant(), Cart(), SENSINGS["every25_filter"], 1e-3,
-                        (0.0, 0.0, 0.0), prep._z_bound(0.0, LuGre()))
-    cp, cs, st = scen.cp.copy(), scen.cs.copy(), scen.st.copy()
-    err = np.zeros(5)
-    full = np.full((8, -(-1001 // 7)), np.nan)
-    assert eng.run_chunk(0, 1001, times, *refs, scen.pv, scen.sv, scen.kind, cp, cs, st,
-                         scen.z_bound, 7, 0, full, err, scen.played(times)) == eng.OK
-    cp, cs, st = scen.cp.copy(), scen.cs.copy(), scen.st.copy()
+    full, status, _ = eng.run_scenarios([scenario()], times, refs, 7)
+    assert status[0] == eng.OK
+    resumed = scenario()
     parts = []
     for k0, k1 in ((0, 350), (350, 1001)):
-        first = -(-k0 // 7)
-        buf = np.full((8, -(-k1 // 7) - first), np.nan)
-        assert eng.run_chunk(k0, k1, times, *refs, scen.pv, scen.sv, scen.kind, cp, cs, st,
-                             scen.z_bound, 7, first, buf, err, scen.played(times)) == eng.OK
-        parts.append(buf)
-    np.testing.assert_array_equal(np.concatenate(parts, axis=1), full)
+        rec, status, _ = eng.run_scenarios([resumed], times, refs, 7, start=k0, stop=k1)
+        assert status[0] == eng.OK
+        parts.append(rec)
+    np.testing.assert_array_equal(np.concatenate(parts, axis=2), full)
 
 
 # -- refusals and messages ------------------------------------------------------------------------
@@ -287,7 +284,8 @@ def test_importing_frictionlib_compiles_nothing():
 @pytest.mark.slow  # compiles the kernel cold, twice, in fresh processes
 def test_read_only_install(tmp_path):
     # The package copied to a folder whose __pycache__ cannot be created (a file is in the
-    # way: as root, permissions would not stop numba): numba caches in the per-user folder.
+    # way: as root, permissions would not stop numba): the kernel is cached in the per-user
+    # folder, under its fingerprint.
     pkg = tmp_path / "site" / "frictionlib"
     import shutil
     shutil.copytree(ROOT / "frictionlib", pkg, ignore=shutil.ignore_patterns("__pycache__"))
@@ -305,7 +303,7 @@ def test_read_only_install(tmp_path):
     env = {"PYTHONPATH": str(tmp_path / "site"), "NUMBA_CACHE_DIR": ""}
     out = _python(code, dict(env, XDG_CACHE_HOME=str(tmp_path / "xdg")), cwd=tmp_path)
     assert "compiled" in out and "EngineWarning" not in out
-    cached = list((tmp_path / "xdg" / "numba").glob("frictionlib_*/kernel.run_chunk-*.nbi"))
+    cached = list((tmp_path / "xdg" / "frictionlib" / "kernels").glob("*/*/kernel.run_chunk-*.nbi"))
     assert cached, list((tmp_path / "xdg").rglob("*"))[:5]
     # Nothing writable at all: still runs, compiled without a disk cache, and says so once.
     out = _python(code, dict(env, XDG_CACHE_HOME=str(tmp_path / "blocked" / "x")), cwd=tmp_path)
@@ -353,18 +351,29 @@ def test_without_numba_compiled_batch_raises_import_error(monkeypatch):
         simulate_batch([PD(64.0, 11.4)], Step(0.1), 0.1, 1000.0, engine="compiled")
 
 
-def test_math_matches_python_at_awkward_values():
-    # The kernel's elementary functions are libm's, like Python's math: check exp, pow, sin,
-    # cos, expm1 through the plant and observer helpers at values spread over their ranges.
-    plant = fl.Plant(LuGre(delta=1.5))
-    pv = eng.plant_vector(plant, Cart(), 2e-4)
+def test_shared_helpers_compiled_equal_their_python_at_awkward_values():
+    # The kernel compiles the plant's and the observer's helpers from their one Python source;
+    # its elementary functions are libm's, like Python's math: exp, pow, sin, cos and expm1
+    # through those helpers at values spread over their ranges give the same floats.
+    from numba import njit
+
+    from frictionlib.controllers import observer_step
+    from frictionlib.plant import expm_coeffs, lugre_rates, model_vector
+
+    rates = njit(lambda fv, v: lugre_rates(fv, v))
+    step = njit(lambda z, d, p, dt, exact: observer_step(z, d, p, dt, exact))
+    expm = njit(lambda s, q, h: expm_coeffs(s, q, h))
     rng = np.random.default_rng(0)
-    for v in rng.normal(0, 0.5, 200).tolist() + [0.0, -0.0, 1e-12, 3.0]:
-        assert eng._rates(pv, v) == plant.rates(v)
+    for model in (LuGre(delta=1.5), LuGre(), _DIRECTIONAL):
+        plant = fl.Plant(model)
+        fv = np.array(model_vector(plant))
+        for v in rng.normal(0, 0.5, 200).tolist() + [0.0, -0.0, 1e-12, 3.0]:
+            assert rates(fv, v) == plant.rates(v)
     for p, dt in ((1e-10, 1e-3), (3.0, 2e-4), (5e4, 2e-4)):
-        assert eng._observer_step(1e-6, 0.01, p, dt, True) == \
-            fl.controllers.observer_step(1e-6, 0.01, p, dt, True)
-    assert math.isfinite(eng._expm_coeffs(-100.0, -1e6, 1e-4)[0])
+        assert step(1e-6, 0.01, p, dt, 1.0) == observer_step(1e-6, 0.01, p, dt, True)
+    for args in ((-100.0, -1e6, 1e-4), (-3.0, 1e-20, 1e-3), (-5e4, 2.5e9, 2e-4)):
+        assert expm(*args) == expm_coeffs(*args)
+    assert math.isfinite(expm(-100.0, -1e6, 1e-4)[0])
 
 
 def test_python_regains_control_between_chunks():
@@ -450,3 +459,35 @@ def test_constant_force_validation_and_other_forces_stay_python():
     with pytest.raises(ValueError, match="other than a ConstantForce"):
         simulate(PD(64.0, 11.4), Step(0.1), 0.1, 1000.0, engine="compiled",
                  external_force=lambda t, x, v: 0.1)
+
+
+# -- every declared kernel is checked against the Python loop ----------------------------------
+
+def test_every_declared_kernel_is_in_an_agreement_matrix():
+    # A kernel declared in frictionlib.simulation.kinds but run by no engine-agreement test
+    # would let the two engines drift apart unseen: each declared controller, plant and
+    # estimator kind must appear in one of the matrices (this module's, the benchmark
+    # controllers', the models after LuGre in tests/test_plant_models.py, the rig's plants in
+    # tests/test_plant_rig.py, the open-loop cases).
+    import test_engine_benchmark_controllers as bench
+    import test_plant_models as models
+    import test_plant_rig as rigs
+
+    from frictionlib.plant_models import make_plant
+    from frictionlib.sensing import VelocityEstimator
+    from frictionlib.simulation import kinds
+
+    controllers = {type(make()).kernel.name
+                   for matrix in (MATRIX, bench.MATRIX) for make in matrix.controllers.values()}
+    controllers |= {type(fl.OpenLoop(u)).kernel.name for u in OPEN_LOOP_INPUTS.values()}
+    frictions = [LuGre() if p is None else p for p, _, _ in MISMATCH.values()]
+    frictions += list(models.NEW_MODELS.values())
+    plants = {make_plant(p).kernel.name for p in frictions}
+    plants |= {make_plant(LuGre(), rig=r).kernel.name for r in rigs.RIGS.values()}
+    estimators = {VelocityEstimator(s, 1e-3).kernel.name
+                  for s in (*SENSINGS.values(), *bench.SENSINGS.values()) if not s.exact_velocity}
+    for declared, covered in ((kinds.CONTROLLER_KERNELS, controllers),
+                              (kinds.PLANT_KERNELS, plants),
+                              (kinds.ESTIMATOR_KERNELS, estimators)):
+        missing = sorted({k.name for k in declared} - covered)
+        assert not missing, f"declared kernels no agreement test runs: {missing}"

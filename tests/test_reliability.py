@@ -838,3 +838,36 @@ def test_a_panel_recovers_on_the_next_change_after_an_interrupt():
     slider.value = 0.9  # after the end of the run: no interrupt
     assert calls == [501]
     np.testing.assert_array_equal(plot.line_data("x")[0], np.arange(501) / 1000.0)
+
+
+@needs_proc
+def test_an_address_space_limit_is_honoured_before_any_work():
+    # Under `ulimit -v` (RLIMIT_AS) of 4 GB, 2 s at 5·10⁶ Hz (10⁷ samples, about 2.9 GB in the
+    # Python loop) must be refused before the run with the guard's ValueError, although the
+    # machine's free memory alone would let it through (checked first: the limit without
+    # RLIMIT_AS is above the estimate, the limit with it below); before the guard read
+    # RLIMIT_AS such a run was accepted and ended in a MemoryError.
+    code = textwrap.dedent("""
+        import resource
+        import frictionlib as fl
+        from frictionlib.controllers import PD
+        from frictionlib.simulation import memory
+        need = memory.estimate_record_bytes(2.0, 5e6, engine="python").bytes
+        free = memory.memory_limit()[0]
+        resource.setrlimit(resource.RLIMIT_AS, (4 * 2**30, resource.RLIM_INFINITY))
+        print("free", free > need, "capped", need > memory.memory_limit()[0])
+        try:
+            fl.simulate(PD(64.0, 11.4), 0.01, 2.0, 5e6, engine="python")
+        except ValueError as error:
+            print("refused", "above the limit" in str(error))
+        except MemoryError:
+            print("MemoryError")
+    """)
+    env = {k: v for k, v in os.environ.items() if k != sim.MEMORY_LIMIT_ENV}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, env=env)
+    assert proc.returncode == 0, proc.stderr
+    if proc.stdout.split()[:2] == ["free", "False"]:
+        pytest.skip("this machine's free memory is itself below the run's estimate")
+    assert proc.stdout.split() == ["free", "True", "capped", "True", "refused", "True"], \
+        proc.stdout

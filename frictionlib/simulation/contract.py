@@ -233,21 +233,41 @@ def _interrupted(owner, interrupt, duration, sample_rate):
             "(in a notebook: import sys; sys.last_value.partial)")
 
 
-def _columns(times, rec, ref_arrays, friction_model):
-    """The columns of one run's record (lists or arrays per column; the first rows of times)."""
+def _columns(times, rec, ref_arrays, friction_model, plant=None):
+    """The columns of one run's record (lists or arrays per column; the first rows of times).
+
+    A plant that records more than the model's z and F (``plant.recorded(x, v, z)``: a
+    ripple's position-dependent F, a compliant plant's cart side and motor columns) gives
+    those columns itself.
+    """
     def col(name):
         return np.asarray(rec[name], dtype=float)
 
     x, v, z = col("x"), col("v"), col("z")
     rows = len(x)
-    return {"t": times[:rows], "x": x, "v": v, "z": fr.recorded_deflection(friction_model, z),
-            "F": fr.friction_force(friction_model, z, v),
-            "u": col("u"), "u_cmd": col("u_cmd"),
-            "x_d": ref_arrays[0][:rows], "v_d": ref_arrays[1][:rows],
-            "a_d": ref_arrays[2][:rows], "x_meas": col("x_meas"), "v_est": col("v_est"),
-            "z_hat": col("z_hat") if rec["z_hat"] is not None else np.full(rows, np.nan)}
+    out = {"t": times[:rows], "x": x, "v": v}
+    recorded = getattr(plant, "recorded", None)
+    if recorded is None:
+        own = {"z": fr.recorded_deflection(friction_model, z),
+               "F": fr.friction_force(friction_model, z, v)}
+    elif rows:
+        own = recorded(x, v, z)
+    else:
+        own = {name: np.empty(0) for name in ("z", "F", *getattr(plant, "extra_columns", ()))}
+    extra = {k: own.pop(k) for k in list(own) if k not in COLUMNS}
+    out.update(own)
+    out.update({"u": col("u"), "u_cmd": col("u_cmd"),
+                "x_d": ref_arrays[0][:rows], "v_d": ref_arrays[1][:rows],
+                "a_d": ref_arrays[2][:rows], "x_meas": col("x_meas"), "v_est": col("v_est"),
+                "z_hat": col("z_hat") if rec["z_hat"] is not None else np.full(rows, np.nan)})
+    out.update(extra)
+    return out
 
 
-def _frame(times, rec, ref_arrays, friction_model):
-    """DataFrame of one run from its record; a partial record takes the first rows of times."""
-    return pd.DataFrame(_columns(times, rec, ref_arrays, friction_model), columns=list(COLUMNS))
+def _frame(times, rec, ref_arrays, friction_model, plant=None):
+    """DataFrame of one run from its record; a partial record takes the first rows of times.
+
+    The columns are :data:`COLUMNS`, then a plant's own (a compliant plant's motor side).
+    """
+    cols = _columns(times, rec, ref_arrays, friction_model, plant)
+    return pd.DataFrame(cols, columns=list(COLUMNS) + [c for c in cols if c not in COLUMNS])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernelspec import ControllerKernel
 from ..params import validate_number
 
 __all__ = ["OpenLoop", "ConstantForce"]
@@ -17,6 +18,9 @@ class OpenLoop:
         ``u(t)`` in volts for t in seconds (scalar in, scalar out).
     """
 
+    #: The compiled engine plays :meth:`played` instead of calling a law.
+    kernel = ControllerKernel("open_loop", None, plays=True)
+
     def __init__(self, voltage):
         if not callable(voltage):
             raise ValueError(f"OpenLoop: voltage {voltage!r} must be a callable u(t) in V")
@@ -28,10 +32,6 @@ class OpenLoop:
     def update(self, t, x_meas, v_est, ref):
         """u(t) [V]."""
         return float(self.voltage(t))
-
-    def _engine_spec(self):
-        """Kind ``open_loop`` for the compiled engine, which plays :meth:`played`."""
-        return "open_loop", (), ()
 
     def played(self, times):
         """u(t) [V] at each of ``times`` [s]: the calls :meth:`update` makes, made before the

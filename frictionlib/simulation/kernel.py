@@ -1,131 +1,110 @@
-"""The compiled sampled-data loop: the same arithmetic as :mod:`frictionlib.simulation`, in numba.
+"""The compiled sampled-data loop: the loop of :mod:`frictionlib.simulation.loop`, in numba.
 
-The Python loop ``frictionlib.simulation._loop`` is the readable reference that
-learners study and extend; this module is the same loop for the built-in
-pieces, compiled with numba (``@njit(cache=True)``, no ``fastmath``), so that
-a 10 s run at 5 kHz costs milliseconds instead of a third of a second and a
-batch of scenarios runs on all cores (``numba.prange``). It reproduces the
-Python loop operation by operation — the fused sub-step of
-:class:`frictionlib.plant.Plant` for symmetric LuGre with δ = 2, the generic
-``_frozen_step`` otherwise, the encoder floor, the DAC comparison, the
-velocity estimator and each controller's ``update`` — so the two engines give
-the same encoder counts and DAC codes and positions equal to the last bit
-(``tests/test_engine.py`` checks |Δx| ≤ 1e-12 m on a matrix of controllers,
-sensing, references and model mismatch, and finds the records bit-identical).
-Users never call it directly:
-:func:`frictionlib.simulate` (``engine="auto" | "python" | "compiled"``) and
+The Python loop is the readable reference that learners study and extend; this module is the
+same loop for the built-in pieces, compiled with numba (no ``fastmath``), so that a 10 s run
+at 5 kHz costs milliseconds instead of a third of a second and a batch of scenarios runs on
+all cores (``numba.prange``). It holds no controller, plant or estimator arithmetic of its
+own: each built-in piece keeps its arithmetic in one plain-Python function, its *law*, beside
+its readable class, which the class calls in the Python engine and which numba compiles here
+from the same source (:mod:`frictionlib.kernelspec`: the declarations and :func:`shared`
+helpers). So the two engines give the same encoder counts and DAC codes and positions equal to
+the last bit (``tests/test_engine.py`` checks |Δx| ≤ 1e-12 m on a matrix of controllers,
+sensing, references and model mismatch, and finds the records bit-identical). Users never call
+this module: :func:`frictionlib.simulate` (``engine="auto" | "python" | "compiled"``) and
 :func:`frictionlib.simulate_batch` do.
 
 What the kernel covers
 ----------------------
-- controllers: the classes of :mod:`frictionlib.controllers` that define
-  ``_engine_spec`` themselves (PD, PID, C-O-A-L, dynamic feedback with every
-  option: observer sign, Euler or exact observer, velocity cut-off, their own
-  friction model and cart);
-- sensing: encoder counts and phase or exact position, DAC bits or plain
-  saturation, velocity every N cycles, filter (corrected or printed form, at
-  each estimate or every cycle), exact velocity;
-- any reference: it is sampled once before the loop into arrays (x_d, ẋ_d, ẍ_d);
-- :class:`~frictionlib.simulation.OpenLoop` (``simulate_open_loop``, the
-  identification's output-error fits): its voltage u(t) is sampled at every
-  control time before the loop, by the same calls the Python loop makes;
-- a :class:`~frictionlib.simulation.ConstantForce` as ``external_force`` (the
-  identification's force offset), added to K u as the Python loop adds it;
-- plant: symmetric or directional LuGre with any δ, the sub-step rule of
-  :meth:`Plant.substeps_for`, the same divergence bounds; the kernel returns an
-  error code with the time and state and Python raises the same
-  :class:`~frictionlib.simulation.SimulationError` as the Python loop;
-- the models after LuGre (:mod:`frictionlib.plant_models`): the
-  elasto-plastic plant (LuGre's exact frozen step with α(z, v) p(v)) and the
-  GMS plant (its N block deflections in the scenario state after the eight
-  scalars, one record row per block after :data:`REC_ROWS`), each with the
-  event refinement of its Python plant — the recursive halving of a sub-step
-  that contradicts its frozen regime becomes a stack of pending sub-step
-  lengths, which visits the same sub-steps in the same order.
+The classes listed in :mod:`frictionlib.simulation.kinds` — each declares its kernel:
 
-Not covered (``engine="auto"`` then runs the Python loop): a learner's own
-controller (or a subclass of a built-in one that does not define
-``_engine_spec`` itself), an ``external_force`` other than a
-:class:`~frictionlib.simulation.ConstantForce`, a custom ``plant``, friction
-models or carts other than exactly :class:`LuGre`, :class:`DirectionalLuGre`,
-:class:`ElastoPlastic`, :class:`GMS` and :class:`Cart` (a subclass may change
-what its plant computes).
+- controllers: PD, PID, C-O-A-L, the dynamic feedback (every option: observer sign, Euler or
+  exact observer, velocity cut-off, their own friction model and cart), the benchmark's
+  anti-windup PID, feed-forward PD and ADRC, and :class:`~frictionlib.simulation.OpenLoop`
+  (its voltage u(t) sampled at every control time before the loop, by the same calls the
+  Python loop makes);
+- plants: symmetric or directional LuGre with any δ (the generic sub-step, or the fused one
+  for one symmetric δ = 2 model), the elasto-plastic and the GMS plant (its N block
+  deflections as the plant's further state, one record row each), each with its event
+  refinement;
+- the velocity estimator (finite difference every N cycles, filter in either form and
+  placement) or the exact velocity; encoder counts and phase or exact position; DAC bits or
+  plain saturation; a :class:`~frictionlib.simulation.ConstantForce` as ``external_force``;
+- any reference: it is sampled once before the loop into arrays (x_d, ẋ_d, ẍ_d).
 
-The kernel is resumable: :func:`run_chunk` advances one scenario from sample
-k0 to k1 with its whole state in arrays (``st``: plant, measurement and
-estimator; ``cs``: the controller's), and keeps
-every ``record_every``-th sample at record index ``k // record_every −
-rec_offset``. :func:`frictionlib.simulate` runs it in chunks of about 0.25 s of
-wall time, so a KeyboardInterrupt (the notebook's stop button) is delivered
-between chunks; a caller streaming a long record to disk can pass a small
-record buffer and ``rec_offset`` per chunk.
+Not covered (``engine="auto"`` then runs the Python loop): a learner's own controller (or a
+subclass of a built-in one), an ``external_force`` other than a ConstantForce, a custom
+``plant``, friction models or carts other than exactly those listed there.
 
-Adding a built-in controller to both engines
---------------------------------------------
-1. Write the class in :mod:`frictionlib.controllers` with ``reset(dt)`` and
-   ``update(t, x_meas, v_est, ref)`` as usual: this is the Python engine and
-   the reference. Give it a test in ``tests/test_controllers.py``.
-2. Give the class its own ``_engine_spec(self)`` (called after ``reset``) that
-   returns ``(kind, params, state)``: ``kind`` a new name (e.g. ``"pid_aw"``),
-   ``params`` a sequence of floats (gains and every constant ``reset`` derived:
-   1/K, dt, model m, …; a controller with a friction model appends
-   ``model_vector(self._plant_model)``, see ``COAL``), and ``state`` the
-   names of the float attributes that ``update`` changes (e.g.
-   ``("integral",)``): the engine reads them before the run and writes the
-   final values back after it, as the Python loop leaves them.
-3. Here: add the name to :data:`KINDS` with the next integer code, write an
-   ``@_jit()`` function (numba's ``njit(cache=True)``) ``_<name>_update(cp, cs,
-   t, x_meas, v_est, xd, vd, ad)`` that does exactly what ``update`` does, in the same order of
-   operations (``cp`` the params, ``cs`` the state in the order of ``state``;
-   write the new state into ``cs``) and returns ``(u_cmd, z_hat)`` (z_hat NaN
-   if the controller has no ``z_hat`` attribute), and add one ``elif`` for
-   the code in :func:`_controller_update`. If the controller's state has more
-   than :data:`MAX_CTRL_STATE` entries, raise that constant.
-4. Add the class to the matrix of ``tests/test_engine.py`` (``CONTROLLERS``):
-   both engines must agree to 1e-12 m with identical encoder counts and DAC
-   codes. Helpers for p(v) of a model (:func:`_rates`) and the observer
-   update (:func:`_observer_step`) are here to reuse.
+Generated from the declarations
+-------------------------------
+:func:`dispatch_source` writes the three dispatchers — the controller update, the plant
+sub-step and the estimator update by kind code — from the declarations (a controller law's
+parameters are unpacked from its parameter vector by name, its state from the state vector,
+and the new state written back); the source is executed in this module and shown in
+tracebacks. The kind codes are the positions in :mod:`~frictionlib.simulation.kinds`'s lists.
+
+The kernel is resumable: :func:`run_chunk` advances one scenario from sample k0 to k1 with its
+whole state in arrays (``st``: x, v, z, x_meas, v_est, the applied voltage; ``zs``: the
+plant's further states; ``es``: the estimator's; ``cs``: the controller's) and keeps every
+``record_every``-th sample at record index ``k // record_every − rec_offset``.
+:func:`run_scenarios` runs it in chunks of about :data:`CHUNK_SECONDS` of wall time, so a
+KeyboardInterrupt (the notebook's stop button) is delivered between chunks.
 
 Compilation and the disk cache
 ------------------------------
-Importing :mod:`frictionlib` imports neither numba nor this module, and
-importing this module compiles nothing (``tests/test_engine.py`` checks both
-in a fresh process). The first call of a kernel compiles it — seconds, cold;
-``benchmarks/run.py`` reports the figure — and numba stores the machine code
-(``cache=True``) in ``frictionlib/__pycache__/`` next to this file (files
-``engine.<function>-<line>.py311.nbi`` / ``.nbc``), or under
-``$NUMBA_CACHE_DIR`` if that variable is set. Later processes load it from
-there (a fraction of a second). Editing this file invalidates the cache
-(numba keys it on the source file's content).
+Importing :mod:`frictionlib` imports neither numba nor this module, and importing this module
+compiles nothing (``tests/test_engine.py`` checks both in a fresh process). The first call of
+a kernel compiles it — seconds, cold; ``benchmarks/run.py`` reports the figure — and numba
+stores the machine code in a folder named after a *fingerprint* of everything the kernel is
+compiled from: this file, :mod:`frictionlib.kernelspec`, every module holding a law or a
+shared helper (numba alone would miss an edit of a law in another file and load stale code),
+the generated dispatchers, numba's and Python's versions. The folder is, in order of
+preference: ``$NUMBA_CACHE_DIR/frictionlib/<fingerprint>``,
+``frictionlib/__pycache__/kernels/<fingerprint>`` (older fingerprints there are removed), or
+``$XDG_CACHE_HOME/frictionlib/kernels/<fingerprint>`` (default ``~/.cache``) for a read-only
+install. Later processes load the code from there (a fraction of a second). If no folder is
+writable the kernel is compiled without a disk cache, so every process pays the compile time,
+and the first run warns once (:class:`~frictionlib.simulation.EngineWarning`) to set
+``NUMBA_CACHE_DIR``. Both cases are tested (``tests/test_engine.py::test_read_only_install``).
 
-A read-only install (the package folder not writable): numba silently uses
-its per-user folder instead, ``$XDG_CACHE_HOME/numba/`` (default
-``~/.cache/numba/``), in a sub-folder named after the package folder. If no
-folder at all is writable, numba refuses ``cache=True``; this module then
-compiles without a disk cache, so every process pays the compile time, and
-the first run warns once (:class:`~frictionlib.simulation.EngineWarning`) to
-set ``NUMBA_CACHE_DIR``. Both cases are tested
-(``tests/test_engine.py::test_read_only_install``).
-
-numba is optional: :func:`available` says whether it can be imported; without
-it this module still imports (the kernels are then plain Python functions that
-nothing calls) and :mod:`frictionlib.simulation` runs the Python loop.
+numba is optional: :func:`available` says whether it can be imported; without it this module
+still imports (the kernels are then plain Python functions that nothing calls) and
+:mod:`frictionlib.simulation` runs the Python loop.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import linecache
 import math
+import os
+import pathlib
+import shutil
+import sys
 import time
 import warnings
 
 import numpy as np
 
-from ..plant_models import ALPHA_JUMP, EVENT_STEP, VELOCITY_FLUSH
+from .. import kernelspec
+from ..friction import initial_deflection
+from ..kernelspec import LOOP_INPUTS
+from ..plant_models import EVENT_STACK
+from ..sensing import (
+    Actuator,
+    VelocityEstimator,
+    clip_voltage,
+    coil_voltage,
+    dac_output,
+    delay_push,
+    encoder_position,
+)
+from . import kinds
 from .contract import (
     BAD_VOLTAGE,
     DIVERGED,
     ERR_LEN,
-    INSTALL_HINT,
     OK,
     POSITION_BOUND,
     REC_ROWS,
@@ -135,83 +114,47 @@ from .contract import (
     _bad_voltage,
     _divergence,
 )
-from ..plant import model_vector
 from .memory import segments
 
 try:  # numba is optional (pip install frictionlib[fast]); nothing is compiled at import
     import numba
     from numba import njit, prange
+    from numba.extending import register_jitable
 except ImportError:  # pragma: no cover - exercised in a subprocess by tests/test_engine.py
     numba = None
-    njit = None
+    njit = register_jitable = None
     prange = range
 
-#: Why numba could not cache a kernel on disk (no writable folder), if it could not.
+__all__ = ["available", "dispatch_source", "fingerprint", "cache_folder", "CONTROLLER_CODES",
+           "PLANT_CODES", "ESTIMATOR_CODES", "MAX_CTRL_STATE", "unsupported_reason",
+           "controller_spec", "sensing_vector", "run_chunk", "run_batch_chunk", "Scenario",
+           "run_scenarios", "compiled_signatures", "kernel_records", "compiled_runs",
+           "compiled_segments", "CHUNK_SECONDS"]
+
+#: Why numba could not cache the kernel on disk (no writable folder), if it could not.
 CACHE_PROBLEMS = []
 
-
-def _jit(parallel=False):
-    """``numba.njit(cache=True, error_model="numpy")``, lazily compiled on first call.
-
-    ``error_model="numpy"`` only drops numba's zero-division checks (every
-    division of the loop has a nonzero divisor). If numba finds no writable
-    cache folder at all it refuses ``cache=True`` at decoration time; the
-    kernel is then compiled without a disk cache (and :func:`run_scenarios`
-    says so once). Without numba the function stays plain Python (unused).
-    """
-    def decorate(fn):
-        if njit is None:
-            return fn
-        try:
-            return njit(cache=True, parallel=parallel, error_model="numpy")(fn)
-        except RuntimeError as exc:  # "cannot cache function ...: no locator available"
-            CACHE_PROBLEMS.append(str(exc))
-            return njit(cache=False, parallel=parallel, error_model="numpy")(fn)
-    return decorate
-
-__all__ = ["available", "KINDS", "MAX_CTRL_STATE", "unsupported_reason", "controller_spec",
-           "model_vector", "plant_vector", "sensing_vector", "run_chunk", "run_batch_chunk",
-           "Scenario", "run_scenarios", "compiled_signatures", "INSTALL_HINT"]
-
-
-#: Controller kind name → integer code dispatched by :func:`_controller_update`.
-KINDS = {"pd": 0, "pid": 1, "coal": 2, "dynamic_feedback": 3,
-         # the benchmark's controllers (issue 14): AntiWindupPID, FeedforwardPD, ADRC
-         "pid_aw": 4, "feedforward_pd": 5, "adrc": 6,
-         # simulate.OpenLoop: plays its voltage, sampled at every control time before the run
-         # (run_scenarios: ``played``); run_chunk reads it instead of calling an update
-         "open_loop": 7}
-_OPEN_LOOP = 7
-#: Length of the per-scenario controller state array.
-MAX_CTRL_STATE = 4
-
-
-# The Taylor limit of plant._expm_coeffs_scalar.
-_TAYLOR_LIMIT = 1e-8
-
-# Friction vector layout (model_vector): mode (0 fused δ = 2 symmetric, 1 generic symmetric,
-# 2 generic directional), quadratic flag, σ0, σ1, then per direction (pos at 4, neg at 10):
-# Fc, Fs − Fc, vs, 1/vs, σ2, δ.
-_FV_LEN = 16
-# Plant vector: friction vector, then inv_m, m (= 1/inv_m as the fused path computes it),
-# a11 = −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m (fused constants), K [N/V], sub-steps, h [s], then
-# has a constant external force (simulate.ConstantForce), its value [N].
-_PV_LEN = _FV_LEN + 11
-# The models after LuGre (plant_models) put their mode in pv[0] and their constants after
-# _PV_LEN. Elasto-plastic: the friction vector is that of its LuGre twin (the exact frozen step
-# uses its σ0, σ1), then σ0, σ1, σ2, F_C, F_S − F_C, v_s, δ, z_ba, the |z| bound of the event
-# test. GMS: N, F_C, F_S − F_C, 1/v_s, δ, C, σ2, 1 − slip tolerance, then (k_i, α_i/k_i, c_i)
-# per block; its N deflections live in the scenario state after _ST_LEN.
-_MODE_EP, _MODE_GMS = 3.0, 4.0
-_GMS_BLOCKS = _PV_LEN + 8
-# Scenario state: x, v, z, x_meas, v_est, estimator x_last, value, raw (then GMS blocks).
-_ST_LEN = 8
-# Depth of the event refinement's stack of pending sub-step lengths: each halving adds one, so
-# 64 covers a sub-step of 2⁶² EVENT_STEP.
-_EVENT_STACK = 64
+#: Kind name → code of every declared controller, plant and estimator kernel.
+CONTROLLER_CODES = {k.name: i for i, k in enumerate(kinds.CONTROLLER_KERNELS)}
+PLANT_CODES = {k.name: i for i, k in enumerate(kinds.PLANT_KERNELS)}
+ESTIMATOR_CODES = {k.name: i for i, k in enumerate(kinds.ESTIMATOR_KERNELS)}
+#: Length of the per-scenario controller state array: the longest declared state.
+MAX_CTRL_STATE = max([len(k.state) for k in kinds.CONTROLLER_KERNELS] + [1])
+#: Scenario state: x, v, z, x_meas, v_est, the voltage applied over the last period, the
+#: forces written into the delay line so far.
+_ST_LEN = 7
 # Sensing vector: has_encoder, res, 1/res, phase, has_dac, step, 1/step, lo, hi, u_max,
-# exact_velocity, every, dt_est, has_filter, a·δt_f, printed, filter every cycle.
-_SV_LEN = 17
+# exact_velocity.
+_SV_LEN = 11
+# Loop vector: K [N/V], the sub-steps and their length h [s] of the first and of the second
+# part of a control period (a delay that is not a whole number of periods splits it; the
+# first part is empty otherwise), has a constant external force (ConstantForce), its value
+# [N], the bound on |z| of the divergence test [m], the index of the plant's further state the
+# encoder reads (−1: x), the rig's actuator is not ideal.
+_LV_LEN = 10
+# Actuator vector (sensing.Actuator.kernel_vector): gain [N/V], has an amplifier, its offset
+# [V] and dead zone [V], whole periods of delay, has a fraction of a period, rest force [N].
+_AV_LEN = 7
 
 
 def available():
@@ -219,659 +162,260 @@ def available():
     return numba is not None
 
 
-# -- Python side: pack the pieces into float vectors ---------------------------------------------
+# -- the dispatchers, generated from the declarations --------------------------------------------
 
-def plant_vector(plant, cart, dt, external_force=None):
-    """Constants of the plant integrator for one scenario (see ``_PV_LEN``).
+def _controller_branch(code, kernel):
+    """The lines of one controller kind in the generated ``controller_update``."""
+    if kernel.plays:
+        return []
+    args, at = [], 0
+    for name in kernel.params:
+        size = kernel.size(name)
+        args.append(f"cp[{at}]" if size == 1 else f"cp[{at}:{at + size}]")
+        at += size
+    args += [f"cs[{i}]" for i in range(len(kernel.state))] + list(LOOP_INPUTS)
+    lines = [f"    if kind == {code}:  # {kernel.name}",
+             f"        r = _controller_law_{code}({', '.join(args)})"]
+    lines += [f"        cs[{i}] = r[{i + 2}]" for i in range(len(kernel.state))]
+    return lines + ["        return r[0], r[1]"]
 
-    ``external_force`` is None or a :class:`~frictionlib.simulation.ConstantForce`
-    (added to K u as the Python loop adds it).
 
-    ``plant`` is a :class:`~frictionlib.plant.Plant`, an
-    :class:`~frictionlib.plant_models.ElastoPlasticPlant` or a
-    :class:`~frictionlib.plant_models.GMSPlant` (what
-    :func:`~frictionlib.plant_models.make_plant` builds); the constants are read
-    from the plant object itself, so that the kernel computes with the very
-    floats the Python plant does.
+def dispatch_source():
+    """The Python source of the dispatchers, generated from the declared kernels.
+
+    ``controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad) -> (u, ẑ)``,
+    ``plant_substep(kind, pv, x, v, z, f, h, zs, work) -> (x, v, z)``,
+    ``estimator_start(kind, ep, es, x_meas, v0)`` and
+    ``estimator_update(kind, ep, es, k, x_meas, u_prev) -> v_est``, plus ``PLAYED_KIND``
+    (the code of the controller that plays a sampled voltage, or −1).
+
+    Examples
+    --------
+    >>> print(dispatch_source().splitlines()[2])
+    def controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):
     """
-    from ..plant_models import ElastoPlasticPlant, GMSPlant
-    inv_m = plant.inv_m
-    n_sub = plant.substeps_for(dt)
-    tail = [cart.K, float(n_sub), dt / n_sub]
-    tail += [0.0, 0.0] if external_force is None else [1.0, float(external_force.force)]
-    if isinstance(plant, GMSPlant):
-        vec = [_MODE_GMS] + [0.0] * (_FV_LEN - 1) + [inv_m, 1.0 / inv_m] + [0.0] * 4 + tail
-        vec += [float(len(plant._blocks)), plant._Fc, plant._dF, plant._inv_vs, plant._delta,
-                plant._C, plant._s2, plant._keep]
-        for block in plant._blocks:
-            vec += list(block)
-        return np.array(vec, dtype=np.float64)
-    if isinstance(plant, ElastoPlasticPlant):
-        vec = [_MODE_EP] + model_vector(plant._base)[1:] + [inv_m, 1.0 / inv_m] + [0.0] * 4
-        vec += tail + [plant._s0, plant._s1, plant._s2, plant._Fc, plant._dF, plant._vs,
-                       plant._delta, plant._z_ba, plant._z_bound]
-        return np.array(vec, dtype=np.float64)
-    c = plant.c
-    s0, s1, s2 = c["sigma0"], c["sigma1"], c["sigma2_pos"]
-    vec = model_vector(plant) + [inv_m, 1.0 / inv_m, -(s1 + s2) * inv_m, s0 * inv_m,
-                                 s1 * inv_m, s2 * inv_m] + tail
-    return np.array(vec, dtype=np.float64)
+    played = [i for i, k in enumerate(kinds.CONTROLLER_KERNELS) if k.plays]
+    lines = ["# generated by frictionlib.simulation.kernel.dispatch_source from the kernels",
+             f"PLAYED_KIND = {played[0] if played else -1}",
+             "def controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):"]
+    for code, kernel in enumerate(kinds.CONTROLLER_KERNELS):
+        lines += _controller_branch(code, kernel)
+    lines += ["    return math.nan, math.nan", "",
+              "def plant_substep(kind, pv, x, v, z, f, h, zs, work):"]
+    for code, kernel in enumerate(kinds.PLANT_KERNELS):
+        lines += [f"    if kind == {code}:  # {kernel.name}",
+                  f"        return _plant_law_{code}(pv, x, v, z, f, h, zs, work)"]
+    lines += ["    return x, v, z", "", "def estimator_start(kind, ep, es, x_meas, v0):"]
+    for code, kernel in enumerate(kinds.ESTIMATOR_KERNELS):
+        lines += [f"    if kind == {code}:  # {kernel.name}",
+                  f"        return _estimator_start_{code}(ep, es, x_meas, v0)"]
+    lines += ["    return v0", "", "def estimator_update(kind, ep, es, k, x_meas, u_prev):"]
+    for code, kernel in enumerate(kinds.ESTIMATOR_KERNELS):
+        lines += [f"    if kind == {code}:  # {kernel.name}",
+                  f"        return _estimator_update_{code}(ep, es, k, x_meas, u_prev)"]
+    lines += ["    return math.nan", ""]
+    return "\n".join(lines)
 
 
-def n_blocks(pv):
-    """Number of GMS block deflections a plant vector's scenario carries (0: one scalar z)."""
-    return int(pv[_PV_LEN]) if pv[0] == _MODE_GMS else 0
+def _laws():
+    """The law functions the generated source calls, by the names it calls them."""
+    laws = {f"_controller_law_{i}": k.law for i, k in enumerate(kinds.CONTROLLER_KERNELS)
+            if not k.plays}
+    laws.update({f"_plant_law_{i}": k.substep for i, k in enumerate(kinds.PLANT_KERNELS)})
+    for i, k in enumerate(kinds.ESTIMATOR_KERNELS):
+        laws[f"_estimator_start_{i}"] = k.start
+        laws[f"_estimator_update_{i}"] = k.update
+    return laws
 
 
-def sensing_vector(sensing, cart, dt):
-    """Constants of encoder, DAC and velocity estimator (see ``_SV_LEN``)."""
-    res = sensing.resolution
-    vec = [0.0, 0.0, 0.0, 0.0] if res is None else [1.0, res, 1.0 / res, sensing.encoder_phase]
-    if sensing.dac_bits is None:
-        vec += [0.0, 0.0, 0.0, 0.0, 0.0]
-    else:
-        bits = sensing.dac_bits
-        step = 2.0 * cart.u_max / 2 ** bits
-        vec += [1.0, step, 1.0 / step, float(-(2 ** (bits - 1))), float(2 ** (bits - 1) - 1)]
-    every = sensing.velocity_every
-    dt_est = every * dt
-    # VelocityEstimator: the filter steps at each estimate (N δt) or at every cycle (δt) on
-    # the held raw estimate (``filter_placement``, absent from older Sensing: "estimate").
-    every_cycle = (getattr(sensing, "filter_placement", "estimate") == "every_cycle"
-                   and sensing.filter_a is not None and every > 1)
-    step = dt if every_cycle else dt_est
-    a_dt = 0.0 if sensing.filter_a is None else sensing.filter_a * step
-    vec += [cart.u_max, float(sensing.exact_velocity), float(every), dt_est,
-            float(sensing.filter_a is not None), a_dt, float(sensing.filter_form == "printed"),
-            float(every_cycle)]
-    return np.array(vec, dtype=np.float64)
+_GENERATED = "<frictionlib.simulation.kernel: generated dispatchers>"
+_SOURCE = dispatch_source()
+globals().update(_laws())
+linecache.cache[_GENERATED] = (len(_SOURCE), None, _SOURCE.splitlines(True), _GENERATED)
+exec(compile(_SOURCE, _GENERATED, "exec"), globals())  # noqa: S102 - our own generated source
+_GENERATED_FUNCTIONS = (controller_update, plant_substep, estimator_start,  # noqa: F821
+                        estimator_update)  # noqa: F821
 
 
-def unsupported_reason(controller):
-    """Why ``controller`` cannot run in the kernel, or None if it can.
+# -- the fingerprint and the cache folder ---------------------------------------------------------
 
-    The rule is :func:`frictionlib.simulate`'s (one statement of it): the class
-    itself defines ``_engine_spec`` and the instance replaces none of
-    ``reset``, ``update``, ``_engine_spec``.
+def fingerprint():
+    """16 hex digits naming everything the kernel is compiled from (see the module text).
+
+    Examples
+    --------
+    >>> len(fingerprint()), fingerprint() == fingerprint()
+    (16, True)
     """
-    from ..params import Cart, LuGre
-    from .kinds import kernel_blockers
-    reasons = kernel_blockers(controller, Cart(), LuGre())
-    return "; ".join(reasons) if reasons else None
+    files = {__file__, kernelspec.__file__, kinds.__file__}
+    files |= {fn.__code__.co_filename for fn in (*kernelspec.SHARED, *_laws().values())}
+    files = {f for f in files if os.path.isfile(f)}  # not a function typed at a prompt
+    digest = hashlib.sha256()
+    for path in sorted(files):
+        digest.update(path.encode() + b"\0" + pathlib.Path(path).read_bytes())
+    digest.update(_SOURCE.encode())
+    digest.update(f"{getattr(numba, '__version__', '-')} {sys.version}".encode())
+    return digest.hexdigest()[:16]
 
 
-def controller_spec(controller):
-    """(kind code, params array, state attribute names, initial state) after ``reset``."""
-    kind, params, state = controller._engine_spec()
-    if kind not in KINDS:
-        raise ValueError(f"{type(controller).__name__}._engine_spec: unknown kind {kind!r} "
-                         f"(known: {', '.join(KINDS)}; see the recipe in frictionlib.simulation.kernel)")
-    if len(state) > MAX_CTRL_STATE:
-        raise ValueError(f"{type(controller).__name__}: {len(state)} state values, the engine "
-                         f"holds {MAX_CTRL_STATE} (raise engine.MAX_CTRL_STATE)")
-    cs = np.zeros(MAX_CTRL_STATE)
-    for i, name in enumerate(state):
-        cs[i] = float(getattr(controller, name))
-    return KINDS[kind], np.asarray(params, dtype=np.float64), tuple(state), cs
+def _writable(folder):
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".probe-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+        return True
+    except OSError:
+        return False
 
 
-# -- the kernel: plant --------------------------------------------------------------------------
+def cache_folder():
+    """The folder the compiled kernel is cached in, or None if none is writable.
 
-@_jit()
-def _expm_coeffs(s, q, h):
-    """c0, c1 with exp(M h) = c0 I + c1 M (plant._expm_coeffs_scalar, same branches)."""
-    qh2 = q * h * h
-    if -_TAYLOR_LIMIT < qh2 < _TAYLOR_LIMIT:
-        e = math.exp(s * h)
-        c1 = e * h * (1.0 + qh2 / 6.0)
-        return e * (1.0 + 0.5 * qh2) - s * c1, c1
-    if q > 0.0:
-        r = math.sqrt(q)
-        e1 = math.exp((s + r) * h)
-        e2 = math.exp((s - r) * h)
-        c1 = (e1 - e2) / (2.0 * r)
-        return 0.5 * (e1 + e2) - s * c1, c1
-    w = math.sqrt(-q)
-    e = math.exp(s * h)
-    c1 = e * math.sin(w * h) / w
-    return e * math.cos(w * h) - s * c1, c1
-
-
-@_jit()
-def _rates(fv, v):
-    """p(v) [1/s] and σ2 [N·s/m] of a model vector (Plant.rates or the fused rates)."""
-    mode = fv[0]
-    if mode == 0.0:
-        r = v * fv[7]
-        return abs(v) * fv[2] / (fv[4] + fv[5] * math.exp(-r * r)), fv[8]
-    o = 4 if (mode == 1.0 or v >= 0.0) else 10
-    ratio = v / fv[o + 2]
-    if fv[1] != 0.0:
-        shape = ratio * ratio
-    else:
-        shape = abs(ratio) ** fv[o + 5]
-    return abs(v) * fv[2] / (fv[o] + fv[o + 1] * math.exp(-shape)), fv[o + 4]
-
-
-@_jit()
-def _substep_fused(pv, x, v, z, f, h):
-    """Plant._fused_scalar's substep: symmetric LuGre, δ = 2, constants folded."""
-    s0, s2 = pv[2], pv[8]
-    Fc, dF, inv_vs = pv[4], pv[5], pv[7]
-    inv_m, m, a11, s0m, s1m, s2m = (pv[_FV_LEN], pv[_FV_LEN + 1], pv[_FV_LEN + 2],
-                                    pv[_FV_LEN + 3], pv[_FV_LEN + 4], pv[_FV_LEN + 5])
-    r = v * inv_vs
-    p = abs(v) * s0 / (Fc + dF * math.exp(-r * r))
-    v_mid = v + 0.5 * h * (f * inv_m - s0m * z - s1m * (v - p * z) - s2m * v)
-    r = v_mid * inv_vs
-    p = abs(v_mid) * s0 / (Fc + dF * math.exp(-r * r))
-    a12 = s1m * p - s0m
-    stiffness = s0 + s2 * p
-    half_diff = 0.5 * (a11 + p)
-    c0, c1 = _expm_coeffs(0.5 * (a11 - p), half_diff * half_diff + a12, h)
-    z_eq = f / stiffness
-    v_eq = p * z_eq
-    dv = v - v_eq
-    dz = z - z_eq
-    dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
-    dz_h = c0 * dz + c1 * (dv - p * dz)
-    return (x + v_eq * h + (-p * (dv_h - dv) - a12 * (dz_h - dz)) * m / stiffness,
-            v_eq + dv_h, z_eq + dz_h)
-
-
-@_jit()
-def _frozen_step(s0, s1, inv_m, x, v, z, f, h, p, s2):
-    """Plant._frozen_step: the exact step of length h with p and σ2 frozen."""
-    a11 = -(s1 + s2) * inv_m
-    a12 = -(s0 - s1 * p) * inv_m
-    a22 = -p
-    det = (s0 + s2 * p) * inv_m
-    half_diff = 0.5 * (a11 - a22)
-    c0, c1 = _expm_coeffs(0.5 * (a11 + a22), half_diff * half_diff + a12, h)
-    z_eq = f * inv_m / det
-    v_eq = p * z_eq
-    dv = v - v_eq
-    dz = z - z_eq
-    dv_h = c0 * dv + c1 * (a11 * dv + a12 * dz)
-    dz_h = c0 * dz + c1 * (dv + a22 * dz)
-    x_h = x + v_eq * h + (a22 * (dv_h - dv) - a12 * (dz_h - dz)) / det
-    return x_h, v_eq + dv_h, z_eq + dz_h
-
-
-@_jit()
-def _substep_generic(pv, x, v, z, f, h):
-    """Plant.substep → Plant.acceleration, Plant.rates, Plant._frozen_step."""
-    s0, s1, inv_m = pv[2], pv[3], pv[_FV_LEN]
-    p, s2 = _rates(pv, v)
-    v_mid = v + 0.5 * h * ((f - s0 * z - s1 * (v - p * z) - s2 * v) * inv_m)
-    p, s2 = _rates(pv, v_mid)
-    return _frozen_step(s0, s1, inv_m, x, v, z, f, h, p, s2)
-
-
-# -- the elasto-plastic plant (plant_models.ElastoPlasticPlant, the same arithmetic) -----------
-
-@_jit()
-def _ep_rates(pv, v, z):
-    """ElastoPlasticPlant.rates, α(z, v) p(v) [1/s], and its α (ElastoPlasticPlant.alpha).
-
-    The Python plant's ``alpha`` calls ``rates`` again and recomputes g; the
-    kernel returns the α of the same p and g instead (the same floats, two
-    exponentials fewer).
+    In order: ``$NUMBA_CACHE_DIR/frictionlib/<fingerprint>``, the package's own
+    ``__pycache__/kernels/<fingerprint>`` (its older fingerprints removed), and
+    ``$XDG_CACHE_HOME/frictionlib/kernels/<fingerprint>`` (default ``~/.cache``).
     """
-    o = _PV_LEN
-    if v == 0.0 or z * v <= 0.0:
-        return 0.0, 0.0
-    g = (pv[o + 3] + pv[o + 4] * math.exp(-abs(v / pv[o + 5]) ** pv[o + 6])) / pv[o]
-    p = abs(v) / g
-    a = abs(z)
-    z_ba = pv[o + 7]
-    if a <= z_ba:
-        return 0.0, 0.0
-    if a < g:
-        p = p * (0.5 + 0.5 * math.sin(math.pi * (a - 0.5 * (g + z_ba)) / (g - z_ba)))
-    return p, p * g / abs(v)
+    fp = fingerprint()
+    in_tree = pathlib.Path(__file__).resolve().parent.parent / "__pycache__" / "kernels"
+    user = pathlib.Path(os.environ.get("XDG_CACHE_HOME") or pathlib.Path.home() / ".cache")
+    bases = [in_tree, user / "frictionlib" / "kernels"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        bases.insert(0, pathlib.Path(os.environ["NUMBA_CACHE_DIR"]) / "frictionlib")
+    for base in bases:
+        if _writable(base / fp):
+            if base == in_tree:
+                for old in base.iterdir():  # a checkout's own stale kernels
+                    if old.name != fp and old.is_dir():
+                        shutil.rmtree(old, ignore_errors=True)
+            return base / fp
+    return None
 
 
-@_jit()
-def _ep_substep(pv, x, v, z, f, h, stack):
-    """ElastoPlasticPlant.substep, its recursive halving as a stack of pending lengths.
+@contextlib.contextmanager
+def _numba_cache_dir(folder):
+    """numba's cache folder set to ``folder`` while the kernel's entry points are decorated.
 
-    The recursion does the first half (itself perhaps halved again) and then the
-    second from where the first ended; popping the top of a stack of lengths
-    visits the same sub-steps in the same order.
+    numba reads it when ``cache=True`` is applied (its NUMBA_CACHE_DIR setting).
     """
-    o = _PV_LEN
-    s0, s1, s2, inv_m, z_bound = pv[o], pv[o + 1], pv[o + 2], pv[_FV_LEN], pv[o + 8]
-    stack[0] = h
-    top = 1
-    while top > 0:
-        top -= 1
-        h = stack[top]
-        p, _ = _ep_rates(pv, v, z)
-        zdot = v - p * z
-        v_mid = v + 0.5 * h * (f - s0 * z - s1 * zdot - s2 * v) * inv_m
-        z_mid = z + 0.5 * h * zdot
-        p_mid, a_mid = _ep_rates(pv, v_mid, z_mid)
-        x1, v1, z1 = _frozen_step(pv[2], pv[3], inv_m, x, v, z, f, h, p_mid, s2)
-        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0
-                                     or abs(_ep_rates(pv, v1, z1)[1] - a_mid) > ALPHA_JUMP
-                                     or abs(z1) > max(abs(z), z_bound)):
-            stack[top] = 0.5 * h
-            stack[top + 1] = 0.5 * h
-            top += 2
-        else:
-            x, v, z = x1, v1, z1
-    return x, v, z
+    old = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(folder)
+    try:
+        yield
+    finally:
+        numba.config.CACHE_DIR = old
 
 
-# -- the GMS plant (plant_models.GMSPlant, the same arithmetic) ---------------------------------
-
-@_jit()
-def _gms_s(pv, v):
-    """The Stribeck curve s(v) [N] of GMSPlant._frozen."""
-    o = _PV_LEN
-    r = abs(v * pv[o + 3])
-    delta = pv[o + 4]
-    return pv[o + 1] + pv[o + 2] * math.exp(-(r * r if delta == 2.0 else r ** delta))
+def _inline(fn):
+    """A helper of the kernel, compiled into whatever kernel calls it."""
+    return fn if register_jitable is None else register_jitable(error_model="numpy")(fn)
 
 
-@_jit()
-def _gms_frozen(pv, x, v, z, f, h, new, mode):
-    """GMSPlant._frozen: the step with modes, s and sgn frozen; the new deflections go to
-    ``new``; returns (x, v, sign the held forces assumed (0: none), v_mid)."""
-    o = _PV_LEN
-    nb = int(pv[o])
-    C, s2, keep, inv_m = pv[o + 5], pv[o + 6], pv[o + 7], pv[_FV_LEN]
-    s = _gms_s(pv, v)
-    sg = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-    F = s2 * v
-    for i in range(nb):
-        k, ak, c = pv[_GMS_BLOCKS + 3 * i], pv[_GMS_BLOCKS + 3 * i + 1], pv[_GMS_BLOCKS + 3 * i + 2]
-        zi = z[i]
-        if sg * zi >= ak * s * keep:
-            F += k * zi + c * C * (ak * sg - zi / s)
-        else:
-            F += k * zi + c * v
-    v_mid = v + 0.5 * h * (f - F) * inv_m
-    s = _gms_s(pv, v_mid)
-    sg = 1.0 if v_mid > 0.0 else (-1.0 if v_mid < 0.0 else 0.0)
-    rate_h = C / s * h
-    decay = math.exp(-rate_h)
-    mean = -math.expm1(-rate_h) / rate_h
-    reach = abs(v_mid) * h
-    inv_h = 1.0 / h
-    K = W = F_held = 0.0
-    D = s2
-    n_stuck = 0
-    for i in range(nb):
-        k, ak, c = pv[_GMS_BLOCKS + 3 * i], pv[_GMS_BLOCKS + 3 * i + 1], pv[_GMS_BLOCKS + 3 * i + 2]
-        zi = z[i]
-        ahead = sg * zi
-        limit = ak * s
-        if ahead * keep > limit:                              # relaxing
-            z_eq = sg * limit
-            z_h = z_eq + (zi - z_eq) * decay
-            F_held += k * (z_eq + (zi - z_eq) * mean) + c * (z_h - zi) * inv_h
-            new[i] = z_h
-            mode[i] = 0.0
-        elif sg != 0.0 and ahead + reach >= limit * keep:     # riding
-            z_h = sg * limit
-            F_held += 0.5 * k * (zi + z_h) + c * (z_h - zi) * inv_h
-            mode[i] = 1.0
-        else:                                                 # sticking
-            K += k
-            D += c
-            W += k * zi
-            mode[i] = 2.0
-            n_stuck += 1
-    drive = f - F_held
-    if K > 0.0:
-        half_trace = -0.5 * D * inv_m
-        c0, c1 = _expm_coeffs(half_trace, half_trace * half_trace - K * inv_m, h)
-        dW = W - drive
-        v_h = c0 * v + c1 * (-D * inv_m * v - inv_m * dW)
-        dx = (c1 * K * v + (c0 - 1.0) * dW) / K
-    elif D > 0.0:
-        v_eq = drive / D
-        lam = D * inv_m
-        v_h = v_eq + (v - v_eq) * math.exp(-lam * h)
-        dx = v_eq * h + (v - v_eq) * (-math.expm1(-lam * h)) / lam
-    else:
-        acc = drive * inv_m
-        v_h = v + acc * h
-        dx = v * h + 0.5 * acc * h * h
-    if -VELOCITY_FLUSH < v_h < VELOCITY_FLUSH:
-        v_h = 0.0
-    s_end = _gms_s(pv, v_h)
-    for i in range(nb):
-        ak = pv[_GMS_BLOCKS + 3 * i + 1]
-        if mode[i] == 1.0:
-            new[i] = sg * ak * s_end
-        elif mode[i] == 2.0:
-            zi = z[i] + dx
-            limit = ak * s_end
-            if dx > 0.0 and zi > limit:
-                zi = limit
-            elif dx < 0.0 and zi < -limit:
-                zi = -limit
-            new[i] = zi
-    return x + dx, v_h, (sg if n_stuck < nb else 0.0), v_mid
+if numba is not None:
+    for _fn in (*kernelspec.SHARED, *_laws().values(), *_GENERATED_FUNCTIONS):
+        _inline(_fn)
+    _CACHE = cache_folder()
+    if _CACHE is None:
+        CACHE_PROBLEMS.append("none of the package's __pycache__ and $XDG_CACHE_HOME "
+                              "(~/.cache) could be written")
 
 
-@_jit()
-def _gms_substep(pv, x, v, z, f, h, new, mode, stack):
-    """GMSPlant.substep (z advanced in place), its halving as in :func:`_ep_substep`."""
-    nb = int(pv[_PV_LEN])
-    stack[0] = h
-    top = 1
-    while top > 0:
-        top -= 1
-        h = stack[top]
-        x1, v1, sg, v_mid = _gms_frozen(pv, x, v, z, f, h, new, mode)
-        if h > 2.0 * EVENT_STEP and (v * v_mid < 0.0 or (sg != 0.0 and v1 * sg < 0.0)):
-            stack[top] = 0.5 * h
-            stack[top + 1] = 0.5 * h
-            top += 2
-        else:
-            x, v = x1, v1
-            for i in range(nb):
-                z[i] = new[i]
-    return x, v
+def _entry_point(parallel=False):
+    """numba's ``njit`` for the kernel's entry points, cached in :func:`cache_folder`."""
+    def decorate(fn):
+        if njit is None:
+            return fn
+        if _CACHE is None:
+            return njit(cache=False, parallel=parallel, error_model="numpy")(fn)
+        with _numba_cache_dir(_CACHE):
+            return njit(cache=True, parallel=parallel, error_model="numpy")(fn)
+    return decorate
 
 
-@_jit()
-def _largest(z):
-    """max |z_i| as np.abs(z).max() gives it (NaN if any entry is NaN)."""
-    m = 0.0
-    for zi in z:
-        a = abs(zi)
-        if a > m or a != a:
-            m = a
-            if a != a:
-                break
-    return m
+# -- sensing in the loop --------------------------------------------------------------------------
 
-
-@_jit()
-def _plant_step(pv, x, v, z, f, zb, new, mode, stack):
-    """The plant's step over one control period: n equal sub-steps of h (from the plant
-    vector). GMS advances its blocks ``zb`` in place and returns max |z_i| as z (what the
-    divergence test bounds)."""
-    n_sub = int(pv[_FV_LEN + 7])
-    h = pv[_FV_LEN + 8]
-    mode_ = pv[0]
-    if mode_ == 0.0:
-        for _ in range(n_sub):
-            x, v, z = _substep_fused(pv, x, v, z, f, h)
-    elif mode_ == _MODE_GMS:
-        for _ in range(n_sub):
-            x, v = _gms_substep(pv, x, v, zb, f, h, new, mode, stack)
-        z = _largest(zb)
-    elif mode_ == _MODE_EP:
-        for _ in range(n_sub):
-            x, v, z = _ep_substep(pv, x, v, z, f, h, stack)
-    else:
-        for _ in range(n_sub):
-            x, v, z = _substep_generic(pv, x, v, z, f, h)
-    return x, v, z
-
-
-# -- the kernel: controllers --------------------------------------------------------------------
-
-@_jit()
-def _observer_step(z_hat, drive, p, dt, exact):
-    """controllers.observer_step for floats."""
-    rate = drive - p * z_hat
-    if not exact:
-        return z_hat + dt * rate
-    x = p * dt
-    if x < 1e-8:
-        phi = 1.0 - 0.5 * x
-    else:
-        phi = -math.expm1(-x) / x
-    return z_hat + dt * rate * phi
-
-
-@_jit()
-def _pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """PD.update; cp = (k1, k2, 1/K)."""
-    return (-cp[0] * (x_meas - xd) - cp[1] * (v_est - vd)) * cp[2], np.nan
-
-
-@_jit()
-def _pid_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """PID.update; cp = (kp, ki, kd, dt, 1/K), cs = (integral,)."""
-    e = x_meas - xd
-    cs[0] += e * cp[3]
-    return (-cp[0] * e - cp[1] * cs[0] - cp[2] * (v_est - vd)) * cp[4], np.nan
-
-
-# Observer controllers: cp starts with (cutoff, dt, exact, σ0, σ1, m, 1/K), then their gains,
-# then the model vector at _OBS_MODEL; cs = (ẑ for the next sample, ẑ of this sample).
-_OBS_GAINS = 7
-
-
-@_jit()
-def _model_terms(cp, model_at, cs, v):
-    """_ObserverController._model_terms: p, σ2 of the model and ẑ (cut-off clamp)."""
-    p, s2 = _rates(cp[model_at:], v)
-    if abs(v) > cp[0]:
-        return p, s2, v / p
-    return p, s2, cs[0]
-
-
-@_jit()
-def _coal_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """COAL.update; gains (k1, k2, k) at _OBS_GAINS."""
-    g = _OBS_GAINS
-    k1, k2, k = cp[g], cp[g + 1], cp[g + 2]
-    e = x_meas - xd
-    e_dot = v_est - vd
-    p, s2, z_hat = _model_terms(cp, g + 3, cs, v_est)
-    drive = v_est - k * e
-    z_dot = drive - p * z_hat
-    F_hat = cp[3] * z_hat + cp[4] * z_dot + s2 * v_est
-    cs[1] = z_hat
-    cs[0] = _observer_step(z_hat, drive, p, cp[1], cp[2] != 0.0)
-    return (-k1 * e - k2 * e_dot + F_hat + cp[5] * ad) * cp[6], z_hat
-
-
-@_jit()
-def _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """DynamicFeedback.update; gains (α, β, q_e1, q_e2, q_sign) at _OBS_GAINS."""
-    g = _OBS_GAINS
-    alpha, beta, q_e1, q_e2, q_sign = cp[g], cp[g + 1], cp[g + 2], cp[g + 3], cp[g + 4]
-    s0, s1 = cp[3], cp[4]
-    e1 = x_meas - xd
-    e2 = v_est - vd
-    p, s2, z_hat = _model_terms(cp, g + 5, cs, v_est)
-    u_nom = (alpha * e1 + beta * e2 + s0 * z_hat
-             + s1 * (v_est - p * z_hat) + s2 * v_est + cp[5] * ad)
-    cs[1] = z_hat
-    drive = v_est + q_sign * ((-s0 + s1 * p) * (q_e1 * e1 + q_e2 * e2))
-    cs[0] = _observer_step(z_hat, drive, p, cp[1], cp[2] != 0.0)
-    return u_nom * cp[6], z_hat
-
-
-# -- the benchmark's controllers (issue 14; frictionlib.controllers, after PID) -----------------
-
-@_jit()
-def _pid_aw_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """AntiWindupPID.update; cp = (kp, ki, kd, dt, 1/K, |K| u_max), cs = (integral,)."""
-    e = x_meas - xd
-    f_pd = -cp[0] * e - cp[2] * (v_est - vd)
-    i_next = cs[0] + e * cp[3]
-    f_next = f_pd - cp[1] * i_next
-    if (f_next > cp[5] and e < 0.0) or (f_next < -cp[5] and e > 0.0):
-        return (f_pd - cp[1] * cs[0]) * cp[4], np.nan
-    cs[0] = i_next
-    return f_next * cp[4], np.nan
-
-
-@_jit()
-def _feedforward_pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """FeedforwardPD.update; cp = (k1, k2, 1/K, m, dead band, estimated, stribeck, then per
-    direction (pos at 7, neg at 13): F_C, F_S − F_C, 1/v_s, δ == 2, δ, σ2)."""
-    f = -cp[0] * (x_meas - xd) - cp[1] * (v_est - vd)
-    w = v_est if cp[5] != 0.0 else vd
-    db = cp[4]
-    ff = 0.0
-    if w > db or w < -db:
-        o = 7 if w > db else 13
-        s = 1.0 if w > db else -1.0
-        if cp[6] == 0.0:
-            ff = s * cp[o]
-        else:
-            r = w * cp[o + 2]
-            shape = r * r if cp[o + 3] != 0.0 else abs(r) ** cp[o + 4]
-            ff = s * (cp[o] + cp[o + 1] * math.exp(-shape))
-    f = f + ff
-    s2 = cp[12] if vd >= 0.0 else cp[18]
-    return (f + s2 * vd + cp[3] * ad) * cp[2], np.nan
-
-
-@_jit()
-def _adrc_update(cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """ADRC.update; cp = (dt, dt²/2, b0, 1/b0, kp, kd, u_max, L1, L2, L3),
-    cs = (x̄, v̄, f̂, started)."""
-    if cs[3] == 0.0:
-        cs[0] = x_meas
-        cs[1] = 0.0
-        cs[2] = 0.0
-        cs[3] = 1.0
-    innov = x_meas - cs[0]
-    x1 = cs[0] + cp[7] * innov
-    x2 = cs[1] + cp[8] * innov
-    x3 = cs[2] + cp[9] * innov
-    u = (cp[4] * (xd - x1) + cp[5] * (vd - x2) + ad - x3) * cp[3]
-    u_a = u if u < cp[6] else cp[6]
-    u_a = u_a if u_a > -cp[6] else -cp[6]
-    acc = x3 + cp[2] * u_a
-    cs[0] = x1 + cp[0] * x2 + cp[1] * acc
-    cs[1] = x2 + cp[0] * acc
-    cs[2] = x3
-    return u, np.nan
-
-
-@_jit()
-def _controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad):
-    """Dispatch on the controller kind (KINDS): returns (u_cmd [V], ẑ [m] or NaN)."""
-    if kind == 0:
-        return _pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
-    elif kind == 1:
-        return _pid_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
-    elif kind == 2:
-        return _coal_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
-    elif kind == 3:
-        return _dynamic_feedback_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
-    elif kind == 4:
-        return _pid_aw_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
-    elif kind == 5:
-        return _feedforward_pd_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
-    elif kind == 6:
-        return _adrc_update(cp, cs, t, x_meas, v_est, xd, vd, ad)
-    return np.nan, np.nan
-
-
-# -- the kernel: sensing and the loop -----------------------------------------------------------
-
-@_jit()
+@_inline
 def _measure(sv, x):
     """Encoder: floor(x/res + phase)·res, or x itself."""
     if sv[0] == 0.0:
         return x
-    return np.floor(x * sv[2] + sv[3]) * sv[1]
+    return encoder_position(x, sv[1], sv[2], sv[3])
 
 
-@_jit()
+@_inline
 def _dac(sv, u):
-    """sensing.dac (compare before floor) or saturate (no DAC)."""
+    """The DAC (compare before floor), or plain saturation without one."""
     if sv[4] == 0.0:
-        u_max = sv[9]
-        lim = u if u < u_max else u_max
-        return lim if lim > -u_max else -u_max
-    step, lo, hi = sv[5], sv[7], sv[8]
-    level = u * sv[6] + 0.5
-    if level >= hi + 1.0:
-        return hi * step
-    if level < lo:
-        return lo * step
-    return np.floor(level) * step
+        return clip_voltage(u, sv[9])
+    return dac_output(u, sv[5], sv[6], sv[7], sv[8])
 
 
-@_jit()
-def _estimate(sv, st, k, x_meas):
-    """VelocityEstimator.update; st[5] = x_last, st[6] = value, st[7] = raw."""
-    every = int(sv[11])
-    if k % every:
-        if sv[16] == 0.0:
-            return st[6]
-        raw = st[7]
-    else:
-        raw = (x_meas - st[5]) / sv[12]
-        st[5] = x_meas
-        st[7] = raw
-    if sv[13] == 0.0:
-        st[6] = raw
-    elif sv[15] != 0.0:
-        st[6] = raw + sv[14] * (raw - st[6])
-    else:
-        st[6] = st[6] + sv[14] * (raw - st[6])
-    return st[6]
+# -- the loop -------------------------------------------------------------------------------------
+
+@_inline
+def _actuate(av, db, head, u):
+    """The rig's force [N] for the DAC's output u [V] pushed into the delay line ``db``;
+    returns the forces of the two parts of the period (``sensing.Actuator.pieces``)."""
+    f = av[0] * coil_voltage(u, av[2], av[3]) if av[1] != 0.0 else av[0] * u
+    return delay_push(db, head, int(av[4]), f)
 
 
-@_jit()
-def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, record_every,
-              rec_offset, rec, err, played):
+@_inline
+def _advance(pkind, pv, x, v, z, f, n, h, zs, work):
+    """n sub-steps of length h [s] of the plant under the force f [N]."""
+    for _ in range(n):
+        x, v, z = plant_substep(pkind, pv, x, v, z, f, h, zs, work)  # noqa: F821
+    return x, v, z
+
+
+@_entry_point()
+def run_chunk(k0, k1, times, xd, vd, ad, lv, av, db, co, pkind, pv, zs, work, sv, ekind, ep,
+              es, kind, cp, cs, st, record_every, rec_offset, rec, err, played):
     """Advance one scenario over control samples k0 ≤ k < k1 (of len(times)).
 
-    ``played`` holds the voltage of an open-loop scenario at each of ``times``
-    (kind ``open_loop``; empty for the others).
-
-    ``st`` = (x, v, z, x_meas, v_est, estimator x_last, value, raw, then the
-    N block deflections of a GMS plant) is read and written; for GMS ``z``
-    (st[2]) is max |z_i|, the value the divergence test bounds. ``cs`` is the
-    controller state. Samples with k % record_every == 0 go to column
-    k // record_every − rec_offset of ``rec`` (rows REC_ROWS, then a GMS
-    plant's N deflections). Returns OK, DIVERGED (``err`` = t, x, v, z of the
-    new state) or BAD_VOLTAGE (``err`` = t, x, v, z, u_cmd); ``err[5]`` is then
-    the number of samples recorded in full before the failure (k of this
-    call's ``times``) and ``st`` holds the state of the failing sample.
+    ``lv`` the loop vector (see ``_LV_LEN``), ``av`` and ``db`` the rig's actuator and its
+    delay line, ``co`` the encoder's count errors at each of ``times`` (empty without),
+    ``pv`` and ``zs`` the plant's constants and further states (kind ``pkind``), ``work``
+    its scratch, ``sv`` the sensing vector, ``ep``/``es`` the estimator's constants and
+    state (kind ``ekind``), ``cp``/``cs`` the controller's (kind ``kind``), ``played`` the
+    voltage of an open-loop scenario at each of ``times`` (empty for the others). ``st`` =
+    (x, v, z, x_meas, v_est, u over the last period, delay-line writes) is read and written.
+    Samples with k % record_every == 0 go to column k // record_every − rec_offset of
+    ``rec`` (rows REC_ROWS, then the plant's further states). Returns OK, DIVERGED (``err``
+    = t, x, v, z of the new state) or BAD_VOLTAGE (``err`` = t, x, v, z, u_cmd); ``err[5]``
+    is then the number of samples recorded in full before the failure (k of this call's
+    ``times``) and ``st`` holds the state of the failing sample.
     """
     n = len(times)
     x, v, z = st[0], st[1], st[2]
-    x_meas, v_est = st[3], st[4]
-    K = pv[_FV_LEN + 6]
-    has_force, force = pv[_FV_LEN + 9] != 0.0, pv[_FV_LEN + 10]
+    x_meas, v_est, u_prev, head = st[3], st[4], st[5], int(st[6])
+    K, n1, h1, n2, h2 = lv[0], int(lv[1]), lv[2], int(lv[3]), lv[4]
+    has_force, force, z_bound, enc = lv[5] != 0.0, lv[6], lv[7], int(lv[8])
+    actuated = lv[9] != 0.0
     exact_velocity = sv[10] != 0.0
-    nb = int(pv[_PV_LEN]) if pv[0] == _MODE_GMS else 0
-    zb = st[_ST_LEN:_ST_LEN + nb]
-    new = np.empty(nb)
-    mode = np.empty(nb)
-    stack = np.empty(_EVENT_STACK)
+    faults = len(co) > 0  # the encoder's count errors of every sample, or none
     n_rows = len(REC_ROWS)
+    n_zs = len(zs)
     for k in range(k0, k1):
         t = times[k]
-        if k == 0:
-            x_meas = _measure(sv, x)
-            if exact_velocity:
-                v_est = v
-            else:
-                v_est = 0.0
-                st[5] = x_meas
-                st[6] = v_est
-                st[7] = v_est
+        x_meas = _measure(sv, x if enc < 0 else zs[enc])
+        if faults:
+            x_meas += sv[1] * co[k]
+        if exact_velocity:
+            v_est = v
+        elif k == 0:
+            v_est = estimator_start(ekind, ep, es, x_meas, 0.0)  # noqa: F821
         else:
-            x_meas = _measure(sv, x)
-            v_est = v if exact_velocity else _estimate(sv, st, k, x_meas)
-        if kind == _OPEN_LOOP:
+            v_est = estimator_update(ekind, ep, es, k, x_meas, u_prev)  # noqa: F821
+        if kind == PLAYED_KIND:  # noqa: F821
             u_cmd, z_hat = played[k], np.nan
         else:
-            u_cmd, z_hat = _controller_update(kind, cp, cs, t, x_meas, v_est, xd[k], vd[k],
-                                              ad[k])
+            u_cmd, z_hat = controller_update(kind, cp, cs, t, x_meas, v_est,  # noqa: F821
+                                             xd[k], vd[k], ad[k])
         if not (-1e300 < u_cmd < 1e300):
             err[0], err[1], err[2], err[3], err[4], err[5] = t, x, v, z, u_cmd, k
-            st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
+            st[0], st[1], st[2], st[3], st[4], st[5] = x, v, z, x_meas, v_est, u_prev
+            st[6] = head
             return BAD_VOLTAGE
         u = _dac(sv, u_cmd)
         if k % record_every == 0:
@@ -884,64 +428,159 @@ def run_chunk(k0, k1, times, xd, vd, ad, pv, sv, kind, cp, cs, st, z_bound, reco
             rec[5, j] = x_meas
             rec[6, j] = v_est
             rec[7, j] = z_hat
-            for i in range(nb):
-                rec[n_rows + i, j] = zb[i]
+            for i in range(n_zs):
+                rec[n_rows + i, j] = zs[i]
+        u_prev = u
         if k + 1 < n:
-            f = K * u + force if has_force else K * u
-            x, v, z = _plant_step(pv, x, v, z, f, zb, new, mode, stack)
+            if not actuated:
+                f = K * u + force if has_force else K * u
+                x, v, z = _advance(pkind, pv, x, v, z, f, n2, h2, zs, work)
+            else:
+                f_old, f_new = _actuate(av, db, head, u)
+                head += 1
+                ext = force if has_force else 0.0
+                x, v, z = _advance(pkind, pv, x, v, z, f_old + ext, n1, h1, zs, work)
+                x, v, z = _advance(pkind, pv, x, v, z, f_new + ext, n2, h2, zs, work)
             if not (-POSITION_BOUND < x < POSITION_BOUND
                     and -VELOCITY_BOUND < v < VELOCITY_BOUND and -z_bound < z < z_bound):
                 err[0], err[1], err[2], err[3], err[5] = times[k + 1], x, v, z, k + 1
-                st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
+                st[0], st[1], st[2], st[3], st[4], st[5] = x, v, z, x_meas, v_est, u_prev
+                st[6] = head
                 return DIVERGED
-    st[0], st[1], st[2], st[3], st[4] = x, v, z, x_meas, v_est
+    st[0], st[1], st[2], st[3], st[4], st[5] = x, v, z, x_meas, v_est, u_prev
+    st[6] = head
     return OK
 
 
-@_jit(parallel=True)
-def run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
-                    record_every, rec_offset, rec, err, status, played):
-    """:func:`run_chunk` for every scenario i whose ``status[i]`` is OK, in parallel."""
-    for i in prange(len(kinds)):
+@_entry_point(parallel=True)
+def run_batch_chunk(k0, k1, times, xd, vd, ad, lv, av, db, co, pkind, pv, zs, work, sv, ekind,
+                    ep, es, kind, cp, cs, st, record_every, rec_offset, rec, err, status,
+                    played, n_zs, n_db, n_co):
+    """:func:`run_chunk` for every scenario i whose ``status[i]`` is OK, in parallel.
+
+    The per-scenario arrays are rows of padded 2-D arrays; ``n_zs[i]``, ``n_db[i]`` and
+    ``n_co[i]`` say how many of row i of ``zs``, ``db`` and ``co`` are the plant's further
+    states, the delay line and the count errors.
+    """
+    for i in prange(len(kind)):
         if status[i] == OK:
-            status[i] = run_chunk(k0, k1, times, xd, vd, ad, pv[i], sv[i], kinds[i], cp[i],
-                                  cs[i], st[i], z_bound[i], record_every, rec_offset, rec[i],
-                                  err[i], played[i])
+            status[i] = run_chunk(k0, k1, times, xd, vd, ad, lv[i], av[i], db[i, :n_db[i]],
+                                  co[i, :n_co[i]], pkind[i], pv[i], zs[i, :n_zs[i]], work[i],
+                                  sv[i],
+                                  ekind[i], ep[i], es[i], kind[i], cp[i], cs[i], st[i],
+                                  record_every, rec_offset, rec[i], err[i], played[i])
 
 
-# -- Python driver ------------------------------------------------------------------------------
+# -- Python side: pack the pieces into float vectors ----------------------------------------------
+
+def controller_spec(controller):
+    """(kind code, parameter vector, state attribute names, initial state) after ``reset``.
+
+    The parameters and state are read from the controller by the names its class's
+    ``kernel`` declares (a vector parameter flattened; its length checked).
+    """
+    kernel = type(controller).kernel
+    params = []
+    for name in kernel.params:
+        value = getattr(controller, name)
+        size = kernel.size(name)
+        if size == 1:
+            params.append(float(value))
+            continue
+        values = [float(v) for v in value]
+        if len(values) != size:
+            raise ValueError(f"{type(controller).__name__}.{name}: {len(values)} values, its "
+                             f"kernel declares {size}")
+        params += values
+    cs = np.zeros(MAX_CTRL_STATE)
+    for i, name in enumerate(kernel.state):
+        cs[i] = float(getattr(controller, name))
+    return (CONTROLLER_CODES[kernel.name], np.asarray(params, dtype=np.float64), kernel.state,
+            cs)
+
+
+def sensing_vector(sensing, cart):
+    """Constants of the encoder and the DAC (see ``_SV_LEN``)."""
+    res = sensing.resolution
+    vec = [0.0, 0.0, 0.0, 0.0] if res is None else [1.0, res, 1.0 / res, sensing.encoder_phase]
+    if sensing.dac_bits is None:
+        vec += [0.0, 0.0, 0.0, 0.0, 0.0]
+    else:
+        bits = sensing.dac_bits
+        step = 2.0 * cart.u_max / 2 ** bits
+        vec += [1.0, step, 1.0 / step, float(-(2 ** (bits - 1))), float(2 ** (bits - 1) - 1)]
+    vec += [cart.u_max, float(sensing.exact_velocity)]
+    return np.array(vec, dtype=np.float64)
+
+
+def unsupported_reason(controller):
+    """Why ``controller`` cannot run in the kernel, or None if it can.
+
+    The rule is :func:`frictionlib.simulation.kinds.kernel_blockers`'s: the class is listed
+    there (and declares its kernel) and the instance replaces none of ``reset``, ``update``,
+    ``kernel``.
+    """
+    from ..params import Cart, LuGre
+    reasons = kinds.kernel_blockers(controller, Cart(), LuGre())
+    return "; ".join(reasons) if reasons else None
+
 
 class Scenario:
     """One run prepared for the kernel (all pieces packed into arrays)."""
 
-    __slots__ = ("kind", "cp", "cs", "state_names", "controller", "pv", "sv", "st", "z_bound",
-                 "n_blocks")
+    __slots__ = ("kind", "cp", "cs", "state_names", "controller", "pkind", "pv", "zs", "lv",
+                 "sv", "ekind", "ep", "es", "st", "av", "db", "faults", "plant")
 
     def __init__(self, controller, plant, cart, sensing, dt, initial_state, z_bound,
-                 external_force=None):
-        self.controller = controller
+                 external_force=None, rig=None):
+        self.controller, self.plant = controller, plant
         self.kind, self.cp, self.state_names, self.cs = controller_spec(controller)
-        self.pv = plant_vector(plant, cart, dt, external_force)
-        self.sv = sensing_vector(sensing, cart, dt)
-        self.n_blocks = n_blocks(self.pv)
+        self.pkind = kinds.plant_code(plant.kernel)
+        self.pv = np.asarray(plant.kernel_vector(), dtype=np.float64)
+        actuator = Actuator(rig, cart, dt)
+        pieces = [(plant.substeps_for(span), span) for span in actuator.spans]
+        (n1, span1), (n2, span2) = [(0, 0.0)] * (2 - len(pieces)) + pieces
+        force = 0.0 if external_force is None else float(external_force.force)
+        self.lv = np.array([cart.K, float(n1), span1 / n1 if n1 else 0.0, float(n2), span2 / n2,
+                            float(external_force is not None), force, z_bound,
+                            float(getattr(plant, "encoder_index", -1)),
+                            float(not actuator.is_ideal)])
+        self.av = np.asarray(actuator.kernel_vector(), dtype=np.float64)
+        self.db = np.asarray(actuator.buf, dtype=np.float64)
+        self.faults = None if rig is None else rig.encoder_faults
+        self.sv = sensing_vector(sensing, cart)
+        estimator = VelocityEstimator(sensing, dt)
+        self.ekind = kinds.estimator_code(estimator.kernel)
+        self.ep = np.asarray(estimator.kernel_vector(), dtype=np.float64)
+        self.es = np.asarray(estimator.kernel_state(), dtype=np.float64)
         x0, v0, z0 = initial_state
-        blocks = []
-        if self.n_blocks:  # GMS: z0 (a float or the N deflections) as the Python loop takes it
-            from ..friction import initial_deflection
-            blocks = initial_deflection(plant.friction, z0).tolist()
-            z0 = float(np.abs(blocks).max())
-        self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0, 0.0] + blocks)
-        self.z_bound = z_bound
+        z0, zs = _kernel_states(plant, x0, v0, z0)
+        self.zs = np.array(zs, dtype=np.float64)
+        self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0])
 
     def played(self, times):
         """The open-loop voltage [V] at each of ``times`` (empty for a controller)."""
-        if self.kind != _OPEN_LOOP:
+        if self.kind != PLAYED_KIND:  # noqa: F821
             return np.empty(0)
         return self.controller.played(times)
 
-    def blocks(self):
-        """The GMS block deflections [m] of this scenario's state (where its run stopped)."""
-        return np.array(self.st[_ST_LEN:_ST_LEN + self.n_blocks])
+    def count_offsets(self, n):
+        """The encoder's count errors at each of n samples (empty without faults)."""
+        return np.empty(0) if self.faults is None else self.faults.count_offsets(n)
+
+    @property
+    def n_zs(self):
+        """Number of the plant's further states (GMS blocks, a motor's states; 0 for LuGre)."""
+        return len(self.zs)
+
+    @property
+    def n_db(self):
+        """Length of the rig's delay line."""
+        return len(self.db)
+
+    def plant_states(self):
+        """The plant's further states where its run stopped (the GMS block deflections [m])."""
+        return np.array(self.zs)
 
     def write_back(self, cs):
         """Leave the controller's state attributes as the Python loop would."""
@@ -949,19 +588,82 @@ class Scenario:
             setattr(self.controller, name, float(cs[i]))
 
 
-_told_cache = []
+def _kernel_states(plant, x0, v0, z0):
+    """(z, further states) at the start: GMS its blocks (z their largest), a compliant plant
+    its motor (x_m, v_m, z_m), others none."""
+    own = getattr(plant, "kernel_states", None)
+    if own is not None:
+        return own(x0, v0, z0)
+    if getattr(plant, "n_blocks", 0):  # GMS: z0 (a float or the N deflections) as the Python
+        blocks = initial_deflection(plant.friction, z0).tolist()  # loop takes it
+        return float(np.abs(blocks).max()), blocks
+    return z0, []
 
 
-def _padded(vectors):
+def _padded(vectors, at_least=0):
     """Vectors of different lengths as the rows of one array, zero-padded on the right."""
-    out = np.zeros((len(vectors), max(len(v) for v in vectors)))
+    width = max([len(v) for v in vectors] + [at_least])
+    out = np.zeros((len(vectors), width))
     for i, v in enumerate(vectors):
         out[i, :len(v)] = v
     return out
 
+
+_told_cache = []
 #: Wall time per chunk [s] between which Python runs (and a KeyboardInterrupt lands).
 CHUNK_SECONDS = 0.25
 _FIRST_CHUNK = 4096
+
+
+class _Arrays:
+    """The scenarios' pieces as the kernel's arrays (rows of padded 2-D arrays)."""
+
+    def __init__(self, scenarios, times):
+        def stacked(name, at_least=1):
+            return _padded([getattr(s, name) for s in scenarios], at_least)
+
+        self.kind, self.pkind, self.ekind, self.n_zs, self.n_db = (
+            np.array([getattr(s, a) for s in scenarios], dtype=np.int64)
+            for a in ("kind", "pkind", "ekind", "n_zs", "n_db"))
+        self.cp, self.pv, self.ep, self.es, self.zs, self.db, self.av = (
+            stacked(a) for a in ("cp", "pv", "ep", "es", "zs", "db", "av"))
+        self.work = np.zeros((len(scenarios), EVENT_STACK + 2 * int(self.n_zs.max())))
+        self.played = _padded([s.played(times) for s in scenarios])
+        co = [s.count_offsets(len(times)) for s in scenarios]
+        self.co, self.n_co = _padded(co), np.array([len(c) for c in co], dtype=np.int64)
+        self.lv, self.sv, self.cs, self.st = (np.stack([getattr(s, a) for s in scenarios])
+                                              for a in ("lv", "sv", "cs", "st"))
+
+    def run(self, k0, k1, times, refs, record_every, rec_offset, rec, err, status):
+        if len(self.kind) == 1:
+            status[0] = run_chunk(k0, k1, times, *refs, self.lv[0], self.av[0],
+                                  self.db[0, :self.n_db[0]], self.co[0, :self.n_co[0]],
+                                  self.pkind[0], self.pv[0], self.zs[0, :self.n_zs[0]],
+                                  self.work[0], self.sv[0], self.ekind[0], self.ep[0],
+                                  self.es[0], self.kind[0], self.cp[0], self.cs[0], self.st[0],
+                                  record_every, rec_offset, rec[0], err[0], self.played[0])
+        else:
+            run_batch_chunk(k0, k1, times, *refs, self.lv, self.av, self.db, self.co,
+                            self.pkind, self.pv, self.zs, self.work, self.sv, self.ekind,
+                            self.ep, self.es, self.kind, self.cp, self.cs, self.st,
+                            record_every, rec_offset, rec, err, status, self.played,
+                            self.n_zs, self.n_db, self.n_co)
+
+    def write_back(self, scenarios):
+        for i, s in enumerate(scenarios):
+            s.st, s.cs = self.st[i].copy(), self.cs[i].copy()
+            s.zs = self.zs[i, :s.n_zs].copy()
+            s.es = self.es[i, :len(s.es)].copy()
+            s.db = self.db[i, :s.n_db].copy()
+            s.write_back(self.cs[i])
+
+
+def _warn_once_about_the_cache():
+    if CACHE_PROBLEMS and not _told_cache:
+        _told_cache.append(True)
+        warnings.warn("numba found no writable folder for its cache, so the compiled engine "
+                      "is compiled again in every process (seconds); set NUMBA_CACHE_DIR to "
+                      f"a writable folder ({CACHE_PROBLEMS[0]})", EngineWarning, stacklevel=6)
 
 
 def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *, start=0,
@@ -969,39 +671,29 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
     """Run prepared scenarios through the kernel in chunks of about :data:`CHUNK_SECONDS`.
 
     Returns ``(records, status, errors)``: records of shape
-    (n_scenarios, len(REC_ROWS), n_rec), status codes, and error vectors.
+    (n_scenarios, len(REC_ROWS) + most further states, n_rec), status codes, error vectors.
     One scenario runs the serial kernel; several run the parallel one.
 
-    ``start``/``stop`` run only the samples start ≤ k < stop of ``times``
-    (records of those samples; ``stop`` default all), and each scenario's
-    ``st``/``cs`` are left at the state reached, so that a further call resumes
-    it (a streamed run, on arrays of the next samples: :mod:`frictionlib.simulation`).
-    A KeyboardInterrupt between chunks is re-raised carrying ``engine_partial``
-    = (records, status, errors, k), the records complete for samples before k.
+    ``start``/``stop`` run only the samples start ≤ k < stop of ``times`` (records of those
+    samples; ``stop`` default all), and each scenario's states are left where they got, so
+    that a further call resumes it (a streamed run, on arrays of the next samples). A
+    KeyboardInterrupt between chunks is re-raised carrying ``engine_partial`` = (records,
+    status, errors, k), the records complete for samples before k.
     """
-    if CACHE_PROBLEMS and not _told_cache:
-        _told_cache.append(True)
-        warnings.warn("numba found no writable folder for its cache, so the compiled engine "
-                      "is compiled again in every process (seconds); set NUMBA_CACHE_DIR to "
-                      f"a writable folder ({CACHE_PROBLEMS[0]})", EngineWarning, stacklevel=4)
+    _warn_once_about_the_cache()
     n = len(times)
     stop = n if stop is None else stop
     rec_first = -(-start // record_every)
     n_rec = -(-stop // record_every) - rec_first
     n_sc = len(scenarios)
-    xd, vd, ad = (np.ascontiguousarray(a, dtype=np.float64) for a in ref_arrays)
+    refs = tuple(np.ascontiguousarray(a, dtype=np.float64) for a in ref_arrays)
     times = np.ascontiguousarray(times, dtype=np.float64)
+    arrays = _Arrays(scenarios, times)
     # Every column of a completed run is written by the kernel; a failed run's record is
     # discarded, so no fill is needed (a fill is a full pass over pages not yet touched).
-    rec = np.empty((n_sc, len(REC_ROWS) + max(s.n_blocks for s in scenarios), n_rec))
+    rec = np.empty((n_sc, len(REC_ROWS) + int(arrays.n_zs.max()), n_rec))
     err = np.zeros((n_sc, ERR_LEN))
     status = np.zeros(n_sc, dtype=np.int64)
-    cp, pv, st = (_padded([getattr(s, name) for s in scenarios]) for name in ("cp", "pv", "st"))
-    played = _padded([s.played(times) for s in scenarios])
-    sv = np.stack([s.sv for s in scenarios])
-    cs = np.stack([s.cs for s in scenarios])
-    z_bound = np.array([s.z_bound for s in scenarios], dtype=np.float64)
-    kinds = np.array([s.kind for s in scenarios], dtype=np.int64)
     # The first chunk: at most _FIRST_CHUNK samples and about 2·10⁵ scenario-samples (a few
     # hundredths of a second), so that even a large batch returns to Python quickly.
     first = int(min(_FIRST_CHUNK, max(64, 200_000 // n_sc)))
@@ -1010,13 +702,7 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
         while k0 < stop:
             k1 = min(stop, k0 + chunk)
             began = time.perf_counter()
-            if n_sc == 1:
-                status[0] = run_chunk(k0, k1, times, xd, vd, ad, pv[0], sv[0], kinds[0], cp[0],
-                                      cs[0], st[0], z_bound[0], record_every, rec_first,
-                                      rec[0], err[0], played[0])
-            else:
-                run_batch_chunk(k0, k1, times, xd, vd, ad, pv, sv, kinds, cp, cs, st, z_bound,
-                                record_every, rec_first, rec, err, status, played)
+            arrays.run(k0, k1, times, refs, record_every, rec_first, rec, err, status)
             elapsed = time.perf_counter() - began
             k0 = k1
             if progress is not None:
@@ -1032,9 +718,7 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
     except KeyboardInterrupt as interrupt:  # Ctrl-C lands between chunks: say how far we got
         interrupt.engine_partial = (rec, status, err, k0)
         raise
-    for i, s in enumerate(scenarios):
-        s.st, s.cs = st[i, :len(s.st)].copy(), cs[i].copy()
-        s.write_back(cs[i])
+    arrays.write_back(scenarios)
     return rec, status, err
 
 
@@ -1046,14 +730,16 @@ def compiled_signatures():
             "run_batch_chunk": len(run_batch_chunk.signatures)}
 
 
-# -- from the kernel's arrays to records and errors ------------------------------------------
+# -- from the kernel's arrays to records and errors ------------------------------------------------
 
 def kernel_record(scenario, rec):
     """The record dict of one scenario from its rows of the kernel's record (views)."""
     r = dict(zip(REC_ROWS, rec))
-    if scenario.n_blocks:  # GMS: one row per block after REC_ROWS, as (samples, N)
-        rows = len(REC_ROWS)
-        r["z"] = np.ascontiguousarray(rec[rows:rows + scenario.n_blocks].T)
+    rows = len(REC_ROWS)
+    if getattr(scenario.plant, "extra_columns", None):  # the Python loop's z: (z, *states)
+        r["z"] = np.ascontiguousarray(np.vstack([rec[2:3], rec[rows:rows + scenario.n_zs]]).T)
+    elif scenario.n_zs:  # GMS: one row per block after REC_ROWS, as (samples, N)
+        r["z"] = np.ascontiguousarray(rec[rows:rows + scenario.n_zs].T)
     if not hasattr(scenario.controller, "z_hat"):
         r["z_hat"] = None
     return r
@@ -1068,8 +754,10 @@ def kernel_records(scenarios, rec, status, err):
             out.append(_divergence(t, x, v, z))
         elif status[i] == BAD_VOLTAGE:
             t, x, v, z, u_cmd = (float(e) for e in err[i, :5])
-            if s.n_blocks:  # GMS: the loop's state holds the N deflections, as Python's does
-                z = s.blocks()
+            if getattr(s.plant, "extra_columns", None):  # as the Python loop's state holds it
+                z = np.array([z, *s.plant_states()])
+            elif s.n_zs:
+                z = s.plant_states()  # GMS: the loop's state holds the N deflections
             out.append(_bad_voltage(t, u_cmd, x, v, z, controller=s.controller))
         else:
             out.append(kernel_record(s, rec[i]))
@@ -1083,8 +771,7 @@ def compiled_runs(scenarios, times, ref_arrays, record_every, progress=None):
     ``partial_records`` (the samples before it, per scenario) and ``samples_done``.
     """
     try:
-        rec, status, err = run_scenarios(scenarios, times, ref_arrays, record_every,
-                                                progress)
+        rec, status, err = run_scenarios(scenarios, times, ref_arrays, record_every, progress)
     except KeyboardInterrupt as interrupt:
         partial = getattr(interrupt, "engine_partial", None)
         if partial is not None:
@@ -1098,8 +785,8 @@ def compiled_runs(scenarios, times, ref_arrays, record_every, progress=None):
 
 def compiled_segments(scenario, sample, n, record_every, emit, length):
     """The kernel over samples 0 ≤ k < n segment by segment (a streamed run); see
-    :func:`_python_segments` for ``sample``, ``emit`` and Ctrl-C."""
-    align = math.lcm(record_every, int(scenario.sv[11]))  # sv[11]: the estimator's period
+    :func:`frictionlib.simulation.loop.python_segments` for ``sample``, ``emit`` and Ctrl-C."""
+    align = math.lcm(record_every, int(scenario.ep[0]))  # ep[0]: the estimator's period N
     done = 0  # samples whose record was emitted
     try:
         for begin, k0, k1, end in segments(n, length, align):
@@ -1108,14 +795,14 @@ def compiled_segments(scenario, sample, n, record_every, emit, length):
             first = -(-start // record_every) * record_every
             try:
                 rec, status, err = run_scenarios([scenario], times, refs, record_every,
-                                                        start=start, stop=stop)
+                                                 start=start, stop=stop)
             except KeyboardInterrupt as interrupt:
                 partial = getattr(interrupt, "engine_partial", None)
                 if partial is not None and partial[1][0] == OK:
                     k = partial[3]
                     rows = max(0, -(-k // record_every) - first // record_every)
-                    r = kernel_records([scenario], partial[0][:, :, :rows],
-                                        partial[1], partial[2])[0]
+                    r = kernel_records([scenario], partial[0][:, :, :rows], partial[1],
+                                       partial[2])[0]
                     emit(r, times[first:k:record_every],
                          tuple(a[first:k:record_every] for a in refs))
                     done = begin + k
@@ -1134,5 +821,3 @@ def compiled_segments(scenario, sample, n, record_every, emit, length):
     except KeyboardInterrupt as interrupt:
         interrupt.samples_done = done
         raise
-
-

@@ -17,7 +17,7 @@ import numbers
 import numpy as np
 
 from ..references import RefSample
-from ..sensing import VelocityEstimator, dac, saturate
+from ..sensing import Actuator, VelocityEstimator, dac, encoder_position, saturate
 from . import memory
 from .contract import (
     POSITION_BOUND,
@@ -67,15 +67,33 @@ def _scalar_checker(z_bound):
     return check
 
 
-def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, state,
-          external_force, check, exact_velocity, record_every=1, start=0, stop=None):
+class _Apparatus:
+    """What stands between plant and controller in one segment of the Python loop.
+
+    ``measure(x)`` the encoder; ``sense(x, z, k)`` instead of it where the rig moves the
+    encoder (to the motor's pulley) or adds count errors (None otherwise); ``dac(u)``;
+    the velocity ``estimator`` (or the exact velocity); ``actuator`` the amplifier and delay
+    of the rig (None: the force is K u at once).
+    """
+
+    __slots__ = ("measure", "sense", "dac", "estimator", "exact_velocity", "actuator")
+
+    def __init__(self, measure, sense, dac, estimator, exact_velocity, actuator):
+        self.measure, self.sense, self.dac = measure, sense, dac
+        self.estimator, self.exact_velocity, self.actuator = estimator, exact_velocity, actuator
+
+
+def _loop(plant, controller, refs, times, dt, cart, apparatus, state, external_force, check,
+          record_every=1, start=0, stop=None, u_prev=0.0):
     """The sampled-data loop of one run (Python floats): the readable reference.
 
     Runs the control samples ``start ≤ k < stop`` of ``times`` (all by
     default) and records every ``record_every``-th one; returns the record
-    (lists) with ``"state"``, the (x, v, z) the plant reached. Long runs call
-    it once per segment (:func:`_python_segments`).
-    ``frictionlib/engine.py`` compiles the same loop for the built-in pieces.
+    (lists) with ``"state"``, the (x, v, z) the plant reached, and ``"u_last"``, the
+    voltage applied over the last period (``u_prev`` of the next segment: the estimator
+    is told the voltage applied before each measurement). Long runs call it once per
+    segment (:func:`python_segments`). :mod:`frictionlib.simulation.kernel` compiles the
+    same loop for the built-in pieces.
     """
     n = len(times)
     stop = n if stop is None else stop
@@ -83,6 +101,9 @@ def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, sta
     n_rec = -(-stop // record_every) - first
     x, v, z = state
     K = cart.K
+    measure, sense, dac = apparatus.measure, apparatus.sense, apparatus.dac
+    estimator, exact_velocity = apparatus.estimator, apparatus.exact_velocity
+    actuator = apparatus.actuator
     update = controller.update
     step = plant.step
     has_zhat = hasattr(controller, "z_hat")
@@ -95,9 +116,9 @@ def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, sta
     try:
         for k in range(start, stop):
             t = times[k]
-            x_meas = measure(x)
+            x_meas = measure(x) if sense is None else sense(x, z, k)
             if k:
-                v_est = v if exact_velocity else estimator.update(k, x_meas)
+                v_est = v if exact_velocity else estimator.update(k, x_meas, u_prev)
             else:
                 v_est = v if exact_velocity else estimator.reset(x_meas, 0.0)
             try:
@@ -119,9 +140,15 @@ def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, sta
                 rve[j] = v_est
                 if has_zhat:
                     rzh[j] = controller.z_hat
+            u_prev = u
             if k + 1 < n:
-                f = K * u if external_force is None else K * u + external_force(t, x, v)
-                x, v, z = step(x, v, z, f, dt)
+                if actuator is None:
+                    f = K * u if external_force is None else K * u + external_force(t, x, v)
+                    x, v, z = step(x, v, z, f, dt)
+                else:  # the rig's amplifier and delay: the period in one or two pieces
+                    ext = 0.0 if external_force is None else external_force(t, x, v)
+                    for f, span in actuator.pieces(u):
+                        x, v, z = step(x, v, z, f + ext, span)
                 check(times[k + 1], x, v, z)
     except KeyboardInterrupt as interrupt:
         # Ctrl-C (the notebook's stop button): hand up the record of the samples before k.
@@ -133,6 +160,7 @@ def _loop(plant, controller, refs, times, dt, cart, measure, dac, estimator, sta
         error.loop_record = (rec, k + 1 if error.t is not None and error.t > times[k] else k)
         raise
     rec["state"] = (x, v, z)
+    rec["u_last"] = u_prev
     return rec
 
 
@@ -146,46 +174,91 @@ def _make_dac(sensing, cart):
 def _as_arrays(rec, rows=None):
     """A record of lists as float arrays (the first ``rows``); z_hat stays None if absent."""
     return {name: None if values is None else np.array(values[:rows], dtype=float)
-            for name, values in rec.items() if name != "state"}
+            for name, values in rec.items() if name not in ("state", "u_last")}
+
+
+def _measurer(sensing):
+    """The encoder as a function x [m] → x_meas [m]."""
+    res = sensing.resolution
+    if res is None:
+        return float
+    inv_res, phase = 1.0 / res, sensing.encoder_phase
+
+    def measure(x):
+        return encoder_position(x, res, inv_res, phase)
+    return measure
+
+
+def _sensor(plant, measure, resolution, offsets, begin):
+    """``sense(x, z, k)`` for the rig's encoder (side and count errors), or None without one.
+
+    ``offsets`` are the count errors of every sample (None without faults); ``begin`` the
+    global index of this segment's local sample 0.
+    """
+    side = getattr(plant, "encoder_position", None)
+    if side is None and offsets is None:
+        return None
+
+    def sense(x, z, k):
+        x_meas = measure(x if side is None else side(x, z))
+        if offsets is not None:
+            x_meas += resolution * offsets[begin + k]
+        return x_meas
+    return sense
+
+
+def _checker(plant, z_bound, z0):
+    """The divergence check of a plant: z itself, its largest block (GMS), or its own
+    ``deflection(z)`` (a compliant plant's cart side)."""
+    check = scalar_check = _scalar_checker(z_bound)
+    deflection = getattr(plant, "deflection", None)
+    if deflection is not None:
+
+        def check(t, x, v, z):
+            scalar_check(t, x, v, deflection(z))
+    elif np.ndim(z0):  # a GMS plant: z holds one deflection per block; bound the largest
+
+        def check(t, x, v, z):
+            scalar_check(t, x, v, float(np.abs(z).max()))
+    return check
 
 
 def python_segments(controller, sample, n, dt, sensing, cart, plant, state, external_force,
-                     z_bound, record_every, emit, length=None):
-    """Run the Python loop over samples 0 ≤ k < n segment by segment (:func:`_segments`).
+                    z_bound, record_every, emit, length=None, rig=None):
+    """Run the Python loop over samples 0 ≤ k < n segment by segment (:func:`segments`).
 
     ``sample(B, E)`` gives the times and reference arrays of samples B ≤ k < E;
     ``emit(record, times, refs)`` gets each segment's record (float arrays)
     with the times and reference of its recorded samples. Only one segment's
     Python lists exist at a time. Ctrl-C: the part of the segment recorded so
     far is emitted and the KeyboardInterrupt re-raised with ``samples_done``.
+    ``rig`` (a :class:`~frictionlib.params.Rig`) adds its amplifier, delay and encoder
+    faults; its plant effects are in ``plant`` already.
     """
-    res = sensing.resolution
-    if res is None:
-        measure = float
-    else:
-        inv_res, phase = 1.0 / res, sensing.encoder_phase
-        measure = lambda x: math.floor(x * inv_res + phase) * res  # noqa: E731
-    check = scalar_check = _scalar_checker(z_bound)
-    if np.ndim(state[2]):  # a GMS plant: z holds one deflection per block; bound the largest
-
-        def check(t, x, v, z):
-            scalar_check(t, x, v, float(np.abs(z).max()))
-
+    measure = _measurer(sensing)
+    check = _checker(plant, z_bound, state[2])
+    faults = None if rig is None else rig.encoder_faults
+    offsets = None if faults is None else faults.count_offsets(n).tolist()
+    actuator = Actuator(rig, cart, dt)
     dac_fn = _make_dac(sensing, cart)
     estimator = VelocityEstimator(sensing, dt)
     length = memory.PY_SEGMENT if length is None else length
     done = 0  # samples whose record was emitted
+    u_prev = 0.0
     try:
         for begin, k0, k1, end in segments(n, length, math.lcm(record_every,
                                                                sensing.velocity_every)):
             times, refs = sample(begin, end)
             start, stop = k0 - begin, k1 - begin
             first = -(-start // record_every) * record_every  # first recorded sample, local
+            apparatus = _Apparatus(measure, _sensor(plant, measure, sensing.resolution,
+                                                    offsets, begin), dac_fn, estimator,
+                                   sensing.exact_velocity,
+                                   None if actuator.is_ideal else actuator)
             try:
                 rec = _loop(plant, controller, list(map(RefSample, *(a.tolist() for a in refs))),
-                            times.tolist(), dt, cart, measure, dac_fn, estimator, state,
-                            external_force, check, sensing.exact_velocity, record_every, start,
-                            stop)
+                            times.tolist(), dt, cart, apparatus, state, external_force, check,
+                            record_every, start, stop, u_prev)
             except (KeyboardInterrupt, SimulationError) as stop_:
                 # what was recorded before the stop (Ctrl-C, divergence) is emitted: a stream
                 # keeps it
@@ -196,7 +269,7 @@ def python_segments(controller, sample, n, dt, sensing, cart, plant, state, exte
                          tuple(a[first:k:record_every] for a in refs))
                     done = begin + k
                 raise
-            state = rec["state"]
+            state, u_prev = rec["state"], rec["u_last"]
             emit(_as_arrays(rec), times[first:stop:record_every],
                  tuple(a[first:stop:record_every] for a in refs))
             done = k1
@@ -238,7 +311,7 @@ def _slices(times, ref_arrays):
 
 
 def python_run(controller, times, ref_arrays, dt, sensing, cart, plant, state, external_force,
-                z_bound, record_every=1):
+               z_bound, record_every=1, rig=None):
     """One run through the Python loop: the record as a dict of float arrays.
 
     Ctrl-C: the KeyboardInterrupt carries ``partial_record`` (the samples before
@@ -247,7 +320,8 @@ def python_run(controller, times, ref_arrays, dt, sensing, cart, plant, state, e
     sink = _MemorySink()
     try:
         python_segments(controller, _slices(times, ref_arrays), len(times), dt, sensing, cart,
-                         plant, state, external_force, z_bound, record_every, sink.add)
+                        plant, state, external_force, z_bound, record_every, sink.add,
+                        rig=rig)
     except KeyboardInterrupt as interrupt:
         interrupt.partial_record = sink.record()
         raise

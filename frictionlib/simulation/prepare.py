@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import friction as fr
-from ..params import FRICTION_MODELS, Cart, LuGre, Sensing, validate_number
+from ..params import FRICTION_MODELS, Cart, LuGre, Rig, Sensing, validate_number
 from ..plant_models import make_plant
 from ..references import Hold
 from .contract import (
@@ -262,6 +262,8 @@ class Case:
     plant: object
     z_bound: float
     engine: str
+    rig: Rig | None = None
+    plant_cart: Cart | None = None
 
 
 @dataclass
@@ -297,6 +299,10 @@ class Prepared:
                    duration=self.duration, sample_rate=self.sample_rate, sensing=case.sensing,
                    friction=case.friction, cart=self.cart, plant_friction=case.plant_friction,
                    max_substep=self.max_substep, initial_state=self.state)
+        if case.rig is not None:
+            out["rig"] = case.rig
+        if case.plant_cart is not self.cart:
+            out["plant_cart"] = case.plant_cart
         if batch_index is not None:
             out["batch_index"] = batch_index
         out.update(record_every=self.record_every, engine=case.engine)
@@ -305,6 +311,9 @@ class Prepared:
     def initial_state(self, i):
         """(x0, v0, z0) as scenario ``i``'s plant takes it (GMS: one deflection per block)."""
         x0, v0, z0 = self.state
+        own = getattr(self.cases[i].plant, "initial_state", None)
+        if own is not None:  # a compliant plant: (z, x_m, v_m, z_m)
+            return x0, v0, own(x0, v0, z0)
         return x0, v0, fr.initial_deflection(self.cases[i].plant_friction, z0)
 
 
@@ -330,9 +339,32 @@ def _check_sensings(sensings, owner):
             raise ValueError(f"{owner}: {what} is not a Sensing")
 
 
+def _check_rigs(rigs, sensings, stream_to, owner):
+    for rig, sensing in zip(rigs, sensings):
+        if rig is None:
+            continue
+        if not isinstance(rig, Rig):
+            raise ValueError(f"{owner}: rig = {rig!r} is not a Rig (frictionlib.params.Rig: "
+                             "delay, transmission, ripple, amplifier, encoder faults)")
+        if rig.encoder_faults is not None and sensing.resolution is None:
+            raise ValueError(f"{owner}: the rig's encoder faults need an encoder: the sensing "
+                             "measures the exact position (counts_per_rev=None)")
+        if rig.encoder_faults is not None and stream_to is not None:
+            raise ValueError(f"{owner}: a rig with encoder faults cannot stream_to a folder "
+                             "(the count errors of the whole run are drawn before it): keep "
+                             "the record in memory, with record_every = N if it is long")
+
+
+def _plant_blockers(plant):
+    if plant is not None and getattr(plant, "compiled", True) is False:
+        return ["a ripple given as a Python function of position (profile)"]
+    return []
+
+
 def prepare(owner, controllers, reference, duration, sample_rate, sensing, friction, cart,
             plant_friction, *, initial_state, max_substep, record_every, engine,
-            external_force=None, plant=None, stream_to=None, max_record_bytes=None):
+            external_force=None, plant=None, stream_to=None, max_record_bytes=None, rig=None,
+            plant_cart=None):
     """Check every argument and build every scenario of a run, before the first sample.
 
     The one preparation of :func:`~frictionlib.simulation.run.simulate` (one controller,
@@ -362,15 +394,24 @@ def prepare(owner, controllers, reference, duration, sample_rate, sensing, frict
     if owner != "simulate" and not isinstance(cart, Cart):
         raise ValueError(f"{owner}: cart = {cart!r} must be one Cart shared by all runs")
     _check_sensings(sensings, owner)
-    for f, p in zip(frictions, plant_frictions):
+    plant_carts = [cart if c is None else c
+                   for c in _as_list(plant_cart, n_sc, "plant carts", owner)]
+    for f, p, c in zip(frictions, plant_frictions, plant_carts):
         _check_models(f, cart, p, owner)
+        if not isinstance(c, Cart):
+            raise ValueError(f"{owner}: plant_cart = {c!r} is not a Cart")
     reference = _check_reference(reference, owner)
     state = _check_initial_state(initial_state, plant_frictions, owner)
     record_every = _check_record_every(record_every, owner)
     folder = _check_stream_folder(stream_to)
     _check_controllers(controllers, owner)
-    blockers = [kernel_blockers(c, cart, p, external_force, plant)
-                for c, p in zip(controllers, plant_frictions)]
+    rigs = _as_list(rig, n_sc, "rigs", owner)
+    _check_rigs(rigs, sensings, stream_to, owner)
+    # the plants are built (and a rig's ripple or transmission checked) before any run starts
+    plants = [make_plant(p, c, max_substep, r) if plant is None else plant
+              for p, c, r in zip(plant_frictions, plant_carts, rigs)]
+    blockers = [kernel_blockers(c, pc, p, external_force, plant) + _plant_blockers(built)
+                for c, pc, p, built in zip(controllers, plant_carts, plant_frictions, plants)]
     engines = choose_engines(engine, blockers, owner)
     check_record_size(duration, sample_rate, record_every=record_every, scenarios=n_sc,
                       engine="compiled" if all(e == "compiled" for e in engines) else "python",
@@ -384,7 +425,7 @@ def prepare(owner, controllers, reference, duration, sample_rate, sensing, frict
     for c, f in zip(controllers, frictions):
         if callable(getattr(c, "bind_model", None)):
             _call_controller(c, "bind_model", (f, cart), owner, state)
-    for c, s, f, p, e in zip(controllers, sensings, frictions, plant_frictions, engines):
-        built = make_plant(p, cart, max_substep) if plant is None else plant
-        prepared.cases.append(Case(c, s, f, p, built, _z_bound(state[2], p), e))
+    for c, s, f, p, e, built, r, pc in zip(controllers, sensings, frictions, plant_frictions,
+                                           engines, plants, rigs, plant_carts):
+        prepared.cases.append(Case(c, s, f, p, built, _z_bound(state[2], p), e, r, pc))
     return prepared

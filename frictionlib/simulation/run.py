@@ -39,7 +39,7 @@ __all__ = ["simulate", "simulate_batch", "simulate_open_loop", "simulate_imposed
 def simulate(controller, reference, duration, sample_rate, sensing=None, friction=None,
              cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
              max_substep=DEFAULT_MAX_SUBSTEP, external_force=None, plant=None, engine="auto",
-             record_every=1, stream_to=None, max_record_bytes=None):
+             record_every=1, stream_to=None, max_record_bytes=None, rig=None, plant_cart=None):
     """Run the closed loop of controller, apparatus and cart.
 
     Parameters
@@ -105,6 +105,16 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
     max_record_bytes : float, optional
         Memory this call may take [bytes]; default :func:`memory_limit`
         (:data:`MEMORY_LIMIT_FRACTION` of the memory available).
+    rig : Rig, optional
+        What the real apparatus adds to the plant (:class:`~frictionlib.params.Rig`): a
+        transport delay, a compliant belt, friction rippling along the track, amplifier
+        faults, encoder count errors. The controller's model (``friction``, ``cart``) does
+        not know of it. Both engines run every option (a ripple given as a Python function
+        only the Python loop); a compliant plant's records have ``x_motor``, ``v_motor`` and
+        ``z_motor`` columns after :data:`COLUMNS`.
+    plant_cart : Cart, optional
+        The plant's own mass, force constant and voltage limit where they differ from the
+        controller's model (``cart``, which the controller binds to); default ``cart``.
 
     Returns
     -------
@@ -153,7 +163,7 @@ def simulate(controller, reference, duration, sample_rate, sensing=None, frictio
                        friction, cart, plant_friction, initial_state=initial_state,
                        max_substep=max_substep, record_every=record_every, engine=engine,
                        external_force=external_force, plant=plant, stream_to=stream_to,
-                       max_record_bytes=max_record_bytes)
+                       max_record_bytes=max_record_bytes, rig=rig, plant_cart=plant_cart)
     settings = prepared.settings(0)
     if stream_to is not None:
         settings["stream_to"] = str(stream_to)
@@ -174,9 +184,10 @@ def _result(prepared, i, record, settings, interrupt=None):
     if interrupt is not None:
         settings = dict(settings, interrupted=True,
                         samples_done=getattr(interrupt, "samples_done", 0))
+    case = prepared.cases[i]
     return SimulationResult(_frame(prepared.times[::every], record,
                                    tuple(a[::every] for a in prepared.ref_arrays),
-                                   prepared.cases[i].plant_friction), settings)
+                                   case.plant_friction, case.plant), settings)
 
 
 def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=False):
@@ -202,9 +213,9 @@ def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=Fal
             for i in kernel_ids:
                 case = cases[i]
                 _call_controller(case.controller, "reset", (dt,), owner, state)
-                scenarios.append(kernel.Scenario(case.controller, case.plant, prepared.cart,
+                scenarios.append(kernel.Scenario(case.controller, case.plant, case.plant_cart,
                                                  case.sensing, dt, state, case.z_bound,
-                                                 external_force))
+                                                 external_force, case.rig))
             current = kernel_ids
             for i, r in zip(kernel_ids, kernel.compiled_runs(
                     scenarios, prepared.times, prepared.ref_arrays, prepared.record_every,
@@ -216,9 +227,9 @@ def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=Fal
             _call_controller(case.controller, "reset", (dt,), owner, state)
             try:
                 records[i] = python_run(case.controller, prepared.times, prepared.ref_arrays,
-                                        dt, case.sensing, prepared.cart, case.plant,
+                                        dt, case.sensing, case.plant_cart, case.plant,
                                         prepared.initial_state(i), external_force,
-                                        case.z_bound, prepared.record_every)
+                                        case.z_bound, prepared.record_every, case.rig)
             except SimulationError as error:
                 if raise_errors:
                     raise
@@ -257,13 +268,14 @@ def _stream_run(prepared, settings, external_force):
     try:
         if case.engine == "compiled":
             kernel = kernel_module()
-            scenario = kernel.Scenario(case.controller, case.plant, prepared.cart,
-                                       case.sensing, dt, state, case.z_bound, external_force)
+            scenario = kernel.Scenario(case.controller, case.plant, case.plant_cart,
+                                       case.sensing, dt, state, case.z_bound, external_force,
+                                       case.rig)
             kernel.compiled_segments(scenario, sample, samples, record_every, sink.add, length)
         else:
-            python_segments(case.controller, sample, samples, dt, case.sensing, prepared.cart,
+            python_segments(case.controller, sample, samples, dt, case.sensing, case.plant_cart,
                             case.plant, prepared.initial_state(0), external_force,
-                            case.z_bound, record_every, sink.add, length)
+                            case.z_bound, record_every, sink.add, length, case.rig)
     except KeyboardInterrupt as interrupt:
         message = _interrupted("simulate", interrupt, prepared.duration, sample_rate)
         sink.close(stopped=message)
@@ -283,7 +295,8 @@ def _stream_run(prepared, settings, external_force):
 def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, friction=None,
                    cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
                    max_substep=DEFAULT_MAX_SUBSTEP, record_every=1, progress=None,
-                   engine="auto", errors="raise", max_record_bytes=None):
+                   engine="auto", errors="raise", max_record_bytes=None, rig=None,
+                   plant_cart=None):
     """Run N scenarios (one per controller), in parallel on all cores where possible.
 
     Scenarios whose pieces are all built in run in the compiled kernel of
@@ -322,6 +335,11 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
         (the earliest in time, then the lowest index, named "scenario i"), after
         all scenarios ran. ``"return"``: its entry in the list is that error
         instead of a result (gain maps chart where runs diverge).
+    rig : Rig or sequence of Rig, optional
+        As for :func:`simulate`; one for all, or one per scenario.
+    plant_cart : Cart or sequence of Cart, optional
+        The plant's cart where it differs from the model's (``cart``): one for all, or one
+        per scenario (a :class:`~frictionlib.distributions.PlantDistribution`'s draws).
     max_record_bytes : float, optional
         Memory the whole batch may take [bytes]; default :func:`memory_limit`.
         Above it the call refuses to start (ValueError with the size, the
@@ -355,7 +373,7 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
     prepared = prepare("simulate_batch", controllers, reference, duration, sample_rate,
                        sensing, friction, cart, plant_friction, initial_state=initial_state,
                        max_substep=max_substep, record_every=record_every, engine=engine,
-                       max_record_bytes=max_record_bytes)
+                       max_record_bytes=max_record_bytes, rig=rig, plant_cart=plant_cart)
     records, interrupt, partial_ids = _run_cases(prepared, progress=progress)
     failed = [(r.t, i) for i, r in enumerate(records) if isinstance(r, SimulationError)]
     if failed and errors == "raise" and interrupt is None:
