@@ -73,8 +73,8 @@ COMMANDS = {
                 "with standard errors, intervals and verdicts, fit and validation; writes the "
                 "model JSON",
         runtime="≈ 10–60 s for a few seconds of log at 1 kHz (more with --starts)",
-        configure="frictionlib.identification:configure_cli",
-        run="frictionlib.identification:run_cli"),
+        configure="frictionlib.identification.cli:configure_cli",
+        run="frictionlib.identification.cli:run_cli"),
 }
 
 DESCRIPTION = """\

@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .records import Record
+
 __all__ = ["LAB_FILES", "lab_data_path", "load_lab", "load_glides", "load_velocity_step",
            "load_open_loop", "load_presliding", "load_lab_truth", "LAB_RECORDS", "lab_record",
            "EmpsData", "EMPS_FILES", "EMPS_ENV_VAR", "EMPS_COUNT", "emps_dir", "load_emps",
@@ -162,7 +164,7 @@ def load_lab_truth():
 
 
 def lab_record(name):
-    """One lab time series as a validated :class:`frictionlib.identification.Record`.
+    """One lab time series as a validated :class:`frictionlib.records.Record`.
 
     The position is the encoder's ``x_meas`` [m] with its count size, the
     input the applied voltage ``u`` [V] with K = 0.667 N/V (both from
@@ -177,7 +179,7 @@ def lab_record(name):
 
     Returns
     -------
-    identification.Record
+    records.Record
 
     Raises
     ------
@@ -197,8 +199,6 @@ def lab_record(name):
     >>> rec.n, rec.sample_rate, round(rec.resolution * 1e6, 2)      # samples, Hz, µm
     (6284, 1000.0, 45.38)
     """
-    from .identification import Record  # identification sits above datasets in the layers
-
     key = LAB_RECORDS.get(name, name)
     if key not in LAB_RECORDS.values():
         raise ValueError(f"lab_record({name!r}): allowed: {', '.join(LAB_RECORDS)}")
@@ -258,13 +258,11 @@ class EmpsData:
         return self.gtau * self.vir
 
     def to_record(self):
-        """This record as a :class:`frictionlib.identification.Record` (closed loop).
+        """This record as a :class:`frictionlib.records.Record` (closed loop).
 
         Position ``qm`` [m] with the encoder count :data:`EMPS_COUNT`, input
         ``vir`` [V] with K = ``gtau`` [N/V], reference ``qg`` [m].
         """
-        from .identification import Record
-
         return Record(t=self.t, x=self.qm, u=self.vir, K=self.gtau, x_ref=self.qg,
                       resolution=EMPS_COUNT, name=Path(self.source).name,
                       source=self.source, columns=(("t", "t"), ("x", "qm"), ("u", "vir"),
@@ -349,7 +347,7 @@ def load_emps(kind="estimation"):
 
 
 def load_emps_record(kind="estimation"):
-    """One EMPS file as an identification :class:`~frictionlib.identification.Record`, or None.
+    """One EMPS file as an identification :class:`~frictionlib.records.Record`, or None.
 
     Like :func:`load_emps`, but a missing file gives ``None`` and prints where
     to get the benchmark (so that notebooks and studies run without it).
@@ -360,7 +358,7 @@ def load_emps_record(kind="estimation"):
 
     Returns
     -------
-    identification.Record or None
+    records.Record or None
     """
     try:
         return load_emps(kind).to_record()

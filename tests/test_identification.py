@@ -266,6 +266,67 @@ def test_idim_rejects_bad_input():
         idf.idim_predict("fit", t, t, t)
 
 
+def test_idim_fit_runs_as_lugre_at_the_encoder_resolution():
+    fit = idf.IdimFit(names=("M", "Fv", "Fc", "offset"), theta=np.array([95.0, 200.0, 20.0, -3.0]),
+                      std=np.ones(4), relative_std=np.ones(4), relative_residual=0.04,
+                      condition_number=26.0, n_samples=100, settings={})
+    friction, cart, offset = fit.to_lugre(ds.EMPS_COUNT)
+    # Coulomb at the encoder's resolution: the whole presliding range is one count.
+    assert friction.Fs == friction.Fc == 20.0 and friction.Fc / friction.sigma0 == ds.EMPS_COUNT
+    assert friction.sigma2 == 200.0 and cart.m == 95.0 and cart.K == 1.0 and offset == -3.0
+    # Critically damped presliding (ξ = 1, eqs. 5.14–5.15): σ1 + σ2 = 2 √(σ0 m).
+    assert friction.sigma1 + friction.sigma2 == pytest.approx(2 * math.sqrt(friction.sigma0 * 95))
+    asym = replace(fit, names=idf.IDIM_PARAMETERS["asymmetric"], theta=np.ones(5))
+    with pytest.raises(ValueError, match="symmetric IDIM fit"):
+        asym.to_lugre(ds.EMPS_COUNT)
+    with pytest.raises(ValueError, match="encoder count"):
+        fit.to_lugre(0.0)
+
+
+# -- the package: every name it exported as one module, each defined in one place -------------
+
+#: frictionlib.identification.__all__ as it was when it was one module (before issue 22).
+ONE_MODULE_NAMES = (
+    "SteadyStateFit", "DirectionalSteadyStateFit", "StribeckScan", "fit_steady_state",
+    "fit_steady_state_directional", "scan_stribeck_velocity", "steady_state_regressor",
+    "StepFit", "fit_velocity_step", "BristleDamping", "bristle_damping", "IdimFit",
+    "IdimPrediction", "idim_regressor", "idim_ls", "idim_predict", "LinearViscous",
+    "ErrorMetrics", "OpenLoopComparison", "compare_open_loop", "THESIS_LINEAR_BETA", "Record",
+    "RECORD_ROLES", "MIN_RECORD_SAMPLES", "UNIFORM_TOLERANCE", "FitMetrics", "fit_metrics",
+    "simulate_record", "validate_model", "predict_force", "find_glides", "identify",
+    "SCORE_BATCHES", "Identification", "IDENTIFIED_REL_SE", "WEAK_REL_SE", "VERDICTS",
+    "PARAMETER_INFO", "STRIBECK_VELOCITY_RANGE", "parameter_names", "parameter_label",
+    "build_model", "model_values", "IdentifiedModel", "save_model", "load_model",
+    "MODEL_FORMAT", "configure_cli", "run_cli")
+
+
+def test_the_package_still_exports_every_name_of_the_module():
+    import frictionlib.records as records
+
+    assert set(ONE_MODULE_NAMES) <= set(idf.__all__)
+    assert len(set(idf.__all__)) == len(idf.__all__)
+    assert all(hasattr(idf, name) for name in idf.__all__)
+    assert idf.Record is records.Record          # one record type, from the layer below
+
+
+def test_every_exported_name_comes_from_one_submodule():
+    import importlib
+    import pkgutil
+
+    homes = {}
+    for info in pkgutil.iter_modules(idf.__path__):
+        module = importlib.import_module(f"{idf.__name__}.{info.name}")
+        for name in getattr(module, "__all__", ()):
+            homes.setdefault(name, []).append(info.name)
+    assert not {n: h for n, h in homes.items() if len(h) > 1}
+    # Every name of the package is a submodule's own, except the record's (frictionlib.records).
+    record_names = {"Record", "RECORD_ROLES", "MIN_RECORD_SAMPLES", "UNIFORM_TOLERANCE"}
+    assert set(idf.__all__) - record_names <= set(homes)
+    for name in set(idf.__all__) - record_names:
+        assert getattr(idf, name) is getattr(
+            importlib.import_module(f"{idf.__name__}.{homes[name][0]}"), name), name
+
+
 # -- open-loop validation, figs. 5.2-5.4 ---------------------------------------------------
 
 def test_linear_model_error_is_several_times_lugre_on_the_ramp():

@@ -1,4 +1,4 @@
-"""identification.Record: loading a user's log from a frame, CSV, Parquet or .mat, and its checks.
+"""records.Record: loading a user's log from a frame, CSV, Parquet or .mat, and its checks.
 
 Every malformed record gets a ValueError naming the column and the first bad row; nothing is
 ever dropped, sorted or resampled unless asked.
@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 import scipy.io
 
-from frictionlib.identification import MIN_RECORD_SAMPLES, Record
+from frictionlib.records import MIN_RECORD_SAMPLES, Record
 from frictionlib.text import sentinels
 
 COLS = {"t": "time", "x": "pos", "u": "volt"}

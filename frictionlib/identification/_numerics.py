@@ -1,0 +1,54 @@
+"""Numerics shared by the identification modules: checked 1-D arrays and least squares."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+def as_1d(name: str, values: Any, owner: str) -> np.ndarray:
+    """``values`` as a finite 1-D float array, or ValueError naming ``owner`` and ``name``."""
+    try:
+        arr = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}: {name} must be an array of numbers") from None
+    if arr.size == 0:
+        raise ValueError(f"{owner}: {name} is empty")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{owner}: {name} contains NaN or infinite values; remove them first")
+    return arr
+
+
+def ols(A: np.ndarray, y: np.ndarray, robust: bool = False) -> tuple:
+    """Ordinary least squares with standard errors: θ, se, residuals, cov, cond(A), dof.
+
+    ``robust=False``: the classical ``s² (AᵀA)⁻¹``. ``robust=True``: the larger,
+    per parameter, of that and the HC3 (jackknife-like) sandwich
+    ``(AᵀA)⁻¹ Aᵀ diag(r_i²/(1 − h_i)²) A (AᵀA)⁻¹`` — it does not assume equal
+    errors, and it grows without bound for a parameter that rests on a single
+    observation (leverage h_i → 1), whose own error the residuals cannot show.
+    """
+    n, p = A.shape
+    theta, *_ = np.linalg.lstsq(A, y, rcond=None)
+    resid = y - A @ theta
+    dof = n - p
+    s2 = float(resid @ resid) / dof if dof > 0 else math.nan
+    # (AᵀA)⁻¹ through the SVD of A: the same matrix, without squaring the condition number.
+    u, sv, vt = np.linalg.svd(A, full_matrices=False)
+    inv = (vt.T / sv**2) @ vt
+    cov = s2 * inv
+    if robust:
+        leverage = np.sum(u**2, axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = resid**2 / np.maximum(1.0 - leverage, 0.0) ** 2
+        w = np.where(np.isfinite(w), w, np.inf if np.any(resid != 0) else 0.0)
+        B = A.T @ (A * w[:, None]) if np.all(np.isfinite(w)) else None
+        hc3 = inv @ B @ inv if B is not None else np.full_like(inv, np.inf)
+        diag = np.maximum(np.diag(cov), np.diag(hc3))
+        cov = cov.copy()
+        np.fill_diagonal(cov, diag)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    return theta, np.sqrt(np.diag(cov)), resid, cov, cond, dof
+
