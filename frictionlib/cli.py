@@ -75,6 +75,13 @@ COMMANDS = {
         runtime="≈ 10–60 s for a few seconds of log at 1 kHz (more with --starts)",
         configure="frictionlib.identification.cli:configure_cli",
         run="frictionlib.identification.cli:run_cli"),
+    "emps": Command(
+        summary="the EMPS benchmark (real servo data, not shipped): IDIM-LS against closed-loop "
+                "output-error Coulomb and LuGre models, force prediction and closed-loop "
+                "position (notebook 05b's table; --markdown for the README's)",
+        runtime="≈ 10 s from the cached fits; --refit ≈ 3 min of CPU",
+        configure="frictionlib.studies.own_data:configure_cli",
+        run="frictionlib.studies.own_data:run_cli"),
 }
 
 DESCRIPTION = """\

@@ -87,7 +87,8 @@ def lab_data_path(name):
         known = ", ".join(sorted(LAB_FILES))
         raise ValueError(f"lab data {name!r}: not a packaged file; known names: {known} "
                          f"(or a file name in frictionlib/data, e.g. {TRUTH_FILE!r}). "
-                         "Regenerate the files with `python -m frictionlib.labdata`.")
+                         "Regenerate the files with "
+                         "`python -m frictionlib.labdata --write-package-data`.")
     return path
 
 

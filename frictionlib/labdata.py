@@ -14,25 +14,38 @@ identification that merely echoes the thesis's numbers is caught:
 
 Every run is seeded (:data:`SEED`), so the files are reproducible bit for bit
 on one platform. The plant's true parameters are written to
-``lab_truth.json``. These are simulated measurements, not the thesis's
-recordings.
+``lab_truth.json``; :func:`shipped_plant` reads them back as the :class:`LabPlant`
+the packaged files were made with (the truth an identification is judged against).
+These are simulated measurements, not the thesis's recordings.
+
+``python -m frictionlib.labdata --out DIR`` writes the files into ``DIR``; only
+``--write-package-data`` regenerates the package's own ``frictionlib/data/`` files.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from .datasets import load_lab_truth
 from .params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
 from .simulation import simulate_open_loop
 
-__all__ = ["SEED", "LabPlant", "DEFAULT_LAB_PLANT", "GLIDE_VOLTAGES", "run", "make_glides",
-           "make_velocity_step", "make_open_loop", "make_presliding", "write_all", "main"]
+__all__ = ["SEED", "LabPlant", "DEFAULT_LAB_PLANT", "shipped_plant", "GLIDE_VOLTAGES", "run",
+           "make_glides", "make_velocity_step", "make_open_loop", "make_presliding",
+           "PACKAGE_DATA", "write_all", "main"]
+
+#: The package's data folder, which only ``write_all(PACKAGE_DATA)`` or
+#: ``python -m frictionlib.labdata --write-package-data`` rewrites.
+PACKAGE_DATA: Path = Path(__file__).resolve().parent / "data"
 
 #: Seed of all randomness in the generator.
 SEED = 20_05_1999
@@ -109,7 +122,28 @@ class LabPlant:
         return self.ripple_amplitude * math.sin(2.0 * math.pi * x / self.ripple_wavelength
                                                 + self.ripple_phase)
 
-    def to_dict(self):
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> LabPlant:
+        """The plant a :meth:`to_dict` description (e.g. ``lab_truth.json``) describes.
+
+        The friction comes back as a :class:`DirectionalLuGre` (a symmetric plant is
+        described with two equal sides).
+
+        Examples
+        --------
+        >>> LabPlant.from_dict(DEFAULT_LAB_PLANT.to_dict()) == DEFAULT_LAB_PLANT
+        True
+        """
+        fr, s, ripple = d["friction"], d["sensing"], d["ripple"]
+        return cls(friction=DirectionalLuGre(LuGre(**fr["positive"]), LuGre(**fr["negative"])),
+                   cart=Cart(**d["cart"]), ripple_amplitude=ripple["amplitude"],
+                   ripple_wavelength=ripple["wavelength"], ripple_phase=ripple["phase"],
+                   sensing=Sensing(counts_per_rev=s["counts_per_rev"],
+                                   pulley_radius=s["pulley_radius"],
+                                   encoder_phase=s["encoder_phase"], dac_bits=s["dac_bits"]),
+                   velocity_noise=d["velocity_noise"], sample_rate=d["sample_rate"])
+
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready description (SI units)."""
         def lugre(fr):
             return {k: getattr(fr, k) for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "vs",
@@ -133,6 +167,23 @@ class LabPlant:
 
 
 DEFAULT_LAB_PLANT = LabPlant()
+
+
+def shipped_plant() -> LabPlant:
+    """The lab plant the packaged data were made with, read from ``lab_truth.json``.
+
+    Its friction (higher for positive motion, F_C 2.3 N against 1.8 N, as the thesis
+    observes in fig. 5.4 and §8.2) and cart are the truth the notebooks' identifications
+    are compared with; reading them from the file keeps that truth the one the shipped
+    measurements came from.
+
+    Examples
+    --------
+    >>> plant = shipped_plant()
+    >>> plant.friction.positive.Fc, plant.friction.negative.Fc, plant.cart.m   # N, N, kg
+    (2.3, 1.8, 2.1)
+    """
+    return LabPlant.from_dict(load_lab_truth())
 
 
 def run(plant, voltage, duration, rng, *, initial_x=0.0):
@@ -261,17 +312,18 @@ def _header(text):
     return "".join(f"# {line}\n" for line in text.strip().splitlines())
 
 
-def write_all(folder=None, plant=DEFAULT_LAB_PLANT, seed=SEED):
-    """Regenerate every lab file and ``lab_truth.json`` in ``folder``.
+def write_all(folder: str | Path, plant: LabPlant = DEFAULT_LAB_PLANT,
+              seed: int = SEED) -> dict[str, int]:
+    """Regenerate every lab file and ``lab_truth.json`` in ``folder`` (created if needed).
 
-    The default folder is the package's data directory.
+    The package's own files are rewritten only when ``folder`` is :data:`PACKAGE_DATA`.
 
     Returns
     -------
     dict
         file name → size in bytes.
     """
-    folder = Path(__file__).resolve().parent / "data" if folder is None else Path(folder)
+    folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     # One child generator per file, so regenerating one file never shifts another's noise.
@@ -300,11 +352,21 @@ def write_all(folder=None, plant=DEFAULT_LAB_PLANT, seed=SEED):
     return sizes
 
 
-def main():
-    """Command-line entry point: regenerate the files and print their sizes."""
-    for name, size in write_all().items():
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m frictionlib.labdata``: write the lab files where asked, print their sizes."""
+    parser = argparse.ArgumentParser(
+        prog="python -m frictionlib.labdata",
+        description="Regenerate the simulated lab data (seeded, reproducible).")
+    where = parser.add_mutually_exclusive_group(required=True)
+    where.add_argument("--out", metavar="DIR", help="write the files into DIR")
+    where.add_argument("--write-package-data", action="store_true",
+                       help=f"rewrite the package's own files in {PACKAGE_DATA}")
+    args = parser.parse_args(argv)
+    folder = PACKAGE_DATA if args.write_package_data else Path(args.out)
+    for name, size in write_all(folder).items():
         print(f"{name:32s} {size / 1024:8.1f} kB")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

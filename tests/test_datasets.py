@@ -87,6 +87,21 @@ def test_truth_json_matches_the_default_plant():
     truth = ds.load_lab_truth()
     expected = json.loads(json.dumps(labdata.DEFAULT_LAB_PLANT.to_dict()))
     assert {k: truth[k] for k in expected} == expected
+    # Read back, the file is the plant itself: the truth the studies compare fits with.
+    assert labdata.shipped_plant() == labdata.DEFAULT_LAB_PLANT
+
+
+def test_the_generator_writes_only_where_it_is_told(tmp_path, monkeypatch):
+    # No folder, no writing: the package's files change only with --write-package-data.
+    with pytest.raises(SystemExit):
+        labdata.main([])
+    with pytest.raises(TypeError):
+        labdata.write_all()          # the folder is required
+    written = []
+    monkeypatch.setattr(labdata, "write_all", lambda folder: written.append(folder) or {})
+    assert labdata.main(["--out", str(tmp_path)]) == 0
+    assert labdata.main(["--write-package-data"]) == 0
+    assert written == [tmp_path, labdata.PACKAGE_DATA]
 
 
 def test_bad_names_raise_value_errors():

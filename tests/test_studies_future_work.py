@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from frictionlib import DirectionalLuGre, LuGre
+from frictionlib import DirectionalLuGre, LuGre, labdata
 from frictionlib.controllers import COAL, PD, DynamicFeedback
 from frictionlib.studies import future_work as fw
 
@@ -91,7 +91,7 @@ def test_mismatch_run_uses_the_controller_settings():
 
 
 def test_plants_and_glide_models():
-    lab = fw.lab_directional_plant()
+    lab = labdata.shipped_plant().friction
     assert isinstance(lab, DirectionalLuGre)
     assert lab.positive.Fc == 2.3 and lab.negative.Fc == 1.8      # lab_truth.json
     asym = fw.asymmetric_plant(0.15, 0.15)

@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from frictionlib import identification as idf
+from frictionlib import labdata
 from frictionlib.params import DirectionalLuGre, LuGre
 from frictionlib.studies import identification_lab as il
 
@@ -28,7 +29,7 @@ def comparisons(glides, step):
 
 
 def test_glide_study_recovers_the_lab_plant_per_direction(glides):
-    truth = il.truth_friction()
+    truth = labdata.shipped_plant().friction
     for fit, true in ((glides.directional.positive, truth.positive),
                       (glides.directional.negative, truth.negative)):
         for name in ("Fc", "sigma2"):
@@ -50,7 +51,7 @@ def test_glide_study_recovers_the_lab_plant_per_direction(glides):
 
 def test_glide_curves_and_vs_scan(glides):
     curves = il.glide_curves(glides, [-0.5, 0.5])
-    truth = il.truth_friction()
+    truth = labdata.shipped_plant().friction
     # Per-direction fit against the true curve at ±0.5 m/s: the fit errors (≈ 1 mN in
     # F_C, ≈ 1 mN·s/m in σ2) give a few mN; 0.02 N is an order above.
     assert np.allclose(curves["directional"], curves["truth"], atol=0.02)

@@ -101,7 +101,12 @@ MOVED = {"PID": "controllers", "time_to_reach": "metrics", "breakaway_time": "me
          "tracking_lag": "metrics", "spr_im_g": "design", "min_observer_rate": "design",
          "re_g_printed": "errata", "PrintedFeedforward": "errata",
          "filter_pole": "sensing", "max_stable_filter_a": "sensing",
-         "filter_time_constant": "sensing", "counts_to_metres": "sensing"}
+         "filter_time_constant": "sensing", "counts_to_metres": "sensing",
+         # issue 22: the identification's leftovers ("module:new name" where it was renamed)
+         "truth_friction": "labdata:shipped_plant", "truth_cart": "labdata:shipped_plant",
+         "lab_directional_plant": "labdata:shipped_plant",
+         "idim_as_lugre": "identification:IdimFit.to_lugre",
+         "main": "cli"}          # own_data.main: now `python -m frictionlib emps` (cli.COMMANDS)
 #: Name-to-object lookups replaced by the registry (registry.controller, sensing, reference).
 #: (maps.make_controller stays: it passes names to registry.controller, tests/test_registry.py.)
 REPLACED = ("thesis_sensing", "reference", "coal_sensing", "pd_sensing", "_coal",
@@ -112,7 +117,11 @@ REPLACED = ("thesis_sensing", "reference", "coal_sensing", "pd_sensing", "_coal"
 def test_moved_pieces_live_in_their_layer_only(name, home):
     import importlib
 
-    assert hasattr(importlib.import_module(f"frictionlib.{home}"), name)
+    module, _, new_name = home.partition(":")
+    obj = importlib.import_module(f"frictionlib.{module}")
+    for part in (new_name or name).split("."):
+        assert hasattr(obj, part), f"frictionlib.{module} has no {new_name or name}"
+        obj = getattr(obj, part)
     for rel, tree in _studies():
         defined = {n.name for n in tree.body
                    if isinstance(n, (ast.FunctionDef, ast.ClassDef))}

@@ -36,17 +36,10 @@ def test_fine_encoder_record_is_quantised_to_its_count():
         own_data.fine_encoder_record(0.0)
 
 
-def test_cascade_stiffness_and_idim_as_lugre():
+def test_cascade_stiffness():
     assert own_data.cascade_stiffness(2.0, 3.0, 4.0) == 24.0
     with pytest.raises(ValueError):
         own_data.cascade_stiffness(-1.0, 3.0, 4.0)
-    fit = idf.IdimFit(names=("M", "Fv", "Fc", "offset"), theta=np.array([95.0, 200.0, 20.0, -3.0]),
-                      std=np.ones(4), relative_std=np.ones(4), relative_residual=0.04,
-                      condition_number=26.0, n_samples=100, settings={})
-    friction, cart, offset = own_data.idim_as_lugre(fit)
-    # Coulomb at the encoder's resolution: the whole presliding range is one count.
-    assert friction.Fs == friction.Fc == 20.0 and friction.Fc / friction.sigma0 == ds.EMPS_COUNT
-    assert cart.m == 95.0 and offset == -3.0
 
 
 def test_emps_functions_return_none_without_the_data(monkeypatch, tmp_path, capsys):
@@ -100,3 +93,52 @@ def test_emps_comparison_table(emps_dir):
     # The EMPS count (0.05 µm) is far below the fitted presliding range: σ0 is identifiable.
     assert lugre["sigma0"]["verdict"] in idf.VERDICTS[:2]
     assert set(comp.closed_loop.columns) == {"t", "qm", "idim", "coulomb", "lugre"}
+
+
+def test_emps_is_a_command_of_the_one_command_line(emps_dir, capsys):
+    from frictionlib import cli
+
+    assert cli.COMMANDS["emps"].run == "frictionlib.studies.own_data:run_cli"
+    assert not hasattr(own_data, "main")        # no second command line beside cli.COMMANDS
+    assert cli.main(["emps", "--markdown"]) == 0
+    out = capsys.readouterr().out
+    assert "mV RMS" in out and "measured tracking error" in out
+    # The README's table: a header row and one row per model (the |---| rule is not "| ").
+    assert sum(line.startswith("| ") for line in out.splitlines()) == 1 + len(own_data.EMPS_MODELS)
+    assert cli.main(["emps", "--cache-dir", "x", "--write-package-data"]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
+def _quick_fit():
+    """A fit of a few seconds standing in for the 1.5 min EMPS fit (only its saving is tested)."""
+    from frictionlib import Cart, LuGre, simulate_open_loop
+
+    run = simulate_open_loop(lambda t: 4.0 * np.sin(3 * t), 1.0, 500.0,
+                             friction=LuGre(Fs=2.0, vs=0.01), cart=Cart(m=1.5))
+    rec = idf.Record.from_frame(run.data, {"t": "t", "x": "x", "u": "u"}, K=0.667)
+    held = {"sigma0": 1e5, "sigma1": 495.0, "sigma2": 4.6, "Fc": 2.0, "Fs": 2.0, "vs": 0.01}
+    return idf.identify(rec, starts=1, fixed=held)
+
+
+def test_a_refit_rewrites_package_data_only_with_the_flag(emps_dir, monkeypatch, tmp_path,
+                                                          capsys):
+    quick, calls = _quick_fit(), []
+    monkeypatch.setattr(idf, "identify", lambda *a, **k: calls.append(k) or quick)
+    package_file = own_data.EMPS_CACHE["lugre"]
+    before = package_file.read_bytes()
+    model = own_data.emps_fit("lugre", refit=True)
+    assert package_file.read_bytes() == before and len(calls) == 1
+    assert "not saved" in capsys.readouterr().out
+    assert model.friction == quick.friction and model.metadata["command"] == \
+        own_data.EMPS_REFIT_COMMAND
+    # A folder of the caller's: written there, and read back next time without a refit.
+    own_data.emps_fit("lugre", refit=True, cache_dir=tmp_path / "fits")
+    assert (tmp_path / "fits" / package_file.name).is_file() and len(calls) == 2
+    assert own_data.emps_fit("lugre", cache_dir=tmp_path / "fits").friction == quick.friction
+    assert len(calls) == 2 and package_file.read_bytes() == before
+    # The flag writes the package's file (pointed at a copy here, to leave the real one).
+    monkeypatch.setitem(own_data.EMPS_CACHE, "lugre", tmp_path / "package" / package_file.name)
+    own_data.emps_fit("lugre", refit=True, write_package_data=True)
+    assert own_data.EMPS_CACHE["lugre"].is_file() and package_file.read_bytes() == before
+    with pytest.raises(ValueError, match="not both"):
+        own_data.emps_fit("lugre", cache_dir=tmp_path, write_package_data=True)

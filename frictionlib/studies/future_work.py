@@ -37,7 +37,7 @@ import pandas as pd
 from .. import datasets as ds
 from .. import friction as fr
 from .. import identification as idf
-from .. import metrics
+from .. import labdata, metrics
 from .. import thesis as th
 from ..controllers import VELOCITY_CUTOFF
 from ..params import DirectionalLuGre, LuGre, Sensing, validate_number
@@ -47,7 +47,7 @@ from ..simulation import SimulationError, simulate, simulate_batch
 __all__ = ["ControllerSetup", "CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HARDWARE_1CM_PCT",
            "reproduction_subset", "disagreements", "MismatchSweep", "mismatch_sweep",
            "mismatch_metrics",
-           "mismatch_run", "matching_scales", "lab_directional_plant", "asymmetric_plant",
+           "mismatch_run", "matching_scales", "asymmetric_plant",
            "glide_models", "directional_experiment", "cutoff_p_dt", "integrator_vs_rate",
            "integrator_pair", "VELOCITY_VARIANTS", "velocity_variants", "directional_summary",
            "integrator_summary", "lowest_rate", "velocity_summary"]
@@ -379,17 +379,6 @@ def matching_scales(summary, controller="DF", target_pct=HARDWARE_1CM_PCT):
 # Future work 1: direction-dependent friction
 # --------------------------------------------------------------------------------------
 
-def lab_directional_plant():
-    """The lab plant's friction (``frictionlib/data/lab_truth.json``) as a DirectionalLuGre.
-
-    Higher for positive motion (F_C 2.3 N versus 1.8 N), as the thesis observes
-    in fig. 5.4 and §8.2. Only the friction is taken; the lab cart's mass and the
-    track ripple are left out so that the direction dependence is the only change.
-    """
-    truth = ds.load_lab_truth()["friction"]
-    return DirectionalLuGre(LuGre(**truth["positive"]), LuGre(**truth["negative"]))
-
-
 def asymmetric_plant(plus=0.15, minus=0.15, base=None):
     """``base`` with F_C, F_S and σ2 × (1 + plus) for v ≥ 0 and × (1 − minus) for v < 0.
 
@@ -442,7 +431,7 @@ def directional_experiment(plant=None, models=None, steps=(0.01, -0.01), duratio
     Parameters
     ----------
     plant : LuGre or DirectionalLuGre, optional
-        Plant friction (default :func:`lab_directional_plant`).
+        Plant friction (default the lab plant's, :func:`frictionlib.labdata.shipped_plant`).
     models : dict name → LuGre or DirectionalLuGre, optional
         Controller models (default ``symmetric`` and ``directional`` of :func:`glide_models`).
     steps : sequence of float
@@ -466,7 +455,7 @@ def directional_experiment(plant=None, models=None, steps=(0.01, -0.01), duratio
         ``max_error_m`` and ``rms_error_m`` (sine, [m]).
     """
     owner = "directional_experiment"
-    plant = lab_directional_plant() if plant is None else plant
+    plant = labdata.shipped_plant().friction if plant is None else plant
     models = {k: v for k, v in glide_models().items() if k != "fits"} if models is None \
         else dict(models)
     if not models:

@@ -34,10 +34,11 @@ import pandas as pd
 from .. import datasets as ds
 from .. import friction as fr
 from .. import identification as idf
+from .. import labdata
 from ..params import Cart, DirectionalLuGre, LuGre, validate_number
 
 __all__ = [
-    "THESIS", "MODEL_LABELS", "OPEN_LOOP_FIGURES", "truth_friction", "truth_cart",
+    "THESIS", "MODEL_LABELS", "OPEN_LOOP_FIGURES",
     "GlideStudy", "glide_study", "glide_curves", "vs_scan", "StepStudy", "step_study",
     "bristle_table", "identified_models", "bristle_sensitivity", "open_loop_validation",
     "open_loop_table",
@@ -62,17 +63,6 @@ MODEL_LABELS = {
 #: Open-loop log → (thesis figure, input).
 OPEN_LOOP_FIGURES = {"ramp": ("5.2", "u = 2t"), "decreasing": ("5.3", "u = 10/(1 + 2t)"),
                      "sine": ("5.4", "u = 6 sin 2t")}
-
-
-def truth_friction():
-    """The lab plant's true friction (``lab_truth.json``) as a :class:`DirectionalLuGre`."""
-    truth = ds.load_lab_truth()["friction"]
-    return DirectionalLuGre(LuGre(**truth["positive"]), LuGre(**truth["negative"]))
-
-
-def truth_cart():
-    """The lab plant's true cart (mass, K, voltage limit) as a :class:`Cart`."""
-    return Cart(**ds.load_lab_truth()["cart"])
 
 
 # ---------------------------------------------------------------------------------------
@@ -122,7 +112,7 @@ def glide_study(vs=THESIS["vs"]):
     g = ds.load_glides()
     sym = idf.fit_steady_state(g["v_ss"], g["F_ss"], vs)
     dirf = idf.fit_steady_state_directional(g["v_ss"], g["F_ss"], vs)
-    truth = truth_friction()
+    truth = labdata.shipped_plant().friction
     rows = {}
     for name, label in (("Fc", "Fc [N]"), ("Fs", "Fs [N]"), ("sigma2", "σ2 [N·s/m]")):
         rows[label] = {
@@ -158,7 +148,7 @@ def glide_curves(study, v=None):
         "v": v,
         "symmetric": fr.steady_state_friction(study.symmetric.to_lugre(), v),
         "directional": fr.steady_state_friction(study.directional.to_lugre(), v),
-        "truth": fr.steady_state_friction(truth_friction(), v),
+        "truth": fr.steady_state_friction(labdata.shipped_plant().friction, v),
         "thesis": fr.steady_state_friction(LuGre(), v)})
 
 

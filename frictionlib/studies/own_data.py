@@ -17,19 +17,25 @@ validation) and :mod:`frictionlib.datasets`, and returns data:
   prediction and closed-loop position). The EMPS functions return None,
   printing where to get the data, when the files are absent.
 
-``python -m frictionlib.studies.own_data`` prints the EMPS comparison table
-(``--refit`` identifies the two cached output-error models again first, about
-3 min of CPU).
+``python -m frictionlib emps`` prints the EMPS comparison table (:func:`configure_cli`,
+:func:`run_cli`); ``--refit`` identifies the two output-error models again first (about
+3 min of CPU), and only ``--write-package-data`` lets it replace the cached fits in
+``frictionlib/data/`` (``--cache-dir`` keeps them in a folder of your own instead).
 
 SI units throughout: m, m/s, N, V, kg, s.
 """
 
 from __future__ import annotations
 
+import argparse
 import hashlib
+import json
 import math
+import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -42,8 +48,8 @@ from ..params import Cart, LuGre, Sensing, validate_number
 __all__ = ["LAB_PLANT_NOTE", "lab_identification", "truth_values", "truth_table",
            "lab_validation", "malformed_examples", "fine_encoder_record",
            "emps_controller", "ControlLawCheck", "emps_control_law", "cascade_stiffness",
-           "idim_as_lugre", "EMPS_CACHE", "EMPS_FIT_SETTINGS", "emps_fit", "EMPS_MODELS",
-           "EmpsComparison", "emps_comparison", "markdown_table", "main"]
+           "EMPS_CACHE", "EMPS_FIT_SETTINGS", "emps_fit", "EMPS_MODELS",
+           "EmpsComparison", "emps_comparison", "markdown_table", "configure_cli", "run_cli"]
 
 #: What the lab data are (shown beside every lab result).
 LAB_PLANT_NOTE = ("simulated measurements of the frictionlib lab plant (frictionlib.labdata), "
@@ -340,39 +346,25 @@ def cascade_stiffness(kp, kv, gtau):
     return gtau * kv * kp
 
 
-def idim_as_lugre(fit):
-    """The IDIM-LS Coulomb + viscous model as a LuGre model the simulator can run.
-
-    Coulomb friction ``F_C sgn q̇`` sticks at rest; LuGre with F_S = F_C
-    (no Stribeck drop), σ2 = F_v and bristles so stiff that the whole
-    presliding range F_C/σ0 is one encoder count (:data:`datasets.EMPS_COUNT`),
-    critically damped (σ1 by eqs. 5.14–5.15 with ξ = 1), is that model at the
-    encoder's resolution.
-
-    Parameters
-    ----------
-    fit : identification.IdimFit
-        Symmetric (M, Fv, Fc, offset).
-
-    Returns
-    -------
-    (LuGre, Cart, offset [N])
-    """
-    th = fit.as_dict()
-    if set(th) != {"M", "Fv", "Fc", "offset"}:
-        raise ValueError("idim_as_lugre: needs the symmetric IDIM fit (M, Fv, Fc, offset)")
-    sigma0 = th["Fc"] / ds.EMPS_COUNT
-    sigma1 = idf.bristle_damping(th["M"], sigma0, 1.0, th["Fv"]).sigma1
-    friction = LuGre(sigma0=sigma0, sigma1=sigma1, sigma2=th["Fv"], Fc=th["Fc"], Fs=th["Fc"],
-                     vs=0.01)
-    return friction, Cart(m=th["M"], K=1.0, u_max=1e3), float(th["offset"])
-
-
 def _sha256(path):
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
+#: The command that identifies the cached EMPS fits again (their provenance in the metadata).
+EMPS_REFIT_COMMAND = "python -m frictionlib emps --refit --write-package-data"
+
+
+def _emps_cache(structure: str, cache_dir: str | Path | None) -> Path:
+    """Where the fit of ``structure`` is kept: the package's file or the same name in a folder."""
+    if cache_dir is None:
+        return EMPS_CACHE[structure]
+    return Path(cache_dir) / EMPS_CACHE[structure].name
+
+
+def emps_fit(structure: str = "lugre", refit: bool = False, *,
+             cache_dir: str | Path | None = None,
+             progress: Callable[[int, int], Any] | None = None,
+             write_package_data: bool = False) -> idf.IdentifiedModel | None:
     """A model identified on the EMPS estimation file by closed-loop output error.
 
     :func:`identification.identify` on ``DATA_EMPS.mat`` with the drive's
@@ -386,6 +378,23 @@ def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
     file and the starts' RMS errors; it is identified again when asked
     (``refit``) or when the file's checksum differs.
 
+    A new fit is written only where the caller says: into ``cache_dir`` (a folder of
+    the caller's, created if needed), or over the package's own file with
+    ``write_package_data=True``; otherwise it is returned without being saved (and the
+    next call identifies it again).
+
+    Parameters
+    ----------
+    structure : {"lugre", "coulomb"}
+    refit : bool
+        Identify again even when the cache matches the data.
+    cache_dir : str or Path, optional
+        Read and write the fit here instead of ``frictionlib/data/``.
+    progress : callable, optional
+        ``progress(start, starts)`` during a fit.
+    write_package_data : bool
+        Allow a new fit to replace the package's cached file (no ``cache_dir``).
+
     Returns
     -------
     identification.IdentifiedModel or None
@@ -394,14 +403,16 @@ def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
     if structure not in EMPS_CACHE:
         raise ValueError(f"emps_fit: structure = {structure!r}; allowed: "
                          f"{', '.join(EMPS_CACHE)}")
+    if cache_dir is not None and write_package_data:
+        raise ValueError("emps_fit: give cache_dir (your folder) or write_package_data=True "
+                         "(frictionlib/data), not both")
     try:
         est = ds.load_emps("estimation")
     except FileNotFoundError as exc:
         print(f"EMPS data not available — skipped.\n{exc}")
         return None
     digest = _sha256(est.source)
-    cache = EMPS_CACHE[structure] if cache_dir is None else Path(cache_dir) / \
-        EMPS_CACHE[structure].name
+    cache = _emps_cache(structure, cache_dir)
     if not refit and cache.is_file():
         model = idf.load_model(cache)
         if model.metadata.get("source_sha256") == digest:
@@ -410,11 +421,21 @@ def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
               "(checksum differs): identifying again (about 1.5 min)")
     fit = idf.identify(est.to_record(), controller=emps_controller(est), progress=progress,
                        stribeck=(structure == "lugre"), **EMPS_FIT_SETTINGS)
-    idf.save_model(fit, cache, metadata={
+    metadata = {
         "source": Path(est.source).name, "source_sha256": digest,
-        "command": "python -m frictionlib.studies.own_data --refit",
+        "command": EMPS_REFIT_COMMAND,
         "data": "EMPS benchmark, Janot, Gautier, Brunot 2019 (estimation file DATA_EMPS.mat)",
-        "starts_rms_um": [float(v) for v in fit.starts["RMS error [µm]"]]})
+        "starts_rms_um": [float(v) for v in fit.starts["RMS error [µm]"]]}
+    if cache_dir is None and not write_package_data:
+        print(f"the new {structure} fit is not saved: frictionlib/data/{cache.name} is package "
+              "data, replaced only with write_package_data=True (--write-package-data); "
+              "cache_dir= (--cache-dir) keeps it in a folder of yours")
+        # Through JSON, as a saved and reloaded file would be: the same numbers either way.
+        doc = json.loads(json.dumps(idf.model_document(fit, metadata=metadata),
+                                    allow_nan=False))
+        return idf.model_from_document(doc, f"emps_fit({structure!r})")
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    idf.save_model(fit, cache, metadata=metadata)
     return idf.load_model(cache)
 
 
@@ -463,7 +484,8 @@ EMPS_MODELS = {
 }
 
 
-def emps_comparison(refit=False):
+def emps_comparison(refit: bool = False, *, cache_dir: str | Path | None = None,
+                    write_package_data: bool = False) -> EmpsComparison | None:
     """IDIM-LS against output-error Coulomb and LuGre models on the EMPS benchmark.
 
     All three come from the estimation file: the published-style IDIM-LS
@@ -480,6 +502,8 @@ def emps_comparison(refit=False):
     ----------
     refit : bool
         Identify the output-error models again instead of using the cache.
+    cache_dir, write_package_data
+        Where a new fit may be kept (see :func:`emps_fit`); by default it is not saved.
 
     Returns
     -------
@@ -491,8 +515,10 @@ def emps_comparison(refit=False):
         return None
     est, val = pair
     idim = idf.idim_ls(est.t, est.qm, est.force)
-    fitted = {key: emps_fit(key, refit) for key in ("coulomb", "lugre")}
-    models = {"idim": idim_as_lugre(idim)}
+    fitted = {key: emps_fit(key, refit, cache_dir=cache_dir,
+                            write_package_data=write_package_data)
+              for key in ("coulomb", "lugre")}
+    models = {"idim": idim.to_lugre(ds.EMPS_COUNT)}
     models.update({k: (m.friction, m.cart, m.offset) for k, m in fitted.items()})
     records = {"estimation": est.to_record(), "validation": val.to_record()}
     controllers = {"estimation": emps_controller(est), "validation": emps_controller(val)}
@@ -579,20 +605,28 @@ def markdown_table(comparison):
     return "\n".join(lines)
 
 
-def main(argv=None):
-    """Print the EMPS comparison (``--refit``: identify the output-error models again first)."""
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="python -m frictionlib.studies.own_data",
-                                     description="EMPS: IDIM-LS against output-error Coulomb "
-                                     "and LuGre models (force prediction, closed-loop position)")
+def configure_cli(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m frictionlib emps`` (see :func:`run_cli`)."""
     parser.add_argument("--refit", action="store_true",
-                        help="identify the output-error models again (about 3 min of CPU) "
-                             "and rewrite frictionlib/data/emps_*_fit.json")
+                        help="identify the two output-error models again (about 3 min of CPU) "
+                             "instead of reading the cached fits")
+    parser.add_argument("--write-package-data", action="store_true",
+                        help="let the new fits replace frictionlib/data/emps_*_fit.json (the "
+                             "package's cache; without this flag they are not saved)")
+    parser.add_argument("--cache-dir", default=None, metavar="DIR",
+                        help="read and write the fits in DIR instead of frictionlib/data")
     parser.add_argument("--markdown", action="store_true",
                         help="print the comparison as the README's Markdown table")
-    args = parser.parse_args(argv)
-    comp = emps_comparison(refit=args.refit)
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    """Print the EMPS comparison; exit status 1 without the EMPS files, 2 on bad options."""
+    try:
+        comp = emps_comparison(refit=args.refit, cache_dir=args.cache_dir,
+                               write_package_data=args.write_package_data)
+    except ValueError as exc:
+        print(f"python -m frictionlib emps: error: {exc}", file=sys.stderr)
+        return 2
     if comp is None:
         return 1
     for check in comp.control_law:
@@ -608,7 +642,3 @@ def main(argv=None):
         print()
         print(comp.table.T.to_string(float_format=lambda v: f"{v:.4g}"))
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
