@@ -18,7 +18,9 @@ import json
 import os
 from dataclasses import dataclass
 from importlib import resources
+from importlib.resources.abc import Traversable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -31,7 +33,7 @@ __all__ = ["LAB_FILES", "lab_data_path", "load_lab", "load_glides", "load_veloci
            "load_emps_record", "load_emps_pair"]
 
 #: Lab data files by short name (all in the package folder ``frictionlib/data``).
-LAB_FILES = {
+LAB_FILES: dict[str, str] = {
     "glides": "lab_glides.csv",
     "velocity_step": "lab_velocity_step.csv",
     "open_loop_ramp": "lab_open_loop_ramp.csv",
@@ -47,21 +49,21 @@ OPEN_LOOP_KINDS = {"ramp": "open_loop_ramp", "decreasing": "open_loop_decreasing
 TRUTH_FILE = "lab_truth.json"
 
 #: The two benchmark files by ``kind``.
-EMPS_FILES = {"estimation": "DATA_EMPS.mat", "validation": "DATA_EMPS_PULSES.mat"}
+EMPS_FILES: dict[str, str] = {"estimation": "DATA_EMPS.mat", "validation": "DATA_EMPS_PULSES.mat"}
 
 #: Environment variable naming the folder that holds the EMPS ``.mat`` files.
-EMPS_ENV_VAR = "FRICTIONLIB_EMPS_DIR"
+EMPS_ENV_VAR: str = "FRICTIONLIB_EMPS_DIR"
 
 #: One count of the EMPS encoder on the load side [m]: 50 000 counts per revolution of the
 #: drive, 5·10⁻⁸ m (the data set's description).
-EMPS_COUNT = 5e-8
+EMPS_COUNT: float = 5e-8
 
 #: Lab time series that :func:`lab_record` turns into identification records: name → file key.
-LAB_RECORDS = {"ramp": "open_loop_ramp", "decreasing": "open_loop_decreasing",
+LAB_RECORDS: dict[str, str] = {"ramp": "open_loop_ramp", "decreasing": "open_loop_decreasing",
                "sine": "open_loop_sine", "step": "velocity_step", "presliding": "presliding"}
 
 
-def lab_data_path(name):
+def lab_data_path(name: str) -> Traversable:
     """Path of a packaged lab data file.
 
     Parameters
@@ -92,7 +94,7 @@ def lab_data_path(name):
     return path
 
 
-def load_lab(name):
+def load_lab(name: str) -> pd.DataFrame:
     """Read one packaged lab CSV file into a DataFrame (SI units, see the data README).
 
     Parameters
@@ -111,7 +113,7 @@ def load_lab(name):
         return pd.read_csv(fh, comment="#")
 
 
-def load_glides():
+def load_glides() -> pd.DataFrame:
     """The 40 steady glides (20 voltages from 4 to 13.5 V, both directions).
 
     Columns: ``glide`` (index), ``direction`` (+1/−1), ``u`` applied voltage
@@ -121,7 +123,7 @@ def load_glides():
     return load_lab("glides")
 
 
-def load_velocity_step():
+def load_velocity_step() -> pd.DataFrame:
     """The velocity step response (eqs. 5.9–5.13).
 
     Columns ``t`` [s], ``u`` [V], ``x_meas`` [m], ``v_meas`` [m/s].
@@ -129,7 +131,7 @@ def load_velocity_step():
     return load_lab("velocity_step")
 
 
-def load_open_loop(kind):
+def load_open_loop(kind: str) -> pd.DataFrame:
     """One open-loop log of figs. 5.2–5.4.
 
     Parameters
@@ -148,7 +150,7 @@ def load_open_loop(kind):
     return load_lab(OPEN_LOOP_KINDS[kind])
 
 
-def load_presliding():
+def load_presliding() -> pd.DataFrame:
     """The presliding test of fig. 5.8: force ramped slowly to ±1.7 N.
 
     Columns ``t`` [s], ``u`` [V], ``force`` = K u [N], ``x_meas`` [m] and the
@@ -158,13 +160,13 @@ def load_presliding():
     return load_lab("presliding")
 
 
-def load_lab_truth():
+def load_lab_truth() -> dict[str, Any]:
     """The lab plant's true parameters (``lab_truth.json``) as a nested dict (SI units)."""
     with lab_data_path(TRUTH_FILE).open("r", encoding="utf-8") as fh:
         return json.load(fh)
 
 
-def lab_record(name):
+def lab_record(name: str) -> Record:
     """One lab time series as a validated :class:`frictionlib.records.Record`.
 
     The position is the encoder's ``x_meas`` [m] with its count size, the
@@ -254,11 +256,11 @@ class EmpsData:
     source: str
 
     @property
-    def force(self):
+    def force(self) -> np.ndarray:
         """Drive force ``gtau · vir`` [N]."""
         return self.gtau * self.vir
 
-    def to_record(self):
+    def to_record(self) -> Record:
         """This record as a :class:`frictionlib.records.Record` (closed loop).
 
         Position ``qm`` [m] with the encoder count :data:`EMPS_COUNT`, input
@@ -277,7 +279,7 @@ def _repository_root():
     return Path(__file__).resolve().parent.parent
 
 
-def emps_dir():
+def emps_dir() -> Path:
     """The folder searched for the EMPS files.
 
     ``$FRICTIONLIB_EMPS_DIR`` if set, else ``<repo>/data/external/emps``.
@@ -297,7 +299,7 @@ def _download_hint(folder, file_name):
             f"${EMPS_ENV_VAR} to the folder that holds them.")
 
 
-def load_emps(kind="estimation"):
+def load_emps(kind: str = "estimation") -> EmpsData:
     """Read one EMPS ``.mat`` file.
 
     Parameters
@@ -329,13 +331,13 @@ def load_emps(kind="estimation"):
         raise FileNotFoundError(_download_hint(folder, EMPS_FILES[kind]))
     raw = loadmat(path)
 
-    def column(name):
+    def column(name: str) -> np.ndarray:
         if name not in raw:
             raise ValueError(f"{path}: variable {name!r} missing; expected t, qm, qg, vir, "
                              "gtau, kp, kv (and pulses_N in the validation file)")
         return np.asarray(raw[name], dtype=float).ravel()
 
-    def scalar(name):
+    def scalar(name: str) -> float:
         values = column(name)
         if values.size != 1:
             raise ValueError(f"{path}: {name!r} should be a scalar, has {values.size} values")
@@ -347,7 +349,7 @@ def load_emps(kind="estimation"):
                     pulses=pulses, source=str(path))
 
 
-def load_emps_record(kind="estimation"):
+def load_emps_record(kind: str = "estimation") -> Record | None:
     """One EMPS file as an identification :class:`~frictionlib.records.Record`, or None.
 
     Like :func:`load_emps`, but a missing file gives ``None`` and prints where
@@ -368,7 +370,7 @@ def load_emps_record(kind="estimation"):
         return None
 
 
-def load_emps_pair(skipped="this section"):
+def load_emps_pair(skipped: str = "this section") -> tuple[EmpsData, EmpsData] | None:
     """Both EMPS files, ``(estimation, validation)``, or None if one is absent.
 
     Like :func:`load_emps_record`: a missing file gives ``None`` and prints

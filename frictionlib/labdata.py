@@ -27,7 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -48,13 +48,13 @@ __all__ = ["SEED", "LabPlant", "DEFAULT_LAB_PLANT", "shipped_plant", "GLIDE_VOLT
 PACKAGE_DATA: Path = Path(__file__).resolve().parent / "data"
 
 #: Seed of all randomness in the generator.
-SEED = 20_05_1999
+SEED: int = 20_05_1999
 
 #: The 20 glide voltages of §5.3: 4 V to 13.5 V in 0.5 V steps [V].
-GLIDE_VOLTAGES = tuple(np.round(np.arange(4.0, 13.51, 0.5), 3))
+GLIDE_VOLTAGES: tuple[float, ...] = tuple(np.round(np.arange(4.0, 13.51, 0.5), 3))
 
 #: Open-loop inputs of figs. 5.2–5.4: name → (u(t) [V], duration [s]).
-OPEN_LOOP_INPUTS = {
+OPEN_LOOP_INPUTS: dict[str, tuple[Callable[[float], float], float]] = {
     "ramp": (lambda t: 2.0 * t, 3.0),
     "decreasing": (lambda t: 10.0 / (1.0 + 2.0 * t), 3.0),
     "sine": (lambda t: 6.0 * math.sin(2.0 * t), 2.0 * math.pi),
@@ -93,7 +93,7 @@ class LabPlant:
         Logging rate [Hz].
     """
 
-    friction: object = field(default_factory=_default_friction)
+    friction: LuGre | DirectionalLuGre = field(default_factory=_default_friction)
     cart: Cart = Cart(m=2.1, K=0.667, u_max=24.0)
     ripple_amplitude: float = 0.08
     ripple_wavelength: float = 0.04
@@ -102,7 +102,7 @@ class LabPlant:
     velocity_noise: float = 0.01
     sample_rate: float = 1000.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not isinstance(self.friction, (LuGre, DirectionalLuGre)):
             raise ValueError(f"LabPlant.friction = {self.friction!r}: LuGre or DirectionalLuGre")
         if not isinstance(self.cart, Cart) or not isinstance(self.sensing, Sensing):
@@ -117,7 +117,7 @@ class LabPlant:
         validate_number("LabPlant", "sample_rate", self.sample_rate, low=0, low_open=True,
                         allowed="must be > 0 Hz")
 
-    def ripple(self, t, x, v):
+    def ripple(self, t: float, x: float, v: float) -> float:
         """The position-dependent track force [N] at position x [m] (``external_force``)."""
         return self.ripple_amplitude * math.sin(2.0 * math.pi * x / self.ripple_wavelength
                                                 + self.ripple_phase)
@@ -166,7 +166,7 @@ class LabPlant:
         }
 
 
-DEFAULT_LAB_PLANT = LabPlant()
+DEFAULT_LAB_PLANT: LabPlant = LabPlant()
 
 
 def shipped_plant() -> LabPlant:
@@ -186,7 +186,8 @@ def shipped_plant() -> LabPlant:
     return LabPlant.from_dict(load_lab_truth())
 
 
-def run(plant, voltage, duration, rng, *, initial_x=0.0):
+def run(plant: LabPlant, voltage: Callable[[float], float], duration: float,
+        rng: np.random.Generator, *, initial_x: float = 0.0) -> pd.DataFrame:
     """One logged open-loop run on the lab plant.
 
     Parameters
@@ -219,8 +220,14 @@ def run(plant, voltage, duration, rng, *, initial_x=0.0):
                          "v_meas": v_meas, "x_true": d["x"].to_numpy()})
 
 
-def make_glides(plant=DEFAULT_LAB_PLANT, rng=None, voltages=GLIDE_VOLTAGES, *,
-                duration=4.5, window=1.0):
+def _constant(u: float) -> Callable[[float], float]:
+    """The input ``u(t) = u`` [V]."""
+    return lambda t: u
+
+
+def make_glides(plant: LabPlant = DEFAULT_LAB_PLANT, rng: np.random.Generator | None = None,
+                voltages: Sequence[float] = GLIDE_VOLTAGES, *, duration: float = 4.5,
+                window: float = 1.0) -> pd.DataFrame:
     """Steady glides at constant voltage in both directions (§5.3, eq. 5.8).
 
     Each glide starts at rest, runs ``duration`` seconds (≥ 8 mechanical time
@@ -237,11 +244,11 @@ def make_glides(plant=DEFAULT_LAB_PLANT, rng=None, voltages=GLIDE_VOLTAGES, *,
         [m/s], ``F_ss = K u`` [N], ``K`` [N/V].
     """
     rng = np.random.default_rng(SEED) if rng is None else rng
-    rows = []
+    rows: list[dict[str, Any]] = []
     n_window = int(round(window * plant.sample_rate))
     for direction in (1, -1):
         for u0 in voltages:
-            log = run(plant, lambda t, u=direction * u0: u, duration, rng,
+            log = run(plant, _constant(direction * u0), duration, rng,
                       initial_x=-4.0 * direction)
             tail = log.iloc[-n_window:]
             u_applied = float(tail["u"].mean())
@@ -251,8 +258,9 @@ def make_glides(plant=DEFAULT_LAB_PLANT, rng=None, voltages=GLIDE_VOLTAGES, *,
     return pd.DataFrame(rows)
 
 
-def make_velocity_step(plant=DEFAULT_LAB_PLANT, rng=None, *, amplitude=12.0, t_step=0.1,
-                       duration=3.0):
+def make_velocity_step(plant: LabPlant = DEFAULT_LAB_PLANT,
+                       rng: np.random.Generator | None = None, *, amplitude: float = 12.0,
+                       t_step: float = 0.1, duration: float = 3.0) -> pd.DataFrame:
     """Velocity response to a voltage step of ``amplitude`` [V] at ``t_step`` [s].
 
     The experiment of eqs. (5.9)–(5.13).
@@ -263,7 +271,8 @@ def make_velocity_step(plant=DEFAULT_LAB_PLANT, rng=None, *, amplitude=12.0, t_s
     return log.drop(columns="x_true")
 
 
-def make_open_loop(kind, plant=DEFAULT_LAB_PLANT, rng=None):
+def make_open_loop(kind: str, plant: LabPlant = DEFAULT_LAB_PLANT,
+                   rng: np.random.Generator | None = None) -> pd.DataFrame:
     """Open-loop log of figs. 5.2–5.4: ``kind`` in {"ramp", "decreasing", "sine"}."""
     if kind not in OPEN_LOOP_INPUTS:
         raise ValueError(f"make_open_loop(kind={kind!r}): allowed {', '.join(OPEN_LOOP_INPUTS)}")
@@ -273,7 +282,7 @@ def make_open_loop(kind, plant=DEFAULT_LAB_PLANT, rng=None):
     return run(plant, voltage, duration, rng).drop(columns="x_true")
 
 
-def presliding_force(t, peak=1.7, ramp=3.0, hold=1.0):
+def presliding_force(t: float, peak: float = 1.7, ramp: float = 3.0, hold: float = 1.0) -> float:
     """Applied force [N] of the presliding test (fig. 5.8).
 
     Up to +peak, hold, down to −peak, up to +peak.
@@ -293,7 +302,8 @@ def presliding_force(t, peak=1.7, ramp=3.0, hold=1.0):
     return peak
 
 
-def make_presliding(plant=DEFAULT_LAB_PLANT, rng=None, *, peak=1.7, ramp=3.0, hold=1.0):
+def make_presliding(plant: LabPlant = DEFAULT_LAB_PLANT, rng: np.random.Generator | None = None,
+                    *, peak: float = 1.7, ramp: float = 3.0, hold: float = 1.0) -> pd.DataFrame:
     """Presliding test of fig. 5.8: the force ramped slowly to ±``peak`` [N], below F_S.
 
     Logged at 200 Hz (the motion is slow). Columns ``t`` [s], ``u`` [V],

@@ -22,7 +22,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pandas as pd
@@ -239,12 +239,20 @@ class Record:
     @property
     def drive_force(self) -> np.ndarray:
         """The drive force [N]: ``K u``, or the logged force."""
-        return self.K * self.u if self.u is not None else self.force
+        if self.u is not None:
+            return self.input_gain * self.u
+        return cast(np.ndarray, self.force)
 
     @property
     def input(self) -> np.ndarray:
         """The input as logged: u [V] or force [N]."""
-        return self.u if self.u is not None else self.force
+        return self.u if self.u is not None else cast(np.ndarray, self.force)
+
+    @property
+    def input_gain(self) -> float:
+        """Force per unit of :attr:`input`: K [N/V] for a voltage, 1 for a force input."""
+        # Validated together: K is given exactly when the input is a voltage.
+        return self.K if self.K is not None else 1.0
 
     @property
     def closed_loop(self) -> bool:

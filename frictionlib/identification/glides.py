@@ -13,8 +13,9 @@ SI units throughout: m/s, N, N·s/m.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pandas as pd
@@ -283,11 +284,12 @@ def fit_steady_state_directional(v: Any, F: Any, vs: float | tuple[float, float]
     owner = "fit_steady_state_directional"
     v, F = _check_glides(v, F, owner)
     if np.ndim(vs) == 0:
-        vs_pos = vs_neg = vs
+        vs_pos = vs_neg = cast(float, vs)
     else:
-        if len(vs) != 2:
+        pair = list(cast(Sequence[float], vs))
+        if len(pair) != 2:
             raise ValueError(f"{owner}: vs = {vs!r}; give one value or (vs_pos, vs_neg)")
-        vs_pos, vs_neg = vs
+        vs_pos, vs_neg = pair
     pos, neg = v > 0, v < 0
     if pos.sum() < 4 or neg.sum() < 4:
         raise ValueError(f"{owner}: {int(pos.sum())} glides with v > 0 and {int(neg.sum())} "

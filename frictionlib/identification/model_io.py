@@ -193,6 +193,7 @@ def model_from_document(doc: Any, owner: str = "model_from_document") -> Identif
         raise ValueError(f"{owner} is not a {MODEL_FORMAT} file (written by "
                          "identification.save_model)")
     fr = doc["friction"]
+    friction: LuGre | DirectionalLuGre
     if fr.get("type") == "DirectionalLuGre":
         friction = DirectionalLuGre(LuGre(**fr["positive"]), LuGre(**fr["negative"]))
     elif fr.get("type") == "LuGre":

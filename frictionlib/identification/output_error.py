@@ -388,7 +388,7 @@ class OutputErrorProblem:
         self.directional, self.stribeck, self.delta, self.vs0 = directional, stribeck, delta, vs0
         self.controller = controller
         self.closed = controller is not None
-        self.K = records[0].K if records[0].u is not None else 1.0
+        self.K = records[0].input_gain
         self.u_max = u_max
         self.blocks: list[slice] = []
         pos = 0
@@ -593,7 +593,7 @@ def _check_records(records: Record | Sequence[Record],
     if open_u := [r.name for r in records if (r.u is None) != (records[0].u is None)]:
         raise ValueError(f"identify: records {open_u} give the input differently (voltage or "
                          "force) from the first; use one kind")
-    Ks = {r.K for r in records}
+    Ks = {r.input_gain for r in records}
     if len(Ks) > 1:
         raise ValueError(f"identify: the records have different force constants {sorted(Ks)}")
     return records

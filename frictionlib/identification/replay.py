@@ -176,7 +176,7 @@ def simulate_record(record: Record, friction: LuGre | DirectionalLuGre, cart: Ca
         raise ValueError(f"simulate_record: record = {record!r} must be a Record")
     fs = record.sample_rate
     duration = (record.n - 1) / fs
-    K = record.K if record.u is not None else 1.0
+    K = record.input_gain
     drive = record.input
     u_max = 2.0 * float(np.max(np.abs(drive))) + 1.0
     sim_cart = Cart(m=cart.m, K=K, u_max=u_max if controller is None else cart.u_max)

@@ -26,7 +26,9 @@ SI units throughout: m, m/s, N, V, kg, s.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 import pandas as pd
@@ -36,6 +38,9 @@ from .. import friction as fr
 from .. import identification as idf
 from .. import labdata
 from ..params import Cart, DirectionalLuGre, LuGre, validate_number
+
+#: A model of the open-loop comparison: LuGre (either kind) or the thesis's linear model.
+Model = LuGre | DirectionalLuGre | idf.LinearViscous
 
 __all__ = [
     "THESIS", "MODEL_LABELS", "OPEN_LOOP_FIGURES",
@@ -48,11 +53,12 @@ __all__ = [
 #: Numbers the thesis states in ch. 5 (SI units): the final model of §5.4, the
 #: mass of §5.3, the printed ω_n and ξ of §5.3 (ERRATA E6), the linear model's β
 #: of figs. 5.2–5.4 and v_s initially tried (§5.3).
-THESIS = dict(sigma0=1e5, sigma1=495.0, sigma2=4.6, Fc=2.0, Fs=2.15, vs=0.005, vs_initial=0.01,
-              m=2.0, K=0.667, xi=0.5, omega_n_printed=250.0, beta_linear=idf.THESIS_LINEAR_BETA)
+THESIS: dict[str, float] = dict(
+    sigma0=1e5, sigma1=495.0, sigma2=4.6, Fc=2.0, Fs=2.15, vs=0.005, vs_initial=0.01, m=2.0,
+    K=0.667, xi=0.5, omega_n_printed=250.0, beta_linear=idf.THESIS_LINEAR_BETA)
 
 #: Model keys of :func:`identified_models` → label for legends and tables.
-MODEL_LABELS = {
+MODEL_LABELS: dict[str, str] = {
     "lugre_thesis": "LuGre, thesis §5.4 values",
     "linear_thesis": "linear, β = 5.5 N·s/m (thesis)",
     "lugre_symmetric": "LuGre, identified (symmetric)",
@@ -61,8 +67,9 @@ MODEL_LABELS = {
 }
 
 #: Open-loop log → (thesis figure, input).
-OPEN_LOOP_FIGURES = {"ramp": ("5.2", "u = 2t"), "decreasing": ("5.3", "u = 10/(1 + 2t)"),
-                     "sine": ("5.4", "u = 6 sin 2t")}
+OPEN_LOOP_FIGURES: dict[str, tuple[str, str]] = {
+    "ramp": ("5.2", "u = 2t"), "decreasing": ("5.3", "u = 10/(1 + 2t)"),
+    "sine": ("5.4", "u = 6 sin 2t")}
 
 
 # ---------------------------------------------------------------------------------------
@@ -95,7 +102,7 @@ class GlideStudy:
     table: pd.DataFrame
 
 
-def glide_study(vs=THESIS["vs"]):
+def glide_study(vs: float = THESIS["vs"]) -> GlideStudy:
     """Fit eq. (5.8) (ERRATA E1) to the lab glides, symmetric and per direction.
 
     Parameters
@@ -112,7 +119,8 @@ def glide_study(vs=THESIS["vs"]):
     g = ds.load_glides()
     sym = idf.fit_steady_state(g["v_ss"], g["F_ss"], vs)
     dirf = idf.fit_steady_state_directional(g["v_ss"], g["F_ss"], vs)
-    truth = labdata.shipped_plant().friction
+    # The lab plant's friction is per direction (LabPlant.from_dict always makes one).
+    truth = cast(DirectionalLuGre, labdata.shipped_plant().friction)
     rows = {}
     for name, label in (("Fc", "Fc [N]"), ("Fs", "Fs [N]"), ("sigma2", "σ2 [N·s/m]")):
         rows[label] = {
@@ -126,7 +134,7 @@ def glide_study(vs=THESIS["vs"]):
                       table=pd.DataFrame(rows).T)
 
 
-def glide_curves(study, v=None):
+def glide_curves(study: GlideStudy, v: Any = None) -> pd.DataFrame:
     """Steady-state friction curves F_ss(v) (eq. 5.2, ERRATA E1) of the fits, truth and thesis.
 
     Parameters
@@ -152,7 +160,7 @@ def glide_curves(study, v=None):
         "thesis": fr.steady_state_friction(LuGre(), v)})
 
 
-def vs_scan(vs_values=None):
+def vs_scan(vs_values: Any = None) -> pd.DataFrame:
     """RMS residual of eq. (5.8) versus the hand-picked v_s (the thesis picks it by hand, §5.3).
 
     Parameters
@@ -214,7 +222,7 @@ class StepStudy:
     table: pd.DataFrame
 
 
-def step_study(coulomb=None):
+def step_study(coulomb: float | None = None) -> StepStudy:
     """Fit eq. (5.12) to the lab velocity step; β and m by eq. (5.13), as printed and corrected.
 
     Parameters
@@ -261,7 +269,8 @@ def step_study(coulomb=None):
                      t_step=t_step, table=pd.DataFrame(rows).T)
 
 
-def bristle_table(m, sigma2, sigma0=THESIS["sigma0"], xi=THESIS["xi"]):
+def bristle_table(m: float, sigma2: float, sigma0: float = THESIS["sigma0"],
+                  xi: float = THESIS["xi"]) -> pd.DataFrame:
     """σ1 by eqs. (5.14)–(5.15): the thesis's numbers as printed, corrected (E6), and identified.
 
     Parameters
@@ -303,7 +312,8 @@ def bristle_table(m, sigma2, sigma0=THESIS["sigma0"], xi=THESIS["xi"]):
 # Open-loop validation, figs. 5.2–5.4
 # ---------------------------------------------------------------------------------------
 
-def identified_models(glides=None, step=None, xi=THESIS["xi"]):
+def identified_models(glides: GlideStudy | None = None, step: StepStudy | None = None,
+                      xi: float = THESIS["xi"]) -> dict[str, tuple[Model, Cart]]:
     """The models compared with the open-loop logs, each with its cart.
 
     Parameters
@@ -343,7 +353,8 @@ def identified_models(glides=None, step=None, xi=THESIS["xi"]):
     }
 
 
-def open_loop_validation(kind, models=None):
+def open_loop_validation(kind: str, models: Mapping[str, tuple[Model, Cart]] | None = None
+                         ) -> idf.OpenLoopComparison:
     """Replay one lab open-loop log on the models (figs. 5.2–5.4).
 
     Parameters
@@ -378,8 +389,9 @@ def open_loop_validation(kind, models=None):
     return idf.OpenLoopComparison(data, metrics)
 
 
-def bristle_sensitivity(kind="ramp", sigma0_values=(0.5e5, 1e5, 2e5),
-                        sigma1_values=None, base=None):
+def bristle_sensitivity(kind: str = "ramp", sigma0_values: Sequence[float] = (0.5e5, 1e5, 2e5),
+                        sigma1_values: Sequence[float] | None = None,
+                        base: tuple[Model, Cart] | None = None) -> pd.DataFrame:
     """RMS open-loop error for several σ0, σ1.
 
     Thesis §5.3: "minor variations … have little affect".
@@ -436,7 +448,7 @@ def _ratio_at(data, key, t):
     return float(data[f"x_{key}"].iloc[i] / x_log) if x_log != 0 else math.nan
 
 
-def open_loop_table(comparisons):
+def open_loop_table(comparisons: Mapping[str, idf.OpenLoopComparison]) -> pd.DataFrame:
     """Error metrics of every model on every log.
 
     Parameters
@@ -464,7 +476,7 @@ def open_loop_table(comparisons):
     return pd.DataFrame(rows).set_index(["log", "model"])
 
 
-def travel_asymmetry(comparison):
+def travel_asymmetry(comparison: idf.OpenLoopComparison) -> pd.DataFrame:
     """Distance travelled to the right and to the left (fig. 5.4: "farther to the left").
 
     Parameters
@@ -530,7 +542,7 @@ class EmpsStudy:
     pulses: ds.EmpsData
 
 
-def emps_study(**idim_kwargs):
+def emps_study(**idim_kwargs: Any) -> EmpsStudy | None:
     """IDIM-LS on EMPS, symmetric and asymmetric friction, validated on the pulse file.
 
     Parameters
@@ -570,7 +582,9 @@ def emps_study(**idim_kwargs):
                      summary=pd.DataFrame(summary).T, estimation=est, pulses=val)
 
 
-def emps_cutoff_sensitivity(study, cutoffs=(50.0, 100.0, 150.0, 200.0)):
+def emps_cutoff_sensitivity(study: EmpsStudy,
+                            cutoffs: Sequence[float] = (50.0, 100.0, 150.0, 200.0)
+                            ) -> pd.DataFrame:
     """Symmetric IDIM estimates for several Butterworth cut-offs (is the result the recipe's?).
 
     Parameters

@@ -32,7 +32,7 @@ import hashlib
 import json
 import math
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,7 +43,8 @@ import pandas as pd
 from .. import datasets as ds
 from .. import identification as idf
 from ..controllers import EmpsCascade
-from ..params import Cart, LuGre, Sensing, validate_number
+from ..params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
+from ..records import Record
 
 __all__ = ["LAB_PLANT_NOTE", "lab_identification", "truth_values", "truth_table",
            "lab_validation", "malformed_examples", "fine_encoder_record",
@@ -52,24 +53,26 @@ __all__ = ["LAB_PLANT_NOTE", "lab_identification", "truth_values", "truth_table"
            "EmpsComparison", "emps_comparison", "markdown_table", "configure_cli", "run_cli"]
 
 #: What the lab data are (shown beside every lab result).
-LAB_PLANT_NOTE = ("simulated measurements of the frictionlib lab plant (frictionlib.labdata), "
+LAB_PLANT_NOTE: str = ("simulated measurements of the frictionlib lab plant (frictionlib.labdata), "
                   "not the thesis's recordings: friction higher for v > 0, a position ripple "
                   "the LuGre model does not have, a 45.4 µm encoder count, an 8-bit DAC")
 
 #: Where :func:`emps_fit` keeps its identified models (written by ``--refit``).
-EMPS_CACHE = {name: Path(__file__).resolve().parent.parent / "data" / f"emps_{name}_fit.json"
-              for name in ("lugre", "coulomb")}
+EMPS_CACHE: dict[str, Path] = {
+    name: Path(__file__).resolve().parent.parent / "data" / f"emps_{name}_fit.json"
+    for name in ("lugre", "coulomb")}
 
 #: The output-error settings of the cached EMPS fit.
-EMPS_FIT_SETTINGS = dict(offset=True, starts=3, seed=0)
+EMPS_FIT_SETTINGS: dict[str, Any] = dict(offset=True, starts=3, seed=0)
 
 
 # ---------------------------------------------------------------------------------------
 # The simulated lab data
 # ---------------------------------------------------------------------------------------
 
-def lab_identification(records=("sine",), *, directional=True, glides=True, starts=1, seed=0,
-                       **kwargs):
+def lab_identification(records: Sequence[str] = ("sine",), *, directional: bool = True,
+                       glides: bool = True, starts: int = 1, seed: int = 0,
+                       **kwargs: Any) -> idf.Identification:
     """:func:`identification.identify` on lab records (and the lab glides for stage i).
 
     Parameters
@@ -95,7 +98,7 @@ def lab_identification(records=("sine",), *, directional=True, glides=True, star
                         **kwargs)
 
 
-def truth_values(directional=True):
+def truth_values(directional: bool = True) -> dict[str, float]:
     """The lab plant's true parameters (``lab_truth.json``) by :func:`identification.identify`'s
     names; for a symmetric fit the two directions' mean (the plant has no single value).
 
@@ -116,7 +119,7 @@ def truth_values(directional=True):
     return out
 
 
-def truth_table(fit):
+def truth_table(fit: idf.Identification) -> pd.DataFrame:
     """Estimates beside the lab plant's truth: is the truth inside the 95 % interval?
 
     Parameters
@@ -146,7 +149,8 @@ def truth_table(fit):
     return pd.DataFrame(rows).set_index("parameter")
 
 
-def lab_validation(fit, records=("ramp", "decreasing")):
+def lab_validation(fit: idf.Identification,
+                   records: Sequence[str] = ("ramp", "decreasing")) -> pd.DataFrame:
     """Fit metrics of an identified model on other lab records (cross-validation).
 
     Returns
@@ -158,7 +162,7 @@ def lab_validation(fit, records=("ramp", "decreasing")):
     return pd.DataFrame(rows).set_index("record")
 
 
-def malformed_examples():
+def malformed_examples() -> pd.DataFrame:
     """What :class:`identification.Record` says about broken copies of the lab sine log.
 
     Returns
@@ -185,7 +189,7 @@ def malformed_examples():
     rows = []
     for case, frame in cases.items():
         try:
-            idf.Record.from_frame(frame, cols, K=0.667)
+            Record.from_frame(frame, cols, K=0.667)
             message = "accepted"
         except ValueError as exc:
             message = str(exc)
@@ -193,8 +197,9 @@ def malformed_examples():
     return pd.DataFrame(rows).set_index("case")
 
 
-def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=None,
-                        encoder_phase=0.0):
+def fine_encoder_record(resolution: float = 1e-7, *, duration: float = 3.0,
+                        friction: LuGre | DirectionalLuGre | None = None,
+                        cart: Cart | None = None, encoder_phase: float = 0.0) -> Record:
     """A simulated open-loop record of the thesis's model read by a fine encoder.
 
     The counterpart of the lab data with an encoder that *can* see presliding
@@ -222,7 +227,7 @@ def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=No
     friction = LuGre() if friction is None else friction
     cart = Cart() if cart is None else cart
 
-    def force(t):
+    def force(t: float) -> float:
         if t < 0.25:
             return 1.2
         if t < 0.5:
@@ -235,7 +240,7 @@ def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=No
                       dac_bits=None, encoder_phase=encoder_phase)
     d = simulate_open_loop(lambda t: force(t) / cart.K, duration, 1000.0, friction=friction,
                            cart=cart, sensing=sensing).data
-    return idf.Record(t=d["t"].to_numpy(), x=d["x_meas"].to_numpy(), u=d["u"].to_numpy(),
+    return Record(t=d["t"].to_numpy(), x=d["x_meas"].to_numpy(), u=d["u"].to_numpy(),
                       K=cart.K, resolution=resolution,
                       name=f"simulated, {resolution * 1e6:g} µm encoder")
 
@@ -271,7 +276,7 @@ class ControlLawCheck:
     pulse_gain: float | None
     samples: int
 
-    def sentence(self):
+    def sentence(self) -> str:
         """The check in words."""
         pulses = ("" if self.pulse_gain is None else
                   f" after adding {self.pulse_gain:.4g} V per unit of pulses_N")
@@ -280,7 +285,7 @@ class ControlLawCheck:
                 f"{self.max_abs * 1e3:.3g} mV){pulses}, over {self.samples} samples")
 
 
-def emps_control_law(data):
+def emps_control_law(data: ds.EmpsData) -> ControlLawCheck:
     """Check the cascade ``kv (kp (qg − qm) − v̂)`` with the two-tap v̂ against the logged vir.
 
     Parameters
@@ -309,7 +314,7 @@ def emps_control_law(data):
                            pulse_gain=gain, samples=int(k.size))
 
 
-def emps_controller(data):
+def emps_controller(data: ds.EmpsData) -> Callable[[Record], EmpsCascade]:
     """``controller(record)`` factory for :func:`identification.identify`/`simulate_record`.
 
     The cascade of :class:`~frictionlib.controllers.EmpsCascade` with the file's kp, kv, its
@@ -318,15 +323,16 @@ def emps_controller(data):
     by the gain :func:`emps_control_law` finds in the log.
     """
     check = emps_control_law(data)
-    pulses = None if check.pulse_gain is None else check.pulse_gain * data.pulses
+    pulses = (None if check.pulse_gain is None or data.pulses is None
+              else check.pulse_gain * data.pulses)
 
-    def make(record):
+    def make(record: Record) -> EmpsCascade:
         return EmpsCascade(data.kp, data.kv, record.x_ref, pulses)
 
     return make
 
 
-def cascade_stiffness(kp, kv, gtau):
+def cascade_stiffness(kp: float, kv: float, gtau: float) -> float:
     """Static stiffness of the cascade at standstill, ``gtau · kv · kp`` [N/m].
 
     A position error e [m] at rest (v̂ = 0) makes the drive push with
@@ -351,7 +357,7 @@ def _sha256(path):
 
 
 #: The command that identifies the cached EMPS fits again (their provenance in the metadata).
-EMPS_REFIT_COMMAND = "python -m frictionlib emps --refit --write-package-data"
+EMPS_REFIT_COMMAND: str = "python -m frictionlib emps --refit --write-package-data"
 
 
 def _emps_cache(structure: str, cache_dir: str | Path | None) -> Path:
@@ -477,7 +483,7 @@ class EmpsComparison:
 
 
 #: Row names of :attr:`EmpsComparison.table`.
-EMPS_MODELS = {
+EMPS_MODELS: dict[str, str] = {
     "idim": "IDIM-LS (published recipe): Coulomb + viscous + offset",
     "coulomb": "Coulomb + viscous + offset, closed-loop output error",
     "lugre": "LuGre with Stribeck + offset, closed-loop output error",
@@ -515,10 +521,14 @@ def emps_comparison(refit: bool = False, *, cache_dir: str | Path | None = None,
         return None
     est, val = pair
     idim = idf.idim_ls(est.t, est.qm, est.force)
-    fitted = {key: emps_fit(key, refit, cache_dir=cache_dir,
-                            write_package_data=write_package_data)
-              for key in ("coulomb", "lugre")}
-    models = {"idim": idim.to_lugre(ds.EMPS_COUNT)}
+    fitted: dict[str, idf.IdentifiedModel] = {}
+    for key in ("coulomb", "lugre"):
+        model = emps_fit(key, refit, cache_dir=cache_dir, write_package_data=write_package_data)
+        if model is None:          # the files went missing between the two reads
+            return None
+        fitted[key] = model
+    models: dict[str, tuple[LuGre | DirectionalLuGre, Cart, float]] = {
+        "idim": idim.to_lugre(ds.EMPS_COUNT)}
     models.update({k: (m.friction, m.cart, m.offset) for k, m in fitted.items()})
     records = {"estimation": est.to_record(), "validation": val.to_record()}
     controllers = {"estimation": emps_controller(est), "validation": emps_controller(val)}
@@ -575,7 +585,7 @@ def emps_comparison(refit: bool = False, *, cache_dir: str | Path | None = None,
                                         for k, r in records.items()})
 
 
-def markdown_table(comparison):
+def markdown_table(comparison: EmpsComparison) -> str:
     """The comparison as a Markdown table (the README's), numbers as computed.
 
     Parameters
