@@ -79,7 +79,7 @@ COMMANDS = {
         summary="the EMPS benchmark (real servo data, not shipped): IDIM-LS against closed-loop "
                 "output-error Coulomb and LuGre models, force prediction and closed-loop "
                 "position (notebook 05b's table; --markdown for the README's)",
-        runtime="≈ 10 s from the cached fits; --refit ≈ 3 min of CPU",
+        runtime="≈ 16 s from the cached fits (5 CPU-s); --refit adds about 3 min of CPU",
         configure="frictionlib.studies.own_data:configure_cli",
         run="frictionlib.studies.own_data:run_cli"),
 }
