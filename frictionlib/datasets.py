@@ -18,10 +18,14 @@ import json
 import os
 from dataclasses import dataclass
 from importlib import resources
+from importlib.resources.abc import Traversable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from .records import Record
 
 __all__ = ["LAB_FILES", "lab_data_path", "load_lab", "load_glides", "load_velocity_step",
            "load_open_loop", "load_presliding", "load_lab_truth", "LAB_RECORDS", "lab_record",
@@ -29,7 +33,7 @@ __all__ = ["LAB_FILES", "lab_data_path", "load_lab", "load_glides", "load_veloci
            "load_emps_record", "load_emps_pair"]
 
 #: Lab data files by short name (all in the package folder ``frictionlib/data``).
-LAB_FILES = {
+LAB_FILES: dict[str, str] = {
     "glides": "lab_glides.csv",
     "velocity_step": "lab_velocity_step.csv",
     "open_loop_ramp": "lab_open_loop_ramp.csv",
@@ -45,21 +49,21 @@ OPEN_LOOP_KINDS = {"ramp": "open_loop_ramp", "decreasing": "open_loop_decreasing
 TRUTH_FILE = "lab_truth.json"
 
 #: The two benchmark files by ``kind``.
-EMPS_FILES = {"estimation": "DATA_EMPS.mat", "validation": "DATA_EMPS_PULSES.mat"}
+EMPS_FILES: dict[str, str] = {"estimation": "DATA_EMPS.mat", "validation": "DATA_EMPS_PULSES.mat"}
 
 #: Environment variable naming the folder that holds the EMPS ``.mat`` files.
-EMPS_ENV_VAR = "FRICTIONLIB_EMPS_DIR"
+EMPS_ENV_VAR: str = "FRICTIONLIB_EMPS_DIR"
 
 #: One count of the EMPS encoder on the load side [m]: 50 000 counts per revolution of the
 #: drive, 5·10⁻⁸ m (the data set's description).
-EMPS_COUNT = 5e-8
+EMPS_COUNT: float = 5e-8
 
 #: Lab time series that :func:`lab_record` turns into identification records: name → file key.
-LAB_RECORDS = {"ramp": "open_loop_ramp", "decreasing": "open_loop_decreasing",
+LAB_RECORDS: dict[str, str] = {"ramp": "open_loop_ramp", "decreasing": "open_loop_decreasing",
                "sine": "open_loop_sine", "step": "velocity_step", "presliding": "presliding"}
 
 
-def lab_data_path(name):
+def lab_data_path(name: str) -> Traversable:
     """Path of a packaged lab data file.
 
     Parameters
@@ -85,11 +89,12 @@ def lab_data_path(name):
         known = ", ".join(sorted(LAB_FILES))
         raise ValueError(f"lab data {name!r}: not a packaged file; known names: {known} "
                          f"(or a file name in frictionlib/data, e.g. {TRUTH_FILE!r}). "
-                         "Regenerate the files with `python -m frictionlib.labdata`.")
+                         "Regenerate the files with "
+                         "`python -m frictionlib.labdata --write-package-data`.")
     return path
 
 
-def load_lab(name):
+def load_lab(name: str) -> pd.DataFrame:
     """Read one packaged lab CSV file into a DataFrame (SI units, see the data README).
 
     Parameters
@@ -108,7 +113,7 @@ def load_lab(name):
         return pd.read_csv(fh, comment="#")
 
 
-def load_glides():
+def load_glides() -> pd.DataFrame:
     """The 40 steady glides (20 voltages from 4 to 13.5 V, both directions).
 
     Columns: ``glide`` (index), ``direction`` (+1/−1), ``u`` applied voltage
@@ -118,7 +123,7 @@ def load_glides():
     return load_lab("glides")
 
 
-def load_velocity_step():
+def load_velocity_step() -> pd.DataFrame:
     """The velocity step response (eqs. 5.9–5.13).
 
     Columns ``t`` [s], ``u`` [V], ``x_meas`` [m], ``v_meas`` [m/s].
@@ -126,7 +131,7 @@ def load_velocity_step():
     return load_lab("velocity_step")
 
 
-def load_open_loop(kind):
+def load_open_loop(kind: str) -> pd.DataFrame:
     """One open-loop log of figs. 5.2–5.4.
 
     Parameters
@@ -145,7 +150,7 @@ def load_open_loop(kind):
     return load_lab(OPEN_LOOP_KINDS[kind])
 
 
-def load_presliding():
+def load_presliding() -> pd.DataFrame:
     """The presliding test of fig. 5.8: force ramped slowly to ±1.7 N.
 
     Columns ``t`` [s], ``u`` [V], ``force`` = K u [N], ``x_meas`` [m] and the
@@ -155,14 +160,14 @@ def load_presliding():
     return load_lab("presliding")
 
 
-def load_lab_truth():
+def load_lab_truth() -> dict[str, Any]:
     """The lab plant's true parameters (``lab_truth.json``) as a nested dict (SI units)."""
     with lab_data_path(TRUTH_FILE).open("r", encoding="utf-8") as fh:
         return json.load(fh)
 
 
-def lab_record(name):
-    """One lab time series as a validated :class:`frictionlib.identification.Record`.
+def lab_record(name: str) -> Record:
+    """One lab time series as a validated :class:`frictionlib.records.Record`.
 
     The position is the encoder's ``x_meas`` [m] with its count size, the
     input the applied voltage ``u`` [V] with K = 0.667 N/V (both from
@@ -177,7 +182,7 @@ def lab_record(name):
 
     Returns
     -------
-    identification.Record
+    records.Record
 
     Raises
     ------
@@ -197,8 +202,6 @@ def lab_record(name):
     >>> rec.n, rec.sample_rate, round(rec.resolution * 1e6, 2)      # samples, Hz, µm
     (6284, 1000.0, 45.38)
     """
-    from .identification import Record  # identification sits above datasets in the layers
-
     key = LAB_RECORDS.get(name, name)
     if key not in LAB_RECORDS.values():
         raise ValueError(f"lab_record({name!r}): allowed: {', '.join(LAB_RECORDS)}")
@@ -253,18 +256,16 @@ class EmpsData:
     source: str
 
     @property
-    def force(self):
+    def force(self) -> np.ndarray:
         """Drive force ``gtau · vir`` [N]."""
         return self.gtau * self.vir
 
-    def to_record(self):
-        """This record as a :class:`frictionlib.identification.Record` (closed loop).
+    def to_record(self) -> Record:
+        """This record as a :class:`frictionlib.records.Record` (closed loop).
 
         Position ``qm`` [m] with the encoder count :data:`EMPS_COUNT`, input
         ``vir`` [V] with K = ``gtau`` [N/V], reference ``qg`` [m].
         """
-        from .identification import Record
-
         return Record(t=self.t, x=self.qm, u=self.vir, K=self.gtau, x_ref=self.qg,
                       resolution=EMPS_COUNT, name=Path(self.source).name,
                       source=self.source, columns=(("t", "t"), ("x", "qm"), ("u", "vir"),
@@ -278,7 +279,7 @@ def _repository_root():
     return Path(__file__).resolve().parent.parent
 
 
-def emps_dir():
+def emps_dir() -> Path:
     """The folder searched for the EMPS files.
 
     ``$FRICTIONLIB_EMPS_DIR`` if set, else ``<repo>/data/external/emps``.
@@ -298,7 +299,7 @@ def _download_hint(folder, file_name):
             f"${EMPS_ENV_VAR} to the folder that holds them.")
 
 
-def load_emps(kind="estimation"):
+def load_emps(kind: str = "estimation") -> EmpsData:
     """Read one EMPS ``.mat`` file.
 
     Parameters
@@ -330,13 +331,13 @@ def load_emps(kind="estimation"):
         raise FileNotFoundError(_download_hint(folder, EMPS_FILES[kind]))
     raw = loadmat(path)
 
-    def column(name):
+    def column(name: str) -> np.ndarray:
         if name not in raw:
             raise ValueError(f"{path}: variable {name!r} missing; expected t, qm, qg, vir, "
                              "gtau, kp, kv (and pulses_N in the validation file)")
         return np.asarray(raw[name], dtype=float).ravel()
 
-    def scalar(name):
+    def scalar(name: str) -> float:
         values = column(name)
         if values.size != 1:
             raise ValueError(f"{path}: {name!r} should be a scalar, has {values.size} values")
@@ -348,8 +349,8 @@ def load_emps(kind="estimation"):
                     pulses=pulses, source=str(path))
 
 
-def load_emps_record(kind="estimation"):
-    """One EMPS file as an identification :class:`~frictionlib.identification.Record`, or None.
+def load_emps_record(kind: str = "estimation") -> Record | None:
+    """One EMPS file as an identification :class:`~frictionlib.records.Record`, or None.
 
     Like :func:`load_emps`, but a missing file gives ``None`` and prints where
     to get the benchmark (so that notebooks and studies run without it).
@@ -360,7 +361,7 @@ def load_emps_record(kind="estimation"):
 
     Returns
     -------
-    identification.Record or None
+    records.Record or None
     """
     try:
         return load_emps(kind).to_record()
@@ -369,7 +370,7 @@ def load_emps_record(kind="estimation"):
         return None
 
 
-def load_emps_pair(skipped="this section"):
+def load_emps_pair(skipped: str = "this section") -> tuple[EmpsData, EmpsData] | None:
     """Both EMPS files, ``(estimation, validation)``, or None if one is absent.
 
     Like :func:`load_emps_record`: a missing file gives ``None`` and prints

@@ -14,34 +14,47 @@ identification that merely echoes the thesis's numbers is caught:
 
 Every run is seeded (:data:`SEED`), so the files are reproducible bit for bit
 on one platform. The plant's true parameters are written to
-``lab_truth.json``. These are simulated measurements, not the thesis's
-recordings.
+``lab_truth.json``; :func:`shipped_plant` reads them back as the :class:`LabPlant`
+the packaged files were made with (the truth an identification is judged against).
+These are simulated measurements, not the thesis's recordings.
+
+``python -m frictionlib.labdata --out DIR`` writes the files into ``DIR``; only
+``--write-package-data`` regenerates the package's own ``frictionlib/data/`` files.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from .datasets import load_lab_truth
 from .params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
 from .simulation import simulate_open_loop
 
-__all__ = ["SEED", "LabPlant", "DEFAULT_LAB_PLANT", "GLIDE_VOLTAGES", "run", "make_glides",
-           "make_velocity_step", "make_open_loop", "make_presliding", "write_all", "main"]
+__all__ = ["SEED", "LabPlant", "DEFAULT_LAB_PLANT", "shipped_plant", "GLIDE_VOLTAGES", "run",
+           "make_glides", "make_velocity_step", "make_open_loop", "make_presliding",
+           "PACKAGE_DATA", "write_all", "main"]
+
+#: The package's data folder, which only ``write_all(PACKAGE_DATA)`` or
+#: ``python -m frictionlib.labdata --write-package-data`` rewrites.
+PACKAGE_DATA: Path = Path(__file__).resolve().parent / "data"
 
 #: Seed of all randomness in the generator.
-SEED = 20_05_1999
+SEED: int = 20_05_1999
 
 #: The 20 glide voltages of §5.3: 4 V to 13.5 V in 0.5 V steps [V].
-GLIDE_VOLTAGES = tuple(np.round(np.arange(4.0, 13.51, 0.5), 3))
+GLIDE_VOLTAGES: tuple[float, ...] = tuple(np.round(np.arange(4.0, 13.51, 0.5), 3))
 
 #: Open-loop inputs of figs. 5.2–5.4: name → (u(t) [V], duration [s]).
-OPEN_LOOP_INPUTS = {
+OPEN_LOOP_INPUTS: dict[str, tuple[Callable[[float], float], float]] = {
     "ramp": (lambda t: 2.0 * t, 3.0),
     "decreasing": (lambda t: 10.0 / (1.0 + 2.0 * t), 3.0),
     "sine": (lambda t: 6.0 * math.sin(2.0 * t), 2.0 * math.pi),
@@ -80,7 +93,7 @@ class LabPlant:
         Logging rate [Hz].
     """
 
-    friction: object = field(default_factory=_default_friction)
+    friction: LuGre | DirectionalLuGre = field(default_factory=_default_friction)
     cart: Cart = Cart(m=2.1, K=0.667, u_max=24.0)
     ripple_amplitude: float = 0.08
     ripple_wavelength: float = 0.04
@@ -89,7 +102,7 @@ class LabPlant:
     velocity_noise: float = 0.01
     sample_rate: float = 1000.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not isinstance(self.friction, (LuGre, DirectionalLuGre)):
             raise ValueError(f"LabPlant.friction = {self.friction!r}: LuGre or DirectionalLuGre")
         if not isinstance(self.cart, Cart) or not isinstance(self.sensing, Sensing):
@@ -104,12 +117,33 @@ class LabPlant:
         validate_number("LabPlant", "sample_rate", self.sample_rate, low=0, low_open=True,
                         allowed="must be > 0 Hz")
 
-    def ripple(self, t, x, v):
+    def ripple(self, t: float, x: float, v: float) -> float:
         """The position-dependent track force [N] at position x [m] (``external_force``)."""
         return self.ripple_amplitude * math.sin(2.0 * math.pi * x / self.ripple_wavelength
                                                 + self.ripple_phase)
 
-    def to_dict(self):
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> LabPlant:
+        """The plant a :meth:`to_dict` description (e.g. ``lab_truth.json``) describes.
+
+        The friction comes back as a :class:`DirectionalLuGre` (a symmetric plant is
+        described with two equal sides).
+
+        Examples
+        --------
+        >>> LabPlant.from_dict(DEFAULT_LAB_PLANT.to_dict()) == DEFAULT_LAB_PLANT
+        True
+        """
+        fr, s, ripple = d["friction"], d["sensing"], d["ripple"]
+        return cls(friction=DirectionalLuGre(LuGre(**fr["positive"]), LuGre(**fr["negative"])),
+                   cart=Cart(**d["cart"]), ripple_amplitude=ripple["amplitude"],
+                   ripple_wavelength=ripple["wavelength"], ripple_phase=ripple["phase"],
+                   sensing=Sensing(counts_per_rev=s["counts_per_rev"],
+                                   pulley_radius=s["pulley_radius"],
+                                   encoder_phase=s["encoder_phase"], dac_bits=s["dac_bits"]),
+                   velocity_noise=d["velocity_noise"], sample_rate=d["sample_rate"])
+
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready description (SI units)."""
         def lugre(fr):
             return {k: getattr(fr, k) for k in ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "vs",
@@ -132,10 +166,28 @@ class LabPlant:
         }
 
 
-DEFAULT_LAB_PLANT = LabPlant()
+DEFAULT_LAB_PLANT: LabPlant = LabPlant()
 
 
-def run(plant, voltage, duration, rng, *, initial_x=0.0):
+def shipped_plant() -> LabPlant:
+    """The lab plant the packaged data were made with, read from ``lab_truth.json``.
+
+    Its friction (higher for positive motion, F_C 2.3 N against 1.8 N, as the thesis
+    observes in fig. 5.4 and §8.2) and cart are the truth the notebooks' identifications
+    are compared with; reading them from the file keeps that truth the one the shipped
+    measurements came from.
+
+    Examples
+    --------
+    >>> plant = shipped_plant()
+    >>> plant.friction.positive.Fc, plant.friction.negative.Fc, plant.cart.m   # N, N, kg
+    (2.3, 1.8, 2.1)
+    """
+    return LabPlant.from_dict(load_lab_truth())
+
+
+def run(plant: LabPlant, voltage: Callable[[float], float], duration: float,
+        rng: np.random.Generator, *, initial_x: float = 0.0) -> pd.DataFrame:
     """One logged open-loop run on the lab plant.
 
     Parameters
@@ -168,8 +220,14 @@ def run(plant, voltage, duration, rng, *, initial_x=0.0):
                          "v_meas": v_meas, "x_true": d["x"].to_numpy()})
 
 
-def make_glides(plant=DEFAULT_LAB_PLANT, rng=None, voltages=GLIDE_VOLTAGES, *,
-                duration=4.5, window=1.0):
+def _constant(u: float) -> Callable[[float], float]:
+    """The input ``u(t) = u`` [V]."""
+    return lambda t: u
+
+
+def make_glides(plant: LabPlant = DEFAULT_LAB_PLANT, rng: np.random.Generator | None = None,
+                voltages: Sequence[float] = GLIDE_VOLTAGES, *, duration: float = 4.5,
+                window: float = 1.0) -> pd.DataFrame:
     """Steady glides at constant voltage in both directions (§5.3, eq. 5.8).
 
     Each glide starts at rest, runs ``duration`` seconds (≥ 8 mechanical time
@@ -186,11 +244,11 @@ def make_glides(plant=DEFAULT_LAB_PLANT, rng=None, voltages=GLIDE_VOLTAGES, *,
         [m/s], ``F_ss = K u`` [N], ``K`` [N/V].
     """
     rng = np.random.default_rng(SEED) if rng is None else rng
-    rows = []
+    rows: list[dict[str, Any]] = []
     n_window = int(round(window * plant.sample_rate))
     for direction in (1, -1):
         for u0 in voltages:
-            log = run(plant, lambda t, u=direction * u0: u, duration, rng,
+            log = run(plant, _constant(direction * u0), duration, rng,
                       initial_x=-4.0 * direction)
             tail = log.iloc[-n_window:]
             u_applied = float(tail["u"].mean())
@@ -200,8 +258,9 @@ def make_glides(plant=DEFAULT_LAB_PLANT, rng=None, voltages=GLIDE_VOLTAGES, *,
     return pd.DataFrame(rows)
 
 
-def make_velocity_step(plant=DEFAULT_LAB_PLANT, rng=None, *, amplitude=12.0, t_step=0.1,
-                       duration=3.0):
+def make_velocity_step(plant: LabPlant = DEFAULT_LAB_PLANT,
+                       rng: np.random.Generator | None = None, *, amplitude: float = 12.0,
+                       t_step: float = 0.1, duration: float = 3.0) -> pd.DataFrame:
     """Velocity response to a voltage step of ``amplitude`` [V] at ``t_step`` [s].
 
     The experiment of eqs. (5.9)–(5.13).
@@ -212,7 +271,8 @@ def make_velocity_step(plant=DEFAULT_LAB_PLANT, rng=None, *, amplitude=12.0, t_s
     return log.drop(columns="x_true")
 
 
-def make_open_loop(kind, plant=DEFAULT_LAB_PLANT, rng=None):
+def make_open_loop(kind: str, plant: LabPlant = DEFAULT_LAB_PLANT,
+                   rng: np.random.Generator | None = None) -> pd.DataFrame:
     """Open-loop log of figs. 5.2–5.4: ``kind`` in {"ramp", "decreasing", "sine"}."""
     if kind not in OPEN_LOOP_INPUTS:
         raise ValueError(f"make_open_loop(kind={kind!r}): allowed {', '.join(OPEN_LOOP_INPUTS)}")
@@ -222,7 +282,7 @@ def make_open_loop(kind, plant=DEFAULT_LAB_PLANT, rng=None):
     return run(plant, voltage, duration, rng).drop(columns="x_true")
 
 
-def presliding_force(t, peak=1.7, ramp=3.0, hold=1.0):
+def presliding_force(t: float, peak: float = 1.7, ramp: float = 3.0, hold: float = 1.0) -> float:
     """Applied force [N] of the presliding test (fig. 5.8).
 
     Up to +peak, hold, down to −peak, up to +peak.
@@ -242,7 +302,8 @@ def presliding_force(t, peak=1.7, ramp=3.0, hold=1.0):
     return peak
 
 
-def make_presliding(plant=DEFAULT_LAB_PLANT, rng=None, *, peak=1.7, ramp=3.0, hold=1.0):
+def make_presliding(plant: LabPlant = DEFAULT_LAB_PLANT, rng: np.random.Generator | None = None,
+                    *, peak: float = 1.7, ramp: float = 3.0, hold: float = 1.0) -> pd.DataFrame:
     """Presliding test of fig. 5.8: the force ramped slowly to ±``peak`` [N], below F_S.
 
     Logged at 200 Hz (the motion is slow). Columns ``t`` [s], ``u`` [V],
@@ -261,17 +322,18 @@ def _header(text):
     return "".join(f"# {line}\n" for line in text.strip().splitlines())
 
 
-def write_all(folder=None, plant=DEFAULT_LAB_PLANT, seed=SEED):
-    """Regenerate every lab file and ``lab_truth.json`` in ``folder``.
+def write_all(folder: str | Path, plant: LabPlant = DEFAULT_LAB_PLANT,
+              seed: int = SEED) -> dict[str, int]:
+    """Regenerate every lab file and ``lab_truth.json`` in ``folder`` (created if needed).
 
-    The default folder is the package's data directory.
+    The package's own files are rewritten only when ``folder`` is :data:`PACKAGE_DATA`.
 
     Returns
     -------
     dict
         file name → size in bytes.
     """
-    folder = Path(__file__).resolve().parent / "data" if folder is None else Path(folder)
+    folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     # One child generator per file, so regenerating one file never shifts another's noise.
@@ -300,11 +362,21 @@ def write_all(folder=None, plant=DEFAULT_LAB_PLANT, seed=SEED):
     return sizes
 
 
-def main():
-    """Command-line entry point: regenerate the files and print their sizes."""
-    for name, size in write_all().items():
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m frictionlib.labdata``: write the lab files where asked, print their sizes."""
+    parser = argparse.ArgumentParser(
+        prog="python -m frictionlib.labdata",
+        description="Regenerate the simulated lab data (seeded, reproducible).")
+    where = parser.add_mutually_exclusive_group(required=True)
+    where.add_argument("--out", metavar="DIR", help="write the files into DIR")
+    where.add_argument("--write-package-data", action="store_true",
+                       help=f"rewrite the package's own files in {PACKAGE_DATA}")
+    args = parser.parse_args(argv)
+    folder = PACKAGE_DATA if args.write_package_data else Path(args.out)
+    for name, size in write_all(folder).items():
         print(f"{name:32s} {size / 1024:8.1f} kB")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -17,19 +17,25 @@ validation) and :mod:`frictionlib.datasets`, and returns data:
   prediction and closed-loop position). The EMPS functions return None,
   printing where to get the data, when the files are absent.
 
-``python -m frictionlib.studies.own_data`` prints the EMPS comparison table
-(``--refit`` identifies the two cached output-error models again first, about
-3 min of CPU).
+``python -m frictionlib emps`` prints the EMPS comparison table (:func:`configure_cli`,
+:func:`run_cli`); ``--refit`` identifies the two output-error models again first (about
+3 min of CPU), and only ``--write-package-data`` lets it replace the cached fits in
+``frictionlib/data/`` (``--cache-dir`` keeps them in a folder of your own instead).
 
 SI units throughout: m, m/s, N, V, kg, s.
 """
 
 from __future__ import annotations
 
+import argparse
 import hashlib
+import json
 import math
+import sys
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -37,33 +43,36 @@ import pandas as pd
 from .. import datasets as ds
 from .. import identification as idf
 from ..controllers import EmpsCascade
-from ..params import Cart, LuGre, Sensing, validate_number
+from ..params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
+from ..records import Record
 
 __all__ = ["LAB_PLANT_NOTE", "lab_identification", "truth_values", "truth_table",
            "lab_validation", "malformed_examples", "fine_encoder_record",
            "emps_controller", "ControlLawCheck", "emps_control_law", "cascade_stiffness",
-           "idim_as_lugre", "EMPS_CACHE", "EMPS_FIT_SETTINGS", "emps_fit", "EMPS_MODELS",
-           "EmpsComparison", "emps_comparison", "markdown_table", "main"]
+           "EMPS_CACHE", "EMPS_FIT_SETTINGS", "emps_fit", "EMPS_MODELS",
+           "EmpsComparison", "emps_comparison", "markdown_table", "configure_cli", "run_cli"]
 
 #: What the lab data are (shown beside every lab result).
-LAB_PLANT_NOTE = ("simulated measurements of the frictionlib lab plant (frictionlib.labdata), "
+LAB_PLANT_NOTE: str = ("simulated measurements of the frictionlib lab plant (frictionlib.labdata), "
                   "not the thesis's recordings: friction higher for v > 0, a position ripple "
                   "the LuGre model does not have, a 45.4 µm encoder count, an 8-bit DAC")
 
 #: Where :func:`emps_fit` keeps its identified models (written by ``--refit``).
-EMPS_CACHE = {name: Path(__file__).resolve().parent.parent / "data" / f"emps_{name}_fit.json"
-              for name in ("lugre", "coulomb")}
+EMPS_CACHE: dict[str, Path] = {
+    name: Path(__file__).resolve().parent.parent / "data" / f"emps_{name}_fit.json"
+    for name in ("lugre", "coulomb")}
 
 #: The output-error settings of the cached EMPS fit.
-EMPS_FIT_SETTINGS = dict(offset=True, starts=3, seed=0)
+EMPS_FIT_SETTINGS: dict[str, Any] = dict(offset=True, starts=3, seed=0)
 
 
 # ---------------------------------------------------------------------------------------
 # The simulated lab data
 # ---------------------------------------------------------------------------------------
 
-def lab_identification(records=("sine",), *, directional=True, glides=True, starts=1, seed=0,
-                       **kwargs):
+def lab_identification(records: Sequence[str] = ("sine",), *, directional: bool = True,
+                       glides: bool = True, starts: int = 1, seed: int = 0,
+                       **kwargs: Any) -> idf.Identification:
     """:func:`identification.identify` on lab records (and the lab glides for stage i).
 
     Parameters
@@ -89,7 +98,7 @@ def lab_identification(records=("sine",), *, directional=True, glides=True, star
                         **kwargs)
 
 
-def truth_values(directional=True):
+def truth_values(directional: bool = True) -> dict[str, float]:
     """The lab plant's true parameters (``lab_truth.json``) by :func:`identification.identify`'s
     names; for a symmetric fit the two directions' mean (the plant has no single value).
 
@@ -110,7 +119,7 @@ def truth_values(directional=True):
     return out
 
 
-def truth_table(fit):
+def truth_table(fit: idf.Identification) -> pd.DataFrame:
     """Estimates beside the lab plant's truth: is the truth inside the 95 % interval?
 
     Parameters
@@ -140,7 +149,8 @@ def truth_table(fit):
     return pd.DataFrame(rows).set_index("parameter")
 
 
-def lab_validation(fit, records=("ramp", "decreasing")):
+def lab_validation(fit: idf.Identification,
+                   records: Sequence[str] = ("ramp", "decreasing")) -> pd.DataFrame:
     """Fit metrics of an identified model on other lab records (cross-validation).
 
     Returns
@@ -152,7 +162,7 @@ def lab_validation(fit, records=("ramp", "decreasing")):
     return pd.DataFrame(rows).set_index("record")
 
 
-def malformed_examples():
+def malformed_examples() -> pd.DataFrame:
     """What :class:`identification.Record` says about broken copies of the lab sine log.
 
     Returns
@@ -179,7 +189,7 @@ def malformed_examples():
     rows = []
     for case, frame in cases.items():
         try:
-            idf.Record.from_frame(frame, cols, K=0.667)
+            Record.from_frame(frame, cols, K=0.667)
             message = "accepted"
         except ValueError as exc:
             message = str(exc)
@@ -187,8 +197,9 @@ def malformed_examples():
     return pd.DataFrame(rows).set_index("case")
 
 
-def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=None,
-                        encoder_phase=0.0):
+def fine_encoder_record(resolution: float = 1e-7, *, duration: float = 3.0,
+                        friction: LuGre | DirectionalLuGre | None = None,
+                        cart: Cart | None = None, encoder_phase: float = 0.0) -> Record:
     """A simulated open-loop record of the thesis's model read by a fine encoder.
 
     The counterpart of the lab data with an encoder that *can* see presliding
@@ -216,7 +227,7 @@ def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=No
     friction = LuGre() if friction is None else friction
     cart = Cart() if cart is None else cart
 
-    def force(t):
+    def force(t: float) -> float:
         if t < 0.25:
             return 1.2
         if t < 0.5:
@@ -229,7 +240,7 @@ def fine_encoder_record(resolution=1e-7, *, duration=3.0, friction=None, cart=No
                       dac_bits=None, encoder_phase=encoder_phase)
     d = simulate_open_loop(lambda t: force(t) / cart.K, duration, 1000.0, friction=friction,
                            cart=cart, sensing=sensing).data
-    return idf.Record(t=d["t"].to_numpy(), x=d["x_meas"].to_numpy(), u=d["u"].to_numpy(),
+    return Record(t=d["t"].to_numpy(), x=d["x_meas"].to_numpy(), u=d["u"].to_numpy(),
                       K=cart.K, resolution=resolution,
                       name=f"simulated, {resolution * 1e6:g} µm encoder")
 
@@ -265,7 +276,7 @@ class ControlLawCheck:
     pulse_gain: float | None
     samples: int
 
-    def sentence(self):
+    def sentence(self) -> str:
         """The check in words."""
         pulses = ("" if self.pulse_gain is None else
                   f" after adding {self.pulse_gain:.4g} V per unit of pulses_N")
@@ -274,7 +285,7 @@ class ControlLawCheck:
                 f"{self.max_abs * 1e3:.3g} mV){pulses}, over {self.samples} samples")
 
 
-def emps_control_law(data):
+def emps_control_law(data: ds.EmpsData) -> ControlLawCheck:
     """Check the cascade ``kv (kp (qg − qm) − v̂)`` with the two-tap v̂ against the logged vir.
 
     Parameters
@@ -303,7 +314,7 @@ def emps_control_law(data):
                            pulse_gain=gain, samples=int(k.size))
 
 
-def emps_controller(data):
+def emps_controller(data: ds.EmpsData) -> Callable[[Record], EmpsCascade]:
     """``controller(record)`` factory for :func:`identification.identify`/`simulate_record`.
 
     The cascade of :class:`~frictionlib.controllers.EmpsCascade` with the file's kp, kv, its
@@ -312,15 +323,16 @@ def emps_controller(data):
     by the gain :func:`emps_control_law` finds in the log.
     """
     check = emps_control_law(data)
-    pulses = None if check.pulse_gain is None else check.pulse_gain * data.pulses
+    pulses = (None if check.pulse_gain is None or data.pulses is None
+              else check.pulse_gain * data.pulses)
 
-    def make(record):
+    def make(record: Record) -> EmpsCascade:
         return EmpsCascade(data.kp, data.kv, record.x_ref, pulses)
 
     return make
 
 
-def cascade_stiffness(kp, kv, gtau):
+def cascade_stiffness(kp: float, kv: float, gtau: float) -> float:
     """Static stiffness of the cascade at standstill, ``gtau · kv · kp`` [N/m].
 
     A position error e [m] at rest (v̂ = 0) makes the drive push with
@@ -340,39 +352,25 @@ def cascade_stiffness(kp, kv, gtau):
     return gtau * kv * kp
 
 
-def idim_as_lugre(fit):
-    """The IDIM-LS Coulomb + viscous model as a LuGre model the simulator can run.
-
-    Coulomb friction ``F_C sgn q̇`` sticks at rest; LuGre with F_S = F_C
-    (no Stribeck drop), σ2 = F_v and bristles so stiff that the whole
-    presliding range F_C/σ0 is one encoder count (:data:`datasets.EMPS_COUNT`),
-    critically damped (σ1 by eqs. 5.14–5.15 with ξ = 1), is that model at the
-    encoder's resolution.
-
-    Parameters
-    ----------
-    fit : identification.IdimFit
-        Symmetric (M, Fv, Fc, offset).
-
-    Returns
-    -------
-    (LuGre, Cart, offset [N])
-    """
-    th = fit.as_dict()
-    if set(th) != {"M", "Fv", "Fc", "offset"}:
-        raise ValueError("idim_as_lugre: needs the symmetric IDIM fit (M, Fv, Fc, offset)")
-    sigma0 = th["Fc"] / ds.EMPS_COUNT
-    sigma1 = idf.bristle_damping(th["M"], sigma0, 1.0, th["Fv"]).sigma1
-    friction = LuGre(sigma0=sigma0, sigma1=sigma1, sigma2=th["Fv"], Fc=th["Fc"], Fs=th["Fc"],
-                     vs=0.01)
-    return friction, Cart(m=th["M"], K=1.0, u_max=1e3), float(th["offset"])
-
-
 def _sha256(path):
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
+#: The command that identifies the cached EMPS fits again (their provenance in the metadata).
+EMPS_REFIT_COMMAND: str = "python -m frictionlib emps --refit --write-package-data"
+
+
+def _emps_cache(structure: str, cache_dir: str | Path | None) -> Path:
+    """Where the fit of ``structure`` is kept: the package's file or the same name in a folder."""
+    if cache_dir is None:
+        return EMPS_CACHE[structure]
+    return Path(cache_dir) / EMPS_CACHE[structure].name
+
+
+def emps_fit(structure: str = "lugre", refit: bool = False, *,
+             cache_dir: str | Path | None = None,
+             progress: Callable[[int, int], Any] | None = None,
+             write_package_data: bool = False) -> idf.IdentifiedModel | None:
     """A model identified on the EMPS estimation file by closed-loop output error.
 
     :func:`identification.identify` on ``DATA_EMPS.mat`` with the drive's
@@ -386,6 +384,23 @@ def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
     file and the starts' RMS errors; it is identified again when asked
     (``refit``) or when the file's checksum differs.
 
+    A new fit is written only where the caller says: into ``cache_dir`` (a folder of
+    the caller's, created if needed), or over the package's own file with
+    ``write_package_data=True``; otherwise it is returned without being saved (and the
+    next call identifies it again).
+
+    Parameters
+    ----------
+    structure : {"lugre", "coulomb"}
+    refit : bool
+        Identify again even when the cache matches the data.
+    cache_dir : str or Path, optional
+        Read and write the fit here instead of ``frictionlib/data/``.
+    progress : callable, optional
+        ``progress(start, starts)`` during a fit.
+    write_package_data : bool
+        Allow a new fit to replace the package's cached file (no ``cache_dir``).
+
     Returns
     -------
     identification.IdentifiedModel or None
@@ -394,14 +409,16 @@ def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
     if structure not in EMPS_CACHE:
         raise ValueError(f"emps_fit: structure = {structure!r}; allowed: "
                          f"{', '.join(EMPS_CACHE)}")
+    if cache_dir is not None and write_package_data:
+        raise ValueError("emps_fit: give cache_dir (your folder) or write_package_data=True "
+                         "(frictionlib/data), not both")
     try:
         est = ds.load_emps("estimation")
     except FileNotFoundError as exc:
         print(f"EMPS data not available — skipped.\n{exc}")
         return None
     digest = _sha256(est.source)
-    cache = EMPS_CACHE[structure] if cache_dir is None else Path(cache_dir) / \
-        EMPS_CACHE[structure].name
+    cache = _emps_cache(structure, cache_dir)
     if not refit and cache.is_file():
         model = idf.load_model(cache)
         if model.metadata.get("source_sha256") == digest:
@@ -410,11 +427,21 @@ def emps_fit(structure="lugre", refit=False, *, cache_dir=None, progress=None):
               "(checksum differs): identifying again (about 1.5 min)")
     fit = idf.identify(est.to_record(), controller=emps_controller(est), progress=progress,
                        stribeck=(structure == "lugre"), **EMPS_FIT_SETTINGS)
-    idf.save_model(fit, cache, metadata={
+    metadata = {
         "source": Path(est.source).name, "source_sha256": digest,
-        "command": "python -m frictionlib.studies.own_data --refit",
+        "command": EMPS_REFIT_COMMAND,
         "data": "EMPS benchmark, Janot, Gautier, Brunot 2019 (estimation file DATA_EMPS.mat)",
-        "starts_rms_um": [float(v) for v in fit.starts["RMS error [µm]"]]})
+        "starts_rms_um": [float(v) for v in fit.starts["RMS error [µm]"]]}
+    if cache_dir is None and not write_package_data:
+        print(f"the new {structure} fit is not saved: frictionlib/data/{cache.name} is package "
+              "data, replaced only with write_package_data=True (--write-package-data); "
+              "cache_dir= (--cache-dir) keeps it in a folder of yours")
+        # Through JSON, as a saved and reloaded file would be: the same numbers either way.
+        doc = json.loads(json.dumps(idf.model_document(fit, metadata=metadata),
+                                    allow_nan=False))
+        return idf.model_from_document(doc, f"emps_fit({structure!r})")
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    idf.save_model(fit, cache, metadata=metadata)
     return idf.load_model(cache)
 
 
@@ -456,14 +483,15 @@ class EmpsComparison:
 
 
 #: Row names of :attr:`EmpsComparison.table`.
-EMPS_MODELS = {
+EMPS_MODELS: dict[str, str] = {
     "idim": "IDIM-LS (published recipe): Coulomb + viscous + offset",
     "coulomb": "Coulomb + viscous + offset, closed-loop output error",
     "lugre": "LuGre with Stribeck + offset, closed-loop output error",
 }
 
 
-def emps_comparison(refit=False):
+def emps_comparison(refit: bool = False, *, cache_dir: str | Path | None = None,
+                    write_package_data: bool = False) -> EmpsComparison | None:
     """IDIM-LS against output-error Coulomb and LuGre models on the EMPS benchmark.
 
     All three come from the estimation file: the published-style IDIM-LS
@@ -480,6 +508,8 @@ def emps_comparison(refit=False):
     ----------
     refit : bool
         Identify the output-error models again instead of using the cache.
+    cache_dir, write_package_data
+        Where a new fit may be kept (see :func:`emps_fit`); by default it is not saved.
 
     Returns
     -------
@@ -491,8 +521,14 @@ def emps_comparison(refit=False):
         return None
     est, val = pair
     idim = idf.idim_ls(est.t, est.qm, est.force)
-    fitted = {key: emps_fit(key, refit) for key in ("coulomb", "lugre")}
-    models = {"idim": idim_as_lugre(idim)}
+    fitted: dict[str, idf.IdentifiedModel] = {}
+    for key in ("coulomb", "lugre"):
+        model = emps_fit(key, refit, cache_dir=cache_dir, write_package_data=write_package_data)
+        if model is None:          # the files went missing between the two reads
+            return None
+        fitted[key] = model
+    models: dict[str, tuple[LuGre | DirectionalLuGre, Cart, float]] = {
+        "idim": idim.to_lugre(ds.EMPS_COUNT)}
     models.update({k: (m.friction, m.cart, m.offset) for k, m in fitted.items()})
     records = {"estimation": est.to_record(), "validation": val.to_record()}
     controllers = {"estimation": emps_controller(est), "validation": emps_controller(val)}
@@ -549,7 +585,7 @@ def emps_comparison(refit=False):
                                         for k, r in records.items()})
 
 
-def markdown_table(comparison):
+def markdown_table(comparison: EmpsComparison) -> str:
     """The comparison as a Markdown table (the README's), numbers as computed.
 
     Parameters
@@ -579,20 +615,28 @@ def markdown_table(comparison):
     return "\n".join(lines)
 
 
-def main(argv=None):
-    """Print the EMPS comparison (``--refit``: identify the output-error models again first)."""
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="python -m frictionlib.studies.own_data",
-                                     description="EMPS: IDIM-LS against output-error Coulomb "
-                                     "and LuGre models (force prediction, closed-loop position)")
+def configure_cli(parser: argparse.ArgumentParser) -> None:
+    """Options of ``python -m frictionlib emps`` (see :func:`run_cli`)."""
     parser.add_argument("--refit", action="store_true",
-                        help="identify the output-error models again (about 3 min of CPU) "
-                             "and rewrite frictionlib/data/emps_*_fit.json")
+                        help="identify the two output-error models again (about 3 min of CPU) "
+                             "instead of reading the cached fits")
+    parser.add_argument("--write-package-data", action="store_true",
+                        help="let the new fits replace frictionlib/data/emps_*_fit.json (the "
+                             "package's cache; without this flag they are not saved)")
+    parser.add_argument("--cache-dir", default=None, metavar="DIR",
+                        help="read and write the fits in DIR instead of frictionlib/data")
     parser.add_argument("--markdown", action="store_true",
                         help="print the comparison as the README's Markdown table")
-    args = parser.parse_args(argv)
-    comp = emps_comparison(refit=args.refit)
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    """Print the EMPS comparison; exit status 1 without the EMPS files, 2 on bad options."""
+    try:
+        comp = emps_comparison(refit=args.refit, cache_dir=args.cache_dir,
+                               write_package_data=args.write_package_data)
+    except ValueError as exc:
+        print(f"python -m frictionlib emps: error: {exc}", file=sys.stderr)
+        return 2
     if comp is None:
         return 1
     for check in comp.control_law:
@@ -608,7 +652,3 @@ def main(argv=None):
         print()
         print(comp.table.T.to_string(float_format=lambda v: f"{v:.4g}"))
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
