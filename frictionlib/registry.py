@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 from .controllers import ADRC, COAL, PD, PID, AntiWindupPID, DynamicFeedback, FeedforwardPD
 from .design import SPRWarning
@@ -43,7 +44,7 @@ from .references import Sine, Step, thesis_composite_path
 
 __all__ = ["Apparatus", "APPARATUS", "ControllerKind", "KINDS", "NAMES", "ALIASES",
            "CONTROLLER_DEFAULTS", "REFERENCE_ALIASES", "controller_kind", "controller",
-           "sensing", "reference"]
+           "sensing", "reference", "ControllerSetup"]
 
 
 @dataclass(frozen=True)
@@ -458,3 +459,86 @@ def reference(name):
     if words == ["composite"]:
         return thesis_composite_path()
     raise ValueError(f"reference {name!r}: {allowed}")
+
+
+@dataclass(frozen=True)
+class ControllerSetup:
+    """One controller as the thesis runs it: a kind with a thesis apparatus, and its settings.
+
+    The studies that run the thesis's three controllers side by side (notebook 04
+    on a GMS plant, notebook 08's mismatch sweep) keep a table of these; the
+    control rate, velocity estimate and filter are the thesis's for the kind
+    (:data:`APPARATUS`: §6.3, §6.4.3, §7.4.3; the filter of ERRATA E4).
+
+    Attributes
+    ----------
+    kind : str
+        A key of :data:`APPARATUS` ("PD", "COAL", "DF").
+    label : str
+        Description with gains or poles, as a table prints it.
+    settings : dict
+        Settings for :func:`controller` (a pole, gains); empty: the kind's
+        :data:`CONTROLLER_DEFAULTS`.
+    name : str
+        The name a study's tables use for it (e.g. the thesis's "C-O-A-L");
+        empty: the kind.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is not a key of :data:`APPARATUS` or ``settings`` is not a dict.
+
+    Examples
+    --------
+    >>> new = ControllerSetup("DF", "new controller, poles −10±10i", dict(pole=-10 + 10j))
+    >>> new.name, new.sample_rate, new.velocity_every, new.filter_a
+    ('DF', 5000.0, 25, 60.0)
+    >>> new.make().alpha          # poles −10 ± 10i, eq. (7.47) [N/m]
+    -400.0
+    >>> new.sensing(0.25).encoder_phase
+    0.25
+    """
+
+    kind: str
+    label: str
+    settings: dict[str, Any] = field(default_factory=dict)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in APPARATUS:
+            raise ValueError(f"ControllerSetup: kind {self.kind!r} must be a controller with a "
+                             f"thesis apparatus, one of {', '.join(APPARATUS)}")
+        if not isinstance(self.settings, dict):
+            raise ValueError(f"ControllerSetup {self.kind}: settings = {self.settings!r} must "
+                             "be a dict of controller settings (e.g. dict(pole=-10+10j))")
+        if not self.name:
+            object.__setattr__(self, "name", self.kind)
+
+    @property
+    def apparatus(self) -> Apparatus:
+        """The thesis's rate, velocity estimate and filter for this kind."""
+        return APPARATUS[self.kind]
+
+    @property
+    def sample_rate(self) -> float:
+        """Control rate [Hz]."""
+        return self.apparatus.sample_rate
+
+    @property
+    def velocity_every(self) -> int:
+        """Control cycles per velocity estimate."""
+        return self.apparatus.velocity_every
+
+    @property
+    def filter_a(self) -> float | None:
+        """Velocity filter constant [1/s] (ERRATA E4), None for none."""
+        return self.apparatus.filter_a
+
+    def make(self, friction: Any = None) -> Any:
+        """A fresh controller whose friction model is ``friction`` (None: the simulation's)."""
+        extra = {} if friction is None else {"friction": friction}
+        return controller(self.kind, **self.settings, **extra)
+
+    def sensing(self, phase: float = 0.0) -> Sensing:
+        """The quantised apparatus of this controller at encoder ``phase`` (in [0, 1))."""
+        return sensing(self.kind, phase)

@@ -58,3 +58,19 @@ def test_sensing_only_for_kinds_with_a_thesis_apparatus():
     assert registry.sensing("new").velocity_every == 25
     with pytest.raises(ValueError, match="thesis apparatus"):
         registry.sensing("ADRC")
+
+
+def test_controller_setup_is_the_thesis_apparatus_of_its_kind():
+    # The one ControllerSetup (notebooks 04 and 08): name defaults to the kind, the rate and
+    # velocity estimate are the registry's APPARATUS, make() builds through controller().
+    coal = registry.ControllerSetup("COAL", "C-O-A-L", dict(k1=300.0), name="C-O-A-L")
+    assert coal.name == "C-O-A-L" and coal.apparatus is registry.APPARATUS["COAL"]
+    assert (coal.sample_rate, coal.velocity_every, coal.filter_a) == (3000.0, 10, 80.0)
+    made = coal.make()
+    assert isinstance(made, COAL) and (made.k1, made.k2) == (300.0, 450.0)
+    assert registry.ControllerSetup("PD", "PD").name == "PD"
+    assert coal.sensing(0.5).encoder_phase == 0.5
+    with pytest.raises(ValueError, match="thesis apparatus, one of PD, COAL, DF"):
+        registry.ControllerSetup("ADRC", "ADRC")
+    with pytest.raises(ValueError, match="must be a dict"):
+        registry.ControllerSetup("PD", "PD", settings=(("pole", -4 + 4j),))

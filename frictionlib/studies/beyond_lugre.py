@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,14 +34,14 @@ import pandas as pd
 
 from .. import friction as fr
 from .. import metrics, text
-from .. import thesis as th
 from ..params import FRICTION_MODELS, GMS, Cart, ElastoPlastic, LuGre, validate_number
 from ..references import Sine, Step
+from ..registry import ControllerSetup
 from ..simulation import simulate, simulate_open_loop
 
 __all__ = ["compared_models", "drift_force", "presliding_drift", "drift_sentences", "imposed_path",
            "inner_loop_knots", "inner_loops", "closure_sentences", "cycle_energy",
-           "ControllerSetup", "CONTROLLERS", "TASKS", "GMSStudy", "controllers_on_gms",
+           "CONTROLLERS", "TASKS", "GMSStudy", "controllers_on_gms",
            "advantage_table", "advantage_report", "advantage_sentences", "CLOSURE_TOLERANCE"]
 
 #: A loop "closes" when the friction at the return to its turning point differs from the
@@ -411,50 +410,15 @@ def cycle_energy(model, amplitude, cycles=2, speed=1e-6, resolution=5e-8):
 
 # -- the thesis's controllers on a GMS plant -----------------------------------------------------
 
-@dataclass(frozen=True)
-class ControllerSetup:
-    """One of the thesis's controllers as the thesis runs it.
-
-    Attributes
-    ----------
-    name : str
-        "PD", "C-O-A-L" or "new".
-    label : str
-        Gains or poles.
-    make : callable
-        ``make()`` → a fresh controller without its own model (it is bound to
-        the simulation's ``friction``, the LuGre model).
-    apparatus : str
-        Controller kind of the thesis registry ("PD", "COAL", "DF"): its rate and
-        velocity estimate (:data:`frictionlib.thesis.APPARATUS`).
-    """
-
-    name: str
-    label: str
-    make: Callable
-    apparatus: str
-
-    def sensing(self, phase):
-        """The quantised apparatus of this controller at encoder ``phase``."""
-        return th.sensing(self.apparatus, phase)
-
-    @property
-    def sample_rate(self):
-        """Control rate [Hz]."""
-        return th.APPARATUS[self.apparatus].sample_rate
-
-
 #: The three controllers with the gains of the thesis's comparisons at 1 cm and on the sine
 #: (figs. 6.18–6.19, 6.23, 7.3, 7.6, 7.10): PD and the new controller at poles −10±10i,
 #: C-O-A-L with k1 = 350, k2 = 450, k = 0.001; each at its own rate and velocity estimate.
 CONTROLLERS = {
-    "PD": ControllerSetup("PD", "PD, poles −10±10i",
-                          lambda: th.controller("PD", pole=-10 + 10j), "PD"),
-    "C-O-A-L": ControllerSetup("C-O-A-L", "C-O-A-L, k1 = 350, k2 = 450, k = 0.001",
-                               lambda: th.controller("COAL", k1=350.0, k2=450.0, k=1e-3),
-                               "COAL"),
-    "new": ControllerSetup("new", "new controller, poles −10±10i",
-                           lambda: th.controller("DF", pole=-10 + 10j), "DF"),
+    "PD": ControllerSetup("PD", "PD, poles −10±10i", dict(pole=-10 + 10j)),
+    "C-O-A-L": ControllerSetup("COAL", "C-O-A-L, k1 = 350, k2 = 450, k = 0.001",
+                               dict(k1=350.0, k2=450.0, k=1e-3), name="C-O-A-L"),
+    "new": ControllerSetup("DF", "new controller, poles −10±10i", dict(pole=-10 + 10j),
+                           name="new"),
 }
 
 #: Tasks: reference, duration [s], metric name, unit. The step's metric is |e_ss| in % of the

@@ -42,9 +42,10 @@ from .. import thesis as th
 from ..controllers import VELOCITY_CUTOFF
 from ..params import DirectionalLuGre, LuGre, Sensing, validate_number
 from ..references import Sine, Step
+from ..registry import ControllerSetup
 from ..simulation import SimulationError, simulate, simulate_batch
 
-__all__ = ["ControllerSetup", "CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HARDWARE_1CM_PCT",
+__all__ = ["CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HARDWARE_1CM_PCT",
            "reproduction_subset", "disagreements", "MismatchSweep", "mismatch_sweep",
            "mismatch_metrics",
            "mismatch_run", "matching_scales", "lab_directional_plant", "asymmetric_plant",
@@ -57,69 +58,8 @@ __all__ = ["ControllerSetup", "CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HAR
 # The three controllers on the apparatus
 # --------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ControllerSetup:
-    """One controller as the thesis runs it, with the gains of this study.
-
-    Attributes
-    ----------
-    kind : str
-        The registry's key (``"PD"``, ``"COAL"``, ``"DF"``, see
-        :func:`frictionlib.thesis.controller_kind`).
-    label : str
-        Description with gains or poles.
-    settings : dict
-        Settings for :func:`frictionlib.thesis.controller` (poles, gains).
-
-    Notes
-    -----
-    The rate, velocity estimate and filter are the thesis's for the kind
-    (:data:`frictionlib.thesis.APPARATUS`).
-
-    Examples
-    --------
-    >>> new = CONTROLLERS["DF"]
-    >>> new.sample_rate, new.velocity_every, new.filter_a
-    (5000.0, 25, 60.0)
-    >>> new.make(None).alpha      # poles −10 ± 10i, eq. (7.47) [N/m]
-    -400.0
-    """
-
-    kind: str
-    label: str
-    settings: dict = field(default_factory=dict)
-
-    @property
-    def name(self):
-        """The kind (the key of :data:`CONTROLLERS` and of the sweep tables)."""
-        return self.kind
-
-    @property
-    def sample_rate(self):
-        """Control rate [Hz]."""
-        return th.APPARATUS[self.kind].sample_rate
-
-    @property
-    def velocity_every(self):
-        """Control cycles per velocity estimate."""
-        return th.APPARATUS[self.kind].velocity_every
-
-    @property
-    def filter_a(self):
-        """Velocity filter constant [1/s] (ERRATA E4), None for none."""
-        return th.APPARATUS[self.kind].filter_a
-
-    def make(self, friction=None):
-        """A fresh controller whose friction model is ``friction`` (None: the simulation's)."""
-        extra = {} if friction is None else {"friction": friction}
-        return th.controller(self.kind, **self.settings, **extra)
-
-    def sensing(self, phase=0.0):
-        """The quantised apparatus of this controller at encoder ``phase`` (in [0, 1))."""
-        return th.sensing(self.kind, phase)
-
-
-#: The controllers of the mismatch sweep, keyed by kind (the thesis's names are aliases).
+#: The controllers of the mismatch sweep, keyed by kind (the thesis's names are aliases); the
+#: rate, velocity estimate and filter are the thesis's for the kind (thesis.APPARATUS).
 CONTROLLERS = {
     "PD": ControllerSetup("PD", "PD, poles −10±10i, 250 Hz", dict(pole=-10 + 10j)),
     "COAL": ControllerSetup("COAL", "C-O-A-L, k1 = 350, k2 = 450, 3 kHz"),
