@@ -1153,12 +1153,9 @@ def robustness_table(result, task_key, metric=None):
 
 
 def to_markdown(table):
-    """A DataFrame as a Markdown table (no extra dependency)."""
+    """A ranked table as Markdown, without its sort columns (:func:`.text.markdown_table`)."""
     cols = [c for c in table.columns if c not in ("key", "primary_median")]
-    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
-    for row in table[cols].itertuples(index=False):
-        lines.append("| " + " | ".join(str(v).replace("|", "/") for v in row) + " |")
-    return "\n".join(lines)
+    return text.markdown_table(cols, table[cols].itertuples(index=False))
 
 
 # -- command line -------------------------------------------------------------------------------

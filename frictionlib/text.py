@@ -14,6 +14,8 @@ functions:
 - :func:`range_text`: the same "median [min–max] unit" from the three
   numbers alone, for a caller that kept only the summary;
 - :func:`frame_text`: a DataFrame for display, every cell a string;
+- :func:`markdown_table`: a table as Markdown (the command line's ``--format markdown``,
+  the benchmark's tables, the README's EMPS comparison);
 - :func:`sentinels`: the raw tokens a printed text still contains (the
   notebook-output test, ``tests/test_notebook_outputs.py``, uses it).
 
@@ -30,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["NEVER", "DASH", "is_missing", "fmt_number", "fmt_quantity", "verdict_word",
-           "yes_no", "spread_text", "range_text", "frame_text", "sentinels"]
+           "yes_no", "spread_text", "range_text", "frame_text", "markdown_table", "sentinels"]
 
 #: What an undefined time or level that the run never got to reads as.
 NEVER = "never reached"
@@ -404,6 +406,49 @@ def frame_text(frame, formats=None, missing=None, fmt=".4g", bools=("yes", "no")
         spec = formats.get(c, fmt)
         out[c] = [_cell(v, spec, words[c], bools) for v in frame[c].tolist()]
     return out
+
+
+def markdown_table(header, rows):
+    """A table as GitHub-flavoured Markdown: a header row, the ``|---|`` rule, one line per row.
+
+    Parameters
+    ----------
+    header : sequence
+        Column titles (printed with ``str``).
+    rows : iterable of sequences
+        One sequence of cells per row, as many as ``header``; each cell printed
+        with ``str`` (format numbers first, e.g. with :func:`frame_text`). A
+        ``|`` inside a cell would split it, so it is written as ``/``.
+
+    Returns
+    -------
+    str
+        The lines joined by newlines, without a trailing newline.
+
+    Raises
+    ------
+    ValueError
+        If the header is empty or a row has a different number of cells.
+
+    Examples
+    --------
+    >>> print(markdown_table(["id", "claim"], [("a", "x | y"), ("b", "2 %")]))
+    | id | claim |
+    |---|---|
+    | a | x / y |
+    | b | 2 % |
+    """
+    header = [str(h) for h in header]
+    if not header:
+        raise ValueError("markdown_table: the header is empty; give one title per column")
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for i, row in enumerate(rows):
+        cells = [str(v).replace("|", "/") for v in row]
+        if len(cells) != len(header):
+            raise ValueError(f"markdown_table: row {i} has {len(cells)} cells, the header "
+                             f"{len(header)}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 #: Tokens that must not reach a reader: Python's and numpy's spellings of the undefined and

@@ -437,12 +437,8 @@ def _save_figure(directory, exp, ideal, quantised):
 
 
 def to_markdown(table):
-    """The reproduction table as a Markdown string (no extra dependency)."""
-    cols = list(table.columns)
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for row in table.itertuples(index=False):
-        lines.append("| " + " | ".join(str(v).replace("|", "/") for v in row) + " |")
-    return "\n".join(lines)
+    """The reproduction table as a Markdown string (:func:`frictionlib.text.markdown_table`)."""
+    return text.markdown_table(table.columns, table.itertuples(index=False))
 
 
 def configure_cli(parser):

@@ -205,3 +205,17 @@ def test_sentinels_in_html():
             "<code>x = nan</code><pre>False</pre>")
     assert text.sentinels(html, html=True) == ["NaN", "True"]
     assert text.sentinels("<td>2.5 mm</td><td>never reached</td>", html=True) == []
+
+
+def test_markdown_table_is_the_one_writer():
+    # The reproduction table, the benchmark's tables and the EMPS comparison all print
+    # through it: a "|" inside a cell would split it, so it reads "/"; numbers are str()-ed.
+    lines = text.markdown_table(["id", "claim", "n"],
+                                [("a", "x | y", 1), ("b", "2 %", "—")]).splitlines()
+    assert lines == ["| id | claim | n |", "|---|---|---|", "| a | x / y | 1 |",
+                     "| b | 2 % | — |"]
+    assert text.markdown_table(["only"], []) == "| only |\n|---|"
+    with pytest.raises(ValueError, match="row 0 has 1 cells, the header 2"):
+        text.markdown_table(["a", "b"], [("x",)])
+    with pytest.raises(ValueError, match="header is empty"):
+        text.markdown_table([], [])

@@ -36,6 +36,7 @@ import pandas as pd
 
 from .. import datasets as ds
 from .. import identification as idf
+from .. import text
 from ..controllers import EmpsCascade
 from ..params import Cart, LuGre, Sensing, validate_number
 
@@ -571,12 +572,9 @@ def markdown_table(comparison):
             ("closed loop, estimation: RMS error [µm]", "closed-loop RMS error, estimation",
              "{:.3f} µm"),
             ("output-error starts (estimation)", "spread of the starts", "{}")]
-    lines = ["| model | " + " | ".join(c[1] for c in cols) + " |",
-             "|---" * (len(cols) + 1) + "|"]
-    for model, row in t.iterrows():
-        lines.append(f"| {model} | " + " | ".join(fmt.format(row[key]) for key, _, fmt in cols)
-                     + " |")
-    return "\n".join(lines)
+    return text.markdown_table(["model", *(c[1] for c in cols)],
+                               ([model, *(fmt.format(row[key]) for key, _, fmt in cols)]
+                                for model, row in t.iterrows()))
 
 
 def main(argv=None):
