@@ -10,7 +10,7 @@ can follow a widget; the 50 × 50 maps of notebooks 06–07 take seconds with th
 compiled engine (``benchmarks/run.py``).
 
 Controllers are built by name through :func:`frictionlib.registry.controller`
-(any key or alias of :data:`frictionlib.registry.KINDS`) from the grid's
+(any key or alias of :data:`frictionlib.registry.CONTROLLER_KINDS`) from the grid's
 parameters plus ``fixed`` ones:
 
 - ``"pd"``: ``k1``, ``k2`` [N/m, N·s/m] (or a pole);
@@ -46,12 +46,13 @@ from .simulation import (
 )
 from .simulation.prepare import _check_reference
 
-__all__ = ["KINDS", "METRICS", "gain_map", "make_controller", "spr_boundary",
+__all__ = ["CONTROLLER_KEYS", "METRICS", "gain_map", "make_controller", "spr_boundary",
            "complex_pole_boundary", "map_grid", "plot_gain_map"]
 
 
-#: Controller names a map accepts: the keys and aliases of :data:`frictionlib.registry.KINDS`.
-KINDS = tuple(registry.KINDS)
+#: The canonical keys of the controllers a map builds by name (with their aliases:
+#: :data:`frictionlib.registry.CONTROLLER_KINDS`).
+CONTROLLER_KEYS = tuple(registry.CONTROLLER_KINDS)
 
 
 #: Metric columns of a map, per run (medians over phases; ``<name>_spread`` = max − min).
@@ -60,7 +61,7 @@ METRICS = ("ss_error_m", "abs_ss_error_m", "ss_error_pct", "late_reversals", "li
 
 
 def make_controller(kind, **params):
-    """One controller of ``kind`` (a name of :data:`KINDS` or a callable) with ``params``.
+    """One controller of ``kind`` (a name of :data:`CONTROLLER_KEYS` or a callable) with ``params``.
 
     Examples
     --------
@@ -77,7 +78,7 @@ def make_controller(kind, **params):
         return registry.controller(kind, **params)
     if not callable(kind):
         raise ValueError(f"gain_map: kind = {kind!r}: expected a controller name "
-                         f"({', '.join(KINDS)} or an alias) or a callable "
+                         f"({', '.join(CONTROLLER_KEYS)} or an alias) or a callable "
                          "make(**params) -> controller")
     return kind(**params)
 
@@ -119,7 +120,7 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
     Parameters
     ----------
     kind : str or callable
-        A name of :data:`KINDS` ("pd", "pid", "coal", "dynamic_feedback") or
+        A name of :data:`CONTROLLER_KEYS` ("pd", "pid", "coal", "dynamic_feedback") or
         ``make(**params) -> controller``.
     grid : dict
         Parameter name → 1-D sequence of values; the map covers their Cartesian

@@ -42,8 +42,8 @@ from .design import SPRWarning
 from .params import Sensing, validate_number
 from .references import Sine, Step, thesis_composite_path
 
-__all__ = ["Apparatus", "APPARATUS", "ControllerKind", "KINDS", "NAMES", "ALIASES",
-           "CONTROLLER_DEFAULTS", "REFERENCE_ALIASES", "controller_kind", "controller",
+__all__ = ["Apparatus", "APPARATUS", "ControllerKind", "CONTROLLER_KINDS", "NAMES",
+           "ALIASES", "CONTROLLER_DEFAULTS", "REFERENCE_ALIASES", "controller_kind", "controller",
            "sensing", "reference", "ControllerSetup"]
 
 
@@ -131,7 +131,7 @@ def _silently(build):
 
 @dataclass(frozen=True)
 class ControllerKind:
-    """One entry of :data:`KINDS`: a controller class and how to build it by name.
+    """One entry of :data:`CONTROLLER_KINDS`: a controller class and how to build it by name.
 
     Attributes
     ----------
@@ -168,7 +168,7 @@ class ControllerKind:
 
 
 #: The controllers by canonical key (see the module docstring for the table).
-KINDS = {
+CONTROLLER_KINDS = {
     "PD": ControllerKind("PD", PD, ("k1", "k2"), ("m", "beta"), ("cart",),
                          dict(pole=-4 + 4j), ("pd",)),
     "COAL": ControllerKind("C-O-A-L", COAL, ("k1", "k2", "k"), (),
@@ -195,19 +195,19 @@ KINDS = {
 }
 
 #: How the thesis (or the benchmark) names each kind.
-NAMES = {key: kind.name for key, kind in KINDS.items()}
+NAMES = {key: kind.name for key, kind in CONTROLLER_KINDS.items()}
 #: Other spellings of each kind, lower case (names are matched case-insensitively).
-ALIASES = {alias: key for key, kind in KINDS.items()
+ALIASES = {alias: key for key, kind in CONTROLLER_KINDS.items()
            for alias in (*kind.aliases, " ".join(kind.name.lower().split()))}
 #: Default settings of each kind (the first figures of ch. 6 and 7, and §6.5's C-O-A-L).
-CONTROLLER_DEFAULTS = {key: dict(kind.defaults) for key, kind in KINDS.items()}
+CONTROLLER_DEFAULTS = {key: dict(kind.defaults) for key, kind in CONTROLLER_KINDS.items()}
 _TEXT_OPTIONS = ("integrator", "observer_sign", "shape", "drive")
 
 
 def controller_kind(name):
-    """The canonical key of a controller name or alias (a key of :data:`KINDS`).
+    """The canonical key of a controller name or alias (a key of :data:`CONTROLLER_KINDS`).
 
-    Accepts the keys of :data:`KINDS` and the spellings of :data:`ALIASES`
+    Accepts the keys of :data:`CONTROLLER_KINDS` and the spellings of :data:`ALIASES`
     (the thesis's "C-O-A-L", "new controller", …), in any letter case.
 
     Raises
@@ -222,12 +222,12 @@ def controller_kind(name):
     """
     if isinstance(name, str):
         key = " ".join(name.split())
-        if key in KINDS:
+        if key in CONTROLLER_KINDS:
             return key
         if key.lower() in ALIASES:
             return ALIASES[key.lower()]
-    allowed = ", ".join(f"{k!r}" for k in KINDS)
-    aliases = ", ".join(f"{a!r}" for a in ALIASES if a.upper() not in KINDS)
+    allowed = ", ".join(f"{k!r}" for k in CONTROLLER_KINDS)
+    aliases = ", ".join(f"{a!r}" for a in ALIASES if a.upper() not in CONTROLLER_KINDS)
     raise ValueError(f"controller {name!r}: expected one of {allowed} (or, in any case, "
                      f"{aliases})")
 
@@ -240,7 +240,8 @@ def _parse_spec(spec):
     words = spec.split()
     first = next((i for i, w in enumerate(words) if "=" in w), len(words))
     name, pairs = " ".join(words[:first]), words[first:]
-    if first > 1 and " ".join(name.lower().split()) not in ALIASES | {k.lower(): k for k in KINDS}:
+    known = ALIASES | {k.lower(): k for k in CONTROLLER_KINDS}
+    if first > 1 and " ".join(name.lower().split()) not in known:
         pairs = words[1:]   # "PD -4+4j": a kind and a malformed setting, not a long name
         name = words[0]
     options = {}
@@ -281,22 +282,22 @@ def controller(kind, **overrides):
     Parameters
     ----------
     kind : str
-        A key of :data:`KINDS` ("PD", "COAL", "DF", "PID", "AWPID", "FFPD",
+        A key of :data:`CONTROLLER_KINDS` ("PD", "COAL", "DF", "PID", "AWPID", "FFPD",
         "ADRC"), an alias (:func:`controller_kind`), or a spec with settings as
         in the experiment table, e.g. ``"PD pole=-13+13j"``,
         ``"COAL k1=350 k2=450 k=0.001"``.
     **overrides
         Settings of the kind (they win over the spec's): either its gains (all
-        of ``KINDS[key].gains`` together, e.g. PD's ``k1``, ``k2``), or a pole
+        of ``CONTROLLER_KINDS[key].gains`` together, e.g. PD's ``k1``, ``k2``), or a pole
         (``pole``, ``b`` or ``pole_radius``) and the options of its
         ``from_poles``; plus the settings accepted either way
-        (``KINDS[key].common``: ``friction``, ``cart``, ``integrator``, …).
+        (``CONTROLLER_KINDS[key].common``: ``friction``, ``cart``, ``integrator``, …).
         Defaults: :data:`CONTROLLER_DEFAULTS`.
 
     Returns
     -------
     controller
-        An instance of ``KINDS[key].cls``.
+        An instance of ``CONTROLLER_KINDS[key].cls``.
 
     Raises
     ------
@@ -328,10 +329,10 @@ def controller(kind, **overrides):
     """
     if not isinstance(kind, str):
         raise ValueError(f"controller {kind!r}: expected a name such as "
-                         f"{', '.join(repr(k) for k in KINDS)}")
+                         f"{', '.join(repr(k) for k in CONTROLLER_KINDS)}")
     name, options = _parse_spec(kind)
     key = controller_kind(name)
-    entry = KINDS[key]
+    entry = CONTROLLER_KINDS[key]
     options.update(overrides)
     unknown = sorted(set(options) - set(entry.options))
     if unknown:

@@ -20,7 +20,7 @@ def test_thesis_reexports_the_registry():
     # One place: the thesis layer and the maps use the registry's objects, not copies.
     for name in ("controller", "controller_kind", "sensing", "reference", "APPARATUS", "NAMES"):
         assert getattr(thesis, name) is getattr(registry, name)
-    assert maps.KINDS == tuple(registry.KINDS)
+    assert maps.CONTROLLER_KEYS == tuple(registry.CONTROLLER_KINDS)
 
 
 @pytest.mark.parametrize("key, cls", [("PD", PD), ("COAL", COAL), ("DF", DynamicFeedback),
@@ -28,7 +28,7 @@ def test_thesis_reexports_the_registry():
                                       ("FFPD", FeedforwardPD), ("ADRC", ADRC)])
 def test_every_kind_builds_from_its_defaults_and_its_aliases(key, cls):
     assert type(registry.controller(key)) is cls
-    for alias in registry.KINDS[key].aliases:
+    for alias in registry.CONTROLLER_KINDS[key].aliases:
         assert type(registry.controller(alias.upper())) is cls, alias
 
 
