@@ -1,15 +1,22 @@
 """Gain design: pole placement, the SPR test of Theorem 6.2, the Lyapunov matrix of §7.4.
 
+Also the analytic predictions the design rests on: where a PD stops under
+Coulomb friction (§6.3), the Nyquist curve and poles of G(s) of eq. (6.8) and the
+lines of the (k1, k2) plane where they change (§6.4.1), the Routh limit of a PID
+(§4.2) and the stability of the observer's forward-Euler step (§6.4.3).
+
 Poles are given as one complex number ``−b1 + b2 i`` with ``b1 > 0``; the
 conjugate is implied. Gains are in SI units (N/m, N·s/m).
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy.linalg import solve_continuous_lyapunov
 
 from .friction import lugre_p
@@ -17,7 +24,9 @@ from .params import Cart, LuGre, validate_number
 
 __all__ = ["SPRWarning", "check_pole", "pd_gains_from_poles", "dynamic_feedback_gains",
            "SPRResult", "spr_test", "spr_re_g", "spr_im_g", "warn_if_not_spr", "lyapunov_P",
-           "lyapunov_P_scipy", "integral_gain", "min_observer_rate", "PD_MODEL_BETA"]
+           "lyapunov_P_scipy", "integral_gain", "min_observer_rate", "PD_MODEL_BETA",
+           "static_error_band", "pd_stop_prediction", "nyquist", "g_poles", "complex_pole_k1",
+           "line_45_k1", "spr_region"]
 
 #: Viscous coefficient of the linear model used for PD design, §6.3 [N·s/m].
 PD_MODEL_BETA = 4.6
@@ -350,3 +359,233 @@ def min_observer_rate(v, friction=None):
     """
     friction = LuGre() if friction is None else friction
     return float(lugre_p(friction, v)) / 2.0
+
+
+def _mass(owner, m):
+    """The model mass [kg]: ``m`` checked (> 0), or the cart's 2 kg for None."""
+    if m is None:
+        return Cart().m
+    return validate_number(owner, "m", m, low=0, low_open=True, allowed="mass must be > 0 kg")
+
+
+def _step(owner, step):
+    step = validate_number(owner, "step", step, allowed="step in m")
+    if step == 0:
+        raise ValueError(f"{owner}: step must be non-zero (m)")
+    return step
+
+
+# -- where a PD stops (§6.3) ----------------------------------------------------------------------
+
+def static_error_band(k1, step, friction=None):
+    """Where a PD can stop: |e| between F_C/k1 and F_S/k1 (as % of ``step``).
+
+    A cart at rest with error e feels the spring force k1 |e|; it stays stuck
+    while that is below the break-away force F_S, so |e| ≤ F_S/k1 is a bound.
+    F_C/k1 is where a slow (well-damped) approach stops; an underdamped one
+    overshoots it (see :func:`pd_stop_prediction`). Ideal sensing; the PD's
+    damping term vanishes at rest.
+
+    Parameters
+    ----------
+    k1 : float
+        Position gain [N/m], > 0.
+    step : float
+        Step size [m], ≠ 0.
+    friction : LuGre, optional
+        Supplies F_C, F_S [N] (§5.4 default).
+
+    Returns
+    -------
+    dict
+        ``low``, ``high`` [m] and ``low_pct``, ``high_pct`` [% of |step|, at most 100].
+
+    Examples
+    --------
+    >>> band = static_error_band(64.0, 0.1)      # poles −4±4i, a 10 cm step
+    >>> round(band["low_pct"], 2), round(band["high_pct"], 2)
+    (31.25, 33.59)
+    """
+    friction = LuGre() if friction is None else friction
+    k1 = validate_number("static_error_band", "k1", k1, low=0, low_open=True,
+                         allowed="k1 must be > 0 N/m")
+    step = _step("static_error_band", step)
+    low, high = friction.Fc / k1, friction.Fs / k1
+    return {"low": low, "high": high, "low_pct": min(100.0, 100 * low / abs(step)),
+            "high_pct": min(100.0, 100 * high / abs(step))}
+
+
+def pd_stop_prediction(pole, step, friction=None, m=None, beta=None):
+    """Where a PD step stops, from Coulomb friction alone (ideal sensing).
+
+    While sliding, the distance to go d obeys ``m d̈ + (k2 + σ2) ḋ + k1 d = F_C``
+    — with k2 from eq. (6.2), k2 + σ2 = 2 m b1 — a damped oscillator about
+    d* = F_C/k1 with the design poles; the cart stops (and sticks, as
+    k1 d < F_S) at its first extremum,
+    ``d* − (|step| − d*) exp(−π ζ/√(1 − ζ²))``, ζ = b1/√(b1² + b2²). If it
+    overshoots the target with k1 |d| ≥ F_S it swings back about −d*, and so
+    on. If k1 |step| < F_S the cart never breaks away (error = the step).
+    Ignores the voltage limit and the Stribeck excess F_S − F_C.
+
+    Parameters
+    ----------
+    pole : complex
+        Design pole −b1 + b2 i [1/s] of eq. (6.2).
+    step : float
+        Step size [m], ≠ 0.
+    friction : LuGre, optional
+        Supplies F_C, F_S [N] (§5.4 default).
+    m : float, optional
+        Model mass [kg] (2 kg).
+    beta : float, optional
+        Unused: the prediction depends on k2 + σ2 = 2 m b1 only (kept for callers
+        that pass the design's β).
+
+    Returns
+    -------
+    dict
+        ``error`` [m] (distance still to go, negative past the target) and
+        ``percent`` [% of |step|] of the predicted stop.
+
+    Examples
+    --------
+    >>> round(pd_stop_prediction(-4 + 4j, 0.1)["percent"], 2)    # fig. 6.1: "about 30 %"
+    28.28
+    >>> pd_stop_prediction(-4 + 4j, 0.01)["percent"]   # k1 · 1 cm < F_S: it never moves
+    100.0
+    """
+    friction = LuGre() if friction is None else friction
+    b1, b2 = check_pole(pole)
+    k1, _ = pd_gains_from_poles(pole, m)
+    step = abs(_step("pd_stop_prediction", step))
+    d_star = friction.Fc / k1
+    zeta = b1 / math.hypot(b1, b2)
+    decay = 0.0 if zeta >= 1 else math.exp(-math.pi * zeta / math.sqrt(1 - zeta * zeta))
+    d = step
+    for _ in range(100):  # each half-swing shrinks |d| by the factor `decay`
+        if k1 * abs(d) < friction.Fs:
+            break
+        centre = math.copysign(d_star, d)
+        d = centre - (d - centre) * decay
+    return {"error": d, "percent": 100.0 * d / step}
+
+
+# -- G(s) of the C-O-A-L's SPR condition (§6.4.1) --------------------------------------------------
+
+def nyquist(k1, k2, omega=None, friction=None, m=None):
+    """Re and Im of G(iω), G(s) = (σ1 s + σ0)/(m s² + k2 s + k1) of eq. (6.8), over ω.
+
+    The curve of the SPR test (Theorem 6.2): G is SPR when it is stable and the
+    curve stays in the right half-plane. :func:`spr_re_g` and :func:`spr_im_g`
+    (denominator of ERRATA E9).
+
+    Parameters
+    ----------
+    k1, k2 : float
+        H(s) = k2 s + k1: [N/m], [N·s/m].
+    omega : array_like, optional
+        Angular frequencies [rad/s]; default 10⁻² … 10⁶, 2 000 points.
+    friction : LuGre, optional
+        Supplies σ0 [N/m], σ1 [N·s/m] (§5.4 default).
+    m : float, optional
+        Model mass [kg] (2 kg).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``omega`` [rad/s], ``re``, ``im`` [-] (G is dimensionless: σ0 and
+        k1 are both N/m).
+
+    Examples
+    --------
+    >>> ny = nyquist(350.0, 450.0, omega=[10.0])
+    >>> round(float(ny.re[0]), 4), round(float(ny.im[0]), 4)     # G(10i), as spr_im_g's
+    (1.8387, -22.1609)
+    """
+    omega = np.logspace(-2, 6, 2000) if omega is None else np.asarray(omega, dtype=float)
+    return pd.DataFrame({"omega": omega, "re": spr_re_g(omega, k1, k2, friction, m),
+                         "im": spr_im_g(omega, k1, k2, friction, m)})
+
+
+def g_poles(k1, k2, m=None):
+    """Poles of G(s) of eq. (6.8): roots of m s² + k2 s + k1 [1/s].
+
+    Complex when k1 > k2²/(4m) (:func:`complex_pole_k1`).
+
+    Parameters
+    ----------
+    k1, k2 : float
+        [N/m], [N·s/m].
+    m : float, optional
+        Model mass [kg] (2 kg).
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        The two roots [1/s], real or a complex pair.
+
+    Examples
+    --------
+    >>> [round(float(p), 2) for p in sorted(g_poles(350.0, 450.0).real)]   # over-damped
+    [-224.22, -0.78]
+    """
+    m = _mass("g_poles", m)
+    k1 = validate_number("g_poles", "k1", k1, allowed="gain in N/m")
+    k2 = validate_number("g_poles", "k2", k2, allowed="gain in N·s/m")
+    return np.roots([m, k2, k1])
+
+
+def complex_pole_k1(k2, m=None):
+    """Smallest k1 [N/m] for complex poles of G: k2²/(4m) (thesis "≈ 20 000" at k2 ≈ 400).
+
+    Examples
+    --------
+    >>> round(complex_pole_k1(404.04))        # at the SPR bound σ0 m/σ1 [N/m]
+    20406
+    """
+    m = _mass("complex_pole_k1", m)
+    return k2 * k2 / (4.0 * m)
+
+
+def line_45_k1(k2, m=None):
+    """k1 [N/m] that puts the poles of G on the 45° line: k2²/(2m) (thesis "≈ 40 000").
+
+    Examples
+    --------
+    >>> round(line_45_k1(404.04))
+    40812
+    """
+    m = _mass("line_45_k1", m)
+    return k2 * k2 / (2.0 * m)
+
+
+def spr_region(k1_values, k2_values, omega=None, friction=None, m=None):
+    """Numeric SPR test of Theorem 6.1 on a (k2, k1) grid.
+
+    Parameters
+    ----------
+    k1_values, k2_values : array_like
+        Gains [N/m], [N·s/m].
+    omega : array_like, optional
+        Angular frequencies of the test [rad/s]; default 10⁻³ … 10⁷, 400 points.
+    friction : LuGre, optional
+        Supplies σ0, σ1 (§5.4 default).
+    m : float, optional
+        Model mass [kg] (2 kg).
+
+    Returns
+    -------
+    ndarray of bool, shape (len(k2_values), len(k1_values))
+        True where k1, k2 > 0 and min over ω of Re G(iω) > 0.
+
+    Examples
+    --------
+    >>> spr_region([350.0], [400.0, 450.0]).ravel().tolist()   # the bound is k2 = 404.04
+    [False, True]
+    """
+    omega = np.logspace(-3, 7, 400) if omega is None else np.asarray(omega, dtype=float)
+    k1 = np.asarray(k1_values, dtype=float)[None, :, None]
+    k2 = np.asarray(k2_values, dtype=float)[:, None, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        re = spr_re_g(omega[None, None, :], k1, k2, friction, m)
+    return (re.min(axis=2) > 0) & (k1[..., 0] > 0) & (k2[..., 0] > 0)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
+from frictionlib import design
 from frictionlib.controllers import COAL, PD, DynamicFeedback
 from frictionlib.design import (
     PD_MODEL_BETA,
@@ -269,3 +270,65 @@ def test_integral_gain_rejects_positive_alpha():
         integral_gain(64.0)
     with pytest.raises(ValueError):
         integral_gain(-64.0, gamma=0.0)
+
+
+# -- where a PD stops (§6.3), G(s) of the SPR condition (§6.4.1): moved from studies.pd_coal ---
+
+def test_static_error_band_is_fc_and_fs_over_k1():
+    band = design.static_error_band(64.0, 0.1)
+    # F_C = 2 N, F_S = 2.15 N (§5.4) over k1 = 64 N/m, in % of 10 cm; capped at 100 %.
+    assert (band["low"], band["high"]) == pytest.approx((2.0 / 64.0, 2.15 / 64.0))
+    assert (band["low_pct"], band["high_pct"]) == pytest.approx((31.25, 33.59375))
+    assert design.static_error_band(64.0, 0.01)["low_pct"] == 100.0
+    with pytest.raises(ValueError, match="k1 must be > 0"):
+        design.static_error_band(-1.0, 0.1)
+    with pytest.raises(ValueError, match="step must be non-zero"):
+        design.static_error_band(64.0, 0.0)
+
+
+def test_pd_stop_prediction_is_the_first_extremum_of_the_coulomb_oscillator():
+    # −4±4i: ζ = 1/√2, decay e^{−π} ; d* = F_C/k1 = 3.125 cm; 10 cm → d* − (10 − d*) e^{−π}.
+    d_star = 2.0 / 64.0
+    expected = d_star - (0.1 - d_star) * math.exp(-math.pi)
+    out = design.pd_stop_prediction(-4 + 4j, 0.1)
+    assert out["error"] == pytest.approx(expected, rel=1e-12)   # the same formula: rounding
+    assert out["percent"] == pytest.approx(100 * expected / 0.1, rel=1e-12)
+    assert design.pd_stop_prediction(-4 + 4j, 0.01)["percent"] == 100.0  # k1·1 cm < F_S
+    with pytest.raises(ValueError, match="step must be non-zero"):
+        design.pd_stop_prediction(-4 + 4j, 0.0)
+    with pytest.raises(ValueError, match="real part must be < 0"):
+        design.pd_stop_prediction(4 + 4j, 0.1)
+
+
+def test_nyquist_is_g_of_i_omega():
+    w = np.logspace(-2, 5, 50)
+    k1, k2, fr, m = 350.0, 450.0, LuGre(), 2.0
+    s_ = 1j * w
+    g = (fr.sigma1 * s_ + fr.sigma0) / (m * s_ ** 2 + k2 * s_ + k1)
+    ny = design.nyquist(k1, k2, w)
+    # 1e-12 relative: the same rational function evaluated two ways in double precision.
+    np.testing.assert_allclose(ny.re + 1j * ny.im, g, rtol=1e-12)
+
+
+def test_spr_region_boundary_at_404():
+    region = design.spr_region([1.0, 350.0, 2e4], [403.5, 404.5])
+    assert not region[0].any() and region[1].all()
+    assert design.spr_test(1, 1).k2_min == pytest.approx(404.04, abs=0.01)
+
+
+def test_complex_pole_thresholds():
+    k2 = design.spr_test(1, 1).k2_min
+    assert design.complex_pole_k1(k2) == pytest.approx(20406, abs=1)  # ERRATA "≈ 20 000"
+    assert design.line_45_k1(k2) == pytest.approx(2 * 20406, abs=2)
+    assert np.all(np.isreal(design.g_poles(350, 450)))
+    assert not np.any(np.isreal(design.g_poles(design.complex_pole_k1(450) * 1.01, 450)))
+
+
+def test_g_poles_and_the_k1_lines_reject_a_bad_mass():
+    for call in (lambda: design.g_poles(350.0, 450.0, m=0.0),
+                 lambda: design.complex_pole_k1(450.0, m=-2.0),
+                 lambda: design.line_45_k1(450.0, m=float("nan"))):
+        with pytest.raises(ValueError, match="m"):
+            call()
+    with pytest.raises(ValueError, match="k1"):
+        design.g_poles("350", 450.0)

@@ -96,12 +96,16 @@ def test_studies_define_no_controller():
                 assert not {"reset", "update"} <= methods, f"{rel}: class {node.name}"
 
 
-#: Pieces that moved out of studies/ (issue 11) and where they live now.
+#: Pieces that moved out of studies/ (issues 11 and 22) and where they live now.
 MOVED = {"PID": "controllers", "time_to_reach": "metrics", "breakaway_time": "metrics",
          "tracking_lag": "metrics", "spr_im_g": "design", "min_observer_rate": "design",
          "re_g_printed": "errata", "PrintedFeedforward": "errata",
          "filter_pole": "sensing", "max_stable_filter_a": "sensing",
-         "filter_time_constant": "sensing", "counts_to_metres": "sensing"}
+         "filter_time_constant": "sensing", "counts_to_metres": "sensing",
+         # issue 22: the design maths of notebook 06, and the one ControllerSetup.
+         "nyquist": "design", "g_poles": "design", "complex_pole_k1": "design",
+         "line_45_k1": "design", "spr_region": "design", "static_error_band": "design",
+         "pd_stop_prediction": "design", "ControllerSetup": "registry"}
 #: Name-to-object lookups replaced by the registry (registry.controller, sensing, reference).
 #: (maps.make_controller stays: it passes names to registry.controller, tests/test_registry.py.)
 REPLACED = ("thesis_sensing", "reference", "coal_sensing", "pd_sensing", "_coal",

@@ -3,12 +3,10 @@
 import math
 import re
 
-import numpy as np
 import pytest
 
 from frictionlib import design
 from frictionlib.controllers import PD
-from frictionlib.params import LuGre
 from frictionlib.studies import pd_coal as s
 from frictionlib.text import sentinels
 
@@ -17,14 +15,14 @@ def test_pd_step_error_matches_the_coulomb_oscillator():
     # Ideal sensing, −4±4i, 10 cm: |e| ≤ F_S/k1 always; the underdamped approach overshoots
     # F_C/k1 and stops at the oscillator's first extremum (28.28 %, fig. 6.1 "about 30 %").
     r = s.pd_step(-4 + 4j, 0.1, duration=5.0)
-    band = s.static_error_band(64.0, 0.1)
+    band = design.static_error_band(64.0, 0.1)
     err = abs(s.metrics.steady_state_error(r)["percent"])
     assert err <= band["high_pct"]
     # 0.25 pp: the Stribeck excess F_S − F_C, ignored by the prediction, shifts the stop by
     # well under a quarter of (F_S − F_C)/k1 = 2.3 pp (tests/test_controllers.py).
-    assert err == pytest.approx(s.pd_stop_prediction(-4 + 4j, 0.1)["percent"], abs=0.25)
+    assert err == pytest.approx(design.pd_stop_prediction(-4 + 4j, 0.1)["percent"], abs=0.25)
     assert band["high"] == pytest.approx(2.15 / 64.0)
-    assert s.pd_stop_prediction(-4 + 4j, 0.01)["percent"] == 100.0  # k1·1 cm < F_S
+    assert design.pd_stop_prediction(-4 + 4j, 0.01)["percent"] == 100.0  # k1·1 cm < F_S
 
 
 def test_pd_error_vs_poles_shrinks_with_gain():
@@ -42,35 +40,9 @@ def test_bad_inputs_raise():
     with pytest.raises(ValueError):
         s.coal_step(step=0.0)
     with pytest.raises(ValueError):
-        s.static_error_band(-1.0, 0.1)
-    with pytest.raises(ValueError):
         s.coal_step(sensing="noisy")
     with pytest.raises(ValueError):
         s.chapter6_table(ids=("no_such_row",))
-
-
-def test_nyquist_is_g_of_i_omega():
-    w = np.logspace(-2, 5, 50)
-    k1, k2, fr, m = 350.0, 450.0, LuGre(), 2.0
-    s_ = 1j * w
-    g = (fr.sigma1 * s_ + fr.sigma0) / (m * s_ ** 2 + k2 * s_ + k1)
-    ny = s.nyquist(k1, k2, w)
-    # 1e-12 relative: the same rational function evaluated two ways in double precision.
-    np.testing.assert_allclose(ny.re + 1j * ny.im, g, rtol=1e-12)
-
-
-def test_spr_region_boundary_at_404():
-    region = s.spr_region([1.0, 350.0, 2e4], [403.5, 404.5])
-    assert not region[0].any() and region[1].all()
-    assert design.spr_test(1, 1).k2_min == pytest.approx(404.04, abs=0.01)
-
-
-def test_complex_pole_thresholds():
-    k2 = design.spr_test(1, 1).k2_min
-    assert s.complex_pole_k1(k2) == pytest.approx(20406, abs=1)  # ERRATA "≈ 20 000"
-    assert s.line_45_k1(k2) == pytest.approx(2 * 20406, abs=2)
-    assert np.all(np.isreal(s.g_poles(350, 450)))
-    assert not np.any(np.isreal(s.g_poles(s.complex_pole_k1(450) * 1.01, 450)))
 
 
 def test_k_effect_is_small():

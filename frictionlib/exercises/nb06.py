@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+from .. import design
 from ..design import pd_gains_from_poles, spr_test
 from ..params import Cart, LuGre
-from ..studies import pd_coal as study
 from . import Exercise, Mistake
 
 _POLE = -10 + 10j  # 06.1: PD poles [1/s]
@@ -24,9 +24,9 @@ EXERCISES = (
         "1 cm. Once the cart has stopped, it stays stuck as long as the spring force k1·|e| is "
         "below the break-away force F_S. What is the largest error, in % of the step, at which "
         "it can stay stuck (§5.4 parameters, ideal sensing)?",
-        "%", lambda: study.static_error_band(_k1(), _STEP)["high_pct"],
+        "%", lambda: design.static_error_band(_k1(), _STEP)["high_pct"],
         mistakes=(
-            Mistake(lambda: study.static_error_band(_k1(), _STEP)["low_pct"],
+            Mistake(lambda: design.static_error_band(_k1(), _STEP)["low_pct"],
                     "that uses the Coulomb level F_C; a cart at rest breaks away only at F_S."),
             Mistake(lambda: 100 * LuGre().Fs / (_k1() / Cart().m) / _STEP,
                     "k1 = m(b1² + b2²) includes the mass: the gain is in N/m, not N/(m·kg)."),
@@ -39,12 +39,12 @@ EXERCISES = (
         "06.2",
         "With the thesis's k2 = 450 N·s/m, how large must k1 be for the poles of "
         "G(s) = (σ1 s + σ0)/(m s² + k2 s + k1) to be complex (the threshold)? Answer in N/m.",
-        "N/m", lambda: study.complex_pole_k1(_K2),
+        "N/m", lambda: design.complex_pole_k1(_K2),
         mistakes=(
-            Mistake(lambda: study.line_45_k1(_K2),
+            Mistake(lambda: design.line_45_k1(_K2),
                     "that puts the poles on the 45° line (ξ = 0.707); the poles become complex "
                     "earlier, where the discriminant k2² − 4 m k1 changes sign."),
-            Mistake(lambda: study.complex_pole_k1(spr_test(1, 1).k2_min),
+            Mistake(lambda: design.complex_pole_k1(spr_test(1, 1).k2_min),
                     "that is the threshold at the SPR bound k2 = σ0 m/σ1 (the thesis's "
                     "≈ 20 000); the question is about k2 = 450."),
         ),

@@ -67,7 +67,7 @@ def pd_panel(duration=5.0):
     (box, update)
         ``update(b1, b2, step)`` runs the PD, redraws and returns dict
         ``k1``, ``k2``, ``error_pct`` (signed, % of step), ``band_low_pct``,
-        ``band_high_pct`` (:func:`studies.pd_coal.static_error_band`),
+        ``band_high_pct`` (:func:`frictionlib.design.static_error_band`),
         ``saturation``.
     """
     plot = LivePlot(2, 1, figsize=(7.5, 5.0), sharex=True)
@@ -90,7 +90,7 @@ def pd_panel(duration=5.0):
         r = study.pd_step(pole, step, duration)
         d = r.data
         plot.update(x_d=(d.t, d.x_d * 100), x=(d.t, d.x * 100), u=(d.t, d.u))
-        band = study.static_error_band(k1, step)
+        band = design.static_error_band(k1, step)
         out = dict(k1=k1, k2=k2, error_pct=study.metrics.steady_state_error(r)["percent"],
                    band_low_pct=band["low_pct"], band_high_pct=band["high_pct"],
                    saturation=study.metrics.saturation_fraction(r))
@@ -128,12 +128,12 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
     ax = plot.axes[1]
     k1g = np.logspace(np.log10(k1_range[0]), np.log10(k1_range[1]), 90)
     k2g = np.linspace(k2_range[0], k2_range[1], 90)
-    region = study.spr_region(k1g, k2g)
+    region = design.spr_region(k1g, k2g)
     ax.contourf(k1g, k2g, region.astype(float), levels=[0.5, 1.5], colors=["C2"], alpha=0.25)
     k2_min = design.spr_test(1.0, 1.0).k2_min
     ax.axhline(k2_min, color="C2", lw=1.0, label=f"k2 = σ0 m/σ1 = {k2_min:.2f}")
-    ax.plot(study.complex_pole_k1(k2g), k2g, "C3--", lw=1.0, label="k1 = k2²/(4m): complex poles")
-    ax.plot(study.line_45_k1(k2g), k2g, "C4:", lw=1.0, label="k1 = k2²/(2m): 45° line")
+    ax.plot(design.complex_pole_k1(k2g), k2g, "C3--", lw=1.0, label="k1 = k2²/(4m): complex poles")
+    ax.plot(design.line_45_k1(k2g), k2g, "C4:", lw=1.0, label="k1 = k2²/(2m): 45° line")
     ax.set_xscale("log")
     ax.set_xlim(*k1_range)
     plot.add_line("chosen", 1, "ko", ms=7, label="chosen gains")
@@ -148,11 +148,11 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
     box = None
 
     def update(k1, k2):
-        ny = study.nyquist(k1, k2, omega)
+        ny = design.nyquist(k1, k2, omega)
         plot.update(nyquist=(ny.re, ny.im), mirror=(ny.re, -ny.im), origin=([0.0], [0.0]),
                     chosen=([k1], [k2]))
         res = design.spr_test(k1, k2)
-        poles = study.g_poles(k1, k2)
+        poles = design.g_poles(k1, k2)
         out = dict(analytic=res.analytic, numeric=res.numeric, min_re_g=res.min_re_g,
                    complex_poles=bool(np.any(np.abs(np.imag(poles)) > 0)), poles=poles)
         if box is not None:
@@ -162,7 +162,7 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
                 f"numeric test: <b>{text.yes_no(res.numeric, 'SPR', 'not SPR')}</b> (min Re G "
                 f"= {text.fmt_number(res.min_re_g)}); poles of G {_poles_text(poles)} 1/s "
                 f"→ {'complex' if out['complex_poles'] else 'real (over-damped)'}; complex "
-                f"needs k1 > k2²/(4m) = {study.complex_pole_k1(k2):.0f} N/m")
+                f"needs k1 > k2²/(4m) = {design.complex_pole_k1(k2):.0f} N/m")
         return out
 
     box = panel(controls, update, plot, title="Is G(s) strictly positive real?")
@@ -274,7 +274,7 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
     spr = maps.spr_boundary()
     k2_line = np.geomspace(y_edges[0], y_edges[-1], 50)
     fixed_lines = dict(spr=([x_edges[0], x_edges[-1]], [spr, spr]),
-                       complex=(study.complex_pole_k1(k2_line), k2_line))
+                       complex=(design.complex_pole_k1(k2_line), k2_line))
     plot.add_line("spr", 0, color="w", ls="--", lw=1.2)
     plot.add_line("complex", 0, color="w", ls=":", lw=1.2)
     plot.add_line("best", 0, "o", mfc="none", mec="r", ms=12, mew=2)

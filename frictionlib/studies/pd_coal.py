@@ -23,15 +23,13 @@ import pandas as pd
 from .. import metrics, text
 from .. import thesis as th
 from ..controllers import COAL
-from ..design import check_pole, pd_gains_from_poles, spr_im_g, spr_re_g
-from ..params import Cart, LuGre, Sensing, validate_number
+from ..design import check_pole, g_poles, pd_gains_from_poles, pd_stop_prediction, static_error_band
+from ..params import Sensing, validate_number
 from ..references import Sine, Step
 from ..simulation import simulate
 
 __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
-           "pd_step", "static_error_band", "pd_stop_prediction", "pd_error_vs_poles",
-           "sine_run", "reversal_metrics", "nyquist", "g_poles", "complex_pole_k1", "line_45_k1",
-           "spr_region", "coal_step",
+           "pd_step", "pd_error_vs_poles", "sine_run", "reversal_metrics", "coal_step",
            "coal_metrics", "phase_spread", "k_effect", "zhat_sign_changes",
            "zhat_through_reversals", "chapter6_table", "chapter6_display", "CH6_IDS",
            "error_text", "pd_gains_text", "g_poles_text", "coal_metrics_text",
@@ -82,67 +80,6 @@ def pd_step(pole, step=0.1, duration=5.0, sample_rate=PD_RATE, sensing=None):
                     sensing=th.sensing(sensing, kind="PD"))
 
 
-def static_error_band(k1, step, friction=None):
-    """Where a PD can stop: |e| between F_C/k1 and F_S/k1 (as % of ``step``).
-
-    A cart at rest with error e feels the spring force k1 |e|; it stays stuck
-    while that is below the break-away force F_S, so |e| ≤ F_S/k1 is a bound.
-    F_C/k1 is where a slow (well-damped) approach stops; an underdamped one
-    overshoots it (see :func:`pd_stop_prediction`). Ideal sensing; the PD's
-    damping term vanishes at rest.
-
-    Returns
-    -------
-    dict
-        ``low``, ``high`` [m] and ``low_pct``, ``high_pct`` [% of |step|].
-    """
-    friction = LuGre() if friction is None else friction
-    k1 = validate_number("static_error_band", "k1", k1, low=0, low_open=True,
-                         allowed="k1 must be > 0 N/m")
-    step = validate_number("static_error_band", "step", step, allowed="step in m")
-    if step == 0:
-        raise ValueError("static_error_band: step must be non-zero (m)")
-    low, high = friction.Fc / k1, friction.Fs / k1
-    return {"low": low, "high": high, "low_pct": min(100.0, 100 * low / abs(step)),
-            "high_pct": min(100.0, 100 * high / abs(step))}
-
-
-def pd_stop_prediction(pole, step, friction=None, m=None, beta=None):
-    """Where a PD step stops, from Coulomb friction alone (ideal sensing).
-
-    While sliding, the distance to go d obeys ``m d̈ + (k2 + σ2) ḋ + k1 d = F_C``
-    — with k2 from eq. (6.2), k2 + σ2 = 2 m b1 — a damped oscillator about
-    d* = F_C/k1 with the design poles; the cart stops (and sticks, as
-    k1 d < F_S) at its first extremum,
-    ``d* − (|step| − d*) exp(−π ζ/√(1 − ζ²))``, ζ = b1/√(b1² + b2²). If it
-    overshoots the target with k1 |d| ≥ F_S it swings back about −d*, and so
-    on. If k1 |step| < F_S the cart never breaks away (error = the step).
-    Ignores the voltage limit and the Stribeck excess F_S − F_C.
-
-    Returns
-    -------
-    dict
-        ``error`` [m] (distance still to go, negative past the target) and
-        ``percent`` [% of |step|] of the predicted stop.
-    """
-    friction = LuGre() if friction is None else friction
-    b1, b2 = check_pole(pole)
-    k1, _ = pd_gains_from_poles(pole, m)
-    step = abs(validate_number("pd_stop_prediction", "step", step, allowed="step in m"))
-    if step == 0:
-        raise ValueError("pd_stop_prediction: step must be non-zero (m)")
-    d_star = friction.Fc / k1
-    zeta = b1 / math.hypot(b1, b2)
-    decay = 0.0 if zeta >= 1 else math.exp(-math.pi * zeta / math.sqrt(1 - zeta * zeta))
-    d = step
-    for _ in range(100):  # each half-swing shrinks |d| by the factor `decay`
-        if k1 * abs(d) < friction.Fs:
-            break
-        centre = math.copysign(d_star, d)
-        d = centre - (d - centre) * decay
-    return {"error": d, "percent": 100.0 * d / step}
-
-
 def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01), duration=5.0,
                       sensing=None):
     """Steady-state error of the PD against pole placement on the 45° line −b ± b i.
@@ -152,7 +89,7 @@ def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01),
     pandas.DataFrame
         One row per (b, step): ``b`` [1/s], ``step`` [m], ``k1`` [N/m],
         ``k2`` [N·s/m], ``error_pct`` (|mean error| over the last second, % of
-        the step), ``band_low_pct``, ``band_high_pct`` (:func:`static_error_band`),
+        the step), ``band_low_pct``, ``band_high_pct`` (:func:`.design.static_error_band`),
         ``saturation`` (fraction of samples at the 24 V limit).
     """
     rows = []
@@ -195,59 +132,6 @@ def reversal_metrics(result, start=2.0):
     track = metrics.tracking_error(result, start=start)
     return {"time_stuck": metrics.time_stuck(result, start=start), "max_error": track["max"],
             "rms_error": track["rms"], "lag": metrics.tracking_lag(result, start)}
-
-
-# --------------------------------------------------------------------------------------
-# SPR (Theorem 6.2, §6.4.1)
-# --------------------------------------------------------------------------------------
-
-def nyquist(k1, k2, omega=None, friction=None, m=None):
-    """Re and Im of G(iω) over ω [rad/s] (default 10⁻² … 10⁶, 2 000 points).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``omega`` [rad/s], ``re``, ``im`` [-] (G is dimensionless: σ0 and
-        k1 are both N/m).
-    """
-    omega = np.logspace(-2, 6, 2000) if omega is None else np.asarray(omega, dtype=float)
-    return pd.DataFrame({"omega": omega, "re": spr_re_g(omega, k1, k2, friction, m),
-                         "im": spr_im_g(omega, k1, k2, friction, m)})
-
-
-def g_poles(k1, k2, m=None):
-    """Poles of G(s): roots of m s² + k2 s + k1 [1/s] (complex when k1 > k2²/(4m))."""
-    m = Cart().m if m is None else m
-    return np.roots([m, k2, k1])
-
-
-def complex_pole_k1(k2, m=None):
-    """Smallest k1 [N/m] for complex poles of G: k2²/(4m) (thesis "≈ 20 000" at k2 ≈ 400)."""
-    m = Cart().m if m is None else m
-    return k2 * k2 / (4.0 * m)
-
-
-def line_45_k1(k2, m=None):
-    """k1 [N/m] that puts the poles of G on the 45° line: k2²/(2m) (thesis "≈ 40 000")."""
-    m = Cart().m if m is None else m
-    return k2 * k2 / (2.0 * m)
-
-
-def spr_region(k1_values, k2_values, omega=None, friction=None, m=None):
-    """Numeric SPR test of Theorem 6.1 on a (k2, k1) grid.
-
-    Returns
-    -------
-    ndarray of bool, shape (len(k2_values), len(k1_values))
-        True where k1, k2 > 0 and min over ω of Re G(iω) > 0 (ω: 10⁻³ … 10⁷,
-        400 points).
-    """
-    omega = np.logspace(-3, 7, 400) if omega is None else np.asarray(omega, dtype=float)
-    k1 = np.asarray(k1_values, dtype=float)[None, :, None]
-    k2 = np.asarray(k2_values, dtype=float)[:, None, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        re = spr_re_g(omega[None, None, :], k1, k2, friction, m)
-    return (re.min(axis=2) > 0) & (k1[..., 0] > 0) & (k2[..., 0] > 0)
 
 
 # --------------------------------------------------------------------------------------
@@ -423,7 +307,7 @@ def pd_gains_text(pole, m=None):
 
 
 def g_poles_text(k1, k2, m=None):
-    """The poles of G(s) (:func:`g_poles`) [1/s] as text, and what they make of the approach.
+    """G(s)'s poles (:func:`.design.g_poles`) [1/s] as text, and what they make of the approach.
 
     Examples
     --------
