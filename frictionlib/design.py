@@ -26,7 +26,7 @@ __all__ = ["SPRWarning", "check_pole", "pd_gains_from_poles", "dynamic_feedback_
            "SPRResult", "spr_test", "spr_re_g", "spr_im_g", "warn_if_not_spr", "lyapunov_P",
            "lyapunov_P_scipy", "integral_gain", "min_observer_rate", "PD_MODEL_BETA",
            "static_error_band", "pd_stop_prediction", "nyquist", "g_poles", "complex_pole_k1",
-           "line_45_k1", "spr_region"]
+           "line_45_k1", "spr_region", "pid_routh_limit"]
 
 #: Viscous coefficient of the linear model used for PD design, §6.3 [N·s/m].
 PD_MODEL_BETA = 4.6
@@ -589,3 +589,43 @@ def spr_region(k1_values, k2_values, omega=None, friction=None, m=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         re = spr_re_g(omega[None, None, :], k1, k2, friction, m)
     return (re.min(axis=2) > 0) & (k1[..., 0] > 0) & (k2[..., 0] > 0)
+
+
+# -- PID on the linear cart (§4.2) ---------------------------------------------------------------
+
+def pid_routh_limit(kp, kd, m=2.0, sigma2=4.6):
+    """Largest ki [N/(m·s)] for which PID on the friction-free linear cart is stable.
+
+    With viscous friction only, ``m ẍ = −kp e − ki ∫e − kd ė − σ2 ẋ`` has the
+    characteristic polynomial ``m s³ + (kd + σ2) s² + kp s + ki``; Routh–Hurwitz
+    (all coefficients > 0 and ``(kd + σ2) kp > m ki``) gives ki < (kd + σ2) kp / m.
+    A limit cycle below this bound is caused by the nonlinear friction, not by
+    the linear loop.
+
+    Parameters
+    ----------
+    kp, kd : float
+        Proportional [N/m] (> 0) and derivative [N·s/m] (≥ 0) gains.
+    m : float
+        Mass [kg] (the cart's 2 kg).
+    sigma2 : float
+        Viscous coefficient [N·s/m] (§5.4: 4.6).
+
+    Returns
+    -------
+    float
+        The bound on ki [N/(m·s)].
+
+    Examples
+    --------
+    >>> pid_routh_limit(64.0, 11.4)     # the PD of −4±4i with an integral: ki < 512
+    512.0
+    """
+    kp = validate_number("pid_routh_limit", "kp", kp, low=0, low_open=True,
+                         allowed="kp must be > 0 N/m")
+    m = validate_number("pid_routh_limit", "m", m, low=0, low_open=True,
+                        allowed="m must be > 0 kg")
+    kd = validate_number("pid_routh_limit", "kd", kd, low=0, allowed="kd must be >= 0 N·s/m")
+    sigma2 = validate_number("pid_routh_limit", "sigma2", sigma2, low=0,
+                             allowed="sigma2 must be >= 0 N·s/m")
+    return (kd + sigma2) * kp / m

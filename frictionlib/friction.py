@@ -21,6 +21,7 @@ __all__ = [
     "ep_alpha", "ep_zdot", "ep_force",
     "gms_threshold", "gms_slipping", "gms_zdot", "gms_force",
     "friction_force", "recorded_deflection", "initial_deflection", "advance_deflection",
+    "dahl_model", "bristle_segments",
 ]
 
 
@@ -498,3 +499,95 @@ def advance_deflection(model, z, v, h):
         return z + v * h
     z_ss = v / p
     return z_ss + (z - z_ss) * math.exp(-p * h)
+
+
+# -- the Dahl model as a LuGre model; the exact LuGre state under piecewise-constant v -----------
+
+def dahl_model(Fc=2.0, sigma0=1e5):
+    """The Dahl model (ch. 2) as a special LuGre model: Fs = Fc, σ1 = σ2 = 0.
+
+    With g(v) = Fc/σ0 constant, (4.1) is ``ż = v − σ0 |v| z/Fc`` and (4.2) is
+    ``F = σ0 z``, i.e. ``Ḟ = σ0 v (1 − F sgn(v)/Fc)``, the Dahl model of ch. 2
+    (:func:`dahl_zdot`).
+
+    Parameters
+    ----------
+    Fc : float
+        Coulomb level [N] (§5.4: 2 N).
+    sigma0 : float
+        Bristle stiffness [N/m] (§5.4: 10⁵ N/m).
+
+    Returns
+    -------
+    LuGre
+
+    Examples
+    --------
+    >>> d = dahl_model()
+    >>> (d.Fs, d.sigma1, d.sigma2), float(lugre_g(d, 0.3)) == 2.0 / 1e5    # g constant
+    ((2.0, 0.0, 0.0), True)
+    """
+    return LuGre(sigma0=sigma0, sigma1=0.0, sigma2=0.0, Fc=Fc, Fs=Fc)
+
+
+def bristle_segments(v, h, z0=0.0, friction=None):
+    """Exact LuGre bristle state for a velocity constant on each segment.
+
+    Parameters
+    ----------
+    v : array_like
+        Velocity on each segment [m/s].
+    h : array_like or float
+        Segment durations [s], > 0.
+    z0 : float
+        Initial deflection [m].
+    friction : LuGre, optional
+        The model (§5.4 default); a LuGre only (ValueError otherwise).
+
+    Returns
+    -------
+    dict of ndarray
+        ``z`` (len n + 1, at the segment ends, z[0] = z0) [m]; ``int_z`` (∫z dt
+        per segment) [m·s]; ``work`` (∫F v dt per segment) [J], from
+        ``F v = v (σ0 z + σ1 ż + σ2 v)`` integrated exactly.
+
+    Notes
+    -----
+    With v constant on a segment, (4.1) is linear in z:
+    ``ż = v − p z`` with p = |v|/g(v) (eq. 7.24), so
+    ``z(h) = z_ss + (z0 − z_ss) e^{−p h}``, z_ss = v/p; segments where p h is
+    below 10⁻¹⁴ (v ≈ 0) use ż = v.
+
+    Examples
+    --------
+    >>> seg = bristle_segments([0.01], [1.0])       # 1 s at 1 cm/s: z reaches z_ss
+    >>> round(float(seg["z"][-1]) * 1e6, 3)          # z_ss = g(v) = F_C/σ0 at 1 cm/s [µm]
+    20.0
+    """
+    friction = LuGre() if friction is None else friction
+    if not isinstance(friction, LuGre):
+        raise ValueError(f"bristle_segments: friction = {friction!r}: expected a LuGre model")
+    v = np.asarray(v, dtype=float).ravel()
+    h = np.broadcast_to(np.asarray(h, dtype=float), v.shape)
+    if np.any(~np.isfinite(v)) or np.any(~(h > 0)):
+        raise ValueError("bristle_segments: velocities must be finite and durations > 0 s")
+    p = np.asarray(lugre_p(friction, v), dtype=float)
+    moving = p * h > 1e-14
+    safe_p = np.where(moving, p, 1.0)
+    decay = np.where(moving, np.exp(-p * h), 1.0)
+    phi = np.where(moving, -np.expm1(-p * h) / safe_p, h)      # ∫₀ʰ e^{−p s} ds
+    z_ss = np.where(moving, v / safe_p, 0.0)
+    n = len(v)
+    z = np.empty(n + 1)
+    z[0] = zk = float(z0)
+    for k in range(n):
+        if moving[k]:
+            zk = z_ss[k] + (zk - z_ss[k]) * decay[k]
+        else:                                  # p h ≈ 0: ż = v, z grows linearly
+            zk = zk + v[k] * h[k]
+        z[k + 1] = zk
+    za = z[:-1]
+    int_z = np.where(moving, z_ss * h + (za - z_ss) * phi, za * h + 0.5 * v * h * h)
+    work = v * (friction.sigma0 * int_z + friction.sigma1 * (z[1:] - za)
+                + friction.sigma2 * v * h)
+    return {"z": z, "int_z": int_z, "work": work}

@@ -8,13 +8,15 @@ measured instead of claims written by hand.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
+from .controllers import DynamicFeedback
 from .params import validate_number
 
 __all__ = ["steady_state_error", "overshoot", "rise_time", "settling_time", "hunting",
            "tracking_error", "time_stuck", "saturation_fraction", "voltage_noise",
            "control_effort", "step_size", "summary", "time_to_reach", "breakaway_time",
-           "tracking_lag", "LIMIT_CYCLE_REVERSALS"]
+           "tracking_lag", "LIMIT_CYCLE_REVERSALS", "lyapunov_function", "largest_rise"]
 
 
 def _frame(result):
@@ -341,3 +343,62 @@ def summary(result, window=1.0):
             "settling_time_s": settling_time(result), "reversals": hunt["reversals"],
             "limit_cycle_m": hunt["amplitude"], "saturation": saturation_fraction(result),
             "du_rms_V": voltage_noise(result), "u_rms_V": control_effort(result)["rms"]}
+
+
+# -- the Lyapunov function of Theorem 7.2 along a run ---------------------------------------------
+
+def lyapunov_function(result):
+    """U(t) = eᵀ P e + γ z̃²/2 (7.41) along a run of the new controller.
+
+    e = (x − x_d, v − ẋ_d) from the true state, z̃ = z − ẑ (true minus
+    observed bristle deflection), P of §7.4 for the controller's α, β, h, l
+    and model mass.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :class:`~frictionlib.controllers.DynamicFeedback`
+        (``result.settings["controller"]``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``t`` [s], ``V`` (= eᵀPe), ``observer`` (= γ z̃²/2) and ``U``.
+        Theorem 7.2 (with ERRATA E8): dU/dt = −eᵀTe − γ p z̃² ≤ 0 while the
+        observer runs (|v| below the cut-off), the voltage is not saturated
+        and sensing is exact — up to the error of sampling.
+
+    Raises
+    ------
+    ValueError
+        If the run's controller is not a DynamicFeedback.
+    """
+    ctrl = getattr(result, "settings", {}).get("controller")
+    if not isinstance(ctrl, DynamicFeedback):
+        raise ValueError(f"lyapunov_function: the run's controller {ctrl!r} is not a "
+                         "DynamicFeedback (U is defined for the new controller only)")
+    d = result.data
+    P = ctrl.lyapunov_matrix()
+    e1 = (d["x"] - d["x_d"]).to_numpy()
+    e2 = (d["v"] - d["v_d"]).to_numpy()
+    z_tilde = (d["z"] - d["z_hat"]).to_numpy()
+    V = P[0, 0] * e1 ** 2 + 2.0 * P[0, 1] * e1 * e2 + P[1, 1] * e2 ** 2
+    obs = 0.5 * float(ctrl.gamma) * z_tilde ** 2
+    return pd.DataFrame({"t": d["t"].to_numpy(), "V": V, "observer": obs, "U": V + obs})
+
+
+def largest_rise(U):
+    """Largest increase of a sequence above its running minimum (0 if non-increasing).
+
+    How far a quantity that should never increase (the Lyapunov function U of
+    Theorem 7.2 along a run, :func:`lyapunov_function`) rose at worst; same unit as ``U``.
+
+    Examples
+    --------
+    >>> largest_rise([3.0, 1.0, 2.0, 0.0])
+    1.0
+    """
+    U = np.asarray(U, dtype=float)
+    if U.size == 0:
+        raise ValueError("largest_rise: empty sequence")
+    return float(np.max(U - np.minimum.accumulate(U)))

@@ -332,3 +332,12 @@ def test_g_poles_and_the_k1_lines_reject_a_bad_mass():
             call()
     with pytest.raises(ValueError, match="k1"):
         design.g_poles("350", 450.0)
+
+
+def test_pid_routh_limit_is_kd_plus_sigma2_times_kp_over_m():
+    # Routh–Hurwitz of m s³ + (kd + σ2) s² + kp s + ki: ki < (kd + σ2) kp / m.
+    assert design.pid_routh_limit(64.0, 11.4) == pytest.approx(512.0)
+    assert design.pid_routh_limit(3.0, 6.0, m=1.0, sigma2=0.4) == pytest.approx(19.2)
+    for bad in (dict(kp=0.0, kd=1.0), dict(kp=1.0, kd=-1.0), dict(kp=1.0, kd=1.0, m=0.0)):
+        with pytest.raises(ValueError):
+            design.pid_routh_limit(**bad)

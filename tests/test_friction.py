@@ -332,3 +332,29 @@ def test_friction_force_dispatch():
             fr.friction_force(bad, z, v)
     with pytest.raises(ValueError, match="is not a ElastoPlastic"):
         fr.ep_alpha(LUGRE, z, v)
+
+
+# -- the Dahl model as a LuGre model, the exact bristle state (moved from studies.phenomena) ------
+
+def test_dahl_is_lugre_with_constant_g_and_no_damping():
+    P = LuGre()
+    dahl = fr.dahl_model(P.Fc, P.sigma0)
+    assert (dahl.Fs, dahl.sigma1, dahl.sigma2) == (P.Fc, 0.0, 0.0)
+    z = np.linspace(-2e-5, 2e-5, 7)
+    v = np.linspace(-0.1, 0.1, 7)
+    # Same formula written twice: only rounding differs.
+    np.testing.assert_allclose(fr.lugre_zdot(dahl, z, v), fr.dahl_zdot(z, v, P.sigma0, P.Fc),
+                               rtol=1e-12, atol=1e-18)
+
+
+def test_bristle_segments_exact_against_fine_quadrature():
+    v = np.array([0.003, -0.01, 0.0, 0.2])
+    h = np.array([0.01, 0.003, 0.001, 1e-4])
+    seg = fr.bristle_segments(v, h, 1e-5)
+    fine = fr.bristle_segments(np.repeat(v, 2000), np.repeat(h / 2000, 2000), 1e-5)
+    np.testing.assert_allclose(seg["z"][-1], fine["z"][-1], rtol=1e-10)   # both exact
+    np.testing.assert_allclose(seg["work"].sum(), fine["work"].sum(), rtol=1e-10)
+    with pytest.raises(ValueError):
+        fr.bristle_segments([0.1], [0.0])
+    with pytest.raises(ValueError, match="expected a LuGre model"):
+        fr.bristle_segments([0.1], [1e-3], friction=ElastoPlastic())

@@ -10,7 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from frictionlib import Cart, Sensing, SimulationResult, metrics
+from frictionlib import Cart, Sensing, SimulationResult, Step, metrics, simulate
+from frictionlib.controllers import PD, DynamicFeedback
+from frictionlib.design import dynamic_feedback_gains, lyapunov_P
 from frictionlib.sensing import apply_dac
 
 DT = 0.01
@@ -286,3 +288,29 @@ def test_tracking_lag_recovers_a_known_delay():
         assert metrics.tracking_lag(run) == pytest.approx(lag, abs=1e-9)
     # The search stops at max_lag: a 0.5 s lag searched up to 0.2 s ends at the bound.
     assert metrics.tracking_lag(run, max_lag=0.2) == pytest.approx(0.2, abs=1e-9)
+
+
+# -- the Lyapunov function of Theorem 7.2 (moved from studies.new_controller) ---------------------
+
+def test_lyapunov_function_matches_its_definition():
+    result = simulate(DynamicFeedback.from_poles(-10 + 10j), Step(0.01), 0.2, 5000,
+                      sensing=Sensing.ideal())
+    U = metrics.lyapunov_function(result)
+    d = result.data.iloc[100]
+    P = lyapunov_P(*dynamic_feedback_gains(-10 + 10j))     # h = 20, l = 0.1, m = 2 kg
+    e = np.array([d.x - d.x_d, d.v - d.v_d])
+    expected = e @ P @ e + 1e9 * (d.z - d.z_hat) ** 2 / 2
+    assert U.U.iloc[100] == pytest.approx(expected, rel=1e-12)  # same arithmetic, rounding only
+
+
+def test_lyapunov_function_needs_the_new_controller():
+    result = simulate(PD.from_poles(-4 + 4j), Step(0.01), 0.1, 250)
+    with pytest.raises(ValueError, match="DynamicFeedback"):
+        metrics.lyapunov_function(result)
+
+
+def test_largest_rise():
+    assert metrics.largest_rise([3, 2, 2, 1]) == 0.0
+    assert metrics.largest_rise([3, 1, 2, 0]) == 1.0
+    with pytest.raises(ValueError):
+        metrics.largest_rise([])

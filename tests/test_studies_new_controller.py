@@ -6,8 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from frictionlib import Sensing, Step, simulate
-from frictionlib.controllers import PD, DynamicFeedback
+from frictionlib import Sensing, metrics
 from frictionlib.studies import new_controller as nc
 from frictionlib.text import sentinels
 
@@ -64,34 +63,10 @@ def test_lyapunov_function_non_increasing_under_ideal_sensing():
     result, U = nc.ideal_lyapunov_run(-4 + 4j, step=0.01)
     assert list(U.columns) == ["t", "V", "observer", "U"]
     assert np.all(np.isfinite(U.U)) and U.U.min() >= 0
-    assert nc.largest_rise(U.U) <= 1e-4 * U.U.iloc[0]
+    assert metrics.largest_rise(U.U) <= 1e-4 * U.U.iloc[0]
     assert U.U.iloc[-1] < 1e-5 * U.U.iloc[0]
     # Preconditions of the theorem held along the run (observer integrated, no saturation).
     assert result.data.v.abs().max() < 0.1 and result.data.u_cmd.abs().max() < 24.0
-
-
-def test_lyapunov_function_matches_its_definition():
-    result = simulate(DynamicFeedback.from_poles(-10 + 10j), Step(0.01), 0.2, 5000,
-                      sensing=Sensing.ideal())
-    U = nc.lyapunov_function(result)
-    d = result.data.iloc[100]
-    P = nc.design_summary(-10 + 10j)["P"]
-    e = np.array([d.x - d.x_d, d.v - d.v_d])
-    expected = e @ P @ e + 1e9 * (d.z - d.z_hat) ** 2 / 2
-    assert U.U.iloc[100] == pytest.approx(expected, rel=1e-12)  # same arithmetic, rounding only
-
-
-def test_lyapunov_function_needs_the_new_controller():
-    result = simulate(PD.from_poles(-4 + 4j), Step(0.01), 0.1, 250)
-    with pytest.raises(ValueError, match="DynamicFeedback"):
-        nc.lyapunov_function(result)
-
-
-def test_largest_rise():
-    assert nc.largest_rise([3, 2, 2, 1]) == 0.0
-    assert nc.largest_rise([3, 1, 2, 0]) == 1.0
-    with pytest.raises(ValueError):
-        nc.largest_rise([])
 
 
 # -- settings, runs, metrics, claims ---------------------------------------------------------

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .. import design
 from ..params import LuGre
 from ..studies import phenomena as ph
 from . import Exercise, Mistake
@@ -23,12 +24,12 @@ EXERCISES = (
         "the 2 kg cart whose friction is modelled as viscous only (σ2 = 4.6 N·s/m). Up to which "
         "integral gain ki is this linear loop stable (the supremum)? "
         "Answer in N/(m·s).",
-        "N/(m·s)", lambda: ph.pid_routh_limit(_KP, _KD, 2.0, LuGre().sigma2),
+        "N/(m·s)", lambda: design.pid_routh_limit(_KP, _KD, 2.0, LuGre().sigma2),
         mistakes=(
-            Mistake(lambda: ph.pid_routh_limit(_KP, _KD, 2.0, 0.0),
+            Mistake(lambda: design.pid_routh_limit(_KP, _KD, 2.0, 0.0),
                     "the viscous friction σ2 adds to the damping: the s² coefficient is "
                     "kd + σ2, not kd."),
-            Mistake(lambda: ph.pid_routh_limit(_KP, _KD, 1.0, LuGre().sigma2),
+            Mistake(lambda: design.pid_routh_limit(_KP, _KD, 1.0, LuGre().sigma2),
                     "the mass multiplies s³ in m s³ + (kd + σ2) s² + kp s + ki; do not "
                     "drop it."),
         ),

@@ -95,7 +95,7 @@ def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
                 box.status.value = f"new controller diverged: {exc}"
             return out
         pd_run = nc.run("PD", ref, duration, pole=pole, sensing=sensing, phase=phase)
-        U = nc.lyapunov_function(df)
+        U = metrics.lyapunov_function(df)
         a, p = df.data, pd_run.data
         plot.update(x_d=(a["t"], 1e3 * a["x_d"]), df=(a["t"], 1e3 * a["x"]),
                     pd=(p["t"], 1e3 * p["x"]), z=(a["t"], 1e6 * a["z"]),
@@ -112,7 +112,7 @@ def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
             out["error_mm"] = 1e3 * metrics.steady_state_error(df, window=0.5)["error"]
             out["pd_error_mm"] = 1e3 * metrics.steady_state_error(pd_run, window=0.5)["error"]
             what = "mean x − x_d over the last 0.5 s"
-        out["U_rise"] = nc.largest_rise(U["U"]) / float(U["U"].iloc[0])
+        out["U_rise"] = metrics.largest_rise(U["U"]) / float(U["U"].iloc[0])
         if box is not None:
             box.status.value = (
                 f"α = {ctrl.alpha:.4g} N/m, β = {ctrl.beta:.4g} N·s/m, "

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import metrics, text
+from .. import design, metrics, text
 from ..params import LuGre
 from ..simulation import SimulationError
 from ..studies import phenomena as ph
@@ -181,7 +181,7 @@ def pid_panel(step=0.01, duration=30.0):
     box = None
 
     def update(kp, ki, kd):
-        limit = ph.pid_routh_limit(kp, kd, 2.0, _D.sigma2)
+        limit = design.pid_routh_limit(kp, kd, 2.0, _D.sigma2)
         try:
             r = ph.pid_step_run(kp, ki, kd, step=step, duration=duration)
         except SimulationError as exc:

@@ -7,7 +7,7 @@
   ``U̇ = 2 eᵀ P ė + γ z̃ dz̃/dt`` evaluated at random states for the corrected
   and for the printed sign (:func:`lyapunov_derivative_samples`);
 - the Lyapunov function ``U = eᵀ P e + γ z̃²/2`` along a run
-  (:func:`lyapunov_function`, :func:`largest_rise`);
+  (:func:`frictionlib.metrics.lyapunov_function`, :func:`frictionlib.metrics.largest_rise`);
 - the thesis's runs at its settings (PD at 250 Hz, C-O-A-L at 3 kHz with the
   velocity every 10 cycles and a = 80, the new controller at 5 kHz with the
   velocity every 25 cycles and a = 60, eq. 7.49 with m ẍ_d, ERRATA E3)
@@ -43,7 +43,7 @@ from ..references import RefSample, Sine, Step
 from ..simulation import simulate
 
 __all__ = ["THESIS_RATES", "THESIS_GAMMA", "E2_PHASE", "TRACKING_START", "design_summary",
-           "lyapunov_derivative_samples", "lyapunov_function", "largest_rise", "run",
+           "lyapunov_derivative_samples", "run",
            "metrics_table", "Claim", "compare", "no_hunting", "hunts", "e2_regression",
            "first_count_distance", "ideal_lyapunov_run", "e3_comparison", "thesis_values",
            "regulator_summary", "segment_errors", "filter_placement_effect", "readable"]
@@ -189,54 +189,6 @@ def lyapunov_derivative_samples(pole=-4 + 4j, gamma=THESIS_GAMMA, h=20.0, l=0.1,
     return pd.DataFrame({"e1": e1, "e2": e2, "v": v, "z_tilde": z, **rows})
 
 
-def lyapunov_function(result):
-    """U(t) = eᵀ P e + γ z̃²/2 (7.41) along a run of the new controller.
-
-    e = (x − x_d, v − ẋ_d) from the true state, z̃ = z − ẑ (true minus
-    observed bristle deflection), P of §7.4 for the controller's α, β, h, l
-    and model mass.
-
-    Parameters
-    ----------
-    result : SimulationResult
-        A run of :class:`~frictionlib.controllers.DynamicFeedback`
-        (``result.settings["controller"]``).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``t`` [s], ``V`` (= eᵀPe), ``observer`` (= γ z̃²/2) and ``U``.
-        Theorem 7.2 (with ERRATA E8): dU/dt = −eᵀTe − γ p z̃² ≤ 0 while the
-        observer runs (|v| below the cut-off), the voltage is not saturated
-        and sensing is exact — up to the error of sampling.
-
-    Raises
-    ------
-    ValueError
-        If the run's controller is not a DynamicFeedback.
-    """
-    ctrl = getattr(result, "settings", {}).get("controller")
-    if not isinstance(ctrl, DynamicFeedback):
-        raise ValueError(f"lyapunov_function: the run's controller {ctrl!r} is not a "
-                         "DynamicFeedback (U is defined for the new controller only)")
-    d = result.data
-    P = ctrl.lyapunov_matrix()
-    e1 = (d["x"] - d["x_d"]).to_numpy()
-    e2 = (d["v"] - d["v_d"]).to_numpy()
-    z_tilde = (d["z"] - d["z_hat"]).to_numpy()
-    V = P[0, 0] * e1 ** 2 + 2.0 * P[0, 1] * e1 * e2 + P[1, 1] * e2 ** 2
-    obs = 0.5 * float(ctrl.gamma) * z_tilde ** 2
-    return pd.DataFrame({"t": d["t"].to_numpy(), "V": V, "observer": obs, "U": V + obs})
-
-
-def largest_rise(U):
-    """Largest increase of a sequence above its running minimum (0 if non-increasing)."""
-    U = np.asarray(U, dtype=float)
-    if U.size == 0:
-        raise ValueError("largest_rise: empty sequence")
-    return float(np.max(U - np.minimum.accumulate(U)))
-
-
 def ideal_lyapunov_run(pole=-4 + 4j, step=0.01, duration=2.0, sample_rate=20000.0,
                        gamma=THESIS_GAMMA, h=20.0, l=0.1, integrator="exact"):
     """A run where Theorem 7.2 applies: ideal sensing, exact model, small step, fast sampling.
@@ -244,12 +196,12 @@ def ideal_lyapunov_run(pole=-4 + 4j, step=0.01, duration=2.0, sample_rate=20000.
     Returns
     -------
     (SimulationResult, pandas.DataFrame)
-        The run and its :func:`lyapunov_function`.
+        The run and its :func:`frictionlib.metrics.lyapunov_function`.
     """
     ctrl = DynamicFeedback.from_poles(pole, gamma=gamma, h=h, l=l, integrator=integrator)
     result = simulate(ctrl, Step(step), duration, sample_rate, sensing=Sensing.ideal(),
                       max_substep=min(1e-5, 0.5 / sample_rate))
-    return result, lyapunov_function(result)
+    return result, metrics.lyapunov_function(result)
 
 
 # -- runs at the thesis's settings ----------------------------------------------------------

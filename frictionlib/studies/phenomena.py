@@ -4,14 +4,15 @@ The experiments behind notebook ``02_friction_phenomena``; each returns plain
 data (DataFrames, dicts) and never plots.
 
 - classical static maps and the Stribeck curve: :func:`classical_curves`;
-- Dahl versus LuGre: :func:`dahl_model`, :func:`dahl_vs_lugre`;
+- Dahl versus LuGre: :func:`frictionlib.friction.dahl_model`, :func:`dahl_vs_lugre`;
 - presliding displacement (figs. 5.5–5.7): :func:`presliding_force`,
   :func:`presliding_run`, :func:`presliding_virgin_curves`;
 - frictional memory (fig. 5.9): :func:`frictional_memory`, :func:`loop_width`;
 - stick-slip (figs. 5.10, 5.11): :func:`spring_pull`, :func:`stick_slip_stats`;
 - rising static friction: :func:`breakaway_force`, :func:`breakaway_versus_rate`;
-- PID hunting (§4.2): :func:`pid_routh_limit`, :func:`pid_step_run` (the regulator is
-  :class:`frictionlib.controllers.PID`);
+- PID hunting (§4.2): :func:`pid_step_run` (the regulator is
+  :class:`frictionlib.controllers.PID`; the linear loop's bound on ki is
+  :func:`frictionlib.design.pid_routh_limit`);
 - the classic benchmark of Canudas de Wit, Olsson, Åström and Lischinsky (IEEE TAC
   40(3), 1995) — the five experiments the thesis's §4.2 retells, run with either
   parameter set: :data:`PARAMETER_SETS`, :data:`CLASSIC`, :func:`classic_runs`,
@@ -23,8 +24,8 @@ data (DataFrames, dicts) and never plots.
   :func:`sine_cycle`, :func:`passivity_search`.
 
 For imposed velocities the bristle equation (4.1) is solved *exactly* for a
-piecewise-constant velocity (:func:`bristle_segments`): with v frozen on a
-segment, ``z(t) = z_ss + (z0 − z_ss) e^{−p t}``, and the integrals ∫z dt,
+piecewise-constant velocity (:func:`frictionlib.friction.bristle_segments`): with v
+frozen on a segment, ``z(t) = z_ss + (z0 − z_ss) e^{−p t}``, and the integrals ∫z dt,
 ∫v z dt and ∫F v dt over the segment have closed forms. A staircase velocity
 is a legitimate input, so a work integral computed this way is a property of
 the model, not of a quadrature. SI units throughout (m, m/s, s, N, J).
@@ -59,13 +60,12 @@ from ..simulation import (
     simulate_spring_pull,
 )
 
-__all__ = ["classical_curves", "dahl_model", "dahl_vs_lugre",
+__all__ = ["classical_curves", "dahl_vs_lugre",
            "presliding_force", "presliding_run", "presliding_virgin_curves",
            "frictional_memory", "loop_width",
            "spring_pull", "stick_slip_stats",
            "breakaway_force", "breakaway_versus_rate",
-           "pid_routh_limit", "pid_step_run",
-           "bristle_segments", "random_velocity", "check_properties",
+           "pid_step_run", "random_velocity", "check_properties",
            "passivity_bounds", "dissipation_margin", "cycle_work", "pulse_cycle", "sine_cycle",
            "passivity_search", "THESIS", "CLASSIC", "PARAMETER_SETS", "classic_memory",
            "hysteresis_width", "PRESLIDING_DEFINITIONS", "BREAKAWAY_DEFINITIONS",
@@ -179,16 +179,6 @@ def classical_curves(Fc=2.0, Fs=2.15, vs=0.005, delta=2.0, sigma2=4.6, v_max=0.0
                                                  model.delta)})
 
 
-def dahl_model(Fc=2.0, sigma0=1e5):
-    """The Dahl model (ch. 2) as a special LuGre model: Fs = Fc, σ1 = σ2 = 0.
-
-    With g(v) = Fc/σ0 constant, (4.1) is ``ż = v − σ0 |v| z/Fc`` and (4.2) is
-    ``F = σ0 z``, i.e. ``Ḟ = σ0 v (1 − F sgn(v)/Fc)``, the Dahl model of ch. 2
-    (:func:`frictionlib.friction.dahl_zdot`).
-    """
-    return LuGre(sigma0=sigma0, sigma1=0.0, sigma2=0.0, Fc=Fc, Fs=Fc)
-
-
 def dahl_vs_lugre(amplitude=6e-5, omega=2.0, cycles=2, friction=None, sample_rate=20000.0):
     """Dahl and LuGre friction under the same imposed small oscillation x = X sin(ωt).
 
@@ -218,7 +208,7 @@ def dahl_vs_lugre(amplitude=6e-5, omega=2.0, cycles=2, friction=None, sample_rat
     vel = lambda t: amplitude * omega * np.cos(omega * np.asarray(t, dtype=float))  # noqa: E731
     lugre = simulate_imposed_velocity(vel, duration, sample_rate, friction)
     dahl = simulate_imposed_velocity(vel, duration, sample_rate,
-                                     dahl_model(friction.Fc, friction.sigma0))
+                                     fr.dahl_model(friction.Fc, friction.sigma0))
     t = lugre["t"].to_numpy()
     return pd.DataFrame({"t": t, "x": amplitude * np.sin(omega * t), "v": lugre["v"],
                          "F_dahl": dahl["F"], "F_lugre": lugre["F"]})
@@ -785,23 +775,6 @@ def breakaway_versus_rate(rates=(1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0), pr
 
 # -- PID hunting (§4.2) ----------------------------------------------------------------------
 
-def pid_routh_limit(kp, kd, m=2.0, sigma2=4.6):
-    """Largest ki [N/(m·s)] for which PID on the friction-free linear cart is stable.
-
-    With viscous friction only, ``m ẍ = −kp e − ki ∫e − kd ė − σ2 ẋ`` has the
-    characteristic polynomial ``m s³ + (kd + σ2) s² + kp s + ki``; Routh–Hurwitz
-    (all coefficients > 0 and ``(kd + σ2) kp > m ki``) gives ki < (kd + σ2) kp / m.
-    A limit cycle below this bound is caused by the nonlinear friction, not by
-    the linear loop.
-    """
-    kp = _positive("pid_routh_limit", "kp", kp, "N/m")
-    m = _positive("pid_routh_limit", "m", m, "kg")
-    kd = validate_number("pid_routh_limit", "kd", kd, low=0, allowed="kd must be >= 0 N·s/m")
-    sigma2 = validate_number("pid_routh_limit", "sigma2", sigma2, low=0,
-                             allowed="sigma2 must be >= 0 N·s/m")
-    return (kd + sigma2) * kp / m
-
-
 def pid_step_run(kp=64.0, ki=400.0, kd=11.4, step=0.01, duration=30.0, sample_rate=500.0,
                  friction=None, max_substep=5e-4, cart=None):
     """A PID regulator moving the cart by ``step`` [m] with LuGre friction (§4.2 hunting).
@@ -825,53 +798,6 @@ def pid_step_run(kp=64.0, ki=400.0, kd=11.4, step=0.01, duration=30.0, sample_ra
 
 
 # -- exact solution for piecewise-constant velocity ------------------------------------------
-
-def bristle_segments(v, h, z0=0.0, friction=None):
-    """Exact LuGre bristle state for a velocity constant on each segment.
-
-    Parameters
-    ----------
-    v : array_like
-        Velocity on each segment [m/s].
-    h : array_like or float
-        Segment durations [s], > 0.
-    z0 : float
-        Initial deflection [m].
-    friction : LuGre, optional
-
-    Returns
-    -------
-    dict of ndarray
-        ``z`` (len n + 1, at the segment ends, z[0] = z0) [m]; ``int_z`` (∫z dt
-        per segment) [m·s]; ``work`` (∫F v dt per segment) [J], from
-        ``F v = v (σ0 z + σ1 ż + σ2 v)`` integrated exactly.
-    """
-    friction = _model(friction)
-    v = np.asarray(v, dtype=float).ravel()
-    h = np.broadcast_to(np.asarray(h, dtype=float), v.shape)
-    if np.any(~np.isfinite(v)) or np.any(~(h > 0)):
-        raise ValueError("bristle_segments: velocities must be finite and durations > 0 s")
-    p = np.asarray(fr.lugre_p(friction, v), dtype=float)
-    moving = p * h > 1e-14
-    safe_p = np.where(moving, p, 1.0)
-    decay = np.where(moving, np.exp(-p * h), 1.0)
-    phi = np.where(moving, -np.expm1(-p * h) / safe_p, h)      # ∫₀ʰ e^{−p s} ds
-    z_ss = np.where(moving, v / safe_p, 0.0)
-    n = len(v)
-    z = np.empty(n + 1)
-    z[0] = zk = float(z0)
-    for k in range(n):
-        if moving[k]:
-            zk = z_ss[k] + (zk - z_ss[k]) * decay[k]
-        else:                                  # p h ≈ 0: ż = v, z grows linearly
-            zk = zk + v[k] * h[k]
-        z[k + 1] = zk
-    za = z[:-1]
-    int_z = np.where(moving, z_ss * h + (za - z_ss) * phi, za * h + 0.5 * v * h * h)
-    work = v * (friction.sigma0 * int_z + friction.sigma1 * (z[1:] - za)
-                + friction.sigma2 * v * h)
-    return {"z": z, "int_z": int_z, "work": work}
-
 
 # -- Properties 1 and 2 (§4.1) ---------------------------------------------------------------
 
@@ -922,7 +848,7 @@ def check_properties(n_inputs=20, seed=0, duration=1.0, sample_rate=20000.0, v_m
     for i in range(n_inputs):
         v = random_velocity(seed + i, v_max=v_max)(t_mid)
         z0 = float(rng.uniform(-1.0, 1.0)) * bound
-        seg = bristle_segments(v, h, z0, friction)
+        seg = fr.bristle_segments(v, h, z0, friction)
         z = seg["z"]
         supply = np.concatenate([[0.0], np.cumsum(v * seg["int_z"])])
         gap = supply - 0.5 * (z ** 2 - z0 ** 2)
@@ -1017,7 +943,7 @@ def cycle_work(v, h, cycles=6, friction=None, z0=0.0):
     friction = _model(friction)
     v = np.asarray(v, dtype=float).ravel()
     h = np.broadcast_to(np.asarray(h, dtype=float), v.shape)
-    seg = bristle_segments(np.tile(v, cycles), np.tile(h, cycles), z0, friction)
+    seg = fr.bristle_segments(np.tile(v, cycles), np.tile(h, cycles), z0, friction)
     return seg["work"].reshape(cycles, len(v)).sum(axis=1)
 
 
