@@ -20,13 +20,14 @@ from .params import Cart, LuGre, Sensing, validate_number
 __all__ = ["NO_LOAD_SPEED_RPM", "MOTOR_RESISTANCE", "pulley_radius_estimates"]
 
 #: No-load motor speed at 24 V [rpm] (thesis §3.1.2).
-NO_LOAD_SPEED_RPM = 1275.0
+NO_LOAD_SPEED_RPM: float = 1275.0
 #: Terminal resistance of the motor [Ω] (thesis §3.1.2).
-MOTOR_RESISTANCE = 10.0
+MOTOR_RESISTANCE: float = 10.0
 
 
-def pulley_radius_estimates(cart=None, friction=None, sensing=None,
-                            no_load_rpm=NO_LOAD_SPEED_RPM, resistance=MOTOR_RESISTANCE):
+def pulley_radius_estimates(cart: Cart | None = None, friction: LuGre | None = None,
+                            sensing: Sensing | None = None, no_load_rpm: float = NO_LOAD_SPEED_RPM,
+                            resistance: float = MOTOR_RESISTANCE) -> dict[str, float]:
     """The three estimates of the pulley radius r from the thesis's numbers (ERRATA, "Not given").
 
     A DC motor with torque and back-EMF constant k (SI, k_t = k_e = k) and

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -22,6 +23,9 @@ from scipy.linalg import solve_continuous_lyapunov
 from .friction import lugre_p
 from .params import Cart, LuGre, validate_number
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["SPRWarning", "check_pole", "pd_gains_from_poles", "dynamic_feedback_gains",
            "SPRResult", "spr_test", "spr_re_g", "spr_im_g", "warn_if_not_spr", "lyapunov_P",
            "lyapunov_P_scipy", "integral_gain", "min_observer_rate", "PD_MODEL_BETA",
@@ -29,14 +33,14 @@ __all__ = ["SPRWarning", "check_pole", "pd_gains_from_poles", "dynamic_feedback_
            "line_45_k1", "spr_region", "pid_routh_limit"]
 
 #: Viscous coefficient of the linear model used for PD design, §6.3 [N·s/m].
-PD_MODEL_BETA = 4.6
+PD_MODEL_BETA: float = 4.6
 
 
 class SPRWarning(UserWarning):
     """C-O-A-L gains for which G(s) of eq. (6.8) is not strictly positive real."""
 
 
-def check_pole(pole):
+def check_pole(pole: complex) -> tuple[float, float]:
     """Validate a design pole and return (b1, b2) with pole = −b1 ± b2 i.
 
     Raises
@@ -66,7 +70,8 @@ def check_pole(pole):
     return -pole.real, abs(pole.imag)
 
 
-def pd_gains_from_poles(pole, m=None, beta=PD_MODEL_BETA):
+def pd_gains_from_poles(pole: complex, m: float | None = None,
+                        beta: float = PD_MODEL_BETA) -> tuple[float, float]:
     """PD gains by eq. (6.2): ``m s² + (β + k2) s + k1`` with roots −b1 ± b2 i.
 
     Parameters
@@ -96,7 +101,7 @@ def pd_gains_from_poles(pole, m=None, beta=PD_MODEL_BETA):
     return m * (b1 * b1 + b2 * b2), 2.0 * m * b1 - beta
 
 
-def dynamic_feedback_gains(pole, m=None):
+def dynamic_feedback_gains(pole: complex, m: float | None = None) -> tuple[float, float]:
     """α and β of eqs. (7.47)–(7.48) for the poles −b1 ± b2 i of ``m s² − β s − α``.
 
     Returns
@@ -116,7 +121,8 @@ def dynamic_feedback_gains(pole, m=None):
     return -m * (b1 * b1 + b2 * b2), -2.0 * m * b1
 
 
-def spr_re_g(omega, k1, k2, friction=None, m=None):
+def spr_re_g(omega: ArrayLike, k1: float | np.ndarray, k2: float | np.ndarray,
+             friction: LuGre | None = None, m: float | None = None) -> np.ndarray:
     """Re G(iω) for G(s) = (σ1 s + σ0)/(m s² + k2 s + k1), eq. (6.9) with H = k2 s + k1.
 
     ``Re G(iω) = [σ0 (k1 − m ω²) + σ1 k2 ω²] / [(k1 − m ω²)² + k2² ω²]``
@@ -141,7 +147,8 @@ def spr_re_g(omega, k1, k2, friction=None, m=None):
     return num / den
 
 
-def spr_im_g(omega, k1, k2, friction=None, m=None):
+def spr_im_g(omega: ArrayLike, k1: float | np.ndarray, k2: float | np.ndarray,
+             friction: LuGre | None = None, m: float | None = None) -> np.ndarray:
     """Im G(iω) for G(s) = (σ1 s + σ0)/(m s² + k2 s + k1), eq. (6.9) with H = k2 s + k1.
 
     ``Im G(iω) = ω [σ1 (k1 − m ω²) − σ0 k2] / [(k1 − m ω²)² + k2² ω²]``, with
@@ -210,7 +217,7 @@ class SPRResult:
     min_re_g: float
     numeric: bool
 
-    def failures(self):
+    def failures(self) -> list[str]:
         """The inequalities that fail, as readable strings."""
         out = []
         if not self.k1_positive:
@@ -220,7 +227,8 @@ class SPRResult:
         return out
 
 
-def spr_test(k1, k2, friction=None, m=None, omega=None):
+def spr_test(k1: float, k2: float, friction: LuGre | None = None, m: float | None = None,
+             omega: ArrayLike | None = None) -> SPRResult:
     """SPR test of Theorem 6.2, analytically and numerically.
 
     Parameters
@@ -259,7 +267,8 @@ def spr_test(k1, k2, friction=None, m=None, omega=None):
                      min_re_g=min_re, numeric=bool(stable and min_re > 0))
 
 
-def warn_if_not_spr(k1, k2, friction=None, m=None):
+def warn_if_not_spr(k1: float, k2: float, friction: LuGre | None = None,
+                    m: float | None = None) -> SPRResult:
     """Warn (SPRWarning) naming each failing inequality; the thesis uses such gains on purpose."""
     result = spr_test(k1, k2, friction, m)
     if not result.analytic:
@@ -280,7 +289,8 @@ def _check_df_gains(alpha, beta, h, l, m):
     return alpha, beta, h, l, m
 
 
-def lyapunov_P(alpha, beta, h=20.0, l=0.1, m=None):
+def lyapunov_P(alpha: float, beta: float, h: float = 20.0, l: float = 0.1,
+               m: float | None = None) -> np.ndarray:
     """Closed-form solution P of ``P A + Aᵀ P = −T``, §7.4.
 
     ``A = [[0, 1], [α/m, β/m]]`` (7.30), ``T = diag(h, l)`` (7.43):
@@ -308,7 +318,8 @@ def lyapunov_P(alpha, beta, h=20.0, l=0.1, m=None):
     return np.array([[p11, p12], [p12, p22]])
 
 
-def lyapunov_P_scipy(alpha, beta, h=20.0, l=0.1, m=None):
+def lyapunov_P_scipy(alpha: float, beta: float, h: float = 20.0, l: float = 0.1,
+                     m: float | None = None) -> np.ndarray:
     """P from ``scipy.linalg.solve_continuous_lyapunov`` (the check of :func:`lyapunov_P`)."""
     m = Cart().m if m is None else m
     alpha, beta, h, l, m = _check_df_gains(alpha, beta, h, l, m)
@@ -316,7 +327,8 @@ def lyapunov_P_scipy(alpha, beta, h=20.0, l=0.1, m=None):
     return solve_continuous_lyapunov(A.T, -np.diag([h, l]))
 
 
-def integral_gain(alpha, gamma=1e9, h=20.0, friction=None):
+def integral_gain(alpha: float, gamma: float = 1e9, h: float = 20.0,
+                  friction: LuGre | None = None) -> float:
     """Integral gain of the new controller at rest, ``k_i = σ0² h/(γ α)`` (ERRATA E5).
 
     With α = −64 N/m (poles −4±4i, m = 2 kg), γ = 10⁹, h = 20: k_i = −3.125
@@ -336,7 +348,7 @@ def integral_gain(alpha, gamma=1e9, h=20.0, friction=None):
     return friction.sigma0 ** 2 * h / (gamma * alpha)
 
 
-def min_observer_rate(v, friction=None):
+def min_observer_rate(v: float, friction: LuGre | None = None) -> float:
     """Smallest control rate [Hz] at which forward Euler on ẑ is stable at speed v [m/s].
 
     Euler on ``dẑ/dt = drive − p(v) ẑ`` multiplies the error by 1 − p δt per
@@ -377,7 +389,7 @@ def _step(owner, step):
 
 # -- where a PD stops (§6.3) ----------------------------------------------------------------------
 
-def static_error_band(k1, step, friction=None):
+def static_error_band(k1: float, step: float, friction: LuGre | None = None) -> dict[str, float]:
     """Where a PD can stop: |e| between F_C/k1 and F_S/k1 (as % of ``step``).
 
     A cart at rest with error e feels the spring force k1 |e|; it stays stuck
@@ -415,7 +427,8 @@ def static_error_band(k1, step, friction=None):
             "high_pct": min(100.0, 100 * high / abs(step))}
 
 
-def pd_stop_prediction(pole, step, friction=None, m=None, beta=None):
+def pd_stop_prediction(pole: complex, step: float, friction: LuGre | None = None,
+                       m: float | None = None, beta: float | None = None) -> dict[str, float]:
     """Where a PD step stops, from Coulomb friction alone (ideal sensing).
 
     While sliding, the distance to go d obeys ``m d̈ + (k2 + σ2) ḋ + k1 d = F_C``
@@ -472,7 +485,8 @@ def pd_stop_prediction(pole, step, friction=None, m=None, beta=None):
 
 # -- G(s) of the C-O-A-L's SPR condition (§6.4.1) --------------------------------------------------
 
-def nyquist(k1, k2, omega=None, friction=None, m=None):
+def nyquist(k1: float, k2: float, omega: ArrayLike | None = None, friction: LuGre | None = None,
+            m: float | None = None) -> pd.DataFrame:
     """Re and Im of G(iω), G(s) = (σ1 s + σ0)/(m s² + k2 s + k1) of eq. (6.8), over ω.
 
     The curve of the SPR test (Theorem 6.2): G is SPR when it is stable and the
@@ -507,7 +521,7 @@ def nyquist(k1, k2, omega=None, friction=None, m=None):
                          "im": spr_im_g(omega, k1, k2, friction, m)})
 
 
-def g_poles(k1, k2, m=None):
+def g_poles(k1: float, k2: float, m: float | None = None) -> np.ndarray:
     """Poles of G(s) of eq. (6.8): roots of m s² + k2 s + k1 [1/s].
 
     Complex when k1 > k2²/(4m) (:func:`complex_pole_k1`).
@@ -535,7 +549,7 @@ def g_poles(k1, k2, m=None):
     return np.roots([m, k2, k1])
 
 
-def complex_pole_k1(k2, m=None):
+def complex_pole_k1(k2: float | np.ndarray, m: float | None = None) -> Any:
     """Smallest k1 [N/m] for complex poles of G: k2²/(4m) (thesis "≈ 20 000" at k2 ≈ 400).
 
     Examples
@@ -547,7 +561,7 @@ def complex_pole_k1(k2, m=None):
     return k2 * k2 / (4.0 * m)
 
 
-def line_45_k1(k2, m=None):
+def line_45_k1(k2: float | np.ndarray, m: float | None = None) -> Any:
     """k1 [N/m] that puts the poles of G on the 45° line: k2²/(2m) (thesis "≈ 40 000").
 
     Examples
@@ -559,7 +573,8 @@ def line_45_k1(k2, m=None):
     return k2 * k2 / (2.0 * m)
 
 
-def spr_region(k1_values, k2_values, omega=None, friction=None, m=None):
+def spr_region(k1_values: ArrayLike, k2_values: ArrayLike, omega: ArrayLike | None = None,
+               friction: LuGre | None = None, m: float | None = None) -> np.ndarray:
     """Numeric SPR test of Theorem 6.1 on a (k2, k1) grid.
 
     Parameters
@@ -593,7 +608,7 @@ def spr_region(k1_values, k2_values, omega=None, friction=None, m=None):
 
 # -- PID on the linear cart (§4.2) ---------------------------------------------------------------
 
-def pid_routh_limit(kp, kd, m=2.0, sigma2=4.6):
+def pid_routh_limit(kp: float, kd: float, m: float = 2.0, sigma2: float = 4.6) -> float:
     """Largest ki [N/(m·s)] for which PID on the friction-free linear cart is stable.
 
     With viscous friction only, ``m ẍ = −kp e − ki ∫e − kd ė − σ2 ẋ`` has the

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from .controllers import DynamicFeedback
 from .friction import _params_for
 from .params import Cart, LuGre
 from .references import RefSample
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["Erratum", "ERRATA", "resolve", "printed_steady_state_friction",
            "PrintedFeedforward", "re_g_printed", "table"]
@@ -45,7 +49,7 @@ class Erratum:
     printed_in: tuple = ()
 
 
-ERRATA = {e.number: e for e in (
+ERRATA: dict[str, Erratum] = {e.number: e for e in (
     Erratum("E1", "eqs. (5.2), (5.6)",
             "F_ss = (F_C + (F_S − F_C) e^{−(v/v_s)²}) sgn v + σ2 v (printed: F_S + F_C)",
             "the printed form gives F_ss(0⁺) = F_S + 2F_C = 6.15 N instead of F_S = 2.15 N, "
@@ -97,7 +101,7 @@ ERRATA = {e.number: e for e in (
 )}
 
 
-def resolve(dotted):
+def resolve(dotted: str) -> Any:
     """The library object for a dotted name relative to ``frictionlib``.
 
     For example ``"design.spr_test"``; an option written after the name, as in
@@ -120,7 +124,7 @@ def resolve(dotted):
     return obj
 
 
-def table(printed=False):
+def table(printed: bool = False) -> list[tuple[str, ...]]:
     """Rows (number, where, correct, why, implemented_in as text) for display.
 
     With ``printed=True`` each row also ends with ``printed_in`` as text ("—"
@@ -128,7 +132,7 @@ def table(printed=False):
     """
     rows = []
     for e in ERRATA.values():
-        row = (e.number, e.where, e.correct, e.why,
+        row: tuple[str, ...] = (e.number, e.where, e.correct, e.why,
                ", ".join(f"frictionlib.{name}" for name in e.implemented_in))
         if printed:
             row += (", ".join(f"frictionlib.{name}" for name in e.printed_in) or "—",)
@@ -136,7 +140,7 @@ def table(printed=False):
     return rows
 
 
-def printed_steady_state_friction(model, v):
+def printed_steady_state_friction(model: LuGre, v: ArrayLike) -> np.ndarray:
     """Eq. (5.2) *as printed* (ERRATA E1): ``(F_C + (F_S + F_C) e^{−(v/v_s)^δ}) sgn v + σ2 v`` [N].
 
     Kept only to show the misprint; the library's model is
@@ -178,32 +182,33 @@ class PrintedFeedforward:
     0.236
     """
 
-    def __init__(self, inner):
+    def __init__(self, inner: DynamicFeedback) -> None:
         if not isinstance(inner, DynamicFeedback):
             raise ValueError(f"PrintedFeedforward: {inner!r} is not a DynamicFeedback "
                              "(eq. 7.49 is the new controller's law)")
         self.inner = inner
 
-    def bind_model(self, friction, cart):
+    def bind_model(self, friction: LuGre, cart: Cart) -> None:
         """Bind the wrapped controller to the simulation's model."""
         self.inner.bind_model(friction, cart)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Reset the wrapped controller."""
         self.inner.reset(dt)
         self._inv_m = 1.0 / (self.inner.cart or Cart()).m
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """The wrapped controller's voltage with ẍ_d/m passed as the acceleration [V]."""
         return self.inner.update(t, x_meas, v_est, RefSample(ref.x, ref.v, ref.a * self._inv_m))
 
     @property
-    def z_hat(self):
+    def z_hat(self) -> float:
         """The wrapped controller's ẑ [m]."""
         return self.inner.z_hat
 
 
-def re_g_printed(omega, k1, k2, friction=None, m=None):
+def re_g_printed(omega: ArrayLike, k1: float, k2: float, friction: LuGre | None = None,
+                 m: float | None = None) -> np.ndarray:
     """Re G(iω) with the denominator as printed in §6.4.1, (k1 − mω²)² + k2 ω² (ERRATA E9).
 
     Wrong, but positive like the correct one, so the sign of Re G — and the

@@ -9,10 +9,15 @@ m/s, forces in N, deflections in m.
 from __future__ import annotations
 
 import math
+from typing import Any, TypeAlias
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .params import FRICTION_MODELS, GMS, DirectionalLuGre, ElastoPlastic, LuGre
+
+#: Any of the friction models of :data:`frictionlib.params.FRICTION_MODELS` (for type hints).
+FrictionModel: TypeAlias = LuGre | DirectionalLuGre | ElastoPlastic | GMS
 
 __all__ = [
     "coulomb", "viscous", "static_coulomb_viscous", "stribeck",
@@ -29,7 +34,7 @@ def _sign(v):
     return np.sign(np.asarray(v, dtype=float))
 
 
-def coulomb(v, Fc):
+def coulomb(v: ArrayLike, Fc: float) -> np.ndarray:
     """Coulomb friction ``Fc sgn(v)`` [N] (zero at v = 0).
 
     Parameters
@@ -47,12 +52,13 @@ def coulomb(v, Fc):
     return Fc * _sign(v)
 
 
-def viscous(v, sigma2):
+def viscous(v: ArrayLike, sigma2: float) -> np.ndarray:
     """Viscous friction ``σ2 v`` [N] for velocity ``v`` [m/s] and ``σ2`` [N·s/m]."""
     return sigma2 * np.asarray(v, dtype=float)
 
 
-def static_coulomb_viscous(v, Fc, Fs, sigma2, applied_force=0.0):
+def static_coulomb_viscous(v: ArrayLike, Fc: float, Fs: float, sigma2: float,
+                           applied_force: ArrayLike = 0.0) -> np.ndarray:
     """Classical static + Coulomb + viscous friction (thesis ch. 2) [N].
 
     While sliding (v ≠ 0): ``Fc sgn(v) + σ2 v``. At rest the friction balances
@@ -83,7 +89,8 @@ def static_coulomb_viscous(v, Fc, Fs, sigma2, applied_force=0.0):
     return np.where(v != 0.0, sliding, sticking)
 
 
-def stribeck(v, Fc, Fs, vs, sigma2=0.0, delta=2.0):
+def stribeck(v: ArrayLike, Fc: float, Fs: float, vs: float, sigma2: float = 0.0,
+             delta: float = 2.0) -> np.ndarray:
     """Exponential Stribeck curve ``(Fc + (Fs − Fc) e^{−|v/vs|^δ}) sgn(v) + σ2 v`` [N].
 
     With δ = 2 this is the steady state of the LuGre model, eqs. (4.3) and
@@ -114,12 +121,12 @@ def stribeck(v, Fc, Fs, vs, sigma2=0.0, delta=2.0):
     return level * _sign(v) + sigma2 * v
 
 
-def dahl_zdot(z, v, sigma0, Fc):
+def dahl_zdot(z: float | np.ndarray, v: float | np.ndarray, sigma0: float, Fc: float) -> np.ndarray:
     """Dahl model (ch. 2): ``dz/dt = v − σ0 |v| z / Fc`` [m/s], friction σ0 z."""
     return v - sigma0 * np.abs(v) * z / Fc
 
 
-def dahl_force(z, sigma0):
+def dahl_force(z: ArrayLike, sigma0: float) -> np.ndarray:
     """Dahl friction force ``σ0 z`` [N] for deflection ``z`` [m]."""
     return sigma0 * np.asarray(z, dtype=float)
 
@@ -137,7 +144,7 @@ def _params_for(model, v):
                      f"{', '.join(k.__name__ for k in FRICTION_MODELS)}")
 
 
-def lugre_g(model, v):
+def lugre_g(model: LuGre | DirectionalLuGre | ElastoPlastic, v: ArrayLike) -> np.ndarray:
     """The Stribeck function g(v) of eq. (4.3) [m]: ``σ0 g = Fc + (Fs−Fc) e^{−|v/vs|^δ}``.
 
     Examples
@@ -152,13 +159,13 @@ def lugre_g(model, v):
     return (Fc + (Fs - Fc) * np.exp(-np.abs(v / vs) ** delta)) / model.sigma0
 
 
-def lugre_p(model, v):
+def lugre_p(model: LuGre | DirectionalLuGre | ElastoPlastic, v: ArrayLike) -> np.ndarray:
     """The rate ``p(v) = |v|/g(v)`` of eq. (7.24) [1/s]."""
     v = np.asarray(v, dtype=float)
     return np.abs(v) / lugre_g(model, v)
 
 
-def lugre_z_ss(model, v):
+def lugre_z_ss(model: LuGre | DirectionalLuGre | ElastoPlastic, v: ArrayLike) -> np.ndarray:
     """Steady-state deflection ``z_ss = g(v) sgn(v)`` [m] (ch. 4).
 
     Examples
@@ -169,12 +176,14 @@ def lugre_z_ss(model, v):
     return lugre_g(model, v) * _sign(v)
 
 
-def lugre_zdot(model, z, v):
+def lugre_zdot(model: LuGre | DirectionalLuGre | ElastoPlastic, z: ArrayLike,
+               v: ArrayLike) -> np.ndarray:
     """Bristle dynamics, eq. (4.1): ``dz/dt = v − p(v) z`` [m/s]."""
     return np.asarray(v, dtype=float) - lugre_p(model, v) * np.asarray(z, dtype=float)
 
 
-def lugre_force(model, z, v):
+def lugre_force(model: LuGre | DirectionalLuGre | ElastoPlastic, z: ArrayLike,
+                v: ArrayLike) -> np.ndarray:
     """Friction force, eq. (4.2): ``F = σ0 z + σ1 dz/dt + σ2 v`` [N].
 
     Examples
@@ -193,7 +202,7 @@ def lugre_force(model, z, v):
         + sigma2 * v
 
 
-def steady_state_friction(model, v):
+def steady_state_friction(model: FrictionModel, v: ArrayLike) -> np.ndarray:
     """Steady-state friction at constant velocity, eq. (5.2) with ERRATA E1 [N].
 
     ``F_ss = (Fc + (Fs − Fc) e^{−(v/vs)²}) sgn(v) + σ2 v``: at v → 0⁺ it tends
@@ -214,7 +223,7 @@ def steady_state_friction(model, v):
 
 # -- after LuGre: elasto-plastic (Dupont et al. 2002) ----------------------------------------
 
-def ep_alpha(model, z, v):
+def ep_alpha(model: ElastoPlastic, z: ArrayLike, v: ArrayLike) -> np.ndarray:
     """The elasto-plastic weight α(z, v) ∈ [0, 1] of Dupont et al. (IEEE TAC 47(5), 2002).
 
     0 while |z| ≤ z_ba or z v ≤ 0 (elastic: the bristles only bend);
@@ -247,7 +256,7 @@ def ep_alpha(model, z, v):
     return np.where(z * v > 0.0, alpha, 0.0)
 
 
-def ep_zdot(model, z, v):
+def ep_zdot(model: ElastoPlastic, z: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Elasto-plastic deflection rate ``dz/dt = v (1 − α z/z_ss) = v − α(z, v) p(v) z`` [m/s].
 
     Examples
@@ -262,7 +271,7 @@ def ep_zdot(model, z, v):
     return v - ep_alpha(model, z, v) * lugre_p(model, v) * z
 
 
-def ep_force(model, z, v):
+def ep_force(model: ElastoPlastic, z: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Elasto-plastic friction ``F = σ0 z + σ1 dz/dt + σ2 v`` [N] (as eq. 4.2).
 
     Examples
@@ -284,7 +293,7 @@ def ep_force(model, z, v):
 GMS_SLIP_TOLERANCE = 1e-9
 
 
-def gms_threshold(model, v):
+def gms_threshold(model: GMS, v: ArrayLike) -> np.ndarray:
     """The Stribeck curve s(v) = Fc + (Fs − Fc) e^{−|v/vs|^δ} [N]; block i slips at α_i s(v).
 
     Examples
@@ -298,7 +307,7 @@ def gms_threshold(model, v):
     return model.Fc + (model.Fs - model.Fc) * np.exp(-np.abs(v / model.vs) ** model.delta)
 
 
-def _gms_arrays(model, z, v):
+def _gms_arrays(model: GMS, z: ArrayLike, v: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     z = np.asarray(z, dtype=float)
     if z.shape[-1:] != (model.n_blocks,):
         raise ValueError(f"GMS: z has shape {z.shape}; its last axis must hold the "
@@ -307,7 +316,7 @@ def _gms_arrays(model, z, v):
     return z, v[..., None]
 
 
-def gms_slipping(model, z, v):
+def gms_slipping(model: GMS, z: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Which blocks slip: z_i v > 0 and k_i |z_i| ≥ α_i s(v) (boolean, shape of z).
 
     Parameters
@@ -332,7 +341,7 @@ def gms_slipping(model, z, v):
     return (z * v > 0.0) & (k * np.abs(z) >= limit)
 
 
-def gms_zdot(model, z, v):
+def gms_zdot(model: GMS, z: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Block deflection rates [m/s], shape of z.
 
     Sticking: dz_i/dt = v. Slipping: k_i dz_i/dt = C (α_i sgn(v) − k_i z_i/s(v)),
@@ -352,7 +361,7 @@ def gms_zdot(model, z, v):
     return np.where(gms_slipping(model, z, v[..., 0]), slip_rate, v)
 
 
-def gms_force(model, z, v):
+def gms_force(model: GMS, z: ArrayLike, v: ArrayLike) -> np.ndarray:
     """GMS friction ``F = Σ (k_i z_i + c_i dz_i/dt) + σ2 v`` [N], shape of v.
 
     Examples
@@ -382,7 +391,7 @@ def _check_model(model, owner):
                          f"{', '.join(k.__name__ for k in FRICTION_MODELS)}")
 
 
-def friction_force(model, z, v):
+def friction_force(model: FrictionModel, z: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Friction force [N] of any model from its state z and the velocity v [m/s].
 
     LuGre and DirectionalLuGre: eq. (4.2); ElastoPlastic: :func:`ep_force`;
@@ -405,7 +414,7 @@ def friction_force(model, z, v):
     return lugre_force(model, z, v)
 
 
-def recorded_deflection(model, z):
+def recorded_deflection(model: FrictionModel, z: ArrayLike) -> Any:
     """The deflection [m] a record shows: z itself, or for GMS Σ k_i z_i / Σ k_i.
 
     For GMS that is the deflection of one spring of stiffness Σ k_i (= σ0)
@@ -427,7 +436,7 @@ def recorded_deflection(model, z):
     return z
 
 
-def initial_deflection(model, z0):
+def initial_deflection(model: FrictionModel, z0: float | np.ndarray) -> Any:
     """The model's state for an initial deflection z0 [m] (a float; for GMS a vector).
 
     GMS: every block is displaced by z0 from its relaxed state, as far as its
@@ -452,7 +461,7 @@ def initial_deflection(model, z0):
     return float(z0)
 
 
-def advance_deflection(model, z, v, h):
+def advance_deflection(model: FrictionModel, z: float | np.ndarray, v: float, h: float) -> Any:
     """The friction state after h [s] at the constant velocity v [m/s] (imposed motion).
 
     Stable for any p(v) h. LuGre: exact, ``z_ss + (z − z_ss) e^{−p h}``.
@@ -503,7 +512,7 @@ def advance_deflection(model, z, v, h):
 
 # -- the Dahl model as a LuGre model; the exact LuGre state under piecewise-constant v -----------
 
-def dahl_model(Fc=2.0, sigma0=1e5):
+def dahl_model(Fc: float = 2.0, sigma0: float = 1e5) -> LuGre:
     """The Dahl model (ch. 2) as a special LuGre model: Fs = Fc, σ1 = σ2 = 0.
 
     With g(v) = Fc/σ0 constant, (4.1) is ``ż = v − σ0 |v| z/Fc`` and (4.2) is
@@ -530,7 +539,8 @@ def dahl_model(Fc=2.0, sigma0=1e5):
     return LuGre(sigma0=sigma0, sigma1=0.0, sigma2=0.0, Fc=Fc, Fs=Fc)
 
 
-def bristle_segments(v, h, z0=0.0, friction=None):
+def bristle_segments(v: ArrayLike, h: ArrayLike, z0: float = 0.0,
+                     friction: LuGre | None = None) -> dict[str, np.ndarray]:
     """Exact LuGre bristle state for a velocity constant on each segment.
 
     Parameters

@@ -29,6 +29,8 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -46,21 +48,30 @@ from .simulation import (
 )
 from .simulation.prepare import _check_reference
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.collections import QuadMesh
+    from numpy.typing import ArrayLike
+
+    from .friction import FrictionModel
+    from .params import Cart
+    from .references import Reference
+
 __all__ = ["CONTROLLER_KEYS", "METRICS", "gain_map", "make_controller", "spr_boundary",
            "complex_pole_boundary", "map_grid", "plot_gain_map"]
 
 
 #: The canonical keys of the controllers a map builds by name (with their aliases:
 #: :data:`frictionlib.registry.CONTROLLER_KINDS`).
-CONTROLLER_KEYS = tuple(registry.CONTROLLER_KINDS)
+CONTROLLER_KEYS: tuple[str, ...] = tuple(registry.CONTROLLER_KINDS)
 
 
 #: Metric columns of a map, per run (medians over phases; ``<name>_spread`` = max − min).
-METRICS = ("ss_error_m", "abs_ss_error_m", "ss_error_pct", "late_reversals", "limit_cycle_m",
-           "settling_time_s", "overshoot_pct", "saturation")
+METRICS: tuple[str, ...] = ("ss_error_m", "abs_ss_error_m", "ss_error_pct", "late_reversals",
+                            "limit_cycle_m", "settling_time_s", "overshoot_pct", "saturation")
 
 
-def make_controller(kind, **params):
+def make_controller(kind: str | Callable[..., Any], **params: Any) -> Any:
     """One controller of ``kind`` (a name of :data:`CONTROLLER_KEYS` or a callable) with ``params``.
 
     Examples
@@ -111,10 +122,15 @@ def _grid_points(grid):
     return names, list(itertools.product(*axes))
 
 
-def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, sensing=None,
-             phases=None, fixed=None, friction=None, plant_friction=None, cart=None,
-             window=1.0, record_rate=1000.0, block=256, engine="auto", progress=None,
-             max_record_bytes=None):
+def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
+             reference: Reference | str | None = None, *, duration: float = 3.0,
+             sample_rate: float = 5000.0, sensing: Sensing | str | None = None,
+             phases: Sequence[float] | None = None, fixed: Mapping[str, Any] | None = None,
+             friction: LuGre | None = None, plant_friction: FrictionModel | None = None,
+             cart: Cart | None = None, window: float = 1.0, record_rate: float = 1000.0,
+             block: int = 256, engine: str = "auto",
+             progress: Callable[[int, int], object] | None = None,
+             max_record_bytes: float | None = None) -> pd.DataFrame:
     """Regulator metrics over a grid of controller parameters.
 
     Parameters
@@ -225,7 +241,7 @@ def gain_map(kind, grid, reference=None, *, duration=3.0, sample_rate=5000.0, se
     make_controller(kind, **fixed, **dict(zip(names, points[0])))  # fail early on bad kind/args
 
     scenarios = [(i, j) for i in range(len(points)) for j in range(len(sensings))]
-    rows = [[] for _ in points]
+    rows: list[list[dict[str, float]]] = [[] for _ in points]
     diverged = np.zeros(len(points))
     finished = 0  # scenarios whose metrics are in rows (whole blocks)
     try:
@@ -290,7 +306,7 @@ def _spread(values):
 
 # -- the analytic lines drawn on the maps ---------------------------------------------------------
 
-def spr_boundary(friction=None, m=2.0):
+def spr_boundary(friction: LuGre | None = None, m: float = 2.0) -> float:
     """k2 = σ0 m/σ1 [N·s/m]: G(s) of eq. (6.8) is SPR only above it (C-O-A-L, §6.4.2).
 
     Examples
@@ -302,7 +318,7 @@ def spr_boundary(friction=None, m=2.0):
     return friction.sigma0 * m / friction.sigma1
 
 
-def complex_pole_boundary(k1, m=2.0, beta=0.0):
+def complex_pole_boundary(k1: ArrayLike, m: float = 2.0, beta: float = 0.0) -> np.ndarray:
     """k2 [N·s/m] below which m s² + (k2 + β) s + k1 has complex poles: 2√(m k1) − β.
 
     The PD of §6.3 on the linear model with viscous β (eq. 6.2); for C-O-A-L the
@@ -316,7 +332,8 @@ def complex_pole_boundary(k1, m=2.0, beta=0.0):
     return 2.0 * np.sqrt(m * np.asarray(k1, dtype=float)) - beta
 
 
-def map_grid(frame, x, y, metric):
+def map_grid(frame: pd.DataFrame, x: str, y: str,
+             metric: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A :func:`gain_map` metric as a 2-D array over its (x, y) grid.
 
     Returns
@@ -340,8 +357,9 @@ def map_grid(frame, x, y, metric):
     return table.columns.to_numpy(float), table.index.to_numpy(float), table.to_numpy(float)
 
 
-def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label=None,
-                  logx=False, logy=False):
+def plot_gain_map(frame: pd.DataFrame, x: str, y: str, metric: str, ax: Axes | None = None,
+                  log: bool = False, cmap: str = "viridis", label: str | None = None,
+                  logx: bool = False, logy: bool = False) -> QuadMesh:
     """Draw ``metric`` of a :func:`gain_map` over the (x, y) grid; returns the mesh.
 
     +inf values (never reached) are drawn in the colour map's "over" colour
@@ -358,13 +376,16 @@ def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label
         positive = finite[finite > 0]
         lo = positive.min() if len(positive) else 1e-12
         hi = positive.max() if len(positive) else 1.0
-        norm = mcolors.LogNorm(vmin=lo, vmax=max(hi, lo * 10))
+        top = max(hi, lo * 10)
+        norm: mcolors.Normalize = mcolors.LogNorm(vmin=lo, vmax=top)
         z = np.where(np.isfinite(z) & (z <= 0), lo, z)
     else:
         lo = finite.min() if len(finite) else 0.0
         hi = finite.max() if len(finite) else 1.0
-        norm = mcolors.Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1.0)
-    z = np.where(np.isposinf(z), norm.vmax * 10 if log else norm.vmax + abs(norm.vmax) + 1, z)
+        top = hi if hi > lo else lo + 1.0
+        norm = mcolors.Normalize(vmin=lo, vmax=top)
+    top = float(top)
+    z = np.where(np.isposinf(z), top * 10 if log else top + abs(top) + 1, z)
     mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(z), cmap=cm, norm=norm, shading="nearest")
     ax.figure.colorbar(mesh, ax=ax, label=label or metric, extend="max")
     ax.set_xlabel(x)

@@ -7,11 +7,18 @@ measured instead of claims written by hand.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import pandas as pd
 
 from .controllers import DynamicFeedback
 from .params import validate_number
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .simulation import SimulationResult
 
 __all__ = ["steady_state_error", "overshoot", "rise_time", "settling_time", "hunting",
            "tracking_error", "time_stuck", "saturation_fraction", "voltage_noise",
@@ -33,13 +40,14 @@ def _u_max(result):
     return u_max
 
 
-def step_size(result):
+def step_size(result: SimulationResult | pd.DataFrame) -> float:
     """Size of the commanded move, x_d(end) − x(0) [m] (from where the cart starts)."""
     d = _frame(result)
     return float(d["x_d"].iloc[-1] - d["x"].iloc[0])
 
 
-def steady_state_error(result, window=1.0):
+def steady_state_error(result: SimulationResult | pd.DataFrame,
+                       window: float = 1.0) -> dict[str, float]:
     """Mean error over the final ``window`` seconds.
 
     Returns
@@ -73,7 +81,7 @@ def steady_state_error(result, window=1.0):
     return {"error": err, "percent": pct, "window": window}
 
 
-def overshoot(result):
+def overshoot(result: SimulationResult | pd.DataFrame) -> float:
     """Largest excursion beyond the target, in % of the step (0 if none).
 
     Examples
@@ -94,7 +102,8 @@ def overshoot(result):
     return max(0.0, 100.0 * float(beyond.max()) / abs(step))
 
 
-def rise_time(result, low=0.1, high=0.9):
+def rise_time(result: SimulationResult | pd.DataFrame, low: float = 0.1,
+              high: float = 0.9) -> float:
     """Time [s] from reaching ``low`` to ``high`` of the step (NaN if never reached).
 
     Examples
@@ -117,7 +126,7 @@ def rise_time(result, low=0.1, high=0.9):
     return float(t[i_hi] - t[i_lo])
 
 
-def time_to_reach(result, fraction=0.9):
+def time_to_reach(result: SimulationResult | pd.DataFrame, fraction: float = 0.9) -> float:
     """First time [s] the cart has covered ``fraction`` of the step (NaN if never).
 
     Unlike :func:`rise_time` (10 → 90 %) this includes the time spent stuck
@@ -140,7 +149,7 @@ def time_to_reach(result, fraction=0.9):
     return float(d["t"].iloc[int(np.argmax(covered))]) if covered.any() else float("nan")
 
 
-def breakaway_time(result):
+def breakaway_time(result: SimulationResult | pd.DataFrame) -> float:
     """First time [s] the *measured* position differs from its start (NaN if never).
 
     The moment the controller can first see motion: with the quantised
@@ -159,7 +168,8 @@ def breakaway_time(result):
     return float(d["t"].iloc[int(np.argmax(moved))]) if moved.any() else float("nan")
 
 
-def tracking_lag(result, start=2.0, max_lag=1.5):
+def tracking_lag(result: SimulationResult | pd.DataFrame, start: float = 2.0,
+                 max_lag: float = 1.5) -> float:
     """Time shift τ [s] that best aligns x(t) with x_d(t − τ) after ``start`` (least squares).
 
     Searched on a 1 ms grid over [0, ``max_lag``] s; positive means the cart
@@ -182,7 +192,7 @@ def tracking_lag(result, start=2.0, max_lag=1.5):
     return float(lags[int(np.argmin(cost))])
 
 
-def settling_time(result, band=0.05):
+def settling_time(result: SimulationResult | pd.DataFrame, band: float = 0.05) -> float:
     """First time [s] after which |e| stays within ``band`` × |step| (NaN if never).
 
     Examples
@@ -220,10 +230,10 @@ def _significant_reversals(e):
 
 #: Error sign reversals over the last half of a record (after arrival) that make a limit
 #: cycle: out and back. With fewer the error there is an approach or a rest (amplitude 0).
-LIMIT_CYCLE_REVERSALS = 2
+LIMIT_CYCLE_REVERSALS: int = 2
 
 
-def hunting(result, arrival=0.5):
+def hunting(result: SimulationResult | pd.DataFrame, arrival: float = 0.5) -> dict[str, Any]:
     """Hunting after first arrival: error sign reversals and limit-cycle amplitude.
 
     "Arrival" is the first time the cart has covered ``arrival`` of the step.
@@ -278,7 +288,8 @@ def hunting(result, arrival=0.5):
             "late_reversals": late_reversals, "amplitude": amplitude, "arrived": True}
 
 
-def tracking_error(result, start=0.0, end=None):
+def tracking_error(result: SimulationResult | pd.DataFrame, start: float = 0.0,
+                   end: float | None = None) -> dict[str, float]:
     """Max and RMS of |x − x_d| [m] over the window [start, end] s."""
     d = _frame(result)
     end = d["t"].iloc[-1] if end is None else end
@@ -287,7 +298,8 @@ def tracking_error(result, start=0.0, end=None):
     return {"max": float(np.max(np.abs(e))), "rms": float(np.sqrt(np.mean(e * e)))}
 
 
-def time_stuck(result, v_tol=1e-3, start=0.0):
+def time_stuck(result: SimulationResult | pd.DataFrame, v_tol: float = 1e-3,
+               start: float = 0.0) -> float:
     """Total time [s] the cart is stuck (|v| < v_tol m/s) while the reference moves (|ẋ_d| > v_tol).
 
     For tracking a sine this is the dwell at velocity reversals (figs. 6.6–6.8, 7.5).
@@ -299,7 +311,7 @@ def time_stuck(result, v_tol=1e-3, start=0.0):
     return float(stuck.sum() * dt)
 
 
-def saturation_fraction(result):
+def saturation_fraction(result: SimulationResult | pd.DataFrame) -> float:
     """Fraction of samples whose requested voltage the apparatus cannot output.
 
     That is |u_cmd| ≥ u_max, or above the DAC's top level u_max (1 − 2^(1−bits))
@@ -319,14 +331,14 @@ def saturation_fraction(result):
     return float((d["u_cmd"].abs() >= _u_max(result)).mean())
 
 
-def voltage_noise(result, start=0.0):
+def voltage_noise(result: SimulationResult | pd.DataFrame, start: float = 0.0) -> float:
     """RMS of the sample-to-sample change of the applied voltage, Δu [V]."""
     d = _frame(result)
     du = np.diff(d.loc[d["t"] >= start, "u"].to_numpy())
     return float(np.sqrt(np.mean(du * du))) if len(du) else float("nan")
 
 
-def control_effort(result):
+def control_effort(result: SimulationResult | pd.DataFrame) -> dict[str, float]:
     """RMS applied voltage [V] and energy-like ∫u² dt [V²·s]."""
     d = _frame(result)
     u = d["u"].to_numpy()
@@ -334,7 +346,7 @@ def control_effort(result):
     return {"rms": float(np.sqrt(np.mean(u * u))), "integral_u2": float(np.sum(u * u) * dt)}
 
 
-def summary(result, window=1.0):
+def summary(result: SimulationResult | pd.DataFrame, window: float = 1.0) -> dict[str, Any]:
     """The regulator metrics of one run as a flat dict (for tables)."""
     sse = steady_state_error(result, window)
     hunt = hunting(result)
@@ -347,7 +359,7 @@ def summary(result, window=1.0):
 
 # -- the Lyapunov function of Theorem 7.2 along a run ---------------------------------------------
 
-def lyapunov_function(result):
+def lyapunov_function(result: SimulationResult) -> pd.DataFrame:
     """U(t) = eᵀ P e + γ z̃²/2 (7.41) along a run of the new controller.
 
     e = (x − x_d, v − ẋ_d) from the true state, z̃ = z − ẑ (true minus
@@ -387,7 +399,7 @@ def lyapunov_function(result):
     return pd.DataFrame({"t": d["t"].to_numpy(), "V": V, "observer": obs, "U": V + obs})
 
 
-def largest_rise(U):
+def largest_rise(U: ArrayLike) -> float:
     """Largest increase of a sequence above its running minimum (0 if non-increasing).
 
     How far a quantity that should never increase (the Lyapunov function U of

@@ -9,9 +9,10 @@ derivatives are those of the pieces (the impulses at the jump are not part of
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .params import validate_number
 
@@ -26,7 +27,19 @@ class RefSample(NamedTuple):
     a: float
 
 
-def _times(t):
+class Reference(Protocol):
+    """What the simulation needs of a reference: ``evaluate(t) -> (x_d, ẋ_d, ẍ_d)``.
+
+    Every class of this module has it, and so may a user's own (for type hints;
+    the loop checks only that ``evaluate`` exists).
+    """
+
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x_d [m], ẋ_d [m/s], ẍ_d [m/s²] at times t [s]."""
+        ...
+
+
+def _times(t: ArrayLike) -> np.ndarray:
     return np.asarray(t, dtype=float)
 
 
@@ -39,7 +52,7 @@ class Hold:
     def __post_init__(self):
         validate_number("Hold", "value", self.value, allowed="position in m")
 
-    def evaluate(self, t):
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x_d, ẋ_d, ẍ_d at times t [s]."""
         t = _times(t)
         return np.full_like(t, self.value), np.zeros_like(t), np.zeros_like(t)
@@ -65,7 +78,7 @@ class Step:
         validate_number("Step", "t0", self.t0, low=0, allowed="start time must be >= 0 s")
         validate_number("Step", "initial", self.initial, allowed="position in m")
 
-    def evaluate(self, t):
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x_d, ẋ_d, ẍ_d at times t [s]."""
         t = _times(t)
         x = np.where(t >= self.t0, self.initial + self.amplitude, self.initial)
@@ -89,7 +102,7 @@ class Ramp:
         validate_number("Ramp", "rate", self.rate, allowed="rate in m/s")
         validate_number("Ramp", "start", self.start, allowed="position in m")
 
-    def evaluate(self, t):
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x_d, ẋ_d, ẍ_d at times t [s]."""
         t = _times(t)
         return self.start + self.rate * t, np.full_like(t, self.rate), np.zeros_like(t)
@@ -119,7 +132,7 @@ class Sine:
         validate_number("Sine", "phase", self.phase, allowed="phase in rad")
         validate_number("Sine", "offset", self.offset, allowed="offset in m")
 
-    def evaluate(self, t):
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x_d, ẋ_d, ẍ_d at times t [s]."""
         t = _times(t)
         arg = self.omega * t + self.phase
@@ -148,7 +161,7 @@ class Composite:
             if not hasattr(ref, "evaluate"):
                 raise ValueError(f"Composite segment {ref!r}: has no evaluate(t)")
 
-    def evaluate(self, t):
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x_d, ẋ_d, ẍ_d at times t [s]."""
         t = _times(t)
         x, v, a = np.zeros_like(t), np.zeros_like(t), np.zeros_like(t)
@@ -161,7 +174,7 @@ class Composite:
         return x, v, a
 
 
-def thesis_composite_path():
+def thesis_composite_path() -> Composite:
     """A path like §7.5.2 (figs. 7.7–7.8): step, ramp and sine segments with jumps.
 
     The thesis does not print its path; this one has the same ingredients at

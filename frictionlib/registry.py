@@ -35,12 +35,15 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .controllers import ADRC, COAL, PD, PID, AntiWindupPID, DynamicFeedback, FeedforwardPD
 from .design import SPRWarning
 from .params import Sensing, validate_number
 from .references import Sine, Step, thesis_composite_path
+
+if TYPE_CHECKING:
+    from .references import Reference
 
 __all__ = ["Apparatus", "APPARATUS", "ControllerKind", "CONTROLLER_KINDS", "NAMES",
            "ALIASES", "CONTROLLER_DEFAULTS", "REFERENCE_ALIASES", "controller_kind", "controller",
@@ -94,7 +97,7 @@ class Apparatus:
     filter_a: float | None
     filter_placement: str = "estimate"
 
-    def sensing(self, phase=0.0, rate=None):
+    def sensing(self, phase: float = 0.0, rate: float | None = None) -> Sensing:
         """The quantised apparatus with this estimator at encoder ``phase`` in [0, 1).
 
         If the control ``rate`` [Hz] differs from :attr:`sample_rate`, N is scaled
@@ -114,8 +117,9 @@ class Apparatus:
 #: The thesis's apparatus per controller kind: the one statement of each controller's rate,
 #: velocity estimate and filter (§6.3, §6.4.3, §7.4.3). The controllers beyond the thesis
 #: run on the apparatus of the controller they are compared with (PID-like ones as PD).
-APPARATUS = {"PD": Apparatus(250.0, 1, None), "COAL": Apparatus(3000.0, 10, 80.0),
-             "DF": Apparatus(5000.0, 25, 60.0)}
+APPARATUS: dict[str, Apparatus] = {"PD": Apparatus(250.0, 1, None),
+                                   "COAL": Apparatus(3000.0, 10, 80.0),
+                                   "DF": Apparatus(5000.0, 25, 60.0)}
 
 
 def _silently(build):
@@ -153,7 +157,7 @@ class ControllerKind:
     """
 
     name: str
-    cls: type
+    cls: type[Any]
     gains: tuple
     pole_options: tuple = ()
     common: tuple = ()
@@ -161,14 +165,14 @@ class ControllerKind:
     aliases: tuple = ()
 
     @property
-    def options(self):
+    def options(self) -> tuple[str, ...]:
         """Every setting this kind accepts."""
         poles = ("pole", "b", "pole_radius") if hasattr(self.cls, "from_poles") else ()
         return tuple(dict.fromkeys(self.gains + poles + self.pole_options + self.common))
 
 
 #: The controllers by canonical key (see the module docstring for the table).
-CONTROLLER_KINDS = {
+CONTROLLER_KINDS: dict[str, ControllerKind] = {
     "PD": ControllerKind("PD", PD, ("k1", "k2"), ("m", "beta"), ("cart",),
                          dict(pole=-4 + 4j), ("pd",)),
     "COAL": ControllerKind("C-O-A-L", COAL, ("k1", "k2", "k"), (),
@@ -195,16 +199,17 @@ CONTROLLER_KINDS = {
 }
 
 #: How the thesis (or the benchmark) names each kind.
-NAMES = {key: kind.name for key, kind in CONTROLLER_KINDS.items()}
+NAMES: dict[str, str] = {key: kind.name for key, kind in CONTROLLER_KINDS.items()}
 #: Other spellings of each kind, lower case (names are matched case-insensitively).
-ALIASES = {alias: key for key, kind in CONTROLLER_KINDS.items()
-           for alias in (*kind.aliases, " ".join(kind.name.lower().split()))}
+ALIASES: dict[str, str] = {alias: key for key, kind in CONTROLLER_KINDS.items()
+                           for alias in (*kind.aliases, " ".join(kind.name.lower().split()))}
 #: Default settings of each kind (the first figures of ch. 6 and 7, and §6.5's C-O-A-L).
-CONTROLLER_DEFAULTS = {key: dict(kind.defaults) for key, kind in CONTROLLER_KINDS.items()}
+CONTROLLER_DEFAULTS: dict[str, dict[str, Any]] = {key: dict(kind.defaults)
+                                                  for key, kind in CONTROLLER_KINDS.items()}
 _TEXT_OPTIONS = ("integrator", "observer_sign", "shape", "drive")
 
 
-def controller_kind(name):
+def controller_kind(name: object) -> str:
     """The canonical key of a controller name or alias (a key of :data:`CONTROLLER_KINDS`).
 
     Accepts the keys of :data:`CONTROLLER_KINDS` and the spellings of :data:`ALIASES`
@@ -276,7 +281,7 @@ def _pole_from(options, key):
     return options.pop("pole")
 
 
-def controller(kind, **overrides):
+def controller(kind: str, **overrides: Any) -> Any:
     """A fresh controller of ``kind`` with its defaults and any ``overrides``.
 
     Parameters
@@ -359,7 +364,8 @@ def controller(kind, **overrides):
     return _silently(entry.cls.from_poles)(pole=pole, **settings)
 
 
-def sensing(setting, phase=0.0, rate=None, kind=None):
+def sensing(setting: Sensing | str | None, phase: float = 0.0, rate: float | None = None,
+            kind: str | None = None) -> Sensing:
     """The sensing of a run, from a name or a :class:`~frictionlib.params.Sensing`.
 
     Parameters
@@ -412,10 +418,10 @@ def sensing(setting, phase=0.0, rate=None, kind=None):
 
 
 #: Named references: alias → the experiment table's spelling.
-REFERENCE_ALIASES = {"sine": "sine 0.1 1", "path": "composite"}
+REFERENCE_ALIASES: dict[str, str] = {"sine": "sine 0.1 1", "path": "composite"}
 
 
-def reference(name):
+def reference(name: Reference | str) -> Reference:
     """A reference trajectory from its name in the experiment table, or an alias.
 
     Parameters

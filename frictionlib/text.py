@@ -27,20 +27,25 @@ from __future__ import annotations
 import math
 import numbers
 import re
+from collections.abc import Callable, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["NEVER", "DASH", "is_missing", "fmt_number", "fmt_quantity", "verdict_word",
            "yes_no", "spread_text", "range_text", "frame_text", "markdown_table", "sentinels"]
 
 #: What an undefined time or level that the run never got to reads as.
-NEVER = "never reached"
+NEVER: str = "never reached"
 #: What a value that does not exist (the thesis gives none, the row has none) reads as.
-DASH = "—"
+DASH: str = "—"
 
 
-def is_missing(value):
+def is_missing(value: Any) -> bool:
     """Whether ``value`` is a number that cannot be printed as one: None, NaN, ±∞ or pandas NA.
 
     Examples
@@ -53,7 +58,9 @@ def is_missing(value):
     if isinstance(value, (bool, np.bool_)):
         return False
     if isinstance(value, numbers.Number):
-        return not math.isfinite(complex(value).real) or not math.isfinite(complex(value).imag)
+        # cast: typeshed gives numbers.Number no __complex__, yet complex() takes every one
+        z = complex(cast(complex, value))
+        return not math.isfinite(z.real) or not math.isfinite(z.imag)
     return False
 
 
@@ -66,7 +73,7 @@ def _spec(fmt):
     return fmt
 
 
-def fmt_number(value, fmt=".3g", missing=DASH):
+def fmt_number(value: Any, fmt: str = ".3g", missing: str = DASH) -> str:
     """One number as text; ``missing`` for None, NaN and ±∞.
 
     Parameters
@@ -94,7 +101,8 @@ def fmt_number(value, fmt=".3g", missing=DASH):
     return format(float(value), _spec(fmt)).replace("-", "−")
 
 
-def fmt_quantity(value, unit="", fmt=".3g", never=NEVER, scale=1.0, missing=None, why=None):
+def fmt_quantity(value: Any, unit: str = "", fmt: str = ".3g", never: str = NEVER,
+                 scale: float = 1.0, missing: str | None = None, why: str | None = None) -> str:
     """A number with its unit, or the sentence ``never`` when it is NaN or ∞.
 
     Parameters
@@ -154,7 +162,7 @@ def _as_bool(ok, name):
     raise ValueError(f"{name}: {ok!r} is not a boolean (True or False)")
 
 
-def verdict_word(ok, yes="agrees", no="differs", missing=DASH):
+def verdict_word(ok: object, yes: str = "agrees", no: str = "differs", missing: str = DASH) -> str:
     """A verdict as a word: "agrees" / "differs" (or the words given); None → ``missing``.
 
     Examples
@@ -169,7 +177,7 @@ def verdict_word(ok, yes="agrees", no="differs", missing=DASH):
     return yes if _as_bool(ok, "verdict_word") else no
 
 
-def yes_no(ok, yes="yes", no="no"):
+def yes_no(ok: object, yes: str = "yes", no: str = "no") -> str:
     """A boolean as "yes" / "no" (or the words given).
 
     Examples
@@ -184,8 +192,9 @@ def _all(n, over):
     return f"both {over}" if n == 2 else f"all {n} {over}"
 
 
-def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases", *, why=None,
-                scale=1.0, missing=None, excluded=None):
+def spread_text(values: ArrayLike, fmt: str = ".3g", unit: str = "", never: str = NEVER,
+                over: str = "phases", *, why: str | None = None, scale: float = 1.0,
+                missing: str | None = None, excluded: Mapping[str, ArrayLike] | None = None) -> str:
     """``"median [min–max] unit"`` of values over encoder phases, in words where undefined.
 
     The library's one sentence for a quantity spread over phases (the thesis
@@ -286,7 +295,8 @@ def spread_text(values, fmt=".3g", unit="", never=NEVER, over="phases", *, why=N
     return "; ".join(parts)
 
 
-def range_text(median, low, high, fmt=".3g", unit="", scale=1.0, missing=DASH):
+def range_text(median: Any, low: Any, high: Any, fmt: str = ".3g",
+               unit: str = "", scale: float = 1.0, missing: str = DASH) -> str:
     """``"median [low–high] unit"`` from the three numbers, by :func:`spread_text`'s rule.
 
     For a caller that kept a spread's median and range but not the values
@@ -355,7 +365,9 @@ def _cell(value, formatter, missing, bools):
     return str(value)
 
 
-def frame_text(frame, formats=None, missing=None, fmt=".4g", bools=("yes", "no")):
+def frame_text(frame: pd.DataFrame, formats: Mapping[str, str | Callable[[Any], str]] | None = None,
+               missing: str | Mapping[str, str] | None = None, fmt: str = ".4g",
+               bools: tuple[str, str] = ("yes", "no")) -> pd.DataFrame:
     """A DataFrame for display: every cell a string, words where a number is undefined.
 
     Parameters
@@ -408,7 +420,7 @@ def frame_text(frame, formats=None, missing=None, fmt=".4g", bools=("yes", "no")
     return out
 
 
-def markdown_table(header, rows):
+def markdown_table(header: Iterable[object], rows: Iterable[Iterable[object]]) -> str:
     """A table as GitHub-flavoured Markdown: a header row, the ``|---|`` rule, one line per row.
 
     Parameters
@@ -438,15 +450,15 @@ def markdown_table(header, rows):
     | a | x / y |
     | b | 2 % |
     """
-    header = [str(h) for h in header]
-    if not header:
+    titles = [str(h) for h in header]
+    if not titles:
         raise ValueError("markdown_table: the header is empty; give one title per column")
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines = ["| " + " | ".join(titles) + " |", "|" + "---|" * len(titles)]
     for i, row in enumerate(rows):
         cells = [str(v).replace("|", "/") for v in row]
-        if len(cells) != len(header):
+        if len(cells) != len(titles):
             raise ValueError(f"markdown_table: row {i} has {len(cells)} cells, the header "
-                             f"{len(header)}")
+                             f"{len(titles)}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -459,7 +471,7 @@ _CODE_SPANS = (re.compile(r"`[^`\n]*`"), re.compile(r"<code>.*?</code>", re.S),
                re.compile(r"<pre>.*?</pre>", re.S))
 
 
-def sentinels(text, html=False):
+def sentinels(text: str, html: bool = False) -> list[str]:
     """The raw ``nan`` / ``inf`` / ``True`` / ``False`` tokens left in a text a person reads.
 
     Code is not prose: spans in backticks (and ``<code>``, ``<pre>`` in HTML)

@@ -14,10 +14,13 @@ finding from a run, not a guess.
 from __future__ import annotations
 
 import math
+import os
 import re
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -39,6 +42,11 @@ from .registry import (
 )
 from .simulation import simulate
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .simulation import SimulationResult
+
 __all__ = ["Apparatus", "APPARATUS", "NAMES", "ALIASES", "CONTROLLER_DEFAULTS",
            "REFERENCE_ALIASES", "controller_kind", "controller", "sensing", "reference",
            "load_experiments", "Experiment", "run_experiment", "reproduce", "analytic_checks",
@@ -47,13 +55,13 @@ __all__ = ["Apparatus", "APPARATUS", "NAMES", "ALIASES", "CONTROLLER_DEFAULTS",
            "holds", "SHOWN_UNITS", "NEVER_WHY", "shown_unit", "spread_cell"]
 
 #: Encoder phases of the quantised runs (the phase at start is not given, ERRATA).
-PHASES = (0.0, 0.2, 0.4, 0.6, 0.8)
-QUICK_PHASES = (0.0, 0.5)
+PHASES: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8)
+QUICK_PHASES: tuple[float, ...] = (0.0, 0.5)
 #: A numeric thesis value "agrees" when within max(2 percentage points, 25 %)
 #: of it: the thesis reads its values off plotted hardware runs ("about",
 #: "approximately"), so closer agreement is not meaningful.
-AGREEMENT_ABS_PP = 2.0
-AGREEMENT_REL = 0.25
+AGREEMENT_ABS_PP: float = 2.0
+AGREEMENT_REL: float = 0.25
 #: Plant friction scales of the model-mismatch probe.
 MISMATCH_SCALES = (0.8, 1.2)
 #: Tracking metrics skip the first 2 s (initial transient from rest).
@@ -80,7 +88,7 @@ class Experiment:
     thesis_claim: str
 
 
-def load_experiments():
+def load_experiments() -> list[Experiment]:
     """The experiment table as a list of :class:`Experiment`."""
     with resources.files("frictionlib").joinpath("data/thesis_experiments.csv").open() as fh:
         table = pd.read_csv(fh, dtype={"figure": str})
@@ -98,7 +106,7 @@ def load_experiments():
     return rows
 
 
-def all_metrics(result):
+def all_metrics(result: SimulationResult) -> dict[str, float]:
     """Every metric an experiment row may name, for one run (units as in the CSV)."""
     track = metrics.tracking_error(result, start=TRACKING_START)
     hunt = metrics.hunting(result)
@@ -117,7 +125,8 @@ def _never_is_inf(value):
     return math.inf if math.isnan(value) else value
 
 
-def run_experiment(exp, phase=None, plant_scale=1.0, duration=None):
+def run_experiment(exp: Experiment, phase: float | None = None, plant_scale: float = 1.0,
+                   duration: float | None = None) -> tuple[SimulationResult, dict[str, float]]:
     """Run one experiment; ``phase=None`` is ideal sensing. Returns (result, metric values).
 
     The controller, reference and quantised apparatus come from the registry
@@ -136,17 +145,22 @@ def run_experiment(exp, phase=None, plant_scale=1.0, duration=None):
 RELATIVE_MARGIN = 0.10
 
 
-def agrees(value, target):
+def agrees(value: float, target: float) -> bool:
     """Whether a simulated number agrees with the thesis's: within max(2 pp, 25 %) of it."""
     return abs(value - target) <= max(AGREEMENT_ABS_PP, AGREEMENT_REL * abs(target))
 
 
-def holds(predicate, value, target):
+def holds(predicate: str, value: float, target: float | None) -> bool | None:
     """Whether a row's predicate holds for ``value`` against ``target`` (None for "info").
 
     "approx" uses :func:`agrees`; "below"/"above" compare strictly; "lt_row"/"gt_row"
-    need the :data:`RELATIVE_MARGIN`.
+    need the :data:`RELATIVE_MARGIN`. Every predicate but "info" needs a ``target``
+    (ValueError without one).
     """
+    if predicate not in ("approx", "below", "above", "lt_row", "gt_row"):
+        return None
+    if target is None:
+        raise ValueError(f"holds: predicate {predicate!r} needs a target value (got None)")
     if predicate in ("approx",):
         return agrees(value, target)
     if predicate == "below":
@@ -155,19 +169,17 @@ def holds(predicate, value, target):
         return value > target
     if predicate == "lt_row":
         return value < (1.0 - RELATIVE_MARGIN) * target
-    if predicate == "gt_row":
-        return value > (1.0 + RELATIVE_MARGIN) * target
-    return None
+    return value > (1.0 + RELATIVE_MARGIN) * target    # "gt_row"
 
 
 #: A CSV unit → (the unit printed, the factor from the stored value); "count" and "fraction"
 #: print as bare numbers (:func:`shown_unit`).
-SHOWN_UNITS = {"m": ("mm", 1e3), "%": ("%", 1.0), "s": ("s", 1.0)}
+SHOWN_UNITS: dict[str, tuple[str, float]] = {"m": ("mm", 1e3), "%": ("%", 1.0), "s": ("s", 1.0)}
 #: Why a metric is +∞ (the run never got there: :func:`all_metrics`), for "never reached (why)".
-NEVER_WHY = {"rise_time": "stays below 90 % of the step"}
+NEVER_WHY: dict[str, str] = {"rise_time": "stays below 90 % of the step"}
 
 
-def shown_unit(unit):
+def shown_unit(unit: str) -> tuple[str, float]:
     """The unit a CSV unit prints in and the factor from the stored value.
 
     Examples
@@ -185,7 +197,7 @@ def _fmt(value, unit, never=None):
     return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH, why=never)
 
 
-def analytic_checks():
+def analytic_checks() -> list[dict[str, Any]]:
     """Rows for the thesis's computed numbers that ERRATA corrects or confirms."""
     m, fr = Cart().m, LuGre()
     alpha, beta = dynamic_feedback_gains(-4 + 4j, m)
@@ -211,8 +223,10 @@ def analytic_checks():
     return rows
 
 
-def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=None,
-              keep_runs=False):
+def reproduce(quick: bool = False, phases: Sequence[float] | None = None,
+              progress: Callable[[int, int, str], object] | None = None,
+              figures_dir: str | os.PathLike[str] | None = None, ids: Sequence[str] | None = None,
+              keep_runs: bool = False) -> Any:
     """Run every experiment and set the thesis beside the simulation.
 
     Parameters
@@ -250,12 +264,13 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
     for i, exp in enumerate(experiments):
         if progress:
             progress(i, len(experiments), exp.id)
-        ideal_result, ideal = run_experiment(exp)
+        ideal_result, ideal_metrics = run_experiment(exp)
         quantised = [run_experiment(exp, phase=ph) for ph in phases]
-        runs[exp.id] = (ideal, [q for _, q in quantised])
+        runs[exp.id] = (ideal_metrics, [q for _, q in quantised])
         if keep_runs:
             kept[exp.id] = dict(ideal=ideal_result, quantised=[r for r, _ in quantised],
-                                ideal_metrics=ideal, quantised_metrics=[q for _, q in quantised])
+                                ideal_metrics=ideal_metrics,
+                                quantised_metrics=[q for _, q in quantised])
         if figures_dir is not None:
             _save_figure(figures_dir, exp, ideal_result, quantised[len(quantised) // 2][0])
     if progress:
@@ -267,7 +282,11 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
         why_never = NEVER_WHY.get(exp.metric)
         q = np.array([m[exp.metric] for m in q_m], dtype=float)
         q_med = float(np.nanmedian(q)) if (~np.isnan(q)).any() else float("nan")
+        target_ideal: float | None
+        target_q: float | None
         if exp.predicate in ("lt_row", "gt_row"):
+            if exp.compare_with is None:
+                raise ValueError(f"experiment {exp.id}: {exp.predicate} needs compare_with")
             other_ideal, other_q = runs[exp.compare_with]
             target_ideal = other_ideal[exp.metric]
             other = np.array([m[exp.metric] for m in other_q], dtype=float)
@@ -302,7 +321,7 @@ def reproduce(quick=False, phases=None, progress=None, figures_dir=None, ids=Non
     return (table, kept) if keep_runs else table
 
 
-def spread_cell(values, unit, never=None):
+def spread_cell(values: ArrayLike, unit: str, never: str | None = None) -> str:
     """A quantised-column cell: the median and range over encoder phases, as a reader says it.
 
     The library's spread sentence (:func:`frictionlib.text.spread_text`) in the row's
@@ -436,7 +455,7 @@ def _save_figure(directory, exp, ideal, quantised):
     plt.close(fig)
 
 
-def to_markdown(table):
+def to_markdown(table: pd.DataFrame) -> str:
     """The reproduction table as a Markdown string (:func:`frictionlib.text.markdown_table`)."""
     return text.markdown_table(table.columns, table.itertuples(index=False))
 

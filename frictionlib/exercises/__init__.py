@@ -28,12 +28,14 @@ from __future__ import annotations
 import importlib
 import json
 import math
+import os
 import pkgutil
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -102,7 +104,7 @@ def _discover():
 
 
 #: Exercises by notebook, discovered from the ``nbNN`` modules.
-NOTEBOOKS = _discover()
+NOTEBOOKS: tuple[str, ...] = _discover()
 
 
 def _build_registry(notebooks):
@@ -118,7 +120,7 @@ def _build_registry(notebooks):
 
 
 #: All exercises by id.
-EXERCISES = _build_registry(NOTEBOOKS)
+EXERCISES: dict[str, Exercise] = _build_registry(NOTEBOOKS)
 
 
 def _get(exercise_id):
@@ -128,7 +130,7 @@ def _get(exercise_id):
         raise ValueError(f"no exercise {exercise_id!r}; known: {', '.join(EXERCISES)}") from None
 
 
-def question(exercise_id):
+def question(exercise_id: str) -> str:
     """Print the question of an exercise, with the unit of its answer (and return the text).
 
     Parameters
@@ -152,7 +154,7 @@ def question(exercise_id):
     return text
 
 
-def list_exercises(notebook=None):
+def list_exercises(notebook: str | None = None) -> list[str]:
     """Ids of all exercises, or of one notebook's.
 
     Parameters
@@ -172,7 +174,7 @@ def list_exercises(notebook=None):
     return [i for i in EXERCISES if notebook is None or notebook_of(i) == notebook]
 
 
-def notebook_of(exercise_id):
+def notebook_of(exercise_id: str) -> str:
     """The notebook id of an exercise id (``"05b.2"`` → ``"05b"``).
 
     Examples
@@ -269,7 +271,7 @@ def _verdict(ex, answer):
                    f"not a mistake this check knows.{hint}")
 
 
-def verdict(exercise_id, answer):
+def verdict(exercise_id: str, answer: object) -> Verdict:
     """Judge an answer without printing or remembering it.
 
     Parameters
@@ -296,10 +298,10 @@ def verdict(exercise_id, answer):
 
 
 #: The answers given to :func:`check` in this session: {exercise id: (answer, Verdict)}.
-_LOG = {}
+_LOG: dict[str, tuple[object, Verdict]] = {}
 
 
-def check(exercise_id, answer):
+def check(exercise_id: str, answer: object) -> None:
     """Check an answer: print ✓ or ✗ with the reason (never the solution) and remember it.
 
     Returns nothing, so an exercise cell shows the sentence and no ``Out[n]:`` value
@@ -328,7 +330,7 @@ def _jsonable(answer):
     return _as_number(answer)
 
 
-def answers(notebook=None):
+def answers(notebook: str | None = None) -> dict[str, dict[str, Any]]:
     """The answers checked in this session, as the grader reads them.
 
     Parameters
@@ -356,7 +358,7 @@ def answers(notebook=None):
 
 
 #: The ``format`` field of a progress record (:func:`progress_record`).
-RECORD_FORMAT = "frictionlib-progress/1"
+RECORD_FORMAT: str = "frictionlib-progress/1"
 
 
 def _status(exercise_id):
@@ -373,7 +375,7 @@ def _current_notebook():
     return seen[0] if len(seen) == 1 else None
 
 
-def progress_record(notebook):
+def progress_record(notebook: str) -> dict[str, Any]:
     """This session's progress on one notebook as a small JSON-ready record.
 
     Parameters
@@ -418,7 +420,7 @@ def progress_record(notebook):
     }
 
 
-def progress(notebook=None, save=None):
+def progress(notebook: str | None = None, save: str | os.PathLike[str] | None = None) -> None:
     """Print which exercises of a notebook are done and correct; optionally save a record.
 
     Parameters

@@ -12,9 +12,14 @@ _X_CYCLE = 40e-6     # 04.3: amplitude of the displacement cycle [m]
 _K_ONE = 1e5         # 04.3: stiffness of the single element [N/m]
 
 
-def _elastic_margin():
+def _elastic_limit():
+    """σ0 z_ba [N]: the force at the edge of the elasto-plastic stiction region."""
     ep = ElastoPlastic()
-    return ep.sigma0 * ep.z_ba - _BIAS
+    return ep.sigma0 * ep.z_ba
+
+
+def _elastic_margin():
+    return _elastic_limit() - _BIAS
 
 
 def _three_blocks():
@@ -39,7 +44,7 @@ EXERCISES = (
         "stiction region, where the position cannot drift? Answer in N.",
         "N", _elastic_margin,
         mistakes=(
-            Mistake(lambda: ElastoPlastic().sigma0 * ElastoPlastic().z_ba,
+            Mistake(_elastic_limit,
                     "that is the whole elastic limit σ0 z_ba; the bias already uses part of it "
                     "on every crest."),
             Mistake(lambda: LuGre().Fs - _BIAS,
