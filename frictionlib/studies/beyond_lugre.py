@@ -27,7 +27,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -39,6 +41,10 @@ from ..references import Sine, Step
 from ..registry import ControllerSetup
 from ..simulation import simulate, simulate_open_loop
 
+if TYPE_CHECKING:
+    from ..friction import FrictionModel
+    from ..references import Reference
+
 __all__ = ["compared_models", "drift_force", "presliding_drift", "drift_sentences", "imposed_path",
            "inner_loop_knots", "inner_loops", "closure_sentences", "cycle_energy",
            "CONTROLLERS", "TASKS", "GMSStudy", "controllers_on_gms",
@@ -47,7 +53,7 @@ __all__ = ["compared_models", "drift_force", "presliding_drift", "drift_sentence
 #: A loop "closes" when the friction at the return to its turning point differs from the
 #: friction there before by at most this [N] (GMS closes to rounding, ~1e-15 N; LuGre misses
 #: by tens of mN at the default path).
-CLOSURE_TOLERANCE = 1e-6
+CLOSURE_TOLERANCE: float = 1e-6
 
 
 def _positive(owner, name, value, unit):
@@ -66,7 +72,8 @@ def _check_models(owner, models):
     return models
 
 
-def compared_models(base=None, z_ba=None, n_blocks=6):
+def compared_models(base: LuGre | None = None, z_ba: float | None = None,
+                    n_blocks: int = 6) -> dict[str, FrictionModel]:
     """LuGre and the two later models with the same numbers: {"LuGre", "elasto-plastic", "GMS"}.
 
     Parameters
@@ -92,7 +99,8 @@ def compared_models(base=None, z_ba=None, n_blocks=6):
 
 # -- presliding drift (Dupont et al. 2002) ----------------------------------------------------
 
-def drift_force(bias=0.5, amplitude=0.4, frequency=1.0):
+def drift_force(bias: float = 0.5, amplitude: float = 0.4,
+                frequency: float = 1.0) -> Callable[[float], float]:
     """The applied force f(t) = b·min(f t, 1) + A sin(2π f t) [N] of the drift experiment.
 
     The bias b [N] is ramped in over the first period so that the cart starts
@@ -116,8 +124,10 @@ def drift_force(bias=0.5, amplitude=0.4, frequency=1.0):
     return force
 
 
-def presliding_drift(models=None, bias=0.5, amplitude=0.4, frequency=1.0, cycles=10, settle=2,
-                     cart=None, sample_rate=200.0):
+def presliding_drift(models: Mapping[str, FrictionModel] | None = None, bias: float = 0.5,
+                     amplitude: float = 0.4, frequency: float = 1.0, cycles: int = 10,
+                     settle: int = 2, cart: Cart | None = None,
+                     sample_rate: float = 200.0) -> dict[str, Any]:
     """Position drift under a bias force plus a small oscillation, always below break-away.
 
     The cart starts at rest; the force :func:`drift_force` is applied open loop
@@ -190,7 +200,7 @@ def presliding_drift(models=None, bias=0.5, amplitude=0.4, frequency=1.0, cycles
     return {"data": pd.concat(frames, ignore_index=True), "table": pd.DataFrame(rows)}
 
 
-def drift_sentences(table, rounding=1e-12):
+def drift_sentences(table: pd.DataFrame, rounding: float = 1e-12) -> list[str]:
     """One line per model of a :func:`presliding_drift` table: does it drift, and how far.
 
     Parameters
@@ -234,7 +244,8 @@ def drift_sentences(table, rounding=1e-12):
 
 # -- hysteresis with inner loops (Al-Bender et al. 2005) ---------------------------------------
 
-def imposed_path(model, knots, speed=1e-6, resolution=5e-8):
+def imposed_path(model: FrictionModel, knots: Sequence[float], speed: float = 1e-6,
+                 resolution: float = 5e-8) -> pd.DataFrame:
     """Friction along an imposed piecewise-linear displacement through ``knots`` [m].
 
     The contact moves at the constant speed ``speed`` [m/s] between knots, in
@@ -285,7 +296,7 @@ def imposed_path(model, knots, speed=1e-6, resolution=5e-8):
     return pd.DataFrame({"x": xs, "v": vs, "F": Fs, "z": zs, "knot": marks})
 
 
-def inner_loop_knots(amplitude=20e-6, inner=(0.2, 0.6)):
+def inner_loop_knots(amplitude: float = 20e-6, inner: Sequence[float] = (0.2, 0.6)) -> list[float]:
     """Knots of a major presliding loop ±X with one inner loop on each branch [m].
 
     0 → X → aX → bX → aX → −X → −aX → −bX → −aX → X, with (a, b) = ``inner``:
@@ -306,8 +317,9 @@ def inner_loop_knots(amplitude=20e-6, inner=(0.2, 0.6)):
     return [0.0, X, a * X, b * X, a * X, -X, -a * X, -b * X, -a * X, X]
 
 
-def inner_loops(models=None, amplitude=20e-6, inner=(0.2, 0.6), speed=1e-6, resolution=5e-8,
-                tolerance=CLOSURE_TOLERANCE):
+def inner_loops(models: Mapping[str, FrictionModel] | None = None, amplitude: float = 20e-6,
+                inner: Sequence[float] = (0.2, 0.6), speed: float = 1e-6, resolution: float = 5e-8,
+                tolerance: float = CLOSURE_TOLERANCE) -> dict[str, Any]:
     """Presliding hysteresis with inner loops, and whether each loop closes at its turning point.
 
     Definition: an inner loop leaves its turning point (knot 2: aX on the way
@@ -360,7 +372,7 @@ def _mN(force):
     return f"{round(force * 1e3, 3) + 0.0:+.3f} mN"
 
 
-def closure_sentences(table, tolerance=CLOSURE_TOLERANCE):
+def closure_sentences(table: pd.DataFrame, tolerance: float = CLOSURE_TOLERANCE) -> list[str]:
     """One line per model of an :func:`inner_loops` table: what closes, with the gaps in mN.
 
     Examples
@@ -384,7 +396,8 @@ def closure_sentences(table, tolerance=CLOSURE_TOLERANCE):
     return out
 
 
-def cycle_energy(model, amplitude, cycles=2, speed=1e-6, resolution=5e-8):
+def cycle_energy(model: FrictionModel, amplitude: float, cycles: int = 2, speed: float = 1e-6,
+                 resolution: float = 5e-8) -> float:
     """Energy dissipated per cycle, ∮F dx [J], under the imposed cycle 0 → X → −X → X → … .
 
     The integral is taken over the last of ``cycles`` full cycles (X → −X → X),
@@ -413,7 +426,7 @@ def cycle_energy(model, amplitude, cycles=2, speed=1e-6, resolution=5e-8):
 #: The three controllers with the gains of the thesis's comparisons at 1 cm and on the sine
 #: (figs. 6.18–6.19, 6.23, 7.3, 7.6, 7.10): PD and the new controller at poles −10±10i,
 #: C-O-A-L with k1 = 350, k2 = 450, k = 0.001; each at its own rate and velocity estimate.
-CONTROLLERS = {
+CONTROLLERS: dict[str, ControllerSetup] = {
     "PD": ControllerSetup("PD", "PD, poles −10±10i", dict(pole=-10 + 10j)),
     "C-O-A-L": ControllerSetup("COAL", "C-O-A-L, k1 = 350, k2 = 450, k = 0.001",
                                dict(k1=350.0, k2=450.0, k=1e-3), name="C-O-A-L"),
@@ -425,7 +438,7 @@ CONTROLLERS = {
 #: step ("%") (mean over the last second, :func:`frictionlib.metrics.steady_state_error`); the
 #: sine's the RMS tracking error over one full period after the first 2 s [mm] (the thesis
 #: runs two periods, 12.6 s; one keeps the notebook's cost down and still holds two reversals).
-TASKS = {
+TASKS: dict[str, tuple[Reference, float, str, str]] = {
     "1 cm step": (Step(0.01), 5.0, "steady-state error", "%"),
     "sine 0.1 sin t": (Sine(0.1, 1.0), 2.0 + 2 * math.pi, "RMS tracking error", "mm"),
 }
@@ -464,9 +477,12 @@ class GMSStudy:
     settings: dict = field(default_factory=dict)
 
 
-def controllers_on_gms(plant=None, model=None, phases=(0.0, 0.25, 0.5, 0.75),
-                       tasks=tuple(TASKS), controllers=tuple(CONTROLLERS), engine="auto",
-                       progress=None):
+def controllers_on_gms(plant: FrictionModel | None = None, model: LuGre | None = None,
+                       phases: Sequence[float] | Mapping[str, Sequence[float]] = (
+                           0.0, 0.25, 0.5, 0.75),
+                       tasks: Sequence[str] = tuple(TASKS),
+                       controllers: Sequence[str] = tuple(CONTROLLERS), engine: str = "auto",
+                       progress: Callable[[int, int, str], object] | None = None) -> GMSStudy:
     """The three thesis controllers on the LuGre plant they model, and on a GMS plant.
 
     Each controller keeps the LuGre ``model`` (§5.4) inside it; the plant is
@@ -512,19 +528,24 @@ def controllers_on_gms(plant=None, model=None, phases=(0.0, 0.25, 0.5, 0.75),
                 raise ValueError(f"{owner}: {name} {g!r}: expected one of {', '.join(known)}")
     if not tasks or not controllers:
         raise ValueError(f"{owner}: tasks and controllers must not be empty")
-    per_task = phases if isinstance(phases, dict) else {task: phases for task in tasks}
-    phases = {}
+    per_task: Mapping[str, Sequence[float]]
+    if isinstance(phases, Mapping):
+        per_task = phases
+    else:
+        per_task = {task: phases for task in tasks}
+    task_phases: dict[str, tuple[float, ...]] = {}
     for task in tasks:
-        given = tuple(per_task.get(task, ()))
-        if not given:
+        listed = tuple(per_task.get(task, ()))
+        if not listed:
             raise ValueError(f"{owner}: no encoder phases for the task {task!r}")
-        phases[task] = tuple(validate_number(owner, "phase", p, low=0, high=1, high_open=True,
-                                             allowed="encoder phase must lie in [0, 1)")
-                             for p in given)
+        task_phases[task] = tuple(validate_number(owner, "phase", p, low=0, high=1,
+                                                  high_open=True,
+                                                  allowed="encoder phase must lie in [0, 1)")
+                                  for p in listed)
     other = "LuGre plant" if isinstance(plant, LuGre) else type(plant).__name__
     plants = {"LuGre": model, other: plant}
     runs = [(task, c, p, ph) for task in tasks for c in controllers for p in plants
-            for ph in phases[task]]
+            for ph in task_phases[task]]
     start = time.perf_counter()
     rows, interrupted = [], False
     try:
@@ -547,11 +568,11 @@ def controllers_on_gms(plant=None, model=None, phases=(0.0, 0.25, 0.5, 0.75),
     table = pd.DataFrame(rows, columns=["task", "controller", "plant", "phase", "error", "unit",
                                         "late_reversals"])
     return GMSStudy(table, interrupted, time.perf_counter() - start,
-                    dict(phases=phases, tasks=tuple(tasks), controllers=tuple(controllers),
-                         plants=plants, engine=engine))
+                    dict(phases=task_phases, tasks=tuple(tasks),
+                         controllers=tuple(controllers), plants=plants, engine=engine))
 
 
-def advantage_table(study):
+def advantage_table(study: GMSStudy) -> pd.DataFrame:
     """How much of each compensating controller's advantage over PD survives on the other plant.
 
     Definitions, per task and plant, over the encoder phases: the controller's
@@ -624,7 +645,7 @@ def _spread(med, lo, hi, unit):
     return text.range_text(med, lo, hi, unit=unit)
 
 
-def advantage_report(adv):
+def advantage_report(adv: pd.DataFrame) -> pd.DataFrame:
     """:func:`advantage_table` as printable text (numbers with units, words for the undefined).
 
     Returns
@@ -672,7 +693,7 @@ def advantage_report(adv):
     return pd.DataFrame(rows)
 
 
-def advantage_sentences(adv):
+def advantage_sentences(adv: pd.DataFrame) -> list[str]:
     """One sentence per compensating controller and task, with the numbers of ``adv``.
 
     Examples

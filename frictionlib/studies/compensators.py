@@ -21,6 +21,8 @@ phase (the [min–max] ranges do not overlap); otherwise they are *as good*.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -30,38 +32,43 @@ from .. import text
 from ..params import Cart, LuGre
 from ..simulation import simulate, simulate_batch
 
+if TYPE_CHECKING:
+    from ..simulation import SimulationResult
+
 __all__ = ["CONFIG", "CLASSES", "CLASS_OF", "run_benchmark", "tables", "contender_table",
            "linear_part_poles", "spread", "example_runs", "example_run", "robustness_ratios",
            "rate_table", "leaders", "verdicts", "costs", "costs_table", "ratio_text",
            "discussion"]
 
 #: The configuration of notebook 09 (the command line's default too).
-CONFIG = bm.STANDARD
+CONFIG: bm.BenchmarkConfig = bm.STANDARD
 
 #: Contender classes, in the order the discussion names them.
-CLASSES = {
+CLASSES: dict[str, tuple[str, ...]] = {
     "no friction model": ("pd", "pid", "adrc"),
     "static model": ("ff_coulomb_desired", "ff_coulomb_estimated", "ff_stribeck_desired",
                      "ff_stribeck_estimated"),
     "LuGre observer": ("coal", "df"),
 }
 #: Contender key → class.
-CLASS_OF = {k: c for c, keys in CLASSES.items() for k in keys}
+CLASS_OF: dict[str, str] = {k: c for c, keys in CLASSES.items() for k in keys}
 
 
-def run_benchmark(config=CONFIG, progress=None, cache=True):
+def run_benchmark(config: bm.BenchmarkConfig = CONFIG,
+                  progress: Callable[[int, int, str], object] | None = None,
+                  cache: bool = True) -> bm.BenchmarkResult:
     """:func:`frictionlib.benchmark.run` for notebook 09 (cached; see that module)."""
     return bm.run(config, progress=progress, cache=cache)
 
 
-def tables(result):
+def tables(result: bm.BenchmarkResult) -> list[tuple[str, pd.DataFrame]]:
     """The printed tables, exactly :func:`frictionlib.benchmark.tables` (as the CLI prints)."""
     return bm.tables(result)
 
 
 # -- the contenders and their rule ----------------------------------------------------------
 
-def linear_part_poles(key, config=CONFIG):
+def linear_part_poles(key: str, config: bm.BenchmarkConfig = CONFIG) -> np.ndarray:
     """Roots [1/s] of the characteristic polynomial of a rule-tuned contender's linear part.
 
     Computed from the built controller's gains (not from the rule's formulas): PD and
@@ -110,7 +117,7 @@ def _gains_text(ctrl):
     return ", ".join(f"{n} = {getattr(ctrl, n):.4g}" for n in names)
 
 
-def contender_table(config=CONFIG):
+def contender_table(config: bm.BenchmarkConfig = CONFIG) -> pd.DataFrame:
     """Every contender by the tuning rule: class, what it must know, gains, linear poles.
 
     Columns: controller, class, model it needs, rule gains, linear-part poles [1/s]
@@ -137,7 +144,8 @@ def contender_table(config=CONFIG):
 
 # -- numbers behind the tables, for figures -------------------------------------------------
 
-def spread(result, task_key, metric=None, runs=None):
+def spread(result: bm.BenchmarkResult, task_key: str, metric: str | None = None,
+           runs: pd.DataFrame | None = None) -> pd.DataFrame:
     """Median, min and max over phases of a metric per contender and variant (numbers).
 
     Columns: key, controller, variant, class, median, min, max, diverged (runs that did);
@@ -168,8 +176,9 @@ def _parameters(result, key, variant):
     return bm.rule_parameters(key)
 
 
-def example_runs(result, task_key, keys=None, variant="best-tuned", phase=0.5,
-                 case="nominal", rate=None):
+def example_runs(result: bm.BenchmarkResult, task_key: str, keys: Sequence[str] | None = None,
+                 variant: str = "best-tuned", phase: float = 0.5, case: str = "nominal",
+                 rate: float | None = None) -> dict[str, SimulationResult]:
     """Full records of some contenders on one task, as the tables ran them (one phase).
 
     Returns
@@ -195,7 +204,8 @@ def example_runs(result, task_key, keys=None, variant="best-tuned", phase=0.5,
     return {bm._LABELS[k]: r for k, r in zip(keys, runs)}
 
 
-def example_run(result, task_key, key, variant="rule-tuned", case="nominal", phase=0.5):
+def example_run(result: bm.BenchmarkResult, task_key: str, key: str, variant: str = "rule-tuned",
+                case: str = "nominal", phase: float = 0.5) -> SimulationResult:
     """One record (the panel's): contender ``key`` on ``task_key`` in plant ``case``."""
     cfg = result.config if result is not None else CONFIG
     task = bm.TASKS[task_key]
@@ -216,7 +226,7 @@ def _nominal_at_robust_phases(result):
     return result.runs[result.runs.phase.isin(phases)]
 
 
-def robustness_ratios(result, task_key):
+def robustness_ratios(result: bm.BenchmarkResult, task_key: str) -> pd.DataFrame:
     """Median primary error in each plant case ÷ the nominal one (same phases), per contender.
 
     Index: controller label; columns: the cases' labels. 1 = unchanged, 2 = doubled;
@@ -226,6 +236,9 @@ def robustness_ratios(result, task_key):
     var = _sweep_variant(result)
     nominal = _nominal_at_robust_phases(result)
     rob = result.robustness
+    if rob is None:
+        raise ValueError("robustness_ratios: the result has no robustness runs (run the "
+                         "benchmark with BenchmarkConfig(robustness=True))")
     out = {}
     for key in result.config.contenders:
         base = nominal[(nominal.task == task_key) & (nominal.contender == key)
@@ -250,7 +263,7 @@ def _median_ok(frame, metric):
     return float(np.median(ok)) if len(ok) else math.inf
 
 
-def ratio_text(value):
+def ratio_text(value: float | None) -> str:
     """A ratio as text: "2.35×", "diverged" for +∞, "—" for NaN, None or −∞.
 
     :func:`frictionlib.text.fmt_quantity` with the benchmark's word for +∞
@@ -275,7 +288,7 @@ def ratio_text(value):
     return shown if text.is_missing(value) else f"{shown}×"
 
 
-def rate_table(result, task_key):
+def rate_table(result: bm.BenchmarkResult, task_key: str) -> pd.DataFrame:
     """Median primary error [SI] per contender and control rate (nominal plant).
 
     Index: controller label; columns: rates [Hz] (NaN where a contender was not run;
@@ -307,7 +320,8 @@ def _best_of(sp, keys, variant):
     return None if g.empty else g.sort_values(["median", "max"]).iloc[0]
 
 
-def leaders(result, task_key, variant="best-tuned"):
+def leaders(result: bm.BenchmarkResult, task_key: str,
+            variant: str = "best-tuned") -> dict[str, str]:
     """{class: contender key} of the best member of each class on a task (by the median).
 
     Ties by the worst phase; a class without a finished run is left out.
@@ -323,7 +337,7 @@ def leaders(result, task_key, variant="best-tuned"):
     return out
 
 
-def verdicts(result, variant="best-tuned"):
+def verdicts(result: bm.BenchmarkResult, variant: str = "best-tuned") -> pd.DataFrame:
     """Per task: the best member of each class and who wins, by non-overlapping spreads.
 
     Columns: task, primary (metric label), then per class ``<class>`` (best controller),
@@ -364,7 +378,7 @@ def _median_metric(frame, key, task_key, metric):
     return float(np.median(g[metric])) if len(g) else math.nan
 
 
-def costs_table(result):
+def costs_table(result: bm.BenchmarkResult) -> pd.DataFrame:
     """:func:`costs` as text for printing (ratios via :func:`ratio_text`)."""
     c = costs(result)
     out = pd.DataFrame(index=c.index)
@@ -380,7 +394,7 @@ def costs_table(result):
     return out
 
 
-def costs(result):
+def costs(result: bm.BenchmarkResult) -> pd.DataFrame:
     """What each class pays, as numbers per class's best-tuned members.
 
     Returns
@@ -406,7 +420,7 @@ def costs(result):
         label = bm._LABELS[key]
         row = {"class": CLASS_OF[key], "model": bm.CONTENDERS[key].model,
                "noise_ratio": _median_metric(runs, key, task, "noise") / ref_noise}
-        if rates is not None:
+        if rates is not None and ratios is not None:
             main = rates.loc[label, result.config.sample_rate]
             row["rate_ratio"] = rates.loc[label, low] / main
             friction_cases = [bm.MISMATCHES[c].label for c in
@@ -420,7 +434,7 @@ def costs(result):
     return out
 
 
-def discussion(result):
+def discussion(result: bm.BenchmarkResult) -> list[str]:
     """The closing discussion as sentences, every number taken from ``result``.
 
     Returns

@@ -29,7 +29,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -44,6 +46,10 @@ from ..params import DirectionalLuGre, LuGre, Sensing, validate_number
 from ..references import Sine, Step
 from ..registry import ControllerSetup
 from ..simulation import SimulationError, simulate, simulate_batch
+
+if TYPE_CHECKING:
+    from ..friction import FrictionModel
+    from ..simulation import SimulationResult
 
 __all__ = ["CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HARDWARE_1CM_PCT",
            "reproduction_subset", "disagreements", "MismatchSweep", "mismatch_sweep",
@@ -60,23 +66,23 @@ __all__ = ["CONTROLLERS", "MISMATCH_SCALES", "NB08_IDS", "HARDWARE_1CM_PCT",
 
 #: The controllers of the mismatch sweep, keyed by kind (the thesis's names are aliases); the
 #: rate, velocity estimate and filter are the thesis's for the kind (thesis.APPARATUS).
-CONTROLLERS = {
+CONTROLLERS: dict[str, ControllerSetup] = {
     "PD": ControllerSetup("PD", "PD, poles −10±10i, 250 Hz", dict(pole=-10 + 10j)),
     "COAL": ControllerSetup("COAL", "C-O-A-L, k1 = 350, k2 = 450, 3 kHz"),
     "DF": ControllerSetup("DF", "new controller, poles −10±10i, 5 kHz", dict(pole=-10 + 10j)),
 }
 
 #: Plant friction relative to the controller's model (``LuGre().scaled(s)``).
-MISMATCH_SCALES = (0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2)
+MISMATCH_SCALES: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2)
 
 #: Hardware steady-state error of the new controller at 1 cm, fig. 7.3 ("almost 10 %") [%].
-HARDWARE_1CM_PCT = 10.0
+HARDWARE_1CM_PCT: float = 10.0
 
 #: Rows of the reproduction table run in notebook 08 (the step experiments of figs.
 #: 6.16, 7.2–7.4 and 7.9 whose verdicts cover every kind of finding; the compared rows
 #: are added by :func:`frictionlib.thesis.reproduce`).
-NB08_IDS = ("coal_10cm", "pd_10_10cm", "df_10_1cm", "pd_10_1cm", "df_4_1cm",
-            "df_vs_coal_hunt")
+NB08_IDS: tuple[str, ...] = ("coal_10cm", "pd_10_10cm", "df_10_1cm", "pd_10_1cm", "df_4_1cm",
+                             "df_vs_coal_hunt")
 
 
 def _setup(name):
@@ -103,7 +109,8 @@ def _check_duration(owner, duration):
 # The reproduction table
 # --------------------------------------------------------------------------------------
 
-def reproduction_subset(ids=NB08_IDS, phases=th.QUICK_PHASES, progress=None):
+def reproduction_subset(ids: Sequence[str] = NB08_IDS, phases: Sequence[float] = th.QUICK_PHASES,
+                        progress: Callable[[int, int, str], object] | None = None) -> pd.DataFrame:
     """The thesis-versus-simulation table of :func:`frictionlib.thesis.reproduce` for some rows.
 
     With the model-mismatch probe (plant friction ×0.8 and ×1.2) on rows that
@@ -129,7 +136,7 @@ def reproduction_subset(ids=NB08_IDS, phases=th.QUICK_PHASES, progress=None):
                         progress=progress, ids=ids)
 
 
-def disagreements(table):
+def disagreements(table: pd.DataFrame) -> pd.DataFrame:
     """The rows of a reproduction table whose verdict is "differs" or "fails"."""
     if "verdict" not in getattr(table, "columns", ()):
         raise ValueError("disagreements: expected a table from reproduce()")
@@ -169,7 +176,7 @@ class MismatchSweep:
     elapsed: float = 0.0
     settings: dict = field(default_factory=dict)
 
-    def summary(self):
+    def summary(self) -> pd.DataFrame:
         """Per (controller, scale): median, min and max over phases of the signed error [%],
         the median reversals and limit-cycle amplitude [m]."""
         if self.table.empty:
@@ -183,7 +190,7 @@ class MismatchSweep:
         return out.reset_index()
 
 
-def mismatch_metrics(result):
+def mismatch_metrics(result: SimulationResult) -> dict[str, float]:
     """What the mismatch study measures on one run: steady-state error (% of the step and m),
     error reversals and limit-cycle amplitude [m] after arrival, RMS Δu [V]."""
     sse = metrics.steady_state_error(result)
@@ -198,8 +205,10 @@ def _mismatch_rows(name, scales, phases, results):
             for (scale, phase), r in zip([(s, p) for s in scales for p in phases], results)]
 
 
-def mismatch_sweep(scales=MISMATCH_SCALES, controllers=tuple(CONTROLLERS), step=0.01,
-                   duration=3.0, phases=(0.5,), method="batch", progress=None):
+def mismatch_sweep(scales: Sequence[float] = MISMATCH_SCALES,
+                   controllers: Sequence[str] = tuple(CONTROLLERS), step: float = 0.01,
+                   duration: float = 3.0, phases: Sequence[float] = (0.5,), method: str = "batch",
+                   progress: Callable[[int, int, str], object] | None = None) -> MismatchSweep:
     """Steady-state error and hunting of each controller as the plant's friction is scaled.
 
     The controllers keep the thesis's model ``LuGre()`` (§5.4); the plant's
@@ -286,7 +295,8 @@ def mismatch_sweep(scales=MISMATCH_SCALES, controllers=tuple(CONTROLLERS), step=
                               method=method))
 
 
-def mismatch_run(controller="DF", scale=1.0, step=0.01, duration=3.0, phase=0.5):
+def mismatch_run(controller: str = "DF", scale: float = 1.0, step: float = 0.01,
+                 duration: float = 3.0, phase: float = 0.5) -> SimulationResult:
     """One run of the sweep: ``controller`` on a ``step`` [m] with plant friction × ``scale``.
 
     ``controller`` is a key of :data:`CONTROLLERS` or an alias ("C-O-A-L", "new", …).
@@ -299,7 +309,8 @@ def mismatch_run(controller="DF", scale=1.0, step=0.01, duration=3.0, phase=0.5)
                     plant_friction=LuGre().scaled(scale))
 
 
-def matching_scales(summary, controller="DF", target_pct=HARDWARE_1CM_PCT):
+def matching_scales(summary: pd.DataFrame, controller: str = "DF",
+                    target_pct: float = HARDWARE_1CM_PCT) -> list[tuple[float, float]]:
     """Scales at which ``controller``'s |median steady-state error| agrees with ``target_pct``.
 
     "Agrees" is the reproduction table's rule: within max(2 percentage points, 25 %)
@@ -330,7 +341,8 @@ def lab_directional_plant():
     return DirectionalLuGre(LuGre(**truth["positive"]), LuGre(**truth["negative"]))
 
 
-def asymmetric_plant(plus=0.15, minus=0.15, base=None):
+def asymmetric_plant(plus: float = 0.15, minus: float = 0.15,
+                     base: LuGre | None = None) -> DirectionalLuGre:
     """``base`` with F_C, F_S and σ2 × (1 + plus) for v ≥ 0 and × (1 − minus) for v < 0.
 
     σ0 and σ1 (the bristles at rest) stay common, as :class:`DirectionalLuGre` requires.
@@ -346,7 +358,7 @@ def asymmetric_plant(plus=0.15, minus=0.15, base=None):
     return DirectionalLuGre(scaled(1.0 + plus), scaled(1.0 - minus))
 
 
-def glide_models(vs=0.005, glides=None):
+def glide_models(vs: float = 0.005, glides: pd.DataFrame | None = None) -> dict[str, Any]:
     """Controller models identified from the lab's steady glides (eq. 5.8, ERRATA E1).
 
     Parameters
@@ -371,9 +383,11 @@ def glide_models(vs=0.005, glides=None):
             "fits": {"symmetric": sym, "directional": dirf}}
 
 
-def directional_experiment(plant=None, models=None, steps=(0.01, -0.01), duration=3.0,
-                           phases=(0.0, 0.5), sine_duration=2 * math.pi, pole=-10 + 10j,
-                           sample_rate=5000.0):
+def directional_experiment(plant: FrictionModel | None = None,
+                           models: Mapping[str, FrictionModel] | None = None,
+                           steps: Sequence[float] = (0.01, -0.01), duration: float = 3.0,
+                           phases: Sequence[float] = (0.0, 0.5), sine_duration: float = 2 * math.pi,
+                           pole: complex = -10 + 10j, sample_rate: float = 5000.0) -> pd.DataFrame:
     """The new controller on a direction-dependent plant, with a symmetric or directional model.
 
     Steps of both signs (ideal sensing and the quantised apparatus, every 25
@@ -449,7 +463,8 @@ def directional_experiment(plant=None, models=None, steps=(0.01, -0.01), duratio
 # Future work 2: the observer's integrator versus the sample rate
 # --------------------------------------------------------------------------------------
 
-def cutoff_p_dt(sample_rate, model=None, cutoff=VELOCITY_CUTOFF):
+def cutoff_p_dt(sample_rate: float, model: LuGre | None = None,
+                cutoff: float = VELOCITY_CUTOFF) -> float:
     """p(v)·δt at the observer's cut-off speed: forward Euler on ẑ is stable only below 2.
 
     p(v) = |v|/g(v) (eq. 7.24) at |v| = ``cutoff`` [m/s], δt = 1/``sample_rate`` [s]
@@ -491,9 +506,12 @@ def _tracking_row(make, sample_rate, sensing, duration, start):
                 note=""), r
 
 
-def integrator_vs_rate(rates=(1000.0, 2000.0, 3000.0, 5000.0), integrators=("euler", "exact"),
-                       sensings=("ideal", "quantised"), duration=3.0, phases=(0.0, 0.5),
-                       velocity_interval=0.005, filter_a=60.0, pole=-10 + 10j, start=0.5):
+def integrator_vs_rate(rates: Sequence[float] = (1000.0, 2000.0, 3000.0, 5000.0),
+                       integrators: Sequence[str] = ("euler", "exact"),
+                       sensings: Sequence[str] = ("ideal", "quantised"), duration: float = 3.0,
+                       phases: Sequence[float] = (0.0, 0.5), velocity_interval: float = 0.005,
+                       filter_a: float | None = 60.0, pole: complex = -10 + 10j,
+                       start: float = 0.5) -> pd.DataFrame:
     """The new controller tracking 0.1 sin t with ẑ by forward Euler or the exact update.
 
     Thesis §8.2: "a higher order numerical method for integrating the friction
@@ -562,8 +580,9 @@ def integrator_vs_rate(rates=(1000.0, 2000.0, 3000.0, 5000.0), integrators=("eul
     return pd.DataFrame(rows)
 
 
-def integrator_pair(sample_rate, duration=1.5, sensing="ideal", phase=0.5,
-                    velocity_interval=0.005, filter_a=60.0, pole=-10 + 10j):
+def integrator_pair(sample_rate: float, duration: float = 1.5, sensing: str = "ideal",
+                    phase: float = 0.5, velocity_interval: float = 0.005,
+                    filter_a: float | None = 60.0, pole: complex = -10 + 10j) -> dict[str, Any]:
     """Euler and exact runs of :func:`integrator_vs_rate` at one rate (for a widget).
 
     Returns
@@ -593,12 +612,14 @@ def integrator_pair(sample_rate, duration=1.5, sensing="ideal", phase=0.5,
 #: Velocity estimators: name → (cycles per estimate N, filter constant a [1/s] or None).
 #: At 5 kHz: raw difference every cycle; every 25 cycles (5 ms); the E4 low-pass with
 #: a = 60 1/s on the raw difference; both (the thesis's §7.4.3 setting).
-VELOCITY_VARIANTS = {"raw": (1, None), "decimation": (25, None), "filter": (1, 60.0),
-                     "both": (25, 60.0)}
+VELOCITY_VARIANTS: dict[str, tuple[int, float | None]] = {
+    "raw": (1, None), "decimation": (25, None), "filter": (1, 60.0), "both": (25, 60.0)}
 
 
-def velocity_variants(variants=None, duration=3.0, phases=(0.0, 0.5), sample_rate=5000.0,
-                      pole=-10 + 10j, start=0.5, step=0.01):
+def velocity_variants(variants: Mapping[str, tuple[int, float | None]] | None = None,
+                      duration: float = 3.0, phases: Sequence[float] = (0.0, 0.5),
+                      sample_rate: float = 5000.0, pole: complex = -10 + 10j, start: float = 0.5,
+                      step: float = 0.01) -> pd.DataFrame:
     """The new controller with each velocity estimator: tracking 0.1 sin t and a step.
 
     Parameters
@@ -653,7 +674,7 @@ def velocity_variants(variants=None, duration=3.0, phases=(0.0, 0.5), sample_rat
 # Summaries for the notebook's tables
 # --------------------------------------------------------------------------------------
 
-def directional_summary(table):
+def directional_summary(table: pd.DataFrame) -> pd.DataFrame:
     """|steady-state error| [%] per model and reference: median over ideal and quantised runs.
 
     Returns a DataFrame indexed by (model, sensing) with one column per step reference.
@@ -664,14 +685,15 @@ def directional_summary(table):
                              values="abs_error_pct", aggfunc="median")
 
 
-def integrator_summary(table, column="max_error_m"):
+def integrator_summary(table: pd.DataFrame, column: str = "max_error_m") -> pd.DataFrame:
     """Median over encoder phases of ``column`` per (sensing, rate) and integrator."""
     return table.pivot_table(index=["sensing", "rate"], columns="integrator", values=column,
                              aggfunc="median")
 
 
-def lowest_rate(table, sensing, integrator, reference=(5000.0, "euler"), tolerance=1.25,
-                column="max_error_m", z_hat_bound=2.0):
+def lowest_rate(table: pd.DataFrame, sensing: str, integrator: str,
+                reference: tuple[float, str] = (5000.0, "euler"), tolerance: float = 1.25,
+                column: str = "max_error_m", z_hat_bound: float = 2.0) -> float:
     """Lowest rate at which ``integrator`` does as well as the reference setting.
 
     "As well": the median over phases of ``column`` is at most ``tolerance`` × that of
@@ -698,7 +720,7 @@ def lowest_rate(table, sensing, integrator, reference=(5000.0, "euler"), toleran
     return min(rates) if rates else math.nan
 
 
-def velocity_summary(table):
+def velocity_summary(table: pd.DataFrame) -> pd.DataFrame:
     """Median over encoder phases of each velocity variant's metrics (mm, V, mm/s, %)."""
     cols = {"max_error_m": "max_error_mm", "rms_error_m": "rms_error_mm",
             "du_rms_V": "du_rms_V", "v_est_rms_error": "v_est_error_mm_s"}

@@ -10,6 +10,9 @@ written by hand.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .. import maps, text
@@ -18,11 +21,16 @@ from ..params import Cart, LuGre
 from ..references import Step
 from ..thesis import APPARATUS
 
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike
+
 __all__ = ["STEP", "pd_map", "coal_map", "df_pole_gamma_map", "df_h_l_map", "read_pd_map",
            "read_coal_map", "read_df_pole_gamma_map", "read_df_h_l_map", "plot_map_pair"]
 
 #: The task of every map: a 1 cm step (the thesis's small-step tests), 3 s long.
-STEP = 0.01
+STEP: float = 0.01
 DURATION = 3.0
 #: The steady-state error counts as "small" below this fraction of the step (1 %).
 SMALL = 0.01
@@ -34,26 +42,34 @@ def _run(kind, grid, apparatus, phases, fixed=None, duration=DURATION):
                          sensing=app.sensing(), phases=phases, fixed=fixed)
 
 
-def pd_map(n=16, phases=(0.0, 0.5), k1=(20.0, 2000.0), k2=(2.0, 200.0)):
+def pd_map(n: int = 16, phases: Sequence[float] = (0.0, 0.5),
+           k1: tuple[float, float] = (20.0, 2000.0),
+           k2: tuple[float, float] = (2.0, 200.0)) -> pd.DataFrame:
     """PD over (k1 [N/m], k2 [N·s/m]) on log axes, at 250 Hz with the raw velocity (§6.3)."""
     grid = {"k1": np.geomspace(*k1, n), "k2": np.geomspace(*k2, n)}
     return _run("pd", grid, "PD", phases)
 
 
-def coal_map(n=16, phases=(0.0, 0.5), k1=(50.0, 1000.0), k2=(10.0, 1000.0), k=1e-3):
+def coal_map(n: int = 16, phases: Sequence[float] = (0.0, 0.5),
+             k1: tuple[float, float] = (50.0, 1000.0), k2: tuple[float, float] = (10.0, 1000.0),
+             k: float = 1e-3) -> pd.DataFrame:
     """C-O-A-L over (k1, k2) on log axes across the SPR and complex-pole lines, at 3 kHz,
     velocity every 10 cycles, a = 80 (§6.4.3)."""
     grid = {"k1": np.geomspace(*k1, n), "k2": np.geomspace(*k2, n)}
     return _run("coal", grid, "COAL", phases, fixed={"k": k})
 
 
-def df_pole_gamma_map(n=16, phases=(0.0, 0.5), radius=(4.0, 30.0), gamma=(1e7, 1e11)):
+def df_pole_gamma_map(n: int = 16, phases: Sequence[float] = (0.0, 0.5),
+                      radius: tuple[float, float] = (4.0, 30.0),
+                      gamma: tuple[float, float] = (1e7, 1e11)) -> pd.DataFrame:
     """Dynamic feedback over pole radius r [1/s] (poles −r/√2 (1 ± i)) and γ, at 5 kHz (§7.4.3)."""
     grid = {"pole_radius": np.linspace(*radius, n), "gamma": np.geomspace(*gamma, n)}
     return _run("dynamic_feedback", grid, "DF", phases)
 
 
-def df_h_l_map(n=16, phases=(0.0, 0.5), h=(1.0, 200.0), l=(0.01, 10.0), pole=-10 + 10j):
+def df_h_l_map(n: int = 16, phases: Sequence[float] = (0.0, 0.5),
+               h: tuple[float, float] = (1.0, 200.0), l: tuple[float, float] = (0.01, 10.0),
+               pole: complex = -10 + 10j) -> pd.DataFrame:
     """Dynamic feedback over the weights h and l of T = diag(h, l), poles −10 ± 10i, γ = 10⁹."""
     grid = {"h": np.geomspace(*h, n), "l": np.geomspace(*l, n)}
     return _run("dynamic_feedback", grid, "DF", phases, fixed={"b": -pole.real})
@@ -92,7 +108,8 @@ def _hunting(m):
     return m.late_reversals > 0
 
 
-def read_pd_map(m, cart=None, friction=None):
+def read_pd_map(m: pd.DataFrame, cart: Cart | None = None,
+                friction: LuGre | None = None) -> list[str]:
     """Sentences about a :func:`pd_map`: friction dead band, overshoot line, settling."""
     cart = Cart() if cart is None else cart
     friction = LuGre() if friction is None else friction
@@ -125,7 +142,8 @@ def read_pd_map(m, cart=None, friction=None):
     return lines
 
 
-def read_coal_map(m, friction=None, cart=None):
+def read_coal_map(m: pd.DataFrame, friction: LuGre | None = None,
+                  cart: Cart | None = None) -> list[str]:
     """Sentences about a :func:`coal_map`: the SPR line and what the observer achieves."""
     friction = LuGre() if friction is None else friction
     cart = Cart() if cart is None else cart
@@ -159,7 +177,7 @@ def _trend(m, axis, metric):
     return g.index[0], g.iloc[0], g.index[-1], g.iloc[-1]
 
 
-def read_df_pole_gamma_map(m, friction=None):
+def read_df_pole_gamma_map(m: pd.DataFrame, friction: LuGre | None = None) -> list[str]:
     """Sentences about a :func:`df_pole_gamma_map`: integral action k_i ∝ 1/γ, pole speed."""
     friction = LuGre() if friction is None else friction
     g0, e0, g1, e1 = _trend(m, "gamma", "abs_ss_error_m")
@@ -178,7 +196,7 @@ def read_df_pole_gamma_map(m, friction=None):
     return lines
 
 
-def read_df_h_l_map(m):
+def read_df_h_l_map(m: pd.DataFrame) -> list[str]:
     """Sentences about a :func:`df_h_l_map`: the weights of T = diag(h, l)."""
     lines = []
     for axis in ("h", "l"):
@@ -205,8 +223,10 @@ _RIGHT_LABELS = {"late_reversals": "median late reversals (hunting)",
                  "overshoot_pct": "median overshoot [% of the step]"}
 
 
-def plot_map_pair(m, x, y, title, lines=(), logx=False, logy=False, right="late_reversals",
-                  figsize=(12, 4.2)):
+def plot_map_pair(m: pd.DataFrame, x: str, y: str, title: str,
+                  lines: Sequence[tuple[str, ArrayLike, ArrayLike, str]] = (), logx: bool = False,
+                  logy: bool = False, right: str = "late_reversals",
+                  figsize: tuple[float, float] = (12, 4.2)) -> Figure:
     """|e_ss| (log colour) and a second metric (``right``) of one map side by side.
 
     ``lines``: (label, xs, ys, style) drawn on both panels (e.g. the SPR line).

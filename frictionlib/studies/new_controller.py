@@ -27,7 +27,9 @@ Error convention e = x − x_d, e1 = e, e2 = ė; SI units throughout.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -42,6 +44,10 @@ from ..params import Cart, LuGre, Sensing, validate_number
 from ..references import RefSample, Sine, Step
 from ..simulation import simulate
 
+if TYPE_CHECKING:
+    from ..references import Reference
+    from ..simulation import SimulationResult
+
 __all__ = ["THESIS_RATES", "THESIS_GAMMA", "E2_PHASE", "TRACKING_START", "design_summary",
            "lyapunov_derivative_samples", "run",
            "metrics_table", "Claim", "compare", "no_hunting", "hunts", "e2_regression",
@@ -49,13 +55,13 @@ __all__ = ["THESIS_RATES", "THESIS_GAMMA", "E2_PHASE", "TRACKING_START", "design
            "regulator_summary", "segment_errors", "filter_placement_effect", "readable"]
 
 #: Control rates of the thesis [Hz]: PD §6.3, C-O-A-L §6.4.3, new controller §7.4.3.
-THESIS_RATES = {kind: a.sample_rate for kind, a in th.APPARATUS.items()}
+THESIS_RATES: dict[str, float] = {kind: a.sample_rate for kind, a in th.APPARATUS.items()}
 #: γ = σ0·10⁴ (§7.4.2).
-THESIS_GAMMA = 1e9
+THESIS_GAMMA: float = 1e9
 #: Encoder phase of the E2 regression scenario (tests/test_controllers.py).
-E2_PHASE = 0.7
+E2_PHASE: float = 0.7
 #: Start of the window of tracking metrics [s]: the first 2 s are the start-up transient.
-TRACKING_START = 2.0
+TRACKING_START: float = 2.0
 #: A relative claim ("faster", "smaller error") holds only with this margin, as in
 #: :data:`frictionlib.thesis.RELATIVE_MARGIN`.
 MARGIN = 0.10
@@ -74,7 +80,9 @@ def _friction(friction):
 
 # -- design ---------------------------------------------------------------------------------
 
-def design_summary(pole=-4 + 4j, gamma=THESIS_GAMMA, h=20.0, l=0.1, cart=None, friction=None):
+def design_summary(pole: complex = -4 + 4j, gamma: float = THESIS_GAMMA, h: float = 20.0,
+                   l: float = 0.1, cart: Cart | None = None,
+                   friction: LuGre | None = None) -> dict[str, Any]:
     """α, β, P and k_i of the new controller for one pole pair (§7.4).
 
     Parameters
@@ -113,9 +121,11 @@ def design_summary(pole=-4 + 4j, gamma=THESIS_GAMMA, h=20.0, l=0.1, cart=None, f
                 k_i_without_m=integral_gain(alpha_no_m, gamma, h, friction))
 
 
-def lyapunov_derivative_samples(pole=-4 + 4j, gamma=THESIS_GAMMA, h=20.0, l=0.1, n=2000,
-                                seed=0, e1_max=0.01, e2_max=0.05, v_max=0.1, cart=None,
-                                friction=None):
+def lyapunov_derivative_samples(pole: complex = -4 + 4j, gamma: float = THESIS_GAMMA,
+                                h: float = 20.0, l: float = 0.1, n: int = 2000, seed: int = 0,
+                                e1_max: float = 0.01, e2_max: float = 0.05, v_max: float = 0.1,
+                                cart: Cart | None = None,
+                                friction: LuGre | None = None) -> pd.DataFrame:
     """U̇ at random states for the corrected and the printed observer sign (ERRATA E2, E8).
 
     The closed loop is evaluated from its parts, not from the proof: the
@@ -189,8 +199,10 @@ def lyapunov_derivative_samples(pole=-4 + 4j, gamma=THESIS_GAMMA, h=20.0, l=0.1,
     return pd.DataFrame({"e1": e1, "e2": e2, "v": v, "z_tilde": z, **rows})
 
 
-def ideal_lyapunov_run(pole=-4 + 4j, step=0.01, duration=2.0, sample_rate=20000.0,
-                       gamma=THESIS_GAMMA, h=20.0, l=0.1, integrator="exact"):
+def ideal_lyapunov_run(pole: complex = -4 + 4j, step: float = 0.01, duration: float = 2.0,
+                       sample_rate: float = 20000.0, gamma: float = THESIS_GAMMA, h: float = 20.0,
+                       l: float = 0.1,
+                       integrator: str = "exact") -> tuple[SimulationResult, pd.DataFrame]:
     """A run where Theorem 7.2 applies: ideal sensing, exact model, small step, fast sampling.
 
     Returns
@@ -206,8 +218,9 @@ def ideal_lyapunov_run(pole=-4 + 4j, step=0.01, duration=2.0, sample_rate=20000.
 
 # -- runs at the thesis's settings ----------------------------------------------------------
 
-def run(kind, ref, duration, *, sensing="quantised", phase=E2_PHASE, sample_rate=None,
-        **settings):
+def run(kind: str, ref: Reference | str, duration: float, *,
+        sensing: Sensing | str | None = "quantised", phase: float = E2_PHASE,
+        sample_rate: float | None = None, **settings: Any) -> SimulationResult:
     """One run of controller ``kind`` at the thesis's settings.
 
     Parameters
@@ -249,7 +262,8 @@ def run(kind, ref, duration, *, sensing="quantised", phase=E2_PHASE, sample_rate
                     sensing=th.sensing(sensing, phase, rate=rate, kind=key))
 
 
-def metrics_table(results, tracking=False, start=TRACKING_START):
+def metrics_table(results: Mapping[str, SimulationResult], tracking: bool = False,
+                  start: float = TRACKING_START) -> pd.DataFrame:
     """Metrics of several runs, one row per run.
 
     Parameters
@@ -303,7 +317,8 @@ class Claim:
         return f"{self.label}? {mark} — {self.evidence}"
 
 
-def compare(label, what, a_name, a, b_name, b, unit="", scale=1.0, margin=MARGIN):
+def compare(label: str, what: str, a_name: str, a: pd.DataFrame, b_name: str, b: pd.DataFrame,
+            unit: str = "", scale: float = 1.0, margin: float = MARGIN) -> Claim:
     """Claim that quantity ``what`` is smaller for ``a`` than for ``b`` by more than ``margin``.
 
     NaN counts as infinity (a rise time that is never reached is slower than
@@ -327,7 +342,7 @@ def _reversals(result):
     return metrics.hunting(result)["reversals"]
 
 
-def no_hunting(label, result):
+def no_hunting(label: str, result: SimulationResult) -> Claim:
     """Claim "no hunting": fewer than :data:`HUNTING_REVERSALS` error sign reversals after arrival.
 
     Hunting is the error changing sign back and forth after arrival
@@ -339,7 +354,7 @@ def no_hunting(label, result):
                  f"error sign reversals after arrival: {rev} (hunting = ≥ {HUNTING_REVERSALS})")
 
 
-def hunts(label, result):
+def hunts(label: str, result: SimulationResult) -> Claim:
     """Claim "hunts": at least :data:`HUNTING_REVERSALS` error sign reversals after arrival."""
     rev = _reversals(result)
     return Claim(label, bool(rev >= HUNTING_REVERSALS),
@@ -348,7 +363,7 @@ def hunts(label, result):
 
 # -- ERRATA E2 by simulation ------------------------------------------------------------------
 
-def first_count_distance(phase, sensing=None):
+def first_count_distance(phase: float, sensing: Sensing | None = None) -> float:
     """How far [m] the cart must move from 0 before the encoder reports a count.
 
     The count is ``floor(x/res + φ)``, so the first count appears at
@@ -360,7 +375,8 @@ def first_count_distance(phase, sensing=None):
     return (1.0 - phase) * res
 
 
-def e2_regression(phase=E2_PHASE, duration=20.0, pole=-4 + 4j, step=0.01):
+def e2_regression(phase: float = E2_PHASE, duration: float = 20.0, pole: complex = -4 + 4j,
+                  step: float = 0.01) -> tuple[dict[str, SimulationResult], pd.DataFrame]:
     """The ERRATA E2 scenario: both observer signs, quantised sensing, a 1 cm step.
 
     New controller at 5 kHz, ``Sensing.quantised(25, 60)`` with the given
@@ -394,8 +410,9 @@ def e2_regression(phase=E2_PHASE, duration=20.0, pole=-4 + 4j, step=0.01):
 
 # -- ERRATA E3 by simulation ------------------------------------------------------------------
 
-def e3_comparison(pole=-10 + 10j, duration=2 * math.pi, sample_rate=5000.0,
-                  start=TRACKING_START):
+def e3_comparison(pole: complex = -10 + 10j, duration: float = 2 * math.pi,
+                  sample_rate: float = 5000.0, start: float = TRACKING_START
+                  ) -> tuple[dict[str, SimulationResult], pd.DataFrame]:
     """Track 0.1 sin t under ideal sensing with m ẍ_d (E3, corrected) and with ẍ_d (printed).
 
     The printed form is :class:`frictionlib.errata.PrintedFeedforward`.
@@ -419,7 +436,7 @@ def e3_comparison(pole=-10 + 10j, duration=2 * math.pi, sample_rate=5000.0,
 
 # -- thesis values and path segments ----------------------------------------------------------
 
-def thesis_values(figure):
+def thesis_values(figure: str) -> dict[str, Any]:
     """What the thesis states for ``figure`` (e.g. "7.1"), from the library's experiment table.
 
     Returns
@@ -430,7 +447,7 @@ def thesis_values(figure):
     """
     from ..thesis import load_experiments
 
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for exp in load_experiments():
         if exp.figure == str(figure):
             out.setdefault(exp.controller.split()[0], dict(
@@ -441,7 +458,7 @@ def thesis_values(figure):
     return out
 
 
-def regulator_summary(runs):
+def regulator_summary(runs: Mapping[str, Any]) -> pd.DataFrame:
     """Steady-state error of each figure's runs beside the thesis's statement.
 
     Parameters
@@ -471,7 +488,7 @@ def regulator_summary(runs):
     return pd.DataFrame(rows).set_index(["figure", "controller"])
 
 
-def segment_errors(result, settle=1.0):
+def segment_errors(result: SimulationResult, settle: float = 1.0) -> pd.Series:
     """RMS tracking error [mm] on each segment of a composite path, after ``settle`` s.
 
     The first ``settle`` s after each jump of the reference are left out, so
@@ -499,7 +516,9 @@ def segment_errors(result, settle=1.0):
 
 # -- where the velocity filter runs (§6.4.3 versus §7.4.3) -------------------------------------
 
-def filter_placement_effect(pole=-4 + 4j, ref="10 cm", duration=5.0, phases=th.PHASES):
+def filter_placement_effect(pole: complex = -4 + 4j, ref: Reference | str = "10 cm",
+                            duration: float = 5.0,
+                            phases: Sequence[float] = th.PHASES) -> pd.DataFrame:
     """The new controller's steady-state error under the two readings of §7.4.3.
 
     §7.4.3: "velocity was estimated every 25 cycles" and "smoothed at each
@@ -561,7 +580,7 @@ def _limit_cycle(value):
     return "no limit cycle" if value == 0 else text.fmt_number(value, ".4g")
 
 
-def readable(frame, digits=".4g"):
+def readable(frame: pd.DataFrame, digits: str = ".4g") -> pd.DataFrame:
     """A table of this module (:func:`metrics_table`, :func:`regulator_summary`,
     :func:`e2_regression`, …) with words where a number is undefined.
 

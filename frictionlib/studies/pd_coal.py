@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -28,6 +30,9 @@ from ..params import Sensing, validate_number
 from ..references import Sine, Step
 from ..simulation import simulate
 
+if TYPE_CHECKING:
+    from ..simulation import SimulationResult
+
 __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
            "pd_step", "pd_error_vs_poles", "sine_run", "reversal_metrics", "coal_step",
            "coal_metrics", "phase_spread", "k_effect", "zhat_sign_changes",
@@ -36,22 +41,23 @@ __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
            "phase_spread_display"]
 
 #: PD sample rate of §6.3 [Hz].
-PD_RATE = th.APPARATUS["PD"].sample_rate
+PD_RATE: float = th.APPARATUS["PD"].sample_rate
 #: C-O-A-L sample rate of §6.4.3 [Hz] (velocity every 10 cycles, a = 80: thesis.APPARATUS).
-COAL_RATE = th.APPARATUS["COAL"].sample_rate
+COAL_RATE: float = th.APPARATUS["COAL"].sample_rate
 #: Encoder phases over which quantised results are spread (ERRATA "Not given").
-PHASES = (0.0, 0.25, 0.5, 0.75)
+PHASES: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75)
 #: Rows of the thesis experiment table that belong to chapter 6.
-CH6_IDS = ("pd_4_10cm", "pd_13_10cm", "pd_13_1cm", "pd_20_1cm", "pd_20_1cm_u", "pd_2_4_sine",
-           "pd_13_sine", "coal_10cm", "coal_10cm_u", "coal_1cm", "coal_1cm_vs_pd",
-           "coal_k100_u", "coal_k100_slow", "coal_sine")
+CH6_IDS: tuple[str, ...] = ("pd_4_10cm", "pd_13_10cm", "pd_13_1cm", "pd_20_1cm", "pd_20_1cm_u",
+                            "pd_2_4_sine", "pd_13_sine", "coal_10cm", "coal_10cm_u", "coal_1cm",
+                            "coal_1cm_vs_pd", "coal_k100_u", "coal_k100_slow", "coal_sine")
 
 
 # --------------------------------------------------------------------------------------
 # PD baseline (§6.3)
 # --------------------------------------------------------------------------------------
 
-def pd_step(pole, step=0.1, duration=5.0, sample_rate=PD_RATE, sensing=None):
+def pd_step(pole: complex, step: float = 0.1, duration: float = 5.0, sample_rate: float = PD_RATE,
+            sensing: Sensing | str | None = None) -> SimulationResult:
     """PD (gains of eq. 6.2 for ``pole``) on a step of ``step`` [m].
 
     Parameters
@@ -80,8 +86,9 @@ def pd_step(pole, step=0.1, duration=5.0, sample_rate=PD_RATE, sensing=None):
                     sensing=th.sensing(sensing, kind="PD"))
 
 
-def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01), duration=5.0,
-                      sensing=None):
+def pd_error_vs_poles(b: Sequence[float] = (3, 4, 6, 8, 10, 13, 16, 20, 25, 30),
+                      steps: Sequence[float] = (0.1, 0.01), duration: float = 5.0,
+                      sensing: Sensing | str | None = None) -> pd.DataFrame:
     """Steady-state error of the PD against pole placement on the 45° line −b ± b i.
 
     Returns
@@ -107,8 +114,9 @@ def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01),
     return pd.DataFrame(rows)
 
 
-def sine_run(controller, amplitude=0.1, omega=1.0, duration=4 * math.pi, sample_rate=PD_RATE,
-             sensing=None):
+def sine_run(controller: Any, amplitude: float = 0.1, omega: float = 1.0,
+             duration: float = 4 * math.pi, sample_rate: float = PD_RATE,
+             sensing: Sensing | str | None = None) -> SimulationResult:
     """Track ``amplitude·sin(ω t)`` [m] (thesis: 0.1 sin t) for two periods by default.
 
     ``sensing="quantised"`` is the apparatus of the controller's kind (C-O-A-L:
@@ -119,7 +127,7 @@ def sine_run(controller, amplitude=0.1, omega=1.0, duration=4 * math.pi, sample_
                     sensing=th.sensing(sensing, kind=kind))
 
 
-def reversal_metrics(result, start=2.0):
+def reversal_metrics(result: SimulationResult, start: float = 2.0) -> dict[str, float]:
     """What figs. 6.6–6.8 and 6.23–6.24 show, as numbers (after the start-up ``start`` s).
 
     Returns
@@ -138,8 +146,9 @@ def reversal_metrics(result, start=2.0):
 # C-O-A-L (§6.4–6.5)
 # --------------------------------------------------------------------------------------
 
-def coal_step(k1=350.0, k2=450.0, k=1e-3, step=0.1, duration=5.0, sample_rate=COAL_RATE,
-              sensing=None, phase=0.0):
+def coal_step(k1: float = 350.0, k2: float = 450.0, k: float = 1e-3, step: float = 0.1,
+              duration: float = 5.0, sample_rate: float = COAL_RATE,
+              sensing: Sensing | str | None = None, phase: float = 0.0) -> SimulationResult:
     """C-O-A-L, eqs. (6.4)–(6.6), on a step of ``step`` [m].
 
     Parameters
@@ -164,7 +173,7 @@ def coal_step(k1=350.0, k2=450.0, k=1e-3, step=0.1, duration=5.0, sample_rate=CO
                     sensing=th.sensing(sensing, phase, kind="COAL"))
 
 
-def coal_metrics(result, window=1.0):
+def coal_metrics(result: SimulationResult, window: float = 1.0) -> dict[str, float]:
     """Regulator metrics of figs. 6.16–6.22 as a flat dict.
 
     ``error_pct`` (mean error over the last ``window`` s, % of the step),
@@ -180,7 +189,9 @@ def coal_metrics(result, window=1.0):
             "rise_time": metrics.rise_time(result)}
 
 
-def phase_spread(run, phases=PHASES, measure=coal_metrics):
+def phase_spread(run: Callable[[float], SimulationResult], phases: Sequence[float] = PHASES,
+                 measure: Callable[[SimulationResult], Mapping[str, float]] = coal_metrics
+                 ) -> pd.DataFrame:
     """``measure(run(phase))`` for each encoder phase, as a DataFrame (one row per phase)."""
     rows = []
     for ph in phases:
@@ -190,7 +201,9 @@ def phase_spread(run, phases=PHASES, measure=coal_metrics):
     return pd.DataFrame(rows)
 
 
-def k_effect(ks=(1e-3, 1e-5), k1=350.0, k2=450.0, step=0.1, duration=5.0, sensing=None):
+def k_effect(ks: Sequence[float] = (1e-3, 1e-5), k1: float = 350.0, k2: float = 450.0,
+             step: float = 0.1, duration: float = 5.0,
+             sensing: Sensing | str | None = None) -> dict[str, Any]:
     """Fig. 6.9: the C-O-A-L step response for several observer gains k [1/s].
 
     Returns
@@ -206,7 +219,7 @@ def k_effect(ks=(1e-3, 1e-5), k1=350.0, k2=450.0, step=0.1, duration=5.0, sensin
     return {"results": results, "max_dx": max_dx}
 
 
-def zhat_sign_changes(result, start=0.0):
+def zhat_sign_changes(result: SimulationResult, start: float = 0.0) -> dict[str, Any]:
     """How rough ẑ is through velocity reversals (figs. 6.10–6.11), after ``start`` [s].
 
     Returns
@@ -228,7 +241,8 @@ def zhat_sign_changes(result, start=0.0):
             "total_variation": float(np.sum(np.abs(np.diff(zh))))}
 
 
-def zhat_through_reversals(k1=300.0, k2=450.0, phase=0.0, duration=4 * math.pi):
+def zhat_through_reversals(k1: float = 300.0, k2: float = 450.0, phase: float = 0.0,
+                           duration: float = 4 * math.pi) -> dict[str, Any]:
     """Figs. 6.10–6.11: C-O-A-L tracking 0.1 sin t; ẑ under three kinds of sensing.
 
     Returns
@@ -261,7 +275,7 @@ def _pole_text(pole, fmt="g"):
     return f"{text.fmt_number(pole.real, fmt)} ± {text.fmt_number(abs(pole.imag), fmt)}i"
 
 
-def error_text(error, window=1.0):
+def error_text(error: float, window: float = 1.0) -> str:
     """A signed steady-state error in % of the step: "−28.3 %" (short of the target).
 
     Parameters
@@ -293,7 +307,7 @@ def error_text(error, window=1.0):
     return text.fmt_quantity(pct, "%", "+.3g", missing=text.DASH)
 
 
-def pd_gains_text(pole, m=None):
+def pd_gains_text(pole: complex, m: float | None = None) -> str:
     """The PD gains of eq. (6.2) for ``pole`` [1/s], as one line.
 
     Examples
@@ -306,7 +320,7 @@ def pd_gains_text(pole, m=None):
             f"k2 = {text.fmt_quantity(k2, 'N·s/m', '.1f')}")
 
 
-def g_poles_text(k1, k2, m=None):
+def g_poles_text(k1: float, k2: float, m: float | None = None) -> str:
     """G(s)'s poles (:func:`.design.g_poles`) [1/s] as text, and what they make of the approach.
 
     Examples
@@ -323,7 +337,7 @@ def g_poles_text(k1, k2, m=None):
     return f"{text.fmt_number(fast)} and {text.fmt_number(slow)} 1/s: real, over-damped"
 
 
-def coal_metrics_text(result, window=1.0):
+def coal_metrics_text(result: SimulationResult, window: float = 1.0) -> str:
     """:func:`coal_metrics` of a run as one line of text.
 
     The error is signed (:func:`error_text`); a rise time the run never
@@ -360,7 +374,7 @@ def _amplitude_text(a):
     return "no limit cycle" if a == 0 else text.fmt_quantity(a, "µm", ".0f", scale=1e6)
 
 
-def phase_spread_display(spread, duration=None):
+def phase_spread_display(spread: pd.DataFrame, duration: float | None = None) -> pd.DataFrame:
     """:func:`phase_spread` of :func:`coal_metrics` as a reader sees it: every cell text.
 
     Parameters
@@ -391,9 +405,10 @@ def phase_spread_display(spread, duration=None):
      'rise_time': 'never reached (stays below 90 % of the step in the 5 s run)'}
     """
     why = _never_why("rise_time", duration)
-    formats = {"phase": ".2f", "error_pct": "+.2f", "du_rms": ".3f", "saturation": ".3f",
-               "amplitude": _amplitude_text,
-               "rise_time": lambda t: text.fmt_quantity(t, "s", ".2f", why=why)}
+    formats: dict[str, str | Callable[[Any], str]] = {
+        "phase": ".2f", "error_pct": "+.2f", "du_rms": ".3f", "saturation": ".3f",
+        "amplitude": _amplitude_text,
+        "rise_time": lambda t: text.fmt_quantity(t, "s", ".2f", why=why)}
     return text.frame_text(spread, formats={c: f for c, f in formats.items()
                                             if c in spread.columns})
 
@@ -425,7 +440,8 @@ def _why(holds_ideal, holds_quantised, ideal, q):
             "(notebook 08 tries a friction mismatch)")
 
 
-def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
+def chapter6_table(phases: Sequence[float] = (0.0, 0.5),
+                   ids: Sequence[str] = CH6_IDS) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Run the thesis table's chapter-6 rows (ideal and quantised over ``phases``).
 
     The runs are those of :func:`frictionlib.thesis.reproduce` (``keep_runs=True``,
@@ -466,7 +482,9 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
         exp = experiments[i]
         ideal, q_med, q = values[i]
         shown, scale = th.shown_unit(exp.unit)
-        if exp.predicate in ("lt_row", "gt_row"):
+        t_ideal: float | None
+        t_q: float | None
+        if exp.predicate in ("lt_row", "gt_row") and exp.compare_with is not None:
             t_ideal, t_q = values[exp.compare_with][0], values[exp.compare_with][1]
             thesis = f"{'<' if exp.predicate == 'lt_row' else '>'} {exp.compare_with}"
         else:
@@ -485,7 +503,7 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
     return pd.DataFrame(rows), {i: runs[i] for i in ids}
 
 
-def chapter6_display(table):
+def chapter6_display(table: pd.DataFrame) -> pd.DataFrame:
     """:func:`chapter6_table` as a reader sees it: units, words, "agrees" / "differs".
 
     Parameters

@@ -42,6 +42,8 @@ memory loop (:func:`loop_width`, :func:`hysteresis_width`: ``low``, ``high``).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -60,6 +62,11 @@ from ..simulation import (
     simulate_spring_pull,
 )
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..simulation import SimulationResult
+
 __all__ = ["classical_curves", "dahl_vs_lugre",
            "presliding_force", "presliding_run", "presliding_virgin_curves",
            "frictional_memory", "loop_width",
@@ -72,41 +79,44 @@ __all__ = ["classical_curves", "dahl_vs_lugre",
            "STICK_SLIP_DEFINITIONS", "breakaway_trend", "classic_runs"]
 
 #: Numbers the thesis states for these experiments (§5.4).
-THESIS = dict(presliding_force=1.7,            # N, figs. 5.5–5.7
-              presliding_displacement=3.2e-5,  # m, "approximately 3.2×10⁻⁵", fig. 5.7
-              memory_omegas=(10.0, 25.0),      # rad/s, fig. 5.9
-              spring_stiffness=20.0,           # N/m, fig. 5.10
-              pull_rate=0.01)                  # m/s, fig. 5.10
+THESIS: dict[str, Any] = dict(
+    presliding_force=1.7,            # N, figs. 5.5–5.7
+    presliding_displacement=3.2e-5,  # m, "approximately 3.2×10⁻⁵", fig. 5.7
+    memory_omegas=(10.0, 25.0),      # rad/s, fig. 5.9
+    spring_stiffness=20.0,           # N/m, fig. 5.10
+    pull_rate=0.01)                  # m/s, fig. 5.10
 
 #: The settings of the five benchmark experiments of Canudas de Wit, Olsson, Åström and
 #: Lischinsky, "A new model for control of systems with friction", IEEE TAC 40(3), 1995
 #: (retold in thesis §4.2), to be run with either parameter set.
-CLASSIC = dict(presliding_fraction=0.95,          # force ramped to ±0.95 F_S
-               memory_omegas=(1.0, 10.0, 25.0),   # rad/s, v = 1e-3 (cos ωt + 1.5) m/s
-               memory_amplitude=1e-3,             # m/s
-               memory_offset=1.5e-3,              # m/s
-               breakaway_rates=(0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 50.0, 100.0, 300.0),  # N/s
-               spring_stiffness=2.0,              # N/m
-               pull_rate=0.1,                     # m/s
-               pid_gains=(3.0, 4.0, 6.0),         # Kp [N/m], Ki [N/(m·s)], Kv [N·s/m]
-               pid_step=1.0,                      # m (the size of the step is our choice)
-               pid_duration=150.0,                # s (the classic cycle's period is ≈ 24 s)
-               presliding_ramp=1.0,               # s per F_max of force change
-               presliding_hold=0.0,               # s: a triangle, no pauses (see classic_runs)
-               spring_duration=25.0)              # s
+CLASSIC: dict[str, Any] = dict(
+    presliding_fraction=0.95,          # force ramped to ±0.95 F_S
+    memory_omegas=(1.0, 10.0, 25.0),   # rad/s, v = 1e-3 (cos ωt + 1.5) m/s
+    memory_amplitude=1e-3,             # m/s
+    memory_offset=1.5e-3,              # m/s
+    breakaway_rates=(0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 50.0, 100.0, 300.0),  # N/s
+    spring_stiffness=2.0,              # N/m
+    pull_rate=0.1,                     # m/s
+    pid_gains=(3.0, 4.0, 6.0),         # Kp [N/m], Ki [N/(m·s)], Kv [N·s/m]
+    pid_step=1.0,                      # m (the size of the step is our choice)
+    pid_duration=150.0,                # s (the classic cycle's period is ≈ 24 s)
+    presliding_ramp=1.0,               # s per F_max of force change
+    presliding_hold=0.0,               # s: a triangle, no pauses (see classic_runs)
+    spring_duration=25.0)              # s
 
 #: The two parameter sets, each a (friction, cart) pair: the thesis's identified §5.4 values
 #: with its 2 kg cart, and the classic set of the 1995 paper with its unit mass.
-PARAMETER_SETS = {"thesis §5.4": (LuGre(), Cart()),
-                  "classic 1995": (LuGre.canudas1995(), Cart.canudas1995())}
+PARAMETER_SETS: dict[str, tuple[LuGre, Cart]] = {
+    "thesis §5.4": (LuGre(), Cart()),
+    "classic 1995": (LuGre.canudas1995(), Cart.canudas1995())}
 
 #: The definitions of the presliding displacement (:func:`presliding_run`).
-PRESLIDING_DEFINITIONS = {
+PRESLIDING_DEFINITIONS: dict[str, str] = {
     "cycle_max": "the largest |x| over the whole force cycle",
     "first_ramp": "x at the end of the first ramp up to F_max",
 }
 #: The definitions of the break-away force under a force ramp (:func:`breakaway_force`).
-BREAKAWAY_DEFINITIONS = {
+BREAKAWAY_DEFINITIONS: dict[str, str] = {
     "applied_at_slip": "the applied force when v first exceeds slip_velocity (sliding begins)",
     "applied_at_first_peak": "the applied force when the friction reaches its first peak",
     "first_peak_friction": "the friction force at its first peak (the first maximum after "
@@ -115,7 +125,7 @@ BREAKAWAY_DEFINITIONS = {
                      "depends on where the run stops",
 }
 #: The definitions of the stick-slip break-away force (:func:`stick_slip_stats`).
-STICK_SLIP_DEFINITIONS = {
+STICK_SLIP_DEFINITIONS: dict[str, str] = {
     "onset": "the spring force when |v| first exceeds v_threshold in a slip",
     "peak": "the largest spring force of each stick-slip cycle (it keeps rising a little "
             "after the onset, until the cart has caught up)",
@@ -136,7 +146,8 @@ def _model(friction):
 
 # -- classical models ----------------------------------------------------------------------------
 
-def classical_curves(Fc=2.0, Fs=2.15, vs=0.005, delta=2.0, sigma2=4.6, v_max=0.03, n=1201):
+def classical_curves(Fc: float = 2.0, Fs: float = 2.15, vs: float = 0.005, delta: float = 2.0,
+                     sigma2: float = 4.6, v_max: float = 0.03, n: int = 1201) -> pd.DataFrame:
     """The classical friction maps of ch. 2 and the Stribeck curve (4.3), on a velocity grid.
 
     Parameters
@@ -179,7 +190,8 @@ def classical_curves(Fc=2.0, Fs=2.15, vs=0.005, delta=2.0, sigma2=4.6, v_max=0.0
                                                  model.delta)})
 
 
-def dahl_vs_lugre(amplitude=6e-5, omega=2.0, cycles=2, friction=None, sample_rate=20000.0):
+def dahl_vs_lugre(amplitude: float = 6e-5, omega: float = 2.0, cycles: int = 2,
+                  friction: LuGre | None = None, sample_rate: float = 20000.0) -> pd.DataFrame:
     """Dahl and LuGre friction under the same imposed small oscillation x = X sin(ωt).
 
     Parameters
@@ -216,7 +228,8 @@ def dahl_vs_lugre(amplitude=6e-5, omega=2.0, cycles=2, friction=None, sample_rat
 
 # -- presliding (figs. 5.5–5.7) ----------------------------------------------------------------
 
-def presliding_force(F_max=1.7, ramp=1.0, hold=1.0):
+def presliding_force(F_max: float = 1.7, ramp: float = 1.0,
+                     hold: float = 1.0) -> tuple[Callable[[ArrayLike], np.ndarray], float]:
     """The applied force of figs. 5.5–5.7 as a function f(t) [N], and its duration [s].
 
     Up from 0 to F_max in ``ramp`` s, held for ``hold`` s, down to −F_max in
@@ -236,8 +249,9 @@ def presliding_force(F_max=1.7, ramp=1.0, hold=1.0):
     return (lambda t: np.interp(t, knots_t, knots_f)), float(knots_t[-1])
 
 
-def presliding_run(F_max=1.7, ramp=1.0, hold=1.0, friction=None, cart=None,
-                   sample_rate=1000.0, displacement="cycle_max"):
+def presliding_run(F_max: float = 1.7, ramp: float = 1.0, hold: float = 1.0,
+                   friction: LuGre | None = None, cart: Cart | None = None,
+                   sample_rate: float = 1000.0, displacement: str = "cycle_max") -> dict[str, Any]:
     """The cart from rest under the slow force cycle of :func:`presliding_force` (figs. 5.5–5.7).
 
     Open loop with exact sensing and no DAC (the force itself is the input).
@@ -295,7 +309,8 @@ def presliding_run(F_max=1.7, ramp=1.0, hold=1.0, friction=None, cart=None,
             "definition": PRESLIDING_DEFINITIONS[displacement], "F_s": friction.Fs}
 
 
-def presliding_virgin_curves(F_max=1.7, ramp=1.0, friction=None, cart=None, sample_rate=1000.0):
+def presliding_virgin_curves(F_max: float = 1.7, ramp: float = 1.0, friction: LuGre | None = None,
+                             cart: Cart | None = None, sample_rate: float = 1000.0) -> pd.DataFrame:
     """Friction versus displacement from zero initial conditions, both directions (fig. 5.6).
 
     Returns
@@ -319,8 +334,9 @@ def presliding_virgin_curves(F_max=1.7, ramp=1.0, friction=None, cart=None, samp
 
 # -- frictional memory (fig. 5.9) --------------------------------------------------------------
 
-def frictional_memory(omega=10.0, amplitude=0.01, cycles=3, friction=None, points_per_cycle=4000,
-                      offset=0.0, shape="sin"):
+def frictional_memory(omega: float = 10.0, amplitude: float = 0.01, cycles: int = 3,
+                      friction: LuGre | None = None, points_per_cycle: int = 4000,
+                      offset: float = 0.0, shape: str = "sin") -> pd.DataFrame:
     """Friction under an imposed oscillating velocity (fig. 5.9, after Hess and Soom).
 
     ``v = offset + A sin(ωt)`` (``shape="sin"``, the thesis's fig. 5.9 input
@@ -368,7 +384,7 @@ def frictional_memory(omega=10.0, amplitude=0.01, cycles=3, friction=None, point
     return last
 
 
-def loop_width(frame, low=0.2, high=0.9):
+def loop_width(frame: pd.DataFrame, low: float = 0.2, high: float = 0.9) -> dict[str, float]:
     """Width of the friction–velocity hysteresis loop of one period of v = A sin ωt.
 
     On the positive half period v rises (0 → A) and falls (A → 0); at the same
@@ -405,7 +421,7 @@ def loop_width(frame, low=0.2, high=0.9):
     return {"width": float(gap[i]), "v_at_width": float(grid[i]), "amplitude": float(A)}
 
 
-def hysteresis_width(frame, low=0.1, high=0.9):
+def hysteresis_width(frame: pd.DataFrame, low: float = 0.1, high: float = 0.9) -> dict[str, float]:
     """Width of the friction–velocity loop of one period of any oscillating velocity [N].
 
     The period is split at its lowest and highest velocity into an
@@ -447,7 +463,8 @@ def hysteresis_width(frame, low=0.1, high=0.9):
             "v_max": v_max}
 
 
-def classic_memory(friction=None, omegas=None, cycles=3, points_per_cycle=4000):
+def classic_memory(friction: LuGre | None = None, omegas: Sequence[float] | None = None,
+                   cycles: int = 3, points_per_cycle: int = 4000) -> dict[str, Any]:
     """The 1995 paper's frictional-memory experiment, v = 10⁻³ (cos ωt + 1.5) m/s.
 
     For each ω of :data:`CLASSIC` (1, 10, 25 rad/s, or ``omegas``): the last
@@ -470,7 +487,8 @@ def classic_memory(friction=None, omegas=None, cycles=3, points_per_cycle=4000):
     return {"data": pd.concat(frames, ignore_index=True), "widths": widths}
 
 
-def breakaway_trend(table, column="applied_at_slip", low=0.1, high=30.0):
+def breakaway_trend(table: pd.DataFrame, column: str = "applied_at_slip", low: float = 0.1,
+                    high: float = 30.0) -> dict[str, Any]:
     """Whether a break-away definition falls or rises with the force rate over [low, high] N/s.
 
     Returns
@@ -497,7 +515,8 @@ def breakaway_trend(table, column="applied_at_slip", low=0.1, high=30.0):
             "rates": (float(t["rate"].iloc[0]), float(t["rate"].iloc[-1]))}
 
 
-def classic_runs(friction=None, cart=None, settings=None):
+def classic_runs(friction: LuGre | None = None, cart: Cart | None = None,
+                 settings: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The five experiments of the 1995 benchmark (:data:`CLASSIC`) for one parameter set.
 
     Parameters
@@ -547,8 +566,9 @@ def classic_runs(friction=None, cart=None, settings=None):
 
 # -- stick-slip (figs. 5.10, 5.11) ------------------------------------------------------------
 
-def spring_pull(stiffness=20.0, pull_rate=0.01, duration=None, slips=6, friction=None,
-                sample_rate=200.0, max_substep=5e-4, cart=None):
+def spring_pull(stiffness: float = 20.0, pull_rate: float = 0.01, duration: float | None = None,
+                slips: int = 6, friction: LuGre | None = None, sample_rate: float = 200.0,
+                max_substep: float = 5e-4, cart: Cart | None = None) -> SimulationResult:
     """The cart pulled through a spring whose end moves at a constant rate (fig. 5.10).
 
     Wraps :func:`frictionlib.simulation.simulate_spring_pull`. Without a
@@ -590,7 +610,8 @@ def spring_pull(stiffness=20.0, pull_rate=0.01, duration=None, slips=6, friction
                                 cart=cart, max_substep=max_substep)
 
 
-def stick_slip_stats(frame, v_threshold=1e-3, definition="onset"):
+def stick_slip_stats(frame: pd.DataFrame, v_threshold: float = 1e-3,
+                     definition: str = "onset") -> dict[str, Any]:
     """Stick phases and break-away forces of a spring-pull run.
 
     A *stick phase* is a maximal interval with |v| < ``v_threshold`` [m/s]
@@ -659,8 +680,10 @@ def stick_slip_stats(frame, v_threshold=1e-3, definition="onset"):
 
 # -- rising static friction ------------------------------------------------------------------
 
-def breakaway_force(force_rate, preload=0.0, friction=None, cart=None, stop_velocity=0.02,
-                    slip_velocity=None, peak_drop=1e-3, definition="applied_at_slip"):
+def breakaway_force(force_rate: float, preload: float = 0.0, friction: LuGre | None = None,
+                    cart: Cart | None = None, stop_velocity: float = 0.02,
+                    slip_velocity: float | None = None, peak_drop: float = 1e-3,
+                    definition: str = "applied_at_slip") -> dict[str, Any]:
     """Break-away under a force ramp f = preload + r·t applied to the cart at rest.
 
     The cart starts at rest in equilibrium with the preload (z = preload/σ0).
@@ -762,8 +785,9 @@ def breakaway_force(force_rate, preload=0.0, friction=None, cart=None, stop_velo
     return out
 
 
-def breakaway_versus_rate(rates=(1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0), preload=0.0,
-                          friction=None, cart=None, **definition):
+def breakaway_versus_rate(rates: Sequence[float] = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0),
+                          preload: float = 0.0, friction: LuGre | None = None,
+                          cart: Cart | None = None, **definition: Any) -> pd.DataFrame:
     """:func:`breakaway_force` for each force rate [N/s]; a DataFrame, one row per rate.
 
     ``definition`` passes ``stop_velocity``, ``slip_velocity``, ``peak_drop``
@@ -775,8 +799,9 @@ def breakaway_versus_rate(rates=(1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0), pr
 
 # -- PID hunting (§4.2) ----------------------------------------------------------------------
 
-def pid_step_run(kp=64.0, ki=400.0, kd=11.4, step=0.01, duration=30.0, sample_rate=500.0,
-                 friction=None, max_substep=5e-4, cart=None):
+def pid_step_run(kp: float = 64.0, ki: float = 400.0, kd: float = 11.4, step: float = 0.01,
+                 duration: float = 30.0, sample_rate: float = 500.0, friction: LuGre | None = None,
+                 max_substep: float = 5e-4, cart: Cart | None = None) -> SimulationResult:
     """A PID regulator moving the cart by ``step`` [m] with LuGre friction (§4.2 hunting).
 
     Ideal sensing (exact x and v, no DAC), so any limit cycle is due to the
@@ -801,7 +826,9 @@ def pid_step_run(kp=64.0, ki=400.0, kd=11.4, step=0.01, duration=30.0, sample_ra
 
 # -- Properties 1 and 2 (§4.1) ---------------------------------------------------------------
 
-def random_velocity(seed, terms=4, v_max=0.05, omega_range=(0.5, 60.0)):
+def random_velocity(seed: int, terms: int = 4, v_max: float = 0.05,
+                    omega_range: tuple[float, float] = (0.5, 60.0)
+                    ) -> Callable[[ArrayLike], np.ndarray]:
     """A seeded random velocity signal: a sum of sines with |v| ≤ v_max [m/s].
 
     Returns a vectorised callable v(t) [m/s].
@@ -820,8 +847,9 @@ def random_velocity(seed, terms=4, v_max=0.05, omega_range=(0.5, 60.0)):
     return velocity
 
 
-def check_properties(n_inputs=20, seed=0, duration=1.0, sample_rate=20000.0, v_max=0.05,
-                     friction=None):
+def check_properties(n_inputs: int = 20, seed: int = 0, duration: float = 1.0,
+                     sample_rate: float = 20000.0, v_max: float = 0.05,
+                     friction: LuGre | None = None) -> pd.DataFrame:
     """Properties 1 and 2 of §4.1 on seeded random velocity inputs, solved exactly.
 
     Each input is :func:`random_velocity` (seed + i), held piecewise constant
@@ -861,7 +889,7 @@ def check_properties(n_inputs=20, seed=0, duration=1.0, sample_rate=20000.0, v_m
 
 # -- passivity of v → F ------------------------------------------------------------------------
 
-def dissipation_margin(v, friction=None):
+def dissipation_margin(v: ArrayLike, friction: LuGre | None = None) -> np.ndarray:
     """Worst case of ``F v − d/dt(σ0 z²/2)`` over the admissible bristle states, at velocity v.
 
     Along (4.1)–(4.2), with p = |v|/g(v) and ż = v − p z::
@@ -886,7 +914,7 @@ def dissipation_margin(v, friction=None):
     return s0 * p * z_star ** 2 - s1 * p * z_star * v + (s1 + s2) * v * v
 
 
-def passivity_bounds(friction=None, v_search=5.0):
+def passivity_bounds(friction: LuGre | None = None, v_search: float = 5.0) -> dict[str, Any]:
     """Sufficient conditions for passivity of the LuGre map v → F, derived from the model.
 
     1. **Global** (Property 1 and g(v) ≥ F_C/σ0): ``σ1 p z v ≤ σ1 v² F_S/F_C``, so
@@ -924,7 +952,8 @@ def passivity_bounds(friction=None, v_search=5.0):
             "v_local": v_local, "v_margin": v_margin}
 
 
-def cycle_work(v, h, cycles=6, friction=None, z0=0.0):
+def cycle_work(v: ArrayLike, h: ArrayLike, cycles: int = 6, friction: LuGre | None = None,
+               z0: float = 0.0) -> np.ndarray:
     """∮ F v dt [J] over each repetition of one period of a piecewise-constant velocity.
 
     Parameters
@@ -947,7 +976,8 @@ def cycle_work(v, h, cycles=6, friction=None, z0=0.0):
     return seg["work"].reshape(cycles, len(v)).sum(axis=1)
 
 
-def pulse_cycle(v_low, t_low, v_high, t_high, ramp=0.0, ramp_steps=20):
+def pulse_cycle(v_low: float, t_low: float, v_high: float, t_high: float, ramp: float = 0.0,
+                ramp_steps: int = 20) -> tuple[np.ndarray, np.ndarray]:
     """One period of a two-level velocity wave: creep at v_low, a short burst at v_high.
 
     Optionally with linear ramps of ``ramp`` [s] between the levels (as
@@ -969,7 +999,8 @@ def pulse_cycle(v_low, t_low, v_high, t_high, ramp=0.0, ramp_steps=20):
     return np.array(v, dtype=float), np.array(h, dtype=float)
 
 
-def sine_cycle(amplitude, omega, offset=0.0, segments=400):
+def sine_cycle(amplitude: float, omega: float, offset: float = 0.0,
+               segments: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """One period of v = offset + A sin(ωt), as ``segments`` midpoint-held segments."""
     amplitude = validate_number("sine_cycle", "amplitude", amplitude, allowed="m/s")
     omega = _positive("sine_cycle", "omega", omega, "rad/s")
@@ -978,10 +1009,13 @@ def sine_cycle(amplitude, omega, offset=0.0, segments=400):
     return offset + amplitude * np.sin(omega * t), np.full(segments, h)
 
 
-def passivity_search(friction=None, amplitudes=(2e-4, 1e-3, 3e-3, 1e-2, 3e-2),
-                     omegas=(1.0, 10.0, 100.0, 1000.0, 1e4), offsets=(0.0, 1.0),
-                     bursts=(0.1, 0.3, 0.5, 1.0, 2.0), burst_lengths=(1.0, 2.0, 3.0),
-                     creep=1e-4, creep_time=0.5, cycles=6):
+def passivity_search(friction: LuGre | None = None,
+                     amplitudes: Sequence[float] = (2e-4, 1e-3, 3e-3, 1e-2, 3e-2),
+                     omegas: Sequence[float] = (1.0, 10.0, 100.0, 1000.0, 1e4),
+                     offsets: Sequence[float] = (0.0, 1.0),
+                     bursts: Sequence[float] = (0.1, 0.3, 0.5, 1.0, 2.0),
+                     burst_lengths: Sequence[float] = (1.0, 2.0, 3.0), creep: float = 1e-4,
+                     creep_time: float = 0.5, cycles: int = 6) -> pd.DataFrame:
     """Search periodic velocity inputs for the most negative ∮F v dt per cycle (steady state).
 
     Two families, both solved exactly (:func:`cycle_work`):

@@ -20,6 +20,8 @@ Hz, V, N).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,11 +33,14 @@ from ..references import Step
 from ..sensing import apply_dac, dac_levels
 from ..simulation import SimulationError, simulate, simulate_open_loop
 
+if TYPE_CHECKING:
+    from ..simulation import SimulationResult
+
 __all__ = ["step_voltage", "velocity_estimate_run", "velocity_error", "dac_transfer",
            "euler_observer_trace", "observer_rate_comparison"]
 
 
-def step_voltage(level=4.0, until=1.0):
+def step_voltage(level: float = 4.0, until: float = 1.0) -> Callable[[float], float]:
     """Open-loop test input: ``level`` [V] for 0 ≤ t < ``until`` [s], then 0 V.
 
     With 4 V (K u = 2.67 N > F_S) the cart breaks away and glides towards
@@ -58,9 +63,11 @@ def _filter_setting(filter_a):
         return None
     return float(filter_a)
 
-def velocity_estimate_run(sample_rate=2500.0, velocity_every=1, filter_a=None,
-                          form="corrected", duration=1.5, level=4.0, until=1.0,
-                          encoder_phase=0.0, friction=None, cart=None):
+def velocity_estimate_run(sample_rate: float = 2500.0, velocity_every: int = 1,
+                          filter_a: float | None = None, form: str = "corrected",
+                          duration: float = 1.5, level: float = 4.0, until: float = 1.0,
+                          encoder_phase: float = 0.0, friction: LuGre | None = None,
+                          cart: Cart | None = None) -> SimulationResult:
     """The open-loop experiment behind figs. 6.12–6.15: true v versus the estimate v_est.
 
     The cart is driven by :func:`step_voltage` (open loop, so the estimate does
@@ -95,7 +102,8 @@ def velocity_estimate_run(sample_rate=2500.0, velocity_every=1, filter_a=None,
     return simulate_open_loop(step_voltage(level, until), duration, sample_rate,
                               friction=friction, cart=cart, sensing=sensing)
 
-def velocity_error(result, start=0.2, end=None):
+def velocity_error(result: SimulationResult, start: float = 0.2,
+                   end: float | None = None) -> dict[str, Any]:
     """Noise and lag of the velocity estimate of a run.
 
     Parameters
@@ -131,7 +139,8 @@ def velocity_error(result, start=0.2, end=None):
     return dict(rms=rms, peak=float(np.max(np.abs(err))),
                 rms_relative=rms / v_rms if v_rms > 0 else math.inf, finite=True)
 
-def dac_transfer(bits=8, cart=None, span=1.25, n=4001):
+def dac_transfer(bits: int = 8, cart: Cart | None = None, span: float = 1.25,
+                 n: int = 4001) -> dict[str, Any]:
     """Commanded versus applied voltage through saturation and the DAC.
 
     Parameters
@@ -164,8 +173,8 @@ def dac_transfer(bits=8, cart=None, span=1.25, n=4001):
                 step=float(levels[1] - levels[0]), top=float(levels[-1]),
                 bottom=float(levels[0]), levels=len(levels))
 
-def euler_observer_trace(v=VELOCITY_CUTOFF, sample_rate=3000.0, steps=40, friction=None,
-                         exact=False):
+def euler_observer_trace(v: float = VELOCITY_CUTOFF, sample_rate: float = 3000.0, steps: int = 40,
+                         friction: LuGre | None = None, exact: bool = False) -> dict[str, Any]:
     """ẑ under a constant velocity v [m/s], from ẑ = 0, by :func:`controllers.observer_step`.
 
     The exact solution tends to z_ss = g(v) sgn(v); forward Euler does too
@@ -191,11 +200,13 @@ def euler_observer_trace(v=VELOCITY_CUTOFF, sample_rate=3000.0, steps=40, fricti
     z[0] = 0.0
     for k in range(int(steps)):
         z[k + 1] = observer_step(z[k], v, p, dt, exact)
-    k = np.arange(len(z))
-    return dict(k=k, t=k * dt, z_hat=z, z_ss=float(fr.lugre_z_ss(friction, v)), p_dt=p * dt)
+    ks = np.arange(len(z))
+    return dict(k=ks, t=ks * dt, z_hat=z, z_ss=float(fr.lugre_z_ss(friction, v)), p_dt=p * dt)
 
-def observer_rate_comparison(rates=(1000.0, 3000.0), step=0.1, duration=1.5, sensing=None,
-                             controller=None):
+def observer_rate_comparison(rates: Sequence[float] = (1000.0, 3000.0), step: float = 0.1,
+                             duration: float = 1.5, sensing: Sensing | str | None = None,
+                             controller: Callable[[], Any] | None = None
+                             ) -> dict[float, dict[str, Any]]:
     """C-O-A-L (k1 = 350, k2 = 450) on a step at several control rates.
 
     Parameters
@@ -220,7 +231,7 @@ def observer_rate_comparison(rates=(1000.0, 3000.0), step=0.1, duration=1.5, sen
         if the run diverged), ``z_hat_max`` [m], ``z_bound`` [m] = F_S/σ0).
     """
     make = (lambda: th.controller("COAL")) if controller is None else controller
-    out = {}
+    out: dict[float, dict[str, Any]] = {}
     for rate in rates:
         try:
             res = simulate(make(), Step(step), duration, rate, sensing=sensing)
