@@ -13,6 +13,7 @@ from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.optimize import brentq
 
 from .params import FRICTION_MODELS, GMS, DirectionalLuGre, ElastoPlastic, LuGre
 
@@ -26,7 +27,7 @@ __all__ = [
     "ep_alpha", "ep_zdot", "ep_force",
     "gms_threshold", "gms_slipping", "gms_zdot", "gms_force",
     "friction_force", "recorded_deflection", "initial_deflection", "advance_deflection",
-    "dahl_model", "bristle_segments",
+    "dahl_model", "bristle_segments", "dissipation_margin", "passivity_bounds",
 ]
 
 
@@ -601,3 +602,91 @@ def bristle_segments(v: ArrayLike, h: ArrayLike, z0: float = 0.0,
     work = v * (friction.sigma0 * int_z + friction.sigma1 * (z[1:] - za)
                 + friction.sigma2 * v * h)
     return {"z": z, "int_z": int_z, "work": work}
+
+
+# -- passivity of the LuGre map v → F (§4.1) ------------------------------------------------------
+
+def _lugre_only(friction, owner):
+    """``friction`` (the §5.4 LuGre for None), checked to be a LuGre model."""
+    friction = LuGre() if friction is None else friction
+    if not isinstance(friction, LuGre):
+        raise ValueError(f"{owner}: friction = {friction!r}: expected a LuGre model")
+    return friction
+
+
+def dissipation_margin(v: ArrayLike, friction: LuGre | None = None) -> np.ndarray:
+    """Worst case of ``F v − d/dt(σ0 z²/2)`` over the admissible bristle states, at velocity v.
+
+    Along (4.1)–(4.2), with p = |v|/g(v) and ż = v − p z::
+
+        F v − d/dt(σ0 z²/2) = σ0 p z² − σ1 p z v + (σ1 + σ2) v²
+
+    (a quadratic in z). Its minimum over |z| ≤ F_S/σ0 (Property 1) is
+    returned [W]. Where it is ≥ 0 for every |v| ≤ v̄, any input with
+    |v(t)| ≤ v̄ satisfies ∫F v dt ≥ −σ0 z(0)²/2: the map is passive there, and
+    ∮F v dt ≥ 0 over every such cycle.
+
+    Parameters
+    ----------
+    v : array_like
+        Velocity [m/s].
+    friction : LuGre, optional
+        The model (§5.4 default); a LuGre only (ValueError otherwise).
+
+    Examples
+    --------
+    >>> float(dissipation_margin(0.0))                   # at rest nothing is dissipated
+    0.0
+    >>> bool(dissipation_margin(1e-3) > 0)              # slow sliding: passive (§4.1)
+    True
+    """
+    friction = _lugre_only(friction, "dissipation_margin")
+    v = np.asarray(v, dtype=float)
+    p = np.asarray(lugre_p(friction, v), dtype=float)
+    s0, s1, s2, zb = friction.sigma0, friction.sigma1, friction.sigma2, friction.z_max
+    z_star = np.clip(s1 * v / (2 * s0), -zb, zb)          # minimiser, clipped to the bound
+    return s0 * p * z_star ** 2 - s1 * p * z_star * v + (s1 + s2) * v * v
+
+
+def passivity_bounds(friction: LuGre | None = None, v_search: float = 5.0) -> dict[str, Any]:
+    """Sufficient conditions for passivity of the LuGre map v → F, derived from the model.
+
+    1. **Global** (Property 1 and g(v) ≥ F_C/σ0): ``σ1 p z v ≤ σ1 v² F_S/F_C``, so
+       ``F v − d/dt(σ0 z²/2) ≥ σ0 p z² + (σ2 − σ1 (F_S − F_C)/F_C) v² ≥ 0`` if
+       **σ2 ≥ σ1 (F_S − F_C)/F_C**.
+    2. **Local, any z**: the quadratic form in (z, v) is ≥ 0 when its
+       discriminant is ≤ 0, i.e. **p(v) ≤ 4 σ0 (σ1 + σ2)/σ1²**; true for
+       |v| ≤ ``v_local``.
+    3. **Local, admissible z**: :func:`dissipation_margin` ≥ 0 for |v| ≤ ``v_margin``.
+
+    Returns
+    -------
+    dict
+        ``sigma2_needed`` [N·s/m], ``global_holds`` (bool), ``p_local`` [1/s],
+        ``v_local`` [m/s], ``v_margin`` [m/s] (the first |v| where the margin
+        turns negative, searched up to ``v_search``; inf if never).
+
+    Examples
+    --------
+    >>> b = passivity_bounds()          # §5.4: σ1 = 495, F_S − F_C = 0.15 N, F_C = 2 N
+    >>> round(b["sigma2_needed"], 2), b["global_holds"]   # σ2 = 4.6 < 37.13
+    (37.12, False)
+    """
+    friction = _lugre_only(friction, "passivity_bounds")
+    s0, s1, s2 = friction.sigma0, friction.sigma1, friction.sigma2
+    needed = s1 * (friction.Fs - friction.Fc) / friction.Fc
+    if s1 == 0:
+        return {"sigma2_needed": 0.0, "global_holds": True, "p_local": math.inf,
+                "v_local": math.inf, "v_margin": math.inf}
+    p_local = 4 * s0 * (s1 + s2) / s1 ** 2
+    f = lambda v: float(lugre_p(friction, v)) - p_local  # noqa: E731
+    v_local = brentq(f, 1e-12, v_search) if f(v_search) > 0 else math.inf
+    grid = np.geomspace(1e-5, v_search, 4000)
+    bad = np.flatnonzero(dissipation_margin(grid, friction) < 0)
+    v_margin = math.inf
+    if len(bad):
+        i = bad[0]
+        lo = grid[i - 1] if i else 0.0
+        v_margin = brentq(lambda v: float(dissipation_margin(v, friction)), lo, grid[i])
+    return {"sigma2_needed": needed, "global_holds": s2 >= needed, "p_local": p_local,
+            "v_local": v_local, "v_margin": v_margin}

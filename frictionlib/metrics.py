@@ -7,6 +7,7 @@ measured instead of claims written by hand.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -23,7 +24,8 @@ if TYPE_CHECKING:
 __all__ = ["steady_state_error", "overshoot", "rise_time", "settling_time", "hunting",
            "tracking_error", "time_stuck", "saturation_fraction", "voltage_noise",
            "control_effort", "step_size", "summary", "time_to_reach", "breakaway_time",
-           "tracking_lag", "LIMIT_CYCLE_REVERSALS", "lyapunov_function", "largest_rise"]
+           "tracking_lag", "LIMIT_CYCLE_REVERSALS", "lyapunov_function", "largest_rise",
+           "velocity_error", "zhat_sign_changes", "segment_errors"]
 
 
 def _frame(result):
@@ -414,3 +416,116 @@ def largest_rise(U: ArrayLike) -> float:
     if U.size == 0:
         raise ValueError("largest_rise: empty sequence")
     return float(np.max(U - np.minimum.accumulate(U)))
+
+
+# -- the velocity estimate, the observer's ẑ, tracking on a composite path -----------------------
+
+def velocity_error(result: SimulationResult | pd.DataFrame, start: float = 0.2,
+                   end: float | None = None) -> dict[str, Any]:
+    """Noise and lag of the velocity estimate of a run.
+
+    Parameters
+    ----------
+    result : SimulationResult or pandas.DataFrame
+        A run with the velocity estimate ``v_est`` beside the true ``v`` (e.g.
+        :func:`frictionlib.simulate_open_loop`, notebook 03's experiments).
+    start, end : float
+        Window [s] (default from 0.2 s, after break-away, to the end).
+
+    Returns
+    -------
+    dict
+        ``rms`` and ``peak`` of v_est − v [m/s] in the window, ``rms_relative``
+        (rms over the rms of v), and ``finite`` (False if the estimate blew up,
+        e.g. an unstable filter).
+
+    Examples
+    --------
+    >>> run = pd.DataFrame({"t": [0.0, 0.5, 1.0], "v": [0.0, 0.1, 0.1],
+    ...                     "v_est": [0.0, 0.11, 0.09]})
+    >>> round(velocity_error(run, start=0.5)["rms"] * 1e3, 2)   # RMS of v_est − v [mm/s]
+    10.0
+    """
+    d = _frame(result)
+    mask = d["t"].to_numpy() >= start
+    if end is not None:
+        mask &= d["t"].to_numpy() <= end
+    v = d["v"].to_numpy()[mask]
+    err = d["v_est"].to_numpy()[mask] - v
+    finite = bool(np.all(np.isfinite(err)) and np.all(np.abs(err) < 1e6))
+    if not finite:
+        return dict(rms=math.inf, peak=math.inf, rms_relative=math.inf, finite=False)
+    rms = float(np.sqrt(np.mean(err ** 2)))
+    v_rms = float(np.sqrt(np.mean(v ** 2)))
+    return dict(rms=rms, peak=float(np.max(np.abs(err))),
+                rms_relative=rms / v_rms if v_rms > 0 else math.inf, finite=True)
+
+
+def zhat_sign_changes(result: SimulationResult | pd.DataFrame,
+                      start: float = 0.0) -> dict[str, Any]:
+    """How rough ẑ is through velocity reversals (figs. 6.10–6.11), after ``start`` [s].
+
+    Returns
+    -------
+    dict
+        ``z_hat`` and ``v``: number of sign changes of ẑ and of the true
+        velocity (zeros skipped; a smooth observer changes sign once per
+        reversal); ``total_variation``: Σ|Δẑ| [m] (a smooth ẑ swings
+        2 F_S/σ0 ≈ 43 µm per reversal).
+
+    Examples
+    --------
+    >>> run = pd.DataFrame({"t": [0.0, 1.0, 2.0, 3.0], "v": [0.1, -0.1, -0.1, 0.1],
+    ...                     "z_hat": [1e-5, 0.0, -1e-5, 1e-5]})
+    >>> zhat_sign_changes(run)    # one reversal each way; Σ|Δẑ| = 10 + 10 + 20 µm
+    {'z_hat': 2, 'v': 2, 'total_variation': 4e-05}
+    """
+    frame = _frame(result)
+    d = frame[frame.t >= start]
+
+    def changes(x):
+        s = np.sign(x[x != 0])
+        return int(np.count_nonzero(np.diff(s)))
+
+    zh = d.z_hat.to_numpy()
+    return {"z_hat": changes(zh), "v": changes(d.v.to_numpy()),
+            "total_variation": float(np.sum(np.abs(np.diff(zh))))}
+
+
+def segment_errors(result: SimulationResult, settle: float = 1.0) -> pd.Series:
+    """RMS tracking error [mm] on each segment of a composite path, after ``settle`` s.
+
+    The first ``settle`` s after each jump of the reference are left out, so
+    the numbers measure tracking on the segment, not the jump.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run whose reference (``result.settings["reference"]``) is a
+        :class:`~frictionlib.references.Composite` path (§7.5.2).
+    settle : float
+        Time left out after each segment's start [s].
+
+    Returns
+    -------
+    pandas.Series
+        Indexed by the segment's kind and start time.
+
+    Raises
+    ------
+    ValueError
+        If the run's reference is not a Composite path.
+    """
+    ref = result.settings.get("reference")
+    segments = getattr(ref, "segments", None)
+    if not segments:
+        raise ValueError("segment_errors: the run's reference is not a Composite path")
+    d = result.data
+    starts = [s for s, _ in segments] + [float(d["t"].iloc[-1]) + 1e-12]
+    out = {}
+    for (start, piece), end in zip(segments, starts[1:]):
+        w = d[(d["t"] >= start + settle) & (d["t"] < end)]
+        e = (w["x"] - w["x_d"]).to_numpy()
+        label = f"{type(piece).__name__} from {start:g} s"
+        out[label] = 1e3 * float(np.sqrt(np.mean(e * e))) if len(e) else float("nan")
+    return pd.Series(out, name="rms_error_mm")

@@ -13,6 +13,7 @@ functions:
   how many phases never reached the quantity;
 - :func:`range_text`: the same "median [min–max] unit" from the three
   numbers alone, for a caller that kept only the summary;
+- :func:`ratio_text`: a ratio of two errors, "2.35×", or "diverged";
 - :func:`frame_text`: a DataFrame for display, every cell a string;
 - :func:`markdown_table`: a table as Markdown (the command line's ``--format markdown``,
   the benchmark's tables, the README's EMPS comparison);
@@ -37,7 +38,8 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 __all__ = ["NEVER", "DASH", "is_missing", "fmt_number", "fmt_quantity", "verdict_word",
-           "yes_no", "spread_text", "range_text", "frame_text", "markdown_table", "sentinels"]
+           "yes_no", "spread_text", "range_text", "ratio_text", "frame_text", "markdown_table",
+           "sentinels"]
 
 #: What an undefined time or level that the run never got to reads as.
 NEVER: str = "never reached"
@@ -349,6 +351,31 @@ def range_text(median: Any, low: Any, high: Any, fmt: str = ".3g",
     signed = "−" in lo + hi or lo.startswith("+") or hi.startswith("+")
     sep = " to " if signed or DASH in (lo, hi) else "–"
     return f"{med} [{lo}{sep}{hi}]{tail}"
+
+
+def ratio_text(value: float | None) -> str:
+    """A ratio as text: "2.35×", "diverged" for +∞, "—" for NaN, None or −∞.
+
+    :func:`fmt_quantity` with the benchmark's word for +∞
+    ("diverged") and "does not apply" for the rest, the "×" written against
+    the number.
+
+    Parameters
+    ----------
+    value : float or None
+        A ratio of two errors or noises [-].
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> ratio_text(2.345), ratio_text(float("inf")), ratio_text(float("nan"))
+    ('2.35×', 'diverged', '—')
+    """
+    shown = fmt_quantity(value, never="diverged", missing=DASH)
+    return shown if is_missing(value) else f"{shown}×"
 
 
 def _cell(value, formatter, missing, bools):

@@ -358,3 +358,21 @@ def test_bristle_segments_exact_against_fine_quadrature():
         fr.bristle_segments([0.1], [0.0])
     with pytest.raises(ValueError, match="expected a LuGre model"):
         fr.bristle_segments([0.1], [1e-3], friction=ElastoPlastic())
+
+
+# -- passivity of the LuGre map (moved from studies.phenomena) -----------------------------------
+
+def test_passivity_bounds_of_the_thesis_model():
+    b = fr.passivity_bounds()
+    assert b["sigma2_needed"] == pytest.approx(495 * 0.15 / 2.0)   # σ1 (F_S − F_C)/F_C
+    assert not b["global_holds"]
+    assert 0.01 < b["v_local"] < b["v_margin"] < 0.1
+    # Inside |v| ≤ v_margin the margin is ≥ 0, so cycles there cannot be active; -1e-12 W:
+    # the minimiser is clipped at the bound, where the form is evaluated to rounding.
+    grid = np.linspace(-b["v_margin"] * 0.999, b["v_margin"] * 0.999, 501)
+    assert np.all(fr.dissipation_margin(grid) >= -1e-12)
+    # With σ2 above the global bound the margin never turns negative.
+    assert fr.passivity_bounds(LuGre(sigma2=37.2))["v_margin"] == math.inf
+    assert fr.passivity_bounds(LuGre(sigma1=0.0))["global_holds"]
+    with pytest.raises(ValueError, match="expected a LuGre model"):
+        fr.passivity_bounds(ElastoPlastic())

@@ -13,6 +13,7 @@ import pytest
 from frictionlib import Cart, Sensing, SimulationResult, Step, metrics, simulate
 from frictionlib.controllers import PD, DynamicFeedback
 from frictionlib.design import dynamic_feedback_gains, lyapunov_P
+from frictionlib.references import thesis_composite_path
 from frictionlib.sensing import apply_dac
 
 DT = 0.01
@@ -314,3 +315,36 @@ def test_largest_rise():
     assert metrics.largest_rise([3, 1, 2, 0]) == 1.0
     with pytest.raises(ValueError):
         metrics.largest_rise([])
+
+
+# -- velocity estimate, ẑ through reversals, composite paths (moved from studies/) ---------------
+
+def test_velocity_error_in_a_window_and_for_a_blown_up_estimate():
+    d = pd.DataFrame({"t": [0.0, 0.5, 1.0, 1.5], "v": [0.0, 0.1, 0.1, 0.2],
+                      "v_est": [0.0, 0.13, 0.06, 0.2]})
+    err = metrics.velocity_error(d, start=0.5, end=1.0)
+    # errors +0.03 and −0.04 m/s: rms 0.035355…, peak 0.04, over the rms of v (0.1)
+    assert err["rms"] == pytest.approx(math.sqrt((0.03 ** 2 + 0.04 ** 2) / 2), rel=1e-12)
+    assert err["peak"] == pytest.approx(0.04) and err["finite"]
+    assert err["rms_relative"] == pytest.approx(err["rms"] / 0.1, rel=1e-12)
+    d.loc[2, "v_est"] = 1e9                     # an unstable filter's estimate
+    assert metrics.velocity_error(d) == dict(rms=math.inf, peak=math.inf,
+                                             rms_relative=math.inf, finite=False)
+
+
+def test_zhat_sign_changes_skip_zeros_and_start():
+    d = pd.DataFrame({"t": [0.0, 1.0, 2.0, 3.0, 4.0], "v": [0.1, 0.0, -0.1, -0.1, 0.1],
+                      "z_hat": [2e-5, 0.0, -2e-5, -1e-5, 2e-5]})
+    out = metrics.zhat_sign_changes(d)
+    assert (out["z_hat"], out["v"]) == (2, 2)
+    assert out["total_variation"] == pytest.approx(2e-5 + 2e-5 + 1e-5 + 3e-5)
+    assert metrics.zhat_sign_changes(d, start=2.0)["z_hat"] == 1
+
+
+def test_segment_errors_one_rms_per_piece_of_a_composite_path():
+    r = simulate(PD.from_poles(-10 + 10j), thesis_composite_path(), 14.283, 250)
+    seg = metrics.segment_errors(r)
+    assert list(seg.index) == ["Hold from 0 s", "Ramp from 4 s", "Sine from 8 s"]
+    assert np.all(np.isfinite(seg)) and (seg > 0).all()
+    with pytest.raises(ValueError, match="Composite"):
+        metrics.segment_errors(simulate(PD.from_poles(-10 + 10j), Step(0.01), 0.5, 250))

@@ -121,10 +121,6 @@ def test_costs_and_discussion_are_numbers_from_the_result(tiny):
     text = cs.costs_table(tiny).to_string()
     for word in ("nan", "inf", "True", "False", "None"):
         assert word not in text, word
-    assert cs.ratio_text(math.inf) == "diverged" and cs.ratio_text(math.nan) == "—"
-    # frictionlib.text's rule: −∞ and None do not apply (−∞ printed "-inf×" before)
-    assert cs.ratio_text(-math.inf) == "—" and cs.ratio_text(None) == "—"
-    assert cs.ratio_text(0.5) == "0.5×" and cs.ratio_text(-0.5) == "−0.5×"
     v = cs.verdicts(tiny)
     first = v.iloc[0]
     assert f"{first['no friction model median']:.3g}" in lines[0]

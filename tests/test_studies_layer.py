@@ -102,13 +102,16 @@ MOVED = {"PID": "controllers", "time_to_reach": "metrics", "breakaway_time": "me
          "re_g_printed": "errata", "PrintedFeedforward": "errata",
          "filter_pole": "sensing", "max_stable_filter_a": "sensing",
          "filter_time_constant": "sensing", "counts_to_metres": "sensing",
-         # issue 22: design maths, model building and metrics of notebooks 02, 06 and 07, and the
-         # one ControllerSetup.
+         # issue 22: design maths, model building, measurements and text of notebooks 02–09, and
+         # the one ControllerSetup.
          "nyquist": "design", "g_poles": "design", "complex_pole_k1": "design",
          "line_45_k1": "design", "spr_region": "design", "static_error_band": "design",
          "pd_stop_prediction": "design", "ControllerSetup": "registry",
          "pid_routh_limit": "design", "dahl_model": "friction", "bristle_segments": "friction",
-         "lyapunov_function": "metrics", "largest_rise": "metrics"}
+         "lyapunov_function": "metrics", "largest_rise": "metrics",
+         "velocity_error": "metrics", "zhat_sign_changes": "metrics",
+         "segment_errors": "metrics", "passivity_bounds": "friction",
+         "dissipation_margin": "friction", "ratio_text": "text"}
 #: Name-to-object lookups replaced by the registry (registry.controller, sensing, reference).
 #: (maps.make_controller stays: it passes names to registry.controller, tests/test_registry.py.)
 REPLACED = ("thesis_sensing", "reference", "coal_sensing", "pd_sensing", "_coal",

@@ -114,14 +114,6 @@ def test_metrics_table_and_thesis_values():
         nc.thesis_values("9.9")
 
 
-def test_segment_errors():
-    r = nc.run("PD", "path", 14.283, pole=-10 + 10j)
-    seg = nc.segment_errors(r)
-    assert len(seg) == 3 and np.all(np.isfinite(seg))
-    with pytest.raises(ValueError, match="Composite"):
-        nc.segment_errors(nc.run("PD", "1 cm", 0.5))
-
-
 # -- ERRATA E2 and E3 by simulation ----------------------------------------------------------
 
 def test_e2_regression_at_phase_0_7():

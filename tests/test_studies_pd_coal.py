@@ -5,7 +5,7 @@ import re
 
 import pytest
 
-from frictionlib import design
+from frictionlib import design, metrics
 from frictionlib.controllers import PD
 from frictionlib.studies import pd_coal as s
 from frictionlib.text import sentinels
@@ -98,10 +98,10 @@ def test_phase_spread_display_words_every_cell():
 
 def test_raw_velocity_roughens_zhat():
     out = s.zhat_through_reversals(duration=3.5)  # one reversal at t = π/2
-    tv = {k: s.zhat_sign_changes(r)["total_variation"] for k, r in out.items()}
+    tv = {k: metrics.zhat_sign_changes(r)["total_variation"] for k, r in out.items()}
     # A smooth ẑ swings about 2 F_S/σ0 = 43 µm per reversal; the raw estimate at least doubles it.
     assert tv["raw"] > 2 * tv["ideal"]
-    assert s.zhat_sign_changes(out["ideal"])["z_hat"] == 1
+    assert metrics.zhat_sign_changes(out["ideal"])["z_hat"] == 1
 
 
 def test_reversal_metrics_show_pd_stick_slip():

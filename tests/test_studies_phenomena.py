@@ -1,6 +1,5 @@
 """Experiments of notebook 02 (frictionlib.studies.phenomena): friction phenomena, ch. 2 and 4."""
 
-import math
 
 import numpy as np
 import pandas as pd
@@ -106,14 +105,7 @@ def test_properties_one_and_two_hold():
     assert table["property1"].all() and table["property2"].all()
 
 
-def test_passivity_bounds_and_search():
-    b = ph.passivity_bounds()
-    assert b["sigma2_needed"] == pytest.approx(495 * 0.15 / 2.0)
-    assert not b["global_holds"]
-    assert 0.01 < b["v_local"] < b["v_margin"] < 0.1
-    # Inside |v| ≤ v_margin the margin is ≥ 0, so cycles there cannot be active.
-    grid = np.linspace(-b["v_margin"] * 0.999, b["v_margin"] * 0.999, 501)
-    assert np.all(ph.dissipation_margin(grid) >= -1e-12)
+def test_passivity_search_finds_an_active_burst_below_the_global_bound():
     search = ph.passivity_search(amplitudes=(1e-3, 1e-2), omegas=(10.0, 1000.0),
                                  bursts=(0.3, 2.0), burst_lengths=(2.0,))
     sines = search[search.family == "sine"]
@@ -122,7 +114,6 @@ def test_passivity_bounds_and_search():
     # With σ2 above the global bound the same burst is dissipative.
     v, h = ph.pulse_cycle(1e-4, 0.5, 2.0, 2e-5)
     assert ph.cycle_work(v, h, friction=LuGre(sigma2=37.2))[-1] > 0
-    assert ph.passivity_bounds(LuGre(sigma2=37.2))["v_margin"] == math.inf
 
 
 # -- definitions made explicit -------------------------------------------------------------------

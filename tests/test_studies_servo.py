@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from frictionlib import LuGre, Sensing
+from frictionlib import LuGre, Sensing, metrics
 from frictionlib import friction as fr
 from frictionlib.studies import servo
 
@@ -51,20 +51,20 @@ def test_velocity_estimate_run_sees_the_same_motion_with_every_estimator():
 
 
 def test_velocity_error_shows_decimation_and_filter_reduce_noise():
-    rms = {name: servo.velocity_error(servo.velocity_estimate_run(2500, n, a))["rms"]
+    rms = {name: metrics.velocity_error(servo.velocity_estimate_run(2500, n, a))["rms"]
            for name, (n, a) in {"raw": (1, None), "every 10": (10, None),
                                 "every 10, a = 80": (10, 80.0)}.items()}
     # Fig. 6.12 → 6.13 → 6.14: the raw difference quotient jumps by one count per δt
     # (113 mm/s); every 10 cycles the quantum is ten times smaller; the filter smooths further.
     assert rms["raw"] > 3 * rms["every 10"] > 3 * rms["every 10, a = 80"] / 2
-    err = servo.velocity_error(servo.velocity_estimate_run(2500, 1), start=0.2, end=0.9)
+    err = metrics.velocity_error(servo.velocity_estimate_run(2500, 1), start=0.2, end=0.9)
     assert err["finite"] and err["peak"] >= err["rms"] > 0 and err["rms_relative"] > 0
 
 
 def test_velocity_error_flags_an_unstable_filter():
     # The printed recursion at c = a N δt = 1.2 > 1: pole −1.2, the estimate blows up.
     run = servo.velocity_estimate_run(2500, 10, 300.0, "printed")
-    err = servo.velocity_error(run)
+    err = metrics.velocity_error(run)
     assert not err["finite"] and err["rms"] == math.inf
 
 

@@ -219,3 +219,12 @@ def test_markdown_table_is_the_one_writer():
         text.markdown_table(["a", "b"], [("x",)])
     with pytest.raises(ValueError, match="header is empty"):
         text.markdown_table([], [])
+
+
+def test_ratio_text_says_diverged_for_inf_and_dash_for_the_rest():
+    # The benchmark's ratios (moved from studies.compensators): +∞ means every run diverged;
+    # −∞ and None do not apply (−∞ printed "-inf×" once).
+    assert text.ratio_text(2.345) == "2.35×"
+    assert text.ratio_text(math.inf) == "diverged" and text.ratio_text(math.nan) == "—"
+    assert text.ratio_text(-math.inf) == "—" and text.ratio_text(None) == "—"
+    assert text.ratio_text(0.5) == "0.5×" and text.ratio_text(-0.5) == "−0.5×"

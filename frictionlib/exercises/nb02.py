@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .. import design
+from .. import design, friction
 from ..params import LuGre
 from ..studies import phenomena as ph
 from . import Exercise, Mistake
@@ -39,7 +39,7 @@ EXERCISES = (
         "The notebook's global sufficient condition for passivity of v → F uses |z| ≤ F_S/σ0 "
         "and g(v) ≥ F_C/σ0. With σ1 = 495 N·s/m, F_S = 2.15 N and F_C = 2.0 N, what is the "
         "smallest σ2 for which it holds? Answer in N·s/m.",
-        "N·s/m", lambda: ph.passivity_bounds(LuGre(sigma1=_SIGMA1))["sigma2_needed"],
+        "N·s/m", lambda: friction.passivity_bounds(LuGre(sigma1=_SIGMA1))["sigma2_needed"],
         mistakes=(
             Mistake(lambda: _SIGMA1 * (2.15 - 2.0) / 2.15,
                     "the bound on |z|/g(v) is (F_S/σ0)/(F_C/σ0) = F_S/F_C, so divide the "

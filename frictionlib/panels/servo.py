@@ -9,7 +9,7 @@
 
 from __future__ import annotations
 
-from .. import design
+from .. import design, metrics
 from .. import sensing as sn
 from ..studies import servo
 from ..widgets import LivePlot, choice, float_slider, int_slider, panel
@@ -33,7 +33,7 @@ def velocity_estimate_panel(duration=1.5, **defaults):
     -------
     (box, update)
         ``update(sample_rate, velocity_every, filter_a, form)`` runs the
-        experiment, redraws and returns the :func:`frictionlib.studies.servo.velocity_error`
+        experiment, redraws and returns the :func:`frictionlib.metrics.velocity_error`
         dict plus ``c`` (= a N δt), ``pole`` and ``stable`` of the filter.
     """
     d = {**VELOCITY_DEFAULTS, **defaults}
@@ -56,7 +56,7 @@ def velocity_estimate_panel(duration=1.5, **defaults):
                                              duration=duration)
         data = result.data
         plot.update(v=(data["t"], data["v"]), v_est=(data["t"], data["v_est"]))
-        stats = servo.velocity_error(result)
+        stats = metrics.velocity_error(result)
         dt_filter = velocity_every / sample_rate
         if filter_a:
             stats.update(c=filter_a * dt_filter, pole=sn.filter_pole(filter_a, dt_filter, form),

@@ -37,7 +37,7 @@ if TYPE_CHECKING:
 
 __all__ = ["CONFIG", "CLASSES", "CLASS_OF", "run_benchmark", "tables", "contender_table",
            "linear_part_poles", "spread", "example_runs", "example_run", "robustness_ratios",
-           "rate_table", "leaders", "verdicts", "costs", "costs_table", "ratio_text",
+           "rate_table", "leaders", "verdicts", "costs", "costs_table",
            "discussion"]
 
 #: The configuration of notebook 09 (the command line's default too).
@@ -263,31 +263,6 @@ def _median_ok(frame, metric):
     return float(np.median(ok)) if len(ok) else math.inf
 
 
-def ratio_text(value: float | None) -> str:
-    """A ratio as text: "2.35×", "diverged" for +∞, "—" for NaN, None or −∞.
-
-    :func:`frictionlib.text.fmt_quantity` with the benchmark's word for +∞
-    ("diverged") and "does not apply" for the rest, the "×" written against
-    the number.
-
-    Parameters
-    ----------
-    value : float or None
-        A ratio of two errors or noises [-].
-
-    Returns
-    -------
-    str
-
-    Examples
-    --------
-    >>> ratio_text(2.345), ratio_text(float("inf")), ratio_text(float("nan"))
-    ('2.35×', 'diverged', '—')
-    """
-    shown = text.fmt_quantity(value, never="diverged", missing=text.DASH)
-    return shown if text.is_missing(value) else f"{shown}×"
-
-
 def rate_table(result: bm.BenchmarkResult, task_key: str) -> pd.DataFrame:
     """Median primary error [SI] per contender and control rate (nominal plant).
 
@@ -379,7 +354,7 @@ def _median_metric(frame, key, task_key, metric):
 
 
 def costs_table(result: bm.BenchmarkResult) -> pd.DataFrame:
-    """:func:`costs` as text for printing (ratios via :func:`ratio_text`)."""
+    """:func:`costs` as text for printing (ratios via :func:`frictionlib.text.ratio_text`)."""
     c = costs(result)
     out = pd.DataFrame(index=c.index)
     out["class"], out["needs"] = c["class"], c["model"]
@@ -389,7 +364,7 @@ def costs_table(result: bm.BenchmarkResult) -> pd.DataFrame:
              "mismatch_ratio": "worst friction-mismatch error ÷ nominal"}
     for col, title in names.items():
         if col in c:
-            out[title] = [ratio_text(v) for v in c[col]]
+            out[title] = [text.ratio_text(v) for v in c[col]]
     out.attrs.update(c.attrs)
     return out
 
@@ -474,12 +449,12 @@ def discussion(result: bm.BenchmarkResult) -> list[str]:
             sub = c.loc[labels]
             worst_rate = sub.rate_ratio.max()
             rate_text = ("at least one diverges" if worst_rate == math.inf else
-                         f"up to {ratio_text(worst_rate)} its error at "
+                         f"up to {text.ratio_text(worst_rate)} its error at "
                          f"{result.config.sample_rate:g} Hz")
             lines.append(
                 f"Cost, {cls} ({', '.join(labels)}; {task}): needs {sub.model.iloc[0]}; "
-                f"voltage noise {ratio_text(sub.noise_ratio.min())}–"
-                f"{ratio_text(sub.noise_ratio.max())} the best-tuned PID's; at {low:g} Hz "
+                f"voltage noise {text.ratio_text(sub.noise_ratio.min())}–"
+                f"{text.ratio_text(sub.noise_ratio.max())} the best-tuned PID's; at {low:g} Hz "
                 f"{rate_text}; with the plant's friction ±20 % or direction-dependent, up "
-                f"to {ratio_text(sub.mismatch_ratio.max())} its nominal error.")
+                f"to {text.ratio_text(sub.mismatch_ratio.max())} its nominal error.")
     return lines

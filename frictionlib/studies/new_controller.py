@@ -52,7 +52,7 @@ __all__ = ["THESIS_RATES", "THESIS_GAMMA", "E2_PHASE", "TRACKING_START", "design
            "lyapunov_derivative_samples", "run",
            "metrics_table", "Claim", "compare", "no_hunting", "hunts", "e2_regression",
            "first_count_distance", "ideal_lyapunov_run", "e3_comparison", "thesis_values",
-           "regulator_summary", "segment_errors", "filter_placement_effect", "readable"]
+           "regulator_summary", "filter_placement_effect", "readable"]
 
 #: Control rates of the thesis [Hz]: PD §6.3, C-O-A-L §6.4.3, new controller §7.4.3.
 THESIS_RATES: dict[str, float] = {kind: a.sample_rate for kind, a in th.APPARATUS.items()}
@@ -486,32 +486,6 @@ def regulator_summary(runs: Mapping[str, Any]) -> pd.DataFrame:
                              overshoot_pct=metrics.overshoot(result),
                              thesis_says=t.get("claim", "")))
     return pd.DataFrame(rows).set_index(["figure", "controller"])
-
-
-def segment_errors(result: SimulationResult, settle: float = 1.0) -> pd.Series:
-    """RMS tracking error [mm] on each segment of a composite path, after ``settle`` s.
-
-    The first ``settle`` s after each jump of the reference are left out, so
-    the numbers measure tracking on the segment, not the jump.
-
-    Returns
-    -------
-    pandas.Series
-        Indexed by the segment's kind and start time.
-    """
-    ref = result.settings.get("reference")
-    segments = getattr(ref, "segments", None)
-    if not segments:
-        raise ValueError("segment_errors: the run's reference is not a Composite path")
-    d = result.data
-    starts = [s for s, _ in segments] + [float(d["t"].iloc[-1]) + 1e-12]
-    out = {}
-    for (start, piece), end in zip(segments, starts[1:]):
-        w = d[(d["t"] >= start + settle) & (d["t"] < end)]
-        e = (w["x"] - w["x_d"]).to_numpy()
-        label = f"{type(piece).__name__} from {start:g} s"
-        out[label] = 1e3 * float(np.sqrt(np.mean(e * e))) if len(e) else float("nan")
-    return pd.Series(out, name="rms_error_mm")
 
 
 # -- where the velocity filter runs (§6.4.3 versus §7.4.3) -------------------------------------

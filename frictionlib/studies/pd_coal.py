@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 
 __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
            "pd_step", "pd_error_vs_poles", "sine_run", "reversal_metrics", "coal_step",
-           "coal_metrics", "phase_spread", "k_effect", "zhat_sign_changes",
+           "coal_metrics", "phase_spread", "k_effect",
            "zhat_through_reversals", "chapter6_table", "chapter6_display", "CH6_IDS",
            "error_text", "pd_gains_text", "g_poles_text", "coal_metrics_text",
            "phase_spread_display"]
@@ -217,28 +217,6 @@ def k_effect(ks: Sequence[float] = (1e-3, 1e-5), k1: float = 350.0, k2: float = 
     max_dx = max((float(np.max(np.abs(a - b))) for i, a in enumerate(xs) for b in xs[i + 1:]),
                  default=0.0)
     return {"results": results, "max_dx": max_dx}
-
-
-def zhat_sign_changes(result: SimulationResult, start: float = 0.0) -> dict[str, Any]:
-    """How rough ẑ is through velocity reversals (figs. 6.10–6.11), after ``start`` [s].
-
-    Returns
-    -------
-    dict
-        ``z_hat`` and ``v``: number of sign changes of ẑ and of the true
-        velocity (zeros skipped; a smooth observer changes sign once per
-        reversal); ``total_variation``: Σ|Δẑ| [m] (a smooth ẑ swings
-        2 F_S/σ0 ≈ 43 µm per reversal).
-    """
-    d = result.data[result.data.t >= start]
-
-    def changes(x):
-        s = np.sign(x[x != 0])
-        return int(np.count_nonzero(np.diff(s)))
-
-    zh = d.z_hat.to_numpy()
-    return {"z_hat": changes(zh), "v": changes(d.v.to_numpy()),
-            "total_variation": float(np.sum(np.abs(np.diff(zh))))}
 
 
 def zhat_through_reversals(k1: float = 300.0, k2: float = 450.0, phase: float = 0.0,

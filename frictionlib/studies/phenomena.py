@@ -19,9 +19,10 @@ data (DataFrames, dicts) and never plots.
   :func:`classic_memory`, :func:`hysteresis_width`, :func:`breakaway_trend`;
 - Properties 1 and 2 (§4.1) on seeded random inputs: :func:`random_velocity`,
   :func:`check_properties`;
-- passivity of the map v → F: :func:`passivity_bounds`,
-  :func:`dissipation_margin`, :func:`cycle_work`, :func:`pulse_cycle`,
-  :func:`sine_cycle`, :func:`passivity_search`.
+- passivity of the map v → F: :func:`cycle_work`, :func:`pulse_cycle`,
+  :func:`sine_cycle`, :func:`passivity_search` (the model's sufficient conditions are
+  :func:`frictionlib.friction.passivity_bounds` and
+  :func:`frictionlib.friction.dissipation_margin`).
 
 For imposed velocities the bristle equation (4.1) is solved *exactly* for a
 piecewise-constant velocity (:func:`frictionlib.friction.bristle_segments`): with v
@@ -47,7 +48,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import brentq
 
 from .. import friction as fr
 from .. import metrics
@@ -72,8 +72,8 @@ __all__ = ["classical_curves", "dahl_vs_lugre",
            "frictional_memory", "loop_width",
            "spring_pull", "stick_slip_stats",
            "breakaway_force", "breakaway_versus_rate",
-           "pid_step_run", "random_velocity", "check_properties",
-           "passivity_bounds", "dissipation_margin", "cycle_work", "pulse_cycle", "sine_cycle",
+           "pid_step_run", "random_velocity", "check_properties", "cycle_work", "pulse_cycle",
+           "sine_cycle",
            "passivity_search", "THESIS", "CLASSIC", "PARAMETER_SETS", "classic_memory",
            "hysteresis_width", "PRESLIDING_DEFINITIONS", "BREAKAWAY_DEFINITIONS",
            "STICK_SLIP_DEFINITIONS", "breakaway_trend", "classic_runs"]
@@ -888,69 +888,6 @@ def check_properties(n_inputs: int = 20, seed: int = 0, duration: float = 1.0,
 
 
 # -- passivity of v → F ------------------------------------------------------------------------
-
-def dissipation_margin(v: ArrayLike, friction: LuGre | None = None) -> np.ndarray:
-    """Worst case of ``F v − d/dt(σ0 z²/2)`` over the admissible bristle states, at velocity v.
-
-    Along (4.1)–(4.2), with p = |v|/g(v) and ż = v − p z::
-
-        F v − d/dt(σ0 z²/2) = σ0 p z² − σ1 p z v + (σ1 + σ2) v²
-
-    (a quadratic in z). Its minimum over |z| ≤ F_S/σ0 (Property 1) is
-    returned [W]. Where it is ≥ 0 for every |v| ≤ v̄, any input with
-    |v(t)| ≤ v̄ satisfies ∫F v dt ≥ −σ0 z(0)²/2: the map is passive there, and
-    ∮F v dt ≥ 0 over every such cycle.
-
-    Parameters
-    ----------
-    v : array_like
-        Velocity [m/s].
-    """
-    friction = _model(friction)
-    v = np.asarray(v, dtype=float)
-    p = np.asarray(fr.lugre_p(friction, v), dtype=float)
-    s0, s1, s2, zb = friction.sigma0, friction.sigma1, friction.sigma2, friction.z_max
-    z_star = np.clip(s1 * v / (2 * s0), -zb, zb)          # minimiser, clipped to the bound
-    return s0 * p * z_star ** 2 - s1 * p * z_star * v + (s1 + s2) * v * v
-
-
-def passivity_bounds(friction: LuGre | None = None, v_search: float = 5.0) -> dict[str, Any]:
-    """Sufficient conditions for passivity of the LuGre map v → F, derived from the model.
-
-    1. **Global** (Property 1 and g(v) ≥ F_C/σ0): ``σ1 p z v ≤ σ1 v² F_S/F_C``, so
-       ``F v − d/dt(σ0 z²/2) ≥ σ0 p z² + (σ2 − σ1 (F_S − F_C)/F_C) v² ≥ 0`` if
-       **σ2 ≥ σ1 (F_S − F_C)/F_C**.
-    2. **Local, any z**: the quadratic form in (z, v) is ≥ 0 when its
-       discriminant is ≤ 0, i.e. **p(v) ≤ 4 σ0 (σ1 + σ2)/σ1²**; true for
-       |v| ≤ ``v_local``.
-    3. **Local, admissible z**: :func:`dissipation_margin` ≥ 0 for |v| ≤ ``v_margin``.
-
-    Returns
-    -------
-    dict
-        ``sigma2_needed`` [N·s/m], ``global_holds`` (bool), ``p_local`` [1/s],
-        ``v_local`` [m/s], ``v_margin`` [m/s] (the first |v| where the margin
-        turns negative, searched up to ``v_search``; inf if never).
-    """
-    friction = _model(friction)
-    s0, s1, s2 = friction.sigma0, friction.sigma1, friction.sigma2
-    needed = s1 * (friction.Fs - friction.Fc) / friction.Fc
-    if s1 == 0:
-        return {"sigma2_needed": 0.0, "global_holds": True, "p_local": math.inf,
-                "v_local": math.inf, "v_margin": math.inf}
-    p_local = 4 * s0 * (s1 + s2) / s1 ** 2
-    f = lambda v: float(fr.lugre_p(friction, v)) - p_local  # noqa: E731
-    v_local = brentq(f, 1e-12, v_search) if f(v_search) > 0 else math.inf
-    grid = np.geomspace(1e-5, v_search, 4000)
-    bad = np.flatnonzero(dissipation_margin(grid, friction) < 0)
-    v_margin = math.inf
-    if len(bad):
-        i = bad[0]
-        lo = grid[i - 1] if i else 0.0
-        v_margin = brentq(lambda v: float(dissipation_margin(v, friction)), lo, grid[i])
-    return {"sigma2_needed": needed, "global_holds": s2 >= needed, "p_local": p_local,
-            "v_local": v_local, "v_margin": v_margin}
-
 
 def cycle_work(v: ArrayLike, h: ArrayLike, cycles: int = 6, friction: LuGre | None = None,
                z0: float = 0.0) -> np.ndarray:

@@ -4,7 +4,8 @@ What the controller sees of the cart, as small experiments that return data
 (the panels are :mod:`frictionlib.panels.servo`):
 
 - the open-loop velocity-estimate experiment behind figs. 6.12–6.15:
-  :func:`step_voltage`, :func:`velocity_estimate_run`, :func:`velocity_error`;
+  :func:`step_voltage`, :func:`velocity_estimate_run` (measured by
+  :func:`frictionlib.metrics.velocity_error`);
 - the DAC staircase and ±u_max saturation: :func:`dac_transfer`;
 - why the observer needs ≥ 2.5 kHz (forward-Euler stability of ẑ, p δt < 2):
   :func:`euler_observer_trace`, :func:`observer_rate_comparison`.
@@ -36,7 +37,7 @@ from ..simulation import SimulationError, simulate, simulate_open_loop
 if TYPE_CHECKING:
     from ..simulation import SimulationResult
 
-__all__ = ["step_voltage", "velocity_estimate_run", "velocity_error", "dac_transfer",
+__all__ = ["step_voltage", "velocity_estimate_run", "dac_transfer",
            "euler_observer_trace", "observer_rate_comparison"]
 
 
@@ -101,43 +102,6 @@ def velocity_estimate_run(sample_rate: float = 2500.0, velocity_every: int = 1,
                                 encoder_phase=encoder_phase, filter_form=form)
     return simulate_open_loop(step_voltage(level, until), duration, sample_rate,
                               friction=friction, cart=cart, sensing=sensing)
-
-def velocity_error(result: SimulationResult, start: float = 0.2,
-                   end: float | None = None) -> dict[str, Any]:
-    """Noise and lag of the velocity estimate of a run.
-
-    Parameters
-    ----------
-    result : SimulationResult
-    start, end : float
-        Window [s] (default from 0.2 s, after break-away, to the end).
-
-    Returns
-    -------
-    dict
-        ``rms`` and ``peak`` of v_est − v [m/s] in the window, ``rms_relative``
-        (rms over the rms of v), and ``finite`` (False if the estimate blew up,
-        e.g. an unstable filter).
-
-    Examples
-    --------
-    >>> run = velocity_estimate_run(2500, velocity_every=10, filter_a=80.0)   # §6.4.3-like
-    >>> round(velocity_error(run)["rms"] * 1e3, 2)   # RMS of v_est − v [mm/s]
-    4.08
-    """
-    d = result.data
-    mask = d["t"].to_numpy() >= start
-    if end is not None:
-        mask &= d["t"].to_numpy() <= end
-    v = d["v"].to_numpy()[mask]
-    err = d["v_est"].to_numpy()[mask] - v
-    finite = bool(np.all(np.isfinite(err)) and np.all(np.abs(err) < 1e6))
-    if not finite:
-        return dict(rms=math.inf, peak=math.inf, rms_relative=math.inf, finite=False)
-    rms = float(np.sqrt(np.mean(err ** 2)))
-    v_rms = float(np.sqrt(np.mean(v ** 2)))
-    return dict(rms=rms, peak=float(np.max(np.abs(err))),
-                rms_relative=rms / v_rms if v_rms > 0 else math.inf, finite=True)
 
 def dac_transfer(bits: int = 8, cart: Cart | None = None, span: float = 1.25,
                  n: int = 4001) -> dict[str, Any]:
