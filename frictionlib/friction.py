@@ -576,8 +576,7 @@ def bristle_segments(v: ArrayLike, h: ArrayLike, z0: float = 0.0,
     20.0
     """
     friction = LuGre() if friction is None else friction
-    if not isinstance(friction, LuGre):
-        raise ValueError(f"bristle_segments: friction = {friction!r}: expected a LuGre model")
+    _require(friction, LuGre, "bristle_segments")
     v = np.asarray(v, dtype=float).ravel()
     h = np.broadcast_to(np.asarray(h, dtype=float), v.shape)
     if np.any(~np.isfinite(v)) or np.any(~(h > 0)):
@@ -606,14 +605,6 @@ def bristle_segments(v: ArrayLike, h: ArrayLike, z0: float = 0.0,
 
 # -- passivity of the LuGre map v → F (§4.1) ------------------------------------------------------
 
-def _lugre_only(friction, owner):
-    """``friction`` (the §5.4 LuGre for None), checked to be a LuGre model."""
-    friction = LuGre() if friction is None else friction
-    if not isinstance(friction, LuGre):
-        raise ValueError(f"{owner}: friction = {friction!r}: expected a LuGre model")
-    return friction
-
-
 def dissipation_margin(v: ArrayLike, friction: LuGre | None = None) -> np.ndarray:
     """Worst case of ``F v − d/dt(σ0 z²/2)`` over the admissible bristle states, at velocity v.
 
@@ -640,7 +631,8 @@ def dissipation_margin(v: ArrayLike, friction: LuGre | None = None) -> np.ndarra
     >>> bool(dissipation_margin(1e-3) > 0)              # slow sliding: passive (§4.1)
     True
     """
-    friction = _lugre_only(friction, "dissipation_margin")
+    friction = LuGre() if friction is None else friction
+    _require(friction, LuGre, "dissipation_margin")
     v = np.asarray(v, dtype=float)
     p = np.asarray(lugre_p(friction, v), dtype=float)
     s0, s1, s2, zb = friction.sigma0, friction.sigma1, friction.sigma2, friction.z_max
@@ -672,7 +664,8 @@ def passivity_bounds(friction: LuGre | None = None, v_search: float = 5.0) -> di
     >>> round(b["sigma2_needed"], 2), b["global_holds"]   # σ2 = 4.6 < 37.13
     (37.12, False)
     """
-    friction = _lugre_only(friction, "passivity_bounds")
+    friction = LuGre() if friction is None else friction
+    _require(friction, LuGre, "passivity_bounds")
     s0, s1, s2 = friction.sigma0, friction.sigma1, friction.sigma2
     needed = s1 * (friction.Fs - friction.Fc) / friction.Fc
     if s1 == 0:

@@ -356,7 +356,7 @@ def test_bristle_segments_exact_against_fine_quadrature():
     np.testing.assert_allclose(seg["work"].sum(), fine["work"].sum(), rtol=1e-10)
     with pytest.raises(ValueError):
         fr.bristle_segments([0.1], [0.0])
-    with pytest.raises(ValueError, match="expected a LuGre model"):
+    with pytest.raises(ValueError, match="is not a LuGre"):
         fr.bristle_segments([0.1], [1e-3], friction=ElastoPlastic())
 
 
@@ -374,5 +374,5 @@ def test_passivity_bounds_of_the_thesis_model():
     # With σ2 above the global bound the margin never turns negative.
     assert fr.passivity_bounds(LuGre(sigma2=37.2))["v_margin"] == math.inf
     assert fr.passivity_bounds(LuGre(sigma1=0.0))["global_holds"]
-    with pytest.raises(ValueError, match="expected a LuGre model"):
+    with pytest.raises(ValueError, match="is not a LuGre"):
         fr.passivity_bounds(ElastoPlastic())
