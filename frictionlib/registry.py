@@ -35,15 +35,19 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from .controllers import ADRC, COAL, PD, PID, AntiWindupPID, DynamicFeedback, FeedforwardPD
 from .design import SPRWarning
 from .params import Sensing, validate_number
 from .references import Sine, Step, thesis_composite_path
 
-__all__ = ["Apparatus", "APPARATUS", "ControllerKind", "KINDS", "NAMES", "ALIASES",
-           "CONTROLLER_DEFAULTS", "REFERENCE_ALIASES", "controller_kind", "controller",
-           "sensing", "reference"]
+if TYPE_CHECKING:
+    from .references import Reference
+
+__all__ = ["Apparatus", "APPARATUS", "ControllerKind", "CONTROLLER_KINDS", "NAMES",
+           "ALIASES", "CONTROLLER_DEFAULTS", "REFERENCE_ALIASES", "controller_kind", "controller",
+           "sensing", "reference", "ControllerSetup"]
 
 
 @dataclass(frozen=True)
@@ -93,7 +97,7 @@ class Apparatus:
     filter_a: float | None
     filter_placement: str = "estimate"
 
-    def sensing(self, phase=0.0, rate=None):
+    def sensing(self, phase: float = 0.0, rate: float | None = None) -> Sensing:
         """The quantised apparatus with this estimator at encoder ``phase`` in [0, 1).
 
         If the control ``rate`` [Hz] differs from :attr:`sample_rate`, N is scaled
@@ -113,8 +117,9 @@ class Apparatus:
 #: The thesis's apparatus per controller kind: the one statement of each controller's rate,
 #: velocity estimate and filter (§6.3, §6.4.3, §7.4.3). The controllers beyond the thesis
 #: run on the apparatus of the controller they are compared with (PID-like ones as PD).
-APPARATUS = {"PD": Apparatus(250.0, 1, None), "COAL": Apparatus(3000.0, 10, 80.0),
-             "DF": Apparatus(5000.0, 25, 60.0)}
+APPARATUS: dict[str, Apparatus] = {"PD": Apparatus(250.0, 1, None),
+                                   "COAL": Apparatus(3000.0, 10, 80.0),
+                                   "DF": Apparatus(5000.0, 25, 60.0)}
 
 
 def _silently(build):
@@ -130,7 +135,7 @@ def _silently(build):
 
 @dataclass(frozen=True)
 class ControllerKind:
-    """One entry of :data:`KINDS`: a controller class and how to build it by name.
+    """One entry of :data:`CONTROLLER_KINDS`: a controller class and how to build it by name.
 
     Attributes
     ----------
@@ -152,7 +157,7 @@ class ControllerKind:
     """
 
     name: str
-    cls: type
+    cls: type[Any]
     gains: tuple
     pole_options: tuple = ()
     common: tuple = ()
@@ -160,14 +165,14 @@ class ControllerKind:
     aliases: tuple = ()
 
     @property
-    def options(self):
+    def options(self) -> tuple[str, ...]:
         """Every setting this kind accepts."""
         poles = ("pole", "b", "pole_radius") if hasattr(self.cls, "from_poles") else ()
         return tuple(dict.fromkeys(self.gains + poles + self.pole_options + self.common))
 
 
 #: The controllers by canonical key (see the module docstring for the table).
-KINDS = {
+CONTROLLER_KINDS: dict[str, ControllerKind] = {
     "PD": ControllerKind("PD", PD, ("k1", "k2"), ("m", "beta"), ("cart",),
                          dict(pole=-4 + 4j), ("pd",)),
     "COAL": ControllerKind("C-O-A-L", COAL, ("k1", "k2", "k"), (),
@@ -194,19 +199,20 @@ KINDS = {
 }
 
 #: How the thesis (or the benchmark) names each kind.
-NAMES = {key: kind.name for key, kind in KINDS.items()}
+NAMES: dict[str, str] = {key: kind.name for key, kind in CONTROLLER_KINDS.items()}
 #: Other spellings of each kind, lower case (names are matched case-insensitively).
-ALIASES = {alias: key for key, kind in KINDS.items()
-           for alias in (*kind.aliases, " ".join(kind.name.lower().split()))}
+ALIASES: dict[str, str] = {alias: key for key, kind in CONTROLLER_KINDS.items()
+                           for alias in (*kind.aliases, " ".join(kind.name.lower().split()))}
 #: Default settings of each kind (the first figures of ch. 6 and 7, and §6.5's C-O-A-L).
-CONTROLLER_DEFAULTS = {key: dict(kind.defaults) for key, kind in KINDS.items()}
+CONTROLLER_DEFAULTS: dict[str, dict[str, Any]] = {key: dict(kind.defaults)
+                                                  for key, kind in CONTROLLER_KINDS.items()}
 _TEXT_OPTIONS = ("integrator", "observer_sign", "shape", "drive")
 
 
-def controller_kind(name):
-    """The canonical key of a controller name or alias (a key of :data:`KINDS`).
+def controller_kind(name: object) -> str:
+    """The canonical key of a controller name or alias (a key of :data:`CONTROLLER_KINDS`).
 
-    Accepts the keys of :data:`KINDS` and the spellings of :data:`ALIASES`
+    Accepts the keys of :data:`CONTROLLER_KINDS` and the spellings of :data:`ALIASES`
     (the thesis's "C-O-A-L", "new controller", …), in any letter case.
 
     Raises
@@ -221,12 +227,12 @@ def controller_kind(name):
     """
     if isinstance(name, str):
         key = " ".join(name.split())
-        if key in KINDS:
+        if key in CONTROLLER_KINDS:
             return key
         if key.lower() in ALIASES:
             return ALIASES[key.lower()]
-    allowed = ", ".join(f"{k!r}" for k in KINDS)
-    aliases = ", ".join(f"{a!r}" for a in ALIASES if a.upper() not in KINDS)
+    allowed = ", ".join(f"{k!r}" for k in CONTROLLER_KINDS)
+    aliases = ", ".join(f"{a!r}" for a in ALIASES if a.upper() not in CONTROLLER_KINDS)
     raise ValueError(f"controller {name!r}: expected one of {allowed} (or, in any case, "
                      f"{aliases})")
 
@@ -239,7 +245,8 @@ def _parse_spec(spec):
     words = spec.split()
     first = next((i for i, w in enumerate(words) if "=" in w), len(words))
     name, pairs = " ".join(words[:first]), words[first:]
-    if first > 1 and " ".join(name.lower().split()) not in ALIASES | {k.lower(): k for k in KINDS}:
+    known = ALIASES | {k.lower(): k for k in CONTROLLER_KINDS}
+    if first > 1 and " ".join(name.lower().split()) not in known:
         pairs = words[1:]   # "PD -4+4j": a kind and a malformed setting, not a long name
         name = words[0]
     options = {}
@@ -274,28 +281,28 @@ def _pole_from(options, key):
     return options.pop("pole")
 
 
-def controller(kind, **overrides):
+def controller(kind: str, **overrides: Any) -> Any:
     """A fresh controller of ``kind`` with its defaults and any ``overrides``.
 
     Parameters
     ----------
     kind : str
-        A key of :data:`KINDS` ("PD", "COAL", "DF", "PID", "AWPID", "FFPD",
+        A key of :data:`CONTROLLER_KINDS` ("PD", "COAL", "DF", "PID", "AWPID", "FFPD",
         "ADRC"), an alias (:func:`controller_kind`), or a spec with settings as
         in the experiment table, e.g. ``"PD pole=-13+13j"``,
         ``"COAL k1=350 k2=450 k=0.001"``.
     **overrides
         Settings of the kind (they win over the spec's): either its gains (all
-        of ``KINDS[key].gains`` together, e.g. PD's ``k1``, ``k2``), or a pole
+        of ``CONTROLLER_KINDS[key].gains`` together, e.g. PD's ``k1``, ``k2``), or a pole
         (``pole``, ``b`` or ``pole_radius``) and the options of its
         ``from_poles``; plus the settings accepted either way
-        (``KINDS[key].common``: ``friction``, ``cart``, ``integrator``, …).
+        (``CONTROLLER_KINDS[key].common``: ``friction``, ``cart``, ``integrator``, …).
         Defaults: :data:`CONTROLLER_DEFAULTS`.
 
     Returns
     -------
     controller
-        An instance of ``KINDS[key].cls``.
+        An instance of ``CONTROLLER_KINDS[key].cls``.
 
     Raises
     ------
@@ -327,10 +334,10 @@ def controller(kind, **overrides):
     """
     if not isinstance(kind, str):
         raise ValueError(f"controller {kind!r}: expected a name such as "
-                         f"{', '.join(repr(k) for k in KINDS)}")
+                         f"{', '.join(repr(k) for k in CONTROLLER_KINDS)}")
     name, options = _parse_spec(kind)
     key = controller_kind(name)
-    entry = KINDS[key]
+    entry = CONTROLLER_KINDS[key]
     options.update(overrides)
     unknown = sorted(set(options) - set(entry.options))
     if unknown:
@@ -357,7 +364,8 @@ def controller(kind, **overrides):
     return _silently(entry.cls.from_poles)(pole=pole, **settings)
 
 
-def sensing(setting, phase=0.0, rate=None, kind=None):
+def sensing(setting: Sensing | str | None, phase: float = 0.0, rate: float | None = None,
+            kind: str | None = None) -> Sensing:
     """The sensing of a run, from a name or a :class:`~frictionlib.params.Sensing`.
 
     Parameters
@@ -410,10 +418,10 @@ def sensing(setting, phase=0.0, rate=None, kind=None):
 
 
 #: Named references: alias → the experiment table's spelling.
-REFERENCE_ALIASES = {"sine": "sine 0.1 1", "path": "composite"}
+REFERENCE_ALIASES: dict[str, str] = {"sine": "sine 0.1 1", "path": "composite"}
 
 
-def reference(name):
+def reference(name: Reference | str) -> Reference:
     """A reference trajectory from its name in the experiment table, or an alias.
 
     Parameters
@@ -458,3 +466,86 @@ def reference(name):
     if words == ["composite"]:
         return thesis_composite_path()
     raise ValueError(f"reference {name!r}: {allowed}")
+
+
+@dataclass(frozen=True)
+class ControllerSetup:
+    """One controller as the thesis runs it: a kind with a thesis apparatus, and its settings.
+
+    The studies that run the thesis's three controllers side by side (notebook 04
+    on a GMS plant, notebook 08's mismatch sweep) keep a table of these; the
+    control rate, velocity estimate and filter are the thesis's for the kind
+    (:data:`APPARATUS`: §6.3, §6.4.3, §7.4.3; the filter of ERRATA E4).
+
+    Attributes
+    ----------
+    kind : str
+        A key of :data:`APPARATUS` ("PD", "COAL", "DF").
+    label : str
+        Description with gains or poles, as a table prints it.
+    settings : dict
+        Settings for :func:`controller` (a pole, gains); empty: the kind's
+        :data:`CONTROLLER_DEFAULTS`.
+    name : str
+        The name a study's tables use for it (e.g. the thesis's "C-O-A-L");
+        empty: the kind.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is not a key of :data:`APPARATUS` or ``settings`` is not a dict.
+
+    Examples
+    --------
+    >>> new = ControllerSetup("DF", "new controller, poles −10±10i", dict(pole=-10 + 10j))
+    >>> new.name, new.sample_rate, new.velocity_every, new.filter_a
+    ('DF', 5000.0, 25, 60.0)
+    >>> new.make().alpha          # poles −10 ± 10i, eq. (7.47) [N/m]
+    -400.0
+    >>> new.sensing(0.25).encoder_phase
+    0.25
+    """
+
+    kind: str
+    label: str
+    settings: dict[str, Any] = field(default_factory=dict)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in APPARATUS:
+            raise ValueError(f"ControllerSetup: kind {self.kind!r} must be a controller with a "
+                             f"thesis apparatus, one of {', '.join(APPARATUS)}")
+        if not isinstance(self.settings, dict):
+            raise ValueError(f"ControllerSetup {self.kind}: settings = {self.settings!r} must "
+                             "be a dict of controller settings (e.g. dict(pole=-10+10j))")
+        if not self.name:
+            object.__setattr__(self, "name", self.kind)
+
+    @property
+    def apparatus(self) -> Apparatus:
+        """The thesis's rate, velocity estimate and filter for this kind."""
+        return APPARATUS[self.kind]
+
+    @property
+    def sample_rate(self) -> float:
+        """Control rate [Hz]."""
+        return self.apparatus.sample_rate
+
+    @property
+    def velocity_every(self) -> int:
+        """Control cycles per velocity estimate."""
+        return self.apparatus.velocity_every
+
+    @property
+    def filter_a(self) -> float | None:
+        """Velocity filter constant [1/s] (ERRATA E4), None for none."""
+        return self.apparatus.filter_a
+
+    def make(self, friction: Any = None) -> Any:
+        """A fresh controller whose friction model is ``friction`` (None: the simulation's)."""
+        extra = {} if friction is None else {"friction": friction}
+        return controller(self.kind, **self.settings, **extra)
+
+    def sensing(self, phase: float = 0.0) -> Sensing:
+        """The quantised apparatus of this controller at encoder ``phase`` (in [0, 1))."""
+        return sensing(self.kind, phase)

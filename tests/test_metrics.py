@@ -10,7 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from frictionlib import Cart, Sensing, SimulationResult, metrics
+from frictionlib import Cart, Sensing, SimulationResult, Step, metrics, simulate
+from frictionlib.controllers import PD, DynamicFeedback
+from frictionlib.design import dynamic_feedback_gains, lyapunov_P
+from frictionlib.references import thesis_composite_path
 from frictionlib.sensing import apply_dac
 
 DT = 0.01
@@ -286,3 +289,62 @@ def test_tracking_lag_recovers_a_known_delay():
         assert metrics.tracking_lag(run) == pytest.approx(lag, abs=1e-9)
     # The search stops at max_lag: a 0.5 s lag searched up to 0.2 s ends at the bound.
     assert metrics.tracking_lag(run, max_lag=0.2) == pytest.approx(0.2, abs=1e-9)
+
+
+# -- the Lyapunov function of Theorem 7.2 (moved from studies.new_controller) ---------------------
+
+def test_lyapunov_function_matches_its_definition():
+    result = simulate(DynamicFeedback.from_poles(-10 + 10j), Step(0.01), 0.2, 5000,
+                      sensing=Sensing.ideal())
+    U = metrics.lyapunov_function(result)
+    d = result.data.iloc[100]
+    P = lyapunov_P(*dynamic_feedback_gains(-10 + 10j))     # h = 20, l = 0.1, m = 2 kg
+    e = np.array([d.x - d.x_d, d.v - d.v_d])
+    expected = e @ P @ e + 1e9 * (d.z - d.z_hat) ** 2 / 2
+    assert U.U.iloc[100] == pytest.approx(expected, rel=1e-12)  # same arithmetic, rounding only
+
+
+def test_lyapunov_function_needs_the_new_controller():
+    result = simulate(PD.from_poles(-4 + 4j), Step(0.01), 0.1, 250)
+    with pytest.raises(ValueError, match="DynamicFeedback"):
+        metrics.lyapunov_function(result)
+
+
+def test_largest_rise():
+    assert metrics.largest_rise([3, 2, 2, 1]) == 0.0
+    assert metrics.largest_rise([3, 1, 2, 0]) == 1.0
+    with pytest.raises(ValueError):
+        metrics.largest_rise([])
+
+
+# -- velocity estimate, ẑ through reversals, composite paths (moved from studies/) ---------------
+
+def test_velocity_error_in_a_window_and_for_a_blown_up_estimate():
+    d = pd.DataFrame({"t": [0.0, 0.5, 1.0, 1.5], "v": [0.0, 0.1, 0.1, 0.2],
+                      "v_est": [0.0, 0.13, 0.06, 0.2]})
+    err = metrics.velocity_error(d, start=0.5, end=1.0)
+    # errors +0.03 and −0.04 m/s: rms 0.035355…, peak 0.04, over the rms of v (0.1)
+    assert err["rms"] == pytest.approx(math.sqrt((0.03 ** 2 + 0.04 ** 2) / 2), rel=1e-12)
+    assert err["peak"] == pytest.approx(0.04) and err["finite"]
+    assert err["rms_relative"] == pytest.approx(err["rms"] / 0.1, rel=1e-12)
+    d.loc[2, "v_est"] = 1e9                     # an unstable filter's estimate
+    assert metrics.velocity_error(d) == dict(rms=math.inf, peak=math.inf,
+                                             rms_relative=math.inf, finite=False)
+
+
+def test_zhat_sign_changes_skip_zeros_and_start():
+    d = pd.DataFrame({"t": [0.0, 1.0, 2.0, 3.0, 4.0], "v": [0.1, 0.0, -0.1, -0.1, 0.1],
+                      "z_hat": [2e-5, 0.0, -2e-5, -1e-5, 2e-5]})
+    out = metrics.zhat_sign_changes(d)
+    assert (out["z_hat"], out["v"]) == (2, 2)
+    assert out["total_variation"] == pytest.approx(2e-5 + 2e-5 + 1e-5 + 3e-5)
+    assert metrics.zhat_sign_changes(d, start=2.0)["z_hat"] == 1
+
+
+def test_segment_errors_one_rms_per_piece_of_a_composite_path():
+    r = simulate(PD.from_poles(-10 + 10j), thesis_composite_path(), 14.283, 250)
+    seg = metrics.segment_errors(r)
+    assert list(seg.index) == ["Hold from 0 s", "Ramp from 4 s", "Sine from 8 s"]
+    assert np.all(np.isfinite(seg)) and (seg > 0).all()
+    with pytest.raises(ValueError, match="Composite"):
+        metrics.segment_errors(simulate(PD.from_poles(-10 + 10j), Step(0.01), 0.5, 250))

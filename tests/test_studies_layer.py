@@ -96,7 +96,7 @@ def test_studies_define_no_controller():
                 assert not {"reset", "update"} <= methods, f"{rel}: class {node.name}"
 
 
-#: Pieces that moved out of studies/ (issue 11) and where they live now.
+#: Pieces that moved out of studies/ (issues 11 and 22) and where they live now.
 MOVED = {"PID": "controllers", "time_to_reach": "metrics", "breakaway_time": "metrics",
          "tracking_lag": "metrics", "spr_im_g": "design", "min_observer_rate": "design",
          "re_g_printed": "errata", "PrintedFeedforward": "errata",
@@ -106,7 +106,17 @@ MOVED = {"PID": "controllers", "time_to_reach": "metrics", "breakaway_time": "me
          "truth_friction": "labdata:shipped_plant", "truth_cart": "labdata:shipped_plant",
          "lab_directional_plant": "labdata:shipped_plant",
          "idim_as_lugre": "identification:IdimFit.to_lugre",
-         "main": "cli"}          # own_data.main: now `python -m frictionlib emps` (cli.COMMANDS)
+         "main": "cli",          # own_data.main: now `python -m frictionlib emps` (cli.COMMANDS)
+         # issue 22: design maths, model building, measurements and text of notebooks 02–09, and
+         # the one ControllerSetup.
+         "nyquist": "design", "g_poles": "design", "complex_pole_k1": "design",
+         "line_45_k1": "design", "spr_region": "design", "static_error_band": "design",
+         "pd_stop_prediction": "design", "ControllerSetup": "registry",
+         "pid_routh_limit": "design", "dahl_model": "friction", "bristle_segments": "friction",
+         "lyapunov_function": "metrics", "largest_rise": "metrics",
+         "velocity_error": "metrics", "zhat_sign_changes": "metrics",
+         "segment_errors": "metrics", "passivity_bounds": "friction",
+         "dissipation_margin": "friction", "ratio_text": "text"}
 #: Name-to-object lookups replaced by the registry (registry.controller, sensing, reference).
 #: (maps.make_controller stays: it passes names to registry.controller, tests/test_registry.py.)
 REPLACED = ("thesis_sensing", "reference", "coal_sensing", "pd_sensing", "_coal",

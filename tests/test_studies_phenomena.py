@@ -1,12 +1,11 @@
 """Experiments of notebook 02 (frictionlib.studies.phenomena): friction phenomena, ch. 2 and 4."""
 
-import math
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from frictionlib import Cart, LuGre, metrics
+from frictionlib import Cart, LuGre, design, metrics
 from frictionlib import friction as fr
 from frictionlib.studies import phenomena as ph
 
@@ -28,13 +27,7 @@ def test_classical_curves_and_validation():
         ph.classical_curves(v_max=0.0)
 
 
-def test_dahl_is_lugre_with_constant_g_and_no_damping():
-    dahl = ph.dahl_model(P.Fc, P.sigma0)
-    z = np.linspace(-2e-5, 2e-5, 7)
-    v = np.linspace(-0.1, 0.1, 7)
-    # Same formula written twice: only rounding differs.
-    np.testing.assert_allclose(fr.lugre_zdot(dahl, z, v), fr.dahl_zdot(z, v, P.sigma0, P.Fc),
-                               rtol=1e-12, atol=1e-18)
+def test_dahl_saturates_at_fc_and_lugre_reaches_fs():
     d = ph.dahl_vs_lugre()
     # Dahl saturates at F_C, LuGre reaches F_S (minus a little, the oscillation is slow).
     assert d["F_dahl"].abs().max() < P.Fc
@@ -97,7 +90,6 @@ def test_breakaway_versus_rate():
 
 
 def test_pid_hunting_below_the_linear_limit():
-    assert ph.pid_routh_limit(64.0, 11.4) == pytest.approx(512.0)
     hunt = metrics.hunting(ph.pid_step_run(ki=400.0, duration=20.0))
     calm = metrics.hunting(ph.pid_step_run(ki=100.0, duration=20.0))
     assert hunt["reversals"] >= 4 and hunt["amplitude"] > 1e-3     # mm-size limit cycle
@@ -108,30 +100,12 @@ def test_pid_hunting_below_the_linear_limit():
     assert fine["amplitude"] == pytest.approx(hunt["amplitude"], rel=0.01)
 
 
-def test_bristle_segments_exact_against_fine_quadrature():
-    v = np.array([0.003, -0.01, 0.0, 0.2])
-    h = np.array([0.01, 0.003, 0.001, 1e-4])
-    seg = ph.bristle_segments(v, h, 1e-5)
-    fine = ph.bristle_segments(np.repeat(v, 2000), np.repeat(h / 2000, 2000), 1e-5)
-    np.testing.assert_allclose(seg["z"][-1], fine["z"][-1], rtol=1e-10)   # both exact
-    np.testing.assert_allclose(seg["work"].sum(), fine["work"].sum(), rtol=1e-10)
-    with pytest.raises(ValueError):
-        ph.bristle_segments([0.1], [0.0])
-
-
 def test_properties_one_and_two_hold():
     table = ph.check_properties(n_inputs=5, duration=0.3)
     assert table["property1"].all() and table["property2"].all()
 
 
-def test_passivity_bounds_and_search():
-    b = ph.passivity_bounds()
-    assert b["sigma2_needed"] == pytest.approx(495 * 0.15 / 2.0)
-    assert not b["global_holds"]
-    assert 0.01 < b["v_local"] < b["v_margin"] < 0.1
-    # Inside |v| ≤ v_margin the margin is ≥ 0, so cycles there cannot be active.
-    grid = np.linspace(-b["v_margin"] * 0.999, b["v_margin"] * 0.999, 501)
-    assert np.all(ph.dissipation_margin(grid) >= -1e-12)
+def test_passivity_search_finds_an_active_burst_below_the_global_bound():
     search = ph.passivity_search(amplitudes=(1e-3, 1e-2), omegas=(10.0, 1000.0),
                                  bursts=(0.3, 2.0), burst_lengths=(2.0,))
     sines = search[search.family == "sine"]
@@ -140,7 +114,6 @@ def test_passivity_bounds_and_search():
     # With σ2 above the global bound the same burst is dissipative.
     v, h = ph.pulse_cycle(1e-4, 0.5, 2.0, 2e-5)
     assert ph.cycle_work(v, h, friction=LuGre(sigma2=37.2))[-1] > 0
-    assert ph.passivity_bounds(LuGre(sigma2=37.2))["v_margin"] == math.inf
 
 
 # -- definitions made explicit -------------------------------------------------------------------
@@ -291,4 +264,4 @@ def test_classic_pid_hunting(classic_runs):
     thesis_gaps = np.diff(classic_runs["thesis §5.4"]["reversal_times"])
     assert len(thesis_gaps) >= 4 and np.all(np.diff(thesis_gaps[-4:]) > 0)
     # The linear loop s³ + (Kv + σ2) s² + Kp s + Ki (unit mass) is stable: Routh–Hurwitz.
-    assert ph.pid_routh_limit(3.0, 6.0, m=1.0, sigma2=0.4) > 4.0
+    assert design.pid_routh_limit(3.0, 6.0, m=1.0, sigma2=0.4) > 4.0

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -23,37 +25,39 @@ import pandas as pd
 from .. import metrics, text
 from .. import thesis as th
 from ..controllers import COAL
-from ..design import check_pole, pd_gains_from_poles, spr_im_g, spr_re_g
-from ..params import Cart, LuGre, Sensing, validate_number
+from ..design import check_pole, g_poles, pd_gains_from_poles, pd_stop_prediction, static_error_band
+from ..params import Sensing, validate_number
 from ..references import Sine, Step
 from ..simulation import simulate
 
+if TYPE_CHECKING:
+    from ..simulation import SimulationResult
+
 __all__ = ["PD_RATE", "COAL_RATE", "PHASES",
-           "pd_step", "static_error_band", "pd_stop_prediction", "pd_error_vs_poles",
-           "sine_run", "reversal_metrics", "nyquist", "g_poles", "complex_pole_k1", "line_45_k1",
-           "spr_region", "coal_step",
-           "coal_metrics", "phase_spread", "k_effect", "zhat_sign_changes",
+           "pd_step", "pd_error_vs_poles", "sine_run", "reversal_metrics", "coal_step",
+           "coal_metrics", "phase_spread", "k_effect",
            "zhat_through_reversals", "chapter6_table", "chapter6_display", "CH6_IDS",
            "error_text", "pd_gains_text", "g_poles_text", "coal_metrics_text",
            "phase_spread_display"]
 
 #: PD sample rate of §6.3 [Hz].
-PD_RATE = th.APPARATUS["PD"].sample_rate
+PD_RATE: float = th.APPARATUS["PD"].sample_rate
 #: C-O-A-L sample rate of §6.4.3 [Hz] (velocity every 10 cycles, a = 80: thesis.APPARATUS).
-COAL_RATE = th.APPARATUS["COAL"].sample_rate
+COAL_RATE: float = th.APPARATUS["COAL"].sample_rate
 #: Encoder phases over which quantised results are spread (ERRATA "Not given").
-PHASES = (0.0, 0.25, 0.5, 0.75)
+PHASES: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75)
 #: Rows of the thesis experiment table that belong to chapter 6.
-CH6_IDS = ("pd_4_10cm", "pd_13_10cm", "pd_13_1cm", "pd_20_1cm", "pd_20_1cm_u", "pd_2_4_sine",
-           "pd_13_sine", "coal_10cm", "coal_10cm_u", "coal_1cm", "coal_1cm_vs_pd",
-           "coal_k100_u", "coal_k100_slow", "coal_sine")
+CH6_IDS: tuple[str, ...] = ("pd_4_10cm", "pd_13_10cm", "pd_13_1cm", "pd_20_1cm", "pd_20_1cm_u",
+                            "pd_2_4_sine", "pd_13_sine", "coal_10cm", "coal_10cm_u", "coal_1cm",
+                            "coal_1cm_vs_pd", "coal_k100_u", "coal_k100_slow", "coal_sine")
 
 
 # --------------------------------------------------------------------------------------
 # PD baseline (§6.3)
 # --------------------------------------------------------------------------------------
 
-def pd_step(pole, step=0.1, duration=5.0, sample_rate=PD_RATE, sensing=None):
+def pd_step(pole: complex, step: float = 0.1, duration: float = 5.0, sample_rate: float = PD_RATE,
+            sensing: Sensing | str | None = None) -> SimulationResult:
     """PD (gains of eq. 6.2 for ``pole``) on a step of ``step`` [m].
 
     Parameters
@@ -82,69 +86,9 @@ def pd_step(pole, step=0.1, duration=5.0, sample_rate=PD_RATE, sensing=None):
                     sensing=th.sensing(sensing, kind="PD"))
 
 
-def static_error_band(k1, step, friction=None):
-    """Where a PD can stop: |e| between F_C/k1 and F_S/k1 (as % of ``step``).
-
-    A cart at rest with error e feels the spring force k1 |e|; it stays stuck
-    while that is below the break-away force F_S, so |e| ≤ F_S/k1 is a bound.
-    F_C/k1 is where a slow (well-damped) approach stops; an underdamped one
-    overshoots it (see :func:`pd_stop_prediction`). Ideal sensing; the PD's
-    damping term vanishes at rest.
-
-    Returns
-    -------
-    dict
-        ``low``, ``high`` [m] and ``low_pct``, ``high_pct`` [% of |step|].
-    """
-    friction = LuGre() if friction is None else friction
-    k1 = validate_number("static_error_band", "k1", k1, low=0, low_open=True,
-                         allowed="k1 must be > 0 N/m")
-    step = validate_number("static_error_band", "step", step, allowed="step in m")
-    if step == 0:
-        raise ValueError("static_error_band: step must be non-zero (m)")
-    low, high = friction.Fc / k1, friction.Fs / k1
-    return {"low": low, "high": high, "low_pct": min(100.0, 100 * low / abs(step)),
-            "high_pct": min(100.0, 100 * high / abs(step))}
-
-
-def pd_stop_prediction(pole, step, friction=None, m=None, beta=None):
-    """Where a PD step stops, from Coulomb friction alone (ideal sensing).
-
-    While sliding, the distance to go d obeys ``m d̈ + (k2 + σ2) ḋ + k1 d = F_C``
-    — with k2 from eq. (6.2), k2 + σ2 = 2 m b1 — a damped oscillator about
-    d* = F_C/k1 with the design poles; the cart stops (and sticks, as
-    k1 d < F_S) at its first extremum,
-    ``d* − (|step| − d*) exp(−π ζ/√(1 − ζ²))``, ζ = b1/√(b1² + b2²). If it
-    overshoots the target with k1 |d| ≥ F_S it swings back about −d*, and so
-    on. If k1 |step| < F_S the cart never breaks away (error = the step).
-    Ignores the voltage limit and the Stribeck excess F_S − F_C.
-
-    Returns
-    -------
-    dict
-        ``error`` [m] (distance still to go, negative past the target) and
-        ``percent`` [% of |step|] of the predicted stop.
-    """
-    friction = LuGre() if friction is None else friction
-    b1, b2 = check_pole(pole)
-    k1, _ = pd_gains_from_poles(pole, m)
-    step = abs(validate_number("pd_stop_prediction", "step", step, allowed="step in m"))
-    if step == 0:
-        raise ValueError("pd_stop_prediction: step must be non-zero (m)")
-    d_star = friction.Fc / k1
-    zeta = b1 / math.hypot(b1, b2)
-    decay = 0.0 if zeta >= 1 else math.exp(-math.pi * zeta / math.sqrt(1 - zeta * zeta))
-    d = step
-    for _ in range(100):  # each half-swing shrinks |d| by the factor `decay`
-        if k1 * abs(d) < friction.Fs:
-            break
-        centre = math.copysign(d_star, d)
-        d = centre - (d - centre) * decay
-    return {"error": d, "percent": 100.0 * d / step}
-
-
-def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01), duration=5.0,
-                      sensing=None):
+def pd_error_vs_poles(b: Sequence[float] = (3, 4, 6, 8, 10, 13, 16, 20, 25, 30),
+                      steps: Sequence[float] = (0.1, 0.01), duration: float = 5.0,
+                      sensing: Sensing | str | None = None) -> pd.DataFrame:
     """Steady-state error of the PD against pole placement on the 45° line −b ± b i.
 
     Returns
@@ -152,7 +96,7 @@ def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01),
     pandas.DataFrame
         One row per (b, step): ``b`` [1/s], ``step`` [m], ``k1`` [N/m],
         ``k2`` [N·s/m], ``error_pct`` (|mean error| over the last second, % of
-        the step), ``band_low_pct``, ``band_high_pct`` (:func:`static_error_band`),
+        the step), ``band_low_pct``, ``band_high_pct`` (:func:`.design.static_error_band`),
         ``saturation`` (fraction of samples at the 24 V limit).
     """
     rows = []
@@ -170,8 +114,9 @@ def pd_error_vs_poles(b=(3, 4, 6, 8, 10, 13, 16, 20, 25, 30), steps=(0.1, 0.01),
     return pd.DataFrame(rows)
 
 
-def sine_run(controller, amplitude=0.1, omega=1.0, duration=4 * math.pi, sample_rate=PD_RATE,
-             sensing=None):
+def sine_run(controller: Any, amplitude: float = 0.1, omega: float = 1.0,
+             duration: float = 4 * math.pi, sample_rate: float = PD_RATE,
+             sensing: Sensing | str | None = None) -> SimulationResult:
     """Track ``amplitude·sin(ω t)`` [m] (thesis: 0.1 sin t) for two periods by default.
 
     ``sensing="quantised"`` is the apparatus of the controller's kind (C-O-A-L:
@@ -182,7 +127,7 @@ def sine_run(controller, amplitude=0.1, omega=1.0, duration=4 * math.pi, sample_
                     sensing=th.sensing(sensing, kind=kind))
 
 
-def reversal_metrics(result, start=2.0):
+def reversal_metrics(result: SimulationResult, start: float = 2.0) -> dict[str, float]:
     """What figs. 6.6–6.8 and 6.23–6.24 show, as numbers (after the start-up ``start`` s).
 
     Returns
@@ -198,64 +143,12 @@ def reversal_metrics(result, start=2.0):
 
 
 # --------------------------------------------------------------------------------------
-# SPR (Theorem 6.2, §6.4.1)
-# --------------------------------------------------------------------------------------
-
-def nyquist(k1, k2, omega=None, friction=None, m=None):
-    """Re and Im of G(iω) over ω [rad/s] (default 10⁻² … 10⁶, 2 000 points).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``omega`` [rad/s], ``re``, ``im`` [-] (G is dimensionless: σ0 and
-        k1 are both N/m).
-    """
-    omega = np.logspace(-2, 6, 2000) if omega is None else np.asarray(omega, dtype=float)
-    return pd.DataFrame({"omega": omega, "re": spr_re_g(omega, k1, k2, friction, m),
-                         "im": spr_im_g(omega, k1, k2, friction, m)})
-
-
-def g_poles(k1, k2, m=None):
-    """Poles of G(s): roots of m s² + k2 s + k1 [1/s] (complex when k1 > k2²/(4m))."""
-    m = Cart().m if m is None else m
-    return np.roots([m, k2, k1])
-
-
-def complex_pole_k1(k2, m=None):
-    """Smallest k1 [N/m] for complex poles of G: k2²/(4m) (thesis "≈ 20 000" at k2 ≈ 400)."""
-    m = Cart().m if m is None else m
-    return k2 * k2 / (4.0 * m)
-
-
-def line_45_k1(k2, m=None):
-    """k1 [N/m] that puts the poles of G on the 45° line: k2²/(2m) (thesis "≈ 40 000")."""
-    m = Cart().m if m is None else m
-    return k2 * k2 / (2.0 * m)
-
-
-def spr_region(k1_values, k2_values, omega=None, friction=None, m=None):
-    """Numeric SPR test of Theorem 6.1 on a (k2, k1) grid.
-
-    Returns
-    -------
-    ndarray of bool, shape (len(k2_values), len(k1_values))
-        True where k1, k2 > 0 and min over ω of Re G(iω) > 0 (ω: 10⁻³ … 10⁷,
-        400 points).
-    """
-    omega = np.logspace(-3, 7, 400) if omega is None else np.asarray(omega, dtype=float)
-    k1 = np.asarray(k1_values, dtype=float)[None, :, None]
-    k2 = np.asarray(k2_values, dtype=float)[:, None, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        re = spr_re_g(omega[None, None, :], k1, k2, friction, m)
-    return (re.min(axis=2) > 0) & (k1[..., 0] > 0) & (k2[..., 0] > 0)
-
-
-# --------------------------------------------------------------------------------------
 # C-O-A-L (§6.4–6.5)
 # --------------------------------------------------------------------------------------
 
-def coal_step(k1=350.0, k2=450.0, k=1e-3, step=0.1, duration=5.0, sample_rate=COAL_RATE,
-              sensing=None, phase=0.0):
+def coal_step(k1: float = 350.0, k2: float = 450.0, k: float = 1e-3, step: float = 0.1,
+              duration: float = 5.0, sample_rate: float = COAL_RATE,
+              sensing: Sensing | str | None = None, phase: float = 0.0) -> SimulationResult:
     """C-O-A-L, eqs. (6.4)–(6.6), on a step of ``step`` [m].
 
     Parameters
@@ -280,7 +173,7 @@ def coal_step(k1=350.0, k2=450.0, k=1e-3, step=0.1, duration=5.0, sample_rate=CO
                     sensing=th.sensing(sensing, phase, kind="COAL"))
 
 
-def coal_metrics(result, window=1.0):
+def coal_metrics(result: SimulationResult, window: float = 1.0) -> dict[str, float]:
     """Regulator metrics of figs. 6.16–6.22 as a flat dict.
 
     ``error_pct`` (mean error over the last ``window`` s, % of the step),
@@ -296,7 +189,9 @@ def coal_metrics(result, window=1.0):
             "rise_time": metrics.rise_time(result)}
 
 
-def phase_spread(run, phases=PHASES, measure=coal_metrics):
+def phase_spread(run: Callable[[float], SimulationResult], phases: Sequence[float] = PHASES,
+                 measure: Callable[[SimulationResult], Mapping[str, float]] = coal_metrics
+                 ) -> pd.DataFrame:
     """``measure(run(phase))`` for each encoder phase, as a DataFrame (one row per phase)."""
     rows = []
     for ph in phases:
@@ -306,7 +201,9 @@ def phase_spread(run, phases=PHASES, measure=coal_metrics):
     return pd.DataFrame(rows)
 
 
-def k_effect(ks=(1e-3, 1e-5), k1=350.0, k2=450.0, step=0.1, duration=5.0, sensing=None):
+def k_effect(ks: Sequence[float] = (1e-3, 1e-5), k1: float = 350.0, k2: float = 450.0,
+             step: float = 0.1, duration: float = 5.0,
+             sensing: Sensing | str | None = None) -> dict[str, Any]:
     """Fig. 6.9: the C-O-A-L step response for several observer gains k [1/s].
 
     Returns
@@ -322,29 +219,8 @@ def k_effect(ks=(1e-3, 1e-5), k1=350.0, k2=450.0, step=0.1, duration=5.0, sensin
     return {"results": results, "max_dx": max_dx}
 
 
-def zhat_sign_changes(result, start=0.0):
-    """How rough ẑ is through velocity reversals (figs. 6.10–6.11), after ``start`` [s].
-
-    Returns
-    -------
-    dict
-        ``z_hat`` and ``v``: number of sign changes of ẑ and of the true
-        velocity (zeros skipped; a smooth observer changes sign once per
-        reversal); ``total_variation``: Σ|Δẑ| [m] (a smooth ẑ swings
-        2 F_S/σ0 ≈ 43 µm per reversal).
-    """
-    d = result.data[result.data.t >= start]
-
-    def changes(x):
-        s = np.sign(x[x != 0])
-        return int(np.count_nonzero(np.diff(s)))
-
-    zh = d.z_hat.to_numpy()
-    return {"z_hat": changes(zh), "v": changes(d.v.to_numpy()),
-            "total_variation": float(np.sum(np.abs(np.diff(zh))))}
-
-
-def zhat_through_reversals(k1=300.0, k2=450.0, phase=0.0, duration=4 * math.pi):
+def zhat_through_reversals(k1: float = 300.0, k2: float = 450.0, phase: float = 0.0,
+                           duration: float = 4 * math.pi) -> dict[str, Any]:
     """Figs. 6.10–6.11: C-O-A-L tracking 0.1 sin t; ẑ under three kinds of sensing.
 
     Returns
@@ -377,7 +253,7 @@ def _pole_text(pole, fmt="g"):
     return f"{text.fmt_number(pole.real, fmt)} ± {text.fmt_number(abs(pole.imag), fmt)}i"
 
 
-def error_text(error, window=1.0):
+def error_text(error: float, window: float = 1.0) -> str:
     """A signed steady-state error in % of the step: "−28.3 %" (short of the target).
 
     Parameters
@@ -409,7 +285,7 @@ def error_text(error, window=1.0):
     return text.fmt_quantity(pct, "%", "+.3g", missing=text.DASH)
 
 
-def pd_gains_text(pole, m=None):
+def pd_gains_text(pole: complex, m: float | None = None) -> str:
     """The PD gains of eq. (6.2) for ``pole`` [1/s], as one line.
 
     Examples
@@ -422,8 +298,8 @@ def pd_gains_text(pole, m=None):
             f"k2 = {text.fmt_quantity(k2, 'N·s/m', '.1f')}")
 
 
-def g_poles_text(k1, k2, m=None):
-    """The poles of G(s) (:func:`g_poles`) [1/s] as text, and what they make of the approach.
+def g_poles_text(k1: float, k2: float, m: float | None = None) -> str:
+    """G(s)'s poles (:func:`.design.g_poles`) [1/s] as text, and what they make of the approach.
 
     Examples
     --------
@@ -439,7 +315,7 @@ def g_poles_text(k1, k2, m=None):
     return f"{text.fmt_number(fast)} and {text.fmt_number(slow)} 1/s: real, over-damped"
 
 
-def coal_metrics_text(result, window=1.0):
+def coal_metrics_text(result: SimulationResult, window: float = 1.0) -> str:
     """:func:`coal_metrics` of a run as one line of text.
 
     The error is signed (:func:`error_text`); a rise time the run never
@@ -476,7 +352,7 @@ def _amplitude_text(a):
     return "no limit cycle" if a == 0 else text.fmt_quantity(a, "µm", ".0f", scale=1e6)
 
 
-def phase_spread_display(spread, duration=None):
+def phase_spread_display(spread: pd.DataFrame, duration: float | None = None) -> pd.DataFrame:
     """:func:`phase_spread` of :func:`coal_metrics` as a reader sees it: every cell text.
 
     Parameters
@@ -507,9 +383,10 @@ def phase_spread_display(spread, duration=None):
      'rise_time': 'never reached (stays below 90 % of the step in the 5 s run)'}
     """
     why = _never_why("rise_time", duration)
-    formats = {"phase": ".2f", "error_pct": "+.2f", "du_rms": ".3f", "saturation": ".3f",
-               "amplitude": _amplitude_text,
-               "rise_time": lambda t: text.fmt_quantity(t, "s", ".2f", why=why)}
+    formats: dict[str, str | Callable[[Any], str]] = {
+        "phase": ".2f", "error_pct": "+.2f", "du_rms": ".3f", "saturation": ".3f",
+        "amplitude": _amplitude_text,
+        "rise_time": lambda t: text.fmt_quantity(t, "s", ".2f", why=why)}
     return text.frame_text(spread, formats={c: f for c, f in formats.items()
                                             if c in spread.columns})
 
@@ -541,7 +418,8 @@ def _why(holds_ideal, holds_quantised, ideal, q):
             "(notebook 08 tries a friction mismatch)")
 
 
-def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
+def chapter6_table(phases: Sequence[float] = (0.0, 0.5),
+                   ids: Sequence[str] = CH6_IDS) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Run the thesis table's chapter-6 rows (ideal and quantised over ``phases``).
 
     The runs are those of :func:`frictionlib.thesis.reproduce` (``keep_runs=True``,
@@ -582,7 +460,9 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
         exp = experiments[i]
         ideal, q_med, q = values[i]
         shown, scale = th.shown_unit(exp.unit)
-        if exp.predicate in ("lt_row", "gt_row"):
+        t_ideal: float | None
+        t_q: float | None
+        if exp.predicate in ("lt_row", "gt_row") and exp.compare_with is not None:
             t_ideal, t_q = values[exp.compare_with][0], values[exp.compare_with][1]
             thesis = f"{'<' if exp.predicate == 'lt_row' else '>'} {exp.compare_with}"
         else:
@@ -601,7 +481,7 @@ def chapter6_table(phases=(0.0, 0.5), ids=CH6_IDS):
     return pd.DataFrame(rows), {i: runs[i] for i in ids}
 
 
-def chapter6_display(table):
+def chapter6_display(table: pd.DataFrame) -> pd.DataFrame:
     """:func:`chapter6_table` as a reader sees it: units, words, "agrees" / "differs".
 
     Parameters
