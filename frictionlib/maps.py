@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from . import metrics, registry
-from .params import LuGre, Sensing
+from .params import LuGre, Rig, Sensing
 from .references import Step
 from .simulation import (
     SimulationError,
@@ -53,6 +53,7 @@ if TYPE_CHECKING:
     from matplotlib.collections import QuadMesh
     from numpy.typing import ArrayLike
 
+    from .distributions import PlantSample
     from .friction import FrictionModel
     from .params import Cart
     from .references import Reference
@@ -130,7 +131,8 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
              cart: Cart | None = None, window: float = 1.0, record_rate: float = 1000.0,
              block: int = 256, engine: str = "auto",
              progress: Callable[[int, int], object] | None = None,
-             max_record_bytes: float | None = None) -> pd.DataFrame:
+             max_record_bytes: float | None = None, rig: Rig | None = None,
+             plants: Sequence[PlantSample] | None = None) -> pd.DataFrame:
     """Regulator metrics over a grid of controller parameters.
 
     Parameters
@@ -176,6 +178,12 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
     max_record_bytes : float, optional
         Memory one block may take [bytes]; default
         :func:`frictionlib.simulation.memory_limit`.
+    rig : Rig, optional
+        What the real apparatus adds to the plant (:class:`~frictionlib.params.Rig`).
+    plants : sequence of PlantSample, optional
+        Plants drawn from a :class:`~frictionlib.distributions.PlantDistribution`: each
+        grid point runs on every plant (and every phase); the medians and spreads are over
+        all of them. Replaces ``plant_friction`` and ``rig`` (give one or the other).
 
     Returns
     -------
@@ -227,12 +235,23 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
     if not phase_list:
         raise ValueError("gain_map: phases is empty")
     sensings = [sensing.replace(encoder_phase=p) for p in phase_list]
+    if plants is not None:
+        plants = list(plants)
+        if not plants:
+            raise ValueError("gain_map: plants is empty (draw some with "
+                             "PlantDistribution.sample)")
+        if plant_friction is not None or rig is not None:
+            raise ValueError("gain_map: give plants, or plant_friction and rig, not both")
+        variants = [(s, q) for q in plants for s in sensings]
+    else:
+        variants = [(s, None) for s in sensings]
     record_every = max(1, int(round(sample_rate / record_rate)))
     block = int(block)
     if block < 1:
         raise ValueError(f"gain_map: block = {block} must be >= 1")
     # Size before work: as many runs per block as the memory limit allows (at least one).
-    z_size = max(getattr(p, "n_blocks", 1) for p in (friction, plant_friction))
+    frictions = [friction, plant_friction] + [q.friction for _, q in variants if q is not None]
+    z_size = max(getattr(p, "n_blocks", 1) for p in frictions)
     check_record_size(duration, sample_rate, record_every=record_every, engine="auto",
                       max_record_bytes=max_record_bytes, owner="gain_map", z_size=z_size)
     one = estimate_record_bytes(duration, sample_rate, record_every=record_every,
@@ -240,7 +259,7 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
     block = max(1, min(block, int(memory_limit(max_record_bytes)[0] // one)))
     make_controller(kind, **fixed, **dict(zip(names, points[0])))  # fail early on bad kind/args
 
-    scenarios = [(i, j) for i in range(len(points)) for j in range(len(sensings))]
+    scenarios = [(i, j) for i in range(len(points)) for j in range(len(variants))]
     rows: list[list[dict[str, float]]] = [[] for _ in points]
     diverged = np.zeros(len(points))
     finished = 0  # scenarios whose metrics are in rows (whole blocks)
@@ -249,11 +268,15 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
             chunk = scenarios[b0:b0 + block]
             controllers = [make_controller(kind, **fixed, **dict(zip(names, points[i])))
                            for i, _ in chunk]
+            drawn = [variants[j][1] for _, j in chunk]
+            plant_kw = (dict(plant_friction=plant_friction, rig=rig) if plants is None else
+                        dict(plant_friction=[q.friction for q in drawn],
+                             plant_cart=[q.cart for q in drawn], rig=[q.rig for q in drawn]))
             results = simulate_batch(controllers, reference, duration, sample_rate,
-                                     sensing=[sensings[j] for _, j in chunk], friction=friction,
-                                     plant_friction=plant_friction, cart=cart,
-                                     record_every=record_every, engine=engine, errors="return",
-                                     max_record_bytes=max_record_bytes)
+                                     sensing=[variants[j][0] for _, j in chunk],
+                                     friction=friction, cart=cart, record_every=record_every,
+                                     engine=engine, errors="return",
+                                     max_record_bytes=max_record_bytes, **plant_kw)
             metrics_of_block = [None if isinstance(r, SimulationError) else
                                 _run_metrics(r, window) for r in results]
             for (i, _), m in zip(chunk, metrics_of_block):
@@ -266,16 +289,19 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
                 progress(min(b0 + block, len(scenarios)), len(scenarios))
     except KeyboardInterrupt:
         # Ctrl-C: the grid points whose runs all finished, as the table they make.
-        done = finished // len(sensings)
-        frame = _table(names, points[:done], rows[:done], diverged[:done], phases, sensings)
+        done = finished // len(variants)
+        frame = _table(names, points[:done], rows[:done], diverged[:done],
+                       phases is not None or plants is not None, len(variants))
         frame.attrs.update(interrupted=True, block=block, elapsed_s=time.perf_counter() - start)
         raise SimulationInterrupted(
             f"gain_map was interrupted (Ctrl-C or the stop button) after {done} of "
             f"{len(points)} grid points; their table is this exception's .partial (in a "
             "notebook: import sys; sys.last_value.partial)", frame) from None
 
-    frame = _table(names, points, rows, diverged, phases, sensings)
-    frame.attrs.update(kind=kind if isinstance(kind, str) else getattr(kind, "__name__", "make"),
+    frame = _table(names, points, rows, diverged, phases is not None or plants is not None,
+                   len(variants))
+    frame.attrs.update(rig=rig, plants=None if plants is None else len(plants),
+                       kind=kind if isinstance(kind, str) else getattr(kind, "__name__", "make"),
                        grid=names, fixed=fixed, reference=reference, duration=duration,
                        sample_rate=sample_rate, sensing=sensing, phases=tuple(phase_list),
                        window=window, record_every=record_every, block=block,
@@ -283,16 +309,16 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
     return frame
 
 
-def _table(names, points, rows, diverged, phases, sensings):
-    """The map's DataFrame from the metrics of each point's runs."""
+def _table(names, points, rows, diverged, spreads, runs_per_point):
+    """The map's DataFrame from the metrics of each point's runs (with their spreads)."""
     table = {name: [p[k] for p in points] for k, name in enumerate(names)}
     for metric in METRICS:
         values = [np.array([r[metric] for r in runs], dtype=float) for runs in rows]
         values = [v[~np.isnan(v)] for v in values]
         table[metric] = [float(np.median(v)) if len(v) else math.nan for v in values]
-        if phases is not None:
+        if spreads:
             table[metric + "_spread"] = [_spread(v) for v in values]
-    table["diverged"] = np.asarray(diverged, dtype=float) / len(sensings)
+    table["diverged"] = np.asarray(diverged, dtype=float) / runs_per_point
     return pd.DataFrame(table)
 
 

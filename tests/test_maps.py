@@ -141,3 +141,25 @@ def test_notebook_maps_and_readings_on_small_grids():
         plt.close(fig)
     # The C-O-A-L reading names the SPR line's value from the model, not a typed number.
     assert f"{spr_boundary(LuGre(), 2.0):.1f}" in mn.read_coal_map(cases[1][0])[0]
+
+
+def test_a_map_over_drawn_plants_takes_the_median_and_spread_over_them():
+    # Each grid point runs on every drawn plant: the map's median and spread are those of
+    # the single runs (the same records: simulate_batch equals simulate, tests/test_engine.py).
+    from frictionlib.distributions import PlantDistribution, Spread
+    from frictionlib.params import Rig
+
+    plants = PlantDistribution(friction=Spread(0.3), delay=(0.0, 2e-3)).sample(5, seed=2)
+    m = gain_map("pd", {"k1": [676.0], "k2": [47.4]}, duration=1.0, sample_rate=1000.0,
+                 plants=plants)
+    errors = [metrics.steady_state_error(simulate(PD(676.0, 47.4), Step(0.01), 1.0, 1000.0,
+                                                  sensing=Sensing.quantised(),
+                                                  plant_friction=p.friction, plant_cart=p.cart,
+                                                  rig=p.rig), window=1.0)["error"]
+              for p in plants]
+    assert m.ss_error_m[0] == pytest.approx(np.median(errors), rel=1e-12, abs=1e-15)
+    assert m.ss_error_m_spread[0] == pytest.approx(np.ptp(errors), rel=1e-12, abs=1e-15)
+    with pytest.raises(ValueError, match="not both"):
+        gain_map("pd", {"k1": [676.0], "k2": [47.4]}, plants=plants, rig=Rig(delay=1e-3))
+    with pytest.raises(ValueError, match="plants is empty"):
+        gain_map("pd", {"k1": [676.0], "k2": [47.4]}, plants=[])
