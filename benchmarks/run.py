@@ -8,7 +8,9 @@ against the same loop with the plant integrated by scipy's Radau (rtol 1e-10,
 analytic Jacobian), and the max |Δx| to Radau under ideal sensing; batches of
 1 to 1 000 such runs on all cores, a 50 × 50 gain map of 3 s runs, and the
 first compiled call in a fresh process with the warm cache and cold; the same run on the
-elasto-plastic and GMS plants in both engines, and the elasto-plastic plant against Radau.
+elasto-plastic and GMS plants in both engines, and the elasto-plastic plant against Radau;
+every plant option of params.Rig (delay, compliant belt, ripple, amplifier and encoder
+faults) against the plain compiled run of the same scenario.
 Prints a Markdown table and writes the same figures to a JSON file. What a learner waits
 for after moving a slider is measured in a real browser by ``benchmarks/latency.py`` (the
 README's panel latency table); ``--panels`` here times the panels' Python side only.
@@ -193,6 +195,45 @@ def bench_single(repeats, radau_seconds):
              f"{dx * 1e6:.3f} µm", "≤ 2 µm", dx <= 2e-6),
             (f"max |Δx| compiled engine vs Radau, ideal sensing, {radau_seconds:g} s",
              f"{dx_comp * 1e6:.3f} µm", "≤ 2 µm", dx_comp <= 2e-6)]
+    return figures, rows
+
+
+def bench_rig(repeats):
+    """Each plant option of params.Rig against the plain compiled run of the same scenario.
+
+    The scenario: C-O-A-L at 3 kHz, velocity every 10 cycles filtered (a = 80), quantised
+    sensing, 20 s of 0.1 sin t, every 10th sample recorded (so that the loop, not building the
+    record, is what is timed); the issue's target: each option at most 2x the plain run.
+    """
+    from frictionlib.controllers import COAL
+    from frictionlib.params import Amplifier, EncoderFaults, Rig, Ripple, Transmission
+
+    options = {"plain": None, "delay 1 ms": Rig(delay=1e-3),
+               "delay 2.5 periods": Rig(delay=2.5 / 3000),
+               "compliant belt": Rig(transmission=Transmission()),
+               "friction ripple": Rig(ripple=Ripple()),
+               "amplifier faults": Rig(amplifier=Amplifier(0.05, 0.1, -0.05)),
+               "encoder faults": Rig(encoder_faults=EncoderFaults(rate=0.01, seed=1))}
+    sensing = fl.Sensing.quantised(velocity_every=10, filter_a=80.0)
+
+    def run(rig):
+        return fl.simulate(COAL(), fl.Sine(0.1, 1.0), 20.0, 3000.0, sensing=sensing, rig=rig,
+                           engine="compiled", record_every=10)
+
+    for rig in options.values():  # compile and load every plant kind first
+        run(rig)
+    figures, rows, plain = {}, [], None
+    for name, rig in options.items():
+        t, _ = timed(lambda rig=rig: run(rig), repeats)
+        plain = t if plain is None else plain
+        ratio = t / plain
+        key = name.replace(" ", "_").replace(".", "_")
+        figures[f"rig_{key}_20s_3kHz_s"] = t
+        figures[f"rig_{key}_ratio"] = ratio
+        rows.append((f"rig option: {name} (C-O-A-L, 20 s at 3 kHz, compiled)",
+                     f"{t * 1e3:.1f} ms ({ratio:.2f}x plain)",
+                     "≤ 2x the plain run" if name != "plain" else "",
+                     None if name == "plain" else ratio <= 2.0))
     return figures, rows
 
 
@@ -478,6 +519,7 @@ def main():
                 lambda: bench_batches((1, 100) if args.quick else (1, 100, 1000),
                                       1.0 if args.quick else 10.0, 10),
                 lambda: bench_map(10 if args.quick else 50),
+                lambda: bench_rig(3 if args.quick else 7),
                 bench_compile]
     if args.suite:
         sections.append(bench_suite)
