@@ -199,59 +199,75 @@ def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=Fal
     ``raise_errors`` a SimulationError of the Python loop propagates at once (a single run:
     its traceback stays the loop's).
     """
-    cases, dt, state = prepared.cases, prepared.dt, prepared.state
-    owner = prepared.owner
+    cases = prepared.cases
     records = [None] * len(cases)
-    partial_ids = set()
-    kernel_ids = [i for i, c in enumerate(cases) if c.engine == "compiled"]
-    python_ids = [i for i, c in enumerate(cases) if c.engine != "compiled"]
-    current = None
+    running = []  # the scenarios being run when a Ctrl-C lands
     try:
+        kernel_ids = [i for i, c in enumerate(cases) if c.engine == "compiled"]
         if kernel_ids:
-            kernel = kernel_module()
-            scenarios = []
-            for i in kernel_ids:
-                case = cases[i]
-                _call_controller(case.controller, "reset", (dt,), owner, state)
-                scenarios.append(kernel.Scenario(case.controller, case.plant, case.plant_cart,
-                                                 case.sensing, dt, state, case.z_bound,
-                                                 external_force, case.rig))
-            current = kernel_ids
-            for i, r in zip(kernel_ids, kernel.compiled_runs(
-                    scenarios, prepared.times, prepared.ref_arrays, prepared.record_every,
-                    progress)):
-                records[i] = r
+            _run_in_kernel(prepared, kernel_ids, records, running, external_force, progress)
+        python_ids = [i for i, c in enumerate(cases) if c.engine != "compiled"]
         for done, i in enumerate(python_ids, 1):
-            current = [i]
-            case = cases[i]
-            _call_controller(case.controller, "reset", (dt,), owner, state)
-            try:
-                records[i] = python_run(case.controller, prepared.times, prepared.ref_arrays,
-                                        dt, case.sensing, case.plant_cart, case.plant,
-                                        prepared.initial_state(i), external_force,
-                                        case.z_bound, prepared.record_every, case.rig)
-            except SimulationError as error:
-                if raise_errors:
-                    raise
-                records[i] = error
+            _run_in_python(prepared, i, records, running, external_force, raise_errors)
             if progress is not None:
                 progress(done, len(python_ids), "scenarios")
-        current = None
     except KeyboardInterrupt as stop:
-        if current is not None:
-            partial = getattr(stop, "partial_records", None)
-            if partial is None and getattr(stop, "partial_record", None) is not None:
-                partial = [stop.partial_record]
-            for i, r in zip(current, partial or []):
-                records[i] = r
-                if isinstance(r, dict):
-                    partial_ids.add(i)
-        return records, stop, partial_ids
+        return records, stop, _keep_partial(stop, running, records)
     if raise_errors:
         for r in records:
             if isinstance(r, SimulationError):
                 raise r
-    return records, None, partial_ids
+    return records, None, set()
+
+
+def _run_in_kernel(prepared, ids, records, running, external_force, progress):
+    """The scenarios ``ids`` side by side in the compiled kernel (their records into
+    ``records``); ``running`` holds them while they run."""
+    kernel = kernel_module()
+    scenarios = []
+    for i in ids:
+        case = prepared.cases[i]
+        _call_controller(case.controller, "reset", (prepared.dt,), prepared.owner,
+                         prepared.state)
+        scenarios.append(kernel.Scenario(case.controller, case.plant, case.plant_cart,
+                                         case.sensing, prepared.dt, prepared.state,
+                                         case.z_bound, external_force, case.rig))
+    running[:] = ids
+    for i, r in zip(ids, kernel.compiled_runs(scenarios, prepared.times, prepared.ref_arrays,
+                                              prepared.record_every, progress)):
+        records[i] = r
+    running.clear()
+
+
+def _run_in_python(prepared, i, records, running, external_force, raise_errors):
+    """Scenario ``i`` in the Python loop; its SimulationError is its record unless
+    ``raise_errors``."""
+    case = prepared.cases[i]
+    running[:] = [i]
+    _call_controller(case.controller, "reset", (prepared.dt,), prepared.owner, prepared.state)
+    try:
+        records[i] = python_run(case.controller, prepared.times, prepared.ref_arrays,
+                                prepared.dt, case.sensing, case.plant_cart, case.plant,
+                                prepared.initial_state(i), external_force, case.z_bound,
+                                prepared.record_every, case.rig)
+    except SimulationError as error:
+        if raise_errors:
+            raise
+        records[i] = error
+    running.clear()
+
+
+def _keep_partial(stop, running, records):
+    """After a Ctrl-C: the records of the scenarios then running, as far as they got."""
+    partial = getattr(stop, "partial_records", None)
+    if partial is None and getattr(stop, "partial_record", None) is not None:
+        partial = [stop.partial_record]
+    partial_ids = set()
+    for i, r in zip(running, partial or []):
+        records[i] = r
+        if isinstance(r, dict):
+            partial_ids.add(i)
+    return partial_ids
 
 
 def _stream_run(prepared, settings, external_force):
