@@ -491,3 +491,33 @@ def test_every_declared_kernel_is_in_an_agreement_matrix():
                               (kinds.ESTIMATOR_KERNELS, estimators)):
         missing = sorted({k.name for k in declared} - covered)
         assert not missing, f"declared kernels no agreement test runs: {missing}"
+
+
+@pytest.mark.slow  # compiles a kernel with one more controller, cold, in a fresh process
+def test_the_worked_example_of_docs_architecture_adds_a_controller_to_both_engines(tmp_path):
+    # docs/architecture.md's example, as it is written there: the law and the class, one line
+    # in kinds.CONTROLLERS (done here before the kernel is imported, as editing the file
+    # would), and nothing else; the compiled run equals the Python loop's.
+    doc = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    block = doc.split("1. The law and the class")[1].split("```python")[1].split("```")[0]
+    code = textwrap.dedent(block)
+    out = _python("""
+        import math
+        import numpy as np
+        import frictionlib as fl
+        from frictionlib.controllers import _Controller
+        from frictionlib.kernelspec import ControllerKernel, shared
+        from frictionlib.params import Cart
+        from frictionlib.simulation import kinds
+    """ + textwrap.indent(code, "        ") + """
+        kinds.CONTROLLERS = (*kinds.CONTROLLERS, PDV)
+        kinds.CONTROLLER_KERNELS = kinds._declared(kinds.CONTROLLERS, "kernel",
+                                                   ControllerKernel)
+        runs = [fl.simulate(PDV(676.0, 47.4, 4.6), fl.Sine(0.02, 2.0), 1.0, 1000.0,
+                            sensing=fl.Sensing.quantised(), engine=e)
+                for e in ("python", "compiled")]
+        assert runs[1].settings["engine"] == "compiled"
+        assert np.array_equal(runs[0].data.x, runs[1].data.x), "engines differ"
+        print("pdv agrees")
+    """, env={"NUMBA_CACHE_DIR": str(tmp_path)})
+    assert "pdv agrees" in out
