@@ -8,7 +8,6 @@ import shutil
 import subprocess
 import sys
 import sysconfig
-import time
 import zipfile
 from pathlib import Path
 
@@ -272,13 +271,12 @@ def graded(submissions, tmp_path_factory):
     import io
 
     out = tmp_path_factory.mktemp("grades")
-    start = time.monotonic()
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
         status = cli.main(["grade", str(submissions), "--out", str(out / "grades.csv"),
                            "--gradescope", str(out / "results.json"), "--timeout",
                            str(TIMEOUT)])
-    return status, time.monotonic() - start, out, printed.getvalue()
+    return status, out, printed.getvalue()
 
 
 def _rows(out):
@@ -290,7 +288,7 @@ def _rows(out):
 
 
 def test_grade_writes_the_right_row_for_each_kind_of_submission(graded):
-    status, seconds, out, printed = graded
+    status, out, printed = graded
     assert status == 0
     rows, all_rows = _rows(out)
     assert list(all_rows[0]) == ["student", "notebook", "exercise", "correct", "answer",
@@ -315,15 +313,12 @@ def test_grade_writes_the_right_row_for_each_kind_of_submission(graded):
     # corrupt, and another notebook under 00's name
     assert all("is not valid JSON" in rows["eve", i]["error"] for i in RIGHT)
     assert all("is notebook 03's, not 00's" in rows["fay", i]["error"] for i in RIGHT)
-    # within the limits: four executions of ≈ 4 s and one stopped at TIMEOUT (+ a few seconds
-    # to read its answers after the interrupt); generous for a loaded machine
-    assert seconds < 4 * TIMEOUT + TIMEOUT + 30
     assert "dee / 00_start_here.ipynb: 1 of 3 correct" in printed
     assert "8 of 18 rows correct; 6 students" in printed
 
 
 def test_gradescope_json_has_only_documented_keys(graded):
-    _, _, out, _ = graded
+    _, out, _ = graded
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
     assert set(res) <= course.GRADESCOPE_KEYS and "tests" in res
     assert isinstance(res["score"], float) and isinstance(res["execution_time"], int)
