@@ -171,6 +171,124 @@ def pytest_unconfigure(config):
 
 # -- marks, groups and order ----------------------------------------------------------------------
 
+#: Tests left out of the fast loop (``-m "not slow"``), by node id (a prefix: every
+#: parametrisation of a function, or one of them), with why. Seconds are on one idle core.
+SLOW_TESTS = {
+    "tests/test_plant.py::test_open_loop_matches_radau": "a Radau reference (≈ 1 s each)",
+    "tests/test_plant.py::test_closed_loop_pd_matches_radau": "a Radau reference (≈ 1 s each)",
+    "tests/test_plant.py::test_directional_plant_with_delta_and_mass_matches_radau":
+        "a Radau reference",
+    "tests/test_plant_models.py::test_elasto_plastic_plant_matches_radau": "a Radau reference",
+    "tests/test_identify.py::test_cli_": "the identify command in a fresh Python (a full fit)",
+    "tests/test_identification.py::test_unseen_plant_with_stribeck_information":
+        "an output-error fit",
+    "tests/test_reliability.py::test_a_long_recording_goes_through_within_the_limit":
+        "a long recording in a fresh Python",
+    "tests/test_reliability.py::test_the_estimate_bounds_the_measured_growth":
+        "runs measured in fresh Pythons",
+    "tests/test_reliability.py::test_ctrl_c_": "long runs interrupted in fresh Pythons",
+    "tests/test_studies_beyond_lugre.py::test_controllers_on_gms_is_the_same_table_in_both":
+        "every controller on GMS in both engines",
+    "tests/test_panels.py::test_every_control_at_both_extremes_runs_and_changes_the_figure"
+    "[coal_map]": "the live gain map at every extreme",
+    "tests/test_panels.py::test_every_combination_of_extremes_runs":
+        "every panel at every combination of its controls' extremes",
+    "tests/test_panels.py::test_every_control_at_both_extremes_runs": "every panel at every "
+                                                                      "control's extremes",
+    "tests/test_panels_pd_coal.py::test_coal_map_panel_is_the_map_of_section_4_coarser":
+        "two gain maps",
+    # long property tests (hypothesis: many random inputs, each a simulation)
+    "tests/test_simulate.py::test_property_one_imposed_velocity": "a long property test",
+    "tests/test_simulate.py::test_property_two_passivity": "a long property test",
+    "tests/test_plant.py::test_property_one_bristle_bound": "a long property test",
+    "tests/test_plant.py::test_constant_force_settles_on_the_steady_state_curve":
+        "a long property test",
+    "tests/test_plant_models.py::test_random_gms_plants_agree_between_engines":
+        "a long property test",
+    "tests/test_plant_models.py::test_random_elasto_plastic_plants_agree_between_engines":
+        "a long property test",
+    # a fresh Python each (import, numba's kernel loaded from its cache)
+    "tests/test_cli.py::test_no_command_prints_help_and_exits_zero": "a fresh Python",
+    "tests/test_cli.py::test_unknown_command_exits_nonzero": "a fresh Python",
+    "tests/test_thesis.py::test_cli_help_exits_zero": "a fresh Python",
+    "tests/test_engine.py::test_importing_frictionlib_compiles_nothing": "a fresh Python",
+    # long simulations or sweeps
+    "tests/test_reliability.py::test_streamed_and_segmented_records_equal_the_record_of_one":
+        "long runs streamed to disk in both engines",
+    "tests/test_plant_models.py::test_every_sensing_option_runs_the_new_plants_in_both":
+        "every sensing option on every plant in both engines",
+    "tests/test_studies_beyond_lugre.py::test_cycle_energy_of_one_maxwell_element_is_analytic":
+        "fine hysteresis cycles",
+    "tests/test_studies_beyond_lugre.py::test_inner_loops_close_for_gms_not_for_lugre":
+        "fine hysteresis cycles",
+    "frictionlib/studies/beyond_lugre.py::frictionlib.studies.beyond_lugre.cycle_energy":
+        "fine hysteresis cycles (a doctest)",
+    "tests/test_studies_compensators.py::test_example_runs_are_the_tables_runs":
+        "the compensator benchmark's example runs",
+    "tests/test_studies_compensators.py::test_spread_and_verdicts_on_the_tiny_result":
+        "a compensator benchmark",
+    "tests/test_benchmark.py::test_search_": "a tuning search of the benchmark",
+    "tests/test_exercises.py::test_messages_never_reveal_the_solution": "every exercise's "
+                                                                        "solution, computed",
+    "tests/test_exercises.py::test_wrong_answer_fails_with_explanation": "every exercise's "
+                                                                         "solution, computed",
+    "tests/test_exercises.py::test_solution_passes": "every exercise's solution, computed",
+    "tests/test_exercises.py::test_worked_solution_computes_the_stored_answer":
+        "every worked solution, executed",
+    "tests/test_panels.py::test_moving_the_main_control_goes_through_the_callback[coal_map]":
+        "the live gain map, recomputed",
+    "tests/test_benchmark.py::test_tables_print_sentences_not_sentinels": "a benchmark run",
+    "tests/test_benchmark.py::test_main_runs_cover_every_variant_task_and_phase":
+        "a benchmark run",
+    "tests/test_studies_compensators.py::test_robustness_and_rate_tables": "benchmark sweeps",
+    "tests/test_studies_compensators.py::test_example_run_of_the_panel_matches_the_robustness":
+        "benchmark sweeps",
+    "tests/test_studies_phenomena.py::test_classic_": "the classic parameter set's runs",
+    "tests/test_studies_phenomena.py::test_breakaway_falls_with_rate": "break-away sweeps",
+    "tests/test_studies_phenomena.py::test_stick_slip_at_the_thesis_settings": "stick-slip runs "
+                                                                              "at two sub-steps",
+    "tests/test_metrics.py::test_tracking_lag_recovers_a_known_delay": "a long lag search",
+    "tests/test_identify.py::test_a_poorly_exciting_record_says_what_it_cannot_determine":
+        "an identification",
+    "tests/test_widgets.py::test_render_pastes_what_did_not_change_and_matches_a_plain_draw":
+        "full and partial redraws compared",
+    "tests/test_thesis.py::test_reproduce_on_a_subset_of_pd_rows": "thesis rows reproduced",
+    "tests/test_engine_benchmark_controllers.py::test_long_thesis_path_at_5_khz_agrees":
+        "the whole thesis path in both engines",
+}
+#: Module-scoped fixtures whose set-up takes long: every test that uses one is slow.
+SLOW_FIXTURES = {
+    ("test_course", "handout"): "builds the hand-out (a wheel, every notebook)",
+    ("test_course", "graded"): "grades six submissions, each in a fresh kernel",
+    ("test_identify", "lab_fit"): "identifies every LuGre parameter of the lab record",
+    ("test_identify", "fine_fit"): "identifies every LuGre parameter of a fine record",
+    ("test_reliability", "rows"): "the issue's table, run in a fresh Python",
+    ("test_plant", "radau_open_loop"): "Radau references",
+    ("test_plant", "radau_pd"): "Radau references",
+    ("test_simulate", "spring_pull"): "a 30 s spring pull at 1 kHz",
+    ("test_benchmark", "tiny"): "a small compensator benchmark, run",
+    ("test_studies_compensators", "tiny"): "a small compensator benchmark, run",
+}
+
+
+def _slow_reason(item):
+    """Why ``item`` is slow (:data:`SLOW_TESTS`, :data:`SLOW_FIXTURES`), or None."""
+    for prefix, why in SLOW_TESTS.items():
+        if item.nodeid.startswith(prefix):
+            return why
+    info = getattr(item, "_fixtureinfo", None)
+    for name, defs in (info.name2fixturedefs.items() if info else ()):
+        for d in defs:
+            why = SLOW_FIXTURES.get((getattr(d.func, "__module__", None), name))
+            if why:
+                return why
+    if _is_notebook_execution(item):
+        return "executes a notebook"
+    if _in_browser(item):
+        return "JupyterLab in Chromium"
+    return None
+
+
 def _module_fixture_group(item):
     """The module's name when the item uses a module/session fixture defined in its module."""
     info = getattr(item, "_fixtureinfo", None)
@@ -195,10 +313,11 @@ def _in_browser(item):
     return (REPO_ROOT / "tests" / "browser") in Path(str(item.path)).parents
 
 
+@pytest.hookimpl(tryfirst=True)  # before xdist's own, which reads the groups
 def pytest_collection_modifyitems(config, items):
     """Mark notebook executions slow, group module-wide set-ups, and order the work."""
     for item in items:
-        if _is_notebook_execution(item) or _in_browser(item):
+        if _slow_reason(item):
             item.add_marker(pytest.mark.slow)
         if not any(m.name == "xdist_group" for m in item.iter_markers()):
             group = _module_fixture_group(item)

@@ -690,14 +690,35 @@ INTERRUPTED_CODE = """
 """
 
 
+def _cpu_seconds(pid):
+    """CPU time [s] the process has used (all its threads), from /proc/<pid>/stat."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rpartition(")")[2].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _wait_for_work(proc, cpu_s=1.0):
+    """Return once the child has computed for ``cpu_s`` of CPU time since now.
+
+    CPU time, not wall time: on a loaded machine a second of wall time may give the child
+    no work done at all, and the interrupt must find a run that has computed something.
+    """
+    if not LINUX_PROC:
+        time.sleep(cpu_s)  # no /proc: a second of wall time is the best guess
+        return
+    start = _cpu_seconds(proc.pid)
+    while proc.poll() is None and _cpu_seconds(proc.pid) - start < cpu_s:
+        time.sleep(0.02)
+
+
 def _interrupt(engine, what, folder):
-    """Start the child, send SIGINT 1 s after it is ready; its report (what it caught)."""
+    """Start the child, send SIGINT after a second of its work; its report (what it caught)."""
     proc = subprocess.Popen([sys.executable, "-c", textwrap.dedent(INTERRUPTED_CODE), engine,
                              what, str(folder)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     try:
         assert proc.stdout.readline().strip() == "ready", proc.stderr.read()[-3000:]
-        time.sleep(1.0)
+        _wait_for_work(proc)
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
