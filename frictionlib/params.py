@@ -8,17 +8,21 @@ non-physical model never reaches the simulator.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["LuGre", "DirectionalLuGre", "ElastoPlastic", "GMS", "FRICTION_MODELS", "Cart",
            "Sensing", "validate_number", "Transmission", "Ripple", "Amplifier", "EncoderFaults",
            "Rig"]
 
 
-def validate_number(owner, name, value, *, low=None, high=None, low_open=False,
-                    high_open=False, allowed=""):
+def validate_number(owner: str, name: str, value: Any, *, low: float | None = None,
+                    high: float | None = None, low_open: bool = False, high_open: bool = False,
+                    allowed: str = "") -> float:
     """Check that ``value`` is a finite real number inside the given bounds.
 
     Parameters
@@ -122,7 +126,7 @@ class LuGre:
     vs: float = 0.005
     delta: float = 2.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         owner = type(self).__name__
         _set(self, "sigma0", validate_number(owner, "sigma0", self.sigma0, low=0, low_open=True,
                                              allowed="bristle stiffness must be > 0 N/m"))
@@ -131,11 +135,11 @@ class LuGre:
         _stribeck_fields(self, owner)
 
     @property
-    def z_max(self):
+    def z_max(self) -> float:
         """Bound on the bristle deflection, Fs/σ0 [m] (Property 1)."""
         return self.Fs / self.sigma0
 
-    def scaled(self, factor):
+    def scaled(self, factor: float) -> LuGre:
         """Return a copy with all friction forces scaled by ``factor`` (> 0).
 
         σ0, σ1, σ2, Fc and Fs are multiplied, vs and δ are kept: the steady-state
@@ -155,12 +159,12 @@ class LuGre:
                      sigma2=self.sigma2 * factor, Fc=self.Fc * factor, Fs=self.Fs * factor,
                      vs=self.vs, delta=self.delta)
 
-    def for_direction(self, sign):
+    def for_direction(self, sign: float) -> LuGre:
         """The model that applies for motion of the given sign (itself)."""
         return self
 
     @classmethod
-    def canudas1995(cls):
+    def canudas1995(cls) -> LuGre:
         """The classic parameter set of Canudas de Wit, Olsson, Åström and Lischinsky (1995).
 
         σ0 = 10⁵ N/m, σ1 = √10⁵ ≈ 316.2 N·s/m, σ2 = 0.4 N·s/m, Fc = 1 N,
@@ -202,7 +206,7 @@ class DirectionalLuGre:
     positive: LuGre = LuGre()
     negative: LuGre = LuGre()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("positive", "negative"):
             if not isinstance(getattr(self, name), LuGre):
                 raise ValueError(f"DirectionalLuGre.{name} = {getattr(self, name)!r}: "
@@ -214,25 +218,25 @@ class DirectionalLuGre:
                                  f"({a} vs {b}); only Fc, Fs, sigma2 and vs may differ")
 
     @property
-    def sigma0(self):
+    def sigma0(self) -> float:
         """Bristle stiffness σ0 [N/m] (common to both directions)."""
         return self.positive.sigma0
 
     @property
-    def sigma1(self):
+    def sigma1(self) -> float:
         """Bristle damping σ1 [N·s/m] (common to both directions)."""
         return self.positive.sigma1
 
     @property
-    def z_max(self):
+    def z_max(self) -> float:
         """Bound on the bristle deflection, max Fs/σ0 over both directions [m]."""
         return max(self.positive.z_max, self.negative.z_max)
 
-    def for_direction(self, sign):
+    def for_direction(self, sign: float) -> LuGre:
         """The LuGre model that applies for motion of sign ``sign`` (v ≥ 0 → positive)."""
         return self.positive if sign >= 0 else self.negative
 
-    def scaled(self, factor):
+    def scaled(self, factor: float) -> DirectionalLuGre:
         """Both directions scaled by ``factor`` (see :meth:`LuGre.scaled`)."""
         return DirectionalLuGre(self.positive.scaled(factor), self.negative.scaled(factor))
 
@@ -284,7 +288,7 @@ class ElastoPlastic:
     delta: float = 2.0
     z_ba: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         owner = type(self).__name__
         _set(self, "sigma0", validate_number(owner, "sigma0", self.sigma0, low=0, low_open=True,
                                              allowed="bristle stiffness must be > 0 N/m"))
@@ -299,7 +303,7 @@ class ElastoPlastic:
                                                    f"(0, Fc/sigma0) = (0, {limit:.6g}) m"))
 
     @classmethod
-    def from_lugre(cls, model, z_ba=None):
+    def from_lugre(cls, model: LuGre, z_ba: float | None = None) -> ElastoPlastic:
         """The elasto-plastic model with the numbers of a :class:`LuGre` ``model``.
 
         Examples
@@ -313,18 +317,18 @@ class ElastoPlastic:
                    model.delta, z_ba)
 
     @property
-    def lugre(self):
+    def lugre(self) -> LuGre:
         """The LuGre model with the same σ0, σ1, σ2, Fc, Fs, vs, δ (α ≡ 1)."""
         return LuGre(self.sigma0, self.sigma1, self.sigma2, self.Fc, self.Fs, self.vs,
                      self.delta)
 
     @property
-    def z_max(self):
+    def z_max(self) -> float:
         """Bound on the deflection, Fs/σ0 [m] (as LuGre's Property 1)."""
         return self.Fs / self.sigma0
 
 
-def _exponential_fractions(n):
+def _exponential_fractions(n: int) -> tuple[float, ...]:
     """Threshold fractions α_i of n equal-stiffness blocks that mimic LuGre's virgin curve.
 
     LuGre's slow virgin curve is F(x) = Fs (1 − e^{−x/g}) with g = Fs/σ0. A
@@ -408,8 +412,8 @@ class GMS:
     ValueError: GMS.alpha = (0.5, 0.6): the threshold fractions must sum to 1 (they sum to 1.1)
     """
 
-    stiffness: tuple = (1e5 / GMS_DEFAULT_BLOCKS,) * GMS_DEFAULT_BLOCKS
-    alpha: tuple = _exponential_fractions(GMS_DEFAULT_BLOCKS)
+    stiffness: tuple[float, ...] = (1e5 / GMS_DEFAULT_BLOCKS,) * GMS_DEFAULT_BLOCKS
+    alpha: tuple[float, ...] = _exponential_fractions(GMS_DEFAULT_BLOCKS)
     Fc: float = 2.0
     Fs: float = 2.15
     vs: float = 0.005
@@ -418,7 +422,7 @@ class GMS:
     sigma2: float = 4.6
     C: float = 500.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         owner = type(self).__name__
         for name, allowed in (("stiffness", "block stiffnesses k_i must be > 0 N/m"),
                               ("alpha", "threshold fractions α_i must be > 0")):
@@ -444,7 +448,8 @@ class GMS:
                                         allowed="attraction rate must be > 0 N/s"))
 
     @classmethod
-    def from_lugre(cls, model, n_blocks=GMS_DEFAULT_BLOCKS, C=None):
+    def from_lugre(cls, model: LuGre, n_blocks: int = GMS_DEFAULT_BLOCKS,
+                   C: float | None = None) -> GMS:
         """A GMS model with LuGre's steady state and, at rest, its stiffness and virgin curve.
 
         ``n_blocks`` equal blocks k_i = σ0/n whose thresholds α_i Fs make the
@@ -469,28 +474,28 @@ class GMS:
                    vs=model.vs, delta=model.delta, sigma1=model.sigma1, sigma2=model.sigma2, C=C)
 
     @property
-    def n_blocks(self):
+    def n_blocks(self) -> int:
         """Number of blocks N."""
         return len(self.stiffness)
 
     @property
-    def sigma0(self):
+    def sigma0(self) -> float:
         """Σ k_i [N/m]: the stiffness while every block sticks (LuGre's σ0)."""
         return math.fsum(self.stiffness)
 
     @property
-    def damping(self):
+    def damping(self) -> tuple[float, ...]:
         """Micro-damping of each block, c_i = σ1 k_i/Σk [N·s/m]."""
         total = self.sigma0
         return tuple(self.sigma1 * k / total for k in self.stiffness)
 
     @property
-    def break_deflections(self):
+    def break_deflections(self) -> tuple[float, ...]:
         """Deflection at which each block slips from rest, α_i Fs/k_i [m]."""
         return tuple(a * self.Fs / k for a, k in zip(self.alpha, self.stiffness))
 
     @property
-    def z_max(self):
+    def z_max(self) -> float:
         """Largest deflection any block can hold, max α_i Fs/k_i [m] (s(v) ≤ Fs)."""
         return max(self.break_deflections)
 
@@ -527,7 +532,7 @@ class Cart:
     K: float = 0.667
     u_max: float = 24.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _set(self, "m", validate_number("Cart", "m", self.m, low=0, low_open=True,
                                         allowed="mass must be > 0 kg"))
         K = validate_number("Cart", "K", self.K, allowed="force constant must be a nonzero N/V")
@@ -539,7 +544,7 @@ class Cart:
                                             allowed="voltage limit must be > 0 V"))
 
     @classmethod
-    def canudas1995(cls):
+    def canudas1995(cls) -> Cart:
         """The unit mass of Canudas de Wit et al. (IEEE TAC 40(3), 1995), to go with
         :meth:`LuGre.canudas1995`.
 
@@ -634,7 +639,7 @@ class Sensing:
     exact_velocity: bool = False
     filter_placement: str = "estimate"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.counts_per_rev is not None:
             if isinstance(self.counts_per_rev, bool) or not isinstance(self.counts_per_rev, int) \
                     or self.counts_per_rev < 1:
@@ -675,29 +680,30 @@ class Sensing:
                              "the held estimate, §7.4.3)")
 
     @classmethod
-    def ideal(cls):
+    def ideal(cls) -> Sensing:
         """Exact position and velocity, unquantised voltage."""
         return cls(counts_per_rev=None, dac_bits=None, exact_velocity=True)
 
     @classmethod
-    def quantised(cls, velocity_every=1, filter_a=None, encoder_phase=0.0, **kw):
+    def quantised(cls, velocity_every: int = 1, filter_a: float | None = None,
+                  encoder_phase: float = 0.0, **kw: Any) -> Sensing:
         """The thesis apparatus with the given velocity estimator settings."""
         return cls(velocity_every=velocity_every, filter_a=filter_a,
                    encoder_phase=encoder_phase, **kw)
 
     @property
-    def is_ideal(self):
+    def is_ideal(self) -> bool:
         """True when neither position, velocity nor voltage is quantised."""
         return self.counts_per_rev is None and self.dac_bits is None and self.exact_velocity
 
     @property
-    def resolution(self):
+    def resolution(self) -> float | None:
         """Position resolution of one count, 2π r / counts_per_rev [m] (None if exact)."""
         if self.counts_per_rev is None:
             return None
         return 2.0 * math.pi * self.pulley_radius / self.counts_per_rev
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> Sensing:
         """Copy with some fields changed (validated again)."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(changes)
@@ -706,7 +712,8 @@ class Sensing:
 
 # -- the rig: what the real apparatus adds to the model (issue 23) ------------------------------
 
-def _choice(owner, name, value, choices, meaning):
+def _choice(owner: str, name: str, value: object, choices: tuple[str, ...],
+            meaning: str) -> None:
     if value not in choices:
         raise ValueError(f"{owner}.{name} = {value!r}: must be one of "
                          f"{', '.join(repr(c) for c in choices)} ({meaning})")
@@ -765,7 +772,7 @@ class Transmission:
     motor_friction_share: float = 0.0
     encoder: str = "motor"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         owner = "Transmission"
         _set(self, "motor_mass", validate_number(owner, "motor_mass", self.motor_mass, low=0,
                                                  low_open=True,
@@ -781,19 +788,19 @@ class Transmission:
             allowed="the share of friction at the motor must lie in [0, 1]"))
         _choice(owner, "encoder", self.encoder, ("motor", "cart"), "the side the encoder reads")
 
-    def cart_mass(self, cart):
+    def cart_mass(self, cart: Cart) -> float:
         """m_c = m − m_m [kg] for a cart of total mass m (ValueError if m_m ≥ m)."""
         if self.motor_mass >= cart.m:
             raise ValueError(f"Transmission.motor_mass = {self.motor_mass!r} kg: must be below "
                              f"the cart's total mass m = {cart.m!r} kg (m_m + m_c = m)")
         return cart.m - self.motor_mass
 
-    def resonance(self, cart):
+    def resonance(self, cart: Cart) -> float:
         """The belt resonance f_r = √(k_b (1/m_m + 1/m_c))/2π [Hz] for this cart."""
         inv_mu = 1.0 / self.motor_mass + 1.0 / self.cart_mass(cart)
         return math.sqrt(self.stiffness * inv_mu) / (2.0 * math.pi)
 
-    def damping_ratio(self, cart):
+    def damping_ratio(self, cart: Cart) -> float:
         """ζ = c_b/(2 √(k_b μ)) of the belt mode, μ = m_m m_c/(m_m + m_c) [-]."""
         mu = 1.0 / (1.0 / self.motor_mass + 1.0 / self.cart_mass(cart))
         return self.damping / (2.0 * math.sqrt(self.stiffness * mu))
@@ -838,9 +845,9 @@ class Ripple:
     sigma0_amplitude: float = 0.0
     period: float = 0.05
     phase: float = 0.0
-    profile: object = None
+    profile: Callable[[Any], tuple[Any, Any, Any]] | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         owner = "Ripple"
         for name in ("fc_amplitude", "fs_amplitude", "sigma0_amplitude"):
             _set(self, name, validate_number(owner, name, getattr(self, name), low=0, high=1,
@@ -854,12 +861,15 @@ class Ripple:
             raise ValueError(f"Ripple.profile = {self.profile!r}: must be a function of the "
                              "position x [m] giving the factors (k_C, k_S, k_0), or None")
 
-    def factors(self, x):
+    def factors(self, x: ArrayLike) -> tuple[float | NDArray[np.float64],
+                                             float | NDArray[np.float64],
+                                             float | NDArray[np.float64]]:
         """(k_C, k_S, k_0) at position x [m] (floats, or arrays for an array x)."""
         if self.profile is not None:
             kc, ks, k0 = self.profile(x)
             return kc, ks, k0
-        s = np.sin(2.0 * math.pi * np.asarray(x, dtype=float) / self.period + self.phase)
+        s: float | NDArray[np.float64] = np.sin(2.0 * math.pi * np.asarray(x, dtype=float)
+                                                / self.period + self.phase)
         if np.ndim(s) == 0:
             s = float(s)
             return (1.0 + self.fc_amplitude * s, 1.0 + self.fs_amplitude * s,
@@ -867,7 +877,7 @@ class Ripple:
         return (1.0 + self.fc_amplitude * s, 1.0 + self.fs_amplitude * s,
                 1.0 + self.sigma0_amplitude * s)
 
-    def check(self, friction, track=5.0):
+    def check(self, friction: LuGre | DirectionalLuGre, track: float = 5.0) -> None:
         """ValueError unless F_C(x) > 0, F_S(x) ≥ F_C(x) and σ0(x) > 0 everywhere on the track.
 
         The sine is checked exactly (F_S − F_C + (a_S F_S − a_C F_C) s ≥ 0 for s in [−1, 1]);
@@ -886,7 +896,7 @@ class Ripple:
                     1.0 + self.sigma0_amplitude * s
             else:
                 kc, ks, k0 = (np.broadcast_to(np.asarray(f, dtype=float), x.shape)
-                              for f in self.profile(x))
+                              for f in self.profile(x))  # type: ignore[misc]  # set: s is None
             fc, fs = model.Fc * kc, model.Fs * ks
             if not (np.all(np.isfinite(fc)) and np.all(np.isfinite(fs))
                     and np.all(np.isfinite(k0))):
@@ -931,7 +941,7 @@ class Amplifier:
     dead_zone: float = 0.0
     gain_error: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         owner = "Amplifier"
         _set(self, "offset", validate_number(owner, "offset", self.offset,
                                              allowed="an offset in V"))
@@ -942,7 +952,7 @@ class Amplifier:
                                                  allowed="the gain error must be > -1 (a "
                                                          "force constant that keeps its sign)"))
 
-    def coil_voltage(self, u):
+    def coil_voltage(self, u: float) -> float:
         """a(u) [V] for the DAC's output u [V] (a float)."""
         w = u + self.offset
         if abs(w) <= self.dead_zone:
@@ -983,7 +993,7 @@ class EncoderFaults:
     mode: str = "slip"
     seed: int = 0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _set(self, "rate", validate_number("EncoderFaults", "rate", self.rate, low=0, high=1,
                                            allowed="the rate is a probability per sample, "
                                                    "in [0, 1]"))
@@ -993,7 +1003,7 @@ class EncoderFaults:
                 or self.seed < 0:
             raise ValueError(f"EncoderFaults.seed = {self.seed!r}: must be an integer >= 0")
 
-    def count_offsets(self, n):
+    def count_offsets(self, n: int) -> NDArray[np.float64]:
         """The count error [counts] at each of n control samples (floats)."""
         draw = np.random.default_rng(int(self.seed)).random(n)
         # one uniform draw per sample: below rate/2 a count down, below rate a count up
@@ -1041,7 +1051,7 @@ class Rig:
     amplifier: Amplifier | None = None
     encoder_faults: EncoderFaults | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _set(self, "delay", validate_number("Rig", "delay", self.delay, low=0,
                                             allowed="the delay must be >= 0 s"))
         for name, kind in (("transmission", Transmission), ("ripple", Ripple),
@@ -1051,12 +1061,12 @@ class Rig:
                 raise ValueError(f"Rig.{name} = {value!r}: must be a {kind.__name__} or None")
 
     @property
-    def is_ideal(self):
+    def is_ideal(self) -> bool:
         """True when the rig adds nothing to the model."""
         return (self.delay == 0.0 and self.transmission is None and self.ripple is None
                 and self.amplifier is None and self.encoder_faults is None)
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> Rig:
         """Copy with some fields changed (validated again)."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(changes)
