@@ -33,6 +33,7 @@ operation; call :func:`frictionlib.simulate_batch` for that, not the kernel.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from .kernelspec import PlantKernel, shared
 from .params import Cart, DirectionalLuGre, LuGre
@@ -54,7 +55,7 @@ _TAYLOR_LIMIT = 1e-8
 
 
 @shared
-def expm_coeffs(s, q, h):
+def expm_coeffs(s: float, q: float, h: float) -> tuple[float, float]:
     """c0, c1 with exp(M h) = c0 I + c1 M for a 2×2 M of eigenvalues s ± √q (h [s]).
 
     Examples
@@ -85,7 +86,8 @@ def expm_coeffs(s, q, h):
 
 
 @shared
-def frozen_step(s0, s1, inv_m, x, v, z, f, h, p, s2):
+def frozen_step(s0: float, s1: float, inv_m: float, x: float, v: float, z: float, f: float,
+                h: float, p: float, s2: float) -> tuple[float, float, float]:
     """The exact step of length h [s] of (x, v, z) with p [1/s] and σ2 [N·s/m] frozen.
 
     With p and σ2 frozen, eqs. (5.1), (4.1), (4.2) are linear in (v, z) with the constant
@@ -117,7 +119,7 @@ MV_POS, MV_NEG = 4, 10
 
 
 @shared
-def lugre_rates(fv, v):
+def lugre_rates(fv: Sequence[float], v: float) -> tuple[float, float]:
     """p(v) = |v|/g(v) [1/s] and σ2 [N·s/m] at v [m/s] from a model vector (:func:`model_vector`).
 
     g(v) = (F_C + (F_S − F_C) e^{−|v/v_s|^δ})/σ0 of eq. (4.3) (ERRATA E1), with the
@@ -137,7 +139,8 @@ def lugre_rates(fv, v):
 
 
 @shared
-def lugre_substep(pv, x, v, z, f, h, zs, work):
+def lugre_substep(pv: Sequence[float], x: float, v: float, z: float, f: float, h: float,
+                  zs: Sequence[float], work: Sequence[float]) -> tuple[float, float, float]:
     """One sub-step of length h [s] of the cart with LuGre friction (the generic path).
 
     p frozen at the predicted midpoint v_mid = v + (h/2) dv/dt (the exact acceleration at
@@ -153,7 +156,9 @@ def lugre_substep(pv, x, v, z, f, h, zs, work):
 
 
 @shared
-def lugre_fused_substep(pv, x, v, z, f, h, zs, work):
+def lugre_fused_substep(pv: Sequence[float], x: float, v: float, z: float, f: float, h: float,
+                        zs: Sequence[float],
+                        work: Sequence[float]) -> tuple[float, float, float]:
     """:func:`lugre_substep` for one symmetric model with δ = 2, constants folded (the hot path).
 
     ``pv`` = (σ0, σ2, F_C, F_S − F_C, 1/v_s, 1/m, m, −(σ1 + σ2)/m, σ0/m, σ1/m, σ2/m)
@@ -189,14 +194,14 @@ LUGRE_FUSED_KERNEL = PlantKernel("lugre_fused", lugre_fused_substep)
 _NO_STATE = ()
 
 
-def _fused_vector(c, inv_m):
+def _fused_vector(c: dict[str, float], inv_m: float) -> tuple[float, ...]:
     """The constants of :func:`lugre_fused_substep` (symmetric δ = 2 model, mass 1/inv_m)."""
     s0, s1, s2 = c["sigma0"], c["sigma1"], c["sigma2_pos"]
     return (s0, s2, c["Fc_pos"], c["Fs_pos"] - c["Fc_pos"], 1.0 / c["vs_pos"], inv_m,
             1.0 / inv_m, -(s1 + s2) * inv_m, s0 * inv_m, s1 * inv_m, s2 * inv_m)
 
 
-def _friction_columns(friction):
+def _friction_columns(friction: LuGre | DirectionalLuGre) -> tuple[dict[str, float], bool]:
     """Constants of one friction model as floats, per direction (``_pos``, ``_neg``)."""
     if isinstance(friction, (list, tuple)):
         raise ValueError(f"Plant: friction is a {type(friction).__name__} of "
@@ -249,7 +254,8 @@ class Plant:
     #: with one symmetric δ = 2 model uses (its ``kernel``).
     kernels = (LUGRE_KERNEL, LUGRE_FUSED_KERNEL)
 
-    def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
+    def __init__(self, friction: LuGre | DirectionalLuGre | None = None, cart: Cart | None = None,
+                 max_substep: float = DEFAULT_MAX_SUBSTEP) -> None:
         friction = LuGre() if friction is None else friction
         cart = Cart() if cart is None else cart
         if not isinstance(cart, Cart):
@@ -265,29 +271,30 @@ class Plant:
         self._quadratic = c["delta_pos"] == 2.0 and c["delta_neg"] == 2.0
         self._fv = tuple(model_vector(self))
         self._generic = (*self._fv, self.inv_m)
-        self._split = {}
+        self._split: dict[float, tuple[int, float]] = {}
         if self.symmetric and self._quadratic:
             # The hot path: the same scheme with the constants folded (tests check that it
             # equals the generic path), bound to this instance.
             self.kernel = LUGRE_FUSED_KERNEL
             fused = _fused_vector(c, self.inv_m)
-            self._pv = fused
+            self._pv: tuple[float, ...] = fused
 
-            def substep(x, v, z, f, h):
+            def substep(x: float, v: float, z: float, f: float,
+                        h: float) -> tuple[float, float, float]:
                 return lugre_fused_substep(fused, x, v, z, f, h, _NO_STATE, _NO_STATE)
 
-            self.substep = substep
-            self.step = self._fused_step
+            self.substep = substep  # type: ignore[method-assign]  # bound to this instance
+            self.step = self._fused_step  # type: ignore[method-assign]
         else:
             self.kernel = LUGRE_KERNEL
             self._pv = self._generic
 
-    def kernel_vector(self):
+    def kernel_vector(self) -> list[float]:
         """The constants of this plant's sub-step law (what the compiled engine is given)."""
         return list(self._pv)
 
     # -- friction rates ------------------------------------------------------------------
-    def rates(self, v):
+    def rates(self, v: float) -> tuple[float, float]:
         """p(v) = |v|/g(v) [1/s] and the viscous σ2 [N·s/m] that apply at velocity v [m/s].
 
         g(v) = (F_C + (F_S − F_C) e^{−|v/v_s|^δ})/σ0 of eq. (4.3) (ERRATA E1), with the
@@ -305,27 +312,29 @@ class Plant:
         """
         return lugre_rates(self._fv, v)
 
-    def friction_force(self, v, z):
+    def friction_force(self, v: float, z: float) -> float:
         """F = σ0 z + σ1 (v − p z) + σ2 v [N], eq. (4.2)."""
         p, s2 = self.rates(v)
         return self.c["sigma0"] * z + self.c["sigma1"] * (v - p * z) + s2 * v
 
     # -- integration -----------------------------------------------------------------------
-    def _frozen_step(self, x, v, z, f, h, p, s2):
+    def _frozen_step(self, x: float, v: float, z: float, f: float, h: float, p: float,
+                     s2: float) -> tuple[float, float, float]:
         """Exact step of length h [s] of the (x, v, z) system with p and σ2 frozen."""
         return frozen_step(self.c["sigma0"], self.c["sigma1"], self.inv_m, x, v, z, f, h, p, s2)
 
-    def acceleration(self, v, z, f):
+    def acceleration(self, v: float, z: float, f: float) -> float:
         """dv/dt = (f − σ0 z − σ1 (v − p z) − σ2 v)/m [m/s²], eqs. (5.1), (4.1), (4.2)."""
         p, s2 = self.rates(v)
         c = self.c
         return (f - c["sigma0"] * z - c["sigma1"] * (v - p * z) - s2 * v) * self.inv_m
 
-    def substep(self, x, v, z, f, h):
+    def substep(self, x: float, v: float, z: float, f: float,
+                h: float) -> tuple[float, float, float]:
         """One second-order step of length h [s]: p frozen at the predicted midpoint."""
         return lugre_substep(self._generic, x, v, z, f, h, _NO_STATE, _NO_STATE)
 
-    def substeps_for(self, dt):
+    def substeps_for(self, dt: float) -> int:
         """Number of equal sub-steps used to cover a step of dt [s].
 
         Examples
@@ -335,7 +344,8 @@ class Plant:
         """
         return max(1, math.ceil(dt / self.max_substep - 1e-9))
 
-    def step(self, x, v, z, f, dt):
+    def step(self, x: float, v: float, z: float, f: float,
+             dt: float) -> tuple[float, float, float]:
         """Advance the state by dt [s] under the constant force f [N] (zero-order hold).
 
         Parameters
@@ -358,7 +368,8 @@ class Plant:
             x, v, z = self.substep(x, v, z, f, h)
         return x, v, z
 
-    def _fused_step(self, x, v, z, f, dt):
+    def _fused_step(self, x: float, v: float, z: float, f: float,
+                    dt: float) -> tuple[float, float, float]:
         """:meth:`step` through the fused sub-step, its split of dt remembered (the hot path)."""
         try:
             n, h = self._split[dt]
@@ -371,7 +382,7 @@ class Plant:
         return x, v, z
 
 
-def model_vector(model_plant):
+def model_vector(model_plant: Plant) -> list[float]:
     """The friction constants of a :class:`~frictionlib.plant.Plant` as a float vector.
 
     Used for the plant and for a controller's own model (``_plant_model``):
