@@ -27,7 +27,7 @@ MOTOR_RESISTANCE: float = 10.0
 
 def pulley_radius_estimates(cart: Cart | None = None, friction: LuGre | None = None,
                             sensing: Sensing | None = None, no_load_rpm: float = NO_LOAD_SPEED_RPM,
-                            resistance: float = MOTOR_RESISTANCE) -> dict[str, float]:
+                            resistance: float = MOTOR_RESISTANCE) -> dict[str, float | int | None]:
     """The three estimates of the pulley radius r from the thesis's numbers (ERRATA, "Not given").
 
     A DC motor with torque and back-EMF constant k (SI, k_t = k_e = k) and

@@ -16,7 +16,9 @@ below zero). Every parameter's factor is drawn independently.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +74,7 @@ class Spread:
             raise ValueError(f"Spread.width = {self.width!r}: a uniform factor on [1 − w, 1 + w] "
                              "needs w < 1 (it must stay > 0)")
 
-    def support(self):
+    def support(self) -> tuple[float, float]:
         """The smallest and largest factor it can draw (0 and ∞ for a log-normal law)."""
         if self.width == 0.0:
             return 1.0, 1.0
@@ -80,7 +82,7 @@ class Spread:
             return 1.0 - self.width, 1.0 + self.width
         return 0.0, math.inf
 
-    def draw(self, rng, n):
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """n factors from ``rng`` (a numpy Generator); one draw per factor even at width 0."""
         u = rng.random(n)
         if self.width == 0.0:
@@ -224,7 +226,7 @@ class PlantDistribution:
                          self.bristles.draw(rng, n), self.bristles.draw(rng, n),
                          self.viscous.draw(rng, n), self.stribeck.draw(rng, n)], axis=1)
 
-    def sample(self, n, seed):
+    def sample(self, n: int, seed: int | None) -> list[PlantSample]:
         """n plants, drawn from ``numpy.random.default_rng(seed)`` (the same seed, the same list).
 
         Returns
@@ -268,7 +270,7 @@ class PlantDistribution:
         return PlantSample(friction, cart, rig)
 
 
-def batch_kwargs(samples):
+def batch_kwargs(samples: Iterable[PlantSample]) -> dict[str, list[Any]]:
     """The ``plant_friction``, ``plant_cart`` and ``rig`` arguments of
     :func:`frictionlib.simulate_batch` for a list of :class:`PlantSample`.
 

@@ -235,6 +235,7 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
     if not phase_list:
         raise ValueError("gain_map: phases is empty")
     sensings = [sensing.replace(encoder_phase=p) for p in phase_list]
+    variants: list[tuple[Sensing, PlantSample | None]]  # (encoder phase, drawn plant or None)
     if plants is not None:
         plants = list(plants)
         if not plants:
@@ -268,7 +269,7 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
             chunk = scenarios[b0:b0 + block]
             controllers = [make_controller(kind, **fixed, **dict(zip(names, points[i])))
                            for i, _ in chunk]
-            drawn = [variants[j][1] for _, j in chunk]
+            drawn = [q for _, j in chunk if (q := variants[j][1]) is not None]
             plant_kw = (dict(plant_friction=plant_friction, rig=rig) if plants is None else
                         dict(plant_friction=[q.friction for q in drawn],
                              plant_cart=[q.cart for q in drawn], rig=[q.rig for q in drawn]))

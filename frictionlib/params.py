@@ -703,6 +703,22 @@ class Sensing:
             return None
         return 2.0 * math.pi * self.pulley_radius / self.counts_per_rev
 
+    @property
+    def count_length(self) -> float:
+        """One encoder count, 2π r / counts_per_rev [m]; ``ValueError`` without an encoder.
+
+        :attr:`resolution` for callers that need a number (an ideal sensor has no count).
+
+        Examples
+        --------
+        >>> round(Sensing().count_length * 1e6, 1)
+        45.4
+        """
+        if self.resolution is None:
+            raise ValueError("Sensing.count_length: this sensing measures position exactly "
+                             "(counts_per_rev=None), so it has no count; give counts_per_rev")
+        return self.resolution
+
     def replace(self, **changes: Any) -> Sensing:
         """Copy with some fields changed (validated again)."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}

@@ -32,12 +32,15 @@ that both engines give the same record under every sensing option.
 from __future__ import annotations
 
 import math
+from collections.abc import MutableSequence, Sequence
+from typing import TypeAlias
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import friction as fr
 from .kernelspec import PlantKernel, shared
-from .params import FRICTION_MODELS, GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre
+from .params import FRICTION_MODELS, GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre, Rig
 from .plant import DEFAULT_MAX_SUBSTEP, Plant, expm_coeffs, frozen_step
 from .plant_rig import CompliantPlant, RipplePlant
 
@@ -72,7 +75,7 @@ VELOCITY_FLUSH = 1e-200
 EVENT_STACK = 64
 
 
-def _check_args(owner, cart, max_substep):
+def _check_args(owner: str, cart: Cart | None, max_substep: float) -> tuple[Cart, float]:
     cart = Cart() if cart is None else cart
     if not isinstance(cart, Cart):
         raise ValueError(f"{owner}: cart = {cart!r} is not a Cart")
@@ -82,7 +85,7 @@ def _check_args(owner, cart, max_substep):
     return cart, float(max_substep)
 
 
-def _substeps(dt, max_substep):
+def _substeps(dt: float, max_substep: float) -> int:
     return max(1, math.ceil(dt / max_substep - 1e-9))
 
 
@@ -95,7 +98,7 @@ _EP_S0, _EP_S2, _EP_FC = 3, 5, 6
 
 
 @shared
-def ep_rates(pv, v, z):
+def ep_rates(pv: Sequence[float], v: float, z: float) -> tuple[float, float]:
     """α(z, v) p(v) [1/s] and α(z, v) ∈ [0, 1] of the elasto-plastic model (its vector ``pv``).
 
     α = 0 where z and v disagree in sign or |z| ≤ z_ba (elastic), 1 for |z| ≥ g(v),
@@ -116,7 +119,8 @@ def ep_rates(pv, v, z):
 
 
 @shared
-def ep_substep(pv, x, v, z, f, h, zs, work):
+def ep_substep(pv: Sequence[float], x: float, v: float, z: float, f: float, h: float,
+               zs: Sequence[float], work: MutableSequence[float]) -> tuple[float, float, float]:
     """One sub-step of length h [s] of the cart with elasto-plastic friction (``work``: a stack).
 
     α p frozen at the predicted midpoint (v_mid, z_mid), then the exact frozen step of
@@ -178,7 +182,8 @@ class ElastoPlasticPlant:
     kernel = EP_KERNEL
     kernels = (EP_KERNEL,)
 
-    def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
+    def __init__(self, friction: ElastoPlastic | None = None, cart: Cart | None = None,
+                 max_substep: float = DEFAULT_MAX_SUBSTEP) -> None:
         friction = ElastoPlastic() if friction is None else friction
         if not isinstance(friction, ElastoPlastic):
             raise ValueError(f"ElastoPlasticPlant: friction {friction!r} is not an "
@@ -190,41 +195,44 @@ class ElastoPlasticPlant:
         base = Plant(friction.lugre, cart, self.max_substep).c
         f = friction
         self._s2 = f.sigma2
-        self._pv = (self.inv_m, base["sigma0"], base["sigma1"], f.sigma0, f.sigma1, f.sigma2,
-                    f.Fc, f.Fs - f.Fc, f.vs, f.delta, f.z_ba, f.z_max * (1.0 + 1e-9))
+        # z_ba is a float once ElastoPlastic is built (None asks for its default)
+        self._pv: tuple[float, ...] = (  # type: ignore[assignment]
+            self.inv_m, base["sigma0"], base["sigma1"], f.sigma0, f.sigma1, f.sigma2,
+            f.Fc, f.Fs - f.Fc, f.vs, f.delta, f.z_ba, f.z_max * (1.0 + 1e-9))
         self._work = [0.0] * EVENT_STACK
 
-    def kernel_vector(self):
+    def kernel_vector(self) -> list[float]:
         """The constants of this plant's sub-step law (what the compiled engine is given)."""
         return list(self._pv)
 
-    def rates(self, v, z):
+    def rates(self, v: float, z: float) -> tuple[float, float]:
         """α(z, v) p(v) [1/s] and σ2 [N·s/m] at velocity v [m/s] and deflection z [m]."""
         return ep_rates(self._pv, v, z)[0], self._s2
 
-    def friction_force(self, v, z):
+    def friction_force(self, v: float, z: float) -> float:
         """F = σ0 z + σ1 ż + σ2 v [N] (:func:`frictionlib.friction.ep_force`)."""
         pv = self._pv
         p, s2 = self.rates(v, z)
         return pv[_EP_S0] * z + pv[_EP_S0 + 1] * (v - p * z) + s2 * v
 
-    def acceleration(self, v, z, f):
+    def acceleration(self, v: float, z: float, f: float) -> float:
         """dv/dt [m/s²] under the force f [N]."""
         return (f - self.friction_force(v, z)) * self.inv_m
 
-    def alpha(self, v, z):
+    def alpha(self, v: float, z: float) -> float:
         """α(z, v) ∈ [0, 1] (:func:`frictionlib.friction.ep_alpha`), scalar."""
         return ep_rates(self._pv, v, z)[1]
 
-    def substep(self, x, v, z, f, h):
+    def substep(self, x: float, v: float, z: float, f: float,
+                h: float) -> tuple[float, float, float]:
         """One step of length h [s] (:func:`ep_substep`: event refinement included)."""
         return ep_substep(self._pv, x, v, z, f, h, (), self._work)
 
-    def substeps_for(self, dt):
+    def substeps_for(self, dt: float) -> int:
         """Number of equal sub-steps used to cover a step of dt [s]."""
         return _substeps(dt, self.max_substep)
 
-    def step(self, x, v, z, f, dt):
+    def step(self, x: float, v: float, z: float, f: float, dt: float) -> tuple[float, float, float]:
         """Advance (x [m], v [m/s], z [m]) by dt [s] under the constant force f [N]."""
         n = self.substeps_for(dt)
         h = dt / n
@@ -242,7 +250,7 @@ _GMS_BLOCKS = 9
 
 
 @shared
-def gms_stribeck(pv, v):
+def gms_stribeck(pv: Sequence[float], v: float) -> float:
     """The Stribeck curve s(v) = F_C + (F_S − F_C) e^{−|v/v_s|^δ} [N] of a GMS vector."""
     r = abs(v * pv[4])
     delta = pv[5]
@@ -250,7 +258,8 @@ def gms_stribeck(pv, v):
 
 
 @shared
-def gms_friction_force(pv, v, z):
+def gms_friction_force(pv: Sequence[float], v: float,
+                       z: Sequence[float] | NDArray[np.float64]) -> float:
     """F = Σ (k_i z_i + c_i ż_i) + σ2 v [N] of the blocks' deflections z [m] at v [m/s]."""
     nb = int(pv[1])
     C, keep = pv[6], pv[8]
@@ -268,7 +277,9 @@ def gms_friction_force(pv, v, z):
 
 
 @shared
-def _gms_frozen(pv, x, v, z, f, h, new, mode):
+def _gms_frozen(pv: Sequence[float], x: float, v: float, z: Sequence[float], f: float, h: float,
+                new: MutableSequence[float],
+                mode: MutableSequence[float]) -> tuple[float, float, float, float]:
     """The step with modes, s and sgn frozen; the new deflections go to ``new``; returns
     (x, v, the sign the held forces assumed (0: none), v_mid).
 
@@ -351,7 +362,7 @@ def _gms_frozen(pv, x, v, z, f, h, new, mode):
 
 
 @shared
-def largest_magnitude(z):
+def largest_magnitude(z: Sequence[float] | NDArray[np.float64]) -> float:
     """max |z_i| as ``np.abs(z).max()`` gives it (NaN if any entry is NaN)."""
     m = 0.0
     for zi in z:
@@ -364,7 +375,9 @@ def largest_magnitude(z):
 
 
 @shared
-def gms_advance(pv, x, v, f, h, zs, stack, new, mode):
+def gms_advance(pv: Sequence[float], x: float, v: float, f: float, h: float,
+                zs: MutableSequence[float], stack: MutableSequence[float],
+                new: MutableSequence[float], mode: MutableSequence[float]) -> tuple[float, float]:
     """One sub-step of length h [s] of the cart with GMS friction; the blocks ``zs`` in place.
 
     If the predicted v_mid is against v, or blocks held a force in the direction of v_mid
@@ -391,7 +404,9 @@ def gms_advance(pv, x, v, f, h, zs, stack, new, mode):
 
 
 @shared
-def gms_substep(pv, x, v, z, f, h, zs, work):
+def gms_substep(pv: Sequence[float], x: float, v: float, z: float, f: float, h: float,
+                zs: MutableSequence[float],
+                work: MutableSequence[float]) -> tuple[float, float, float]:
     """:func:`gms_advance` with the plant-kernel signature: ``work`` holds the stack, then the
     N new deflections and the N modes; returns (x, v, max |z_i|), the last what the
     divergence test bounds."""
@@ -435,7 +450,8 @@ class GMSPlant:
     kernel = GMS_KERNEL
     kernels = (GMS_KERNEL,)
 
-    def __init__(self, friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
+    def __init__(self, friction: GMS | None = None, cart: Cart | None = None,
+                 max_substep: float = DEFAULT_MAX_SUBSTEP) -> None:
         friction = GMS() if friction is None else friction
         if not isinstance(friction, GMS):
             raise ValueError(f"GMSPlant: friction {friction!r} is not a GMS model")
@@ -454,36 +470,38 @@ class GMSPlant:
         self._new = [0.0] * self.n_blocks
         self._mode = [0.0] * self.n_blocks
 
-    def kernel_vector(self):
+    def kernel_vector(self) -> list[float]:
         """The constants of this plant's sub-step law (what the compiled engine is given)."""
         return list(self._pv)
 
-    def friction_force(self, v, z):
+    def friction_force(self, v: float, z: Sequence[float] | NDArray[np.float64]) -> float:
         """F = Σ (k_i z_i + c_i ż_i) + σ2 v [N] (:func:`frictionlib.friction.gms_force`)."""
         return gms_friction_force(self._pv, v, z)
 
-    def acceleration(self, v, z, f):
+    def acceleration(self, v: float, z: Sequence[float] | NDArray[np.float64], f: float) -> float:
         """dv/dt [m/s²] under the force f [N]."""
         return (f - self.friction_force(v, z)) * self.inv_m
 
-    def _blocks(self, z):
+    def _blocks(self, z: Sequence[float] | NDArray[np.float64]) -> list[float]:
         blocks = [float(zi) for zi in z]
         if len(blocks) != self.n_blocks:
             raise ValueError(f"GMSPlant.step: z has {len(blocks)} entries for "
                              f"{self.n_blocks} blocks")
         return blocks
 
-    def substep(self, x, v, z, f, h):
+    def substep(self, x: float, v: float, z: Sequence[float] | NDArray[np.float64], f: float,
+                h: float) -> tuple[float, float, list[float]]:
         """One step of length h [s] (z a sequence of N deflections; returns a new list)."""
         blocks = self._blocks(z)
         x, v = gms_advance(self._pv, x, v, f, h, blocks, self._stack, self._new, self._mode)
         return x, v, blocks
 
-    def substeps_for(self, dt):
+    def substeps_for(self, dt: float) -> int:
         """Number of equal sub-steps used to cover a step of dt [s]."""
         return _substeps(dt, self.max_substep)
 
-    def step(self, x, v, z, f, dt):
+    def step(self, x: float, v: float, z: Sequence[float] | NDArray[np.float64], f: float,
+             dt: float) -> tuple[float, float, NDArray[np.float64]]:
         """Advance (x [m], v [m/s], z [N-vector, m]) by dt [s] under the constant force f [N].
 
         Returns a new array for z (records may keep the old one).
@@ -497,7 +515,13 @@ class GMSPlant:
         return x, v, np.array(blocks)
 
 
-def make_plant(friction, cart=None, max_substep=DEFAULT_MAX_SUBSTEP, rig=None):
+#: Any of the plant integrators :func:`make_plant` builds (for type hints).
+AnyPlant: TypeAlias = Plant | ElastoPlasticPlant | GMSPlant | RipplePlant | CompliantPlant
+
+
+def make_plant(friction: fr.FrictionModel, cart: Cart | None = None,
+               max_substep: float = DEFAULT_MAX_SUBSTEP,
+               rig: Rig | None = None) -> AnyPlant:
     """The plant integrator for a friction model (what :func:`frictionlib.simulate` uses).
 
     Parameters
@@ -527,9 +551,11 @@ def make_plant(friction, cart=None, max_substep=DEFAULT_MAX_SUBSTEP, rig=None):
     'CompliantPlant'
     """
     if rig is not None and rig.transmission is not None:
-        return CompliantPlant(friction, rig.transmission, cart, max_substep, rig.ripple)
+        # these two take LuGre or DirectionalLuGre and say so (ValueError) for another model
+        return CompliantPlant(friction, rig.transmission, cart,  # type: ignore[arg-type]
+                              max_substep, rig.ripple)
     if rig is not None and rig.ripple is not None:
-        return RipplePlant(friction, rig.ripple, cart, max_substep)
+        return RipplePlant(friction, rig.ripple, cart, max_substep)  # type: ignore[arg-type]
     if isinstance(friction, (LuGre, DirectionalLuGre)):
         return Plant(friction, cart, max_substep)
     if isinstance(friction, ElastoPlastic):

@@ -26,8 +26,10 @@ scipy's Radau.
 from __future__ import annotations
 
 import math
+from collections.abc import MutableSequence, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import friction as fr
 from .kernelspec import PlantKernel, shared
@@ -49,7 +51,8 @@ __all__ = ["RipplePlant", "CompliantPlant", "ripple_substep", "compliant_substep
 BELT_STEP = 0.2
 
 
-def _check(owner, friction, cart, max_substep):
+def _check(owner: str, friction: object, cart: Cart | None,
+           max_substep: float) -> tuple[Cart, float]:
     if not isinstance(friction, (LuGre, DirectionalLuGre)):
         raise ValueError(f"{owner}: friction {friction!r}: a ripple or a transmission needs a "
                          "LuGre or DirectionalLuGre plant friction")
@@ -62,7 +65,7 @@ def _check(owner, friction, cart, max_substep):
     return cart, float(max_substep)
 
 
-def _generic_vector(friction, cart):
+def _generic_vector(friction: LuGre | DirectionalLuGre, cart: Cart) -> list[float]:
     """The model vector of a friction model in its generic mode (never the fused one)."""
     fv = model_vector(Plant(friction, cart))
     if fv[0] == 0.0:  # symmetric δ = 2: the generic symmetric arithmetic, v/v_s
@@ -70,7 +73,7 @@ def _generic_vector(friction, cart):
     return fv
 
 
-def _ripple_vector(ripple):
+def _ripple_vector(ripple: Ripple | None) -> list[float]:
     """(a_C, a_S, a_0, 2π/period, phase) of a sine ripple (zeros for none)."""
     if ripple is None:
         return [0.0, 0.0, 0.0, 0.0, 0.0]
@@ -79,7 +82,8 @@ def _ripple_vector(ripple):
 
 
 @shared
-def scaled_rates(fv, kc, ks, k0, v):
+def scaled_rates(fv: Sequence[float], kc: float, ks: float, k0: float,
+                 v: float) -> tuple[float, float]:
     """p(v) [1/s] and σ2 [N·s/m] of a model vector (generic mode) with F_C, F_S, σ0 scaled.
 
     ``kc``, ``ks``, ``k0``: the factors of F_C, F_S and σ0 (1, 1, 1: :func:`lugre_rates`'s
@@ -97,14 +101,15 @@ def scaled_rates(fv, kc, ks, k0, v):
 
 
 @shared
-def _ripple_factors(rv, x):
+def _ripple_factors(rv: Sequence[float], x: float) -> tuple[float, float, float]:
     """(k_C, k_S, k_0) of a sine ripple vector ``rv`` (:func:`_ripple_vector`) at x [m]."""
     s = math.sin(rv[3] * x + rv[4])
     return 1.0 + rv[0] * s, 1.0 + rv[1] * s, 1.0 + rv[2] * s
 
 
 @shared
-def scaled_substep(fv, inv_m, kc, ks, k0, x, v, z, f, h):
+def scaled_substep(fv: Sequence[float], inv_m: float, kc: float, ks: float, k0: float, x: float,
+                   v: float, z: float, f: float, h: float) -> tuple[float, float, float]:
     """LuGre's sub-step (:func:`frictionlib.plant.lugre_substep`) with F_C, F_S, σ0 scaled."""
     s0, s1 = fv[2] * k0, fv[3]
     p, s2 = scaled_rates(fv, kc, ks, k0, v)
@@ -114,7 +119,8 @@ def scaled_substep(fv, inv_m, kc, ks, k0, x, v, z, f, h):
 
 
 @shared
-def ripple_substep(pv, x, v, z, f, h, zs, work):
+def ripple_substep(pv: Sequence[float], x: float, v: float, z: float, f: float, h: float,
+                   zs: Sequence[float], work: Sequence[float]) -> tuple[float, float, float]:
     """One sub-step of length h [s] of the cart with LuGre friction rippling along x.
 
     ``pv`` = the model vector (generic mode), 1/m [1/kg], the sine ripple's vector
@@ -128,7 +134,7 @@ def ripple_substep(pv, x, v, z, f, h, zs, work):
 RIPPLE_KERNEL = PlantKernel("lugre_ripple", ripple_substep)
 
 
-def _substeps(dt, max_substep):
+def _substeps(dt: float, max_substep: float) -> int:
     return max(1, math.ceil(dt / max_substep - 1e-9))
 
 
@@ -160,7 +166,8 @@ class RipplePlant:
     kernels = (RIPPLE_KERNEL,)
     kernel = RIPPLE_KERNEL
 
-    def __init__(self, friction, ripple, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
+    def __init__(self, friction: LuGre | DirectionalLuGre, ripple: Ripple, cart: Cart | None = None,
+                 max_substep: float = DEFAULT_MAX_SUBSTEP) -> None:
         cart, self.max_substep = _check("RipplePlant", friction, cart, max_substep)
         if not isinstance(ripple, Ripple):
             raise ValueError(f"RipplePlant: ripple = {ripple!r} is not a Ripple")
@@ -171,22 +178,23 @@ class RipplePlant:
         self._pv = tuple(self._fv + [self.inv_m] + _ripple_vector(ripple))
         self.compiled = ripple.profile is None
 
-    def kernel_vector(self):
+    def kernel_vector(self) -> list[float]:
         """The constants of this plant's sub-step law (what the compiled engine is given)."""
         return list(self._pv)
 
-    def substeps_for(self, dt):
+    def substeps_for(self, dt: float) -> int:
         """Number of equal sub-steps used to cover a step of dt [s]."""
         return _substeps(dt, self.max_substep)
 
-    def substep(self, x, v, z, f, h):
+    def substep(self, x: float, v: float, z: float, f: float,
+                h: float) -> tuple[float, float, float]:
         """One step of length h [s] (:func:`ripple_substep`, or the profile's factors)."""
         if self.ripple.profile is None:
             return ripple_substep(self._pv, x, v, z, f, h, (), ())
         kc, ks, k0 = (float(k) for k in self.ripple.profile(x + 0.5 * h * v))
         return scaled_substep(self._pv, self.inv_m, kc, ks, k0, x, v, z, f, h)
 
-    def step(self, x, v, z, f, dt):
+    def step(self, x: float, v: float, z: float, f: float, dt: float) -> tuple[float, float, float]:
         """Advance (x [m], v [m/s], z [m]) by dt [s] under the constant force f [N]."""
         n = self.substeps_for(dt)
         h = dt / n
@@ -194,12 +202,14 @@ class RipplePlant:
             x, v, z = self.substep(x, v, z, f, h)
         return x, v, z
 
-    def recorded(self, x, v, z):
+    def recorded(self, x: NDArray[np.float64], v: NDArray[np.float64],
+                 z: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
         """The record's z [m] and F = σ0(x) z + σ1 (v − p(v, x) z) + σ2 v [N] (arrays)."""
         return {"z": z, "F": _rippled_force(self.friction, self.ripple, x, v, z)}
 
 
-def _rippled_force(friction, ripple, x, v, z):
+def _rippled_force(friction: LuGre | DirectionalLuGre, ripple: Ripple, x: ArrayLike, v: ArrayLike,
+                   z: ArrayLike) -> NDArray[np.float64]:
     kc, ks, k0 = (np.broadcast_to(np.asarray(k, dtype=float), np.shape(x))
                   for k in ripple.factors(x))
     v = np.asarray(v, dtype=float)
@@ -227,14 +237,17 @@ _CV_RIPPLE = _CV_MOTOR + MV_LEN
 
 
 @shared
-def _side_force(fv, kc, ks, k0, v, z):
+def _side_force(fv: Sequence[float], kc: float, ks: float, k0: float, v: float,
+                z: float) -> float:
     """The friction force [N] of one side at the start of a sub-step (and its p, σ2)."""
     p, s2 = scaled_rates(fv, kc, ks, k0, v)
     return fv[2] * k0 * z + fv[3] * (v - p * z) + s2 * v
 
 
 @shared
-def _side_step(has_friction, fv, kc, ks, k0, inv_m, x, v, z, f, h, v_mid):
+def _side_step(has_friction: float, fv: Sequence[float], kc: float, ks: float, k0: float,
+               inv_m: float, x: float, v: float, z: float, f: float, h: float,
+               v_mid: float) -> tuple[float, float, float]:
     """One side's exact step under the held force f [N]: LuGre's frozen step, or a bare mass."""
     if has_friction == 0.0:
         a = f * inv_m
@@ -244,7 +257,9 @@ def _side_step(has_friction, fv, kc, ks, k0, inv_m, x, v, z, f, h, v_mid):
 
 
 @shared
-def compliant_substep(pv, x, v, z, f, h, zs, work):
+def compliant_substep(pv: Sequence[float], x: float, v: float, z: float, f: float, h: float,
+                      zs: MutableSequence[float],
+                      work: Sequence[float]) -> tuple[float, float, float]:
     """One sub-step of length h [s] of motor and cart joined by a belt; ``zs`` = (x_m, v_m, z_m).
 
     The motor force f [N] acts on the motor. The belt force at the midpoint predicted from
@@ -314,8 +329,9 @@ class CompliantPlant:
     #: Record columns of the motor's states, after COLUMNS.
     extra_columns = ("x_motor", "v_motor", "z_motor")
 
-    def __init__(self, friction, transmission, cart=None, max_substep=DEFAULT_MAX_SUBSTEP,
-                 ripple=None):
+    def __init__(self, friction: LuGre | DirectionalLuGre, transmission: Transmission,
+                 cart: Cart | None = None, max_substep: float = DEFAULT_MAX_SUBSTEP,
+                 ripple: Ripple | None = None) -> None:
         cart, max_substep = _check("CompliantPlant", friction, cart, max_substep)
         if not isinstance(transmission, Transmission):
             raise ValueError(f"CompliantPlant: transmission = {transmission!r} is not a "
@@ -344,23 +360,24 @@ class CompliantPlant:
         self.compiled = True
         self.encoder_index = 0 if transmission.encoder == "motor" else -1
 
-    def kernel_vector(self):
+    def kernel_vector(self) -> list[float]:
         """The constants of this plant's sub-step law (what the compiled engine is given)."""
         return list(self._pv)
 
-    def initial_state(self, x0, v0, z0):
+    def initial_state(self, x0: float, v0: float, z0: float) -> NDArray[np.float64]:
         """The Python loop's z for a start at (x0, v0, z0): [z0, x_m = x0, v_m = v0, z_m = 0]."""
         return np.array([z0 if self.cart_friction is not None else 0.0, x0, v0, 0.0])
 
-    def kernel_states(self, x0, v0, z0):
+    def kernel_states(self, x0: float, v0: float, z0: float) -> tuple[float, list[float]]:
         """The kernel's z and further states (x_m, v_m, z_m) at the start."""
         return (z0 if self.cart_friction is not None else 0.0), [x0, v0, 0.0]
 
-    def substeps_for(self, dt):
+    def substeps_for(self, dt: float) -> int:
         """Number of equal sub-steps used to cover a step of dt [s]."""
         return _substeps(dt, self.max_substep)
 
-    def step(self, x, v, z, f, dt):
+    def step(self, x: float, v: float, z: Sequence[float] | NDArray[np.float64], f: float,
+             dt: float) -> tuple[float, float, NDArray[np.float64]]:
         """Advance the cart's (x, v) and the state z = [z, x_m, v_m, z_m] by dt [s] under the
         motor force f [N]; returns a new array for z."""
         n = self.substeps_for(dt)
@@ -372,15 +389,16 @@ class CompliantPlant:
             x, v, zc = compliant_substep(pv, x, v, zc, f, h, zs, ())
         return x, v, np.array([zc, *zs])
 
-    def encoder_position(self, x, z):
+    def encoder_position(self, x: float, z: Sequence[float] | NDArray[np.float64]) -> float:
         """The position the encoder reads [m]: the motor's pulley or the cart."""
         return float(z[1]) if self.encoder_index == 0 else x
 
-    def deflection(self, z):
+    def deflection(self, z: Sequence[float] | NDArray[np.float64]) -> float:
         """The cart's bristle deflection [m] (what the divergence test bounds)."""
         return float(z[0])
 
-    def recorded(self, x, v, z):
+    def recorded(self, x: NDArray[np.float64], v: NDArray[np.float64],
+                 z: ArrayLike) -> dict[str, NDArray[np.float64]]:
         """The record's z [m] and F [N] columns and the motor's columns from the state rows."""
         z = np.asarray(z, dtype=float)
         zc = z[:, 0]

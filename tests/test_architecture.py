@@ -30,20 +30,10 @@ ROOT = Path(frictionlib.__file__).resolve().parent
 #: Helpers are annotating them in parallel: remove a module's line when it passes (the test
 #: below fails until you do). The lead removes the list when it is empty.
 NOT_YET_ANNOTATED = frozenset({
-    "frictionlib.apparatus",
     "frictionlib.benchmark",
     "frictionlib.cli",
     "frictionlib.controllers",
     "frictionlib.course",
-    "frictionlib.datasets",
-    "frictionlib.design",
-    "frictionlib.errata",
-    "frictionlib.exercises",
-    "frictionlib.friction",
-    "frictionlib.identification",
-    "frictionlib.labdata",
-    "frictionlib.maps",
-    "frictionlib.metrics",
     "frictionlib.panels",
     "frictionlib.panels.benchmark",
     "frictionlib.panels.future_work",
@@ -53,11 +43,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.panels.phenomena",
     "frictionlib.panels.servo",
     "frictionlib.panels.start",
-    "frictionlib.params",
-    "frictionlib.plant",
-    "frictionlib.plant_models",
-    "frictionlib.references",
-    "frictionlib.registry",
     "frictionlib.sensing",
     "frictionlib.simulation.contract",
     "frictionlib.simulation.inputs",
@@ -68,18 +53,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.simulation.prepare",
     "frictionlib.simulation.run",
     "frictionlib.simulation.streaming",
-    "frictionlib.studies.beyond_lugre",
-    "frictionlib.studies.compensators",
-    "frictionlib.studies.future_work",
-    "frictionlib.studies.identification_lab",
-    "frictionlib.studies.maps_notebooks",
-    "frictionlib.studies.new_controller",
-    "frictionlib.studies.own_data",
-    "frictionlib.studies.pd_coal",
-    "frictionlib.studies.phenomena",
-    "frictionlib.studies.servo",
-    "frictionlib.text",
-    "frictionlib.thesis",
     "frictionlib.widgets",
 })
 
@@ -172,6 +145,21 @@ def test_the_allow_list_only_names_modules_still_unannotated():
     assert not gone, f"NOT_YET_ANNOTATED names modules that no longer exist: {gone}"
     assert not done, (f"{done} passed: remove them from NOT_YET_ANNOTATED in "
                       "tests/test_architecture.py, so that they stay annotated")
+
+
+def test_mypy_skips_exactly_the_modules_not_yet_annotated():
+    # pyproject.toml's [[tool.mypy.overrides]] with ignore_errors: the same modules (and the
+    # exercise modules below a listed package), so that mypy checks a module once it leaves.
+    import tomllib
+
+    config = tomllib.loads((ROOT.parent / "pyproject.toml").read_text(encoding="utf-8"))
+    skipped = set()
+    for override in config["tool"]["mypy"].get("overrides", []):
+        if override.get("ignore_errors"):
+            skipped |= set(override["module"])
+    packages = {m.removesuffix(".*") for m in skipped if m.endswith(".*")}
+    assert packages <= NOT_YET_ANNOTATED, packages - NOT_YET_ANNOTATED
+    assert {m for m in skipped if not m.endswith(".*")} == NOT_YET_ANNOTATED
 
 
 def test_the_check_finds_missing_hints():

@@ -36,7 +36,7 @@ EXERCISES = (
                     "you treated the radius as a diameter: the circumference is 2πr."),
             Mistake(lambda: _encoder().resolution / 4 * 1e6,
                     "the 3 600 are already quadrature counts: do not multiply by 4 again."),
-            Mistake(lambda: Sensing().resolution * 1e6,
+            Mistake(lambda: Sensing().count_length * 1e6,
                     "that is the resolution with the library's 26 mm pulley; the question is "
                     "about r = 20 mm."),
         ),
@@ -78,12 +78,12 @@ EXERCISES = (
         "At f = 2 500 Hz with the velocity estimated every N = 10 cycles, the raw estimate can "
         "only take multiples of a velocity quantum (library encoder). How large is it? Answer "
         "in m/s.",
-        "m/s", lambda: Sensing().resolution * 2500.0 / 10,
+        "m/s", lambda: Sensing().count_length * 2500.0 / 10,
         mistakes=(
-            Mistake(lambda: Sensing().resolution * 2500.0,
+            Mistake(lambda: Sensing().count_length * 2500.0,
                     "that is the quantum of the raw estimate with N = 1; over N cycles the "
                     "position difference is divided by N·δt."),
-            Mistake(lambda: Sensing().resolution * 2500.0 * 10,
+            Mistake(lambda: Sensing().count_length * 2500.0 * 10,
                     "the difference is divided by N·δt (a longer interval), so N makes the "
                     "quantum smaller, not larger."),
         ),

@@ -59,15 +59,15 @@ EXERCISES = (
         "At 5 kHz with the raw velocity estimate (a position difference every cycle, no "
         "filter), the smallest nonzero speed the controller can see is one encoder count per "
         "sample. How many times the observer's cut-off speed 0.1 m/s is it? (dimensionless)",
-        "dimensionless", lambda: Sensing().resolution * _FAST / 0.1,
+        "dimensionless", lambda: Sensing().count_length * _FAST / 0.1,
         mistakes=(
-            Mistake(lambda: Sensing().resolution * _FAST / 25 / 0.1,
+            Mistake(lambda: Sensing().count_length * _FAST / 25 / 0.1,
                     "that is with the velocity every 25 cycles (N = 25); the raw estimate "
                     "differences every cycle."),
-            Mistake(lambda: 0.1 / (Sensing().resolution * _FAST),
+            Mistake(lambda: 0.1 / (Sensing().count_length * _FAST),
                     "that is the cut-off divided by the quantum; the question asks the other "
                     "way round."),
-            Mistake(lambda: Sensing(pulley_radius=0.026).resolution / 4 * _FAST / 0.1,
+            Mistake(lambda: Sensing(pulley_radius=0.026).count_length / 4 * _FAST / 0.1,
                     "the 3 600 are already quadrature counts: do not divide by 4."),
         ),
         rtol=0.005),

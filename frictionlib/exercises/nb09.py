@@ -19,7 +19,7 @@ def _ki(ratio=1.0, m=None, beta=PD_MODEL_BETA):
 def _quantum(rate, radius=None):
     """One encoder count per velocity window [m/s] (the smallest nonzero raw estimate)."""
     sensing = bm.sensing_for(rate)
-    res = sensing.resolution if radius is None else Sensing(pulley_radius=radius).resolution
+    res = sensing.resolution if radius is None else Sensing(pulley_radius=radius).count_length
     return res / (sensing.velocity_every / rate)
 
 
@@ -55,7 +55,7 @@ EXERCISES = (
         "velocity estimate, one count per estimator window, in mm/s?",
         "mm/s", lambda: 1e3 * _quantum(_RATE),
         mistakes=(
-            Mistake(lambda: 1e3 * Sensing().resolution * _RATE,
+            Mistake(lambda: 1e3 * Sensing().count_length * _RATE,
                     "that divides the count by one control period; the estimate is the "
                     "difference over the whole window of 15 cycles."),
             Mistake(lambda: 1e3 * 0.026 / 3600 / 5e-3,

@@ -371,7 +371,7 @@ def first_count_distance(phase: float, sensing: Sensing | None = None) -> float:
     """
     phase = validate_number("first_count_distance", "phase", phase, low=0, high=1,
                             high_open=True, allowed="phase must lie in [0, 1)")
-    res = (sensing or Sensing()).resolution
+    res = (sensing or Sensing()).count_length
     return (1.0 - phase) * res
 
 
