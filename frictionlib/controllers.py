@@ -32,9 +32,11 @@ import numpy as np
 
 from .design import (
     PD_MODEL_BETA,
+    check_adaptation_lambda,
     check_pole,
     dynamic_feedback_gains,
     integral_gain,
+    lqr_gains,
     lyapunov_P,
     pd_gains_from_poles,
     warn_if_not_spr,
@@ -47,7 +49,9 @@ __all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CU
            "AntiWindupPID", "FeedforwardPD", "ADRC", "FEEDFORWARD_SHAPES",
            "FEEDFORWARD_DRIVES", "FEEDFORWARD_DEAD_BAND", "ADRC_OBSERVER_RATIO", "EmpsCascade",
            "observer_terms", "pd_law", "pid_law", "coal_law", "dynamic_feedback_law",
-           "anti_windup_pid_law", "feedforward_force_law", "feedforward_pd_law", "adrc_law"]
+           "anti_windup_pid_law", "feedforward_force_law", "feedforward_pd_law", "adrc_law",
+           "AdaptiveLuGre", "adaptive_law", "ADAPTATION_GAIN", "ADAPTATION_DEAD_ZONE",
+           "ADAPTATION_BOUNDS", "LQI", "lqi_law"]
 
 #: Velocity above which ẑ is set to its steady state g(v) sgn(v) [m/s] (§6.4.3).
 VELOCITY_CUTOFF = 0.1
@@ -1017,4 +1021,320 @@ class EmpsCascade:
         u = self.kv * (self.kp * (self.reference[kk] - x_meas) - velocity)
         if self.pulses is not None:
             u += self.pulses[kk]
+        return u
+
+
+# -- The thesis's future work (§8.2, issue 26, notebook 10) ------------------------------------
+
+@shared
+def _clamp(value, low, high):
+    """value clipped to [low, high] (the projection of a scalar onto a box)."""
+    if value < low:
+        return low
+    if value > high:
+        return high
+    return value
+
+
+@shared
+def adaptive_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, k, lam, gamma_c, gamma_v,
+                 dead_zone, theta_min, theta_max, model, z_next, z_hat, theta_c, theta_v,
+                 t, x_meas, v_est, xd, vd, ad):
+    """:class:`AdaptiveLuGre`: returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m], θ̂_c, θ̂_v).
+
+    ``F̂ = θ̂_c (σ0 ẑ + σ1 dẑ/dt) + θ̂_v σ2 v̂`` with the C-O-A-L observer (6.4);
+    ``K u = −k1 e − k2 ė + F̂ + m ẍ_d``; then, unless |s| ≤ ``dead_zone`` with
+    s = ė + λ e, ``θ̂ ← Proj[θ_min, θ_max](θ̂ − γ δt φ s)`` for each scale and its regressor
+    φ (the bristle force σ0 ẑ + σ1 dẑ/dt [N], the viscous σ2 v̂ [N]).
+    """
+    e = x_meas - xd
+    e_dot = v_est - vd
+    p, s2, z_hat = observer_terms(cutoff, model, z_next, v_est)
+    drive = v_est - k * e
+    phi_c = sigma0 * z_hat + sigma1 * (drive - p * z_hat)
+    phi_v = s2 * v_est
+    u = (-k1 * e - k2 * e_dot + theta_c * phi_c + theta_v * phi_v + m * ad) * inv_K
+    s = e_dot + lam * e
+    if abs(s) > dead_zone:
+        theta_c = _clamp(theta_c - gamma_c * dt * phi_c * s, theta_min, theta_max)
+        theta_v = _clamp(theta_v - gamma_v * dt * phi_v * s, theta_min, theta_max)
+    z_next = observer_step(z_hat, drive, p, dt, exact)
+    return u, z_hat, z_next, z_hat, theta_c, theta_v
+
+
+#: Adaptation gain γ of :class:`AdaptiveLuGre` by default [1/J] (θ̂ changes at γ φ s per
+#: second: with φ ≈ F_C = 2 N and s ≈ 5 mm/s, 1 %/s per unit of γ).
+ADAPTATION_GAIN = 20.0
+#: Dead zone of the update of :class:`AdaptiveLuGre` by default [m/s]: |ė + λ e| below it
+#: does not adapt. Twice the s that a one-count position error (45.4 µm) gives at λ = 10 1/s,
+#: so that a cart at rest one count off its target does not adapt; notebook 10 shows what it
+#: stops (the scale drifting on a held step) and what it costs (a larger residual on the sine).
+ADAPTATION_DEAD_ZONE = 1e-3
+#: The box the friction scales are projected on by default [-]: 0.5 to 2 × the model.
+ADAPTATION_BOUNDS = (0.5, 2.0)
+
+
+class AdaptiveLuGre(_ObserverController):
+    """Adaptive friction compensation: C-O-A-L's observer with on-line friction scales (§8.2).
+
+    The thesis's §8.2 asks for "an adaptive identification method". Here the plant's
+    friction is assumed to be the controller's LuGre model with its bristle force and its
+    viscous force each scaled by an unknown constant, ``F = θ_c (σ0 z + σ1 ż) + θ_v σ2 v``
+    (``LuGre.scaled(s)`` is exactly θ_c = θ_v = s: the bristle dynamics ż = v − p(v) z do
+    not change when all forces scale). Control and estimate:
+
+    - observer (6.4): ``dẑ/dt = v̂ − p(v̂) ẑ − k e`` (ẑ := g sgn v̂ above the cut-off);
+    - compensation: ``F̂ = θ̂_c φ_c + θ̂_v φ_v``, φ_c = σ0 ẑ + σ1 dẑ/dt, φ_v = σ2 v̂ [N];
+    - control: ``K u = −k1 e − k2 ė + F̂ + m ẍ_d``;
+    - update (gradient, the SPR error model of Narendra & Annaswamy, *Stable Adaptive
+      Systems*, 1989, ch. 2): ``dθ̂/dt = −γ φ s``, s = ė + λ e, by forward Euler at the
+      control rate.
+
+    Why it converges (assumptions): with ẑ = z the closed loop is
+    ``(m p² + k2 p + k1) e = (θ̂ − θ)ᵀ φ`` (p = d/dt), and the transfer from the friction
+    error to s, ``(p + λ)/(m p² + k2 p + k1)``, is SPR for 0 < λ < k2/m
+    (:func:`~frictionlib.design.adaptation_lambda_limit`); then
+    ``V = ξᵀ P ξ + Σ (θ̂ − θ)²/γ`` (P of the Kalman–Yakubovich–Popov lemma) does not
+    increase, e → 0, and θ̂ → θ if φ is persistently exciting (motion at varying speeds,
+    both directions). The proof needs ẑ = z: C-O-A-L's observer error, the velocity
+    estimate's noise and lag, and the quantised position enter as a bounded disturbance,
+    under which a pure gradient law drifts (Ioannou & Sun, *Robust Adaptive Control*,
+    1996, ch. 8). Hence the two standard remedies, both on by default: a **dead zone**
+    (no update while |s| ≤ ``dead_zone``, the size of s that quantisation alone produces)
+    and **projection** of each θ̂ onto ``[theta_min, theta_max]``.
+
+    Scheme after Canudas de Wit, Olsson, Åström & Lischinsky (IEEE TAC 40(3), 1995) and
+    Canudas de Wit & Lischinsky (Int. J. Adaptive Control Signal Process. 11, 1997), who
+    adapt scalings of the LuGre model on top of its observer; the update here is the
+    textbook gradient law above, with its own stated assumptions.
+
+    Parameters
+    ----------
+    k1, k2 : float
+        PD gains [N/m], [N·s/m], > 0.
+    lam : float
+        λ [1/s] of the update's error s = ė + λ e, 0 < λ < k2/m.
+    gamma : float or (float, float)
+        Adaptation gains γ_c, γ_v [1/J] (= 1/(N·m)), ≥ 0; 0 freezes that scale (a fixed
+        model: C-O-A-L with the thesis's observer and these gains).
+    dead_zone : float
+        [m/s], ≥ 0.
+    theta0 : float
+        Initial scale of both [-] (1: the model as given).
+    theta_min, theta_max : float
+        The projection's box, 0 < theta_min ≤ theta0 ≤ theta_max.
+    k : float
+        Observer gain [1/s], > 0 (0.001, §6.4.2).
+    friction, cart, cutoff, integrator
+        As for :class:`COAL`.
+
+    Attributes
+    ----------
+    theta_c, theta_v : float
+        The current scales θ̂_c, θ̂_v [-] (after a run: their final values).
+
+    Examples
+    --------
+    >>> ad = AdaptiveLuGre.from_poles(-10 + 10j)
+    >>> ad
+    AdaptiveLuGre(k1=400.0, k2=40.0, lam=10.0, gamma=(20.0, 20.0), dead_zone=0.001, ...)
+    >>> AdaptiveLuGre.from_poles(-10 + 10j, gamma=-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: AdaptiveLuGre.gamma_c = -1.0 is not allowed: an adaptation gain must be >= 0 ...
+    """
+
+    _numeric = ("k1", "k2", "lam", "gamma", "dead_zone")
+    _settings = ("cutoff", "integrator")
+    kernel = ControllerKernel(
+        "adaptive_lugre", adaptive_law,
+        params=(*_OBSERVER_PARAMS, "k1", "k2", "k", "lam", "gamma_c", "gamma_v", "dead_zone",
+                "theta_min", "theta_max", "_model_vector"),
+        state=("_z_next", "z_hat", "theta_c", "theta_v"), vectors={"_model_vector": MV_LEN})
+
+    def __init__(self, k1, k2, lam, gamma=ADAPTATION_GAIN, dead_zone=ADAPTATION_DEAD_ZONE,
+                 theta0=1.0, theta_min=ADAPTATION_BOUNDS[0], theta_max=ADAPTATION_BOUNDS[1],
+                 k=1e-3, friction=None, cart=None, cutoff=VELOCITY_CUTOFF, integrator="euler"):
+        owner = "AdaptiveLuGre"
+        self.k1 = validate_number(owner, "k1", k1, low=0, low_open=True,
+                                  allowed="k1 must be > 0 N/m")
+        self.k2 = validate_number(owner, "k2", k2, low=0, low_open=True,
+                                  allowed="k2 must be > 0 N·s/m")
+        self.lam = check_adaptation_lambda(lam, self.k1, self.k2, (cart or Cart()).m)
+        gammas = gamma if isinstance(gamma, (tuple, list)) else (gamma, gamma)
+        if len(gammas) != 2:
+            raise ValueError(f"{owner}.gamma = {gamma!r}: one gain or two (γ_c, γ_v) in 1/J")
+        self.gamma_c, self.gamma_v = (
+            validate_number(owner, name, g, low=0, allowed="an adaptation gain must be >= 0 "
+                            "1/J (0: that scale stays fixed)")
+            for name, g in zip(("gamma_c", "gamma_v"), gammas))
+        self.dead_zone = validate_number(owner, "dead_zone", dead_zone, low=0,
+                                         allowed="the dead zone must be >= 0 m/s")
+        self.theta_min = validate_number(owner, "theta_min", theta_min, low=0, low_open=True,
+                                         allowed="the lower bound must be > 0")
+        self.theta_max = validate_number(owner, "theta_max", theta_max, low=self.theta_min,
+                                         allowed=f"the upper bound must be >= theta_min = "
+                                                 f"{self.theta_min:g}")
+        self.theta0 = validate_number(owner, "theta0", theta0, low=self.theta_min,
+                                      high=self.theta_max,
+                                      allowed=f"the initial scale must lie in [theta_min, "
+                                              f"theta_max] = [{self.theta_min:g}, "
+                                              f"{self.theta_max:g}]")
+        self.k = validate_number(owner, "k", k, low=0, low_open=True,
+                                 allowed="observer gain k must be > 0 1/s")
+        self.friction, self.cart = friction, cart
+        self.cutoff, self.integrator = cutoff, integrator
+        self._check_common()
+        self.theta_c = self.theta_v = self.theta0
+
+    @property
+    def gamma(self):
+        """(γ_c, γ_v) [1/J]."""
+        return (self.gamma_c, self.gamma_v)
+
+    @classmethod
+    def from_poles(cls, pole, lam=None, m=None, **kwargs):
+        """k1 = m(b1² + b2²), k2 = 2 m b1 for the poles −b1 ± b2 i of ``m s² + k2 s + k1``.
+
+        F̂ cancels the friction (viscous part included), so no β (the benchmark's rule for
+        C-O-A-L). λ defaults to b1, half the SPR limit k2/m.
+
+        Examples
+        --------
+        >>> AdaptiveLuGre.from_poles(-4 + 4j).lam
+        4.0
+        """
+        b1, b2 = check_pole(pole)
+        cart = kwargs.get("cart")
+        m = (cart.m if cart is not None else Cart().m) if m is None else m
+        return cls(m * (b1 * b1 + b2 * b2), 2.0 * m * b1, b1 if lam is None else lam,
+                   **kwargs)
+
+    def reset(self, dt):
+        """Zero the observer, restart both scales at theta0, precompute the model's constants."""
+        self._setup_observer(dt)
+        self.theta_c = self.theta_v = self.theta0
+
+    def update(self, t, x_meas, v_est, ref):
+        """Voltage [V] (:func:`adaptive_law`); advances ẑ and the scales."""
+        u, self.z_hat, self._z_next, _, self.theta_c, self.theta_v = adaptive_law(
+            self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,
+            self._inv_K, self.k1, self.k2, self.k, self.lam, self.gamma_c, self.gamma_v,
+            self.dead_zone, self.theta_min, self.theta_max, self._model_vector, self._z_next,
+            self.z_hat, self.theta_c, self.theta_v, t, x_meas, v_est, ref.x, ref.v, ref.a)
+        return u
+
+
+@shared
+def lqi_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, ki, k, f_limit, model, z_next,
+            z_hat, integral, t, x_meas, v_est, xd, vd, ad):
+    """:class:`LQI`: returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m], ∫e dt [m·s]).
+
+    ``K u = −k1 e − k2 ė − ki ∫e + F̂ + m ẍ_d`` with F̂ of C-O-A-L's observer (6.4)–(6.5);
+    the increment of ∫e is skipped where the force would lie beyond ``f_limit`` and push
+    further that way (conditional integration, as :func:`anti_windup_pid_law`).
+    """
+    e = x_meas - xd
+    e_dot = v_est - vd
+    p, s2, z_hat = observer_terms(cutoff, model, z_next, v_est)
+    drive = v_est - k * e
+    f_hat = sigma0 * z_hat + sigma1 * (drive - p * z_hat) + s2 * v_est
+    f_rest = -k1 * e - k2 * e_dot + f_hat + m * ad
+    i_next = integral + e * dt
+    f_next = f_rest - ki * i_next
+    if (f_next > f_limit and e < 0.0) or (f_next < -f_limit and e > 0.0):
+        f_next = f_rest - ki * integral
+        i_next = integral
+    z_next = observer_step(z_hat, drive, p, dt, exact)
+    return f_next * inv_K, z_hat, z_next, z_hat, i_next
+
+
+class LQI(_ObserverController):
+    """Optimal control with friction compensation (§8.2): LQR or LQI gains on top of F̂.
+
+    §8.2: "it may be worthwhile to test a combination of optimal control and friction
+    compensation". The LuGre observer of C-O-A-L (6.4)–(6.5) cancels the friction, which
+    leaves the linear cart ``m ë = f``; f is chosen by an LQR on (e, ė), or an LQI on
+    (e, ė, ∫e) whose integral removes what the compensation misses
+    (:func:`~frictionlib.design.lqr_gains`, gains from stated weights by
+    :meth:`from_weights`):
+
+    ``K u = −k1 e − k2 ė − ki ∫e + F̂ + m ẍ_d``, F̂ = σ0 ẑ + σ1 dẑ/dt + σ2 v̂,
+
+    with conditional integration (the integral is not advanced where the force would pass
+    ±|K| u_max and push further). The LQR gains need not satisfy Theorem 6.2's SPR bound
+    (k2 > σ0 m/σ1): the observer's convergence proof then does not apply, as for the
+    benchmark's rule-tuned C-O-A-L. With ki = 0 it is C-O-A-L with the LQR's k1, k2.
+
+    Parameters
+    ----------
+    k1, k2 : float
+        [N/m], [N·s/m], > 0.
+    ki : float
+        Integral gain [N/(m·s)], ≥ 0.
+    k : float
+        Observer gain [1/s], > 0.
+    friction, cart, cutoff, integrator
+        As for :class:`COAL`.
+
+    Examples
+    --------
+    Q = diag(q_e, q_ė, q_∫), R = 1: the integral gain is √(q_∫/R).
+
+    >>> lqi = LQI.from_weights([400.0 ** 2, 0.0, 1e6])
+    >>> round(lqi.k1, 1), round(lqi.k2, 2), round(lqi.ki, 6)
+    (499.4, 44.69, 1000.0)
+    >>> LQI.from_weights([[1.0, 0.0], [0.0, -1.0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: lqr_gains: Q must be positive semi-definite (its eigenvalues >= 0), its lowest ...
+    """
+
+    _numeric = ("k1", "k2", "ki")
+    _settings = ("cutoff", "integrator")
+    kernel = ControllerKernel(
+        "lqi", lqi_law,
+        params=(*_OBSERVER_PARAMS, "k1", "k2", "ki", "k", "_f_limit", "_model_vector"),
+        state=("_z_next", "z_hat", "integral"), vectors={"_model_vector": MV_LEN})
+
+    def __init__(self, k1, k2, ki=0.0, k=1e-3, friction=None, cart=None, cutoff=VELOCITY_CUTOFF,
+                 integrator="euler"):
+        self.k1 = validate_number("LQI", "k1", k1, low=0, low_open=True,
+                                  allowed="k1 must be > 0 N/m")
+        self.k2 = validate_number("LQI", "k2", k2, low=0, low_open=True,
+                                  allowed="k2 must be > 0 N·s/m")
+        self.ki = validate_number("LQI", "ki", ki, low=0,
+                                  allowed="the integral gain must be >= 0 N/(m·s)")
+        self.k = validate_number("LQI", "k", k, low=0, low_open=True,
+                                 allowed="observer gain k must be > 0 1/s")
+        self.friction, self.cart = friction, cart
+        self.cutoff, self.integrator = cutoff, integrator
+        self._check_common()
+        self.integral = 0.0
+
+    @classmethod
+    def from_weights(cls, Q, R=1.0, m=None, **kwargs):
+        """The LQR (2×2 Q: e, ė) or LQI (3×3 Q: e, ė, ∫e) of :func:`~frictionlib.design.lqr_gains`.
+
+        Q [1/m², s²/m², 1/(m·s)²] symmetric positive semi-definite (or its diagonal),
+        R [1/N²] > 0; m defaults to the mass of ``cart`` (2 kg).
+        """
+        cart = kwargs.get("cart")
+        m = (cart.m if cart is not None else Cart().m) if m is None else m
+        g = lqr_gains(Q, R, m)
+        return cls(g.k1, g.k2, g.ki, **kwargs)
+
+    def reset(self, dt):
+        """Zero the observer and the integral; store the force limit |K| u_max [N]."""
+        self._setup_observer(dt)
+        cart = self.cart or Cart()
+        self._f_limit = abs(cart.K) * cart.u_max
+        self.integral = 0.0
+
+    def update(self, t, x_meas, v_est, ref):
+        """Voltage [V] (:func:`lqi_law`); advances ẑ and the integral."""
+        u, self.z_hat, self._z_next, _, self.integral = lqi_law(
+            self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,
+            self._inv_K, self.k1, self.k2, self.ki, self.k, self._f_limit, self._model_vector,
+            self._z_next, self.z_hat, self.integral, t, x_meas, v_est, ref.x, ref.v, ref.a)
         return u

@@ -30,7 +30,9 @@ __all__ = ["SPRWarning", "check_pole", "pd_gains_from_poles", "dynamic_feedback_
            "SPRResult", "spr_test", "spr_re_g", "spr_im_g", "warn_if_not_spr", "lyapunov_P",
            "lyapunov_P_scipy", "integral_gain", "min_observer_rate", "PD_MODEL_BETA",
            "static_error_band", "pd_stop_prediction", "nyquist", "g_poles", "complex_pole_k1",
-           "line_45_k1", "spr_region", "pid_routh_limit"]
+           "line_45_k1", "spr_region", "pid_routh_limit", "LQRGains", "lqr_gains",
+           "bryson_weights", "rule_weights", "adaptation_lambda_limit",
+           "check_adaptation_lambda"]
 
 #: Viscous coefficient of the linear model used for PD design, §6.3 [N·s/m].
 PD_MODEL_BETA: float = 4.6
@@ -644,3 +646,209 @@ def pid_routh_limit(kp: float, kd: float, m: float = 2.0, sigma2: float = 4.6) -
     sigma2 = validate_number("pid_routh_limit", "sigma2", sigma2, low=0,
                              allowed="sigma2 must be >= 0 N·s/m")
     return (kd + sigma2) * kp / m
+
+
+# -- beyond the thesis (§8.2): optimal gains and the adaptive update's SPR condition ---------------
+
+@dataclass(frozen=True)
+class LQRGains:
+    """Gains of :func:`lqr_gains`: ``f = −k1 e − k2 ė − ki ∫e`` [N] and the closed loop.
+
+    Attributes
+    ----------
+    k1 : float
+        Position gain [N/m].
+    k2 : float
+        Velocity gain [N·s/m].
+    ki : float
+        Integral gain [N/(m·s)] (0 without an integral state).
+    poles : ndarray
+        Closed-loop poles of the linear model [1/s].
+    """
+
+    k1: float
+    k2: float
+    ki: float
+    poles: np.ndarray
+
+
+def _weights(owner, Q, R):
+    """Q as a symmetric positive semi-definite 2×2 or 3×3 array, R as a float > 0."""
+    try:
+        Q = np.array(Q, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}: Q = {Q!r} must be a 2×2 or 3×3 array of numbers "
+                         "(states e [m], ė [m/s], and ∫e [m·s] for an integral)") from None
+    if Q.ndim == 1:
+        Q = np.diag(Q)
+    if Q.shape not in ((2, 2), (3, 3)) or not np.all(np.isfinite(Q)):
+        raise ValueError(f"{owner}: Q must be a finite 2×2 (e, ė) or 3×3 (e, ė, ∫e) matrix or "
+                         f"the diagonal of one, got shape {Q.shape}")
+    if not np.allclose(Q, Q.T, rtol=1e-12, atol=0.0):
+        raise ValueError(f"{owner}: Q must be symmetric, got {Q.tolist()}")
+    lowest = float(np.linalg.eigvalsh(Q).min())
+    if lowest < -1e-12 * max(1.0, float(np.abs(Q).max())):
+        raise ValueError(f"{owner}: Q must be positive semi-definite (its eigenvalues >= 0), "
+                         f"its lowest eigenvalue is {lowest:.6g}")
+    R = validate_number(owner, "R", R, low=0, low_open=True,
+                        allowed="the force weight R must be > 0 1/N² (positive definite)")
+    return Q, R
+
+
+def lqr_gains(Q: ArrayLike, R: float = 1.0, m: float | None = None) -> LQRGains:
+    """Continuous LQR gains for the compensated cart ``m ë = f`` (friction cancelled by F̂).
+
+    Minimises ∫ (ξᵀ Q ξ + R f²) dt with ξ = (e, ė) or, for a 3×3 ``Q``, (e, ė, ∫e) (LQI:
+    an integral state, Young & Willems 1972); f [N] is the force beyond the friction
+    compensation and m ẍ_d. The gain is ``R⁻¹ Bᵀ P`` with P the stabilising solution of
+    the algebraic Riccati equation (``scipy.linalg.solve_continuous_are``). With
+    ``Q = diag(q, 0)`` the optimum is ``k1 = √(q/R)``, ``k2 = √(2 m k1)``: a damping ratio
+    of 1/√2 whatever the weights (:func:`rule_weights`).
+
+    Parameters
+    ----------
+    Q : array_like
+        State weight, 2×2 or 3×3 (or its diagonal), symmetric positive semi-definite, in
+        1/m², s²/m², 1/(m·s)².
+    R : float
+        Force weight [1/N²], > 0.
+    m : float, optional
+        Model mass [kg] (the cart's 2 kg).
+
+    Raises
+    ------
+    ValueError
+        Q not symmetric positive semi-definite, R ≤ 0, or weights under which no gain
+        stabilises the loop (the position, or with an integral state the integral, must be
+        weighted: (A, Q^½) detectable).
+
+    Examples
+    --------
+    The benchmark's rule poles −10 ± 10i are the LQR optimum of Q = diag(400², 0), R = 1:
+
+    >>> g = lqr_gains([400.0 ** 2, 0.0])
+    >>> round(g.k1, 6), round(g.k2, 6), g.ki
+    (400.0, 40.0, 0.0)
+    >>> lqr_gains([[1.0, 2.0], [2.0, 1.0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: lqr_gains: Q must be positive semi-definite (its eigenvalues >= 0), its lowest ...
+    """
+    from scipy.linalg import solve_continuous_are
+
+    owner = "lqr_gains"
+    weights, R = _weights(owner, Q, R)
+    m = _mass(owner, m)
+    n = weights.shape[0]
+    # state (e, ė[, ∫e]): ė' = f/m, (∫e)' = e
+    A = np.zeros((n, n))
+    A[0, 1] = 1.0
+    if n == 3:
+        A[2, 0] = 1.0
+    B = np.zeros((n, 1))
+    B[1, 0] = 1.0 / m
+    try:
+        P = solve_continuous_are(A, B, weights, np.array([[R]]))
+    except (np.linalg.LinAlgError, ValueError):
+        P = None
+    gain = np.full(n, np.nan) if P is None else (B.T @ P / R).ravel()
+    poles = np.linalg.eigvals(A - B @ np.nan_to_num(gain)[None, :])
+    if not np.all(np.isfinite(gain)) or poles.real.max() >= -1e-9:
+        which = "the position error Q[0, 0]" if n == 2 else "the integral of the error Q[2, 2]"
+        raise ValueError(f"{owner}: no stabilising gain for Q = {weights.tolist()}, R = {R!r}: "
+                         f"the weights must make every mode visible — weight {which} > 0")
+    ki = float(gain[2]) if n == 3 else 0.0
+    return LQRGains(float(gain[0]), float(gain[1]), ki, poles)
+
+
+def bryson_weights(e_max: float, v_max: float, f_max: float,
+                   i_max: float | None = None) -> tuple[np.ndarray, float]:
+    """Bryson's rule (Bryson & Ho, *Applied Optimal Control*, 1975): Q, R from largest values.
+
+    Q = diag(1/ξ_max²), R = 1/f_max².
+
+    Each weight is the inverse square of the largest acceptable value: position error
+    e_max [m], velocity error v_max [m/s], force f_max [N] (e.g. K u_max), and the
+    integral of the error i_max [m·s] for an LQI (None: no integral state).
+
+    Examples
+    --------
+    >>> Q, R = bryson_weights(1e-3, 1e-2, 16.0)
+    >>> Q.diagonal().tolist(), R
+    ([1000000.0, 10000.0], 0.00390625)
+    """
+    owner = "bryson_weights"
+    values = [("e_max", e_max, "m"), ("v_max", v_max, "m/s"), ("f_max", f_max, "N")]
+    if i_max is not None:
+        values.append(("i_max", i_max, "m·s"))
+    checked = {name: validate_number(owner, name, v, low=0, low_open=True,
+                                     allowed=f"the largest acceptable value must be > 0 {unit}")
+               for name, v, unit in values}
+    diag = [1.0 / checked["e_max"] ** 2, 1.0 / checked["v_max"] ** 2]
+    if i_max is not None:
+        diag.append(1.0 / checked["i_max"] ** 2)
+    return np.diag(diag), 1.0 / checked["f_max"] ** 2
+
+
+def rule_weights(pole: complex, m: float | None = None,
+                 integral: float = 0.0) -> tuple[np.ndarray, float]:
+    """LQR weights whose optimum has the natural frequency |pole| (damping 1/√2): Q, R = 1.
+
+    ``Q = diag((m |p|²)², 0[, integral])``, R = 1/N²: by :func:`lqr_gains` the optimum is
+    ``k1 = m |p|²``, ``k2 = √(2 m k1)`` — for the 45° poles −b ± b i exactly eq. (6.2)'s
+    gains without β, the benchmark's rule for the observer-based controllers. ``integral``
+    [1/(m·s)²] > 0 adds the LQI's integral state.
+
+    Examples
+    --------
+    >>> Q, R = rule_weights(-10 + 10j)
+    >>> Q.tolist(), R
+    ([[160000.0, 0.0], [0.0, 0.0]], 1.0)
+    """
+    b1, b2 = check_pole(pole)
+    m = _mass("rule_weights", m)
+    integral = validate_number("rule_weights", "integral", integral, low=0,
+                               allowed="the integral weight must be >= 0 1/(m·s)²")
+    k1 = m * (b1 * b1 + b2 * b2)
+    diag = [k1 * k1, 0.0] + ([integral] if integral > 0 else [])
+    return np.diag(diag), 1.0
+
+
+def adaptation_lambda_limit(k2: float, m: float | None = None) -> float:
+    """Largest λ [1/s] for which ``(s + λ)/(m s² + k2 s + k1)`` is strictly positive real: k2/m.
+
+    The adaptive compensation (:class:`~frictionlib.controllers.AdaptiveLuGre`) updates its
+    friction scale with the filtered error ``ė + λ e``; the transfer function from the
+    friction error to that signal is the one above, and the gradient law is stable (the
+    SPR error model of Narendra & Annaswamy, *Stable Adaptive Systems*, 1989, ch. 2) when
+    it is SPR: ``Re G(iω) ∝ λ k1 + (k2 − λ m) ω² > 0`` for all ω, i.e. 0 < λ < k2/m (k1,
+    k2 > 0).
+
+    Examples
+    --------
+    >>> adaptation_lambda_limit(40.0)        # k2 = 2 m b1 at −10 ± 10i [1/s]
+    20.0
+    """
+    k2 = validate_number("adaptation_lambda_limit", "k2", k2, low=0, low_open=True,
+                         allowed="k2 must be > 0 N·s/m")
+    return k2 / _mass("adaptation_lambda_limit", m)
+
+
+def check_adaptation_lambda(lam: float, k1: float, k2: float, m: float | None = None) -> float:
+    """λ [1/s] checked against :func:`adaptation_lambda_limit` (ValueError outside (0, k2/m)).
+
+    Examples
+    --------
+    >>> check_adaptation_lambda(10.0, 400.0, 40.0)
+    10.0
+    >>> check_adaptation_lambda(25.0, 400.0, 40.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: adaptation.lam = 25.0 is not allowed: the update's error ė + λe needs 0 < λ < ...
+    """
+    validate_number("adaptation", "k1", k1, low=0, low_open=True, allowed="k1 must be > 0 N/m")
+    limit = adaptation_lambda_limit(k2, m)
+    return validate_number("adaptation", "lam", lam, low=0, high=limit, low_open=True,
+                           high_open=True,
+                           allowed=f"the update's error ė + λe needs 0 < λ < k2/m = {limit:g} "
+                                   "1/s (SPR, Narendra & Annaswamy 1989)")

@@ -14,7 +14,7 @@ import numpy as np
 
 __all__ = ["LuGre", "DirectionalLuGre", "ElastoPlastic", "GMS", "FRICTION_MODELS", "Cart",
            "Sensing", "validate_number", "Transmission", "Ripple", "Amplifier", "EncoderFaults",
-           "Rig"]
+           "Rig", "VELOCITY_ESTIMATORS", "KALMAN_Q"]
 
 
 def validate_number(owner, name, value, *, low=None, high=None, low_open=False,
@@ -556,6 +556,16 @@ class Cart:
         return cls(m=1.0, K=1.0, u_max=100.0)
 
 
+#: The velocity estimators a :class:`Sensing` may choose (``velocity_estimator``).
+VELOCITY_ESTIMATORS = ("finite_difference", "kalman")
+#: Default process noise of the Kalman velocity observer, q [m²/s⁵] (``Sensing.kalman_q``):
+#: with one count's quantisation noise (45.4 µm, r = res²/12) it puts the observer's slowest
+#: error mode at 80–130 rad/s for control rates of 250 Hz–5 kHz (the thesis's filters:
+#: a = 60–80 1/s); notebook 10 compares the two on noise and lag
+#: (:func:`frictionlib.studies.future_lab.estimator_comparison`).
+KALMAN_Q = 10.0
+
+
 @dataclass(frozen=True)
 class Sensing:
     """What the controller sees: encoder, velocity estimate and DAC.
@@ -612,6 +622,21 @@ class Sensing:
         :data:`frictionlib.thesis.APPARATUS`.
     exact_velocity : bool
         If true, the controller sees the exact velocity (ideal sensing).
+    velocity_estimator : {"finite_difference", "kalman"}
+        ``"finite_difference"`` (the thesis's, above). ``"kalman"``: a steady-state Kalman
+        filter on the encoder position at every control cycle, with the cart model
+        ``ẍ = (K/m) u + d`` and the disturbance acceleration d (friction, model error) a
+        random walk (thesis §8.2, "an observer for velocity";
+        :class:`frictionlib.sensing.KalmanVelocityObserver`). It replaces the difference
+        and its filter: it needs ``velocity_every = 1`` and ``filter_a = None``.
+    kalman_q : float
+        Spectral density q of the disturbance's rate of change ḋ [m²/s⁵], > 0 (the
+        process noise; :data:`KALMAN_Q` by default). Larger q: a faster, noisier observer.
+    kalman_r : float or None
+        Variance r of the position measurement [m²], > 0; None: one count's quantisation
+        noise, res²/12 (or (1 nm)²/12 with an exact encoder).
+    observer_cart : Cart or None
+        The observer's model of the cart (m, K); None: the thesis's ``Cart()``.
 
     Examples
     --------
@@ -633,6 +658,10 @@ class Sensing:
     filter_form: str = "corrected"
     exact_velocity: bool = False
     filter_placement: str = "estimate"
+    velocity_estimator: str = "finite_difference"
+    kalman_q: float = KALMAN_Q
+    kalman_r: float | None = None
+    observer_cart: Cart | None = None
 
     def __post_init__(self):
         if self.counts_per_rev is not None:
@@ -673,6 +702,45 @@ class Sensing:
                              "'estimate' (filter at each new velocity estimate, step N δt, "
                              "§6.4.3) or 'every_cycle' (at every control cycle, step δt, on "
                              "the held estimate, §7.4.3)")
+        self._check_estimator()
+
+    def _check_estimator(self):
+        """The velocity estimator's choice and the Kalman observer's settings."""
+        _choice("Sensing", "velocity_estimator", self.velocity_estimator, VELOCITY_ESTIMATORS,
+                "the thesis's finite difference, or a Kalman observer on the counts")
+        _set(self, "kalman_q", validate_number(
+            "Sensing", "kalman_q", self.kalman_q, low=0, low_open=True,
+            allowed="the process noise must be > 0 m²/s⁵: with q = 0 the observer never "
+                    "corrects its disturbance estimate and its error does not decay"))
+        if self.kalman_r is not None:
+            _set(self, "kalman_r", validate_number(
+                "Sensing", "kalman_r", self.kalman_r, low=0, low_open=True,
+                allowed="the measurement variance must be > 0 m² (or None: res²/12)"))
+        if self.observer_cart is not None and not isinstance(self.observer_cart, Cart):
+            raise ValueError(f"Sensing.observer_cart = {self.observer_cart!r}: must be a Cart "
+                             "or None (the thesis's cart)")
+        if self.velocity_estimator == "kalman" and (self.velocity_every != 1
+                                                    or self.filter_a is not None
+                                                    or self.exact_velocity):
+            raise ValueError(
+                f"Sensing(velocity_estimator='kalman', velocity_every={self.velocity_every!r}, "
+                f"filter_a={self.filter_a!r}, exact_velocity={self.exact_velocity!r}): the "
+                "Kalman observer runs at every control cycle on the encoder position and "
+                "replaces the finite difference and its filter; use velocity_every=1, "
+                "filter_a=None, exact_velocity=False (Sensing.kalman() does)")
+
+    @classmethod
+    def kalman(cls, q=KALMAN_Q, r=None, encoder_phase=0.0, observer_cart=None, **kw):
+        """The thesis's encoder and DAC with the Kalman velocity observer (§8.2).
+
+        Examples
+        --------
+        >>> s = Sensing.kalman(encoder_phase=0.5)
+        >>> s.velocity_estimator, s.velocity_every, s.filter_a, s.kalman_q == KALMAN_Q
+        ('kalman', 1, None, True)
+        """
+        return cls(encoder_phase=encoder_phase, velocity_estimator="kalman", kalman_q=q,
+                   kalman_r=r, observer_cart=observer_cart, **kw)
 
     @classmethod
     def ideal(cls):

@@ -18,6 +18,8 @@ key         class                                               aliases
 ``AWPID``   :class:`~frictionlib.controllers.AntiWindupPID`     ``anti-windup PID``
 ``FFPD``    :class:`~frictionlib.controllers.FeedforwardPD`     ``PD+FF``, ``feedforward PD``
 ``ADRC``    :class:`~frictionlib.controllers.ADRC`              ``ESO``
+``ADAPT``   :class:`~frictionlib.controllers.AdaptiveLuGre`     ``adaptive``, ``adaptive LuGre``
+``LQI``     :class:`~frictionlib.controllers.LQI`               ``LQR``, ``optimal``
 ==========  ==================================================  ====================================
 
 A controller is built either from its gains (the class's own constructor) or
@@ -37,7 +39,17 @@ import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from .controllers import ADRC, COAL, PD, PID, AntiWindupPID, DynamicFeedback, FeedforwardPD
+from .controllers import (
+    ADRC,
+    COAL,
+    LQI,
+    PD,
+    PID,
+    AdaptiveLuGre,
+    AntiWindupPID,
+    DynamicFeedback,
+    FeedforwardPD,
+)
 from .design import SPRWarning
 from .params import Sensing, validate_number
 from .references import Sine, Step, thesis_composite_path
@@ -196,6 +208,15 @@ CONTROLLER_KINDS: dict[str, ControllerKind] = {
     "ADRC": ControllerKind("ADRC (extended-state observer)", ADRC, ("k1", "k2", "omega_o"),
                            ("observer_ratio", "m"), ("cart",), dict(pole=-4 + 4j),
                            ("adrc", "eso")),
+    "ADAPT": ControllerKind("adaptive compensation", AdaptiveLuGre, ("k1", "k2", "lam"),
+                            ("lam", "m"), ("gamma", "dead_zone", "theta0", "theta_min",
+                                           "theta_max", "k", "friction", "cart", "cutoff",
+                                           "integrator"),
+                            dict(pole=-10 + 10j),
+                            ("adapt", "adaptive", "adaptive lugre", "adaptivelugre")),
+    "LQI": ControllerKind("LQR/LQI + LuGre observer", LQI, ("k1", "k2"), (),
+                          ("ki", "k", "friction", "cart", "cutoff", "integrator"),
+                          dict(k1=400.0, k2=40.0), ("lqi", "lqr", "optimal")),
 }
 
 #: How the thesis (or the benchmark) names each kind.

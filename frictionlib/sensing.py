@@ -19,7 +19,9 @@ __all__ = ["encoder_count", "quantise_position", "counts_to_metres", "dac_levels
            "max_stable_filter_a", "filter_time_constant", "estimate_velocity", "describe",
            "encoder_position", "dac_output", "clip_voltage", "fd_velocity_start",
            "fd_velocity_update", "FINITE_DIFFERENCE_KERNEL", "coil_voltage", "delay_push",
-           "Actuator"]
+           "Actuator", "kalman_velocity_start", "kalman_velocity_update", "KALMAN_KERNEL",
+           "EXACT_ENCODER_VARIANCE", "kalman_model", "kalman_gains", "KalmanVelocityObserver",
+           "make_velocity_estimator"]
 
 
 @shared
@@ -479,6 +481,8 @@ def describe(sensing: Sensing) -> str:
     'encoder 45.4 µm (phase 0), velocity every 10, filter a = 80/s, 8-bit DAC'
     >>> describe(Sensing.ideal())
     'ideal sensing'
+    >>> describe(Sensing.kalman())
+    'encoder 45.4 µm (phase 0), Kalman observer (q = 10 m²/s⁵), 8-bit DAC'
     """
     if sensing.is_ideal:
         return "ideal sensing"
@@ -487,6 +491,8 @@ def describe(sensing: Sensing) -> str:
         parts.append(f"encoder {sensing.resolution * 1e6:.1f} µm (phase {sensing.encoder_phase:g})")
     if sensing.exact_velocity:
         parts.append("exact velocity")
+    elif sensing.velocity_estimator == "kalman":
+        parts.append(f"Kalman observer (q = {sensing.kalman_q:g} m²/s⁵)")
     else:
         parts.append(f"velocity every {sensing.velocity_every}")
         if sensing.filter_a is not None:
@@ -599,3 +605,234 @@ class Actuator:
         """(gain [N/V], has amplifier, offset [V], dead zone [V], n, has φ, rest force [N])."""
         return [self.gain, float(self.has_amplifier), self.offset, self.dead_zone,
                 float(self.n_d), float(self.phi != 0.0), self.rest]
+
+
+# -- a velocity observer instead of the finite difference (thesis §8.2, issue 26) --------------
+
+@shared
+def kalman_velocity_start(ep, es, x_meas, v0):
+    """Start :func:`kalman_velocity_update` at x_meas [m], velocity v0 [m/s], no disturbance."""
+    es[0] = x_meas
+    es[1] = v0
+    es[2] = 0.0
+    return v0
+
+
+@shared
+def kalman_velocity_update(ep, es, k, x_meas, u_prev):
+    """The Kalman observer's velocity [m/s] at cycle k ≥ 1 (:class:`KalmanVelocityObserver`'s law).
+
+    Predict with the cart model over the last period under the voltage ``u_prev`` [V] that
+    was applied over it, then correct with the measured position x_meas [m]:
+    ``x̄ = x̂ + δt v̂ + δt²/2 (b u + d̂)``, ``v̄ = v̂ + δt (b u + d̂)``, ``d̄ = d̂``;
+    ``(x̂, v̂, d̂) = (x̄, v̄, d̄) + L (x_meas − x̄)``. ``ep`` = (1: the period in cycles,
+    δt [s], b = K/m [m/(s²·V)], L1 [-], L2 [1/s], L3 [1/s²]); ``es`` = (x̂ [m], v̂ [m/s],
+    d̂ [m/s²]) advanced in place.
+    """
+    dt = ep[1]
+    acc = ep[2] * u_prev + es[2]
+    x_pred = es[0] + dt * es[1] + 0.5 * dt * dt * acc
+    v_pred = es[1] + dt * acc
+    innov = x_meas - x_pred
+    es[0] = x_pred + ep[3] * innov
+    es[1] = v_pred + ep[4] * innov
+    es[2] = es[2] + ep[5] * innov
+    return es[1]
+
+
+#: The compiled engine's kernel of :class:`KalmanVelocityObserver`.
+KALMAN_KERNEL = EstimatorKernel("kalman", kalman_velocity_update, kalman_velocity_start)
+
+#: Measurement variance of an exact encoder in the Kalman observer [m²]: (1 nm)²/12.
+EXACT_ENCODER_VARIANCE = 1e-18 / 12.0
+
+
+def kalman_model(dt, b, q):
+    """(A, B, Q_d) of the observer's cart model sampled at δt [s] (zero-order hold).
+
+    State (x [m], v [m/s], d [m/s²]) with ``ẋ = v``, ``v̇ = b u + d``, ``ḋ = w``, w white of
+    spectral density q [m²/s⁵]; b = K/m [m/(s²·V)]. Q_d is the covariance the noise adds
+    over one period: q ∫₀^δt Φ(s) G Gᵀ Φ(s)ᵀ ds with G = (0, 0, 1).
+
+    Examples
+    --------
+    >>> A, B, Q = kalman_model(1e-3, 0.5, 1.0)
+    >>> A[0].tolist(), B.tolist()            # x̄ = x + δt v + δt²/2 (b u + d)
+    ([1.0, 0.001, 5e-07], [2.5e-07, 0.0005, 0.0])
+    """
+    A = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    B = np.array([0.5 * dt * dt * b, dt * b, 0.0])
+    Q = q * np.array([[dt ** 5 / 20.0, dt ** 4 / 8.0, dt ** 3 / 6.0],
+                      [dt ** 4 / 8.0, dt ** 3 / 3.0, dt ** 2 / 2.0],
+                      [dt ** 3 / 6.0, dt ** 2 / 2.0, dt]])
+    return A, B, Q
+
+
+def kalman_gains(dt, b, q, r):
+    """The steady-state Kalman gain L = (L1 [-], L2 [1/s], L3 [1/s²]) and the error's poles.
+
+    L = P Cᵀ/(C P Cᵀ + r) with P the stabilising solution of the discrete Riccati equation
+    of :func:`kalman_model` (C = (1, 0, 0)): the gain of the *current* estimator (predict,
+    then correct with this sample's position), whose error obeys ẽ ← (I − L C) A ẽ.
+
+    Parameters
+    ----------
+    dt : float
+        Control period δt [s], > 0.
+    b : float
+        K/m [m/(s²·V)], nonzero.
+    q : float
+        Process noise density [m²/s⁵], > 0.
+    r : float
+        Measurement variance [m²], > 0.
+
+    Returns
+    -------
+    (tuple of float, ndarray)
+        L, and the eigenvalues of (I − L C) A (inside the unit circle).
+
+    Raises
+    ------
+    ValueError
+        For a setting outside those ranges, or if the Riccati equation has no stabilising
+        solution (an observer whose error would not decay).
+
+    Examples
+    --------
+    At 5 kHz on the thesis's encoder with the default q, the error's slowest mode
+    decays at about 130 rad/s:
+
+    >>> from frictionlib.params import KALMAN_Q
+    >>> L, poles = kalman_gains(2e-4, 0.667 / 2.0, KALMAN_Q, Sensing().resolution ** 2 / 12)
+    >>> round(float(-np.log(np.abs(poles).max()) / 2e-4), -1)
+    130.0
+    """
+    from scipy.linalg import solve_discrete_are
+
+    owner = "kalman_gains"
+    dt = validate_number(owner, "dt", dt, low=0, low_open=True, allowed="period must be > 0 s")
+    b = validate_number(owner, "b", b, allowed="K/m in m/(s²·V), nonzero")
+    q = validate_number(owner, "q", q, low=0, low_open=True,
+                        allowed="the process noise must be > 0 m²/s⁵")
+    r = validate_number(owner, "r", r, low=0, low_open=True,
+                        allowed="the measurement variance must be > 0 m²")
+    A, _, Q = kalman_model(dt, b, q)
+    C = np.array([[1.0, 0.0, 0.0]])
+    try:
+        with np.errstate(all="ignore"):  # a hopeless setting fails below, with a sentence
+            P = solve_discrete_are(A.T, C.T, Q, np.array([[r]]))
+    except (np.linalg.LinAlgError, ValueError) as error:
+        raise ValueError(f"{owner}: no stabilising Kalman gain for q = {q!r} m²/s⁵, "
+                         f"r = {r!r} m² at δt = {dt!r} s ({error}); choose q/r nearer 1e12 "
+                         "1/s⁵") from None
+    gain = (P @ C.T / (C @ P @ C.T + r)).ravel()
+    poles = np.linalg.eigvals((np.eye(3) - np.outer(gain, C)) @ A)
+    if not np.all(np.isfinite(gain)) or np.abs(poles).max() >= 1.0:
+        raise ValueError(f"{owner}: the observer for q = {q!r} m²/s⁵, r = {r!r} m² at "
+                         f"δt = {dt!r} s is not stable (|pole| = {np.abs(poles).max():.6g}); "
+                         "choose q/r nearer 1e12 1/s⁵")
+    return tuple(float(g) for g in gain), poles
+
+
+class KalmanVelocityObserver:
+    """A steady-state Kalman filter on the encoder position: the velocity for the controller.
+
+    The observer the thesis asks for in §8.2 ("an observer for velocity … performance may
+    be improved"), kept linear: the cart model ``ẍ = b u + d`` (b = K/m of
+    ``sensing.observer_cart``) with the voltage u applied over the last period (what the DAC
+    put out) and the unknown acceleration d — friction, the amplifier's faults, model error —
+    as a random walk of density q (``sensing.kalman_q``). The position is measured with the
+    variance r (``sensing.kalman_r``; one count's quantisation noise res²/12 by default).
+    The constant gain L of :func:`kalman_gains` is the limit of the Kalman filter's gain
+    (Kalman 1960; e.g. Franklin, Powell & Workman, *Digital Control of Dynamic Systems*,
+    3rd ed., 1998, §9.4 "the current estimator"), computed once per run; each cycle
+    predicts with the model and corrects with the new count (:func:`kalman_velocity_update`).
+
+    Assumptions: d changes slowly against the observer's bandwidth (friction does not: it
+    switches sign with v, which the estimate then follows with a lag set by q); the
+    quantisation error is white with variance res²/12 (it is not at rest, where the count
+    does not change: the model's prediction then carries the estimate).
+
+    Parameters
+    ----------
+    sensing : Sensing
+        With ``velocity_estimator="kalman"`` (its q, r and observer cart).
+    dt : float
+        Control period δt [s].
+
+    Examples
+    --------
+    A cart at 0.1 m/s seen through an exact encoder at 1 kHz: the estimate converges on it.
+
+    >>> from frictionlib import Sensing
+    >>> obs = KalmanVelocityObserver(Sensing(counts_per_rev=None, velocity_estimator="kalman",
+    ...                                      dac_bits=None), dt=1e-3)
+    >>> _ = obs.reset(0.0)
+    >>> v = [obs.update(k, 1e-4 * k) for k in range(1, 301)]
+    >>> round(v[-1], 4)
+    0.1
+    """
+
+    kernel = KALMAN_KERNEL
+
+    def __init__(self, sensing, dt):
+        if sensing.velocity_estimator != "kalman":
+            raise ValueError("KalmanVelocityObserver: the sensing's velocity_estimator is "
+                             f"{sensing.velocity_estimator!r}; use Sensing.kalman() or "
+                             "velocity_estimator='kalman'")
+        cart = sensing.observer_cart or Cart()
+        res = sensing.resolution
+        r = sensing.kalman_r
+        if r is None:
+            r = EXACT_ENCODER_VARIANCE if res is None else res * res / 12.0
+        self.b = cart.K / cart.m
+        self.dt = dt
+        self.gains, self.poles = kalman_gains(dt, self.b, sensing.kalman_q, r)
+        self._ep = (1.0, float(dt), self.b, *self.gains)
+        self._es = [0.0, 0.0, 0.0]
+
+    position = property(lambda self: self._es[0], doc="The estimated position x̂ [m].")
+    value = property(lambda self: self._es[1], doc="The estimate v̂ [m/s].")
+    disturbance = property(lambda self: self._es[2],
+                           doc="The estimated disturbance acceleration d̂ [m/s²].")
+
+    @property
+    def bandwidth(self):
+        """Decay rate of the observer's slowest error mode, −ln|λ|max/δt [rad/s]."""
+        return float(-np.log(np.abs(self.poles).max()) / self.dt)
+
+    def kernel_vector(self):
+        """The constants of the observer's law (what the compiled engine is given)."""
+        return list(self._ep)
+
+    def kernel_state(self):
+        """The law's state (x̂ [m], v̂ [m/s], d̂ [m/s²])."""
+        return list(self._es)
+
+    def reset(self, x_meas, v0=0.0):
+        """Start at the measured position x_meas [m] with velocity v0 [m/s], d̂ = 0."""
+        return kalman_velocity_start(self._ep, self._es, x_meas, v0)
+
+    def update(self, k, x_meas, u_prev=0.0):
+        """The estimate [m/s] at cycle k ≥ 1 from the measured position [m] and the voltage
+        applied over the last period, u_prev [V]."""
+        return kalman_velocity_update(self._ep, self._es, k, x_meas, u_prev)
+
+
+def make_velocity_estimator(sensing, dt):
+    """The velocity estimator that ``sensing`` chooses, for control period dt [s].
+
+    The one place both engines build it (:mod:`frictionlib.simulation.loop` and
+    :mod:`frictionlib.simulation.kernel`): :class:`VelocityEstimator` (the thesis's finite
+    difference and filter) or :class:`KalmanVelocityObserver`.
+
+    Examples
+    --------
+    >>> type(make_velocity_estimator(Sensing(), 1e-3)).__name__
+    'VelocityEstimator'
+    >>> type(make_velocity_estimator(Sensing.kalman(), 1e-3)).__name__
+    'KalmanVelocityObserver'
+    """
+    if sensing.velocity_estimator == "kalman":
+        return KalmanVelocityObserver(sensing, dt)
+    return VelocityEstimator(sensing, dt)

@@ -470,22 +470,24 @@ def test_every_declared_kernel_is_in_an_agreement_matrix():
     # controllers', the models after LuGre in tests/test_plant_models.py, the rig's plants in
     # tests/test_plant_rig.py, the open-loop cases).
     import test_engine_benchmark_controllers as bench
+    import test_engine_future as future
     import test_plant_models as models
     import test_plant_rig as rigs
 
     from frictionlib.plant_models import make_plant
-    from frictionlib.sensing import VelocityEstimator
+    from frictionlib.sensing import make_velocity_estimator
     from frictionlib.simulation import kinds
 
-    controllers = {type(make()).kernel.name
-                   for matrix in (MATRIX, bench.MATRIX) for make in matrix.controllers.values()}
+    controllers = {type(make()).kernel.name for matrix in (MATRIX, bench.MATRIX, future.MATRIX)
+                   for make in matrix.controllers.values()}
     controllers |= {type(fl.OpenLoop(u)).kernel.name for u in OPEN_LOOP_INPUTS.values()}
     frictions = [LuGre() if p is None else p for p, _, _ in MISMATCH.values()]
     frictions += list(models.NEW_MODELS.values())
     plants = {make_plant(p).kernel.name for p in frictions}
     plants |= {make_plant(LuGre(), rig=r).kernel.name for r in rigs.RIGS.values()}
-    estimators = {VelocityEstimator(s, 1e-3).kernel.name
-                  for s in (*SENSINGS.values(), *bench.SENSINGS.values()) if not s.exact_velocity}
+    estimators = {make_velocity_estimator(s, 1e-3).kernel.name
+                  for s in (*SENSINGS.values(), *bench.SENSINGS.values(),
+                            *future.SENSINGS.values()) if not s.exact_velocity}
     for declared, covered in ((kinds.CONTROLLER_KERNELS, controllers),
                               (kinds.PLANT_KERNELS, plants),
                               (kinds.ESTIMATOR_KERNELS, estimators)):

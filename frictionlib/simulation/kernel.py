@@ -93,12 +93,12 @@ from ..kernelspec import LOOP_INPUTS
 from ..plant_models import EVENT_STACK
 from ..sensing import (
     Actuator,
-    VelocityEstimator,
     clip_voltage,
     coil_voltage,
     dac_output,
     delay_push,
     encoder_position,
+    make_velocity_estimator,
 )
 from . import kinds
 from .contract import (
@@ -549,7 +549,7 @@ class Scenario:
         self.db = np.asarray(actuator.buf, dtype=np.float64)
         self.faults = None if rig is None else rig.encoder_faults
         self.sv = sensing_vector(sensing, cart)
-        estimator = VelocityEstimator(sensing, dt)
+        estimator = make_velocity_estimator(sensing, dt)
         self.ekind = kinds.estimator_code(estimator.kernel)
         self.ep = np.asarray(estimator.kernel_vector(), dtype=np.float64)
         self.es = np.asarray(estimator.kernel_state(), dtype=np.float64)

@@ -15,13 +15,23 @@ every run, whether the kernel contains the run's pieces (:func:`kernel_blockers`
 
 from __future__ import annotations
 
-from ..controllers import ADRC, COAL, PD, PID, AntiWindupPID, DynamicFeedback, FeedforwardPD
+from ..controllers import (
+    ADRC,
+    COAL,
+    LQI,
+    PD,
+    PID,
+    AdaptiveLuGre,
+    AntiWindupPID,
+    DynamicFeedback,
+    FeedforwardPD,
+)
 from ..kernelspec import ControllerKernel, EstimatorKernel, PlantKernel
 from ..params import GMS, Cart, DirectionalLuGre, ElastoPlastic, LuGre
 from ..plant import Plant
 from ..plant_models import ElastoPlasticPlant, GMSPlant
 from ..plant_rig import CompliantPlant, RipplePlant
-from ..sensing import VelocityEstimator
+from ..sensing import KalmanVelocityObserver, VelocityEstimator
 from .inputs import ConstantForce, OpenLoop
 
 __all__ = ["CONTROLLERS", "PLANTS", "ESTIMATORS", "CONTROLLER_KERNELS", "PLANT_KERNELS",
@@ -38,6 +48,8 @@ CONTROLLERS = (
     FeedforwardPD,
     ADRC,
     OpenLoop,
+    AdaptiveLuGre,
+    LQI,
 )
 #: The plants it integrates (a :class:`Plant` has two kernels: the generic and the fused one).
 PLANTS = (
@@ -50,6 +62,7 @@ PLANTS = (
 #: The velocity estimators it runs.
 ESTIMATORS = (
     VelocityEstimator,
+    KalmanVelocityObserver,
 )
 
 #: The plant friction models whose plants the kernel integrates (exactly these types, not

@@ -17,7 +17,7 @@ import numbers
 import numpy as np
 
 from ..references import RefSample
-from ..sensing import Actuator, VelocityEstimator, dac, encoder_position, saturate
+from ..sensing import Actuator, dac, encoder_position, make_velocity_estimator, saturate
 from . import memory
 from .contract import (
     POSITION_BOUND,
@@ -241,7 +241,7 @@ def python_segments(controller, sample, n, dt, sensing, cart, plant, state, exte
     offsets = None if faults is None else faults.count_offsets(n).tolist()
     actuator = Actuator(rig, cart, dt)
     dac_fn = _make_dac(sensing, cart)
-    estimator = VelocityEstimator(sensing, dt)
+    estimator = make_velocity_estimator(sensing, dt)
     length = memory.PY_SEGMENT if length is None else length
     done = 0  # samples whose record was emitted
     u_prev = 0.0
