@@ -39,6 +39,7 @@ from .design import (
     lqr_gains,
     lyapunov_P,
     pd_gains_from_poles,
+    rule_weights,
     warn_if_not_spr,
 )
 from .kernelspec import ControllerKernel, shared
@@ -1323,6 +1324,27 @@ class LQI(_ObserverController):
         m = (cart.m if cart is not None else Cart().m) if m is None else m
         g = lqr_gains(Q, R, m)
         return cls(g.k1, g.k2, g.ki, **kwargs)
+
+    @classmethod
+    def from_poles(cls, pole, integral=0.0, m=None, **kwargs):
+        """The LQR with the natural frequency |pole| (:func:`~frictionlib.design.rule_weights`).
+
+        For the 45° poles −b ± b i the gains are eq. (6.2)'s without β (k1 = 2 m b²,
+        k2 = 2 m b), the benchmark's rule; ``integral`` [1/(m·s)²] > 0 weights ∫e (LQI:
+        ki = √integral).
+
+        Examples
+        --------
+        >>> g = LQI.from_poles(-10 + 10j)
+        >>> round(g.k1, 9), round(g.k2, 9), g.ki
+        (400.0, 40.0, 0.0)
+        >>> round(LQI.from_poles(-10 + 10j, integral=1e6).ki, 6)
+        1000.0
+        """
+        cart = kwargs.get("cart")
+        m = (cart.m if cart is not None else Cart().m) if m is None else m
+        Q, R = rule_weights(pole, m, integral)
+        return cls.from_weights(Q, R, m=m, **kwargs)
 
     def reset(self, dt):
         """Zero the observer and the integral; store the force limit |K| u_max [N]."""

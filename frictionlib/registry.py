@@ -214,9 +214,9 @@ CONTROLLER_KINDS: dict[str, ControllerKind] = {
                                            "integrator"),
                             dict(pole=-10 + 10j),
                             ("adapt", "adaptive", "adaptive lugre", "adaptivelugre")),
-    "LQI": ControllerKind("LQR/LQI + LuGre observer", LQI, ("k1", "k2"), (),
-                          ("ki", "k", "friction", "cart", "cutoff", "integrator"),
-                          dict(k1=400.0, k2=40.0), ("lqi", "lqr", "optimal")),
+    "LQI": ControllerKind("LQR/LQI + LuGre observer", LQI, ("k1", "k2", "ki"),
+                          ("integral", "m"), ("k", "friction", "cart", "cutoff", "integrator"),
+                          dict(pole=-10 + 10j), ("lqi", "lqr", "optimal")),
 }
 
 #: How the thesis (or the benchmark) names each kind.
