@@ -44,12 +44,18 @@ def test_bad_settings_say_what_is_allowed(changes, phrase):
 
 
 def test_row_checks_of_the_baseline_are_the_reproduction_table():
-    # the same runs and the same verdict rule as thesis.reproduce on its quantised column
-    ids = ["pd_13_1cm", "coal_1cm_vs_pd"]
+    # the same runs and the same verdict rule as thesis.reproduce on its quantised column;
+    # coal_k100_slow compares its rise time with that of coal_10cm (whose own metric is the
+    # reversals): the partner's runs are read in the comparing row's metric
+    ids = ["pd_13_1cm", "coal_1cm_vs_pd", "coal_k100_slow"]
     checks = fl.row_checks(ids=ids)
     table = thesis.reproduce(quick=True, ids=ids).set_index("id")
     for _, row in checks.iterrows():
         assert row.holds == (table.verdict[row.id] in ("agrees", "holds")), row.id
+    partner = {e.id: e for e in thesis.load_experiments()}["coal_10cm"]
+    rise = [thesis.run_experiment(partner, phase=p)[1]["rise_time"] for p in thesis.QUICK_PHASES]
+    target = checks.set_index("id").target["coal_k100_slow"]
+    assert target == float(np.median(rise))     # the same runs: equal, not close
     with pytest.raises(ValueError, match="unknown row"):
         fl.row_checks(ids=["no_such_row"])
     with pytest.raises(ValueError, match="distinct names"):
@@ -98,6 +104,7 @@ def test_velocity_lag_finds_a_known_delay():
     t = np.arange(0.0, 3.0, 2e-4)
     v = np.sin(2 * t)
     assert fl.velocity_lag(v, np.sin(2 * (t - 0.0076)), 2e-4) == pytest.approx(0.0076, abs=1e-12)
+    assert fl.velocity_lag(v, np.sin(2 * (t + 0.003)), 2e-4) == pytest.approx(-0.003, abs=1e-12)
     with pytest.raises(ValueError, match="same length"):
         fl.velocity_lag(v, v[:-1], 2e-4)
 

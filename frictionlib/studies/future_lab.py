@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import metrics
+from .. import metrics, text
 from .. import thesis as th
 from ..controllers import LQI, AdaptiveLuGre
 from ..params import KALMAN_Q, Amplifier, LuGre, Rig, Sensing, validate_number
@@ -38,7 +38,8 @@ from ..registry import APPARATUS, NAMES, controller, reference, sensing
 from ..simulation import SimulationError, simulate, simulate_batch
 
 __all__ = ["FAILING_ROWS", "estimator_comparison", "velocity_lag", "ApparatusSetting",
-           "BASELINE", "SEARCH", "row_checks", "kalman_rows", "reconcile", "reconcile_summary",
+           "BASELINE", "SEARCH", "row_checks", "checks_text", "kalman_rows", "reconcile",
+           "reconcile_summary",
            "unreconciled", "adaptive_mismatch", "scale_trajectory", "adaptation_drift",
            "optimal_comparison", "RECONCILIATION_FILE", "reconciliation_payload",
            "json_records", "cached_reconciliation"]
@@ -55,7 +56,8 @@ _ESTIMATORS = ("thesis", "kalman")
 def velocity_lag(v: np.ndarray, v_est: np.ndarray, dt: float, max_lag: float = 0.05) -> float:
     """The delay [s] that best aligns the estimate with the true velocity (least squares).
 
-    The lag ℓ δt minimising mean (v_est[k + ℓ] − v[k])² over ℓ = 0 … max_lag/δt.
+    The lag ℓ δt minimising mean (v_est[k + ℓ] − v[k])² over |ℓ| ≤ max_lag/δt; negative: the
+    estimate leads (a model-based prediction can).
 
     Examples
     --------
@@ -69,8 +71,10 @@ def velocity_lag(v: np.ndarray, v_est: np.ndarray, dt: float, max_lag: float = 0
     n = min(int(round(max_lag / dt)), len(v) - 2)
     if n < 0 or len(v) != len(v_est):
         raise ValueError("velocity_lag: v and v_est need the same length, at least 2 samples")
-    cost = [np.mean((v_est[lag:] - v[:len(v) - lag]) ** 2) for lag in range(n + 1)]
-    return round(int(np.argmin(cost)) * dt, 12)
+    lags = range(-n, n + 1)
+    cost = [np.mean((v_est[lag:] - v[:len(v) - lag]) ** 2) if lag >= 0 else
+            np.mean((v_est[:lag] - v[-lag:]) ** 2) for lag in lags]
+    return round(lags[int(np.argmin(cost))] * dt, 12)
 
 
 def _estimator_sensing(kind, estimator, phase, q):
@@ -80,7 +84,8 @@ def _estimator_sensing(kind, estimator, phase, q):
 
 
 def estimator_comparison(kinds: Sequence[str] = ("COAL", "DF"), phase: float = 0.5,
-                         q: float = KALMAN_Q, duration: float = 12.566) -> pd.DataFrame:
+                         q: float = KALMAN_Q, duration: float = 12.566,
+                         keep_runs: bool = False) -> Any:
     """The thesis's velocity estimate against the Kalman observer, on 0.1 sin t.
 
     Each controller of the thesis (C-O-A-L 350/450 at 3 kHz, the new controller at
@@ -91,11 +96,13 @@ def estimator_comparison(kinds: Sequence[str] = ("COAL", "DF"), phase: float = 0
     Returns
     -------
     pandas.DataFrame
-        controller, estimator, ``lag_s`` (:func:`velocity_lag`), ``noise_mps`` (RMS of
-        v̂ − v once that lag is removed), ``rms_error_mps`` (RMS of v̂ − v),
-        ``max_tracking_error_m`` (the rows' metric).
+        kind (the registry's key), controller, estimator, ``lag_s`` (:func:`velocity_lag`),
+        ``noise_mps`` (RMS of v̂ − v once that lag is removed), ``rms_error_mps`` (RMS of
+        v̂ − v),
+        ``max_tracking_error_m`` (the rows' metric). With ``keep_runs``, also a dict
+        (controller key, estimator) → SimulationResult.
     """
-    rows = []
+    rows, runs = [], {}
     for kind in kinds:
         if kind not in ("COAL", "DF"):
             raise ValueError(f"estimator_comparison: kind {kind!r}: expected 'COAL' or 'DF'")
@@ -104,18 +111,22 @@ def estimator_comparison(kinds: Sequence[str] = ("COAL", "DF"), phase: float = 0
         for estimator in _ESTIMATORS:
             run = simulate(controller(spec), Sine(0.1, 1.0), duration, rate,
                            sensing=_estimator_sensing(kind, estimator, phase, q))
+            if keep_runs:
+                runs[kind, estimator] = run
             d = run.data[run.data.t >= th.TRACKING_START]
             v, ve = d.v.to_numpy(), d.v_est.to_numpy()
             lag = velocity_lag(v, ve, 1.0 / rate)
             shift = int(round(lag * rate))
-            rows.append(dict(controller=NAMES[kind],
+            aligned = (ve[shift:] - v[:len(v) - shift]) if shift >= 0 else (ve[:shift]
+                                                                             - v[-shift:])
+            rows.append(dict(kind=kind, controller=NAMES[kind],
                              estimator=estimator, lag_s=lag,
-                             noise_mps=float(np.sqrt(np.mean((ve[shift:] - v[:len(v) - shift])
-                                                             ** 2))),
+                             noise_mps=float(np.sqrt(np.mean(aligned ** 2))),
                              rms_error_mps=float(np.sqrt(np.mean((ve - v) ** 2))),
                              max_tracking_error_m=metrics.tracking_error(
                                  run, start=th.TRACKING_START)["max"]))
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows)
+    return (table, runs) if keep_runs else table
 
 
 # -- rows of the experiment table under an apparatus setting --------------------------------
@@ -238,8 +249,9 @@ def _experiments(ids):
     return [e for e in table if e.id in wanted]
 
 
-def _row_values(exp, settings, phases):
-    """{setting name: median over phases of the row's metric} (NaN where every run diverged)."""
+def _row_metrics(exp, settings, phases):
+    """{setting name: [metrics of each phase's run]} (:func:`frictionlib.thesis.all_metrics`;
+    None for a run that diverged)."""
     kind = exp.controller.split()[0]
     cases = [(s, ph) for s in settings for ph in phases]
     runs = simulate_batch([controller(exp.controller) for _ in cases], reference(exp.reference),
@@ -248,12 +260,16 @@ def _row_values(exp, settings, phases):
                           friction=LuGre(),
                           plant_friction=[LuGre().scaled(s.friction_scale) for s, _ in cases],
                           rig=[s.rig() for s, _ in cases], errors="return")
-    values: dict[str, list[float]] = {s.name: [] for s in settings}
+    found: dict[str, list[dict[str, float] | None]] = {s.name: [] for s in settings}
     for (s, _), run in zip(cases, runs):
-        value = math.nan if isinstance(run, SimulationError) else th.all_metrics(run)[exp.metric]
-        values[s.name].append(value)
-    return {name: (float(np.nanmedian(v)) if not np.isnan(v).all() else math.nan)
-            for name, v in values.items()}
+        found[s.name].append(None if isinstance(run, SimulationError) else th.all_metrics(run))
+    return found
+
+
+def _median(runs, metric):
+    """Median over the phases' runs of one metric (NaN if every run diverged)."""
+    v = np.array([math.nan if m is None else m[metric] for m in runs], dtype=float)
+    return float(np.nanmedian(v)) if not np.isnan(v).all() else math.nan
 
 
 def row_checks(settings: Sequence[ApparatusSetting] = (BASELINE,),
@@ -282,15 +298,16 @@ def row_checks(settings: Sequence[ApparatusSetting] = (BASELINE,),
     if not phases or not all(0.0 <= p < 1.0 for p in phases):
         raise ValueError(f"row_checks: phases = {phases!r}: at least one, each in [0, 1)")
     experiments = _experiments(ids)
-    values = {e.id: _row_values(e, settings, phases) for e in experiments}
+    found = {e.id: _row_metrics(e, settings, phases) for e in experiments}
     rows = []
     for exp in experiments:
         if exp.predicate == "info" or (ids is not None and exp.id not in ids):
             continue
         for s in settings:
-            value = values[exp.id][s.name]
-            target = (values[exp.compare_with][s.name] if exp.predicate in ("lt_row", "gt_row")
-                      else exp.thesis_value)
+            value = _median(found[exp.id][s.name], exp.metric)
+            # a comparison row reads its own metric off its partner's runs
+            target = (_median(found[exp.compare_with][s.name], exp.metric)
+                      if exp.predicate in ("lt_row", "gt_row") else exp.thesis_value)
             ok = False if math.isnan(value) or target is None or math.isnan(target) else \
                 bool(th.holds(exp.predicate, value, target))
             rows.append(dict(setting=s.name, id=exp.id, claim=exp.thesis_claim,
@@ -298,6 +315,27 @@ def row_checks(settings: Sequence[ApparatusSetting] = (BASELINE,),
                              holds=ok))
     return pd.DataFrame(rows, columns=["setting", "id", "claim", "metric", "unit", "value",
                                        "target", "holds"])
+
+
+def checks_text(checks: pd.DataFrame) -> pd.DataFrame:
+    """:func:`row_checks` for reading: each value and target in its row's unit, verdicts as words.
+
+    Returns
+    -------
+    pandas.DataFrame
+        setting, id, claim, simulated, thesis / partner, verdict ("holds" / "fails"), all
+        strings.
+    """
+    def cell(value, unit):
+        shown, scale = th.shown_unit(unit)
+        return text.fmt_quantity(value, shown, ".3g", scale=scale, missing=text.DASH)
+
+    out = pd.DataFrame(dict(
+        setting=checks.setting, id=checks.id, claim=checks.claim,
+        simulated=[cell(v, u) for v, u in zip(checks.value, checks.unit)],
+        target=[cell(v, u) for v, u in zip(checks.target, checks.unit)],
+        verdict=[text.verdict_word(h, "holds", "fails") for h in checks.holds]))
+    return out.rename(columns={"target": "thesis / partner row"})
 
 
 def kalman_rows(ids: Sequence[str] = FAILING_ROWS,
