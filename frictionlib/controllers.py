@@ -1067,10 +1067,11 @@ def adaptive_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, k, lam, ga
 #: second: with φ ≈ F_C = 2 N and s ≈ 5 mm/s, 1 %/s per unit of γ).
 ADAPTATION_GAIN = 20.0
 #: Dead zone of the update of :class:`AdaptiveLuGre` by default [m/s]: |ė + λ e| below it
-#: does not adapt. Twice the s that a one-count position error (45.4 µm) gives at λ = 10 1/s,
-#: so that a cart at rest one count off its target does not adapt; notebook 10 shows what it
-#: stops (the scale drifting on a held step) and what it costs (a larger residual on the sine).
-ADAPTATION_DEAD_ZONE = 1e-3
+#: does not adapt. About four times the RMS noise of the Kalman observer's v̂ on the thesis's
+#: encoder (0.7–0.8 mm/s, notebook 10 §1) and six times the s of a one-count error (45.4 µm)
+#: at λ = 10 1/s: a cart at rest near its target does not adapt on noise. At 1 mm/s the scale
+#: still wandered on a held step; notebook 10 §3 shows what the dead zone stops.
+ADAPTATION_DEAD_ZONE = 3e-3
 #: The box the friction scales are projected on by default [-]: 0.5 to 2 × the model.
 ADAPTATION_BOUNDS = (0.5, 2.0)
 
@@ -1138,7 +1139,7 @@ class AdaptiveLuGre(_ObserverController):
     --------
     >>> ad = AdaptiveLuGre.from_poles(-10 + 10j)
     >>> ad
-    AdaptiveLuGre(k1=400.0, k2=40.0, lam=10.0, gamma=(20.0, 20.0), dead_zone=0.001, ...)
+    AdaptiveLuGre(k1=400.0, k2=40.0, lam=10.0, gamma=(20.0, 20.0), dead_zone=0.003, ...)
     >>> AdaptiveLuGre.from_poles(-10 + 10j, gamma=-1.0)
     Traceback (most recent call last):
     ...

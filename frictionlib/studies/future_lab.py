@@ -474,10 +474,12 @@ def adaptation_drift(duration: float = 10.0, step: float = 0.01, phase: float = 
                      sample_rate: float = 5000.0) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
     """Where the gradient law fails: a held step (no excitation) on the quantised apparatus.
 
-    Three adaptive controllers hold a ``step`` [m] with the Kalman observer on the thesis's
+    Adaptive controllers hold a ``step`` [m] with the Kalman observer on the thesis's
     encoder and DAC, the plant as modelled (the true scales are 1): a plain gradient law
-    (no dead zone, a box of [0.01, 100] that never binds, γ = 200), the same with the
-    projection onto [0.5, 2], and the library's default (dead zone and projection, γ = 20).
+    (no dead zone, a box of [0.01, 100] that never binds) at γ = 200 and at the default
+    γ = 20, the fast one with the projection onto [0.5, 2], the default law with the
+    thesis-sized dead zone of 1 mm/s, and the library's default (dead zone
+    :data:`~frictionlib.controllers.ADAPTATION_DEAD_ZONE` and projection, γ = 20).
 
     Returns
     -------
@@ -485,10 +487,13 @@ def adaptation_drift(duration: float = 10.0, step: float = 0.01, phase: float = 
         variant, theta_c, theta_v (final), ``ss_error_pct`` (steady-state error, % of the
         step); and per variant its :func:`scale_trajectory` (every 10th sample).
     """
+    free = dict(theta_min=0.01, theta_max=100.0)
     variants = {
-        "plain gradient": dict(gamma=200.0, dead_zone=0.0, theta_min=0.01, theta_max=100.0),
-        "projection only": dict(gamma=200.0, dead_zone=0.0),
-        "dead zone + projection": {},
+        "plain gradient, γ = 200": dict(gamma=200.0, dead_zone=0.0, **free),
+        "plain gradient, γ = 20": dict(dead_zone=0.0, **free),
+        "projection only, γ = 200": dict(gamma=200.0, dead_zone=0.0),
+        "dead zone 1 mm/s + projection": dict(dead_zone=1e-3),
+        "default: dead zone + projection": {},
     }
     rows, trajectories = [], {}
     for name, kw in variants.items():
