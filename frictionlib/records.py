@@ -29,7 +29,8 @@ import pandas as pd
 
 from .params import validate_number
 
-__all__ = ["Record", "RECORD_ROLES", "MIN_RECORD_SAMPLES", "UNIFORM_TOLERANCE"]
+__all__ = ["Record", "RECORD_ROLES", "MIN_RECORD_SAMPLES", "UNIFORM_TOLERANCE", "encoder_step",
+           "STEP_TOLERANCE"]
 
 #: The roles a record's columns can play, with their units.
 RECORD_ROLES: dict[str, str] = {
@@ -47,6 +48,54 @@ MIN_RECORD_SAMPLES: int = 50
 
 #: Largest relative deviation of one time step from the median step (a uniform axis).
 UNIFORM_TOLERANCE: float = 0.01
+
+#: How close to a whole number of counts every position increment must be (as a fraction of
+#: one count) for :func:`encoder_step` to call a position quantised: a CSV written with six
+#: significant digits keeps increments within 10⁻⁴ of a count; noise of a tenth of a count
+#: on every sample would not pass.
+STEP_TOLERANCE: float = 0.02
+
+
+def encoder_step(x: Any) -> float | None:
+    """The encoder count a logged position steps by [m], read from its increments, or None.
+
+    A quantised position changes only by whole counts, so every nonzero increment
+    ``|x[k+1] − x[k]|`` is an integer multiple of one count. The count is the median of the
+    smallest increments (those below 1.5 times the smallest), and it is accepted when
+    every increment lies within :data:`STEP_TOLERANCE` counts of a whole number of them
+    and at least ten increments are nonzero. A position that is not quantised (a simulated
+    exact position, an interpolated or filtered log) gives None: there is no count to read.
+
+    Parameters
+    ----------
+    x : array_like
+        Positions [m].
+
+    Returns
+    -------
+    float or None
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = 4.54e-5 * np.floor(np.linspace(0.0, 80.0, 500) ** 1.5 / 10)
+    >>> round(encoder_step(x) * 1e6, 2)                   # µm
+    45.4
+    >>> encoder_step(np.sin(np.linspace(0.0, 3.0, 500))) is None
+    True
+    """
+    d = np.abs(np.diff(np.asarray(x, dtype=float)))
+    span = float(np.max(np.abs(x))) if d.size else 0.0
+    # An increment below 10⁻⁹ of the span is floating-point noise of one level, not a step.
+    d = d[d > 1e-9 * max(span, 1e-300)]
+    if d.size < 10:
+        return None
+    smallest = d[d < 1.5 * d.min()]
+    step = float(np.median(smallest))
+    multiples = d / step
+    if np.max(np.abs(multiples - np.round(multiples))) > STEP_TOLERANCE:
+        return None
+    return step
 
 
 def _column_values(owner, role, source, values):
@@ -266,6 +315,19 @@ class Record:
                 f"{self.duration:g} s, {kind}{res})")
 
     # -- explicit transformations -----------------------------------------------------------
+    def with_resolution(self, resolution: float | None) -> Record:
+        """The same record with its encoder count [m] set (e.g. :func:`encoder_step`'s).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> t = np.arange(200) / 1000.0
+        >>> rec = Record(t=t, x=1e-5 * np.floor(1e4 * t**2), u=t, K=1.0)
+        >>> rec.with_resolution(encoder_step(rec.x)).resolution
+        1e-05
+        """
+        return self._replace(resolution=resolution)
+
     def _replace(self, **changes: Any) -> Record:
         values = {f: getattr(self, f) for f in ("t", "x", "u", "force", "K", "resolution",
                                                  "x_ref", "name", "source", "columns")}

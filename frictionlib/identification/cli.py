@@ -16,6 +16,7 @@ import pandas as pd
 from ..records import Record, existing_file
 from .model_io import save_model
 from .output_error import identify
+from .replay import INPUT_HOLDS
 from .uncertainty import ROBUST_WEIGHT
 
 __all__ = ["configure_cli", "run_cli"]
@@ -43,7 +44,8 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--count-size", type=float, default=None,
                         help="one encoder count [m], with the counts role")
     parser.add_argument("--resolution", type=float, default=None,
-                        help="one encoder count [m] when x is in metres")
+                        help="one encoder count [m] when x is in metres (default: read from "
+                             "the data, the step of the position increments)")
     parser.add_argument("--glides", default=None,
                         help="CSV of steady glides with columns v_ss [m/s] and F_ss [N]")
     parser.add_argument("--directional", action="store_true",
@@ -54,9 +56,25 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the starts (default 0)")
     parser.add_argument("--loss", default="linear", choices=sorted(ROBUST_WEIGHT),
                         help="least-squares loss (default linear)")
+    parser.add_argument("--input-hold", default="zoh", choices=list(INPUT_HOLDS),
+                        help="how the logged input reached the plant between samples: zoh "
+                             "(held, a DAC; default) or linear (a continuous signal logged at "
+                             "its samples)")
+    parser.add_argument("--delay", type=float, default=None,
+                        help="input delay [s] held fixed (default: fitted, with its interval)")
+    parser.add_argument("--bootstrap", type=int, default=40,
+                        help="re-fits behind the robust intervals (default 40; 0: the "
+                             "correlated-residual sandwich alone)")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress lines while fitting")
     parser.add_argument("--validate", default=None, metavar="OTHER",
                         help="a second record (same columns) to validate on")
     parser.add_argument("--out", required=True, help="where to write the model (JSON)")
+
+
+def _progress(message: str) -> None:
+    """A progress line on stderr (the report on stdout stays clean)."""
+    print(f"  … {message}", file=sys.stderr, flush=True)
 
 
 def run_cli(args: argparse.Namespace) -> int:
@@ -79,7 +97,10 @@ def run_cli(args: argparse.Namespace) -> int:
             glides = pd.read_csv(existing_file(args.glides, "glides CSV"), comment="#")
         print(f"read {record!r} from {args.record}", flush=True)
         fit = identify(record, directional=args.directional, glides=glides, fixed=fixed,
-                       starts=args.starts, seed=args.seed, loss=args.loss)
+                       starts=args.starts, seed=args.seed, loss=args.loss,
+                       input_hold=args.input_hold, delay=args.delay,
+                       bootstrap=args.bootstrap,
+                       progress=None if args.quiet else _progress)
         validation = None
         if args.validate:
             other = Record.load(args.validate, columns, **kw)

@@ -1,16 +1,20 @@
-"""Output error: a full LuGre model from records, with honest uncertainty (:func:`identify`).
+"""Output error: a LuGre model from records, with intervals that survive misfit (:func:`identify`).
 
 :func:`identify` runs three stages (thesis ch. 5 and beyond), each a named step here:
 
 1. :func:`glide_stage` — steady glides (eq. 5.8, ERRATA E1) for F_C and σ2;
 2. :func:`idim_stage` — the inverse dynamic model (IDIM-LS) for the mass, and F_C, σ2
    where there were no glides; :func:`complete_start` adds σ0, σ1, F_S, v_s by the
-   thesis's rules (§5.3) and the search bounds;
-3. output error — :class:`OutputErrorProblem` (the records replayed on the model),
-   :func:`search` (seeded starts of ``scipy.optimize.least_squares``),
-   :func:`polish_substep` (the integrator's accuracy at the optimum), :func:`jacobian`,
-   then :mod:`~frictionlib.identification.uncertainty` for standard errors and verdicts
-   and :func:`summarise` for the fit on each record, the starts and the notes.
+   thesis's rules (§5.3), the input delay, and the search bounds;
+3. output error — :class:`OutputErrorProblem` (the records replayed on the model, many
+   parameter vectors at once through :func:`frictionlib.simulate_batch`), :func:`search`
+   (seeded starts of Levenberg–Marquardt in lockstep,
+   :func:`~frictionlib.identification.levenberg.lockstep_lm`), :func:`polish_substep`
+   (the integrator's accuracy at the optimum), :func:`jacobian`; then the nominal and the
+   robust uncertainty (:mod:`~frictionlib.identification.uncertainty`,
+   :mod:`~frictionlib.identification.bootstrap`), what the record excites
+   (:mod:`~frictionlib.identification.excitation`), the misfit check and
+   :func:`summarise` (the fit on each record, the starts).
 
 SI units throughout: m, m/s, N, V, kg, s.
 """
@@ -24,12 +28,13 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import optimize
 
+from .. import text
 from ..params import Cart, DirectionalLuGre, LuGre, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP
-from ..records import Record
-from ..simulation import SimulationError
+from ..records import Record, encoder_step
+from .bootstrap import Bootstrap, bootstrap
+from .excitation import SLIDING_TRAVEL, Excitation, excitation
 from .glides import (
     DirectionalSteadyStateFit,
     SteadyStateFit,
@@ -38,6 +43,7 @@ from .glides import (
     fit_steady_state_directional,
 )
 from .idim import idim_records
+from .levenberg import StartResult, lockstep_lm
 from .parameters import (
     PRESLIDING_GUESS,
     STRIBECK_VELOCITY_RANGE,
@@ -48,26 +54,38 @@ from .parameters import (
     parameter_names,
 )
 from .replay import (
+    INPUT_HOLDS,
     ControllerFactory,
     FitMetrics,
+    Replay,
     fit_metrics,
     position_error,
+    replay_batch,
     simulate_record,
     validate_model,
 )
 from .uncertainty import (
+    ROBUST_LOSS,
     ROBUST_WEIGHT,
     SCORE_BATCHES,
     VERDICTS,
+    Misfit,
     check_against_glides,
     covariance,
+    excitation_verdicts,
     parameter_rows,
 )
 
 __all__ = ["Identification", "identify", "glide_stage", "idim_stage", "complete_start",
-           "OutputErrorProblem", "search", "polish_substep", "jacobian", "summarise"]
+           "OutputErrorProblem", "search", "polish_substep", "jacobian", "summarise",
+           "DELAY_RANGE"]
 
 GlideFit = SteadyStateFit | DirectionalSteadyStateFit
+
+#: Range of the fitted input delay, in sample periods: open loop from two periods early (the
+#: force leads the time stamps: an input logged after it was applied, or a continuous
+#: input replayed as held) to twenty late; closed loop from 0 (a loop cannot lead itself).
+DELAY_RANGE: tuple[float, float] = (-2.0, 20.0)
 
 
 @dataclass(frozen=True)
@@ -83,15 +101,17 @@ class Identification:
     offset : float
         Constant force opposing the drive [N] (0 unless fitted).
     parameters : pandas.DataFrame
-        One row per parameter (index: names of :func:`parameter_names`):
-        ``label``, ``estimate``, ``se`` (the reported standard error, the
-        larger of ``se_white`` and ``se_correlated``), ``se_white``,
-        ``se_correlated``, ``lower``, ``upper`` (95 % interval), ``rel_se``,
-        ``verdict`` (one of :data:`VERDICTS`, or ``"fixed"``), ``why``.
-        Numbers only; :meth:`table` turns them into sentences.
+        One row per parameter (index: names of :func:`parameter_names`, the input delay
+        last): ``label``, ``estimate``; the **robust** ``se``, ``lower``, ``upper`` (95 %
+        interval) and ``rel_se`` (the verdicts use these): per parameter the larger of the
+        correlated-residual sandwich ``se_correlated`` and the bootstrap of re-fits
+        ``se_bootstrap``; the **nominal** Gauss–Newton ``se_white``, ``lower_nominal``,
+        ``upper_nominal`` (s²(JᵀJ)⁻¹, white residuals); ``verdict`` (one of
+        :data:`VERDICTS`, or ``"fixed"``) and ``why``. Numbers only; :meth:`table` turns
+        them into sentences, :meth:`intervals` picks one kind.
     correlation : pandas.DataFrame
-        Correlation matrix of the fitted parameters (from the
-        correlation-robust covariance).
+        Correlation matrix of the fitted parameters (of the bootstrap's re-fits, else of
+        the sandwich); every entry in [−1, 1], NaN where a parameter is unbounded.
     singular_values : ndarray
         Singular values of the Jacobian with columns scaled to unit norm,
         relative to the largest (near-zero ones: combinations of parameters
@@ -99,8 +119,8 @@ class Identification:
     fits : pandas.DataFrame
         :class:`FitMetrics` rows on each estimation record.
     starts : pandas.DataFrame
-        Every start of the output-error search: its final cost, RMS error and
-        parameter values (the spread over starts).
+        Every start of the output-error search: its final cost, RMS error, evaluations,
+        how it stopped and its parameter values (the spread over starts).
     glides : SteadyStateFit, DirectionalSteadyStateFit or None
         Stage (i).
     idim : dict or None
@@ -109,6 +129,21 @@ class Identification:
         What each stage did or skipped, and why.
     settings : dict
         The options of the call.
+    records : tuple of Record
+        The estimation records (with the encoder count used).
+    controller : callable or None
+        The closed loop's controller factory.
+    residuals : tuple of ndarray
+        Output-error residuals (simulated − measured position [m]) per record at the optimum.
+    jacobian : ndarray or None
+        Jacobian of the stacked residuals w.r.t. the internal coordinates (logs,
+        F_S/F_C − 1, the offset, the delay).
+    misfit : Misfit or None
+        The residual against the encoder's quantisation noise (always computed).
+    excitation : tuple of Excitation
+        What each record excites (:func:`~frictionlib.identification.excitation`).
+    bootstrap : Bootstrap or None
+        The re-fits behind the robust intervals (None with ``bootstrap=0``).
     """
 
     friction: LuGre | DirectionalLuGre
@@ -125,68 +160,103 @@ class Identification:
     settings: dict[str, Any]
     records: tuple[Record, ...] = ()
     controller: ControllerFactory | None = None
-    #: Output-error residuals (simulated − measured position [m]) per record at the optimum.
     residuals: tuple[np.ndarray, ...] = ()
-    #: Jacobian of the stacked residuals w.r.t. the internal coordinates (logs, F_S/F_C − 1).
     jacobian: np.ndarray | None = None
+    misfit: Misfit | None = None
+    excitation: tuple[Excitation, ...] = ()
+    bootstrap: Bootstrap | None = None
+
+    @property
+    def delay(self) -> float:
+        """The input delay [s] (fitted or held)."""
+        return float(self.parameters.loc["delay", "estimate"])
+
+    @property
+    def input_hold(self) -> str:
+        """The input convention of the fit (:data:`~frictionlib.identification.INPUT_HOLDS`)."""
+        return str(self.settings.get("input_hold", "zoh"))
+
+    def intervals(self, kind: str = "robust") -> pd.DataFrame:
+        """``estimate``, ``lower``, ``upper`` [SI] and ``verdict`` of every parameter: the
+        robust 95 % intervals (the verdicts') or the nominal Gauss–Newton ones
+        (``kind="nominal"``)."""
+        if kind not in ("robust", "nominal"):
+            raise ValueError(f"intervals: kind = {kind!r}; allowed: 'robust', 'nominal'")
+        P = self.parameters
+        lo, hi = ("lower", "upper") if kind == "robust" else ("lower_nominal", "upper_nominal")
+        return pd.DataFrame({"estimate": P.estimate, "lower": P[lo], "upper": P[hi],
+                             "verdict": P.verdict})
 
     def table(self) -> pd.DataFrame:
-        """The parameter table as text: estimate, ± standard error, 95 % interval, verdict.
+        """The parameter table as text: estimate, robust ± and 95 % interval, the nominal
+        interval, and the verdict.
 
         A parameter the record does not determine gets a sentence instead of
         numbers that would claim something (never ``inf`` or ``nan``).
         """
         rows = []
         for _, p in self.parameters.iterrows():
+            def num(v: float, fmt: str = ".4g") -> str:
+                return text.fmt_number(v, fmt, missing="unbounded")
             if p.verdict == "fixed":
-                est, se, ci = f"{p.estimate:.5g}", "—", "—"
+                est, se, ci, nominal = num(p.estimate, ".5g"), "—", "—", "—"
                 verdict = "fixed at the given value, not fitted"
             elif p.verdict == VERDICTS[2]:
                 # The number is the search's last value, not a measurement: say so.
-                est, se, ci = f"({p.estimate:.3g})", "—", "—"
+                est, se, ci, nominal = f"({num(p.estimate, '.3g')})", "—", "—", "—"
                 verdict = f"{p.verdict} ({p.why})"
             else:
-                est, se = f"{p.estimate:.5g}", f"± {p.se:.2g}"
-                ci = f"[{p.lower:.4g}, {p.upper:.4g}]"
+                est, se = num(p.estimate, ".5g"), f"± {num(p.se, '.2g')}"
+                ci = f"[{num(p.lower)}, {num(p.upper)}]"
+                nominal = f"[{num(p.lower_nominal)}, {num(p.upper_nominal)}]"
                 verdict = p.verdict + (f" ({p.why})" if p.why else "")
             rows.append({"parameter": p.label, "estimate": est, "standard error": se,
-                         "95 % interval": ci, "verdict": verdict})
+                         "95 % interval": ci, "nominal 95 % interval": nominal,
+                         "verdict": verdict})
         return pd.DataFrame(rows).set_index("parameter")
 
     def report(self, validation: Sequence[FitMetrics] | None = None) -> str:
-        """Text report: the parameter table, the fit on each record, the notes.
+        """Text report: the parameter table, the misfit check, the excitation, the fit on
+        each record, the notes.
 
         Parameters
         ----------
         validation : sequence of FitMetrics, optional
             Also printed, under "validation".
         """
-        def metrics_text(rows: list[dict[str, Any]]) -> str:
-            return pd.DataFrame(rows).set_index("record").to_string(
-                float_format=lambda v: f"{v:.4g}")
+        def metrics_text(frame: pd.DataFrame) -> str:
+            return text.frame_text(frame).to_string()
 
-        lines = ["Identified model (LuGre, eqs. 4.1–4.3): estimates, standard errors from the "
-                 "Jacobian, 95 % intervals and verdicts", "",
-                 self.table().to_string(), "",
-                 "Fit on the estimation record(s) (simulated vs measured position):",
-                 self.fits.to_string(float_format=lambda v: f"{v:.4g}")]
+        how = ("held samples (zero-order hold)" if self.input_hold == "zoh"
+               else "linear between samples")
+        lines = [f"Identified model (LuGre, eqs. 4.1–4.3; input replayed as {how}"
+                 "): estimates, robust standard errors and 95 % intervals (the verdicts use "
+                 "these), the nominal Gauss–Newton intervals beside them", "",
+                 self.table().to_string(), ""]
+        if self.misfit is not None:
+            lines += [self.misfit.sentence(), ""]
+        for e in self.excitation:
+            lines += [f"What {e.record} excites:", e.table().to_string(), ""]
+        lines += ["Fit on the estimation record(s) (simulated vs measured position):",
+                  metrics_text(self.fits)]
         if validation:
-            lines += ["", "Validation (simulated vs measured position):",
-                      metrics_text([m.as_row() for m in validation])]
+            frame = pd.DataFrame([m.as_row() for m in validation]).set_index("record")
+            lines += ["", "Validation (simulated vs measured position):", metrics_text(frame)]
         lines += ["", "Notes:"] + [f"- {n}" for n in self.notes]
         return "\n".join(lines)
 
+    def _replay(self) -> dict[str, Any]:
+        return dict(offset=self.offset, controller=self.controller,
+                    max_substep=self.settings.get("validation_substep"),
+                    input_hold=self.input_hold, delay=self.delay)
+
     def validate(self, record: Record) -> FitMetrics:
         """:class:`FitMetrics` of the identified model on another record (same experiment kind)."""
-        return validate_model(self.friction, self.cart, record, offset=self.offset,
-                              controller=self.controller,
-                              max_substep=self.settings.get("validation_substep"))
+        return validate_model(self.friction, self.cart, record, **self._replay())
 
     def simulate(self, record: Record) -> pd.DataFrame:
         """``t``, measured ``x`` and simulated ``x_sim`` [m] of a record (offset as in validate)."""
-        x_sim = simulate_record(record, self.friction, self.cart, offset=self.offset,
-                                controller=self.controller,
-                                max_substep=self.settings.get("validation_substep"))
+        x_sim = simulate_record(record, self.friction, self.cart, **self._replay())
         e = position_error(record, x_sim, self.controller is not None)
         return pd.DataFrame({"t": record.t, "x": record.x, "x_sim": record.x + e})
 
@@ -236,14 +306,14 @@ def glide_stage(records: Sequence[Record], directional: bool, glides: Any, vs0: 
             for s, side in (("pos", glide_fit.positive), ("neg", glide_fit.negative)):
                 start[f"Fc_{s}"], start[f"sigma2_{s}"] = side.Fc, side.sigma2
             notes.append(f"(i) steady glides: {n_glides} {origin}; eq. (5.8) per direction at "
-                         f"v_s = {vs0:g} m/s gives F_C and σ2 for each sign")
+                         f"v_s = {text.fmt_number(vs0, 'g')} m/s gives F_C and σ2 for each sign")
         elif n_glides >= 4:
             glide_fit = fit_steady_state(v, F, vs0)
             start["Fc"], start["sigma2"] = glide_fit.Fc, glide_fit.sigma2
-            notes.append(f"(i) steady glides: {n_glides} {origin}; eq. (5.8) at v_s = {vs0:g} "
-                         "m/s gives F_C and σ2" + (" (one model for both directions: fewer "
-                                                   "than 4 glides of each sign)"
-                                                   if directional else ""))
+            both = " (one model for both directions: fewer than 4 glides of each sign)"
+            notes.append(f"(i) steady glides: {n_glides} {origin}; eq. (5.8) at v_s = "
+                         f"{text.fmt_number(vs0, 'g')} m/s gives F_C and σ2"
+                         + (both if directional else ""))
         else:
             notes.append(f"(i) steady glides: {n_glides} {origin}; eq. (5.8) needs at least 4, "
                          "so F_C and σ2 start from the inverse dynamic model")
@@ -278,12 +348,14 @@ def idim_stage(records: Sequence[Record], directional: bool, offset: bool,
         raise ValueError("identify: every record is too short for the inverse dynamic model "
                          "(stage ii); give longer records")
     est = idim.estimates
-    notes.append(f"(ii) inverse dynamic model (IDIM-LS, {idim_cutoff_hz:g} Hz zero-phase "
-                 f"Butterworth, parallel filtering) on {', '.join(idim.records)}: M = "
-                 f"{est['M']:.4g} kg (condition number {idim.condition_number:.3g})")
+    notes.append(f"(ii) inverse dynamic model (IDIM-LS, {text.fmt_number(idim_cutoff_hz, 'g')} "
+                 f"Hz zero-phase Butterworth, parallel filtering) on {', '.join(idim.records)}: "
+                 f"M = {text.fmt_number(est['M'], '.4g')} kg (condition number "
+                 f"{text.fmt_number(idim.condition_number, '.3g')})")
     if not est["M"] > 0:
-        raise ValueError(f"identify: the inverse dynamic model gives a mass M = {est['M']:.4g} "
-                         "kg ≤ 0; the records do not excite the inertia (no accelerations)")
+        raise ValueError(f"identify: the inverse dynamic model gives a mass M = "
+                         f"{text.fmt_number(est['M'], '.4g')} kg ≤ 0; the records do not excite "
+                         "the inertia (no accelerations)")
     start["m"] = est["M"]
     pairs = ((("pos", "Fv_pos", "Fc_pos"), ("neg", "Fv_neg", "Fc_neg")) if directional
              else (("", "Fv", "Fc"),))
@@ -299,21 +371,24 @@ def idim_stage(records: Sequence[Record], directional: bool, offset: bool,
         if base in ("Fc", "sigma2") and not start[name] > 0:
             scale = max(abs(float(start[k])) for k in start if base_name(k) == "Fc") or 1.0
             floor = 0.05 * scale if base == "Fc" else 0.01 * scale / 0.1
-            notes.append(f"(ii) {parameter_label(name)} came out {start[name]:.3g} ≤ 0; the "
-                         f"search starts at {floor:.3g} instead")
+            notes.append(f"(ii) {parameter_label(name)} came out "
+                         f"{text.fmt_number(start[name], '.3g')} ≤ 0; the search starts at "
+                         f"{text.fmt_number(floor, '.3g')} instead")
             start[name] = floor
     return {"estimates": est, "se": idim.se, "records": idim.records,
             "condition_number": idim.condition_number}
 
 
-def _search_bounds(name: str, v0: float, fc_max: float,
-                   crit: float) -> tuple[float, float]:
+def _search_bounds(name: str, v0: float, fc_max: float, crit: float,
+                   dt: float, closed: bool) -> tuple[float, float]:
     """Bounds of one parameter in its coordinate (logs of positive ones) around its start v0."""
     base = base_name(name)
     if base == "Fs":
         return (0.0, 3.0)                           # F_C ≤ F_S ≤ 4 F_C
     if base == "offset":
         return (-10.0 * fc_max, 10.0 * fc_max)
+    if base == "delay":
+        return (0.0 if closed else DELAY_RANGE[0] * dt, DELAY_RANGE[1] * dt)
     if base == "m":
         b = (v0 / 5, v0 * 5)
     elif base == "sigma0":
@@ -327,18 +402,23 @@ def _search_bounds(name: str, v0: float, fc_max: float,
     return (math.log(b[0]), math.log(b[1]))
 
 
-def complete_start(start: dict[str, float], names: Sequence[str],
-                   vs0: float) -> tuple[dict[str, float], dict[str, tuple[float, float]]]:
-    """Starting σ0, σ1, F_S, v_s from the thesis's rules (§5.3) and the bounds of the search.
+def complete_start(start: dict[str, float], names: Sequence[str], vs0: float, *,
+                   dt: float = 1e-3, closed: bool = False
+                   ) -> tuple[dict[str, float], dict[str, tuple[float, float]],
+                              dict[str, float]]:
+    """Starting σ0, σ1, F_S, v_s from the thesis's rules (§5.3), the delay, and the search's
+    bounds and finite-difference steps.
 
     F_S starts 10 % above F_C, v_s at ``vs0``, σ0 at a presliding range of
     :data:`~frictionlib.identification.parameters.PRESLIDING_GUESS`, σ1 by eqs.
-    (5.14)–(5.15) with ξ = 0.5 (ERRATA E6), at least 1 % of critical damping.
+    (5.14)–(5.15) with ξ = 0.5 (ERRATA E6), at least 1 % of critical damping; the delay at
+    0 within :data:`DELAY_RANGE` sample periods ``dt`` [s].
 
     Returns
     -------
-    (dict, dict)
-        The completed start (``start`` itself) and name → bounds in the coordinate.
+    (dict, dict, dict)
+        The completed start (``start`` itself), name → bounds in the coordinate, and
+        name → finite-difference step in the coordinate.
     """
     sides = [n.split("_", 1)[1] for n in names if n.startswith("Fc_")] or [""]
 
@@ -354,14 +434,20 @@ def complete_start(start: dict[str, float], names: Sequence[str],
     start.setdefault("sigma0", fs_max / PRESLIDING_GUESS)
     crit = 2.0 * math.sqrt(start["sigma0"] * start["m"])
     start.setdefault("sigma1", max(0.5 * crit - s2_mean, 0.01 * crit))
-    bounds = {name: _search_bounds(name, start[name], fc_max, crit) for name in names}
-    return start, bounds
+    if "delay" in names:
+        start.setdefault("delay", 0.0)
+    bounds = {name: _search_bounds(name, start[name], fc_max, crit, dt, closed)
+              for name in names}
+    # A fiftieth of a sample for the delay, 10⁻³ F_C for the offset, 10⁻³ in the others.
+    steps = {name: 0.02 * dt if name == "delay" else 1e-3 * fc_max if name == "offset"
+             else 1e-3 for name in names}
+    return start, bounds, steps
 
 
 # -- stage (iii): output error --------------------------------------------------------------------
 
 class OutputErrorProblem:
-    """The records replayed on the model of a parameter vector: residuals for the search.
+    """The records replayed on the model of many parameter vectors at once: the search's residuals.
 
     Parameters
     ----------
@@ -378,11 +464,16 @@ class OutputErrorProblem:
         ``controller(record)`` for closed-loop records.
     u_max : float
         Voltage limit of the identified cart [V].
+    input_hold : {"zoh", "linear"}
+        How the logged input is replayed (open loop).
+    executor : optional
+        Passed on to :func:`frictionlib.simulate_batch`.
     """
 
     def __init__(self, records: Sequence[Record], space: ParameterSpace, *, directional: bool,
                  stribeck: bool, delta: float, vs0: float,
-                 controller: ControllerFactory | None, u_max: float) -> None:
+                 controller: ControllerFactory | None, u_max: float, input_hold: str = "zoh",
+                 executor: Any = None) -> None:
         self.records = tuple(records)
         self.space = space
         self.directional, self.stribeck, self.delta, self.vs0 = directional, stribeck, delta, vs0
@@ -390,6 +481,7 @@ class OutputErrorProblem:
         self.closed = controller is not None
         self.K = records[0].input_gain
         self.u_max = u_max
+        self.input_hold, self.executor = input_hold, executor
         self.blocks: list[slice] = []
         pos = 0
         for r in self.records:
@@ -397,6 +489,8 @@ class OutputErrorProblem:
             pos += r.n
         self.n_total = pos
         self.x_span = max(float(np.ptp(r.x)) for r in self.records)
+        #: Residual evaluations so far (one per record and parameter vector).
+        self.evaluations = 0
 
     def model(self, values: dict[str, float]) -> tuple[LuGre | DirectionalLuGre, Cart, float]:
         """(friction, cart, offset [N]) of a dict of parameter values."""
@@ -407,61 +501,114 @@ class OutputErrorProblem:
         fr = build_model(values, self.directional, self.delta)
         return fr, Cart(m=values["m"], K=self.K, u_max=self.u_max), values.get("offset", 0.0)
 
+    def lower(self) -> np.ndarray:
+        """Lower bounds of θ."""
+        return self.space.lower()
+
+    def upper(self) -> np.ndarray:
+        """Upper bounds of θ."""
+        return self.space.upper()
+
+    def simulate(self, thetas: np.ndarray, substep: float,
+                 extras: Sequence[Sequence[np.ndarray | None]] | None = None
+                 ) -> list[list[np.ndarray | None]]:
+        """Simulated positions [m] per θ (rows of ``thetas``), per record; None if diverged.
+
+        ``extras[i][j]``: an unlogged force [N] per sample added on record j for θ i.
+        """
+        thetas = np.atleast_2d(thetas)
+        cases_by_record: list[list[Replay]] = [[] for _ in self.records]
+        for i, theta in enumerate(thetas):
+            values = self.space.values(theta)
+            fr, cart, off = self.model(values)
+            for j in range(len(self.records)):
+                extra = None if extras is None else extras[i][j]
+                cases_by_record[j].append(Replay(fr, cart.m, float(off),
+                                                 float(values.get("delay", 0.0)), extra))
+        per_record = [replay_batch(r, cases, input_hold=self.input_hold,
+                                   controller=self.controller,
+                                   cart=Cart(K=self.K, u_max=self.u_max), max_substep=substep,
+                                   executor=self.executor)
+                      for r, cases in zip(self.records, cases_by_record)]
+        self.evaluations += len(thetas) * len(self.records)
+        return [[per_record[j][i] for j in range(len(self.records))] for i in range(len(thetas))]
+
+    def residuals_many(self, thetas: np.ndarray, substep: float) -> np.ndarray:
+        """Simulated − measured position [m] of every record, stacked, one row per θ."""
+        runs = self.simulate(thetas, substep)
+        out = np.empty((len(runs), self.n_total))
+        for i, run in enumerate(runs):
+            for r, sl, x in zip(self.records, self.blocks, run):
+                # diverged: a large, finite penalty
+                out[i, sl] = 10.0 * self.x_span if x is None else position_error(r, x,
+                                                                                 self.closed)
+        return out
+
     def residuals(self, theta: np.ndarray, substep: float) -> np.ndarray:
         """Simulated − measured position [m] of every record, stacked, at θ."""
-        fr, cart, off = self.model(self.space.values(theta))
-        out = np.empty(self.n_total)
-        for r, sl in zip(self.records, self.blocks):
-            try:
-                x_sim = simulate_record(r, fr, cart, offset=off, controller=self.controller,
-                                        max_substep=substep)
-            except SimulationError:
-                out[sl] = 10.0 * self.x_span    # diverged: a large, finite penalty
-                continue
-            out[sl] = position_error(r, x_sim, self.closed)
-        return out
+        return self.residuals_many(theta[None, :], substep)[0]
 
     def rms(self, cost: float) -> float:
         """RMS residual [m] of a least-squares cost ½‖r‖²."""
         return math.sqrt(2 * cost / self.n_total)
 
 
+def _pseudo_residuals(loss: str, f_scale: float | None) -> Callable[[np.ndarray], np.ndarray]:
+    """r ↦ f sgn(r) √ρ((r/f)²): their squared norm is 2 Σ ρ, the robust loss's cost."""
+    if loss == "linear":
+        return lambda r: r
+    rho, f = ROBUST_LOSS[loss], float(f_scale or 1.0)
+    return lambda r: f * np.sign(r) * np.sqrt(rho((r / f) ** 2))
+
+
 def search(problem: OutputErrorProblem, theta0: np.ndarray, *, starts: int, seed: int,
-           ls_kw: dict[str, Any], substep: float,
-           progress: Callable[[int, int], Any] | None = None) -> list[Any]:
-    """``starts`` runs of ``scipy.optimize.least_squares``: from θ0, then seeded perturbations.
+           substep: float, loss: str = "linear", f_scale: float | None = None,
+           max_iter: int = 30, progress: Callable[[str], Any] | None = None
+           ) -> list[StartResult]:
+    """``starts`` runs of Levenberg–Marquardt in lockstep: from θ0, then seeded perturbations.
 
     The perturbations are uniform, ±0.3 in the log of m, F_C and σ2, ±0.25 in F_S/F_C − 1,
-    ±1 in the other logs (σ0, σ1, v_s: decades apart) and ±0.2 N for the offset, clipped to
-    the bounds.
+    ±1 in the other logs (σ0, σ1, v_s: decades apart), ±0.2 N for the offset and ±half a
+    sample for the delay, clipped to the bounds. Every round simulates the Jacobian columns
+    of all running starts in one batch, then three trial steps each in another
+    (:func:`~frictionlib.identification.levenberg.lockstep_lm`).
 
     Returns
     -------
-    list of scipy.optimize.OptimizeResult
+    list of StartResult
         One per start, in order.
     """
     space = problem.space
     lo, hi = space.lower(), space.upper()
     rng = np.random.default_rng(seed)
+    dt = 1.0 / min(r.sample_rate for r in problem.records)
     spread = np.array([0.3 if base_name(c.name) in ("m", "Fc", "sigma2") else
-                       0.25 if c.kind == "ratio" else 1.0 if c.kind == "log" else 0.2
-                       for c in space.coords])
-    results = []
-    for i in range(starts):
-        if i == 0:
-            th = theta0
-        else:
-            width = np.where(np.isfinite(hi - lo), spread, 0.0)
-            th = np.clip(theta0 + rng.uniform(-1, 1, theta0.size) * width, lo, hi)
-        results.append(optimize.least_squares(
-            lambda t: problem.residuals(t, substep), th, **ls_kw))
+                       0.25 if c.kind == "ratio" else 1.0 if c.kind == "log" else
+                       0.5 * dt if c.name == "delay" else 0.2 for c in space.coords])
+    points = [theta0]
+    for _ in range(1, starts):
+        points.append(np.clip(theta0 + rng.uniform(-1, 1, theta0.size) * spread, lo, hi))
+    transform = _pseudo_residuals(loss, f_scale)
+    n = problem.n_total
+
+    def evaluate(thetas: np.ndarray) -> np.ndarray:
+        return transform(problem.residuals_many(thetas, substep))
+
+    def report(round_: int, total: int, results: list[StartResult]) -> None:
         if progress is not None:
-            progress(i + 1, starts)
-    return results
+            running = sum(not r.done for r in results)
+            best = min(r.cost for r in results)
+            progress(f"output error: round {round_} (at most {total}), {running} of "
+                     f"{len(results)} start(s) still running, best RMS "
+                     f"{text.fmt_number(1e6 * math.sqrt(2 * best / n), '.4g')} µm")
+
+    return lockstep_lm(evaluate, np.array(points), lo, hi, space.steps(), max_iter=max_iter,
+                       progress=report)
 
 
-def polish_substep(problem: OutputErrorProblem, best: Any, max_substep: float,
-                   ls_kw: dict[str, Any], notes: list[str]) -> tuple[np.ndarray, float, float]:
+def polish_substep(problem: OutputErrorProblem, best: StartResult, max_substep: float,
+                   notes: list[str], *, loss: str = "linear", f_scale: float | None = None
+                   ) -> tuple[np.ndarray, float, float]:
     """Is the coarse sub-step of the search accurate enough at the optimum? Polish if not.
 
     The residual at the optimum is recomputed with the library's integrator
@@ -475,34 +622,40 @@ def polish_substep(problem: OutputErrorProblem, best: Any, max_substep: float,
     (ndarray, float, float)
         θ, the sub-step for the Jacobian [s], the RMS residual there [m].
     """
-    theta, substep, rms_best = best.x, max_substep, problem.rms(best.cost)
+    theta, substep = best.x, max_substep
+    raw = problem.residuals(theta, max_substep)
+    rms_best = float(np.sqrt(np.mean(raw**2)))
     if max_substep <= DEFAULT_MAX_SUBSTEP:
         return theta, substep, rms_best
     fine = problem.residuals(theta, DEFAULT_MAX_SUBSTEP)
-    drift = float(np.sqrt(np.mean((fine - best.fun) ** 2)))
+    drift = float(np.sqrt(np.mean((fine - raw) ** 2)))
+    ms, lib = (text.fmt_number(v * 1e3, ".3g") for v in (max_substep, DEFAULT_MAX_SUBSTEP))
+    shown = (text.fmt_number(drift * 1e6, ".3g"), text.fmt_number(rms_best * 1e6, ".3g"))
     if drift > 0.1 * rms_best:
         substep = DEFAULT_MAX_SUBSTEP
-        polish = optimize.least_squares(lambda th: problem.residuals(th, substep), theta,
-                                        **ls_kw)
-        theta = polish.x
-        notes.append(f"(iii) the {max_substep * 1e3:.3g} ms sub-step of the search differs "
-                     f"from the library's {substep * 1e3:.3g} ms by {drift * 1e6:.3g} µm RMS "
-                     f"(residual {rms_best * 1e6:.3g} µm): optimum polished and standard "
-                     f"errors taken at {substep * 1e3:.3g} ms")
-        rms_best = problem.rms(polish.cost)
+        transform = _pseudo_residuals(loss, f_scale)
+        polished = lockstep_lm(lambda th: transform(problem.residuals_many(th, substep)),
+                               theta[None, :], problem.lower(), problem.upper(),
+                               problem.space.steps(), max_iter=10)[0]
+        theta = polished.x
+        rms_best = float(np.sqrt(np.mean(problem.residuals(theta, substep) ** 2)))
+        notes.append(f"(iii) the {ms} ms sub-step of the search differs from the library's "
+                     f"{lib} ms by {shown[0]} µm RMS (residual {shown[1]} µm): optimum "
+                     f"polished and standard errors taken at {lib} ms")
     else:
-        notes.append(f"(iii) the {max_substep * 1e3:.3g} ms sub-step of the search differs "
-                     f"from the library's {DEFAULT_MAX_SUBSTEP * 1e3:.3g} ms by "
-                     f"{drift * 1e6:.3g} µm RMS, under a tenth of the residual "
-                     f"({rms_best * 1e6:.3g} µm): kept")
+        notes.append(f"(iii) the {ms} ms sub-step of the search differs from the library's "
+                     f"{lib} ms by {shown[0]} µm RMS, under a tenth of the residual "
+                     f"({shown[1]} µm): kept")
     return theta, substep, rms_best
 
 
 def jacobian(problem: OutputErrorProblem, theta: np.ndarray,
              substep: float) -> tuple[np.ndarray, np.ndarray]:
-    """Residuals and their Jacobian at θ by central differences (one-sided at a bound).
+    """Residuals and their Jacobian at θ by central differences (one-sided at a bound), in
+    one batch of 2p + 1 simulations per record.
 
-    The step is 10⁻³ in each internal coordinate (a 0.1 % change of a log-parameter).
+    The step is each coordinate's (10⁻³ in a log: a 0.1 % change; a fiftieth of a sample
+    for the delay).
 
     Returns
     -------
@@ -510,21 +663,23 @@ def jacobian(problem: OutputErrorProblem, theta: np.ndarray,
         r [m], shape (n,), and J, shape (n, p).
     """
     lo, hi = problem.space.lower(), problem.space.upper()
-    r = problem.residuals(theta, substep)
-    J = np.empty((problem.n_total, theta.size))
-    for j in range(theta.size):
-        h = 1e-3
-        up, down = theta.copy(), theta.copy()
-        up[j] = min(theta[j] + h, hi[j])
-        down[j] = max(theta[j] - h, lo[j])
-        J[:, j] = (problem.residuals(up, substep)
-                   - problem.residuals(down, substep)) / (up[j] - down[j])
+    h = problem.space.steps()
+    p = theta.size
+    up = np.repeat(theta[None, :], p, axis=0)
+    down = up.copy()
+    idx = np.arange(p)
+    up[idx, idx] = np.minimum(theta + h, hi)
+    down[idx, idx] = np.maximum(theta - h, lo)
+    values = problem.residuals_many(np.vstack([theta[None, :], up, down]), substep)
+    r = values[0]
+    width = up[idx, idx] - down[idx, idx]
+    J = ((values[1:p + 1] - values[p + 1:]) / width[:, None]).T
     return r, J
 
 
-def summarise(problem: OutputErrorProblem, results: Sequence[Any], best: Any,
-              model: tuple[LuGre | DirectionalLuGre, Cart, float]
-              ) -> tuple[pd.DataFrame, pd.DataFrame]:
+def summarise(problem: OutputErrorProblem, results: Sequence[StartResult], best: StartResult,
+              model: tuple[LuGre | DirectionalLuGre, Cart, float],
+              delay: float) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The identified model's fit on each record and the table of the starts.
 
     Each record is simulated again with the library's integrator (0.1 ms), as
@@ -534,51 +689,28 @@ def summarise(problem: OutputErrorProblem, results: Sequence[Any], best: Any,
     -------
     (pandas.DataFrame, pandas.DataFrame)
         :class:`FitMetrics` rows indexed by record; one row per start (``start``,
-        ``cost``, ``RMS error [µm]``, ``evaluations``, ``best`` and the parameter values).
+        ``cost``, ``RMS error [µm]``, ``evaluations``, ``stopped``, ``best`` and the
+        parameter values).
     """
     friction, cart, off = model
     fits = []
     for r_ in problem.records:
-        x_sim = simulate_record(r_, friction, cart, offset=off, controller=problem.controller)
+        x_sim = simulate_record(r_, friction, cart, offset=off, controller=problem.controller,
+                                input_hold=problem.input_hold, delay=delay)
         e = position_error(r_, x_sim, problem.closed)
         fits.append(fit_metrics(r_.x, r_.x + e, r_.name).as_row())
     start_rows = []
     for i, sol in enumerate(results):
-        row = {"start": i, "cost": float(sol.cost), "RMS error [µm]": 1e6 * problem.rms(sol.cost),
-               "evaluations": int(sol.nfev), "best": sol is best}
+        row: dict[str, Any] = {"start": i, "cost": float(sol.cost),
+                               "RMS error [µm]": 1e6 * problem.rms(sol.cost),
+                               "evaluations": int(sol.nfev), "stopped": sol.status,
+                               "best": sol is best}
         row.update(problem.space.values(sol.x))
         start_rows.append(row)
     return pd.DataFrame(fits).set_index("record"), pd.DataFrame(start_rows)
 
 
-def _misfit_notes(records: Sequence[Record], presliding: float, rms_best: float,
-                  widths: Sequence[int]) -> list[str]:
-    """How the standard errors were taken; the presliding range and the misfit against the count."""
-    notes = [f"standard errors: the largest of the white-residual s²(JᵀJ)⁻¹, the "
-             f"Newey–West sandwich (residual correlation length "
-             f"{', '.join(str(w) for w in widths)} samples) and the batch-means sandwich "
-             f"({SCORE_BATCHES} batches per record)"]
-    count = _finest_count(records)
-    if count is not None:
-        notes.append(f"presliding range F_S/σ0 = {presliding * 1e6:.3g} µm at the estimate; one "
-                     f"encoder count = {count * 1e6:.3g} µm")
-        floor = count / math.sqrt(12.0)
-        if rms_best > 10 * floor:
-            notes.append(f"the residual ({rms_best * 1e6:.3g} µm RMS) is {rms_best / floor:.0f} "
-                         f"times the encoder's quantisation noise ({floor * 1e6:.3g} µm): the "
-                         "model misses something (an unmodelled force, a wrong structure) or "
-                         "the search stopped in a local minimum — the intervals include this "
-                         "misfit only as far as the correlated-residual estimate captures it")
-    return notes
-
-
-def _finest_count(records: Sequence[Record]) -> float | None:
-    """The smallest encoder count [m] among the records, or None if none gives one."""
-    resolutions = [r.resolution for r in records if r.resolution is not None]
-    return min(resolutions) if resolutions else None
-
-
-# -- identify(): the steps in order ----------------------------------------------------------------
+# -- identify(): the checks ------------------------------------------------------------------------
 
 def _check_records(records: Record | Sequence[Record],
                    controller: ControllerFactory | None) -> tuple[Record, ...]:
@@ -600,13 +732,13 @@ def _check_records(records: Record | Sequence[Record],
 
 
 def _check_fixed(fixed: dict[str, float] | None, names: Sequence[str]) -> dict[str, float]:
-    """Validated held parameters: known names, positive values (any offset), F_S with F_C."""
+    """Validated held parameters: known names, positive values (any offset, delay), F_S with F_C."""
     out = dict(fixed or {})
     for name, value in out.items():
         if name not in names:
             raise ValueError(f"identify: fixed parameter {name!r} is not one of "
                              f"{', '.join(names)}")
-        low = None if name == "offset" else 0
+        low = None if name in ("offset", "delay") else 0
         out[name] = validate_number("identify", f"fixed[{name!r}]", value, low=low,
                                     low_open=low is not None,
                                     allowed=f"{parameter_label(name)} must be > 0")
@@ -616,16 +748,24 @@ def _check_fixed(fixed: dict[str, float] | None, names: Sequence[str]) -> dict[s
     return out
 
 
-def _check_options(starts: int, loss: str, vs0: float) -> float:
-    """Validated number of starts and loss; ``vs0`` [m/s] within the searched range."""
-    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
-        raise ValueError(f"identify: starts = {starts!r} must be an integer >= 1")
+def _check_options(starts: int, loss: str, vs0: float, input_hold: str, bootstrap_: int,
+                   refit_steps: int) -> float:
+    """Validated starts, loss, input convention and bootstrap; ``vs0`` [m/s] within range."""
+    for name, value, low in (("starts", starts, 1), ("bootstrap", bootstrap_, 0),
+                             ("refit_steps", refit_steps, 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"identify: {name} = {value!r} must be an integer >= {low}")
+    if 0 < bootstrap_ < 10:
+        raise ValueError(f"identify: bootstrap = {bootstrap_} replicates cannot estimate a "
+                         "covariance; give 0 (none) or at least 10")
     if loss not in ROBUST_WEIGHT:
         raise ValueError(f"identify: loss = {loss!r}; allowed: {', '.join(ROBUST_WEIGHT)}")
-    vs0 = validate_number("identify", "vs0", vs0, low=STRIBECK_VELOCITY_RANGE[0],
-                          high=STRIBECK_VELOCITY_RANGE[1],
-                          allowed=f"v_s must lie in {STRIBECK_VELOCITY_RANGE} m/s")
-    return vs0
+    if input_hold not in INPUT_HOLDS:
+        raise ValueError(f"identify: input_hold = {input_hold!r}; allowed: "
+                         f"{', '.join(INPUT_HOLDS)} (samples held, or linear between them)")
+    return validate_number("identify", "vs0", vs0, low=STRIBECK_VELOCITY_RANGE[0],
+                           high=STRIBECK_VELOCITY_RANGE[1],
+                           allowed=f"v_s must lie in {STRIBECK_VELOCITY_RANGE} m/s")
 
 
 def _search_substep(max_substep: float | None, records: Sequence[Record]) -> float:
@@ -637,23 +777,101 @@ def _search_substep(max_substep: float | None, records: Sequence[Record]) -> flo
     return float(max_substep)
 
 
-def _least_squares_options(problem: OutputErrorProblem, theta0: np.ndarray, loss: str,
-                           f_scale: float | None, max_nfev: int | None,
-                           substep: float) -> tuple[dict[str, Any], float | None]:
-    """Keyword arguments of ``least_squares`` and the robust loss's scale [m].
+def _with_counts(records: Sequence[Record], resolution: float | None,
+                 notes: list[str]) -> tuple[tuple[Record, ...], list[str]]:
+    """Each record with its encoder count: given, the record's, or read from its data."""
+    out, sources = [], []
+    for r in records:
+        if resolution is not None:
+            r, source = r.with_resolution(resolution), "given"
+        elif r.resolution is not None:
+            source = "given"
+        else:
+            step = encoder_step(r.x)
+            source = "read from the data" if step is not None else "none"
+            if step is not None:
+                r = r.with_resolution(step)
+                notes.append(f"{r.name}: encoder count read from the data (the step of its "
+                             f"position increments): "
+                             f"{text.fmt_number(step * 1e6, '.4g')} µm")
+            else:
+                notes.append(f"{r.name}: the position is not quantised (no common step in its "
+                             "increments): no encoder count, no quantisation noise floor")
+        out.append(r)
+        sources.append(source)
+    return tuple(out), sources
 
-    The default scale of a robust loss is 1.4826 × the median absolute deviation of the
-    residuals at θ0 (the standard deviation of Gaussian residuals).
+
+def _check_excited(excitations: Sequence[Excitation], fixed: dict[str, float]) -> None:
+    """A record set that never slides cannot say anything about sliding friction: refuse."""
+    if any(e.sliding for e in excitations) or {"Fc", "sigma2"} <= set(fixed):
+        return
+    names = ", ".join(e.record for e in excitations)
+    raise ValueError(f"identify: {names}: the position never moves more than "
+                     f"{text.fmt_number(SLIDING_TRAVEL * 1e3, 'g')} mm in one direction, so "
+                     "no record slides: "
+                     "F_C, σ2 and the mass cannot be identified from it. Record a slide (a "
+                     "ramp of the input through break-away), or fix F_C and σ2 (fixed=...) "
+                     "to fit the presliding parameters alone")
+
+
+def _f_scale(problem: OutputErrorProblem, theta0: np.ndarray, loss: str,
+             f_scale: float | None, substep: float) -> float | None:
+    """The robust loss's scale [m]: given, or 1.4826 × the median absolute deviation of the
+    residuals at θ0 (the standard deviation of Gaussian residuals)."""
+    if f_scale is not None or loss == "linear":
+        return f_scale
+    r0 = problem.residuals(theta0, substep)
+    return max(1.4826 * float(np.median(np.abs(r0 - np.median(r0)))), 1e-12)
+
+
+def _level_guess(problem: OutputErrorProblem, values: dict[str, float],
+                 misfit: Misfit) -> float:
+    """First guess [N RMS per sample] of the unlogged force that would leave this residual.
+
+    A white force of RMS f per sample period δt on a cart damped by σ2 moves it like a
+    random walk: about f √(δt T)/σ2 over a record of T seconds (the pilot batch corrects it).
     """
-    if f_scale is None and loss != "linear":
-        r0 = problem.residuals(theta0, substep)
-        f_scale = max(1.4826 * float(np.median(np.abs(r0 - np.median(r0)))), 1e-12)
-    ls_kw: dict[str, Any] = dict(bounds=(problem.space.lower(), problem.space.upper()),
-                                 x_scale="jac", diff_step=1e-3, loss=loss, ftol=1e-5,
-                                 xtol=1e-5, max_nfev=max_nfev or 100)
-    if loss != "linear":
-        ls_kw["f_scale"] = f_scale
-    return ls_kw, f_scale
+    floor = misfit.floor or 0.0
+    excess = math.sqrt(max(misfit.rms**2 - floor**2, 0.0))
+    damping = float(np.mean([v for k, v in values.items() if base_name(k) == "sigma2"]))
+    r = problem.records[0]
+    return excess * max(damping, 1e-6) * math.sqrt(3.0) / math.sqrt(r.duration / r.sample_rate)
+
+
+def _robust(problem: OutputErrorProblem, theta: np.ndarray, J: np.ndarray, r: np.ndarray,
+            substep: float, misfit: Misfit, replicates: int, refit_steps: int, seed: int,
+            progress: Callable[[str], Any] | None, notes: list[str]) -> Bootstrap | None:
+    """The bootstrap of re-fits behind the robust intervals (None with no replicates)."""
+    if replicates == 0 or theta.size == 0:
+        notes.append("robust intervals: the correlated-residual sandwich only (bootstrap=0)")
+        return None
+    values = problem.space.values(theta)
+    boot = bootstrap(problem, theta, J, r, substep=substep,
+                     counts=[rec.resolution for rec in problem.records],
+                     level_guess=_level_guess(problem, values, misfit), replicates=replicates,
+                     refit_steps=refit_steps, seed=seed, progress=progress)
+    force = text.fmt_quantity(boot.disturbance, "N", ".3g")
+    notes.append(f"robust intervals: per parameter the larger of the correlated-residual "
+                 f"sandwich and a bootstrap of {boot.size} re-fits ({refit_steps} Gauss–Newton "
+                 f"step(s) each, seed {seed}) of records generated from the fit with the "
+                 f"misfit as an unlogged random force ({force} RMS per sample) and the "
+                 f"encoder's rounding; Student's t with {boot.size - 1} degrees of freedom")
+    return boot
+
+
+def _delay_note(rows: list[dict[str, Any]], hold: str, dt: float) -> str:
+    """The input convention and the delay in words (milliseconds and sample periods)."""
+    row = next(r for r in rows if r["name"] == "delay")
+    ms = text.fmt_number(row["estimate"] * 1e3, ".3g")
+    samples = text.fmt_number(row["estimate"] / dt, ".3g")
+    how = ("held at the given value" if row["verdict"] == "fixed" else
+           f"fitted, 95 % interval [{text.fmt_number(row['lower'] * 1e3, '.3g')}, "
+           f"{text.fmt_number(row['upper'] * 1e3, '.3g')}] ms, {row['verdict']}")
+    convention = ("each logged sample held until the next (zero-order hold)" if hold == "zoh"
+                  else "linear from each logged sample to the next (first-order hold)")
+    return (f"input replayed {convention}, {ms} ms ({samples} sample periods) late ({how}); a "
+            "negative delay is a force that leads the logged time stamps")
 
 
 def identify(records: Record | Sequence[Record], *, directional: bool = False,
@@ -662,9 +880,11 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
              f_scale: float | None = None, controller: ControllerFactory | None = None,
              max_substep: float | None = None, vs0: float = 0.005,
              idim_cutoff_hz: float = 100.0, u_max: float | None = None, delta: float = 2.0,
-             max_nfev: int | None = None, stribeck: bool = True,
-             progress: Callable[[int, int], Any] | None = None) -> Identification:
-    """Identify a LuGre model from logged records, with standard errors and verdicts.
+             max_iter: int = 30, stribeck: bool = True, input_hold: str = "zoh",
+             delay: float | None = None, resolution: float | None = None,
+             bootstrap: int = 40, refit_steps: int = 2, executor: Any = None,
+             progress: Callable[[str], Any] | None = None) -> Identification:
+    """Identify a LuGre model from logged records, with nominal and robust intervals and verdicts.
 
     Three stages (thesis ch. 5 and beyond):
 
@@ -675,40 +895,44 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
         (:func:`idim_ls`'s recipe) on all records: the mass, and F_C, σ2
         where (i) had no glides;
     (iii) **output error** — every parameter (m, σ0, σ1, σ2, F_C, F_S, v_s,
-        per direction if asked, and an offset force if asked) refined by
-        ``scipy.optimize.least_squares`` on the simulated-minus-measured
-        position of each record: the record's input replayed on the model
-        through :func:`frictionlib.simulate_open_loop` (or its closed loop
-        through :func:`frictionlib.simulate`), ``starts`` seeded starts,
-        bounds, optional robust loss. Positive parameters are fitted in logs
-        (their scales differ by decades), F_S as F_S/F_C − 1 ∈ [0, 3].
+        per direction if asked, an offset force if asked, and the input delay)
+        refined by Levenberg–Marquardt on the simulated-minus-measured position of each
+        record: the record's input replayed on the model by ``input_hold`` and the delay
+        (or its closed loop through :func:`frictionlib.simulate`), ``starts`` seeded
+        starts in lockstep, every round's simulations one
+        :func:`frictionlib.simulate_batch` on all cores, bounds, optional robust loss.
+        Positive parameters are fitted in logs (their scales differ by decades), F_S as
+        F_S/F_C − 1 ∈ [0, 3], the delay in seconds within :data:`DELAY_RANGE` samples.
 
-    Uncertainty. From the Jacobian J of the residuals at the optimum
-    (central differences): ``se_white`` from ``s² (JᵀJ)⁻¹``, which assumes
-    white residuals of equal variance — they are not: encoder quantisation
-    and any unmodelled force (a ripple, a drift) give residuals correlated
-    over hundreds of samples, and then ``s² (JᵀJ)⁻¹`` understates the error,
-    often by an order of magnitude. ``se_correlated`` comes from the sandwich
-    ``(JᵀJ)⁻¹ Ω (JᵀJ)⁻¹`` with two estimates of the score covariance Ω, the
-    larger taken per parameter: Newey–West (Bartlett weights out to each
-    record's residual correlation length, the lag where its autocorrelation
-    drops below 1/e) and batch means over :data:`SCORE_BATCHES` contiguous
-    stretches of each record (which also catches weak but long-lasting
-    correlation, as of quantisation error while the position creeps). The
-    reported ``se`` is the largest of the three. Intervals: 95 %,
-    multiplicative for the log-parameters. All are local (one
-    linearisation) and still optimistic when the model misses a force of its
-    own shape; the spread over starts (``starts`` table) shows how far the
-    search can land apart.
+    Uncertainty. The **nominal** intervals are Gauss–Newton's, ``s² (JᵀJ)⁻¹`` from the
+    Jacobian J of the residuals at the optimum (central differences): they assume white
+    residuals of equal variance. An output-error residual is nothing like that: an
+    unlogged force, a timing error or the encoder's rounding, integrated twice by the
+    cart, wanders for the whole record, and ``s² (JᵀJ)⁻¹`` then understates the error by
+    an order of magnitude. The **robust** intervals, which the verdicts use, take per
+    parameter the larger of two estimates: the correlated-residual sandwich
+    ``(JᵀJ)⁻¹ Ω (JᵀJ)⁻¹`` (Ω by Newey–West out to each record's correlation length and
+    by batch means over :data:`SCORE_BATCHES` stretches) and a bootstrap of ``bootstrap``
+    re-fits of records generated from the fitted model with the misfit as an unlogged
+    random force (:func:`~frictionlib.identification.bootstrap.bootstrap`: why the
+    sandwich alone is not enough, and what the bootstrap assumes). Intervals: 95 %,
+    multiplicative for the log-parameters, Student's t for the bootstrap.
 
-    Verdicts (:data:`IDENTIFIED_REL_SE`, :data:`WEAK_REL_SE`): by the
-    relative standard error, and "not identifiable from this record" when
-    it is unbounded, when the estimate sits at a search bound, or — for σ0
-    and σ1, which act only in presliding — when the presliding range
-    F_S/σ0 is smaller than one encoder count of the record (the lab cart:
-    about 21.5 µm against 45.4 µm), whatever the statistics say. F_C and σ2
-    are also checked against the steady glides of stage (i), independent
-    data: beyond :data:`GLIDE_CONSISTENCY_Z` combined standard errors apart
+    Misfit check (always): the residual RMS against the encoder's quantisation noise
+    count/√12, the count given (``resolution`` or the records') or read from the data
+    (:func:`~frictionlib.records.encoder_step`); above
+    :data:`~frictionlib.identification.uncertainty.MISFIT_RATIO` a warning says what a
+    large ratio means and what to try (:class:`Misfit`).
+
+    Verdicts (:data:`IDENTIFIED_REL_SE`, :data:`WEAK_REL_SE`), from the robust relative
+    standard error; "not identifiable from this record" also when the estimate sits at a
+    search bound, when — for σ0 and σ1 — the presliding range F_S/σ0 is smaller than one
+    encoder count or the record has no reversal within it that the encoder sees, for the
+    friction of a direction the record never slides in (directional), and for F_S and
+    v_s of a direction with no break-away from rest
+    (:func:`~frictionlib.identification.excitation.excitation`: the diagnostics are in
+    the report). F_C and σ2 are also checked against the steady glides of stage (i),
+    independent data: beyond :data:`GLIDE_CONSISTENCY_Z` combined standard errors apart
     they are "weakly identified" with an interval spanning both estimates.
 
     Parameters
@@ -731,19 +955,17 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
         Number of output-error starts (≥ 1): the first from stages (i)–(ii),
         the others seeded random perturbations of it.
     seed : int
-        Seed of the perturbations.
+        Seed of the perturbations and of the bootstrap.
     loss : {"linear", "soft_l1", "huber", "cauchy", "arctan"}
-        ``least_squares`` loss; robust ones down-weight outliers beyond
-        ``f_scale`` [m] (default 1.4826 × the median absolute residual at the
-        first start).
+        Least-squares loss (scipy's definitions); robust ones down-weight outliers beyond
+        ``f_scale`` [m] (default 1.4826 × the median absolute residual at the first start).
     controller : callable, optional
         ``controller(record)`` → a controller: the records are closed-loop
         and the loop is simulated (no offset profiling, absolute positions).
     max_substep : float, optional
         Integrator sub-step of the search [s]; default the record's sample
-        period, at most 0.5 ms (the integrator is stable for any step; on the
-        lab ramp 1 ms differs from the library's 0.1 ms by 17 µm RMS, less
-        than one 45 µm count). The validation uses the library's 0.1 ms.
+        period, at most 0.5 ms (the integrator is stable for any step; the optimum
+        is checked, and polished if needed, with the library's 0.1 ms).
     vs0 : float
         Stribeck velocity of the glide regressor and of the first start [m/s]
         (the thesis's 5 mm/s).
@@ -754,14 +976,32 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
         the largest logged input.
     delta : float
         Stribeck exponent δ (2 in eq. 4.3), not fitted.
-    max_nfev : int, optional
-        Iterations (function evaluations besides the Jacobian's) per start (default 100).
+    max_iter : int
+        Rounds of the search per start (each: a Jacobian and three trial steps).
     stribeck : bool
         False: no Stribeck drop (F_S = F_C; v_s is then not a parameter) — the
         Coulomb + viscous structure with LuGre's bristles, for a fair
         comparison with an IDIM-LS Coulomb model under the same criterion.
+    input_hold : {"zoh", "linear"}
+        How the logged input reached the plant between samples (:data:`INPUT_HOLDS`):
+        held (a DAC), or linear from sample to sample (a continuous signal logged at its
+        samples). Open loop; a closed loop's controller output is held.
+    delay : float, optional
+        The input delay [s], held at this value; default None: fitted with its interval
+        (open loop from −2 to 20 sample periods, closed loop from 0).
+    resolution : float, optional
+        Encoder count [m] of every record; default each record's own, else read from its
+        positions (:func:`~frictionlib.records.encoder_step`).
+    bootstrap : int
+        Replicates of the bootstrap of re-fits (0: none, the sandwich alone; else ≥ 10).
+    refit_steps : int
+        Gauss–Newton steps per bootstrap re-fit.
+    executor : optional
+        Passed on to :func:`frictionlib.simulate_batch` (a distributed executor); default
+        None, the local batch.
     progress : callable, optional
-        ``progress(start, starts)`` after each start.
+        ``progress(message)``: a line of text after each round of the search and each
+        batch of the bootstrap (``progress=print`` in a notebook; the CLI prints them).
 
     Returns
     -------
@@ -770,12 +1010,13 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
     Raises
     ------
     ValueError
-        On bad arguments, or records that cannot be identified at all.
+        On bad arguments, or records that cannot be identified at all (too short, never
+        sliding).
 
     Examples
     --------
     Mass and viscous friction from 2 s of an exactly measured sine response, the rest held
-    (a full fit of all seven parameters takes tens of seconds; notebook 05b runs one):
+    (``python -m frictionlib identify`` and notebook 05b run full fits):
 
     >>> from frictionlib import LuGre, Cart, simulate_open_loop
     >>> true = LuGre(sigma2=4.0, Fc=1.5, Fs=1.5, vs=0.01)
@@ -783,53 +1024,72 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
     ...                          cart=Cart(m=1.5))
     >>> rec = Record.from_frame(run.data, {"t": "t", "x": "x", "u": "u"}, K=0.667)
     >>> held = {"sigma0": 1e5, "sigma1": 400.0, "Fc": 1.5, "Fs": 1.5, "vs": 0.01}
-    >>> fit = identify(rec, starts=1, fixed=held)
+    >>> fit = identify(rec, starts=1, fixed=held, delay=0.0, bootstrap=0)
     >>> fit.parameters.loc[["m", "sigma2"], "estimate"].round(2).tolist()
     [1.5, 4.0]
     >>> fit.parameters.loc[["m", "sigma2", "Fc"], "verdict"].tolist()
     ['identified', 'identified', 'fixed']
     """
     records = _check_records(records, controller)
-    vs0 = _check_options(starts, loss, vs0)
-    names = parameter_names(directional, offset, stribeck)
-    fixed = _check_fixed(fixed, names)
+    vs0 = _check_options(starts, loss, vs0, input_hold, bootstrap, refit_steps)
+    names = parameter_names(directional, offset, stribeck, delay=True)
+    fixed = _check_fixed({**(fixed or {}), **({} if delay is None else {"delay": delay})},
+                         names)
     max_substep = _search_substep(max_substep, records)
     notes: list[str] = []
+    records, sources = _with_counts(records, resolution, notes)
+    excitations = tuple(excitation(r) for r in records)
+    _check_excited(excitations, fixed)
     start, glide_fit = glide_stage(records, directional, glides, vs0, notes)
     idim = idim_stage(records, directional, offset, idim_cutoff_hz, start, notes)
     start.update(fixed)
-    start, bounds = complete_start(start, names, vs0)
-    space = ParameterSpace(names, fixed, start, bounds)
+    dt = 1.0 / min(r.sample_rate for r in records)
+    start, bounds, steps = complete_start(start, names, vs0, dt=dt, closed=controller is not None)
+    space = ParameterSpace(names, fixed, start, bounds, steps)
     drive_max = max(float(np.max(np.abs(r.input))) for r in records)
     problem = OutputErrorProblem(
         records, space, directional=directional, stribeck=stribeck, delta=delta, vs0=vs0,
-        controller=controller, u_max=u_max if u_max is not None else max(24.0, 1.01 * drive_max))
+        controller=controller, u_max=u_max if u_max is not None else max(24.0, 1.01 * drive_max),
+        input_hold=input_hold, executor=executor)
     theta0 = space.to_theta(start)
     if theta0.size == 0:
         raise ValueError("identify: every parameter is fixed; nothing to fit")
-    ls_kw, f_scale = _least_squares_options(problem, theta0, loss, f_scale, max_nfev,
-                                            max_substep)
-    results = search(problem, theta0, starts=starts, seed=seed, ls_kw=ls_kw,
-                     substep=max_substep, progress=progress)
+    f_scale = _f_scale(problem, theta0, loss, f_scale, max_substep)
+    results = search(problem, theta0, starts=starts, seed=seed, substep=max_substep, loss=loss,
+                     f_scale=f_scale, max_iter=max_iter, progress=progress)
     best = min(results, key=lambda s: s.cost)
     notes.append(f"(iii) output error: {theta0.size} parameters, {starts} start(s) (seed "
-                 f"{seed}), loss {loss!r}, integrator sub-step {max_substep * 1e3:.3g} ms; best "
-                 f"RMS error {1e6 * problem.rms(best.cost):.4g} µm")
-    theta, substep, rms_best = polish_substep(problem, best, max_substep, ls_kw, notes)
+                 f"{seed}) in lockstep, loss {loss!r}, integrator sub-step "
+                 f"{text.fmt_number(max_substep * 1e3, '.3g')} ms; best RMS error "
+                 f"{text.fmt_number(1e6 * problem.rms(best.cost), '.4g')} µm")
+    theta, substep, rms_best = polish_substep(problem, best, max_substep, notes, loss=loss,
+                                              f_scale=f_scale)
     r, J = jacobian(problem, theta, substep)
+    counts = [rec.resolution for rec in records if rec.resolution is not None]
+    count = min(counts) if counts else None
+    misfit = Misfit(rms=float(np.sqrt(np.mean(r**2))), count=count,
+                    count_source=sources[0] if len(set(sources)) == 1 else "given or read")
     cov = covariance(J, r, problem.blocks,
                      problem.n_total - theta.size - (0 if problem.closed else len(records)),
                      loss=loss, f_scale=f_scale)
+    boot = _robust(problem, theta, J, r, substep, misfit, bootstrap, refit_steps, seed,
+                   progress, notes)
     values = space.values(theta)
     presliding = max(values[n] for n in names if base_name(n) == ("Fs" if stribeck else "Fc")) \
         / values["sigma0"]
     rows, corr = parameter_rows(names, values, fixed, space.coords, theta, cov,
-                                space.gradient(theta), count=_finest_count(records),
-                                presliding=presliding)
+                                space.gradient(theta), count=count, presliding=presliding,
+                                boot=boot, sample_period=dt)
+    notes += excitation_verdicts(rows, excitations, directional, presliding)
     check_against_glides(rows, glide_fit, directional)
     model = problem.model(values)
-    fits, start_table = summarise(problem, results, best, model)
-    notes += _misfit_notes(records, presliding, rms_best, cov.widths)
+    fits, start_table = summarise(problem, results, best, model, values["delay"])
+    notes.append(_delay_note(rows, input_hold, dt))
+    notes += [s for e in excitations for s in e.sentences(presliding)]
+    notes.append(f"standard errors: nominal s²(JᵀJ)⁻¹; sandwich the larger of Newey–West "
+                 f"(residual correlation length {', '.join(str(w) for w in cov.widths)} "
+                 f"samples) and batch means ({SCORE_BATCHES} batches per record)")
+    notes.append(misfit.sentence())
     sv = cov.singular_values
     return Identification(
         friction=model[0], cart=model[1], offset=float(model[2]),
@@ -841,6 +1101,9 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
                       seed=seed, loss=loss, f_scale=f_scale, closed_loop=problem.closed,
                       max_substep=max_substep, vs0=vs0, idim_cutoff_hz=idim_cutoff_hz,
                       delta=delta, stribeck=stribeck, validation_substep=None,
+                      input_hold=input_hold, delay=values["delay"], bootstrap=bootstrap,
+                      refit_steps=refit_steps, evaluations=problem.evaluations,
                       records=[r_.name for r_ in records]),
         records=records, controller=controller,
-        residuals=tuple(r[sl] for sl in problem.blocks), jacobian=J)
+        residuals=tuple(r[sl] for sl in problem.blocks), jacobian=J, misfit=misfit,
+        excitation=excitations, bootstrap=boot)

@@ -3,10 +3,11 @@
 A LuGre model (eqs. 4.1–4.3) with the cart's mass is the parameter vector
 ``m, σ0, σ1, σ2, F_C, F_S, v_s`` (:func:`parameter_names`), per direction
 (``_pos``/``_neg``) for a :class:`~frictionlib.params.DirectionalLuGre`, with an optional
-offset force. :func:`build_model` and :func:`model_values` convert between a dict of values
-and the friction model; :func:`parameter_label` gives a name its symbol and unit.
+offset force and the input delay (fitted, or held at a value the user gives).
+:func:`build_model` and :func:`model_values` convert between a dict of values and the
+friction model; :func:`parameter_label` gives a name its symbol and unit.
 
-SI units throughout: kg, N/m, N·s/m, N, m/s.
+SI units throughout: kg, N/m, N·s/m, N, m/s, s.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ PRESLIDING_GUESS: float = 2e-5
 PARAMETER_INFO: dict[str, tuple[str, str]] = {
     "m": ("kg", "m"), "sigma0": ("N/m", "σ0"), "sigma1": ("N·s/m", "σ1"),
     "sigma2": ("N·s/m", "σ2"), "Fc": ("N", "F_C"), "Fs": ("N", "F_S"), "vs": ("m/s", "v_s"),
-    "offset": ("N", "offset"),
+    "offset": ("N", "offset"), "delay": ("s", "input delay"),
 }
 
 
@@ -59,25 +60,26 @@ def parameter_label(name: str) -> str:
 
 
 def parameter_names(directional: bool = False, offset: bool = False,
-                    stribeck: bool = True) -> tuple[str, ...]:
+                    stribeck: bool = True, delay: bool = False) -> tuple[str, ...]:
     """The parameters :func:`identify` fits, in order.
 
     ``stribeck=False``: no Stribeck drop (F_S = F_C, v_s irrelevant), the
-    Coulomb + viscous structure with LuGre's bristles.
+    Coulomb + viscous structure with LuGre's bristles. ``delay``: the input delay [s]
+    last (:func:`identify` always has it, fitted or held).
 
     Examples
     --------
     >>> parameter_names()
     ('m', 'sigma0', 'sigma1', 'sigma2', 'Fc', 'Fs', 'vs')
-    >>> parameter_names(offset=True, stribeck=False)
-    ('m', 'sigma0', 'sigma1', 'sigma2', 'Fc', 'offset')
+    >>> parameter_names(offset=True, stribeck=False, delay=True)
+    ('m', 'sigma0', 'sigma1', 'sigma2', 'Fc', 'offset', 'delay')
     """
     per_side = ("sigma2", "Fc", "Fs", "vs") if stribeck else ("sigma2", "Fc")
     if directional:
         names = ["m", "sigma0", "sigma1"] + [f"{p}_{s}" for p in per_side for s in ("pos", "neg")]
     else:
         names = ["m", "sigma0", "sigma1", *per_side]
-    return tuple(names + (["offset"] if offset else []))
+    return tuple(names + (["offset"] if offset else []) + (["delay"] if delay else []))
 
 
 def build_model(values: Mapping[str, float], directional: bool = False,
@@ -126,15 +128,19 @@ class Coordinate:
         Its name (:func:`parameter_names`).
     kind : {"log", "ratio", "linear"}
         Fitted as its logarithm (a positive parameter), as F_S/F_C − 1, or as itself
-        (the offset).
+        (the offset [N], the delay [s]).
     low, high : float
         Search bounds in that coordinate.
+    step : float
+        Finite-difference step of the Jacobian in that coordinate: 10⁻³ (a 0.1 % change of
+        a log-parameter), 10⁻³ F_C for the offset, a fiftieth of a sample for the delay.
     """
 
     name: str
     kind: str
     low: float
     high: float
+    step: float = 1e-3
 
 
 class ParameterSpace:
@@ -150,11 +156,13 @@ class ParameterSpace:
         Starting values (SI).
     bounds : mapping
         Free parameter → (low, high) in its coordinate.
+    steps : mapping, optional
+        Free parameter → finite-difference step in its coordinate (default 10⁻³).
     """
 
     def __init__(self, names: Sequence[str], fixed: Mapping[str, float],
-                 start: Mapping[str, float],
-                 bounds: Mapping[str, tuple[float, float]]) -> None:
+                 start: Mapping[str, float], bounds: Mapping[str, tuple[float, float]],
+                 steps: Mapping[str, float] | None = None) -> None:
         self.names = tuple(names)
         self.fixed = dict(fixed)
         self.coords: list[Coordinate] = []
@@ -162,9 +170,10 @@ class ParameterSpace:
             if name in self.fixed:
                 continue
             base = base_name(name)
-            kind = "ratio" if base == "Fs" else "linear" if base == "offset" else "log"
+            kind = "ratio" if base == "Fs" else "linear" if base in ("offset", "delay") \
+                else "log"
             lo, hi = bounds[name]
-            self.coords.append(Coordinate(name, kind, lo, hi))
+            self.coords.append(Coordinate(name, kind, lo, hi, (steps or {}).get(name, 1e-3)))
         self.start = dict(start)
 
     @property
@@ -179,6 +188,10 @@ class ParameterSpace:
     def upper(self) -> np.ndarray:
         """Upper bounds of θ."""
         return np.array([c.high for c in self.coords])
+
+    def steps(self) -> np.ndarray:
+        """Finite-difference steps of θ."""
+        return np.array([c.step for c in self.coords])
 
     def to_theta(self, values: Mapping[str, float]) -> np.ndarray:
         """θ of the given parameter values, clipped to the bounds."""

@@ -1,7 +1,12 @@
 """A record's experiment replayed on a model, and how well the model follows the record.
 
+- :func:`input_levels`, :data:`INPUT_HOLDS` — how the logged input reached the plant: held
+  over each sample period (zero-order hold, a DAC) or varying linearly between samples (a
+  continuous signal logged at its samples), and an input delay;
 - :func:`simulate_record` — the logged input replayed on a friction model (open loop), or
-  the record's closed loop simulated with its controller;
+  the record's closed loop simulated with its controller; :func:`replay_batch` — many
+  models (or disturbances) on one record at once, in parallel through
+  :func:`frictionlib.simulate_batch`;
 - :func:`position_error` — simulated minus measured position (open loop with the unknown
   start offset profiled out), the residual the output-error fit minimises;
 - :func:`fit_metrics`, :func:`validate_model` — RMS error, NRMSE, fit index and the EMPS
@@ -15,24 +20,37 @@ SI units throughout: s, m, N, V, kg.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..params import Cart, DirectionalLuGre, LuGre, Sensing
+from ..params import Cart, DirectionalLuGre, LuGre, Rig, Sensing
 from ..plant import DEFAULT_MAX_SUBSTEP
 from ..records import Record
-from ..simulation import ConstantForce, simulate, simulate_imposed_velocity, simulate_open_loop
+from ..simulation import (
+    ConstantForce,
+    OpenLoop,
+    SimulationError,
+    simulate,
+    simulate_batch,
+    simulate_imposed_velocity,
+)
 from ._numerics import as_1d
 from .idim import IdimPrediction, _idim_settings, _parallel_filter, idim_regressor
 
-__all__ = ["FitMetrics", "fit_metrics", "simulate_record", "position_error", "validate_model",
+__all__ = ["FitMetrics", "fit_metrics", "INPUT_HOLDS", "input_levels", "Replay",
+           "replay_batch", "simulate_record", "position_error", "validate_model",
            "predict_force"]
 
 #: A factory of a record's controller: ``controller(record)`` → a fresh controller.
 ControllerFactory = Callable[[Record], Any]
+
+#: How a logged open-loop input reached the plant between its samples: ``"zoh"`` held
+#: (a DAC's zero-order hold: sample k acts over [t_k, t_k+1)), ``"linear"`` varying linearly
+#: from sample to sample (a continuous signal logged at its samples; a first-order hold).
+INPUT_HOLDS: tuple[str, str] = ("zoh", "linear")
 
 
 @dataclass(frozen=True)
@@ -119,31 +137,224 @@ def _record_sensing(record: Record) -> Sensing:
                    dac_bits=None)
 
 
-def _held_input(record: Record) -> Callable[[float], float]:
-    """The logged input as a function of time since the record's start, held between samples.
+def input_levels(record: Record, input_hold: str = "zoh") -> np.ndarray:
+    """The input level acting over each sample period [V or N], by the input convention.
 
-    Zero-order hold: at ``time`` [s] the value of sample ``round(time · f_s)`` (clipped to
-    the record), each logged level held for one sample period as a DAC holds it.
+    ``"zoh"``: the logged samples themselves (sample k acts over [t_k, t_k+1)).
+    ``"linear"``: the mean of the straight line from sample k to sample k + 1 over that
+    period, (u_k + u_k+1)/2 — the same impulse per period as the first-order hold; the
+    ramp inside the period, which moves the cart by about K Δu δt²/(12 m) (10⁻¹⁰ m for a
+    step Δu of 10 mV on the lab cart), is left out. The last sample is held.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(60) / 1000.0
+    >>> rec = Record(t=t, x=t**2, force=np.arange(60.0))
+    >>> input_levels(rec, "linear")[:3].tolist(), input_levels(rec)[:3].tolist()
+    ([0.5, 1.5, 2.5], [0.0, 1.0, 2.0])
     """
-    n, fs, drive = record.n, record.sample_rate, record.input
+    if input_hold not in INPUT_HOLDS:
+        raise ValueError(f"input_levels: input_hold = {input_hold!r}; allowed: "
+                         f"{', '.join(INPUT_HOLDS)} (held over each sample, or linear between "
+                         "samples)")
+    a = np.asarray(record.input, dtype=float)
+    if input_hold == "zoh":
+        return a.copy()
+    out = a.copy()
+    out[:-1] = 0.5 * (a[:-1] + a[1:])
+    return out
 
-    def voltage(time: float) -> float:
-        return float(drive[min(n - 1, max(0, int(round(time * fs))))])
 
-    return voltage
+def _delayed(levels: np.ndarray, delay: float, dt: float) -> tuple[np.ndarray, float]:
+    """(levels, rig delay [s] ≥ 0) that apply ``levels`` ``delay`` seconds late.
+
+    A negative delay (the force leads the logged time stamps) advances the levels by whole
+    samples (the last one held) and delays them again by the remaining fraction of a period,
+    which :class:`~frictionlib.params.Rig` applies exactly.
+    """
+    periods = delay / dt
+    whole = math.floor(periods + 1e-9)
+    if whole >= 0:
+        return levels, max(0.0, float(delay))
+    ahead = min(-whole, levels.size - 1)
+    shifted = np.concatenate([levels[ahead:], np.full(ahead, levels[-1])])
+    return shifted, max(0.0, (periods - whole) * dt)
+
+
+class _SampleTable(dict):
+    """Levels by sample time: ``table.__getitem__`` is the voltage the OpenLoop plays.
+
+    The compiled engine samples the voltage at every t_k = k/f_s before the run; a dict
+    lookup by that very float costs a tenth of a Python function call, and any other time
+    (the readable loop's) falls back to the nearest sample, held (``__missing__``).
+    """
+
+    def __init__(self, levels: np.ndarray, sample_rate: float) -> None:
+        times = np.arange(levels.size) / sample_rate
+        super().__init__(zip(times.tolist(), levels.tolist()))
+        self._levels = levels.tolist()
+        self._rate = sample_rate
+
+    def __missing__(self, time: float) -> float:
+        k = int(round(time * self._rate))
+        return self._levels[min(len(self._levels) - 1, max(0, k))]
+
+
+@dataclass(frozen=True)
+class Replay:
+    """One model run on a record by :func:`replay_batch`.
+
+    Attributes
+    ----------
+    friction : LuGre or DirectionalLuGre
+    m : float
+        Mass [kg].
+    offset : float
+        Constant force opposing the drive [N].
+    delay : float
+        Input delay [s] (negative: the force leads the logged time stamps; open loop only).
+    extra : ndarray or None
+        A force [N] per sample added to the drive and not logged (an unlogged
+        disturbance), held over each sample period.
+    """
+
+    friction: LuGre | DirectionalLuGre
+    m: float
+    offset: float = 0.0
+    delay: float = 0.0
+    extra: np.ndarray | None = None
+
+
+def _open_loop_batch(record: Record, cases: Sequence[Replay], input_hold: str,
+                     max_substep: float, executor: Any) -> list[Any]:
+    fs, K = record.sample_rate, record.input_gain
+    dt = 1.0 / fs
+    base = input_levels(record, input_hold)
+    controllers, rigs, carts = [], [], []
+    u_peak = 0.0
+    for c in cases:
+        levels = base - c.offset / K
+        if c.extra is not None:
+            levels = levels + np.asarray(c.extra, dtype=float) / K
+        levels, lag = _delayed(levels, c.delay, dt)
+        u_peak = max(u_peak, float(np.max(np.abs(levels))))
+        controllers.append(OpenLoop(_SampleTable(levels, fs).__getitem__))
+        rigs.append(Rig(delay=lag) if lag > 0 else None)
+        carts.append(c.m)
+    # The input is applied as logged, never saturated: a limit far above it.
+    u_max = 2.0 * u_peak + 1.0
+    kw: dict[str, Any] = {} if executor is None else {"executor": executor}
+    runs = simulate_batch(controllers, None, (record.n - 1) / fs, fs, sensing=Sensing.ideal(),
+                          friction=[c.friction for c in cases], cart=Cart(K=K, u_max=u_max),
+                          plant_cart=[Cart(m=m, K=K, u_max=u_max) for m in carts],
+                          rig=rigs if any(r is not None for r in rigs) else None,
+                          max_substep=max_substep, errors="return", engine="auto", **kw)
+    return [r if isinstance(r, SimulationError) else r.data["x"].to_numpy()[:record.n]
+            for r in runs]
+
+
+class _Disturbed:
+    """external_force of a closed-loop replay: −offset plus an unlogged force per sample [N]."""
+
+    def __init__(self, offset: float, extra: np.ndarray, sample_rate: float) -> None:
+        self._extra, self._rate, self._offset = extra, sample_rate, offset
+
+    def __call__(self, t: float, x: float, v: float) -> float:
+        k = min(self._extra.size - 1, max(0, int(round(t * self._rate))))
+        return float(self._extra[k]) - self._offset
+
+
+def _closed_loop_run(record: Record, case: Replay, controller: ControllerFactory,
+                     cart: Cart, max_substep: float) -> Any:
+    fs = record.sample_rate
+    force: Any = None
+    if case.extra is not None:
+        force = _Disturbed(case.offset, np.asarray(case.extra, dtype=float), fs)
+    elif case.offset:
+        force = ConstantForce(-float(case.offset))
+    rig = Rig(delay=case.delay) if case.delay > 0 else None
+    try:
+        res = simulate(controller(record), None, (record.n - 1) / fs, fs,
+                       sensing=_record_sensing(record), friction=case.friction,
+                       cart=Cart(m=case.m, K=record.input_gain, u_max=cart.u_max),
+                       initial_state=(float(record.x[0]), 0.0, 0.0), max_substep=max_substep,
+                       external_force=force, rig=rig, engine="auto")
+    except SimulationError as error:
+        return error
+    return res.data["x"].to_numpy()[:record.n]
+
+
+def _replays(record: Record, cases: Sequence[Replay], input_hold: str,
+             controller: ControllerFactory | None, cart: Cart | None,
+             max_substep: float | None, executor: Any) -> list[Any]:
+    """Positions per case, or the SimulationError of a case that diverged."""
+    if not isinstance(record, Record):
+        raise ValueError(f"replay_batch: record = {record!r} must be a Record")
+    cases = list(cases)
+    if not cases:
+        return []
+    substep = DEFAULT_MAX_SUBSTEP if max_substep is None else float(max_substep)
+    if controller is None:
+        return _open_loop_batch(record, cases, input_hold, substep, executor)
+    if any(c.delay < 0 for c in cases):
+        raise ValueError("replay_batch: a closed loop cannot lead its own output: the delay "
+                         "must be >= 0 s")
+    cart = Cart() if cart is None else cart
+    return [_closed_loop_run(record, c, controller, cart, substep) for c in cases]
+
+
+def replay_batch(record: Record, cases: Sequence[Replay], *, input_hold: str = "zoh",
+                 controller: ControllerFactory | None = None, cart: Cart | None = None,
+                 max_substep: float | None = None,
+                 executor: Any = None) -> list[np.ndarray | None]:
+    """Simulated positions [m] of one record's experiment on many models at once.
+
+    Open loop, the scenarios run side by side in the compiled kernel on all cores
+    (:func:`frictionlib.simulate_batch`): each replays the record's input by
+    ``input_hold`` (:func:`input_levels`), less its offset force, plus its unlogged
+    ``extra`` force, ``delay`` seconds late (a :class:`~frictionlib.params.Rig` delay; a
+    negative one advances the input), from rest at x = 0 with relaxed bristles. Closed
+    loop (``controller``), each runs :func:`frictionlib.simulate` with a fresh
+    ``controller(record)`` from rest at ``record.x[0]`` (the readable loop runs a
+    controller the kernel does not contain, one scenario after the other).
+
+    Parameters
+    ----------
+    record : Record
+    cases : sequence of Replay
+    input_hold : {"zoh", "linear"}
+    controller : callable, optional
+        ``controller(record)`` for a closed-loop record.
+    cart : Cart, optional
+        The voltage limit of a closed loop (default :class:`Cart`'s 24 V).
+    max_substep : float, optional
+        Longest integrator sub-step [s] (default the library's 0.1 ms).
+    executor : optional
+        Passed on to :func:`frictionlib.simulate_batch` (open loop) when given.
+
+    Returns
+    -------
+    list of ndarray or None
+        Positions at the record's sample times, None for a run that diverged.
+    """
+    return [None if isinstance(x, SimulationError) else x
+            for x in _replays(record, cases, input_hold, controller, cart, max_substep,
+                              executor)]
 
 
 def simulate_record(record: Record, friction: LuGre | DirectionalLuGre, cart: Cart, *,
                     offset: float = 0.0, controller: ControllerFactory | None = None,
-                    max_substep: float | None = None) -> np.ndarray:
+                    max_substep: float | None = None, input_hold: str = "zoh",
+                    delay: float = 0.0) -> np.ndarray:
     """Simulated position [m] of a record's experiment on a model, one value per sample.
 
-    Open loop (no ``controller``): the logged input is replayed as a
-    zero-order hold through :func:`frictionlib.simulate_open_loop`, from rest
-    with relaxed bristles at x = 0; add ``record.x[0]`` to compare. Closed
-    loop: ``controller(record)`` makes a fresh controller (it reads the
-    record's reference itself) and :func:`frictionlib.simulate` runs it on the
-    model from rest at ``record.x[0]``, the controller seeing positions
+    Open loop (no ``controller``): the logged input is replayed by ``input_hold``
+    (:func:`input_levels`: held, or linear between samples), ``delay`` seconds late,
+    through the compiled kernel, from rest with relaxed bristles at x = 0; add
+    ``record.x[0]`` to compare. Closed loop: ``controller(record)`` makes a fresh
+    controller (it reads the record's reference itself) and :func:`frictionlib.simulate`
+    runs it on the model from rest at ``record.x[0]``, the controller seeing positions
     quantised to the record's encoder count.
 
     Parameters
@@ -152,8 +363,8 @@ def simulate_record(record: Record, friction: LuGre | DirectionalLuGre, cart: Ca
     friction : LuGre or DirectionalLuGre
     cart : Cart
         Mass [kg] and force constant [N/V]; for a record whose input is a
-        force, K is 1 N per input unit. The record's input is applied as
-        logged (never saturated here: u_max is ignored).
+        force, K is 1 N per input unit. Open loop the record's input is applied
+        as logged (never saturated: u_max is ignored).
     offset : float
         Constant force opposing the drive [N] (the IDIM offset:
         ``K u = m ẍ + F + offset``).
@@ -161,6 +372,10 @@ def simulate_record(record: Record, friction: LuGre | DirectionalLuGre, cart: Ca
         ``controller(record)`` → a controller (see :mod:`frictionlib.simulation`).
     max_substep : float, optional
         Longest integrator sub-step [s] (default the library's, 0.1 ms).
+    input_hold : {"zoh", "linear"}
+        The input convention (:data:`INPUT_HOLDS`), open loop.
+    delay : float
+        Input delay [s]; negative (open loop only) when the force leads the time stamps.
 
     Returns
     -------
@@ -174,25 +389,11 @@ def simulate_record(record: Record, friction: LuGre | DirectionalLuGre, cart: Ca
     """
     if not isinstance(record, Record):
         raise ValueError(f"simulate_record: record = {record!r} must be a Record")
-    fs = record.sample_rate
-    duration = (record.n - 1) / fs
-    K = record.input_gain
-    drive = record.input
-    u_max = 2.0 * float(np.max(np.abs(drive))) + 1.0
-    sim_cart = Cart(m=cart.m, K=K, u_max=u_max if controller is None else cart.u_max)
-    kw: dict[str, Any] = dict(
-        max_substep=DEFAULT_MAX_SUBSTEP if max_substep is None else max_substep, engine="auto")
-    if offset:
-        kw["external_force"] = ConstantForce(-float(offset))
-    if controller is None:
-        res = simulate_open_loop(_held_input(record), duration, fs, friction=friction,
-                                 cart=sim_cart, sensing=Sensing.ideal(), **kw)
-    else:
-        res = simulate(controller(record), None, duration, fs, sensing=_record_sensing(record),
-                       friction=friction, cart=sim_cart,
-                       initial_state=(float(record.x[0]), 0.0, 0.0), **kw)
-    x = res.data["x"].to_numpy()
-    return x[:record.n]
+    x = _replays(record, [Replay(friction, cart.m, float(offset), float(delay))], input_hold,
+                 controller, cart, max_substep, None)[0]
+    if isinstance(x, SimulationError):
+        raise x
+    return x
 
 
 def position_error(record: Record, x_sim: np.ndarray, closed_loop: bool) -> np.ndarray:
@@ -207,19 +408,21 @@ def position_error(record: Record, x_sim: np.ndarray, closed_loop: bool) -> np.n
 
 def validate_model(friction: LuGre | DirectionalLuGre, cart: Cart, record: Record, *,
                    offset: float = 0.0, controller: ControllerFactory | None = None,
-                   max_substep: float | None = None) -> FitMetrics:
+                   max_substep: float | None = None, input_hold: str = "zoh",
+                   delay: float = 0.0) -> FitMetrics:
     """Fit metrics of a model on a record: simulate its experiment and compare positions.
 
     Open loop, the constant offset (start position within a count) is removed
     by least squares before comparing, as in :func:`identify`; closed loop
-    the comparison is absolute (the benchmark's simulation error).
+    the comparison is absolute (the benchmark's simulation error). ``input_hold`` and
+    ``delay`` as for :func:`simulate_record`.
 
     Returns
     -------
     FitMetrics
     """
     x_sim = simulate_record(record, friction, cart, offset=offset, controller=controller,
-                            max_substep=max_substep)
+                            max_substep=max_substep, input_hold=input_hold, delay=delay)
     closed = controller is not None
     e = position_error(record, x_sim, closed)
     return fit_metrics(record.x, record.x + e, record.name)

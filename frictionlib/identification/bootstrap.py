@@ -1,0 +1,300 @@
+"""Intervals that survive misfit: a model-based bootstrap of re-fits, run through the batch kernel.
+
+Why not only a sandwich. An open-loop output-error residual is the plant's response to what
+the model does not have — an unlogged force, a timing error, the encoder's rounding —
+integrated twice by the cart: a position error that wanders for the whole record, not a
+noise with a short correlation. A Newey–West or batch-means sandwich estimates the score's
+variance from the residual's own correlation within a bandwidth; a residual correlated over
+the whole record has no such bandwidth, and the sandwich then understates the error (the
+independent check of issue 25: intervals of m, σ2 and F_C 10–20 times too narrow).
+
+What this module does instead (:func:`bootstrap`). The misfit is given a generating
+mechanism and re-generated:
+
+1. the excess of the residual over the encoder's rounding is attributed to an **unlogged
+   force on the cart**, white at the sample rate (each sample period an independent
+   Gaussian force, held over the period), of the RMS level at which re-fits of records
+   generated with it leave the residual the real fit left (calibrated: a pilot batch of
+   :data:`PILOT_REPLICATES` and the main batch, each level solved for by bisection);
+2. ``replicates`` records are generated from the fitted model: its input replayed with
+   a fresh draw of that force, the position read by an encoder of the record's count at a
+   random phase (the count's unknown offset);
+3. each is **re-fitted** by ``refit_steps`` Gauss–Newton steps from the estimate with the
+   Jacobian of the real fit (Andrews 2002, "Higher-order improvements of a computationally
+   attractive k-step bootstrap for extremum estimators": k steps suffice for the
+   bootstrap's accuracy), each step's simulations one :func:`frictionlib.simulate_batch`;
+4. the spread of the re-fitted parameters is the covariance.
+
+It assumes that the misfit behaves like a random force entering with the input. A
+timing error is removed before (the delay is a parameter); a structural error (a ripple,
+compliance) is not random, and the intervals then widen by its size but need not cover
+(notebook 05b, "plants that are not the model", measures which effects bias the parameters).
+
+Coordinates are the fit's internal ones (logs, F_S/F_C − 1, the offset, the delay).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+__all__ = ["PILOT_REPLICATES", "Bootstrap", "bootstrap", "pseudo_inverse", "BootstrapProblem"]
+
+#: Replicates of the pilot batch that sets the disturbance's level before the main batch.
+PILOT_REPLICATES: int = 8
+
+#: Relative singular value below which a direction of the Jacobian is not determined.
+RANK_TOLERANCE: float = 1e-10
+
+
+class BootstrapProblem(Protocol):
+    """What :func:`bootstrap` needs of the fit (an ``OutputErrorProblem``)."""
+
+    records: tuple[Any, ...]
+    closed: bool
+
+    def simulate(self, thetas: np.ndarray, substep: float,
+                 extras: Sequence[Sequence[np.ndarray | None]] | None = None
+                 ) -> list[list[np.ndarray | None]]:
+        """Positions per θ, per record (None where a run diverged)."""
+        ...
+
+    def lower(self) -> np.ndarray:
+        """Lower bounds of θ."""
+        ...
+
+    def upper(self) -> np.ndarray:
+        """Upper bounds of θ."""
+        ...
+
+
+@dataclass(frozen=True)
+class Bootstrap:
+    """The re-fits of :func:`bootstrap`.
+
+    Attributes
+    ----------
+    replicates : ndarray, shape (B, p)
+        The re-fitted internal coordinates.
+    covariance : ndarray, shape (p, p)
+        Their sample covariance.
+    disturbance : float
+        RMS of the unlogged force per sample period the misfit was attributed to [N]
+        (0: the residual is the encoder's rounding alone).
+    residual_rms : float
+        The residual of the real fit [m] that the re-fits reproduce.
+    refit_steps : int
+    seed : int
+    dropped : int
+        Replicates left out because a run diverged.
+    """
+
+    replicates: np.ndarray
+    covariance: np.ndarray
+    disturbance: float
+    residual_rms: float
+    refit_steps: int
+    seed: int
+    dropped: int = 0
+
+    @property
+    def size(self) -> int:
+        """Number of replicates kept."""
+        return int(self.replicates.shape[0])
+
+    @property
+    def se(self) -> np.ndarray:
+        """Standard errors of the internal coordinates."""
+        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+
+    def correlation(self) -> np.ndarray:
+        """The replicates' correlation matrix in [−1, 1] (NaN: a coordinate that never moved)."""
+        sd = self.se
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = self.covariance / np.outer(sd, sd)
+        c = np.clip(c, -1.0, 1.0)
+        np.fill_diagonal(c, np.where(sd > 0, 1.0, np.nan))
+        return c
+
+
+def pseudo_inverse(J: np.ndarray) -> np.ndarray:
+    """Truncated pseudo-inverse of J with columns scaled to unit norm (directions below
+    :data:`RANK_TOLERANCE` of the largest singular value dropped), shape (p, n)."""
+    norms = np.linalg.norm(J, axis=0)
+    safe = np.where(norms > 0, norms, 1.0)
+    u, sv, vt = np.linalg.svd(J / safe, full_matrices=False)
+    keep = sv > RANK_TOLERANCE * (sv[0] if sv.size else 0.0)
+    return ((vt[keep].T / sv[keep]) @ u[:, keep].T) / safe[:, None]
+
+
+def _quantised(x: np.ndarray, count: float | None, phase: float) -> np.ndarray:
+    """The encoder's reading floor(x/count + phase)·count of a position [m]."""
+    if count is None:
+        return x
+    return np.floor(x / count + phase) * count
+
+
+def _error(x_sim: np.ndarray, x_meas: np.ndarray, closed: bool) -> np.ndarray:
+    e = x_sim - x_meas
+    return e if closed else e - e.mean()
+
+
+class _Replicates:
+    """Generated records (per replicate, per record) and the residual after a one-step re-fit."""
+
+    def __init__(self, base: list[np.ndarray], moves: list[list[np.ndarray]],
+                 counts: Sequence[float | None], phases: np.ndarray, closed: bool,
+                 J: np.ndarray, pinv: np.ndarray) -> None:
+        self.base, self.moves, self.counts, self.phases = base, moves, counts, phases
+        self.closed, self.J, self.pinv = closed, J, pinv
+
+    def measured(self, b: int, scale: float) -> list[np.ndarray]:
+        """Replicate b's measured positions with the disturbance's response scaled."""
+        return [_quantised(x + scale * dx, q, self.phases[b, i])
+                for i, (x, dx, q) in enumerate(zip(self.base, self.moves[b], self.counts))]
+
+    def errors(self, positions: list[np.ndarray], measured: list[np.ndarray]) -> np.ndarray:
+        return np.concatenate([_error(s, m, self.closed) for s, m in zip(positions, measured)])
+
+    def refit_mean_square(self, scale: float) -> float:
+        """Mean square residual left by the one-step re-fits of the replicates at ``scale``."""
+        total, n = 0.0, 0
+        for b in range(len(self.moves)):
+            e = self.errors(self.base, self.measured(b, scale))
+            left = e - self.J @ (self.pinv @ e)
+            total += float(left @ left)
+            n += left.size
+        return total / n
+
+    def calibrate(self, target: float) -> float:
+        """The scale at which the re-fits leave the target mean square (bisection; ≥ 0)."""
+        if self.refit_mean_square(0.0) >= target:
+            return 0.0
+        hi = 1.0
+        while self.refit_mean_square(hi) < target and hi < 1e6:
+            hi *= 2.0
+        lo = 0.0 if hi <= 1.0 else hi / 2.0
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            if self.refit_mean_square(mid) < target:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo <= 1e-3 * hi:
+                break
+        return 0.5 * (lo + hi)
+
+
+def _responses(problem: BootstrapProblem, theta: np.ndarray, substep: float,
+               base: list[np.ndarray], unit: list[list[np.ndarray]],
+               level: float) -> list[list[np.ndarray] | None]:
+    """Each draw's position response to ``level`` × its unit force: x(θ, u + d) − x(θ, u)."""
+    extras = [[level * d for d in draw] for draw in unit]
+    runs = problem.simulate(np.repeat(theta[None, :], len(unit), axis=0), substep, extras)
+    out: list[list[np.ndarray] | None] = []
+    for run in runs:
+        if any(x is None for x in run):
+            out.append(None)
+        else:
+            out.append([x - b for x, b in zip(run, base) if x is not None])
+    return out
+
+
+def _draws(rng: np.random.Generator, sizes: Sequence[int], n: int) -> list[list[np.ndarray]]:
+    return [[rng.standard_normal(m) for m in sizes] for _ in range(n)]
+
+
+def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
+              residual: np.ndarray, *, substep: float, counts: Sequence[float | None],
+              level_guess: float, replicates: int = 40, refit_steps: int = 2, seed: int = 0,
+              progress: Callable[[str], Any] | None = None) -> Bootstrap:
+    """Covariance of the estimate by re-fitting records generated with the misfit (see above).
+
+    Parameters
+    ----------
+    problem : BootstrapProblem
+        The fit (simulates the records at any θ, with an unlogged force).
+    theta : ndarray
+        The estimate (internal coordinates).
+    J : ndarray, shape (n, p)
+        Jacobian of the stacked residuals at ``theta``.
+    residual : ndarray, shape (n,)
+        The residuals there [m].
+    substep : float
+        Integrator sub-step [s].
+    counts : sequence of float or None
+        Each record's encoder count [m] (None: an exact position).
+    level_guess : float
+        A first guess of the disturbance's RMS force per sample [N] for the pilot batch.
+    replicates : int
+        Records generated and re-fitted (≥ 10).
+    refit_steps : int
+        Gauss–Newton steps per re-fit (≥ 1; each after the first costs one batch).
+    seed : int
+        Seed of the draws (forces and encoder phases).
+    progress : callable, optional
+        ``progress(message)`` after each batch.
+
+    Returns
+    -------
+    Bootstrap
+    """
+    if isinstance(replicates, bool) or not isinstance(replicates, int) or replicates < 10:
+        raise ValueError(f"bootstrap: replicates = {replicates!r} must be an integer >= 10 "
+                         "(fewer cannot estimate a covariance)")
+    if isinstance(refit_steps, bool) or not isinstance(refit_steps, int) or refit_steps < 1:
+        raise ValueError(f"bootstrap: refit_steps = {refit_steps!r} must be an integer >= 1")
+    rng = np.random.default_rng(seed)
+    sizes = [r.n for r in problem.records]
+    base_run = problem.simulate(theta[None, :], substep)[0]
+    if any(x is None for x in base_run):
+        raise ValueError("bootstrap: the fitted model diverges on its own record")
+    base = [x for x in base_run if x is not None]
+    pinv = pseudo_inverse(J)
+    target = float(residual @ residual) / residual.size
+    say = progress or (lambda message: None)
+
+    def batch(n: int, level: float) -> tuple[_Replicates, int]:
+        phases = (np.zeros((n, len(sizes))) if problem.closed
+                  else rng.uniform(0.0, 1.0, (n, len(sizes))))
+        unit = _draws(rng, sizes, n)
+        if level > 0:
+            moves = _responses(problem, theta, substep, base, unit, level)
+        else:
+            moves = [[np.zeros(m) for m in sizes] for _ in range(n)]
+        kept = [k for k, mv in enumerate(moves) if mv is not None]
+        good = [mv for mv in moves if mv is not None]
+        return _Replicates(base, good, counts, phases[kept], problem.closed, J, pinv), n - len(kept)
+
+    quiet, _ = batch(PILOT_REPLICATES, 0.0)
+    level = 0.0
+    if quiet.refit_mean_square(0.0) < target and level_guess > 0:
+        pilot, _ = batch(PILOT_REPLICATES, level_guess)
+        level = level_guess * pilot.calibrate(target)
+        say(f"robust intervals: pilot batch of {PILOT_REPLICATES} sets the unlogged force at "
+            f"{level:.3g} N RMS per sample")
+    main, dropped = batch(replicates, level)
+    scale = main.calibrate(target) if level > 0 else 0.0
+    say(f"robust intervals: {len(main.moves)} records generated from the fit")
+    lo, hi = problem.lower(), problem.upper()
+    measured = [main.measured(b, scale) for b in range(len(main.moves))]
+    current = np.array([np.clip(theta - pinv @ main.errors(base, m), lo, hi) for m in measured])
+    for step in range(2, refit_steps + 1):
+        runs = problem.simulate(current, substep)
+        nxt = []
+        for b, (run, m) in enumerate(zip(runs, measured)):
+            if any(x is None for x in run):
+                nxt.append(current[b])
+                continue
+            nxt.append(np.clip(current[b] - pinv @ main.errors(
+                [x for x in run if x is not None], m), lo, hi))
+        current = np.array(nxt)
+        say(f"robust intervals: re-fit step {step} of {refit_steps} done")
+    cov = np.atleast_2d(np.cov(current, rowvar=False))
+    return Bootstrap(replicates=current, covariance=cov, disturbance=level * scale,
+                     residual_rms=math.sqrt(target), refit_steps=refit_steps, seed=seed,
+                     dropped=dropped)
