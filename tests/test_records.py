@@ -185,3 +185,28 @@ def test_bad_files_give_clear_errors(tmp_path):
     bad.write_text("not a mat file")
     with pytest.raises(ValueError, match="not a readable .mat"):
         Record.load(bad, COLS, K=0.667)
+
+
+# -- the encoder count read from the data (issue 25, item 2) ------------------------------------
+
+def test_encoder_step_reads_the_count_of_a_quantised_position():
+    from frictionlib.records import encoder_step
+    rng = np.random.default_rng(4)
+    count = 4.537856e-5
+    x = count * np.floor(np.cumsum(rng.normal(0.0, 0.3, 3000)) + 0.37)
+    # Read back to 1e-9 relative: the increments are exact multiples up to float rounding.
+    assert encoder_step(x) == pytest.approx(count, rel=1e-9)
+    # A CSV with six significant digits keeps every increment within 1e-4 count of a whole one.
+    assert encoder_step(np.round(x, 10)) == pytest.approx(count, rel=1e-5)
+
+
+def test_encoder_step_refuses_positions_that_are_not_quantised():
+    from frictionlib.records import encoder_step
+    rng = np.random.default_rng(5)
+    count = 1e-5
+    x = count * np.floor(np.cumsum(rng.normal(0.0, 0.3, 3000)))
+    assert encoder_step(np.sin(np.linspace(0, 5, 1000))) is None          # exact
+    assert encoder_step(x + rng.normal(0.0, 0.1 * count, x.size)) is None  # noisy counts
+    assert encoder_step(np.zeros(100)) is None                              # never moves
+    rec = Record(t=np.arange(x.size) / 1e3, x=x, u=np.sin(np.arange(x.size) / 50.0), K=1.0)
+    assert rec.with_resolution(encoder_step(rec.x)).resolution == pytest.approx(count)

@@ -27,6 +27,10 @@ importable from here):
   :mod:`~frictionlib.identification.parameters` (names, labels, the search space) and
   :mod:`~frictionlib.identification.uncertainty` (standard errors, 95 % intervals,
   correlations and a verdict per parameter).
+- :mod:`~frictionlib.identification.excitation` (what a record excites: the verdicts' data),
+  :mod:`~frictionlib.identification.bootstrap` (the re-fits behind the robust intervals),
+  :mod:`~frictionlib.identification.levenberg` (the starts in lockstep through the batch
+  kernel), :mod:`~frictionlib.identification.coverage` (the seeded coverage study).
 - :mod:`~frictionlib.identification.model_io` — :func:`save_model`, :func:`load_model`.
 - :mod:`~frictionlib.identification.cli` — the ``identify`` command
   (:func:`configure_cli`, :func:`run_cli`).
@@ -39,6 +43,7 @@ SI units throughout: m, m/s, m/s², N, V, kg, s.
 
 from ..records import MIN_RECORD_SAMPLES, RECORD_ROLES, UNIFORM_TOLERANCE, Record
 from .cli import configure_cli, run_cli
+from .excitation import Excitation, excitation
 from .glides import (
     MIN_STRIBECK_WEIGHT,
     DirectionalSteadyStateFit,
@@ -75,7 +80,7 @@ from .open_loop import (
     OpenLoopComparison,
     compare_open_loop,
 )
-from .output_error import Identification, identify
+from .output_error import DELAY_RANGE, Identification, identify
 from .parameters import (
     PARAMETER_INFO,
     STRIBECK_VELOCITY_RANGE,
@@ -85,8 +90,10 @@ from .parameters import (
     parameter_names,
 )
 from .replay import (
+    INPUT_HOLDS,
     FitMetrics,
     fit_metrics,
+    input_levels,
     position_error,
     predict_force,
     simulate_record,
@@ -96,9 +103,11 @@ from .step import BristleDamping, StepFit, bristle_damping, fit_velocity_step
 from .uncertainty import (
     GLIDE_CONSISTENCY_Z,
     IDENTIFIED_REL_SE,
+    MISFIT_RATIO,
     SCORE_BATCHES,
     VERDICTS,
     WEAK_REL_SE,
+    Misfit,
 )
 
 __all__ = [
@@ -119,4 +128,7 @@ __all__ = [
     # made public when the module became a package (issue 22)
     "MIN_STRIBECK_WEIGHT", "IDIM_PARAMETERS", "IdimRecords", "idim_records", "position_error",
     "GLIDE_CONSISTENCY_Z", "model_document", "model_from_document",
+    # identification that stays honest when the model is not the plant (issue 25)
+    "INPUT_HOLDS", "input_levels", "DELAY_RANGE", "MISFIT_RATIO", "Misfit", "Excitation",
+    "excitation",
 ]

@@ -8,6 +8,30 @@ from typing import Any
 import numpy as np
 
 
+def correlation_length(r: np.ndarray) -> int:
+    """First lag at which the autocorrelation of r drops below 1/e (≥ 1, ≤ len/4).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> correlation_length(rng.normal(size=1000))            # white: one sample
+    1
+    >>> correlation_length(np.sin(np.arange(1000) / 50.0)) > 50
+    True
+    """
+    n = r.size
+    r = r - r.mean()
+    denom = float(r @ r)
+    if denom == 0 or n < 8:
+        return 1
+    # Autocorrelation by FFT (zero-padded: no wrap-around).
+    f = np.fft.rfft(r, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n] / denom
+    below = np.nonzero(acf < 1.0 / math.e)[0]
+    lag = int(below[0]) if below.size else n
+    return int(min(max(lag, 1), max(1, n // 4)))
+
+
 def as_1d(name: str, values: Any, owner: str) -> np.ndarray:
     """``values`` as a finite 1-D float array, or ValueError naming ``owner`` and ``name``."""
     try:

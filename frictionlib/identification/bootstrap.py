@@ -25,6 +25,13 @@ mechanism and re-generated:
    bootstrap's accuracy), each step's simulations one :func:`frictionlib.simulate_batch`;
 4. the spread of the re-fitted parameters is the covariance.
 
+The level in step 1 is estimated from one record whose residual wanders: it has few
+independent stretches (ν ≈ n/(2 L) for a correlation length of L samples), and its mean
+square is then uncertain by a factor χ²_ν/ν. Each replicate draws its own level from that
+spread (``level_dof``), so that the intervals carry the uncertainty of the level as well (a
+level fixed at its estimate gave intervals that covered the truth in about two records of
+three in the coverage study of :mod:`~frictionlib.identification.coverage`).
+
 It assumes that the misfit behaves like a random force entering with the input. A
 timing error is removed before (the delay is a parameter); a structural error (a ripple,
 compliance) is not random, and the intervals then widen by its size but need not cover
@@ -41,6 +48,8 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
+
+from ._numerics import correlation_length
 
 __all__ = ["PILOT_REPLICATES", "Bootstrap", "bootstrap", "pseudo_inverse", "BootstrapProblem"]
 
@@ -91,6 +100,8 @@ class Bootstrap:
     seed : int
     dropped : int
         Replicates left out because a run diverged.
+    level_dof : float
+        Effective degrees of freedom the disturbance's level was drawn with (∞: fixed).
     """
 
     replicates: np.ndarray
@@ -100,6 +111,7 @@ class Bootstrap:
     refit_steps: int
     seed: int
     dropped: int = 0
+    level_dof: float = math.inf
 
     @property
     def size(self) -> int:
@@ -170,6 +182,23 @@ class _Replicates:
             n += left.size
         return total / n
 
+    def excess_dof(self) -> float:
+        """Effective degrees of freedom of the disturbance's response left after a re-fit:
+        Σ n/(2 L) over the records, L its correlation length [samples], averaged over the
+        replicates."""
+        dofs = []
+        for b in range(len(self.moves)):
+            e = np.concatenate([_error(dx, np.zeros_like(dx), self.closed)
+                                for dx in self.moves[b]])
+            left = e - self.J @ (self.pinv @ e)
+            pos, total = 0, 0.0
+            for dx in self.moves[b]:
+                part = left[pos:pos + dx.size]
+                total += dx.size / (2.0 * correlation_length(part))
+                pos += dx.size
+            dofs.append(total)
+        return float(np.mean(dofs)) if dofs else 2.0
+
     def calibrate(self, target: float) -> float:
         """The scale at which the re-fits leave the target mean square (bisection; ≥ 0)."""
         if self.refit_mean_square(0.0) >= target:
@@ -211,6 +240,7 @@ def _draws(rng: np.random.Generator, sizes: Sequence[int], n: int) -> list[list[
 def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
               residual: np.ndarray, *, substep: float, counts: Sequence[float | None],
               level_guess: float, replicates: int = 40, refit_steps: int = 2, seed: int = 0,
+              level_dof: float | None = None,
               progress: Callable[[str], Any] | None = None) -> Bootstrap:
     """Covariance of the estimate by re-fitting records generated with the misfit (see above).
 
@@ -236,6 +266,13 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
         Gauss–Newton steps per re-fit (≥ 1; each after the first costs one batch).
     seed : int
         Seed of the draws (forces and encoder phases).
+    level_dof : float, optional
+        Effective degrees of freedom ν of the residual the level is calibrated on (about
+        n/(2 L) for n samples correlated over L). The level is itself an estimate from one
+        record: each replicate's level is drawn as the calibrated one times √(ν/χ²_ν), the
+        spread of a variance estimated with ν degrees of freedom, so that the intervals
+        carry the uncertainty of the level too. Default: from the correlation length of the
+        disturbance's response left after the re-fit (:meth:`_Replicates.excess_dof`).
     progress : callable, optional
         ``progress(message)`` after each batch.
 
@@ -281,7 +318,12 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
     scale = main.calibrate(target) if level > 0 else 0.0
     say(f"robust intervals: {len(main.moves)} records generated from the fit")
     lo, hi = problem.lower(), problem.upper()
-    measured = [main.measured(b, scale) for b in range(len(main.moves))]
+    if scale > 0:
+        nu = max(float(level_dof if level_dof is not None else main.excess_dof()), 2.0)
+        spread = np.sqrt(nu / rng.chisquare(nu, len(main.moves)))
+    else:
+        nu, spread = math.inf, np.ones(len(main.moves))
+    measured = [main.measured(b, scale * spread[b]) for b in range(len(main.moves))]
     current = np.array([np.clip(theta - pinv @ main.errors(base, m), lo, hi) for m in measured])
     for step in range(2, refit_steps + 1):
         runs = problem.simulate(current, substep)
@@ -297,4 +339,4 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
     cov = np.atleast_2d(np.cov(current, rowvar=False))
     return Bootstrap(replicates=current, covariance=cov, disturbance=level * scale,
                      residual_rms=math.sqrt(target), refit_steps=refit_steps, seed=seed,
-                     dropped=dropped)
+                     dropped=dropped, level_dof=nu)

@@ -855,8 +855,10 @@ def _robust(problem: OutputErrorProblem, theta: np.ndarray, J: np.ndarray, r: np
     notes.append(f"robust intervals: per parameter the larger of the correlated-residual "
                  f"sandwich and a bootstrap of {boot.size} re-fits ({refit_steps} Gauss–Newton "
                  f"step(s) each, seed {seed}) of records generated from the fit with the "
-                 f"misfit as an unlogged random force ({force} RMS per sample) and the "
-                 f"encoder's rounding; Student's t with {boot.size - 1} degrees of freedom")
+                 f"misfit as an unlogged random force ({force} RMS per sample, its level "
+                 f"drawn per re-fit with the uncertainty of "
+                 f"{text.fmt_number(boot.level_dof, '.3g')} effective degrees of freedom) "
+                 f"and the encoder's rounding; Student's t with {boot.size - 1} degrees of freedom")
     return boot
 
 

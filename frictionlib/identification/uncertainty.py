@@ -33,6 +33,7 @@ import numpy as np
 from scipy import stats
 
 from .. import text
+from ._numerics import correlation_length
 from .bootstrap import Bootstrap
 from .excitation import Excitation, side_of
 from .glides import DirectionalSteadyStateFit, SteadyStateFit
@@ -93,30 +94,6 @@ SCORE_BATCHES: int = 20
 #: about 1× (the search's own integrator error adds a few tenths); 3× is a residual nine
 #: times the rounding's power: something the model does not have.
 MISFIT_RATIO: float = 3.0
-
-
-def correlation_length(r: np.ndarray) -> int:
-    """First lag at which the autocorrelation of r drops below 1/e (≥ 1, ≤ len/4).
-
-    Examples
-    --------
-    >>> rng = np.random.default_rng(0)
-    >>> correlation_length(rng.normal(size=1000))            # white: one sample
-    1
-    >>> correlation_length(np.sin(np.arange(1000) / 50.0)) > 50
-    True
-    """
-    n = r.size
-    r = r - r.mean()
-    denom = float(r @ r)
-    if denom == 0 or n < 8:
-        return 1
-    # Autocorrelation by FFT (zero-padded: no wrap-around).
-    f = np.fft.rfft(r, 2 * n)
-    acf = np.fft.irfft(f * np.conj(f))[:n] / denom
-    below = np.nonzero(acf < 1.0 / math.e)[0]
-    lag = int(below[0]) if below.size else n
-    return int(min(max(lag, 1), max(1, n // 4)))
 
 
 def score_meats(J: np.ndarray, r: np.ndarray,
