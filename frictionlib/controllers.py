@@ -98,9 +98,13 @@ def observer_terms(cutoff, model, z_next, v):
 
 
 @shared
-def pd_law(k1, k2, inv_K, t, x_meas, v_est, xd, vd, ad):
-    """u = (−k1 (x − x_d) − k2 (v − ẋ_d))/K [V] of eq. (6.1); returns (u, NaN: no ẑ)."""
-    return (-k1 * (x_meas - xd) - k2 * (v_est - vd)) * inv_K, math.nan
+def pd_law(k1, k2, inv_K, m_ff, t, x_meas, v_est, xd, vd, ad):
+    """u = (−k1 (x − x_d) − k2 (v − ẋ_d) + m_ff ẍ_d)/K [V] of eq. (6.1) (m_ff = 0: the thesis's
+    PD); returns (u, NaN: no ẑ)."""
+    f = -k1 * (x_meas - xd) - k2 * (v_est - vd)
+    if m_ff != 0.0:  # skipped at 0, so that the thesis's PD keeps its arithmetic bit for bit
+        f = f + m_ff * ad
+    return f * inv_K, math.nan
 
 
 @shared
@@ -144,14 +148,18 @@ def dynamic_feedback_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, alpha, bet
 
 
 @shared
-def anti_windup_pid_law(kp, ki, kd, dt, inv_K, f_limit, integral, t, x_meas, v_est, xd, vd, ad):
+def anti_windup_pid_law(kp, ki, kd, dt, inv_K, f_limit, m_ff, integral, t, x_meas, v_est, xd,
+                        vd, ad):
     """PID with conditional integration: returns (u [V], NaN, the new ∫e dt [m·s]).
 
     The increment of ∫e dt is skipped where the force it would command lies beyond
-    ``f_limit`` = |K| u_max [N] and it would push further that way.
+    ``f_limit`` = |K| u_max [N] and it would push further that way. ``m_ff`` [kg]: the
+    reference feed-forward m_ff ẍ_d [N] is part of that force (0: none).
     """
     e = x_meas - xd
     f_pd = -kp * e - kd * (v_est - vd)
+    if m_ff != 0.0:  # skipped at 0: the plain PID's arithmetic bit for bit
+        f_pd = f_pd + m_ff * ad
     i_next = integral + e * dt
     f_next = f_pd - ki * i_next
     if (f_next > f_limit and e < 0.0) or (f_next < -f_limit and e > 0.0):
@@ -239,9 +247,20 @@ class _Controller:
         cart = self.cart or Cart()
         return Plant(friction, cart), cart.m, cart.K
 
+    #: Optional parameters, shown by ``repr`` only where they differ from 0.
+    _optional = ()
+
     def __repr__(self):
-        args = ", ".join(f"{n}={getattr(self, n)!r}" for n in self._numeric + self._settings)
+        names = self._numeric + self._settings
+        names += tuple(n for n in self._optional if getattr(self, n, 0.0))
+        args = ", ".join(f"{n}={getattr(self, n)!r}" for n in names)
         return f"{type(self).__name__}({args})"
+
+
+def _feedforward_mass(owner, value):
+    """The mass m_ff [kg] of a reference feed-forward m_ff ẍ_d, checked (>= 0)."""
+    return validate_number(owner, "feedforward_mass", value, low=0,
+                           allowed="the feed-forward mass must be >= 0 kg (0: none)")
 
 
 class PD(_Controller):
@@ -255,6 +274,9 @@ class PD(_Controller):
         Derivative gain [N·s/m].
     cart : Cart, optional
         Supplies K [N/V] (default: the simulation's cart).
+    feedforward_mass : float
+        m_ff [kg], >= 0: adds the reference feed-forward m_ff ẍ_d [N] (0, the default: the
+        thesis's PD; the compensator benchmark gives every controller the same m ẍ_d).
 
     Examples
     --------
@@ -268,15 +290,17 @@ class PD(_Controller):
     """
 
     _numeric = ("k1", "k2")
-    kernel = ControllerKernel("pd", pd_law, params=("k1", "k2", "_inv_K"))
+    _optional = ("feedforward_mass",)
+    kernel = ControllerKernel("pd", pd_law, params=("k1", "k2", "_inv_K", "feedforward_mass"))
 
-    def __init__(self, k1, k2, cart=None):
+    def __init__(self, k1, k2, cart=None, feedforward_mass=0.0):
         self.k1 = validate_number("PD", "k1", k1, allowed="gain in N/m")
         self.k2 = validate_number("PD", "k2", k2, allowed="gain in N·s/m")
+        self.feedforward_mass = _feedforward_mass("PD", feedforward_mass)
         self.cart = cart
 
     @classmethod
-    def from_poles(cls, pole, m=None, beta=PD_MODEL_BETA, cart=None):
+    def from_poles(cls, pole, m=None, beta=PD_MODEL_BETA, cart=None, feedforward_mass=0.0):
         """Gains by eq. (6.2) for the closed-loop poles −b1 ± b2 i of the linear model.
 
         −4±4i → k1 = 64 N/m, k2 = 11.4 N·s/m; −13±13i → 676, 47.4.
@@ -290,7 +314,7 @@ class PD(_Controller):
         """
         m = (cart.m if cart is not None else Cart().m) if m is None else m
         k1, k2 = pd_gains_from_poles(pole, m, beta)
-        return cls(k1, k2, cart=cart)
+        return cls(k1, k2, cart=cart, feedforward_mass=feedforward_mass)
 
     def reset(self, dt):
         """Store 1/K; a PD has no state."""
@@ -298,8 +322,9 @@ class PD(_Controller):
         self._inv_K = 1.0 / K
 
     def update(self, t, x_meas, v_est, ref):
-        """u = (−k1 (x − x_d) − k2 (v − ẋ_d))/K [V] (:func:`pd_law`)."""
-        return pd_law(self.k1, self.k2, self._inv_K, t, x_meas, v_est, ref.x, ref.v, ref.a)[0]
+        """u = (−k1 (x − x_d) − k2 (v − ẋ_d) + m_ff ẍ_d)/K [V] (:func:`pd_law`)."""
+        return pd_law(self.k1, self.k2, self._inv_K, self.feedforward_mass, t, x_meas, v_est,
+                      ref.x, ref.v, ref.a)[0]
 
 
 #: The parameters that C-O-A-L's and the dynamic feedback's laws start with (after reset):
@@ -623,6 +648,9 @@ class AntiWindupPID(_Controller):
         viscous β supplies the damping, as for PD at −2 ± 4i).
     cart : Cart, optional
         Supplies K [N/V] and the limit u_max [V] (default: the simulation's cart).
+    feedforward_mass : float
+        m_ff [kg], >= 0: adds the reference feed-forward m_ff ẍ_d [N], counted in the force
+        that the anti-windup compares with the limit (0, the default: none).
 
     Examples
     --------
@@ -639,16 +667,19 @@ class AntiWindupPID(_Controller):
     """
 
     _numeric = ("kp", "ki", "kd")
+    _optional = ("feedforward_mass",)
     kernel = ControllerKernel("pid_aw", anti_windup_pid_law,
-                              params=("kp", "ki", "kd", "_dt", "_inv_K", "_f_limit"),
+                              params=("kp", "ki", "kd", "_dt", "_inv_K", "_f_limit",
+                                      "feedforward_mass"),
                               state=("integral",))
 
-    def __init__(self, kp, ki, kd, cart=None):
+    def __init__(self, kp, ki, kd, cart=None, feedforward_mass=0.0):
         self.kp = validate_number("AntiWindupPID", "kp", kp, low=0, low_open=True,
                                   allowed="proportional gain must be > 0 N/m")
         self.ki = validate_number("AntiWindupPID", "ki", ki, low=0,
                                   allowed="integral gain must be >= 0 N/(m·s)")
         self.kd = validate_number("AntiWindupPID", "kd", kd, allowed="gain in N·s/m")
+        self.feedforward_mass = _feedforward_mass("AntiWindupPID", feedforward_mass)
         self.cart = cart
 
     @staticmethod
@@ -676,7 +707,8 @@ class AntiWindupPID(_Controller):
         return m * (w2 + 2.0 * b1 * c), m * w2 * c, m * (2.0 * b1 + c) - beta
 
     @classmethod
-    def from_poles(cls, pole, integral_ratio=1.0, m=None, beta=PD_MODEL_BETA, cart=None):
+    def from_poles(cls, pole, integral_ratio=1.0, m=None, beta=PD_MODEL_BETA, cart=None,
+                   feedforward_mass=0.0):
         """The PID whose linear closed loop has poles −b1 ± b2 i and −integral_ratio·b1.
 
         See :meth:`gains_from_poles`; ``m`` defaults to the mass of ``cart`` (2 kg).
@@ -687,7 +719,8 @@ class AntiWindupPID(_Controller):
         AntiWindupPID(kp=600.0, ki=2000.0, kd=45.4)
         """
         m = (cart.m if cart is not None else Cart().m) if m is None else m
-        return cls(*cls.gains_from_poles(pole, integral_ratio, m, beta), cart=cart)
+        return cls(*cls.gains_from_poles(pole, integral_ratio, m, beta), cart=cart,
+                   feedforward_mass=feedforward_mass)
 
     def reset(self, dt):
         """Zero the integral; store dt [s], 1/K and the force limit |K| u_max [N]."""
@@ -701,8 +734,8 @@ class AntiWindupPID(_Controller):
         """u [V]; integrates e unless that would push further into saturation
         (:func:`anti_windup_pid_law`)."""
         u, _, self.integral = anti_windup_pid_law(
-            self.kp, self.ki, self.kd, self._dt, self._inv_K, self._f_limit, self.integral,
-            t, x_meas, v_est, ref.x, ref.v, ref.a)
+            self.kp, self.ki, self.kd, self._dt, self._inv_K, self._f_limit,
+            self.feedforward_mass, self.integral, t, x_meas, v_est, ref.x, ref.v, ref.a)
         return u
 
 

@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parent.parent
 #: Factories of every built-in controller with each of its options.
 CONTROLLERS = {
     "pd": lambda: PD(676.0, 47.4),
+    "pd_inertia_ff": lambda: PD(676.0, 47.4, feedforward_mass=2.0),
     "pid": lambda: PID(64.0, 400.0, 11.4),
     "coal": lambda: COAL(),
     "coal_exact_cutoff": lambda: COAL(200.0, 420.0, 5e-3, cutoff=0.02, integrator="exact"),

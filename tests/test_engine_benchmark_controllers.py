@@ -26,6 +26,7 @@ pytestmark = pytest.mark.skipif(not eng.available(), reason="numba is not instal
 CONTROLLERS = {
     "pid_aw": lambda: AntiWindupPID.from_poles(-10 + 10j),
     "pid_aw_slow_integral": lambda: AntiWindupPID.from_poles(-4 + 4j, integral_ratio=0.3),
+    "pid_aw_inertia_ff": lambda: AntiWindupPID.from_poles(-10 + 10j, feedforward_mass=2.1),
     "ff_coulomb_desired": lambda: FeedforwardPD.from_poles(-10 + 10j, "coulomb", "desired"),
     "ff_coulomb_estimated": lambda: FeedforwardPD.from_poles(-10 + 10j, "coulomb",
                                                              "estimated"),
