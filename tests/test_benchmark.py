@@ -1,11 +1,14 @@
-"""Tests of frictionlib.benchmark: tuning rule, metrics, search, tables, cache, command line.
+"""Tests of frictionlib.benchmark (issue 24): the rule, the metrics, identified models, tuning
+apart from evaluation, fronts and verdicts, the search, the tables, the cache, the command line.
 
-The benchmark's own configuration takes about a minute; these tests run a tiny one
-(:data:`TINY`: two tasks, five contenders, two phases) that exercises every code path, and
-check the numbers against oracles written here (synthetic records, the rule's formulas).
+The benchmark's own configuration takes minutes; these tests run a tiny one (:data:`TINY`: one
+task, one contender per class, two rigs, a 3 + 1 search on two scenarios, three evaluation
+scenarios) that passes through every code path, and check the numbers against oracles written
+here (synthetic records, the rule's formulas, hand-made fronts).
 """
 
 import argparse
+import dataclasses
 import math
 
 import numpy as np
@@ -14,14 +17,16 @@ import pytest
 
 from frictionlib import Cart, LuGre, Sensing, SimulationResult
 from frictionlib import benchmark as bm
+from frictionlib.benchmark import report, runner, tuning
+from frictionlib.benchmark.tasks import _window_mask as window_mask
 from frictionlib.controllers import ADRC, COAL, PD, AntiWindupPID, DynamicFeedback, FeedforwardPD
 from frictionlib.studies import compensators as cs
 
 POLE = -10 + 10j
-TINY = bm.BenchmarkConfig(phases=2, search_phases=(0.5,), robust_phases=1,
-                          bandwidth_factors=(1.0, 2.0), tasks=("step_1cm", "sine"),
-                          contenders=("pd", "pid", "ff_stribeck_estimated", "adrc", "df"),
-                          mismatches=("nominal", "friction_1.2"), rates=(1000.0, 3000.0))
+TINY = bm.BenchmarkConfig(tasks=("step_1cm",), contenders=("pd", "ff_coulomb_estimated", "coal"),
+                          conditions=("none", "delay"), models=("identified", "x1.2"),
+                          bandwidths=(1.0,), budget=4, tuning=2, evaluation=3, evaluated=3,
+                          bootstrap=100)
 
 
 @pytest.fixture(scope="module")
@@ -29,12 +34,12 @@ def tiny(benchmark_cache_dir):
     return bm.run(TINY)
 
 
-# -- the tuning rule ----------------------------------------------------------------------------
+# -- the tuning rule and the same feed-forward for all ------------------------------------------
 
 def test_every_rule_tuned_linear_part_has_the_same_poles():
     m, beta = 2.0, 4.6
     for key in bm.CONTENDERS:
-        c = bm.build(key, POLE, model=LuGre())
+        c = bm.build(key, POLE)
         if isinstance(c, AntiWindupPID):
             roots = np.roots([m, beta + c.kd, c.kp, c.ki])
             extra = [-10.0]
@@ -46,31 +51,42 @@ def test_every_rule_tuned_linear_part_has_the_same_poles():
             assert isinstance(c, (PD, FeedforwardPD))
             roots, extra = np.roots([m, beta + c.k2, c.k1]), []
         order = lambda z: (round(z.real, 6), round(z.imag, 6))  # noqa: E731
+        # 1e-9: the gains are closed-form; only rounding separates the roots from the poles
         np.testing.assert_allclose(sorted(roots, key=order),
                                    sorted([POLE, POLE.conjugate(), *extra], key=order),
                                    atol=1e-9)
 
 
-def test_rule_knobs_and_the_published_coal():
-    assert bm.build("adrc", POLE).omega_o == pytest.approx(5 * abs(POLE))
-    assert bm.build("ff_coulomb_estimated", POLE).dead_band == 2e-3
-    assert bm.build("ff_coulomb_desired", POLE).dead_band == 0.0
-    assert bm.build("df", POLE).h == 20.0 and bm.build("coal", POLE).k == 1e-3
-    pub = bm.build("published_coal", POLE)
-    assert (pub.k1, pub.k2, pub.k) == (350.0, 450.0, 1e-3)
+def test_every_reference_follower_feeds_forward_the_models_mass():
+    # issue 24, item 5: PD and PID get m ẍ_d like the feed-forward PDs, C-O-A-L and the new
+    # controller (whose laws have it); ADRC's ẍ_d/b0 is m ẍ_d/K.
+    model = bm.ControllerModel(LuGre(), Cart(m=2.3), 4.6, "identified")
+    assert bm.build("pd", POLE, model=model).feedforward_mass == 2.3
+    assert bm.build("pid", POLE, model=model).feedforward_mass == 2.3
+    # the others take m from the model's cart: FeedforwardPD's m ẍ_d, ADRC's b0 = K/m
+    for key in ("ff_coulomb_desired", "ff_stribeck_estimated", "adrc", "coal", "df"):
+        assert bm.build(key, POLE, model=model).cart.m == 2.3, key
 
 
-def test_bandwidth_scales_the_pole_and_knob_grids_contain_the_rule():
-    pd2 = bm.build("pd", POLE, bandwidth=2.0)
-    assert pd2.k1 == pytest.approx(2.0 * 800.0)  # m |2p|²
+def test_the_model_decides_beta_and_the_friction_but_never_the_plant():
+    ident = bm.Identified("none", LuGre(Fc=2.2, Fs=2.4, sigma2=5.0), Cart(m=2.1), pd.DataFrame(),
+                          0.0, 0.0)
+    assert ident.model().beta == 5.0 and ident.model().friction.Fc == 2.2
+    # the stated alternatives scale the nominal friction; β and m stay the identified ones
+    hi = ident.model("x1.2")
+    assert hi.friction.Fc == pytest.approx(1.2 * LuGre().Fc) and hi.beta == 5.0
+    assert hi.cart.m == 2.1 and ident.model("true").friction.Fc == LuGre().Fc
+    with pytest.raises(ValueError, match="identified, true, x0.8, x1.2"):
+        ident.model("guess")
+
+
+def test_knob_grids_contain_the_rule_and_the_damping_knob_keeps_the_frequency():
     for c in bm.CONTENDERS.values():
         assert c.knob_rule in c.knob_grid and len(c.knob_grid) == 3
-
-
-def test_damping_knob_keeps_the_natural_frequency():
-    p = bm._pole_with_damping(POLE, 1.0)
-    assert p == pytest.approx(-abs(POLE)) and bm._pole_with_damping(POLE, 0.5).real == \
-        pytest.approx(-0.5 * abs(POLE))
+    p = bm.contenders._pole_with_damping(POLE, 1.0)
+    assert p == pytest.approx(-abs(POLE))
+    # eq. (6.2): k1 = m |c p|² = 2 · 800 at c = 2 (closed form: only rounding)
+    assert bm.build("pd", POLE, bandwidth=2.0).k1 == pytest.approx(1600.0, rel=1e-12)
 
 
 def test_sensing_every_5_ms_at_every_rate():
@@ -81,27 +97,75 @@ def test_sensing_every_5_ms_at_every_rate():
 
 @pytest.mark.parametrize("kwargs,match", [
     (dict(pole=1 + 1j), "real part"),
-    (dict(phases=0), "phases"),
-    (dict(phases=16, robust_phases=3), "divide"),
-    (dict(search_phases=(1.0,)), "phases lie"),
-    (dict(bandwidth_factors=(2.0, 4.0)), "contain 1.0"),
-    (dict(bandwidth_factors=(1.0, -1.0)), "> 0"),
-    (dict(tasks=("step_2cm",)), "tasks"),
-    (dict(contenders=("pid",)), "include 'pd'"),
-    (dict(mismatches=("cold",)), "mismatches"),
-    (dict(rates=(0.0,)), "rates"),
-    (dict(sample_rate=-1.0), "sample_rate"),
+    (dict(tasks=("step_2cm",)), "step_1cm, step_10cm, sine, ramp, composite"),
+    (dict(contenders=("lqr",)), "pd, pid"),
+    (dict(conditions=("delay", "none")), "start with 'none'"),
+    (dict(models=("true",)), "start with 'identified'"),
+    (dict(conditions=("none", "cold")), "none, delay, compliance, ripple, faults"),
+    (dict(bandwidths=(2.0, 4.0)), "contain 1.0"),
+    (dict(budget=3), "budget"),
+    (dict(budget=65), "at most 64"),
+    (dict(evaluation=0), "empty distribution"),
+    (dict(tuning=1), "tuning"),
+    (dict(bootstrap=10), "bootstrap"),
+    (dict(evaluated=1), "evaluated"),
 ])
-def test_config_validation(kwargs, match):
+def test_config_validation_names_the_choices(kwargs, match):
     with pytest.raises(ValueError, match=match):
         bm.BenchmarkConfig(**kwargs)
 
 
-def test_build_rejects_unknown_contenders_and_bad_bandwidth():
-    with pytest.raises(ValueError, match="expected one of"):
+def test_build_and_config_named_reject_what_they_do_not_know():
+    with pytest.raises(ValueError, match="expected one of pd, pid"):
         bm.build("lqr", POLE)
     with pytest.raises(ValueError, match="bandwidth"):
         bm.build("pd", POLE, bandwidth=0.0)
+    with pytest.raises(ValueError, match="outside its bounds"):
+        bm.build("pd", POLE, knob=1.5)  # a damping ratio above 1
+    with pytest.raises(ValueError, match="standard, quick"):
+        bm.config_named("huge")
+
+
+# -- tuning apart from evaluation -----------------------------------------------------------------
+
+def test_tuning_and_evaluation_scenarios_never_share_a_phase_or_a_plant():
+    cfg = bm.STANDARD
+    tune, ev = cfg.phases("tuning"), cfg.phases("evaluation")
+    assert len(tune) == cfg.tuning and len(ev) == cfg.evaluation and not set(tune) & set(ev)
+    st, se = bm.scenarios(cfg, "tuning"), bm.scenarios(cfg, "evaluation")
+    assert {s.plant.friction.Fc for s in st}.isdisjoint({s.plant.friction.Fc for s in se})
+    # every rig's scenario i is the same draw of friction and mass, with the rig's effect on
+    d = bm.scenarios(cfg, "evaluation", "delay")
+    assert [s.plant.friction.Fc for s in d] == [s.plant.friction.Fc for s in se]
+    assert all(3e-4 <= s.plant.rig.delay <= 1e-3 for s in d)
+    with pytest.raises(ValueError, match="tuning, evaluation"):
+        cfg.phases("both")
+
+
+def test_the_search_sees_only_tuning_runs_and_the_verdicts_only_evaluation_runs(tiny):
+    assert set(tiny.tuning["sample"]) == {"tuning"}
+    assert set(tiny.evaluation["sample"]) == {"evaluation"}
+    assert set(tiny.tuning.phase).isdisjoint(set(tiny.evaluation.phase))
+    assert set(tiny.tuning.condition) == {"none"} and set(tiny.tuning.model) == {"identified"}
+    # every rig ran, the model-free PD with the identified model only
+    ev = tiny.evaluation
+    assert set(ev.condition) == {"none", "delay"}
+    assert set(ev[ev.contender == "pd"].model) == {"identified"}
+    assert set(ev[(ev.contender == "coal") & (ev.condition == "none")].model) == \
+        {"identified", "x1.2"}
+
+
+def test_identification_comes_from_the_stated_records(tiny):
+    ident = tiny.identified["none"]
+    table = bm.identification_table(tiny)
+    assert list(table.parameter)[:1] == ["m [kg]"] and "95 % interval" in table
+    # a noise-free rig: F_C and σ2 of the fit within 2 % of the truth (the records' encoder
+    # quantisation alone leaves errors of that order, ERRATA facts of chapter 5)
+    assert ident.friction.Fc == pytest.approx(LuGre().Fc, rel=0.02)
+    assert ident.friction.sigma2 == pytest.approx(LuGre().sigma2, rel=0.02)
+    records = bm.identification_records()
+    assert [r.name for r in records] == list(bm.RECORD_DESIGN)
+    assert all(r.resolution == Sensing().resolution for r in records)
 
 
 # -- metrics on synthetic records -----------------------------------------------------------------
@@ -158,86 +222,160 @@ def test_composite_windows_leave_out_the_jumps():
         for jump in (4.0, 8.0):
             assert not (start <= jump < end) or jump - start >= 0.5
     t = np.arange(0, task.duration, 1e-3)
-    mask = bm._window_mask(t, task.windows)
+    mask = window_mask(t, task.windows)
     assert not mask[(t >= 8.0) & (t < 8.5)].any() and not mask[t < 1.0].any()
 
 
-# -- search, tables and formatting ----------------------------------------------------------------
 
-def test_search_picks_the_lowest_objective(tiny):
-    s = tiny.search
-    assert len(s) == len(TINY.contenders) * len(TINY.bandwidth_factors) * 3
-    for _, g in s.groupby("contender"):
-        best = g[g.best]
-        assert len(best) == 1 and best.J.iloc[0] == g.J.min()
-        assert g.rule.sum() == 1
-    pd_rule = s[(s.contender == "pd") & s.rule].iloc[0]
-    assert pd_rule.J == 0.0  # normalised by itself
+# -- fronts and verdicts --------------------------------------------------------------------------
+
+def test_pareto_mask():
+    assert bm.pareto_mask([3.0, 2.0, 2.5, 1.0], [1.0, 2.0, 2.5, 4.0]).tolist() == \
+        [True, True, False, True]
+    assert bm.pareto_mask([1.0, math.nan], [1.0, 0.5]).tolist() == [True, False]
 
 
-def test_objective_scores_a_diverged_point_infinite():
-    base = pd.DataFrame([dict(contender="pd", bandwidth=1.0, knob=0.7, task="sine",
-                              rms_error=1e-3, noise=0.1, status="ok", ss_error=np.nan)])
-    bad = base.assign(contender="pid", status="diverged at t = 1 s", rms_error=np.nan)
-    table = bm._objective(pd.concat([base, bad]), base, ("sine",))
-    assert table.set_index("contender").J.to_dict() == {"pd": 0.0, "pid": math.inf}
+def _fake_result(errors_a, errors_b, cost_a, cost_b, n=6, seed=0):
+    """A result whose evaluation runs hold contenders pd (a) and coal (b), one setting per
+    (error, cost) pair, each the same in every scenario up to ±5 % noise (seeded)."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for key, errs, costs in (("pd", errors_a, cost_a), ("coal", errors_b, cost_b)):
+        for j, (e, c) in enumerate(zip(errs, costs)):
+            for s in range(n):
+                f = 1.0 + 0.05 * rng.uniform(-1, 1)
+                rows.append(dict(contender=key, bandwidth=float(j + 1), knob=1e-3 if key ==
+                                 "coal" else bm.CONTENDERS["pd"].knob_rule, sample="evaluation",
+                                 condition="none", model="identified", task="sine",
+                                 scenario=s, phase=s / n, error=e * f, noise=c, effort=1.0,
+                                 status="ok"))
+    runs = pd.DataFrame(rows).reindex(columns=list(bm.tasks._RUN_COLUMNS))
+    runs["status"] = "ok"
+    cfg = bm.BenchmarkConfig(tasks=("sine",), contenders=("pd", "coal"), conditions=("none",),
+                             models=("identified",), bootstrap=200)
+    return bm.BenchmarkResult(cfg, {}, tuning=None, evaluation=runs)
 
 
-def test_search_table_prints_j_through_frictionlib_text(tiny):
-    # J < 0 (better than PD's rule point) read "-1.21" with a hyphen before; +∞ a diverged
-    # point, NaN none at all
-    assert bm._fmt_j(-1.214) == "−1.21" and bm._fmt_j(0.0) == "+0.00"
-    assert bm._fmt_j(math.inf) == "diverged" and bm._fmt_j(math.nan) == "—"
-    cells = bm.search_table(tiny)[["J rule", "J best"]].to_numpy().ravel()
-    assert all(c == "diverged" or c[0] in "+−" for c in cells), cells
-    assert not any("-" in c for c in cells), cells
+def test_a_front_below_the_other_everywhere_dominates():
+    r = _fake_result([1e-3, 5e-4, 2e-4], [2e-3, 1e-3, 4e-4], [0.1, 0.2, 0.4], [0.1, 0.2, 0.4])
+    c = bm.compare(r, "sine", "pd", "coal")
+    assert c.winner == "pd" and c.share_a == 1.0 and c.share_b == 0.0
+    # the geometric mean ratio is 1/2 by construction; ±5 % noise per run moves it little
+    assert c.ratio == pytest.approx(0.5, rel=0.1) and c.ratio_low < c.ratio < c.ratio_high
+    assert (c.low, c.high) == pytest.approx((0.1, 0.4))
 
 
-def test_objective_floors_errors_at_one_encoder_count():
-    base = pd.DataFrame([dict(contender="pd", bandwidth=1.0, knob=0.7, task="sine",
-                              rms_error=1e-7, noise=0.1, status="ok", ss_error=np.nan)])
-    other = base.assign(contender="pid", rms_error=3e-8)
-    table = bm._objective(pd.concat([base, other]), base, ("sine",))
-    assert (table.J == 0.0).all()  # both below one count: indistinguishable
+def test_crossing_fronts_give_no_verdict():
+    r = _fake_result([1e-3, 1e-4], [5e-4, 5e-4], [0.1, 0.4], [0.1, 0.4])
+    c = bm.compare(r, "sine", "pd", "coal")
+    assert c.winner is None and 0 < c.share_a < 1 and 0 < c.share_b < 1
+    assert c.verdict.startswith("neither dominates")
 
 
-def test_main_runs_cover_every_variant_task_and_phase(tiny):
-    runs = tiny.runs
-    n_variants = 2 * len(TINY.contenders) + 1
-    assert len(runs) == n_variants * len(TINY.tasks) * TINY.phases
-    assert set(runs.variant) == {"rule-tuned", "best-tuned", "as published"}
-    assert set(runs.phase) == set(TINY.phase_list)
-    assert (runs.status == "ok").all()
+def test_a_pareto_range_outside_the_searched_one_is_refused():
+    r = _fake_result([1e-3, 5e-4], [2e-3, 1e-3], [0.1, 0.2], [0.1, 0.2])
+    with pytest.raises(ValueError, match="outside the searched one"):
+        bm.compare(r, "sine", "pd", "coal", cost_range=(0.01, 0.2))
+    with pytest.raises(ValueError, match="expected one of sine"):
+        bm.compare(r, "ramp", "pd", "coal")
+    with pytest.raises(ValueError, match="neither a contender nor a class"):
+        bm.compare(r, "sine", "pd", "lqr")
+    with pytest.raises(ValueError, match="noise, effort"):
+        bm.compare(r, "sine", "pd", "coal", axis="price")
+    # a range inside: only its part where both fronts have points is compared
+    c = bm.compare(r, "sine", "pd", "coal", cost_range=(0.15, 0.2))
+    assert (c.low, c.high) == pytest.approx((0.15, 0.2)) and c.winner == "pd"
 
 
-def test_ranked_table_is_sorted_by_the_primary_median(tiny):
-    for key in TINY.tasks:
-        table = bm.ranked_table(tiny, key)
-        assert list(table["rank"]) == list(range(1, len(table) + 1))
-        assert table.primary_median.is_monotonic_increasing
-        task = bm.TASKS[key]
-        g = tiny.runs[(tiny.runs.task == key) & (tiny.runs.contender == table.key.iloc[0])
-                      & (tiny.runs.variant == table.variant.iloc[0])]
-        assert table.primary_median.iloc[0] == pytest.approx(np.median(g[task.primary]))
+def test_both_at_the_one_count_floor_is_no_verdict():
+    count = Sensing().resolution
+    r = _fake_result([count / 2, count / 3], [count / 4, count / 5], [0.1, 0.2], [0.1, 0.2])
+    c = bm.compare(r, "sine", "pd", "coal")
+    assert c.winner is None and "one-count floor" in c.verdict
 
+
+# -- the search -----------------------------------------------------------------------------------
+
+def test_every_contender_spends_the_same_budget(tiny):
+    log = tiny.log
+    assert (log.groupby("contender").size() == TINY.budget).all()
+    assert (log[log["round"] == 0].groupby("contender").size() == TINY.initial_grid).all()
+    runs = tiny.tuning
+    per = runs.groupby("contender")[["bandwidth", "knob"]].apply(
+        lambda g: len(g.drop_duplicates()))
+    assert (per == TINY.budget).all()
+
+
+def _stats(rows):
+    frame = pd.DataFrame(rows, columns=["bandwidth", "knob", "task", "error", "noise"])
+    return frame.assign(contender="df")
+
+
+def test_an_edge_optimum_is_refined_beyond_the_edge():
+    c = bm.CONTENDERS["df"]
+    rows = [(bw, k, "sine", 1.0 / bw, 0.1 * bw) for bw in (1.0, 2.0) for k in c.knob_grid]
+    (bw, knob), why = tuning._proposal(_stats(rows), c, knob_matters=True)
+    assert (bw, knob) == (4.0, 5.0) and "beyond the largest bandwidth" in why
+
+
+def test_an_interior_optimum_is_refined_halfway():
+    c = bm.CONTENDERS["pd"]
+    rows = [(bw, k, "sine", abs(math.log(bw)) + 1.0 + k, 0.1 * bw)
+            for bw in (0.5, 1.0, 2.0) for k in c.knob_grid]
+    # knob matters and the best knob (0.5) is the grid's lowest: so first a knob step
+    (bw, knob), why = tuning._proposal(_stats(rows), c, knob_matters=True)
+    assert knob < c.knob_grid[0] and "below the smallest" in why
+    # a knob without effect is never extended: then halfway towards the better neighbour
+    (bw, knob), why = tuning._proposal(_stats(rows), c, knob_matters=False)
+    assert bw in (math.sqrt(0.5), math.sqrt(2.0)) and "halfway" in why
+
+
+def test_a_knob_without_effect_is_reported_as_such():
+    cfg = bm.BenchmarkConfig(contenders=("pd", "df"), bandwidths=(1.0, 2.0))
+    rows = []
+    for key in ("pd", "df"):
+        for bw in cfg.bandwidths:
+            for k in bm.CONTENDERS[key].knob_grid:
+                effect = 0.3 if key == "pd" else 0.001  # df's h moves nothing measurably
+                rows.append(dict(contender=key, bandwidth=bw, knob=k, task="sine",
+                                 error=1e-3 * (1 + effect * k / bm.CONTENDERS[key].knob_grid[2]),
+                                 noise=0.1))
+    eff = bm.knob_effects(pd.DataFrame(rows), cfg)
+    assert eff[eff.contender == "pd"].measurable.all()
+    assert not eff[eff.contender == "df"].measurable.any()
+    assert "no measurable effect" in report._effect_text(eff, "df")
+
+
+def test_evaluation_settings_keep_the_rule_and_the_most_accurate(tiny):
+    settings = bm.evaluation_settings(tiny.tuning, TINY)
+    stats = tiny.stats("tuning")
+    for key in TINY.contenders:
+        mine = {(b, k) for c, b, k in settings if c == key}
+        assert (1.0, bm.CONTENDERS[key].knob_rule) in mine
+        assert len(mine) <= max(TINY.evaluated, 1 + len(TINY.tasks))
+        best = stats[stats.contender == key].dropna(subset=["error"]).sort_values(
+            ["error", "noise"]).iloc[0]
+        assert (best.bandwidth, best.knob) in mine
+
+
+# -- tables and formatting ------------------------------------------------------------------------
 
 def test_tables_print_sentences_not_sentinels(tiny):
+    from frictionlib import text
     for title, table in bm.tables(tiny):
-        text = bm.to_markdown(table)
-        for word in ("nan", "inf", "True", "False", "None"):
-            assert word not in text.replace("Coulomb", "").replace("information", ""), \
-                (title, word)
+        assert len(table.columns), title
+        for cell in table.astype(str).to_numpy().ravel():
+            assert not text.sentinels(cell), (title, cell)
 
 
-def test_robustness_table_takes_its_nominal_column_from_the_main_runs(tiny):
-    table = bm.robustness_table(tiny, "sine")
-    row = table[table.controller == bm.CONTENDERS["pid"].label].iloc[0]
-    main = tiny.runs[(tiny.runs.task == "sine") & (tiny.runs.contender == "pid")
-                     & (tiny.runs.variant == "best-tuned")
-                     & tiny.runs.phase.isin(TINY.robust_phase_list)]
-    assert row[f"nominal, {TINY.sample_rate:g} Hz"] == bm.format_spread(main.rms_error, "mm")
-    # only PD and PID run at 250 Hz
-    assert (table["250 Hz"] == "—").sum() == len(TINY.contenders) - 2
+def test_in_out_compares_the_same_setting_in_and_out_of_sample(tiny):
+    io = bm.in_out(tiny)
+    ev = tiny.stats("evaluation")
+    for r in io.itertuples():
+        e = ev[(ev.contender == r.contender) & (ev.task == r.task) & (ev.bandwidth == r.bandwidth)
+               & (ev.knob == r.knob) & (ev.condition == "none") & (ev.model == "identified")]
+        assert float(e.error.iloc[0]) == r.out_of_sample
+        assert r.ratio == pytest.approx(r.out_of_sample / r.in_sample)
 
 
 def test_format_value_and_spread():
@@ -260,64 +398,76 @@ def test_format_value_and_spread():
     assert bm.format_spread([0.1, 0.2, 0.3], "%") == "20 [10–30] %"
 
 
+
 # -- cache ------------------------------------------------------------------------------------
 
 def test_cache_in_memory_and_on_disk(tiny, benchmark_cache_dir):
     again = bm.run(TINY)
     assert again.source == "memory cache"
-    pd.testing.assert_frame_equal(again.runs, tiny.runs)
+    pd.testing.assert_frame_equal(again.evaluation, tiny.evaluation)
     path = bm.cache_path(TINY)
     assert path.parent == benchmark_cache_dir and path.is_file()
-    bm._MEMORY.clear()
+    runner._MEMORY.clear()
     loaded = bm.run(TINY)
     assert loaded.source.startswith("disk cache") and not loaded.interrupted
-    pd.testing.assert_frame_equal(loaded.runs, tiny.runs)
-    pd.testing.assert_frame_equal(loaded.search, tiny.search)
+    pd.testing.assert_frame_equal(loaded.tuning, tiny.tuning)
+    assert bm.load_result(path, bm.QUICK) is None  # another configuration's fingerprint
 
 
-def test_cache_key_follows_the_settings_and_the_code(monkeypatch):
-    other = bm.BenchmarkConfig(**{**TINY.__dict__, "phases": 4})
-    assert bm.cache_path(other) != bm.cache_path(TINY)
-    before = bm._cache_key(TINY)
-    monkeypatch.setattr(bm, "_KEY_MODULES", bm._KEY_MODULES + ("maps",))
-    assert bm._cache_key(TINY) != before
+def test_fingerprint_follows_the_settings_only():
+    same = bm.BenchmarkConfig(**dataclasses.asdict(TINY))
+    assert bm.fingerprint(same) == bm.fingerprint(TINY)
+    assert bm.fingerprint(dataclasses.replace(TINY, seed=1)) != bm.fingerprint(TINY)
+    with pytest.raises(ValueError, match="BenchmarkConfig"):
+        bm.fingerprint("quick")
 
 
 def test_an_interrupted_run_is_partial_and_not_cached(benchmark_cache_dir):
-    cfg = bm.BenchmarkConfig(**{**TINY.__dict__, "search": False, "robustness": False,
-                                "phases": 1, "robust_phases": 1})
+    cfg = dataclasses.replace(TINY, bootstrap=101)  # not cached yet; same identification
 
     def stop(done, total, what):
-        raise KeyboardInterrupt
+        if done > 0:
+            raise KeyboardInterrupt
 
     result = bm.run(cfg, progress=stop)
+    assert result.identified and result.tuning is None  # stopped in the search's first batch
     assert result.interrupted and result.source.endswith("(interrupted)")
     assert not bm.cache_path(cfg).exists()
+
+
+def test_the_executor_goes_to_simulate_batch_only_when_given(monkeypatch):
+    seen = []
+
+    def fake_batch(ctrls, *args, **kwargs):
+        seen.append("executor" in kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tuning, "simulate_batch", fake_batch)
+    bm.run(TINY, cache=False)
+    bm.run(TINY, cache=False, executor=object())
+    assert seen == [False, True]
 
 
 # -- the command line prints the notebook's tables --------------------------------------------
 
 def test_cli_prints_and_writes_the_notebooks_tables(tiny, monkeypatch, tmp_path, capsys):
-    # The notebook's cells print compensators.tables(run_benchmark()) with compensators.CONFIG,
+    # The notebook prints compensators.tables(run_benchmark()) with compensators.CONFIG,
     # which is benchmark.STANDARD, the CLI's configuration without --quick.
     assert cs.CONFIG is bm.STANDARD
-    monkeypatch.setattr(bm, "STANDARD", TINY)
+    monkeypatch.setattr(report, "STANDARD", TINY)
     status = bm.run_cli(argparse.Namespace(quick=False, out=str(tmp_path), no_cache=False))
-    out = capsys.readouterr().out
+    captured = capsys.readouterr()
     assert status == 0
     for title, table in cs.tables(cs.run_benchmark(TINY)):
-        assert f"## {title}\n\n{bm.to_markdown(table)}\n" in out
-        csv = pd.read_csv(tmp_path / f"{bm._slug(title)}.csv", keep_default_na=False)
-        expected = table.astype(str).reset_index(drop=True)
-        got = csv.astype(str)
-        # numeric columns round-trip through text; compare the printed (text) columns
-        text_cols = [c for c in expected.columns if expected[c].dtype == object
-                     and c not in ("primary_median",)]
-        pd.testing.assert_frame_equal(got[text_cols], expected[text_cols])
-    assert (tmp_path / "runs.csv").is_file() and (tmp_path / "search_grid.csv").is_file()
+        assert f"## {title}\n\n{bm.to_markdown(table)}\n" in captured.out
+        csv = pd.read_csv(tmp_path / f"{report._slug(title)}.csv", keep_default_na=False,
+                          dtype=str)
+        pd.testing.assert_frame_equal(csv, table.astype(str).reset_index(drop=True))
+    assert (tmp_path / "evaluation_runs.csv").is_file()
 
 
 def test_cli_quick_configuration_is_small():
-    assert not bm.QUICK.robustness and bm.QUICK.phases == 4
-    assert bm._count(bm.QUICK) < bm._count(bm.STANDARD) / 4
-    assert bm.STANDARD.phases >= 16  # the issue: encoder phase spread over ≥ 16 phases
+    q, s = bm.QUICK, bm.STANDARD
+    assert runner._search_count(q) < runner._search_count(s) / 4
+    assert len(q.tasks) < len(s.tasks) and len(q.conditions) < len(s.conditions)
+    assert set(s.models) == set(bm.MODEL_SOURCES) and set(s.conditions) == set(bm.CONDITIONS)

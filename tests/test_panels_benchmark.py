@@ -2,10 +2,9 @@
 
 The contract every panel keeps (builds, every control end runs, the figure changes) is
 checked over frictionlib.panels.ALL by tests/test_panels.py; here: the run shown is the
-benchmark's run, the status line quotes the table, and the best-tuned choice appears only
-with a result.
+benchmark's run, the status line quotes the benchmark's mean, and the choices beyond the
+rule appear only with a result.
 """
-
 
 import numpy as np
 import pytest
@@ -14,10 +13,11 @@ from frictionlib import benchmark as bm
 from frictionlib.panels.benchmark import DEFAULTS, benchmark_panel
 from frictionlib.studies import compensators as cs
 
-TINY = bm.BenchmarkConfig(phases=2, search_phases=(0.5,), robust_phases=2,
-                          bandwidth_factors=(1.0, 2.0), tasks=("step_1cm", "ramp"),
-                          contenders=("pd", "pid", "adrc"), mismatches=("nominal", "mass_1.2"),
-                          rates=(3000.0,), published=False)
+#: The tiny configuration of tests/test_benchmark.py (one session computes it once).
+TINY = bm.BenchmarkConfig(tasks=("step_1cm",), contenders=("pd", "ff_coulomb_estimated", "coal"),
+                          conditions=("none", "delay"), models=("identified", "x1.2"),
+                          bandwidths=(1.0,), budget=4, tuning=2, evaluation=3, evaluated=3,
+                          bootstrap=100)
 
 
 @pytest.fixture(scope="module")
@@ -27,30 +27,30 @@ def tiny(benchmark_cache_dir):
 
 def test_without_a_result_only_the_rule_is_offered():
     box, update = benchmark_panel()
-    assert list(update.controls["variant"].options) == ["rule-tuned"]
+    assert list(update.controls["tuning"].options) == ["rule"]
     out = update(**DEFAULTS)
     assert not out["diverged"] and "PID" in box.status.value
-    assert "in the table" not in box.status.value
+    assert "evaluation scenarios" not in box.status.value
 
 
-def test_the_status_line_quotes_the_tables_cell(tiny):
+def test_the_status_line_quotes_the_benchmarks_mean(tiny):
     box, update = benchmark_panel(tiny)
-    assert list(update.controls["variant"].options) == ["rule-tuned", "best-tuned"]
-    out = update(task="ramp", controller="adrc", variant="best-tuned", plant="nominal")
-    g = tiny.runs[(tiny.runs.task == "ramp") & (tiny.runs.contender == "adrc")
-                  & (tiny.runs.variant == "best-tuned")]
-    assert bm.format_spread(g.rms_error, "mm") in box.status.value
-    # the panel's run is the table's run at phase 0.5
-    assert out["rms_error"] == float(g[g.phase == 0.5].rms_error.iloc[0])
+    assert list(update.controls["tuning"].options) == ["rule", "most accurate"]
+    out = update(task="step_1cm", controller="coal", tuning="rule", rig="delay")
+    ev = tiny.stats("evaluation")
+    row = ev[(ev.task == "step_1cm") & (ev.contender == "coal") & (ev.condition == "delay")
+             & (ev.model == "identified") & (ev.bandwidth == 1.0)
+             & (ev.knob == bm.CONTENDERS["coal"].knob_rule)].iloc[0]
+    if not row.diverged:
+        assert bm.format_value(row.error, "mm") in box.status.value
+    # the panel's run is the benchmark's scenario 0 on that rig
+    runs = tiny.evaluation
+    first = runs[(runs.task == "step_1cm") & (runs.contender == "coal") & (runs.scenario == 0)
+                 & (runs.condition == "delay") & (runs.model == "identified")
+                 & (runs.bandwidth == 1.0) & (runs.knob == bm.CONTENDERS["coal"].knob_rule)]
+    # the same engine and inputs, a single run against a batch: equal up to rounding
+    assert out["error"] == pytest.approx(float(first.error.iloc[0]), rel=1e-9)
     x, y = update.plot.line_data("e")
     assert len(x) and np.isfinite(y).all()
-
-
-def test_a_mismatch_cell_comes_from_the_sweep_and_rule_cells_say_they_are_not_in_it(tiny):
-    box, update = benchmark_panel(tiny)
-    update(task="step_1cm", controller="pd", variant="best-tuned", plant="mass_1.2")
-    assert "in the table (2 phases)" in box.status.value
-    update(task="step_1cm", controller="pd", variant="rule-tuned", plant="mass_1.2")
-    assert "not in the benchmark's tables" in box.status.value
     for word in ("nan", "inf", "True", "False"):
         assert word not in box.status.value

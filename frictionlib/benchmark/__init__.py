@@ -49,7 +49,10 @@ phases interleave with but never equal the tuning ones and whose plants are draw
 seed. The evaluation repeats on the rigs of :data:`CONDITIONS` — no effect, a transport delay, a
 compliant belt, friction rippling along the track, encoder faults — each one on with the others
 off, each with its own identification. In-sample figures come from the tuning runs,
-out-of-sample ones from the evaluation runs, side by side (:func:`in_out_table`).
+out-of-sample ones from the evaluation runs, side by side (:func:`in_out_table`). Out of sample
+every contender is judged on the same number of settings (:attr:`BenchmarkConfig.evaluated`):
+the rule's, each task's most accurate in sample, and others spread evenly along its in-sample
+fronts (:func:`evaluation_settings`).
 
 3. No single weight (:func:`front`, :func:`compare`)
 ----------------------------------------------------
@@ -128,6 +131,7 @@ from .report import (
     format_value,
     front_table,
     identification_table,
+    in_out,
     in_out_table,
     model_table,
     run_cli,
@@ -137,7 +141,8 @@ from .report import (
     verdict_table,
 )
 from .runner import BenchmarkResult, cache_path, fingerprint, load_result, run, save_result
-from .search import (
+from .tasks import AXES, METRICS, TASKS, Task, task_metrics
+from .tuning import (
     controller_model,
     evaluate,
     evaluation_settings,
@@ -146,7 +151,6 @@ from .search import (
     search,
     setting_stats,
 )
-from .tasks import AXES, METRICS, TASKS, Task, task_metrics
 from .verdicts import Comparison, compare, front, searched_range
 
 __all__ = ["Task", "TASKS", "ControllerModel", "Contender", "CONTENDERS", "contender_classes",
@@ -159,5 +163,6 @@ __all__ = ["Task", "TASKS", "ControllerModel", "Contender", "CONTENDERS", "conte
            "evaluate", "BenchmarkResult", "fingerprint", "cache_path", "run", "save_result",
            "load_result", "front", "searched_range", "Comparison", "compare",
            "format_value", "format_spread", "identification_table", "search_table",
-           "front_table", "verdict_table", "condition_table", "model_table", "in_out_table",
+           "front_table", "verdict_table", "condition_table", "model_table", "in_out",
+           "in_out_table",
            "tables", "to_markdown", "configure_cli", "run_cli"]

@@ -38,6 +38,10 @@ class BenchmarkConfig:
         (``len(bandwidths)`` × 3 knob values) plus the refinements, at most 64.
     tuning, evaluation : int
         Scenarios of the search and of the verdicts (≥ 2 each).
+    evaluated : int
+        Settings per contender judged out of sample (2–16): the rule's, each task's most
+        accurate in sample and others from its in-sample fronts up to this number
+        (:func:`~frictionlib.benchmark.evaluation_settings`).
     bootstrap : int
         Bootstrap resamples of the evaluation scenarios (≥ 100).
     seed : int
@@ -53,8 +57,9 @@ class BenchmarkConfig:
     models: tuple = tuple(MODEL_SOURCES)
     bandwidths: tuple = (1.0, 2.0, 4.0)
     budget: int = 12
-    tuning: int = 4
-    evaluation: int = 8
+    tuning: int = 3
+    evaluation: int = 6
+    evaluated: int = 5
     bootstrap: int = 400
     seed: int = 0
 
@@ -94,6 +99,8 @@ class BenchmarkConfig:
                 ("tuning", 2, 64, "tuning scenarios (encoder phase and plant draw), 2–64"),
                 ("evaluation", 2, 256, "evaluation scenarios, 2–256 (0 would be an empty "
                                        "distribution)"),
+                ("evaluated", 2, 16, "settings per contender judged out of sample, 2–16 (the "
+                                     "rule's among them)"),
                 ("bootstrap", 100, 100_000, "bootstrap resamples, 100–100 000"),
                 ("seed", 0, 2**31, "a seed >= 0")):
             value = getattr(self, name)
@@ -148,7 +155,8 @@ STANDARD: BenchmarkConfig = BenchmarkConfig()
 #: but the delay, the identified and the true friction.
 QUICK: BenchmarkConfig = BenchmarkConfig(tasks=("step_1cm", "sine"), conditions=("none", "delay"),
                                          models=("identified", "true"), bandwidths=(1.0, 2.0),
-                                         budget=8, tuning=2, evaluation=4, bootstrap=200)
+                                         budget=8, tuning=2, evaluation=4, evaluated=4,
+                                         bootstrap=200)
 #: The configurations by name.
 CONFIGS: dict[str, BenchmarkConfig] = {"standard": STANDARD, "quick": QUICK}
 
@@ -186,8 +194,8 @@ def scenarios(config: BenchmarkConfig, sample: str, condition: str = "none") -> 
     Examples
     --------
     >>> s = scenarios(QUICK, "evaluation", "delay")
-    >>> len(s), round(s[0].plant.rig.delay * 1e3, 3) > 0, round(s[0].plant.friction.Fc, 3)
-    (4, True, 1.923)
+    >>> len(s), 0.3e-3 <= s[0].plant.rig.delay <= 1e-3, 1.6 <= s[0].plant.friction.Fc <= 2.4
+    (4, True, True)
     """
     _choice("scenarios", "condition", condition, CONDITIONS)
     phases = config.phases(sample)

@@ -51,8 +51,8 @@ class Condition:
 
     def distribution(self) -> PlantDistribution:
         """The plant distribution of this rig: the nominal plant, :data:`SPREADS`, the effect."""
-        return PlantDistribution(nominal=LuGre(), cart=Cart(), **SPREADS, **self.effect,
-                                 effect_probability=1.0)
+        kwargs: dict[str, Any] = {**SPREADS, **self.effect}
+        return PlantDistribution(nominal=LuGre(), cart=Cart(), effect_probability=1.0, **kwargs)
 
     def identification_rig(self) -> Rig:
         """The rig the identification experiment runs on: the effect at its nominal value."""
@@ -83,18 +83,20 @@ _SCALES = {"true": 1.0, "x0.8": 0.8, "x1.2": 1.2}
 
 # -- 1. the identification experiment ---------------------------------------------------------
 
-#: Sample rate of the identification records [Hz] (the thesis's data logging rate, §5.2).
-IDENTIFICATION_RATE = 1000.0
+#: Sample rate of the identification records [Hz] (half the thesis's logging rate of §5.2: the
+#: fit costs about half as much, and its estimates agree with those at 1 kHz to 0.1 % for F_C,
+#: F_S, v_s, σ2 and m).
+IDENTIFICATION_RATE = 500.0
 #: The identification experiment, open loop: record name → segments (duration [s], waveform,
 #: amplitude [V]) of the applied voltage; "ramp" rises linearly from 0 to the amplitude over the
 #: segment, "hold" stays at it, "sine" is amplitude · sin(2 t). Break-away ramps to ±3.5 V (past
-#: F_S/K = 3.2 V), glides at ±3.5 V and ±4.5 V long enough to settle (3 s against m/σ2 ≈ 0.4 s),
+#: F_S/K = 3.2 V), glides at ±3.5 V and ±4.5 V long enough to settle (1.5 s: 3.5 times m/σ2),
 #: and one period of slow reversals.
 RECORD_DESIGN: dict[str, tuple[tuple[float, str, float], ...]] = {
     "break-away ramps": ((1.5, "ramp", 3.5), (0.5, "hold", 0.0), (1.5, "ramp", -3.5),
                          (0.5, "hold", 0.0)),
-    "glides": ((3.0, "hold", 3.5), (3.0, "hold", -3.5), (3.0, "hold", 4.5),
-               (3.0, "hold", -4.5)),
+    "glides": ((1.5, "hold", 3.5), (1.5, "hold", -3.5), (1.5, "hold", 4.5),
+               (1.5, "hold", -4.5)),
     "reversals": ((math.pi, "sine", 3.5),),
 }
 #: Encoder phase of the identification records (the rig's, fixed).
@@ -138,7 +140,7 @@ def identification_records(friction: Any = None, cart: Cart | None = None,
     Examples
     --------
     >>> [r.name for r in identification_records()], identification_records()[1].n
-    (['break-away ramps', 'glides', 'reversals'], 12001)
+    (['break-away ramps', 'glides', 'reversals'], 3001)
     """
     cart = cart or Cart()
     sensing = Sensing(encoder_phase=_IDENT_PHASE)
@@ -204,7 +206,7 @@ def identify_condition(condition: str = "none", seed: int = 0) -> Identified:
     -------
     Identified
     """
-    from .identification import identify
+    from ..identification import identify
 
     key = (_choice("identify_condition", "condition", condition, CONDITIONS), int(seed),
            repr(RECORD_DESIGN), repr(CONDITIONS[condition]))

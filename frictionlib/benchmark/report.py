@@ -18,8 +18,8 @@ from .config import QUICK, STANDARD
 from .contenders import CONTENDERS, contender_classes
 from .plants import CONDITIONS, MODEL_SOURCES
 from .runner import BenchmarkResult, run
-from .search import _outward, knob_effects
-from .tasks import TASKS
+from .tasks import AXES, TASKS
+from .tuning import _outward, knob_effects
 from .verdicts import _name, compare, front
 
 # -- formatting: sentences, not sentinels -------------------------------------------------------
@@ -246,9 +246,14 @@ def model_table(result: BenchmarkResult, axis: str = "noise") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def in_out_table(result: BenchmarkResult, axis: str = "noise") -> pd.DataFrame:
-    """Per task and contender: its most accurate in-sample setting's error in sample and out of
-    sample, and their ratio (the search's optimism)."""
+def in_out(result: BenchmarkResult, axis: str = "noise") -> pd.DataFrame:
+    """Per task and contender: its most accurate in-sample setting's mean error in sample and
+    out of sample (rig without effects, identified model), as numbers.
+
+    Columns: task, contender, bandwidth, knob, in_sample [m], out_of_sample [m] (NaN if that
+    setting diverged out of sample), ratio (out ÷ in: the search's optimism).
+    """
+    _choice("in_out", "axis", axis, AXES)
     tune, ev = result.stats("tuning"), result.stats("evaluation")
     rows = []
     for task in result.config.tasks:
@@ -261,11 +266,21 @@ def in_out_table(result: BenchmarkResult, axis: str = "noise") -> pd.DataFrame:
                    & (ev.model == "identified") & (ev.bandwidth == best.bandwidth)
                    & (ev.knob == best.knob)]
             out = float(e.error.iloc[0]) if len(e) else math.nan
-            rows.append({"task": TASKS[task].label, "controller": CONTENDERS[key].label,
-                         "setting": _setting_text(key, best.bandwidth, best.knob),
-                         "in sample": _mm(best.error), "out of sample": _mm(out),
-                         "out ÷ in": text.ratio_text(out / best.error)})
-    return pd.DataFrame(rows)
+            rows.append(dict(task=task, contender=key, bandwidth=float(best.bandwidth),
+                             knob=float(best.knob), in_sample=float(best.error),
+                             out_of_sample=out, ratio=out / float(best.error)))
+    return pd.DataFrame(rows, columns=["task", "contender", "bandwidth", "knob", "in_sample",
+                                       "out_of_sample", "ratio"])
+
+
+def in_out_table(result: BenchmarkResult, axis: str = "noise") -> pd.DataFrame:
+    """:func:`in_out` as text: task, controller, setting, in sample, out of sample, out ÷ in."""
+    rows = [{"task": TASKS[r.task].label, "controller": CONTENDERS[r.contender].label,
+             "setting": _setting_text(r.contender, r.bandwidth, r.knob),
+             "in sample": _mm(r.in_sample), "out of sample": _mm(r.out_of_sample),
+             "out ÷ in": text.ratio_text(r.ratio)} for r in in_out(result, axis).itertuples()]
+    return pd.DataFrame(rows, columns=["task", "controller", "setting", "in sample",
+                                       "out of sample", "out ÷ in"])
 
 
 def tables(result: BenchmarkResult) -> list[tuple[str, pd.DataFrame]]:

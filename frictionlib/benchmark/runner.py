@@ -26,8 +26,8 @@ from .plants import (
     SPREADS,
     identify_condition,
 )
-from .search import _Progress, evaluate, evaluation_settings, search, setting_stats
 from .tasks import _RUN_COLUMNS, TASKS
+from .tuning import _Progress, evaluate, evaluation_settings, search, setting_stats
 
 # -- the whole benchmark, cached ----------------------------------------------------------------
 
@@ -130,7 +130,7 @@ def fingerprint(config: BenchmarkConfig = STANDARD) -> str:
 
 def _code_hash():
     """SHA-256 of the version and every source file of the package (any change: a new key)."""
-    from . import __version__
+    from .. import __version__
     h = hashlib.sha256(__version__.encode())
     here = Path(__file__).resolve().parent.parent  # the package frictionlib/
     for path in sorted(here.rglob("*.py")):
@@ -248,8 +248,8 @@ def run(config: BenchmarkConfig = STANDARD, progress: Callable[[int, int, str], 
         if hit is not None:
             return hit
     start = time.perf_counter()
-    prog = _Progress(progress, _search_count(config)
-                     + _evaluation_count(config, [(k, 0, 0) for k in config.contenders]) * 4)
+    guess = [(k, 0, 0) for k in config.contenders] * config.evaluated  # revised after the search
+    prog = _Progress(progress, _search_count(config) + _evaluation_count(config, guess))
     result = BenchmarkResult(config, {})
     try:
         for i, condition in enumerate(config.conditions):

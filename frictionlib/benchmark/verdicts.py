@@ -12,8 +12,8 @@ from .. import text
 from ._common import _COST_FLOOR, _COUNT, _GRID, _choice
 from .contenders import CONTENDERS, class_members
 from .runner import BenchmarkResult
-from .search import pareto_mask
 from .tasks import AXES, METRICS
+from .tuning import pareto_mask
 
 # -- 3. fronts and verdicts ---------------------------------------------------------------------
 
@@ -235,8 +235,11 @@ def compare(result: BenchmarkResult, task: str, a: str, b: str, *, sample: str =
     idx = np.vstack([np.arange(n)[None, :], rng.integers(0, n, (result.config.bootstrap, n))])
     ca, cb = (_curves(E, C, idx, grid) for _, E, C in mats)
     # beyond a front's quietest point in a resample E is +inf: a log ratio of ±3 (1000×) stands
-    # for it, so that the percentiles stay finite
-    r = np.clip(np.log10(ca / cb), -3.0, 3.0)
+    # for it, so that the percentiles stay finite; where neither front is that quiet in a
+    # resample, that resample says nothing either way (log ratio 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.clip(np.log10(ca / cb), -3.0, 3.0)
+    r[np.isinf(ca) & np.isinf(cb)] = 0.0
     lo_ci, hi_ci = np.percentile(r[1:], [2.5, 97.5], axis=0)
     share_a, share_b = float(np.mean(hi_ci < 0.0)), float(np.mean(lo_ci > 0.0))
     mean_r = r.mean(axis=1)

@@ -1,9 +1,10 @@
 """Panel of notebook 09 (the compensator benchmark, beyond the thesis).
 
-- :func:`benchmark_panel`: pick a task, a controller, its tuning (rule or best-tuned) and
-  the plant (nominal or one of the robustness cases); one run at encoder phase 0.5 on the
-  benchmark's apparatus, with the position, the error and the voltage, and the metrics of
-  that run beside the table's median over phases for the same cell.
+- :func:`benchmark_panel`: pick a task, a controller, its tuning (the rule or its most accurate
+  setting in sample) and the rig; one evaluation run (scenario 1 of the rig: its encoder phase
+  and drawn plant) with the model identified on that rig, showing the position, the error and
+  the voltage, and the metrics of that run beside the same setting's mean over the evaluation
+  scenarios where the benchmark judged it.
 - :func:`progress_bar`: the progress bar of the benchmark cell.
 """
 
@@ -20,59 +21,62 @@ from .future_work import progress_bar
 
 __all__ = ["benchmark_panel", "DEFAULTS", "progress_bar"]
 
-#: Defaults of :func:`benchmark_panel`: the 1 cm step, PID, rule-tuned, nominal plant.
-DEFAULTS = dict(task="step_1cm", controller="pid", variant="rule-tuned", plant="nominal")
-_PHASE = 0.5
+#: Defaults of :func:`benchmark_panel`: the 1 cm step, PID, the rule, the rig without effects.
+DEFAULTS = dict(task="step_1cm", controller="pid", tuning="rule", rig="none")
+_TUNINGS = ("rule", "most accurate")
+#: Metrics shown per kind of task.
+_SHOWN = {"regulation": ("error", "settling_time", "noise", "saturation"),
+          "tracking": ("error", "reversal_error", "noise", "saturation")}
 
 
 def _dropdown(description, options, value):
+    # the default where the result has it, else its first (a smaller configuration)
+    value = value if value in [v for _, v in options] else options[0][1]
     return widgets.Dropdown(options=options, value=value, description=description,
                             style=dict(description_width="initial"),
                             layout=widgets.Layout(width="420px"))
 
 
-def _table_cell(result, task_key, key, variant, plant):
-    """Median [min–max] of the task's primary metric in the result for this cell, or None."""
+def _table_cell(result, task, key, tuning, rig):
+    """The benchmark's mean error of this setting over the rig's evaluation scenarios."""
     if result is None:
         return None
-    task = bm.TASKS[task_key]
-    if plant == "nominal":
-        runs = result.runs
-    else:
-        if result.robustness is None:
-            return None
-        runs = result.robustness[(result.robustness.case == plant)
-                                 & (result.robustness.rate == result.config.sample_rate)]
-    g = runs[(runs.task == task_key) & (runs.contender == key) & (runs.variant == variant)]
+    p = (study.most_accurate(result, task, key) if tuning == "most accurate"
+         else bm.rule_parameters(key))
+    ev = result.stats("evaluation")
+    g = ev[(ev.task == task) & (ev.contender == key) & (ev.condition == rig)
+           & (ev.model == "identified") & (ev.bandwidth == p["bandwidth"])
+           & (ev.knob == p["knob"])]
     if g.empty:
         return None
-    label, unit, _, never = bm.METRICS[task.primary]
-    return (f"{label} in the table ({len(g)} phases): "
-            + bm.format_spread(g[task.primary].to_numpy(dtype=float), unit, never,
-                               list(g.status)))
+    r = g.iloc[0]
+    if r.diverged:
+        return f"in the benchmark it diverged in {int(r.diverged)} of {int(r.scenarios)} runs"
+    return (f"the benchmark's mean over its {int(r.scenarios)} evaluation scenarios: error "
+            f"{bm.format_value(r.error, 'mm')}, noise {bm.format_value(r.noise, 'V')}")
 
 
 def benchmark_panel(result=None):
-    """Widget: one benchmark run for a chosen task, controller, tuning and plant.
+    """Widget: one benchmark run for a chosen task, controller, tuning and rig.
 
     Parameters
     ----------
     result : BenchmarkResult, optional
         The notebook's benchmark (:func:`frictionlib.studies.compensators.run_benchmark`):
-        supplies the best-tuned parameters and the table medians shown in the status line.
-        Without it only the rule-tuned controllers are offered.
+        supplies the identified models, the most accurate settings and the means shown in the
+        status line. Without it only the rule and the rig without effects are offered (with
+        the thesis's model).
 
     Notes
     -----
-    Controls: task (:data:`frictionlib.benchmark.TASKS`), controller
-    (:data:`~frictionlib.benchmark.CONTENDERS`), tuning ("rule-tuned", "best-tuned"),
-    plant (:data:`~frictionlib.benchmark.MISMATCHES`). Each change runs one simulation
-    (compiled engine: a few tens of ms; the composite path is the longest).
+    Controls: task, controller (:data:`~frictionlib.benchmark.CONTENDERS`), tuning ("rule",
+    "most accurate"), rig (:data:`~frictionlib.benchmark.CONDITIONS` of the result). Each
+    change runs one simulation (compiled engine: a few tens of ms).
 
     Returns
     -------
     (box, update)
-        ``update(task, controller, variant, plant)`` runs, redraws and returns
+        ``update(task, controller, tuning, rig)`` runs, redraws and returns
         :func:`frictionlib.benchmark.task_metrics` of the run plus ``diverged`` (bool).
     """
     cfg = result.config if result is not None else study.CONFIG
@@ -81,56 +85,52 @@ def benchmark_panel(result=None):
     plot.add_line("x", 0, color="C0", label="cart x")
     plot.add_line("e", 1, color="C3", lw=0.8, label="e = x − x_d")
     plot.add_line("u", 2, color="C1", lw=0.6, label="u (applied)")
-    plot.label(0, None, "position [cm]", "benchmark run (encoder phase 0.5)")
+    plot.label(0, None, "position [cm]", "benchmark run (evaluation scenario 1)")
     plot.label(1, None, "error [mm]", None)
     plot.label(2, "time t [s]", "voltage u [V]", None)
     for sign in (1, -1):
         plot.axes[2].axhline(sign * 24.0, color="k", ls=":", lw=0.8)
-    variants = ["rule-tuned"] + (["best-tuned"] if result is not None and
-                                 result.search is not None else [])
+    tunings = list(_TUNINGS) if result is not None else ["rule"]
+    rigs = cfg.conditions if result is not None else ("none",)
     controls = dict(
-        task=_dropdown("task", [(t.label, k) for k, t in bm.TASKS.items()
-                                if k in cfg.tasks], DEFAULTS["task"]),
+        task=_dropdown("task", [(bm.TASKS[k].label, k) for k in cfg.tasks], DEFAULTS["task"]),
         controller=_dropdown("controller", [(bm.CONTENDERS[k].label, k)
                                             for k in cfg.contenders], DEFAULTS["controller"]),
-        variant=choice("tuning", variants, DEFAULTS["variant"]),
-        plant=_dropdown("plant", [(c.label, k) for k, c in bm.MISMATCHES.items()],
-                        DEFAULTS["plant"]),
+        tuning=choice("tuning", tunings, DEFAULTS["tuning"]),
+        rig=_dropdown("rig", [(bm.CONDITIONS[k].label, k) for k in rigs], DEFAULTS["rig"]),
     )
     box = None
 
-    def update(task, controller, variant, plant):
-        if variant == "best-tuned" and (result is None or result.search is None):
-            variant = "rule-tuned"
+    def update(task, controller, tuning, rig):
+        if result is None:
+            tuning, rig = "rule", "none"
         try:
-            run = study.example_run(result, task, controller, variant, plant, _PHASE)
+            run = study.example_run(result, task, controller, tuning, rig)
         except SimulationError as error:
             nan = np.array([np.nan])
             plot.update(x_d=(nan, nan), x=(nan, nan), e=(nan, nan), u=(nan, nan))
             if box is not None:
-                box.status.value = (f"<b>diverged</b>: {error}. Pick another tuning or "
-                                    "plant.")
+                box.status.value = (f"<b>diverged</b>: {error}. Pick another tuning or rig.")
             return {"diverged": True}
         d = run.data
         plot.update(x_d=(d.t, d.x_d * 100), x=(d.t, d.x * 100),
                     e=(d.t, (d.x - d.x_d) * 1e3), u=(d.t, d.u))
-        out = bm.task_metrics(run, bm.TASKS[task])
+        t = bm.TASKS[task]
+        out = bm.task_metrics(run, t)
         out["diverged"] = False
         if box is not None:
-            t = bm.TASKS[task]
             shown = []
-            for name in bm._columns_for(t):
+            for name in _SHOWN[t.kind]:
                 label, unit, _, never = bm.METRICS[name]
                 shown.append(f"{label} {bm.format_value(out[name], unit, never)}")
-            cell = _table_cell(result, task, controller, variant, plant)
-            box.status.value = (f"{bm.CONTENDERS[controller].label}, {variant}, "
-                                f"{bm.MISMATCHES[plant].label}: " + "; ".join(shown)
-                                + (f".<br>{cell}" if cell else
-                                   ".<br>(not in the benchmark's tables: the sweep runs "
-                                   "the best-tuned controllers only)"
+            cell = _table_cell(result, task, controller, tuning, rig)
+            box.status.value = (f"{bm.CONTENDERS[controller].label}, {tuning}, "
+                                f"{bm.CONDITIONS[rig].label}: this run " + "; ".join(shown)
+                                + (f".<br>{cell}." if cell else
+                                   ".<br>(this setting was not judged out of sample)"
                                    if result is not None else "."))
         return out
 
     box = panel(controls, update, plot,
-                title="Benchmark: task, controller, tuning and plant")
+                title="Benchmark: task, controller, tuning and rig")
     return box, update

@@ -1,4 +1,4 @@
-"""Running settings on scenarios, fronts and the search with an equal budget (items 3, 4)."""
+"""Running settings on scenarios, their means, and the search with an equal budget (items 3, 4)."""
 
 from __future__ import annotations
 
@@ -291,8 +291,35 @@ def search(config: BenchmarkConfig, identified: Mapping[str, Identified],
     return runs, pd.DataFrame(log)
 
 
+def _thinned(settings, noise, n):
+    """At most ``n`` of ``settings``, evenly spaced in their order of ``noise`` (both ends
+    kept)."""
+    order = sorted(settings, key=lambda s: (noise.get(s, math.inf), s))
+    if len(order) <= n:
+        return order
+    picks = sorted({int(round(i)) for i in np.linspace(0, len(order) - 1, n)})
+    return [order[i] for i in picks]
+
+
+def _most_accurate(stats, key):
+    """Each task's most accurate setting of a contender in ``stats`` (ties: the quieter)."""
+    out = set()
+    for _, g in stats[stats.contender == key].groupby("task", sort=False):
+        ok = g.dropna(subset=["error"])
+        if not ok.empty:
+            best = ok.sort_values(["error", "noise"], kind="stable").iloc[0]
+            out.add((float(best.bandwidth), float(best.knob)))
+    return out
+
+
 def evaluation_settings(tuning: pd.DataFrame, config: BenchmarkConfig) -> list[tuple]:
-    """The settings judged out of sample: every setting on an in-sample front, and the rule's.
+    """The settings judged out of sample: ``config.evaluated`` per contender where it has as
+    many (the same number for every contender).
+
+    Always the rule's and each task's most accurate setting in sample; the rest of the number
+    from the contender's other settings on any task's in-sample front (against noise or
+    effort), evenly spaced from the quietest to the noisiest by the mean over tasks of
+    log10 of the noise, so the front is judged along its whole length.
 
     Returns
     -------
@@ -301,11 +328,16 @@ def evaluation_settings(tuning: pd.DataFrame, config: BenchmarkConfig) -> list[t
     """
     stats = setting_stats(tuning)
     on = stats[stats.on_front_noise | stats.on_front_effort]
+    logn = stats.assign(_l=np.log10(stats.noise)).groupby(
+        ["contender", "bandwidth", "knob"])._l.mean()
     out = []
     for key in config.contenders:
-        chosen = {(float(b), float(k)) for b, k in
-                  zip(on[on.contender == key].bandwidth, on[on.contender == key].knob)}
-        chosen.add((1.0, CONTENDERS[key].knob_rule))
+        must = {(1.0, CONTENDERS[key].knob_rule)} | _most_accurate(stats, key)
+        cands = {(float(b), float(k)) for b, k in
+                 zip(on[on.contender == key].bandwidth, on[on.contender == key].knob)} - must
+        noise = {(float(b), float(k)): float(v) for (c, b, k), v in logn.items() if c == key}
+        room = max(0, config.evaluated - len(must))
+        chosen = must | set(_thinned(cands, noise, room) if room else ())
         out += [(key, b, k) for b, k in sorted(chosen)]
     return out
 
