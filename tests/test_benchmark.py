@@ -471,3 +471,18 @@ def test_cli_quick_configuration_is_small():
     assert runner._search_count(q) < runner._search_count(s) / 4
     assert len(q.tasks) < len(s.tasks) and len(q.conditions) < len(s.conditions)
     assert set(s.models) == set(bm.MODEL_SOURCES) and set(s.conditions) == set(bm.CONDITIONS)
+
+
+def test_the_cache_key_leaves_out_only_what_the_benchmark_never_imports():
+    # runner._ABOVE is skipped by the code hash: no module of the benchmark may import it
+    import ast
+    import pathlib
+    here = pathlib.Path(bm.__file__).parent
+    for path in here.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level >= 2:
+                top = (node.module or "").split(".")[0]
+                names = [top] if top else [a.name for a in node.names]
+                for name in names:
+                    assert name not in runner._ABOVE and f"{name}.py" not in runner._ABOVE, \
+                        (path.name, name)

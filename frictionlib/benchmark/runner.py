@@ -128,12 +128,21 @@ def fingerprint(config: BenchmarkConfig = STANDARD) -> str:
     return hashlib.sha256(text_.encode()).hexdigest()
 
 
+#: Parts of the package above the benchmark in the layers (docs/architecture.md): the benchmark
+#: imports none of them, so no change to them can change its numbers, and editing a panel or a
+#: notebook's study does not throw the cache away.
+_ABOVE = ("studies", "panels", "exercises", "widgets.py", "course.py", "cli.py")
+
+
 def _code_hash():
-    """SHA-256 of the version and every source file of the package (any change: a new key)."""
+    """SHA-256 of the version and every source file of the package the benchmark's numbers can
+    depend on (all but :data:`_ABOVE`; any change: a new key)."""
     from .. import __version__
     h = hashlib.sha256(__version__.encode())
     here = Path(__file__).resolve().parent.parent  # the package frictionlib/
     for path in sorted(here.rglob("*.py")):
+        if path.relative_to(here).parts[0] in _ABOVE:
+            continue
         h.update(str(path.relative_to(here)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()
@@ -243,6 +252,9 @@ def run(config: BenchmarkConfig = STANDARD, progress: Callable[[int, int, str], 
     """
     if not isinstance(config, BenchmarkConfig):
         raise ValueError(f"run: config = {config!r} is not a BenchmarkConfig")
+    # the key of the code as it is now, at the start: a file edited while this runs must not
+    # give these numbers the key of the edited code
+    key, path = _cache_key(config), cache_path(config)
     if cache:
         hit = _cached(config)
         if hit is not None:
@@ -266,9 +278,9 @@ def run(config: BenchmarkConfig = STANDARD, progress: Callable[[int, int, str], 
         return result
     result.elapsed = time.perf_counter() - start
     if cache:
-        _MEMORY[_cache_key(config)] = result
+        _MEMORY[key] = result
         try:
-            save_result(result, cache_path(config))
+            save_result(result, path)
         except OSError:
             pass  # a read-only cache folder: the result is still returned (and kept in memory)
     return result

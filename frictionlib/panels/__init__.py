@@ -15,7 +15,7 @@ argument name (with their ranges, for the tests).
   live C-O-A-L gain map).
 - :mod:`frictionlib.panels.new_controller`: notebook 07 (poles, γ, h, l, sensing).
 - :mod:`frictionlib.panels.future_work`: notebook 08 (model mismatch, observer integrator).
-- :mod:`frictionlib.panels.benchmark`: notebook 09 (task, controller, tuning, plant).
+- :mod:`frictionlib.panels.benchmark`: notebook 09 (task, controller, tuning, rig).
 
 The contract every panel keeps (checked over :data:`ALL` by ``tests/test_panels.py``):
 it builds with its defaults; every control at both ends of its range runs
@@ -152,7 +152,7 @@ ALL = {s.name: s for s in (
           "08_conclusions_and_future_work.ipynb", "sample_rate", {"sample_rate", "sensing"},
           "INTEGRATOR_DEFAULTS"),
     _spec("benchmark", "benchmark", "benchmark_panel", "09_compensator_benchmark.ipynb",
-          "controller", {"task", "controller", "variant", "plant"}, "DEFAULTS"),
+          "controller", {"task", "controller", "tuning", "rig"}, "DEFAULTS"),
 )}
 
 
