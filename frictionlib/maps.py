@@ -132,7 +132,8 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
              block: int = 256, engine: str = "auto",
              progress: Callable[[int, int], object] | None = None,
              max_record_bytes: float | None = None, rig: Rig | None = None,
-             plants: Sequence[PlantSample] | None = None) -> pd.DataFrame:
+             plants: Sequence[PlantSample] | None = None, executor: Any = None,
+             chunk_size: int | None = None) -> pd.DataFrame:
     """Regulator metrics over a grid of controller parameters.
 
     Parameters
@@ -184,6 +185,13 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
         Plants drawn from a :class:`~frictionlib.distributions.PlantDistribution`: each
         grid point runs on every plant (and every phase); the medians and spreads are over
         all of them. Replaces ``plant_friction`` and ``rig`` (give one or the other).
+    executor : dask.distributed.Client, concurrent.futures.Executor or str, optional
+        Where each block's runs go, in chunks of ``chunk_size`` scenarios: passed to
+        :func:`frictionlib.simulate_batch` (``frictionlib.simulation.distributed``; the same
+        map, bit for bit). The metrics are computed here from the records sent back, so a
+        block still bounds this process's memory. None (default): this process.
+    chunk_size : int, optional
+        Scenarios per chunk on the executor (default: see :func:`frictionlib.simulate_batch`).
 
     Returns
     -------
@@ -235,6 +243,7 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
     if not phase_list:
         raise ValueError("gain_map: phases is empty")
     sensings = [sensing.replace(encoder_phase=p) for p in phase_list]
+    variants: list[tuple[Sensing, Any]]  # (sensing, drawn plant or None)
     if plants is not None:
         plants = list(plants)
         if not plants:
@@ -276,7 +285,8 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
                                      sensing=[variants[j][0] for _, j in chunk],
                                      friction=friction, cart=cart, record_every=record_every,
                                      engine=engine, errors="return",
-                                     max_record_bytes=max_record_bytes, **plant_kw)
+                                     max_record_bytes=max_record_bytes, executor=executor,
+                                     chunk_size=chunk_size, **plant_kw)
             metrics_of_block = [None if isinstance(r, SimulationError) else
                                 _run_metrics(r, window) for r in results]
             for (i, _), m in zip(chunk, metrics_of_block):

@@ -9,6 +9,8 @@ scenario the kernel does not contain, the compiled kernel
 
 from __future__ import annotations
 
+import contextlib
+import numbers
 import pathlib
 
 import numpy as np
@@ -190,8 +192,14 @@ def _result(prepared, i, record, settings, interrupt=None):
                                    case.plant_friction, case.plant), settings)
 
 
-def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=False):
+def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=False,
+               executor=None, chunk_size=None):
     """Run every scenario: the kernel's together, then the Python loop's one by one.
+
+    With an ``executor`` the kernel's scenarios go to it in chunks
+    (:func:`frictionlib.simulation.distributed.run_chunks`: their records arrive as
+    DataFrames, a lost chunk's as :class:`~frictionlib.simulation.distributed.WorkerLost`);
+    the Python loop's stay in this process.
 
     Returns ``(records, interrupt, partial_ids)``: per scenario its record (a dict of
     arrays), its SimulationError, or None if it had not started; the KeyboardInterrupt that
@@ -204,7 +212,9 @@ def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=Fal
     running = []  # the scenarios being run when a Ctrl-C lands
     try:
         kernel_ids = [i for i, c in enumerate(cases) if c.engine == "compiled"]
-        if kernel_ids:
+        if kernel_ids and executor is not None:
+            _run_on_executor(prepared, kernel_ids, records, executor, chunk_size, progress)
+        elif kernel_ids:
             _run_in_kernel(prepared, kernel_ids, records, running, external_force, progress)
         python_ids = [i for i, c in enumerate(cases) if c.engine != "compiled"]
         for done, i in enumerate(python_ids, 1):
@@ -237,6 +247,17 @@ def _run_in_kernel(prepared, ids, records, running, external_force, progress):
                                               prepared.record_every, progress)):
         records[i] = r
     running.clear()
+
+
+def _run_on_executor(prepared, ids, records, executor, chunk_size, progress):
+    """The scenarios ``ids`` in chunks on ``executor``; each controller reset here first (an
+    error in ``reset`` is reported as in a local run, before anything is sent)."""
+    from .distributed import run_chunks
+
+    for i in ids:
+        _call_controller(prepared.cases[i].controller, "reset", (prepared.dt,), prepared.owner,
+                         prepared.state)
+    run_chunks(prepared, ids, records, executor, chunk_size, progress)
 
 
 def _run_in_python(prepared, i, records, running, external_force, raise_errors):
@@ -312,7 +333,7 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
                    cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
                    max_substep=DEFAULT_MAX_SUBSTEP, record_every=1, progress=None,
                    engine="auto", errors="raise", max_record_bytes=None, rig=None,
-                   plant_cart=None):
+                   plant_cart=None, executor=None, chunk_size=None):
     """Run N scenarios (one per controller), in parallel on all cores where possible.
 
     Scenarios whose pieces are all built in run in the compiled kernel of
@@ -360,6 +381,17 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
         Memory the whole batch may take [bytes]; default :func:`memory_limit`.
         Above it the call refuses to start (ValueError with the size, the
         limit and the ways out: ``record_every``, fewer scenarios per call).
+    executor : dask.distributed.Client, concurrent.futures.Executor or str, optional
+        Run the compiled kernel's scenarios there, in chunks of ``chunk_size``
+        (:mod:`frictionlib.simulation.distributed`; a string is a dask scheduler's
+        address, ``"tcp://host:8786"``, connected for this call and closed after it).
+        The records are identical to the local run's, bit for bit, and in order;
+        ``progress`` is then called after each chunk (``unit="scenarios"``). Scenarios
+        the kernel cannot run (a learner's controller) still run here. A dask Client
+        needs ``pip install 'frictionlib[distributed]'``. None (default): this process.
+    chunk_size : int, optional
+        Scenarios per chunk sent to the executor (≥ 1); default two chunks per
+        worker thread, at most :data:`~frictionlib.simulation.distributed.MAX_CHUNK`.
 
     Returns
     -------
@@ -370,7 +402,13 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
     SimulationInterrupted
         Ctrl-C or the stop button: ``.partial`` is the list so far, per
         scenario its result (those cut short have ``settings["interrupted"]``
-        True), its SimulationError, or None if it had not started.
+        True), its SimulationError, or None if it had not started. On an
+        executor the chunks not finished are cancelled (their scenarios None).
+    frictionlib.simulation.distributed.WorkerLost
+        On an executor, after every other chunk finished: the worker holding some
+        scenarios died twice (its chunk was sent again once). ``.scenarios`` names
+        them; ``.partial`` is the list with None in their places (a diverged
+        scenario's entry its SimulationError, whatever ``errors``).
 
     Examples
     --------
@@ -386,29 +424,103 @@ def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, 
         raise ValueError("simulate_batch: no controllers given")
     if errors not in ("raise", "return"):
         raise ValueError(f"simulate_batch: errors = {errors!r}: expected 'raise' or 'return'")
+    _check_chunk_size(chunk_size, executor)
     prepared = prepare("simulate_batch", controllers, reference, duration, sample_rate,
                        sensing, friction, cart, plant_friction, initial_state=initial_state,
                        max_substep=max_substep, record_every=record_every, engine=engine,
                        max_record_bytes=max_record_bytes, rig=rig, plant_cart=plant_cart)
-    records, interrupt, partial_ids = _run_cases(prepared, progress=progress)
+    with _executor_for(executor) as pool:
+        records, interrupt, partial_ids = _run_cases(prepared, progress=progress,
+                                                     executor=pool, chunk_size=chunk_size)
+    lost = _lost_scenarios(records, executor)
     failed = [(r.t, i) for i, r in enumerate(records) if isinstance(r, SimulationError)]
-    if failed and errors == "raise" and interrupt is None:
+    if failed and errors == "raise" and interrupt is None and not lost:
         raise _in_scenario(records[min(failed)[1]], min(failed)[1])
-    results = []
-    for i, record in enumerate(records):
-        if record is None or isinstance(record, SimulationError):
-            results.append(None if record is None else _in_scenario(record, i))
-            continue
-        results.append(_result(prepared, i, record, prepared.settings(i, batch_index=i),
-                               interrupt if i in partial_ids else None))
-        records[i] = None  # the record's arrays are in the frame now
+    lost_error = _worker_lost(records, lost) if lost else None
+    results = _batch_results(prepared, records, interrupt, partial_ids)
     if interrupt is not None:
         finished = sum(r is not None and i not in partial_ids for i, r in enumerate(results))
-        raise SimulationInterrupted(
-            _interrupted("simulate_batch", interrupt, prepared.duration,
-                         prepared.sample_rate).replace(
+        if executor is not None and not partial_ids:
+            message = (f"simulate_batch was interrupted (Ctrl-C or the stop button): {finished} "
+                       f"of {len(results)} scenarios finished, the chunks not finished on the "
+                       "executor were cancelled; the list is this exception's .partial (None "
+                       "where a scenario did not finish; in a notebook: import sys; "
+                       "sys.last_value.partial)")
+        else:
+            message = _interrupted("simulate_batch", interrupt, prepared.duration,
+                                   prepared.sample_rate).replace(
                 " samples run)", f" samples run in the scenario(s) then running; {finished} of "
-                f"{len(results)} scenarios finished)"), results) from None
+                f"{len(results)} scenarios finished)")
+        raise SimulationInterrupted(message, results) from None
+    if lost_error is not None:
+        lost_error.partial = results
+        raise lost_error
+    return results
+
+
+def _check_chunk_size(chunk_size, executor):
+    if chunk_size is None:
+        return
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral) \
+            or chunk_size < 1:
+        raise ValueError(f"simulate_batch: chunk_size = {chunk_size!r} must be an integer >= 1 "
+                         "(scenarios per chunk sent to the executor) or None")
+    if executor is None:
+        raise ValueError("simulate_batch: chunk_size is the size of the chunks sent to an "
+                         "executor; give executor=... too, or leave chunk_size out")
+
+
+@contextlib.contextmanager
+def _executor_for(executor):
+    """The executor checked (None stays None); a scheduler's address connected for the call."""
+    if executor is None:
+        yield None
+        return
+    from .distributed import check_executor
+
+    pool = check_executor(executor)
+    try:
+        yield pool
+    finally:
+        if pool is not executor:  # connected here to an address: closed here
+            pool.close()
+
+
+def _lost_scenarios(records, executor):
+    if executor is None:
+        return []
+    from .distributed import WorkerLost
+
+    return [i for i, r in enumerate(records) if isinstance(r, WorkerLost)]
+
+
+def _worker_lost(records, lost):
+    """The WorkerLost simulate_batch raises: the first lost chunk's sentence, all the lost."""
+    from .distributed import WorkerLost
+
+    first = records[lost[0]]
+    chunks = len({id(records[i]) for i in lost})
+    more = f" ({chunks} chunks lost, {len(lost)} scenarios)" if chunks > 1 else ""
+    return WorkerLost(f"{first}{more}; the other {len(records) - len(lost)} scenarios finished: "
+                      "the list is this exception's .partial (None at the scenarios lost, "
+                      "listed in .scenarios)", lost)
+
+
+def _batch_results(prepared, records, interrupt, partial_ids):
+    """simulate_batch's list: per scenario its SimulationResult, its SimulationError (named
+    "scenario i") or None (not run, or lost with its worker)."""
+    results = []
+    for i, record in enumerate(records):
+        if isinstance(record, SimulationError):
+            results.append(_in_scenario(record, i))
+        elif isinstance(record, pd.DataFrame):  # built by an executor's worker
+            results.append(SimulationResult(record, prepared.settings(i, batch_index=i)))
+        elif isinstance(record, dict):
+            results.append(_result(prepared, i, record, prepared.settings(i, batch_index=i),
+                                   interrupt if i in partial_ids else None))
+        else:  # None, or a WorkerLost
+            results.append(None)
+        records[i] = None  # the record's arrays are in the frame now
     return results
 
 
