@@ -16,7 +16,7 @@ thread each (``frictionlib.simulation.distributed.connect``):
    of ``--block`` scenarios per ``simulate_batch`` call (each block's records are reduced to
    their steady-state error and dropped, so memory stays at one block). Its progress goes to
    stderr (``text_progress``). Per controller: the median and 95th percentile of the
-   steady-state error |e_ss| [µm] over the last half second, the fraction within 1 mm
+   steady-state error |e_ss| [µm] over the last quarter second, the fraction within 1 mm
    (10 % of the step), the fraction that diverged; and the study's throughput.
 
 The full benchmark of ``frictionlib.benchmark`` (its tasks and contenders) is being rewritten
@@ -74,7 +74,7 @@ DISTRIBUTION = PlantDistribution(friction=Spread(0.2), viscous=Spread(0.2),
                                  bristles=Spread(0.2), mass=Spread(0.1), delay=(0.0, 1e-3))
 SENSING = Sensing.quantised()
 #: Steady-state window at the end of each run [s].
-WINDOW = 0.5
+WINDOW = 0.25
 #: A run ends "on target" within this steady-state error [m]: 10 % of the step.
 TOLERANCE = 1e-3
 
@@ -131,8 +131,11 @@ def _errors(results):
     return out
 
 
-def study(client, n, block, chunk, seed=2):
-    """The study of n scenarios: per controller the spread of |e_ss| over the same plants."""
+def study(client, n, block, chunk, seed=2, save=None):
+    """The study of n scenarios: per controller the spread of |e_ss| over the same plants.
+
+    ``save(summary)`` after each block (the report so far survives a stop).
+    """
     per = n // len(CONTROLLERS)
     plants = DISTRIBUTION.sample(per, seed)
     show = text_progress(every=5.0)
@@ -144,12 +147,20 @@ def study(client, n, block, chunk, seed=2):
             errors[kind].append(_errors(results))
             done += len(results)
             show(done, per * len(CONTROLLERS), "scenarios")
+            if save is not None:
+                save(_summary(client, errors, done, per, block, chunk, wall0, cpu0))
+    return _summary(client, errors, done, per, block, chunk, wall0, cpu0)
+
+
+def _summary(client, errors, done, per, block, chunk, wall0, cpu0):
     wall, cpu = time.perf_counter() - wall0, _cpu(client) - cpu0
-    out = dict(scenarios=per * len(CONTROLLERS), plants=per, block=block, chunk=chunk,
-               wall_s=wall, cpu_s=cpu, per_s=per * len(CONTROLLERS) / wall,
-               per_s_per_core=per * len(CONTROLLERS) / wall / sum(client.nthreads().values()),
-               tolerance_m=TOLERANCE, controllers={})
+    out = dict(scenarios=done, planned=per * len(CONTROLLERS), plants=per, block=block,
+               chunk=chunk, wall_s=wall, cpu_s=cpu, per_s=done / wall,
+               per_s_per_core=done / wall / sum(client.nthreads().values()),
+               tolerance_m=TOLERANCE, duration_s=RUN["duration"], controllers={})
     for kind, parts in errors.items():
+        if not parts:
+            continue
         e = np.concatenate(parts)
         ok = e[np.isfinite(e)]
         out["controllers"][kind] = dict(
@@ -170,7 +181,8 @@ def markdown(report):
     lines = [f"Measured by `python benchmarks/distributed.py` on {head['cores']} cores "
              f"(load average {head['load']:.1f} at the start: the machine is shared, so wall "
              f"times are noisy), a LocalCluster of {head['workers']} workers × 1 thread; each "
-             f"scenario {RUN['duration']:g} s at {RUN['sample_rate']:g} Hz.", "",
+             f"scenario {head.get('duration_s', RUN['duration']):g} s at "
+             f"{RUN['sample_rate']:g} Hz.", "",
              "| run | chunk | scenarios | wall [s] | CPU [s] | scenarios/s | per core | "
              "overhead (wall) | overhead (CPU) |", "|---|---|---|---|---|---|---|---|---|"]
     for r in report["throughput"]:
@@ -180,8 +192,11 @@ def markdown(report):
                      f"{r['wall_overhead']:+.0%} | {r['cpu_overhead']:+.0%} |")
     s = report.get("study")
     if s:
-        lines += ["", f"The study: {s['scenarios']:,} scenarios ({s['plants']:,} drawn plants × "
-                  f"{len(s['controllers'])} controllers) in {s['wall_s'] / 60:.1f} min, "
+        stopped = (f" (stopped after {s['scenarios']:,} of {s['planned']:,})"
+                   if s["scenarios"] < s["planned"] else "")
+        lines += ["", f"The study: {s['scenarios']:,} scenarios{stopped} ({s['plants']:,} drawn "
+                  f"plants × {len(s['controllers'])} controllers, each run {s['duration_s']:g} s) "
+                  f"in {s['wall_s'] / 60:.1f} min, "
                   f"{s['per_s']:,.0f} scenarios/s ({s['per_s_per_core']:,.0f} per core), in "
                   f"blocks of {s['block']:,}, chunks of {s['chunk']:,}.", "",
                   "| controller | median abs e_ss [µm] | 95th percentile [µm] | "
@@ -205,6 +220,8 @@ def write_docs(text, path=DOCS):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--duration", type=float, default=RUN["duration"],
+                        help="length of each run [s] (the last WINDOW s are the steady state)")
     parser.add_argument("--scenarios", type=int, default=4000)
     parser.add_argument("--chunks", type=int, nargs="+", default=[250, 1000, 2000])
     parser.add_argument("--study", type=int, default=100_000)
@@ -214,19 +231,27 @@ def main(argv=None):
     parser.add_argument("--from-json", type=pathlib.Path)
     parser.add_argument("--docs", action="store_true")
     args = parser.parse_args(argv)
+    RUN["duration"] = args.duration
+    if args.duration <= 2 * WINDOW:
+        raise SystemExit(f"--duration {args.duration} s: give more than {2 * WINDOW} s (twice "
+                         "the steady-state window)")
     if args.from_json:
         report = json.loads(args.from_json.read_text())
     else:
         report = dict(machine=dict(cores=os.cpu_count(), load=os.getloadavg()[0],
-                                   workers=args.workers))
+                                   workers=args.workers, duration_s=args.duration))
         with connect(workers=args.workers) as client:
             print(f"workers: {sorted(s['pid'] for s in client.run(kernel_status).values())}",
                   file=sys.stderr)
             report["throughput"] = throughput(client, args.scenarios, args.chunks)
+            args.json.write_text(json.dumps(report, indent=1) + "\n")
             print(markdown(report), file=sys.stderr)
             if args.study:
-                report["study"] = study(client, args.study, args.block, args.chunk)
-        args.json.write_text(json.dumps(report, indent=1) + "\n")
+                def save(summary):
+                    report["study"] = summary
+                    args.json.write_text(json.dumps(report, indent=1) + "\n")
+
+                save(study(client, args.study, args.block, args.chunk, save=save))
     text = markdown(report)
     print(text)
     if args.docs:
