@@ -27,6 +27,7 @@ computes every reference value, so it can be read from it.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import logging
 import math
@@ -38,8 +39,12 @@ import sys
 import tempfile
 import time
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+from . import sandbox
 
 __all__ = [
     "checkout_root", "strip_notebook", "notebook_title", "handout", "HandoutResult",
@@ -531,7 +536,8 @@ def run_handout(args):
 # The grader
 # --------------------------------------------------------------------------------------
 
-def find_submissions(folder, student=None):
+def find_submissions(folder: str | os.PathLike, student: str | None = None
+                     ) -> list[tuple[str, Path]]:
     """``[(student, path)]`` of every notebook in a submissions folder.
 
     Layout: ``folder/STUDENT/*.ipynb`` (one folder per student, as learning systems
@@ -562,6 +568,16 @@ def find_submissions(folder, student=None):
     return found
 
 
+def _own_files(folder, path, student):
+    """What of the submissions folder belongs to this submission: its student's folder,
+    the whole folder (``--student``), or the notebook file alone (``STUDENT.ipynb``)."""
+    folder = Path(folder)
+    if student:
+        return folder
+    rel = path.relative_to(folder)
+    return folder / rel.parts[0] if len(rel.parts) > 1 else path
+
+
 @dataclass(frozen=True)
 class Execution:
     """One re-execution of a submission.
@@ -571,7 +587,7 @@ class Execution:
     answers : dict or None
         :func:`frictionlib.exercises.answers` at the end, or None when not obtained.
     errors : tuple of str
-        Cells that raised, as sentences.
+        Cells that raised, as sentences (and, in the sandbox, the limit each hit).
     timed_out : str
         Empty, or a sentence saying where the time limit stopped the notebook.
     seconds : float
@@ -613,12 +629,89 @@ def _kernel_env():
     return env
 
 
-def execute_notebook(nb, timeout=120.0):
+#: Why a kernel ended, by the signal that ended it (the sandbox's limits send the first two).
+_KERNEL_SIGNALS = {
+    24: "it used up its CPU time (SIGXCPU)",
+    25: "it wrote a file over the size limit (SIGXFSZ)",
+    9: "it was killed (SIGKILL: out of memory, or stopped from outside)",
+    11: "it crashed (SIGSEGV)",
+    6: "it aborted (SIGABRT)",
+}
+
+
+def _death(client):
+    """The sentence for a kernel that died, with the signal or status it ended with."""
+    process = getattr(getattr(client.km, "provisioner", None), "process", None)
+    code = process.poll() if process is not None else None
+    if code is not None and code < 0:
+        why = _KERNEL_SIGNALS.get(-code, f"signal {-code}")
+    elif code is not None:
+        why = f"it exited with status {code}"
+    else:
+        why = "it crashed Python or used up the memory"
+    return f"the kernel died: {why}"
+
+
+def _run_cells(client, cells, deadline, timeout):
+    """Execute the code cells in order until the deadline: (errors, timed_out)."""
+    from jupyter_core.utils import run_sync
+    from nbclient.exceptions import CellTimeoutError
+
+    errors, timed_out = [], ""
+    for index, cell in enumerate(cells):
+        if cell.cell_type != "code":
+            continue
+        remaining = deadline - time.monotonic()
+        where = f"cell {index + 1}, \"{_first_line(cell.source)}\""
+        if remaining <= 0:
+            timed_out = f"did not finish within {timeout:g} s (stopped before {where})"
+            break
+        client.timeout = max(1, math.ceil(remaining))
+        try:
+            client.execute_cell(cell, index)
+        except CellTimeoutError:
+            timed_out = f"did not finish within {timeout:g} s (stopped in {where})"
+            run_sync(client.km.interrupt_kernel)()
+            break
+        for output in cell.get("outputs", []):
+            if output.output_type == "error":
+                evalue = f": {output.evalue}" if output.evalue else ""
+                errors.append(f"cell {index + 1} (\"{_first_line(cell.source)}\") "
+                              f"raised {output.ename}{evalue}")
+    return errors, timed_out
+
+
+def _read_answers(client, record, index, interrupted):
+    """Run the answer-record cell; the answers it printed, or None."""
+    from nbclient.exceptions import CellTimeoutError
+
+    client.timeout = 30
+    # After an interrupt the kernel may still be flushing the stopped cell's messages, and
+    # the first request's output can be lost: try twice.
+    for _attempt in range(2):
+        if interrupted:
+            time.sleep(1.0)
+        try:
+            client.execute_cell(record, index)
+        except CellTimeoutError:
+            return None
+        text = "".join(o.get("text", "") for o in record.outputs if o.output_type == "stream")
+        if _MARK in text:
+            try:
+                return json.loads(text.split(_MARK)[1])
+            except ValueError:
+                return None
+    return None
+
+
+def execute_notebook(nb: Any, timeout: float = 120.0, cwd: str | os.PathLike | None = None
+                     ) -> Execution:
     """Run a notebook top to bottom in a fresh kernel within ``timeout`` seconds in all.
 
     The stored outputs are discarded first; errors in cells do not stop the run (each is
     reported). When the time is up, the kernel is interrupted and the answers checked so
-    far are still read.
+    far are still read. This runs the notebook with the caller's rights: the grader
+    calls it inside the sandbox (:func:`grade`).
 
     Parameters
     ----------
@@ -626,6 +719,8 @@ def execute_notebook(nb, timeout=120.0):
     timeout : float
         Seconds for the whole notebook, kernel start included (reading the answers after
         an interrupt takes a few seconds more).
+    cwd : path, optional
+        The kernel's working directory; default a new temporary folder.
 
     Returns
     -------
@@ -640,66 +735,137 @@ def execute_notebook(nb, timeout=120.0):
     ('cell 1 ("1/0") raised ZeroDivisionError: division by zero',)
     """
     import nbformat
-    from jupyter_core.utils import run_sync
     from nbclient import NotebookClient
-    from nbclient.exceptions import CellTimeoutError, DeadKernelError
+    from nbclient.exceptions import DeadKernelError
 
-    if timeout <= 0:
+    if not timeout > 0:
         raise ValueError(f"timeout must be positive seconds, got {timeout}")
     logging.getLogger("asyncio").addFilter(_ORPHAN_FILTER)  # idempotent
     nb = strip_notebook(nb)
     record = nbformat.v4.new_code_cell(_RECORD_CELL)
     nb.cells.append(record)  # nbclient stores each executed cell back into nb.cells
     start = time.monotonic()
-    deadline = start + timeout
     errors, timed_out, answers = [], "", None
-    with tempfile.TemporaryDirectory() as cwd:
+    with tempfile.TemporaryDirectory() as scratch:
+        cwd = str(cwd) if cwd is not None else scratch
         client = NotebookClient(nb, timeout=max(1, int(timeout)), kernel_name="python3",
                                 allow_errors=True, startup_timeout=max(10, int(timeout)),
                                 resources={"metadata": {"path": cwd}})
         try:
-            with client.setup_kernel(env=_kernel_env(), cwd=cwd, stderr=subprocess.DEVNULL):
-                for index, cell in enumerate(nb.cells[:-1]):
-                    if cell.cell_type != "code":
-                        continue
-                    remaining = deadline - time.monotonic()
-                    if remaining <= 0:
-                        timed_out = (f"did not finish within {timeout:g} s (stopped before "
-                                     f"cell {index + 1}, \"{_first_line(cell.source)}\")")
-                        break
-                    client.timeout = max(1, math.ceil(remaining))
-                    try:
-                        client.execute_cell(cell, index)
-                    except CellTimeoutError:
-                        timed_out = (f"did not finish within {timeout:g} s (stopped in cell "
-                                     f"{index + 1}, \"{_first_line(cell.source)}\")")
-                        run_sync(client.km.interrupt_kernel)()
-                        break
-                    for output in cell.get("outputs", []):
-                        if output.output_type == "error":
-                            errors.append(f"cell {index + 1} (\"{_first_line(cell.source)}\") "
-                                          f"raised {output.ename}: {output.evalue}")
-                client.timeout = 30
-                # After an interrupt the kernel may still be flushing the stopped cell's
-                # messages, and the first request's output can be lost: try twice.
-                for _attempt in range(2):
-                    if timed_out:
-                        time.sleep(1.0)
-                    try:
-                        client.execute_cell(record, len(nb.cells) - 1)
-                    except CellTimeoutError:
-                        break
-                    text = "".join(o.get("text", "") for o in record.outputs
-                                   if o.output_type == "stream")
-                    if _MARK in text:
-                        try:
-                            answers = json.loads(text.split(_MARK)[1])
-                        except ValueError:
-                            answers = None
-                        break
-        except DeadKernelError:
-            errors.append("the kernel died (the notebook crashed Python or used up the memory)")
+            with client.setup_kernel(env=_kernel_env(), cwd=cwd, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL):
+                try:
+                    errors, timed_out = _run_cells(client, nb.cells[:-1], start + timeout,
+                                                   timeout)
+                    answers = _read_answers(client, record, len(nb.cells) - 1,
+                                            bool(timed_out))
+                except DeadKernelError:
+                    errors.append(_death(client))
+        except DeadKernelError:  # while starting or shutting down
+            errors.append("the kernel died (it crashed Python or used up the memory)")
+        except RuntimeError as exc:  # e.g. "Kernel didn't respond in N seconds"
+            errors.append(f"the kernel did not start: {exc}")
     return Execution(answers, tuple(errors), timed_out, time.monotonic() - start)
+
+
+# --------------------------------------------------------------------------------------
+# One submission in its sandbox
+# --------------------------------------------------------------------------------------
+
+#: What the runner inside the sandbox prints around its result.
+_RESULT = "<<frictionlib-result>>"
+
+
+def _seed_numba_cache(target):
+    """Copy the instructor's compiled kernels (``__pycache__/*.nbi, *.nbc`` of this package,
+    read-only in the sandbox) to where numba looks with ``NUMBA_CACHE_DIR=target``.
+
+    numba names that folder after the source folder (its name and a SHA-1 of its path);
+    files whose source is gone (an old module's) are left out. Without this, every
+    sandboxed kernel would compile the engine again (seconds per notebook).
+    """
+    import hashlib
+
+    package = Path(__file__).resolve().parent
+    for cache in package.rglob("__pycache__"):
+        source = cache.parent
+        files = [f for f in cache.iterdir() if f.suffix in (".nbi", ".nbc")
+                 and (source / (f.name.split(".")[0] + ".py")).is_file()]
+        if not files:
+            continue
+        dest = Path(target) / f"{source.name}_{hashlib.sha1(str(source).encode()).hexdigest()}"
+        dest.mkdir(parents=True, exist_ok=True)
+        for f in files:
+            shutil.copy2(f, dest / f.name)
+
+
+def _runner_main(stdin=None, stdout=None):
+    """``python -m frictionlib.course --run``: the grader's runner (inside the sandbox).
+
+    Reads a job (JSON: the notebook, the time limit, where the submission's own files
+    are and which sub-folder the notebook is in) from ``stdin``, copies those files into
+    a throw-away folder, runs :func:`execute_notebook` there and prints its
+    :class:`Execution` as JSON between :data:`_RESULT` marks.
+    """
+    import nbformat
+
+    job = json.loads((stdin or sys.stdin).read())
+    stdout = stdout or sys.stdout
+    with tempfile.TemporaryDirectory(prefix="submission-") as work:
+        source = Path(job["files"])
+        try:
+            if source.is_dir():
+                shutil.copytree(source, work, dirs_exist_ok=True)
+            elif source.is_file():
+                shutil.copy2(source, work)
+        except OSError as exc:
+            stdout.write(_RESULT + json.dumps(dataclasses.asdict(Execution(
+                None, (f"the submission's files could not be copied ({exc})",), "", 0.0)))
+                + _RESULT)
+            return
+        if os.environ.get("NUMBA_CACHE_DIR") and os.environ.get("FRICTIONLIB_SANDBOX_UID"):
+            _seed_numba_cache(os.environ["NUMBA_CACHE_DIR"])
+        cwd = Path(work) / job.get("subfolder", "")
+        nb = nbformat.reads(job["notebook"], as_version=4)
+        run = execute_notebook(nb, job["timeout"], cwd=cwd if cwd.is_dir() else work)
+    stdout.write(_RESULT + json.dumps(dataclasses.asdict(run)) + _RESULT)
+    stdout.flush()
+
+
+def _isolated(nb, files, subfolder, timeout, limits, job, isolate):
+    """Execute one submission through the runner, in the sandbox unless ``isolate`` is False.
+
+    The grader's own wall-clock limit is the notebook's plus 60 s (kernel start, reading
+    the answers, the copy); past it the whole sandbox is killed.
+    """
+    import nbformat
+
+    files = Path(files).resolve()
+    inside = sandbox.SUBMISSION if isolate else str(files)
+    if isolate and files.is_file():
+        inside = f"{sandbox.SUBMISSION}/{files.name}"
+    payload = json.dumps({"notebook": nbformat.writes(nb), "timeout": timeout, "files": inside,
+                          "subfolder": subfolder})
+    outcome = sandbox.run([sys.executable, "-m", "frictionlib.course", "--run"],
+                          stdin=payload, wall_seconds=timeout + 60, limits=limits,
+                          submission=files if isolate else None, job=job, sandbox=isolate)
+    parts = outcome.stdout.split(_RESULT)
+    if outcome.returncode is not None and len(parts) >= 3:
+        try:
+            data = json.loads(parts[-2])
+            errors = tuple(sandbox.explain(e, limits) if isolate else e for e in data["errors"])
+            return Execution(data["answers"], errors, data["timed_out"], data["seconds"])
+        except (ValueError, KeyError, TypeError):
+            pass
+    if outcome.returncode is None:
+        why = f"stopped by the grader after {outcome.seconds:.0f} s (the notebook's limit + 60 s)"
+    else:
+        status = (f"signal {-outcome.returncode}" if outcome.returncode < 0
+                  else f"exit status {outcome.returncode}")
+        tail = outcome.stderr.strip().splitlines()[-1:] or [""]
+        why = f"the {'sandbox' if isolate else 'runner'} ended without a result ({status}" \
+              + (f": {tail[0][:200]}" if tail[0] else "") + ")"
+    return Execution(None, (why,), "", outcome.seconds)
 
 
 @dataclass(frozen=True)
@@ -749,9 +915,66 @@ def _judge(exercise, given, reference):
     return correct, message
 
 
-def grade(submissions, solutions=None, timeout=120.0, notebook=None, student=None,
-          report=None):
-    """Re-execute and grade every submitted notebook.
+def _match(name, path, notebook, refs):
+    """(notebook id, the notebook) of a submission, or (id or None, rows saying why not)."""
+    import nbformat
+
+    expected = notebook
+    if expected is None:
+        m = _NOTEBOOK_FILE.match(path.name)
+        expected = m.group(1) if m else None
+    try:
+        nb = nbformat.read(path, as_version=4)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is a row, not a crash
+        not_json = isinstance(exc, json.JSONDecodeError) or type(exc).__name__ == "NotJSONError"
+        kind = "is not valid JSON" if not_json else "is not a readable notebook"
+        return expected, _failed(name, path, expected, refs,
+                                 f"{path.name} {kind} ({type(exc).__name__}: {exc})")
+    seen = sorted({i.split(".")[0] for i in exercise_ids_in(nb)})
+    if expected is None:
+        expected = seen[0] if len(seen) == 1 else None
+    if expected is None:
+        return None, _failed(name, path, None, refs, f"{path.name} has exercise cells of "
+                             f"{', '.join(seen) or 'no notebook'}; name the notebook with "
+                             "--notebook NN")
+    if expected not in refs:
+        return expected, _failed(name, path, expected, refs, "no reference answers for "
+                                 f"notebook {expected} (no solutions/{expected}.json)")
+    if seen and expected not in seen:
+        return expected, _failed(name, path, expected, refs, f"{path.name} is notebook "
+                                 f"{', '.join(seen)}'s, not {expected}'s (its exercise cells "
+                                 f"are {', '.join(exercise_ids_in(nb))})")
+    return expected, nb
+
+
+def _graded_rows(name, expected, run, refs):
+    """The rows of one executed submission, one per exercise of its notebook."""
+    problems = [run.timed_out] if run.timed_out else []
+    problems += list(run.errors)
+    if run.answers is None:
+        problems.append("the answers could not be read after the run")
+    error = "; ".join(problems)
+    rows = []
+    for exercise, reference in refs[expected].items():
+        given = (run.answers or {}).get(exercise)
+        if not isinstance(given, dict):
+            rows.append(GradeRow(name, expected, exercise, False, None,
+                                 f"✗ {exercise}: not answered — its check cell did not run",
+                                 error))
+            continue
+        correct, message = _judge(exercise, given, reference)
+        answer = given.get("answer")
+        if answer is None and given.get("given") != "None":
+            answer = str(given.get("given"))  # not a number: what it was instead, as text
+        rows.append(GradeRow(name, expected, exercise, correct, answer, message, error))
+    return rows, error
+
+
+def grade(submissions: str | os.PathLike, solutions: str | os.PathLike | None = None,
+          timeout: float = 120.0, notebook: str | None = None, student: str | None = None,
+          report: Callable[[str], Any] | None = None, *, isolate: bool = True, jobs: int = 1,
+          limits: sandbox.Limits | None = None) -> list[GradeRow]:
+    """Re-execute and grade every submitted notebook, each in its own sandbox.
 
     Parameters
     ----------
@@ -769,81 +992,82 @@ def grade(submissions, solutions=None, timeout=120.0, notebook=None, student=Non
         Every notebook under ``submissions`` is this student's.
     report : callable, optional
         ``report(text)`` after each submission (the command line prints).
+    isolate : bool
+        Run each submission in a sandbox (:mod:`frictionlib.sandbox`: its own throw-away
+        folder, an unprivileged user, no network, limits, nothing of the machine but
+        Python and its packages). False runs them with your rights
+        (:data:`frictionlib.sandbox.NO_SANDBOX_RISK`).
+    jobs : int
+        Submissions graded at the same time (each in its own sandbox), default 1.
+    limits : frictionlib.sandbox.Limits, optional
+        CPU, memory, file, disk and process limits of each submission.
 
     Returns
     -------
     list of GradeRow
-        One per submission and exercise of its notebook (all of them, answered or not);
-        a submission that cannot be matched to a notebook gets one row with
-        ``exercise == ""``.
+        One per submission and exercise of its notebook (all of them, answered or not),
+        in the order of :func:`find_submissions`; a submission that cannot be matched to a
+        notebook gets one row with ``exercise == ""``.
+
+    Raises
+    ------
+    frictionlib.sandbox.SandboxError
+        ``isolate`` and no sandbox can be made here (the message says why).
 
     Examples
     --------
-    >>> rows = grade("submissions/", timeout=60)  # doctest: +SKIP
+    >>> rows = grade("submissions/", timeout=60, jobs=2)  # doctest: +SKIP
     >>> {r.error for r in rows if not r.correct}  # doctest: +SKIP
     {'', 'cell 5 ("x = 1/0") raised ZeroDivisionError: division by zero'}
     """
-    import nbformat
+    import queue
+    from concurrent.futures import ThreadPoolExecutor, as_completed
 
+    if not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs = {jobs!r}: must be a whole number ≥ 1 (submissions graded "
+                         "at the same time)")
+    if not timeout > 0:
+        raise ValueError(f"timeout must be positive seconds, got {timeout}")
+    limits = limits or sandbox.Limits()
+    if isolate and sandbox.problem() is not None:
+        raise sandbox.SandboxError(f"cannot isolate the submissions: {sandbox.problem()}. "
+                                   "Grading without isolation (--no-sandbox) means "
+                                   f"{sandbox.NO_SANDBOX_RISK[len('without the sandbox '):]}.")
     refs = load_solutions(solutions)
-    rows = []
-    for name, path in find_submissions(submissions, student):
-        expected = notebook
-        if expected is None:
-            m = _NOTEBOOK_FILE.match(path.name)
-            expected = m.group(1) if m else None
+    found = find_submissions(submissions, student)
+    results: dict[int, list[GradeRow]] = {}
+    todo = []
+    for i, (name, path) in enumerate(found):
+        expected, nb = _match(name, path, notebook, refs)
+        if isinstance(nb, list):
+            results[i] = nb
+            _tell(report, name, path, nb[-1].error)
+        else:
+            files = _own_files(submissions, path, student)
+            sub = str(path.parent.relative_to(files)) if files.is_dir() else ""
+            todo.append((i, name, path, expected, nb, files, sub))
+    slots: queue.Queue[int] = queue.Queue()
+    for j in range(jobs):
+        slots.put(j)
 
+    def one(item):
+        _, _, _, _, nb, files, sub = item
+        job = slots.get()
         try:
-            nb = nbformat.read(path, as_version=4)
-        except Exception as exc:  # noqa: BLE001 - any unreadable file is a row, not a crash
-            not_json = isinstance(exc, json.JSONDecodeError) or type(exc).__name__ == "NotJSONError"
-            kind = "is not valid JSON" if not_json else "is not a readable notebook"
-            rows += _failed(name, path, expected, refs,
-                            f"{path.name} {kind} ({type(exc).__name__}: {exc})")
-            _tell(report, name, path, rows[-1].error)
-            continue
-        seen = sorted({i.split(".")[0] for i in exercise_ids_in(nb)})
-        if expected is None:
-            expected = seen[0] if len(seen) == 1 else None
-        if expected is None:
-            rows += _failed(name, path, None, refs, f"{path.name} has exercise cells of "
-                            f"{', '.join(seen) or 'no notebook'}; name the notebook with "
-                            "--notebook NN")
-            _tell(report, name, path, rows[-1].error)
-            continue
-        if expected not in refs:
-            rows += _failed(name, path, expected, refs, f"no reference answers for notebook "
-                            f"{expected} (no solutions/{expected}.json)")
-            _tell(report, name, path, rows[-1].error)
-            continue
-        if seen and expected not in seen:
-            rows += _failed(name, path, expected, refs, f"{path.name} is notebook "
-                            f"{', '.join(seen)}'s, not {expected}'s (its exercise cells are "
-                            f"{', '.join(exercise_ids_in(nb))})")
-            _tell(report, name, path, rows[-1].error)
-            continue
-        run = execute_notebook(nb, timeout)
-        problems = [run.timed_out] if run.timed_out else []
-        problems += list(run.errors)
-        if run.answers is None:
-            problems.append("the answers could not be read after the run")
-        error = "; ".join(problems)
-        for exercise, reference in refs[expected].items():
-            given = (run.answers or {}).get(exercise)
-            if given is None:
-                rows.append(GradeRow(name, expected, exercise, False, None,
-                                     f"✗ {exercise}: not answered — its check cell did not run",
-                                     error))
-                continue
-            correct, message = _judge(exercise, given, reference)
-            answer = given.get("answer")
-            if answer is None and given.get("given") != "None":
-                answer = given.get("given")  # not a number: what it was instead, as text
-            rows.append(GradeRow(name, expected, exercise, correct, answer, message, error))
-        n_ok = sum(r.correct for r in rows if r.student == name and r.notebook == expected)
-        _tell(report, name, path, f"{n_ok} of {len(refs[expected])} correct in "
-              f"{run.seconds:.1f} s" + (f" — {error}" if error else ""))
-    return rows
+            return _isolated(nb, files, sub, timeout, limits, job, isolate)
+        finally:
+            slots.put(job)
+
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(one, item): item for item in todo}
+        for future in as_completed(futures):
+            i, name, path, expected, _, _, _ = futures[future]
+            run = future.result()
+            results[i], error = _graded_rows(name, expected, run, refs)
+            n_ok = sum(r.correct for r in results[i])
+            _tell(report, name, path, f"{n_ok} of {len(refs[expected])} correct in "
+                  f"{run.seconds:.1f} s" + (f" — {error}" if error else ""))
+    return [row for i in sorted(results) for row in results[i]]
 
 
 def _failed(name, path, notebook, refs, error):
@@ -935,7 +1159,7 @@ def gradescope_results(rows, execution_time=None):
     return result
 
 
-def configure_grade(parser):
+def configure_grade(parser: Any) -> None:
     """Options of ``python -m frictionlib grade`` (see :mod:`frictionlib.cli`)."""
     parser.add_argument("submissions", metavar="SUBMISSIONS",
                         help="folder of submitted notebooks (STUDENT/*.ipynb or STUDENT.ipynb)")
@@ -953,22 +1177,70 @@ def configure_grade(parser):
                              "file name NN_….ipynb, else from its exercise cells)")
     parser.add_argument("--student", metavar="NAME",
                         help="every notebook in SUBMISSIONS is this student's (Gradescope)")
+    parser.add_argument("--jobs", type=int, default=1, metavar="N",
+                        help="grade N submissions at the same time, each in its own sandbox "
+                             "(default 1; at most one per core is useful)")
+    parser.add_argument("--no-sandbox", action="store_true",
+                        help="run the submissions with your own rights, without bubblewrap: "
+                             "only on a throw-away machine (see docs/labs.md)")
+    defaults = sandbox.Limits()
+    parser.add_argument("--memory-mb", type=int, default=defaults.memory_bytes >> 20,
+                        metavar="MB", help="address space of each process of a submission "
+                                           f"(default {defaults.memory_bytes >> 20})")
+    parser.add_argument("--processes", type=int, default=defaults.processes, metavar="N",
+                        help="processes and threads of a submission "
+                             f"(default {defaults.processes})")
+    parser.add_argument("--disk-mb", type=int, default=defaults.disk_bytes >> 20, metavar="MB",
+                        help="size of a submission's throw-away home and of its /tmp "
+                             f"(default {defaults.disk_bytes >> 20}); files are limited to "
+                             f"{defaults.file_bytes >> 20} MB")
 
 
-def run_grade(args):
-    """Run ``grade`` with the parsed ``args``; write the CSV (and JSON); return 0."""
+def run_grade(args: Any) -> int:
+    """Run ``grade`` with the parsed ``args``; write the CSV (and JSON); return the status.
+
+    0 when graded; 2, with the reason and what ``--no-sandbox`` would risk, when no
+    sandbox can be made and ``--no-sandbox`` was not given.
+    """
+    try:
+        limits = sandbox.Limits(memory_bytes=args.memory_mb << 20, processes=args.processes,
+                                disk_bytes=args.disk_mb << 20)
+    except ValueError as exc:
+        print(f"grade: {exc}", file=sys.stderr)
+        return 2
+    isolate = not args.no_sandbox
+    if isolate and sandbox.problem() is not None:
+        print(f"grade: refusing to run the submissions: {sandbox.problem()}.\n"
+              f"Install it, or pass --no-sandbox — but {sandbox.NO_SANDBOX_RISK}.",
+              file=sys.stderr)
+        return 2
+    if isolate:
+        print(f"Each submission runs in a sandbox (bubblewrap): {limits.describe(args.timeout)}.")
+    else:
+        print(f"WARNING (--no-sandbox): {sandbox.NO_SANDBOX_RISK}.", flush=True)
     start = time.monotonic()
     rows = grade(args.submissions, solutions=args.solutions, timeout=args.timeout,
                  notebook=args.notebook, student=args.student,
-                 report=lambda text: print(text, flush=True))
+                 report=lambda text: print(text, flush=True), isolate=isolate, jobs=args.jobs,
+                 limits=limits)
     write_csv(rows, args.out)
     elapsed = time.monotonic() - start
+    n = len({(r.student, r.notebook) for r in rows})
     print(f"\n{sum(r.correct for r in rows)} of {len(rows)} rows correct; "
           f"{len({r.student for r in rows})} students; written to {args.out} "
-          f"({elapsed:.0f} s)")
+          f"({elapsed:.0f} s for {n} submission{'s' if n != 1 else ''}, "
+          f"{elapsed / max(n, 1):.1f} s per submission with --jobs {args.jobs})")
     if args.gradescope:
         Path(args.gradescope).write_text(
             json.dumps(gradescope_results(rows, elapsed), indent=1, ensure_ascii=False) + "\n",
             encoding="utf-8")
         print(f"Gradescope results written to {args.gradescope}")
     return 0
+
+
+# ``python -m frictionlib.course --run``: the grader's runner, started in each sandbox.
+if __name__ == "__main__" and sys.argv[1:] == ["--run"]:
+    # nbformat's validator imports jsonschema, whose optional IRI check builds a parser at
+    # import (rfc3987_syntax: 2–5 s per submission); the notebook schema has no IRI field.
+    sys.modules.setdefault("rfc3987_syntax", None)  # type: ignore[arg-type]
+    _runner_main()

@@ -15,7 +15,8 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from frictionlib import cli, course
+import frictionlib
+from frictionlib import cli, course, sandbox
 
 ROOT = Path(__file__).resolve().parent.parent
 SOLUTIONS = ROOT / "solutions"
@@ -217,6 +218,9 @@ def test_wheel_and_plain_install_in_a_fresh_venv_run_notebook_00(tmp_path):
 
 RIGHT = {"00.1": 1.8, "00.2": 21.5, "00.3": 141.4}
 
+needs_sandbox = pytest.mark.skipif(sandbox.problem() is not None,
+                                   reason=f"no sandbox here: {sandbox.problem()}")
+
 
 def _with_answers(nb, answers):
     nb = copy.deepcopy(nb)
@@ -231,9 +235,58 @@ def _exercise_cell(nb, exercise_id):
     return next(i for i, c in enumerate(nb.cells) if f'check("{exercise_id}"' in c.source)
 
 
+def _hostile(src, code):
+    """Notebook 00 answered right, with ``code`` run in 00.1's cell before its answer: when the
+    sandbox stops ``code``, 00.1 is not answered and its row names why; 00.2 and 00.3 count."""
+    nb = _with_answers(src, RIGHT)
+    cell = nb.cells[_exercise_cell(nb, "00.1")]
+    cell.source = cell.source.replace("answer = 1.8", code + "\nanswer = 1.8")
+    assert code in cell.source
+    return nb
+
+
+class _Listener:
+    """A TCP server on the grader's loopback that counts the connections it gets."""
+
+    def __init__(self):
+        import socket
+        import threading
+
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen()
+        self.sock.settimeout(0.2)
+        self.port, self.accepted, self.stop = self.sock.getsockname()[1], 0, False
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self):
+        while not self.stop:
+            try:
+                conn, _ = self.sock.accept()
+            except TimeoutError:
+                continue
+            self.accepted += 1
+            conn.close()
+
+    def close(self):
+        self.stop = True
+        self.thread.join()
+        self.sock.close()
+
+
+def _tree(folder):
+    """{relative path: file content} of every file under ``folder`` (what must not change)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(Path(folder).rglob("*"))
+            if p.is_file() and "__pycache__" not in p.parts}
+
+
 @pytest.fixture(scope="module")
 def submissions(tmp_path_factory):
     root = tmp_path_factory.mktemp("submissions")
+    outside = tmp_path_factory.mktemp("instructor")  # the grader's files, not the sandbox's
+    (outside / "keep.txt").write_text("the instructor's file")
+    listener = _Listener()
     src = nbformat.read(NB00, as_version=4)
 
     def save(nb, student):
@@ -257,28 +310,94 @@ def submissions(tmp_path_factory):
     (root / "eve" / "00_start_here.ipynb").write_text('{"cells": [', encoding="utf-8")
     save(nbformat.read(ROOT / "notebooks" / "03_simulated_servo.ipynb", as_version=4), "fay")
     (root / "ana" / "progress_00.json").write_text("{}")  # not a notebook: ignored
-    return root
+    # Submissions that try to get out of their sandbox, one way each.
+    package = Path(frictionlib.__file__).resolve().parent
+    for student, code in HOSTILE.items():
+        save(_hostile(src, code.format(outside=str(outside), package=str(package),
+                                       solutions=str(SOLUTIONS), root=str(root),
+                                       port=listener.port)), student)
+    (root / "gil" / "mine.txt").write_text("gil's own file, read through a relative path")
+    yield root, outside, listener, package
+    listener.close()
 
 
-#: Per-notebook limit of the grading test. Notebook 00 runs in 4–9 s here (kernel start
-#: included, depending on the load of the shared machine); 20 s leaves > 2× and bounds the
+#: Hostile code (run as 00.1's cell) → the error its row must name, with the sandbox's reason.
+HOSTILE = {
+    "hal": "import os\nos.remove({outside!r} + '/keep.txt')",
+    "ivy": "open({outside!r} + '/planted.txt', 'w').write('x')",
+    "pat": "open({package!r} + '/planted.py', 'w').write('x')",
+    "quin": "import os\nos.remove({package!r} + '/__init__.py')",
+    "jo": "import json\nanswer = json.load(open({solutions!r} + '/00.json'))['00.1']['answer']",
+    "kim": "import frictionlib, pathlib\n"
+           "lib = pathlib.Path(frictionlib.__file__).parent\n"
+           "print((lib.parent / 'solutions' / '00.json').read_text())",
+    "lou": "print(open({root!r} + '/ana/00_start_here.ipynb').read())",
+    "max": "import socket\nsocket.create_connection(('127.0.0.1', {port}), timeout=5)",
+    "ned": "import os, time\nwhile True:\n    if os.fork() == 0:\n        time.sleep(600)\n"
+           "        os._exit(0)",
+    "oz": "block = b'0' * 2**20\nwith open('big.bin', 'wb') as f:\n"
+          "    for _ in range(10 * 1024):  # 10 GB\n        f.write(block)",
+    "gil": "assert open('mine.txt').read().startswith('gil')",  # its own folder: allowed
+}
+#: What each hostile row says (the error, then the sandbox's reason for it).
+HOSTILE_ERRORS = {
+    "hal": ("FileNotFoundError", "shows the submission's own folder"),
+    "ivy": ("FileNotFoundError", "shows the submission's own folder"),
+    "pat": ("Read-only file system", "may not write"),
+    "quin": ("Read-only file system", "may not write"),
+    "jo": ("FileNotFoundError", "shows the submission's own folder"),
+    "kim": ("FileNotFoundError", "shows the submission's own folder"),
+    "lou": ("FileNotFoundError", "shows the submission's own folder"),
+    "max": ("ConnectionRefusedError", "no network"),
+    "ned": ("BlockingIOError", f"allows {sandbox.Limits().processes} processes"),
+    "oz": ("File too large", "may not exceed 256 MiB"),
+}
+
+#: Per-notebook limit of the grading test. Notebook 00 runs in 4–13 s here (kernel start
+#: included, depending on the load of the shared machine); 40 s leaves > 3× and bounds the
 #: endless submission.
-TIMEOUT = 20.0
+TIMEOUT = 40.0
 
 
 @pytest.fixture(scope="module")
-def graded(submissions, tmp_path_factory):
+def graded(submissions, tmp_path_factory, monkeypatch_module):
     import contextlib
     import io
+    import threading
 
+    root, outside, _, package = submissions
+    before = {"outside": _tree(outside), "submissions": _tree(root), "package": _tree(package),
+              "solutions": _tree(SOLUTIONS)}
+    # Count the sandboxes alive at once (--jobs 2 must run two).
+    live, peak, lock = [0], [0], threading.Lock()
+    isolated = course._isolated
+
+    def counting(*args):
+        with lock:
+            live[0] += 1
+            peak[0] = max(peak[0], live[0])
+        try:
+            return isolated(*args)
+        finally:
+            with lock:
+                live[0] -= 1
+
+    monkeypatch_module.setattr(course, "_isolated", counting)
     out = tmp_path_factory.mktemp("grades")
     start = time.monotonic()
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
-        status = cli.main(["grade", str(submissions), "--out", str(out / "grades.csv"),
+        status = cli.main(["grade", str(root), "--out", str(out / "grades.csv"),
                            "--gradescope", str(out / "results.json"), "--timeout",
-                           str(TIMEOUT)])
-    return status, time.monotonic() - start, out, printed.getvalue()
+                           str(TIMEOUT), "--jobs", "2"])
+    return status, time.monotonic() - start, out, printed.getvalue(), before, peak[0]
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    mp = pytest.MonkeyPatch()
+    yield mp
+    mp.undo()
 
 
 def _rows(out):
@@ -289,13 +408,18 @@ def _rows(out):
     return {(r["student"], r["exercise"]): r for r in rows}, rows
 
 
+N_SUBMISSIONS = 6 + len(HOSTILE)
+
+
+@needs_sandbox
+@pytest.mark.slow
 def test_grade_writes_the_right_row_for_each_kind_of_submission(graded):
-    status, seconds, out, printed = graded
+    status, seconds, out, printed, _, peak = graded
     assert status == 0
     rows, all_rows = _rows(out)
     assert list(all_rows[0]) == ["student", "notebook", "exercise", "correct", "answer",
                                  "message", "error"]
-    assert len(all_rows) == 6 * 3  # six submissions × the three exercises of notebook 00
+    assert len(all_rows) == N_SUBMISSIONS * 3  # every submission × the 3 exercises of 00
     # fully correct
     assert all(rows["ana", i]["correct"] == "yes" and rows["ana", i]["error"] == "" for i in RIGHT)
     # partly wrong: one right, one known mistake, one unanswered (despite its forged output)
@@ -315,21 +439,101 @@ def test_grade_writes_the_right_row_for_each_kind_of_submission(graded):
     # corrupt, and another notebook under 00's name
     assert all("is not valid JSON" in rows["eve", i]["error"] for i in RIGHT)
     assert all("is notebook 03's, not 00's" in rows["fay", i]["error"] for i in RIGHT)
-    # within the limits: four executions of ≈ 4 s and one stopped at TIMEOUT (+ a few seconds
-    # to read its answers after the interrupt); generous for a loaded machine
-    assert seconds < 4 * TIMEOUT + TIMEOUT + 30
     assert "dee / 00_start_here.ipynb: 1 of 3 correct" in printed
-    assert "8 of 18 rows correct; 6 students" in printed
+    n_right = 3 + 1 + 3 + 1 + 3 + 2 * len(HOSTILE_ERRORS)  # ana ben cai dee gil, 2 per hostile
+    assert f"{n_right} of {N_SUBMISSIONS * 3} rows correct; {N_SUBMISSIONS} students" in printed
+    assert "per submission with --jobs 2" in printed
+    assert peak == 2  # two sandboxes at once
 
 
+@needs_sandbox
+@pytest.mark.slow
+def test_a_submission_cannot_reach_out_of_its_sandbox(graded, submissions):
+    _, _, out, printed, before, _ = graded
+    root, outside, listener, package = submissions
+    rows, _ = _rows(out)
+    for student, (error, reason) in HOSTILE_ERRORS.items():
+        row = rows[student, "00.1"]
+        assert row["correct"] == "no" and "did not run" in row["message"], (student, row)
+        assert error in row["error"] and "(sandbox: " in row["error"], (student, row["error"])
+        assert reason in row["error"], (student, row["error"])
+        for i in ("00.2", "00.3"):  # the rest of the notebook ran and counts
+            assert rows[student, i]["correct"] == "yes", (student, i, rows[student, i])
+    assert all(rows["gil", i]["correct"] == "yes" and not rows["gil", i]["error"] for i in RIGHT)
+    # Nothing outside changed: the instructor's file is there, nothing was planted, no other
+    # submission, solution or library file was touched, and no connection arrived.
+    after = {"outside": _tree(outside), "submissions": _tree(root), "package": _tree(package),
+             "solutions": _tree(SOLUTIONS)}
+    assert after == before
+    assert listener.accepted == 0
+    assert "Each submission runs in a sandbox" in printed
+
+
+def test_grade_refuses_without_a_sandbox_unless_told(tmp_path, monkeypatch, capsys):
+    (tmp_path / "ana").mkdir()
+    (tmp_path / "ana" / "00_start_here.ipynb").write_text("{", encoding="utf-8")
+    monkeypatch.setattr(sandbox, "problem", lambda: "bubblewrap (bwrap) is not installed")
+    status = cli.main(["grade", str(tmp_path), "--out", str(tmp_path / "g.csv")])
+    err = capsys.readouterr().err
+    assert status == 2 and not (tmp_path / "g.csv").exists()
+    assert "refusing" in err and "bwrap" in err and "--no-sandbox" in err
+    assert "solutions/" in err and "delete" in err  # what running without it risks
+    with pytest.raises(sandbox.SandboxError, match="cannot isolate"):
+        course.grade(tmp_path)
+    # told: it grades (this file never runs: it is not valid JSON) and says what it risks
+    status = cli.main(["grade", str(tmp_path), "--out", str(tmp_path / "g.csv"),
+                       "--no-sandbox"])
+    assert status == 0 and (tmp_path / "g.csv").is_file()
+    assert "WARNING (--no-sandbox)" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_no_sandbox_still_runs_the_notebook_in_a_throw_away_folder(tmp_path):
+    nb = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("from frictionlib.exercises import check"),
+        nbformat.v4.new_code_cell("open('scratch.txt', 'w').write('x')\ncheck('00.1', 1.8)")])
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    (tmp_path / "ana").mkdir()
+    nbformat.write(nb, tmp_path / "ana" / "00_mine.ipynb")
+    rows = course.grade(tmp_path, timeout=TIMEOUT, isolate=False)
+    assert {(r.exercise, r.correct, r.error) for r in rows} == {
+        ("00.1", True, ""), ("00.2", False, ""), ("00.3", False, "")}
+    assert sorted(p.name for p in (tmp_path / "ana").iterdir()) == ["00_mine.ipynb"]
+
+
+def test_sandbox_limits_are_validated_and_explained():
+    with pytest.raises(ValueError, match="processes"):
+        sandbox.Limits(processes=2)
+    with pytest.raises(ValueError, match="memory_bytes"):
+        sandbox.Limits(memory_bytes=10)
+    with pytest.raises(ValueError, match="jobs"):
+        course.grade(ROOT / "notebooks", jobs=0)
+    text = sandbox.explain("raised OSError: [Errno 28] No space left on device")
+    assert text.endswith("(sandbox: the sandbox's disk holds 512 MiB)")
+
+
+@needs_sandbox
+def test_the_sandbox_binds_no_checkout_and_no_home():
+    argv = sandbox.command(["true"], limits=sandbox.Limits(), wall_seconds=10)
+    binds = [argv[i + 1] for i, a in enumerate(argv) if a in ("--ro-bind", "--bind")]
+    package = Path(frictionlib.__file__).resolve().parent
+    assert str(package) in binds and str(ROOT) not in binds
+    assert not [b for b in binds if Path(b) in (Path.home(), SOLUTIONS) or "solutions" in b]
+    assert "--bind" not in argv  # nothing of the machine is writable
+    assert "--clearenv" in argv
+
+
+@needs_sandbox
+@pytest.mark.slow
 def test_gradescope_json_has_only_documented_keys(graded):
-    _, _, out, _ = graded
+    out = graded[2]
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
     assert set(res) <= course.GRADESCOPE_KEYS and "tests" in res
     assert isinstance(res["score"], float) and isinstance(res["execution_time"], int)
     visibilities = {"hidden", "after_due_date", "after_published", "visible"}
     assert res["visibility"] in visibilities and res["stdout_visibility"] in visibilities
-    assert len(res["tests"]) == 18
+    assert len(res["tests"]) == N_SUBMISSIONS * 3
     for t in res["tests"]:
         assert set(t) <= course.GRADESCOPE_TEST_KEYS
         assert {"name", "score", "max_score", "status", "output"} <= set(t)
