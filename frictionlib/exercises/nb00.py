@@ -16,6 +16,8 @@ from . import Exercise, Mistake
 _V0 = 1e-9  # "0⁺": a velocity small enough that σ2 v and the exponent's decay vanish
 _SURFACE = dict(Fc=1.2, Fs=1.8)  # 00.1: another surface than the thesis's
 _LOADED_MASS = 5.0  # 00.3: the cart with extra load [kg]
+# 00.2: the classic parameter set (the notebooks state the bound for the §5.4 one)
+_CLASSIC = LuGre.canudas1995()
 
 EXERCISES = (
     Exercise(
@@ -36,13 +38,14 @@ EXERCISES = (
     Exercise(
         "00.2",
         "Property 1 bounds the bristle deflection: |z(t)| ≤ max g(v). What is this bound for "
-        "the §5.4 parameters? Answer in µm.",
-        "µm", lambda: LuGre().z_max * 1e6,
+        "the classic parameter set of Canudas de Wit et al. (1995), LuGre.canudas1995(): "
+        "σ0 = 10⁵ N/m, F_C = 1 N, F_S = 1.5 N? Answer in µm.",
+        "µm", lambda: _CLASSIC.z_max * 1e6,
         mistakes=(
-            Mistake(lambda: LuGre().Fc / LuGre().sigma0 * 1e6,
+            Mistake(lambda: _CLASSIC.Fc / _CLASSIC.sigma0 * 1e6,
                     "that is F_C/σ0, the value of g(v) at high speed; g(v) is largest at v = 0, "
                     "where the Stribeck term is largest."),
-            Mistake(lambda: (LuGre().Fs + 2 * LuGre().Fc) / LuGre().sigma0 * 1e6,
+            Mistake(lambda: (_CLASSIC.Fs + 2 * _CLASSIC.Fc) / _CLASSIC.sigma0 * 1e6,
                     "that uses the printed eq. (5.2) (ERRATA E1): g(0) is F_S/σ0 only with the "
                     "corrected sign."),
         ),

@@ -6,8 +6,11 @@ from ..params import LuGre
 from ..studies import phenomena as ph
 from . import Exercise, Mistake
 
-_KP, _KD = 64.0, 11.4   # 02.1: the PD of poles −4 ± 4i (eq. 6.2) [N/m, N·s/m]
-_SIGMA1 = 495.0         # 02.2: the thesis's bristle damping [N·s/m]
+# 02.1: a stiffer PD than the notebook's (kp = 64, kd = 11.4, whose limit §7 prints) [N/m, N·s/m]
+_KP, _KD = 100.0, 15.0
+# 02.2: the thesis's bristle damping [N·s/m] and a surface with a larger static level than the
+# §5.4 one (whose condition notebook 02 §9 prints) [N]
+_SIGMA1, _FS = 495.0, 2.5
 
 
 def _first_slip_time():
@@ -19,7 +22,7 @@ def _first_slip_time():
 EXERCISES = (
     Exercise(
         "02.1",
-        "A PID regulator K u = −kp e − ki ∫e − kd ė with kp = 64 N/m, kd = 11.4 N·s/m drives "
+        "A PID regulator K u = −kp e − ki ∫e − kd ė with kp = 100 N/m, kd = 15 N·s/m drives "
         "the 2 kg cart whose friction is modelled as viscous only (σ2 = 4.6 N·s/m). Up to which "
         "integral gain ki is this linear loop stable (the supremum)? "
         "Answer in N/(m·s).",
@@ -36,14 +39,14 @@ EXERCISES = (
     Exercise(
         "02.2",
         "The notebook's global sufficient condition for passivity of v → F uses |z| ≤ F_S/σ0 "
-        "and g(v) ≥ F_C/σ0. With σ1 = 495 N·s/m, F_S = 2.15 N and F_C = 2.0 N, what is the "
+        "and g(v) ≥ F_C/σ0. With σ1 = 495 N·s/m, F_S = 2.5 N and F_C = 2.0 N, what is the "
         "smallest σ2 for which it holds? Answer in N·s/m.",
-        "N·s/m", lambda: ph.passivity_bounds(LuGre(sigma1=_SIGMA1))["sigma2_needed"],
+        "N·s/m", lambda: ph.passivity_bounds(LuGre(sigma1=_SIGMA1, Fs=_FS))["sigma2_needed"],
         mistakes=(
-            Mistake(lambda: _SIGMA1 * (2.15 - 2.0) / 2.15,
+            Mistake(lambda: _SIGMA1 * (_FS - 2.0) / _FS,
                     "the bound on |z|/g(v) is (F_S/σ0)/(F_C/σ0) = F_S/F_C, so divide the "
                     "difference by F_C (the smallest g), not by F_S."),
-            Mistake(lambda: _SIGMA1 * 2.15 / 2.0,
+            Mistake(lambda: _SIGMA1 * _FS / 2.0,
                     "the σ1 v² of F v cancels part of the cross term: what must be covered is "
                     "σ1 (F_S/F_C − 1) v², not σ1 (F_S/F_C) v²."),
         )),

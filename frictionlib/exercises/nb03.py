@@ -16,7 +16,8 @@ from . import Exercise, Mistake
 # --------------------------------------------------------------------------------------
 
 _PULLEY = 0.020  # 03.1: a smaller pulley than the library's [m]
-_CUTOFF = 0.2  # 03.2: a raised observer cut-off [m/s]
+_CUTOFF = 0.3  # 03.2: a raised observer cut-off [m/s] (at 0.2 m/s the rate is the thesis's 5 kHz)
+_RATE_A = 3000.0  # 03.3: control rate [Hz] (the velocity every 10 cycles)
 
 
 def _encoder(**kw):
@@ -40,11 +41,11 @@ EXERCISES = (
                     "that is the resolution with the library's 26 mm pulley; the question is "
                     "about r = 20 mm."),
         ),
-        rtol=0.005),
+        rtol=0.002),
     Exercise(
         "03.2",
         "ẑ is integrated by forward Euler while |v| is below the cut-off. If the cut-off were "
-        "raised from 0.1 to 0.2 m/s, what would be the smallest control rate at which the "
+        "raised from 0.1 to 0.3 m/s, what would be the smallest control rate at which the "
         "integration is stable at the cut-off speed (§5.4 parameters)? Answer in Hz.",
         "Hz", lambda: min_observer_rate(_CUTOFF),
         mistakes=(
@@ -61,16 +62,16 @@ EXERCISES = (
         hint="p(v) = |v|/g(v) of eq. (7.24); Euler multiplies the error by (1 − p·δt) per step."),
     Exercise(
         "03.3",
-        "The velocity is estimated every N = 10 cycles at f = 2 500 Hz and filtered by the "
+        "The velocity is estimated every N = 10 cycles at f = 3 000 Hz and filtered by the "
         "corrected first-order filter of ERRATA E4. What is the largest filter constant a for "
         "which the filter is still stable (the supremum)? Answer in 1/s.",
-        "1/s", lambda: max_stable_filter_a(10 / 2500.0, "corrected"),
+        "1/s", lambda: max_stable_filter_a(10 / _RATE_A, "corrected"),
         mistakes=(
-            Mistake(lambda: max_stable_filter_a(10 / 2500.0, "printed"),
+            Mistake(lambda: max_stable_filter_a(10 / _RATE_A, "printed"),
                     "that is a·N·δt < 1: the limit of the *printed* recursion (6.14), whose "
                     "pole is −a·N·δt (or of keeping the pole positive). The corrected filter's "
                     "pole is 1 − a·N·δt, and stability needs only |pole| < 1."),
-            Mistake(lambda: max_stable_filter_a(1 / 2500.0, "corrected"),
+            Mistake(lambda: max_stable_filter_a(1 / _RATE_A, "corrected"),
                     "the filter runs once per velocity update, every N·δt, not every δt."),
         )),
     Exercise(

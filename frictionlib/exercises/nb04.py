@@ -6,7 +6,7 @@ from ..params import GMS, ElastoPlastic, LuGre
 from ..studies import beyond_lugre as bl
 from . import Exercise, Mistake
 
-_BIAS = 0.5          # 04.1: bias force of the drift experiment [N]
+_BIAS = 0.3          # 04.1: bias force [N] (notebook 04 §2 runs 0.5 N, whose margin equals it)
 _X_VIRGIN = 20e-6    # 04.2: displacement from rest [m]
 _X_CYCLE = 40e-6     # 04.3: amplitude of the displacement cycle [m]
 _K_ONE = 1e5         # 04.3: stiffness of the single element [N/m]
@@ -34,7 +34,7 @@ EXERCISES = (
     Exercise(
         "04.1",
         "The elasto-plastic model with the thesis's σ0 = 10⁵ N/m and z_ba = 10 µm carries a "
-        "bias force of 0.5 N plus an oscillation A sin ωt, slow enough that the bristles "
+        "bias force of 0.3 N plus an oscillation A sin ωt, slow enough that the bristles "
         "follow the force (σ0 z ≈ f). Up to which amplitude A do they stay inside the "
         "stiction region, where the position cannot drift? Answer in N.",
         "N", _elastic_margin,

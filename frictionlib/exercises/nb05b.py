@@ -11,7 +11,7 @@ from . import Exercise, Mistake
 
 # 05b.2: a record whose positions have a standard deviation of 40 mm, simulated with an
 # RMS error of 2 mm that has zero mean (nothing a constant offset could remove).
-_STD_Y, _RMS_E = 0.040, 0.002
+_STD_Y, _RMS_E = 0.040, 0.003  # 05b.2 [m] (with 2 mm the index is 95, the intervals' %)
 
 # 05b.3: the EMPS drive's gains and force constant as the data set gives them (rounded), and
 # the Coulomb friction of the IDIM-LS fit (rounded).
@@ -47,7 +47,7 @@ EXERCISES = (
         rtol=0.01, hint="LuGre().z_max and Sensing().resolution give both lengths in metres."),
     Exercise(
         "05b.2",
-        "A model simulated on a record gives positions whose error has an RMS of 2 mm and zero "
+        "A model simulated on a record gives positions whose error has an RMS of 3 mm and zero "
         "mean; the measured positions have a standard deviation of 40 mm. What is the fit "
         "index 100 (1 − ‖e‖/‖y − ȳ‖) (identification.fit_metrics)? Answer in %.",
         "%", lambda: _fit_index().fit,

@@ -8,8 +8,8 @@ from ..studies import pd_coal as study
 from . import Exercise, Mistake
 
 _POLE = -10 + 10j  # 06.1: PD poles [1/s]
-_STEP = 0.01  # 06.1: step [m]
-_K2 = 450.0  # 06.2: the thesis's derivative gain [N·s/m]
+_STEP = 0.015  # 06.1: step [m] (notebook 06 §1 tabulates the band for 1 cm and 10 cm)
+_K2 = 500.0  # 06.2: a derivative gain above the thesis's 450 N·s/m (§2 prints that one's)
 _K = 5e-4  # 06.3: a halved observer gain [1/s]
 
 
@@ -21,7 +21,7 @@ EXERCISES = (
     Exercise(
         "06.1",
         "A PD with poles −10 ± 10i (eq. 6.2, m = 2 kg, β = 4.6 N·s/m) is asked to move the cart "
-        "1 cm. Once the cart has stopped, it stays stuck as long as the spring force k1·|e| is "
+        "1.5 cm. Once the cart has stopped, it stays stuck as long as the spring force k1·|e| is "
         "below the break-away force F_S. What is the largest error, in % of the step, at which "
         "it can stay stuck (§5.4 parameters, ideal sensing)?",
         "%", lambda: study.static_error_band(_k1(), _STEP)["high_pct"],
@@ -37,7 +37,8 @@ EXERCISES = (
         hint="k1 = m (b1² + b2²) (eq. 6.2); the error is F_S/k1."),
     Exercise(
         "06.2",
-        "With the thesis's k2 = 450 N·s/m, how large must k1 be for the poles of "
+        "With k2 = 500 N·s/m (a little above the thesis's 450), how large must k1 be for the "
+        "poles of "
         "G(s) = (σ1 s + σ0)/(m s² + k2 s + k1) to be complex (the threshold)? Answer in N/m.",
         "N/m", lambda: study.complex_pole_k1(_K2),
         mistakes=(
@@ -46,7 +47,7 @@ EXERCISES = (
                     "earlier, where the discriminant k2² − 4 m k1 changes sign."),
             Mistake(lambda: study.complex_pole_k1(spr_test(1, 1).k2_min),
                     "that is the threshold at the SPR bound k2 = σ0 m/σ1 (the thesis's "
-                    "≈ 20 000); the question is about k2 = 450."),
+                    "≈ 20 000); the question is about k2 = 500."),
         ),
         rtol=0.01),
     Exercise(

@@ -13,7 +13,8 @@ from . import Exercise, Mistake
 # --------------------------------------------------------------------------------------
 
 _POLE_1 = -10 + 10j   # 07.1
-_POLE_2 = -4 + 4j     # 07.2, 07.3
+_POLE_2 = -4 + 4j     # 07.3 (and 07.1's mistake)
+_POLE_P = -6 + 6j     # 07.2 (notebook 07 §1 prints P for the thesis's −4 ± 4i)
 _GAMMA, _H, _L = 1e9, 20.0, 0.1
 _STEP = 0.005         # 07.3: the cart at rest 5 mm short of the target [m]
 
@@ -23,7 +24,7 @@ def _alpha(pole, m=None):
 
 
 def _p22(m_in_A=True, transposed=False):
-    alpha, beta = _alpha(_POLE_2)
+    alpha, beta = _alpha(_POLE_P)
     m = Cart().m
     if transposed:  # A P + P Aᵀ = −T instead of P A + Aᵀ P = −T
         from scipy.linalg import solve_continuous_lyapunov
@@ -59,7 +60,7 @@ EXERCISES = (
         hint="α from eq. (7.48), then ERRATA E5."),
     Exercise(
         "07.2",
-        "For poles −4 ± 4i (m = 2 kg) and T = diag(h, l) = diag(20, 0.1), what is the entry "
+        "For poles −6 ± 6i (m = 2 kg) and T = diag(h, l) = diag(20, 0.1), what is the entry "
         "P22 of the solution of P A + Aᵀ P = −T, A = [[0, 1], [α/m, β/m]] (§7.4)? "
         "Answer as a plain number (SI units, h and l as printed).",
         "SI units", lambda: _p22(),

@@ -8,12 +8,14 @@ from ..design import PD_MODEL_BETA, spr_test
 from ..params import Cart, Sensing
 from . import Exercise, Mistake
 
-_POLE = -10 + 10j  # 09.1, 09.3: the benchmark's rule pole [1/s]
+_POLE = -10 + 10j  # 09.3: the benchmark's rule pole [1/s]
+# 09.1: the same rule at a faster pole (notebook 09 §1 prints the PID's gains at −10 ± 10i)
+_POLE_PID = -12 + 12j
 _RATE = 3000.0  # 09.2: the benchmark's control rate [Hz]
 
 
 def _ki(ratio=1.0, m=None, beta=PD_MODEL_BETA):
-    return AntiWindupPID.gains_from_poles(_POLE, ratio, m, beta)[1]
+    return AntiWindupPID.gains_from_poles(_POLE_PID, ratio, m, beta)[1]
 
 
 def _quantum(rate, radius=None):
@@ -30,18 +32,18 @@ def _coal_k2():
 EXERCISES = (
     Exercise(
         "09.1",
-        "The benchmark's PID places its closed-loop poles at −10 ± 10i and a third, real "
-        "pole at −b1 = −10 1/s: m s³ + (β + kd) s² + kp s + ki = m (s² + 2 b1 s + b1² + "
-        "b2²)(s + b1), with m = 2 kg and β = 4.6 N·s/m. What is the integral gain ki, in "
-        "N/(m·s)?",
+        "The benchmark's PID rule places a pair of closed-loop poles at −b1 ± b2 i and a "
+        "third, real pole at −b1: m s³ + (β + kd) s² + kp s + ki = m (s² + 2 b1 s + b1² + "
+        "b2²)(s + b1), with m = 2 kg and β = 4.6 N·s/m. Applied to the pair −12 ± 12i (a "
+        "faster one than the benchmark's), what is the integral gain ki, in N/(m·s)?",
         "N/(m·s)", lambda: _ki(),
         mistakes=(
             Mistake(lambda: _ki(m=1.0),
                     "the polynomial is m times the product: ki carries the mass."),
-            Mistake(lambda: Cart().m * 200.0 * abs(_POLE),
-                    "that puts the integral pole at −|pole| = −14.1 1/s; the rule puts it "
+            Mistake(lambda: Cart().m * abs(_POLE_PID) ** 3,
+                    "that puts the integral pole at −|pole| = −17.0 1/s; the rule puts it "
                     "at the real part, −b1."),
-            Mistake(lambda: AntiWindupPID.gains_from_poles(_POLE)[0] * 10.0,
+            Mistake(lambda: AntiWindupPID.gains_from_poles(_POLE_PID)[0] * -_POLE_PID.real,
                     "that is kp · b1; expand the product: the constant term is "
                     "m (b1² + b2²) · b1."),
         ),
@@ -79,5 +81,6 @@ EXERCISES = (
                     "the viscous term, so its rule has no β."),
             Mistake(lambda: 1e5 / 495.0 / _coal_k2(),
                     "the bound σ0 m/σ1 has the mass in it (m = 2 kg)."),
-        )),
+        ),
+        rtol=0.005),  # ±1 % would take 10, the pole's real part the question states
 )

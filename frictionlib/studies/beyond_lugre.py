@@ -394,8 +394,8 @@ def cycle_energy(model, amplitude, cycles=2, speed=1e-6, resolution=5e-8):
     Examples
     --------
     >>> one = GMS(stiffness=(1e5,), alpha=(1.0,))         # a single Maxwell element
-    >>> round(cycle_energy(one, 40e-6) * 1e6, 1)           # 4 F_S (X − F_S/k) = 159.1 µJ
-    159.1
+    >>> round(cycle_energy(one, 30e-6) * 1e6, 1)           # 4 F_S (X − F_S/k) = 73.1 µJ
+    73.1
     """
     X = _positive("cycle_energy", "amplitude", amplitude, "m")
     if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
