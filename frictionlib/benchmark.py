@@ -75,6 +75,9 @@ A result is cached in the process (a dict) and on disk under the user's cache di
 ``~/.cache/frictionlib``), one pickle per configuration, keyed by a SHA-256 of the
 configuration, the library version and the source of every module a result depends on —
 so any change of the library's code computes afresh. ``cache=False`` bypasses both.
+Last, :data:`SHIPPED_RESULTS` (``frictionlib/data/results/``, read-only) is looked in for
+the same file: the students' hand-out ships the instructor's results there
+(:func:`frictionlib.course.handout`), used only while the configuration and the code match.
 """
 
 from __future__ import annotations
@@ -848,6 +851,9 @@ class BenchmarkResult:
 
 
 _MEMORY = {}
+#: Results shipped inside the package (the hand-out's wheel): read after the user's cache, with
+#: the same file names and the same check of the configuration (module docstring, "Caching").
+SHIPPED_RESULTS = Path(__file__).resolve().parent / "data" / "results"
 #: Modules whose source decides a result (their text is part of the cache key).
 _KEY_MODULES = ("benchmark", "controllers", "design", "engine", "friction", "metrics",
                 "params", "plant", "references", "registry", "sensing", "simulate", "thesis")
@@ -943,11 +949,13 @@ def run(config=STANDARD, progress=None, cache=True):
         if key in _MEMORY:
             return dataclasses.replace(_MEMORY[key], source="memory cache")
         path = cache_path(config)
-        if path.is_file():
-            loaded = _load(path)
+        for found, said in ((path, f"disk cache: {path}"),
+                            (SHIPPED_RESULTS / path.name, "results shipped with the hand-out "
+                             "(cache=False computes them afresh)")):
+            loaded = _load(found) if found.is_file() else None
             if loaded is not None and loaded.config == config:
                 _MEMORY[key] = loaded
-                return dataclasses.replace(loaded, source=f"disk cache: {path}")
+                return dataclasses.replace(loaded, source=said)
     start = time.perf_counter()
     counter = [0, _count(config)]
     best = runs = robust = None

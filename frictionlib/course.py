@@ -39,19 +39,20 @@ import sys
 import tempfile
 import time
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from . import sandbox
 
 __all__ = [
     "checkout_root", "strip_notebook", "notebook_title", "handout", "HandoutResult",
-    "load_solutions", "answer_forms", "AnswerHit", "scan_for_answers",
+    "load_solutions", "Passage", "AnswerHit", "find_answers", "file_texts", "notebook_texts",
+    "docstring_texts", "page_texts", "executed_notebook", "scan_for_answers",
     "exercise_ids_in", "find_submissions", "Execution", "execute_notebook", "GradeRow",
     "grade", "write_csv", "gradescope_results", "GRADESCOPE_KEYS", "GRADESCOPE_TEST_KEYS",
-    "configure_handout", "run_handout", "configure_grade", "run_grade",
+    "review_leaks", "configure_handout", "run_handout", "configure_grade", "run_grade",
 ]
 
 #: Top-level keys of Gradescope's autograder ``results.json`` (their "Autograder
@@ -220,42 +221,42 @@ def load_solutions(folder=None):
     return found
 
 
-def answer_forms(value, digits=3):
-    """The ways a reference answer would be written in a text, for a leak search.
+class Passage(NamedTuple):
+    """A text to search (:func:`find_answers`), with the notebook it is part of.
 
-    Only values with at least ``digits`` significant digits are searched: a round number
-    such as 500 or 50 (one or two significant digits) is also a setting all over the
-    course ("500 Hz"), and finding it says nothing.
-
-    Parameters
+    Attributes
     ----------
-    value : float
-    digits : int
-        The fewest significant digits of a searched value.
-
-    Returns
-    -------
-    set of str
-        Empty for a round value; else its shortest repr and ``%.4g`` (how the solution files
-        and a printed table would write it).
-
-    Examples
-    --------
-    >>> sorted(answer_forms(123.4567))
-    ['123.4567', '123.5']
-    >>> answer_forms(500.0)
-    set()
+    where : str
+        Where it is, for the report.
+    text : str
+    notebook : str or None
+        The notebook id (``"05"``) whose text or output it is; None for a docstring or page.
+    own_only : bool
+        Search it for that notebook's exercises only (a table of its results).
     """
-    mantissa = f"{abs(value):.6g}".replace(".", "").lstrip("0").split("e")[0].rstrip("0")
-    if len(mantissa) < digits:
-        return set()
-    forms = {repr(float(value)), f"{value:.4g}"}
-    return {f[:-2] if f.endswith(".0") else f for f in forms if "e" not in f}
+
+    where: str
+    text: str
+    notebook: str | None = None
+    own_only: bool = False
 
 
 @dataclass(frozen=True)
 class AnswerHit:
-    """A reference answer found in a file: where, which exercise, and the words around it."""
+    """A reference answer found in a text: where, which exercise, the number, its context.
+
+    Attributes
+    ----------
+    file : str
+        Where: a file of the hand-out, ``"notebooks/02_….ipynb, output of cell 14"``, a
+        docstring (``"docstring of frictionlib.x.f"``) or an API page.
+    exercise : str
+        The exercise whose reference answer the number states.
+    text : str
+        The number as written, with its unit when one follows.
+    context : str
+        The words around it.
+    """
 
     file: str
     exercise: str
@@ -263,37 +264,239 @@ class AnswerHit:
     context: str
 
 
-def _texts(path, root, archives=True):
-    """(name, text) of every text file under ``path`` (and inside .zip and .whl archives)."""
-    suffixes = {".md", ".txt", ".py", ".json", ".ipynb", ".cfg", ".toml", ".rst", ".html"}
-    for f in sorted(p for p in Path(path).rglob("*") if p.is_file()):
-        name = str(f.relative_to(root))
-        if f.suffix in (".zip", ".whl") and archives:
-            with zipfile.ZipFile(f) as z:
-                for member in z.namelist():
-                    if Path(member).suffix in suffixes or member.endswith("METADATA"):
-                        yield f"{name}!{member}", z.read(member).decode("utf-8", "replace")
-        elif f.suffix in suffixes:
-            yield name, f.read_text(encoding="utf-8", errors="replace")
+# A number as the course writes one: a sign (true minus too), digits with optional groups of
+# three (2 500, 25 312.5), a decimal part, an exponent (1e-05, 2.5e+04); not part of a word,
+# a dotted version (2.4.6) or a longer number.
+_NUMBER = re.compile(
+    r"(?<![\w.\d])(?P<sign>[−\-+]?)"
+    r"(?P<int>\d{1,3}(?:[ \u2009\u202f]\d{3})+(?!\d)|\d+)(?:\.(?P<frac>\d+))?"
+    r"(?:[eE](?P<exp>[−\-+]?\d+))?(?![\w.]\d|\d|\.\w)")
+# What a number is followed by when it carries a unit: the next token (µm, N/(m·s), %, …).
+_UNIT = re.compile(r"[ \u2009\u202f]?(?P<unit>%|1/[A-Za-z]\w*|[A-Za-zµμΩ°][\w·/()^²³⁻¹µμ]*)")
+# Numbers that count something in the document, not a value: section, figure, equation,
+# table, theorem and item references, errata and issue numbers, versions.
+_REFERENCE = re.compile(
+    r"(?:§|\bsec(?:tion)?s?\.?|\bch(?:apter)?s?\.?|\bfig(?:ure)?s?\.?|\beqs?\.?|"
+    r"\bequations?|\btables?|\btheorems?|\bpropert(?:y|ies)|\blemmas?|\bitems?|"
+    r"\bexercises?|\bissues?|\bparts?|\bversions?|\bpython|==|\bnotebooks?|\blabs?|"
+    r"\bcells?|\bpp?\.|\blines?|\brows?)[ \u00a0]*\(?$", re.IGNORECASE)
+#: Words that follow a number without being its unit.
+_NOT_UNITS = frozenset({"in", "of", "to", "and", "or", "for", "at", "is", "the", "per", "with",
+                        "a", "an", "on", "by", "as", "if", "it", "so", "be", "are", "was",
+                        "than", "from", "into", "then", "when", "s.", "x"})
+# Dates, clock times, exercise ids ("09.3": a leading zero is never a value) and the format
+# specifications of code.
+_MASKED = re.compile(r"\b\d{4}-\d\d-\d\d(?:[T ]\d\d:\d\d(?::\d\d)?)?|\b\d\d:\d\d(?::\d\d)?\b"
+                     r"|(?<![\d.])0\d[a-z]?\.\d+\b"
+                     r"|\{[^{}\n]*:[^{}\n]*\}")  # and format specs ({label:11s}, {x:.3f})
+# A Markdown heading's own number ("### 10.1 Regulation"), however deep.
+_HEADING_NUMBER = re.compile(r"^(#{1,6}[ \t]+)([\d.]+\.?\d*)", re.MULTILINE)
+_SI_PREFIX = {"p": 1e-12, "n": 1e-9, "µ": 1e-6, "μ": 1e-6, "u": 1e-6, "m": 1e-3, "k": 1e3,
+              "M": 1e6, "G": 1e9}
+_NO_UNIT = ("", "-", "1", "dimensionless", "si units")
 
 
-def scan_for_answers(path, solutions=None, digits=3, archives=True):
-    """Find reference answers in the text files under ``path`` (archives included).
+def _blank(text):
+    """``text`` with what is never a value blanked out (same length, so positions hold)."""
+    text = _MASKED.sub(lambda m: " " * len(m.group()), text)
+    return _HEADING_NUMBER.sub(lambda m: m.group(1) + " " * len(m.group(2)), text)
 
-    Every answer of :func:`load_solutions` with at least ``digits`` significant digits is
-    searched in the forms of :func:`answer_forms`, as a whole number (``123.4`` does not
-    match ``1123.4``, ``123.45`` or ``ab123.4``; ``2 500`` is one number). Data tables
-    (``.csv``) are not searched: their columns are numbers of every kind.
+
+def _significant(m):
+    """Significant digits of a number as written (3000 → 1, 777 → 3, 12.5 → 3); zeros
+    that end a decimal part do not count (10.0 → 1: it is how code writes ten)."""
+    digits = re.sub(r"[ \u2009\u202f]", "", m.group("int"))
+    frac = (m.group("frac") or "").rstrip("0")  # 10.0 is how code writes 10
+    if frac:
+        return len((digits + frac).lstrip("0"))
+    return len(digits.lstrip("0").rstrip("0")) or 1
+
+
+def _resolution(m):
+    """Half a unit of a number's last written digit: how far from it a value may lie and
+    still be written so (12.3 → 0.05, 4000 → 500, 2.5e+04 → 500)."""
+    digits = re.sub(r"[ \u2009\u202f]", "", m.group("int"))
+    frac = m.group("frac") or ""
+    step = 10.0 ** -len(frac) if frac else 10.0 ** (len(digits) - len(digits.rstrip("0"))
+                                                    if digits.strip("0") else 0)
+    if m.group("exp"):
+        step *= 10.0 ** int(m.group("exp").replace("−", "-"))
+    return 0.5 * step * (1 + 1e-9)
+
+
+def _value(m):
+    digits = re.sub(r"[ \u2009\u202f]", "", m.group("int"))
+    text = digits + ("." + m.group("frac") if m.group("frac") else "")
+    if m.group("exp"):
+        text += "e" + m.group("exp").replace("−", "-")
+    value = float(text)
+    return -value if m.group("sign") in ("−", "-") else value
+
+
+def _splits(unit):
+    """(factor, base) readings of a unit: itself, and an SI prefix on its first symbol."""
+    yield 1.0, unit
+    if len(unit) > 1 and unit[0] in _SI_PREFIX:
+        yield _SI_PREFIX[unit[0]], unit[1:]
+
+
+def _scale(written, unit):
+    """The factor that turns a value in unit ``written`` into unit ``unit``, or None when
+    they are not the same quantity (``mm`` → ``µm``: 1000; ``Hz`` and ``1/s`` are not
+    merged; ``ms`` is not ``m``·s).
+
+    Examples
+    --------
+    >>> _scale("mm", "µm"), _scale("mm/s", "m/s"), _scale("s", "µm")
+    (1000.0, 0.001, None)
+    """
+    for wf, wb in _splits(written):
+        for uf, ub in _splits(unit):
+            if wb == ub:
+                return wf / uf
+    return None
+
+
+_GREEK = {"alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "sigma": "σ", "omega": "ω",
+          "zeta": "ζ", "xi": "ξ", "mu": "μ", "tau": "τ", "varphi": "φ", "phi": "φ",
+          "theta": "θ", "lambda": "λ", "rho": "ρ"}
+_SYMBOL = re.compile(r"\\?[^\W\d][\w₀-₉']*")
+
+
+def _symbol(name):
+    """One spelling of a symbol: ``\\sigma_1``, ``sigma1``, ``σ₁`` → ``σ1``."""
+    name = name.lstrip("\\").replace("_", "").replace("{", "").replace("}", "")
+    name = name.translate(str.maketrans("₀₁₂₃₄₅₆₇₈₉", "0123456789"))
+    for word, letter in _GREEK.items():
+        if name.startswith(word):
+            return letter + name[len(word):]
+    return name
+
+
+@dataclass(frozen=True)
+class _Answer:
+    exercise: str
+    value: float
+    rtol: float
+    unit: str | None
+    symbols: frozenset | None
+
+
+def _answers(solutions):
+    """Each reference answer with its check's tolerance, unit and the symbols its question
+    names (from :data:`frictionlib.exercises.EXERCISES`; 1 %, any unit and no symbols
+    when unknown) — except answers that their own question states (00.1 gives F_S and
+    asks for F_ss(0⁺) = F_S): no text can leak those."""
+    from . import exercises as ex
+
+    found = []
+    for answers in solutions.values():
+        for exercise, value in answers.items():
+            known = ex.EXERCISES.get(exercise)
+            unit: str | None = known.unit.strip() if known else ""
+            words = ({_symbol(w) for w in _SYMBOL.findall(known.question) if _is_symbol(w)}
+                     if known else None)
+            if known is None:
+                unit = None  # any unit: an unknown exercise's is not known
+            elif unit.lower() in _NO_UNIT:
+                unit = ""
+            answer = _Answer(exercise, float(value), known.rtol if known else 0.01, unit,
+                             frozenset(words) if words is not None else None)
+            if known is not None and _given(answer, known.question):
+                continue  # the question states it: nothing can leak what it gives away
+            found.append(answer)
+    return found
+
+
+def _given(answer, question):
+    """Whether a question states its own answer among its numbers (in any unit)."""
+    clean = _blank(question)
+    return any(abs(_value(m) - answer.value) <= answer.rtol * abs(answer.value)
+               for m in _NUMBER.finditer(clean))
+
+
+def _states(answer, m, unit, before, at_home=False):
+    """Whether the number ``m`` (followed by ``unit``, preceded by ``before``) states
+    ``answer``: within the check's tolerance and the answer rounded to the digits written
+    (37.12 and 37 state 37.125; 37.3 is another number, even if the check would take it),
+    in the answer's unit (or a prefixed form of it), and either precise (three significant
+    digits or more), or named by a symbol of the exercise's question ("ki = 4000"), or —
+    in the exercise's own notebook (``at_home``) — written with the unit ("5 kHz"). A
+    keyword argument of another name (``sample_rate=500.0``) is another quantity."""
+    value, half = _value(m), _resolution(m)
+    if unit and answer.unit:
+        factor = _scale(unit, answer.unit)
+        if factor is None:
+            return False
+        value, half = value * factor, half * factor
+    elif unit and answer.unit == "":
+        return False
+    miss = abs(value - answer.value)
+    if miss > answer.rtol * abs(answer.value) or miss > half:
+        return False  # outside the check's tolerance, or not a rounding of the answer
+    keyword = re.search(r"([^\W\d]\w*)=$", before)  # sample_rate=500.0: a named setting
+    if keyword and answer.symbols is not None and _symbol(keyword.group(1)) not in answer.symbols:
+        return False
+    if _significant(m) >= 3 or (unit and at_home):
+        return True
+    named = re.search(r"(\\?[^\W\d][\w₀-₉'{}]*)\s*[=:≈]\s*\$?$", before)
+    return bool(named and answer.symbols and _symbol(named.group(1)) in answer.symbols)
+
+
+def _is_symbol(word):
+    """Whether a word of a question is a symbol (ki, k1, σ1, F_S, P22), not a word (LuGre)."""
+    return len(word) <= 4 or bool(re.search(r"[\d_α-ωΑ-Ω]", word))
+
+
+def _unit_after(text, end):
+    """The unit a number at ``text[:end]`` is written in, or "" (after a bracket that closes
+    a range, the range's: ``[0.4–0.5] %``)."""
+    # the rest of a range this number starts ("0.4–0.5 %", "0.4 to 0.5 %"), the spread that
+    # follows a median ("0.45 [0.4–0.5] %"), the bracket that closes a range it ends
+    rest = re.match(r"(?:[ ]?(?:–|to)[ ]?[−\-+]?\d[\d.]*(?:e[−\-+]?\d+)?)?"
+                    r"(?: ?\[[^\[\]\n]{0,40}\])?", text[end:end + 60])
+    end += rest.end()
+    bracket = re.match(r"[\])]+", text[end:end + 3])
+    if bracket and re.search(r"[\[(][^\[\]()]*$", text[max(0, end - 60):end]):
+        end += bracket.end()
+    u = _UNIT.match(text, end)
+    if not u:
+        return ""
+    unit = u.group("unit").rstrip(".,;:)")
+    if unit.count("(") < unit.count(")"):
+        unit = unit[:unit.rfind(")")] if ")" in unit else unit
+    # A following word is a unit only when it is short or has a unit's marks.
+    if unit.lower() in _NOT_UNITS:
+        return ""
+    return unit if (len(unit) <= 4 or re.search(r"[/·()^%µμ]", unit)) else ""
+
+
+def find_answers(texts: Any, solutions: dict | None = None) -> list[AnswerHit]:
+    """Find reference answers stated in texts: the hand-out's review and the leak test.
+
+    A number in a text states an exercise's answer when it is within that exercise's
+    check tolerance (:attr:`frictionlib.exercises.Exercise.rtol`) and is the answer
+    rounded to the digits it shows (``37.12`` and ``37`` state 37.125, ``37.3`` does not:
+    a table's other numbers are not answers by coincidence), written in its unit or
+    a prefixed form of it (``0.0123 mm`` for ``12.3 µm``; a number followed by another
+    unit is another quantity), and either precise (three significant digits or more:
+    ``777``, ``12.3``), or named by a symbol of the question (``ki = 3000`` for "What is
+    the integral gain ki"), or — in the exercise's own notebook — a round number with its
+    unit (``5 kHz``). A notebook's tables of results are searched for its own exercises
+    only (:func:`notebook_texts`): their numbers of every kind say nothing about another
+    notebook's. Numbers that count things are
+    never values: a heading's section number (``### 12.3``), references (``§12.3``,
+    ``fig. 6.10``, ``eq. (7.44)``, ``Theorem 6.2``, ``E2``), exercise ids (``09.3``),
+    versions (``2.4.6``), dates and times.
 
     Parameters
     ----------
-    path : path
-        A folder (e.g. a hand-out).
+    texts : iterable of (str, str) or Passage
+        ``(where, text)`` pairs — see :func:`notebook_texts`, :func:`docstring_texts`,
+        :func:`file_texts` — or :class:`Passage` tuples that also say which notebook the
+        text is part of.
     solutions : dict, optional
         ``{notebook: {exercise: answer}}``; default :func:`load_solutions`.
-    digits : int
-    archives : bool
-        Also search inside ``.zip`` and ``.whl`` files.
 
     Returns
     -------
@@ -301,28 +504,256 @@ def scan_for_answers(path, solutions=None, digits=3, archives=True):
 
     Examples
     --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> _ = (d / "a.md").write_text("k = 123.4 N/m, id ab123.4, and 2 500 Hz")
-    >>> [h.context for h in scan_for_answers(d, {"99": {"99.1": 123.4, "99.2": 500.0}})]
-    ['k = 123.4 N/m, id ab123.4, and 2 500 Hz']
+    >>> sol = {"99": {"99.1": 123.4, "99.2": 500.0}}
+    >>> text = "### 123.4 A heading\\nk = 123.4 N/m; 500 Hz; 123.9; id ab123.4; §123.4, fig. 123.4"
+    >>> [(h.exercise, h.text) for h in find_answers([("a.md", text)], sol)]
+    [('99.1', '123.4 N/m')]
     """
     solutions = load_solutions() if solutions is None else solutions
-    patterns = []
-    for answers in solutions.values():
-        for exercise, value in answers.items():
-            for form in sorted(answer_forms(value, digits), key=len, reverse=True):
-                pattern = re.compile(r"(?<![\w.])(?<!\d[ \u2009\u202f])" + re.escape(form)
-                                     + r"(?!\.?\d)(?![ \u2009\u202f]\d{3})")
-                patterns.append((exercise, form, pattern))
-    root = Path(path)
+    answers = _answers(solutions)
     hits = []
-    for name, text in _texts(root, root, archives):
-        for exercise, form, pattern in patterns:
-            for m in pattern.finditer(text):
-                context = text[max(0, m.start() - 50):m.end() + 30].replace("\n", " ")
-                hits.append(AnswerHit(name, exercise, form, context))
+    for item in texts:
+        where, text, home, own_only = (tuple(item) + (None, False))[:4]
+        searched = [a for a in answers if not own_only or a.exercise.split(".")[0] == home]
+        clean = _blank(text)
+        skipped_end = None
+        for m in _NUMBER.finditer(clean):
+            before = clean[max(0, m.start() - 24):m.start()]
+            gap = clean[skipped_end:m.start()] if skipped_end is not None else None
+            if _REFERENCE.search(before) or (
+                    gap is not None and re.fullmatch(r" ?(?:[–\-,/]|and|to) ?", gap)):
+                skipped_end = m.end()  # a reference, or a range or list that continues one
+                continue
+            unit = _unit_after(clean, m.end())
+            for answer in searched:
+                if _states(answer, m, unit, before, answer.exercise.split(".")[0] == home):
+                    shown = text[m.start():m.end()] + (f" {unit}" if unit else "")
+                    context = text[max(0, m.start() - 50):m.end() + 30].replace("\n", " ")
+                    hits.append(AnswerHit(where, answer.exercise, shown, context))
     return hits
+
+
+def file_texts(path: str | os.PathLike, archives: bool = True) -> Iterator[tuple[str, str]]:
+    """``(name, text)`` of every text file under ``path``, for :func:`find_answers`.
+
+    Markdown, text, Python, JSON, reStructuredText, HTML and TOML files, and inside
+    ``.zip`` and ``.whl`` archives too when ``archives``; a notebook gives its cells'
+    sources and outputs (:func:`notebook_texts`) rather than its raw JSON. Data tables
+    (``.csv``) are not read: their columns are numbers of every kind.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "a.md").write_text("hello")
+    >>> list(file_texts(d))
+    [('a.md', 'hello')]
+    """
+    root = Path(path)
+    suffixes = {".md", ".txt", ".py", ".json", ".cfg", ".toml", ".rst", ".html"}
+    for f in sorted(p for p in root.rglob("*") if p.is_file()):
+        name = str(f.relative_to(root))
+        if f.suffix in (".zip", ".whl") and archives:
+            with zipfile.ZipFile(f) as z:
+                for member in z.namelist():
+                    if Path(member).suffix in suffixes or member.endswith("METADATA"):
+                        yield f"{name}!{member}", z.read(member).decode("utf-8", "replace")
+        elif f.suffix == ".ipynb":
+            import nbformat
+
+            try:
+                nb = nbformat.read(f, as_version=4)
+            except Exception:  # noqa: BLE001 - not a notebook: read it as text
+                yield name, f.read_text(encoding="utf-8", errors="replace")
+            else:
+                yield from notebook_texts(nb, name)
+        elif f.suffix in suffixes:
+            yield name, f.read_text(encoding="utf-8", errors="replace")
+
+
+def _html_text(html):
+    """The text a reader sees of an HTML fragment (tags dropped, entities decoded)."""
+    import html as html_lib
+
+    html = re.sub(r"(?is)<(script|style)\b.*?</\1>", " ", html)
+    return html_lib.unescape(re.sub(r"<[^>]+>", " ", html))
+
+
+def _output_text(output):
+    if output.get("output_type") == "stream":
+        return output.get("text", "")
+    if output.get("output_type") == "error":
+        return f"{output.get('ename', '')}: {output.get('evalue', '')}"
+    data = output.get("data", {})
+    for kind in ("text/plain", "text/markdown", "text/latex"):
+        if kind in data:
+            text = data[kind]
+            return "".join(text) if isinstance(text, list) else text
+    if "text/html" in data:
+        html = data["text/html"]
+        return _html_text("".join(html) if isinstance(html, list) else html)
+    return ""
+
+
+def _widget_texts(nb):
+    """What the saved widget state shows: each widget's description with its value, labels."""
+    state = nb.metadata.get("widgets", {}).get(
+        "application/vnd.jupyter.widget-state+json", {}).get("state", {})
+    for key, model in state.items():
+        st = model.get("state", {})
+        parts = [f"{st.get('description', '')} = {st['value']}" if "value" in st else "",
+                 *(str(st[k]) for k in ("placeholder", "tooltip") if st.get(k))]
+        text = " ; ".join(p for p in parts if p.strip(" ="))
+        if text:
+            yield key, _html_text(text)
+
+
+def notebook_texts(nb: Any, name: str) -> Iterator[Passage]:
+    """The passages of a notebook for :func:`find_answers`: every cell's source, every
+    output a reader sees (streams, plain text, Markdown, HTML as text, errors) and the
+    saved widget state (a slider's description and value), each marked with the notebook
+    of ``name`` (``NN_….ipynb``); a table of results (a DataFrame) is searched for that
+    notebook's exercises only.
+
+    Examples
+    --------
+    >>> import nbformat
+    >>> nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("print(2)")])
+    >>> nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="2\\n")]
+    >>> [tuple(p) for p in notebook_texts(nb, "07_x.ipynb")]  # doctest: +NORMALIZE_WHITESPACE
+    [('07_x.ipynb, cell 1', 'print(2)', '07', False),
+     ('07_x.ipynb, output of cell 1', '2\\n', '07', False)]
+    """
+    m = _NOTEBOOK_FILE.match(Path(name).name)
+    home = m.group(1) if m else None
+    for index, cell in enumerate(nb.cells):
+        yield Passage(f"{name}, cell {index + 1}", cell.source, home)
+        for output in cell.get("outputs", []):
+            text = _output_text(output)
+            table = "<table" in str(output.get("data", {}).get("text/html", ""))
+            if text:
+                yield Passage(f"{name}, {'table in ' if table else ''}output of cell "
+                              f"{index + 1}", text, home, table and home is not None)
+    for key, text in _widget_texts(nb):
+        yield Passage(f"{name}, widget {key[:8]}", text, home)
+
+
+def docstring_texts(package: str = "frictionlib") -> Iterator[tuple[str, str]]:
+    """``(where, text)`` of every docstring and signature a student can read with ``help()``:
+    each module of ``package`` and each class, function, method and property defined in it,
+    private ones included (the hand-out's wheel carries them all), for
+    :func:`find_answers`.
+
+    Examples
+    --------
+    >>> where = dict(docstring_texts())
+    >>> "frictionlib.course.find_answers" in where
+    True
+    """
+    import importlib
+    import inspect
+    import pkgutil
+
+    root = importlib.import_module(package)
+    names = [package] + [m.name for m in pkgutil.walk_packages(root.__path__, package + ".")]
+    for name in names:
+        module = importlib.import_module(name)
+        yield name, inspect.getdoc(module) or ""
+        for qual, obj in _members(module):
+            try:
+                sig = str(inspect.signature(obj)) if callable(obj) else ""
+            except (TypeError, ValueError):
+                sig = ""
+            yield f"{name}.{qual}", f"{qual}{sig}\n{inspect.getdoc(obj) or ''}"
+
+
+def _members(module):
+    """(qualified name, object) of the classes and functions a module defines, and their
+    methods and properties."""
+    import inspect
+
+    for name, obj in vars(module).items():
+        if getattr(obj, "__module__", None) != module.__name__:
+            continue
+        if inspect.isfunction(obj):
+            yield name, obj
+        elif inspect.isclass(obj):
+            yield name, obj
+            for attr, member in vars(obj).items():
+                target = member.fget if isinstance(member, property) else member
+                if isinstance(target, (staticmethod, classmethod)):
+                    target = target.__func__
+                if inspect.isfunction(target):
+                    yield f"{name}.{attr}", target
+
+
+def page_texts(folder: str | os.PathLike) -> Iterator[tuple[str, str]]:
+    """``(page, text)`` of every HTML page under ``folder`` (e.g. the built API pages), as a
+    reader sees it, for :func:`find_answers`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "p.html").write_text("<p>k = <b>777</b></p>")
+    >>> [(w, " ".join(t.split())) for w, t in page_texts(d)]
+    [('p.html', 'k = 777')]
+    """
+    root = Path(folder)
+    for page in sorted(root.rglob("*.html")):
+        yield str(page.relative_to(root)), _html_text(page.read_text(encoding="utf-8"))
+
+
+def executed_notebook(path: str | os.PathLike, timeout: float = 600.0,
+                      cwd: str | os.PathLike | None = None) -> Any:
+    """A notebook executed top to bottom in a fresh kernel, with its outputs and widget
+    state: what a student sees after *Run All* (for :func:`notebook_texts`).
+
+    Runs with the caller's rights (the course's own notebooks, not submissions); a cell
+    that raises stops it with nbclient's ``CellExecutionError``.
+
+    Parameters
+    ----------
+    path : path
+    timeout : float
+        Seconds per cell.
+    cwd : path, optional
+        Working directory; default the notebook's folder.
+
+    Examples
+    --------
+    >>> nb = executed_notebook("notebooks/00_start_here.ipynb")  # doctest: +SKIP
+    >>> any(c.get("outputs") for c in nb.cells)  # doctest: +SKIP
+    True
+    """
+    import nbformat
+    from nbclient import NotebookClient
+
+    path = Path(path)
+    nb = nbformat.read(path, as_version=4)
+    cwd = str(cwd if cwd is not None else path.parent)
+    client = NotebookClient(nb, timeout=int(timeout), kernel_name="python3",
+                            resources={"metadata": {"path": cwd}}, store_widget_state=True)
+    with client.setup_kernel(env=_kernel_env(), cwd=cwd, stderr=subprocess.DEVNULL):
+        for index, cell in enumerate(nb.cells):
+            client.execute_cell(cell, index)
+    client.set_widgets_metadata()
+    return nb
+
+
+def scan_for_answers(path: str | os.PathLike, solutions: dict | None = None,
+                     archives: bool = True) -> list[AnswerHit]:
+    """:func:`find_answers` in the text files under ``path`` (:func:`file_texts`).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "a.md").write_text("k = 123.4 N/m, id ab123.4, and 2 512 Hz")
+    >>> [h.context for h in scan_for_answers(d, {"99": {"99.1": 123.4, "99.2": 2512.0}})]
+    ['k = 123.4 N/m, id ab123.4, and 2 512 Hz', 'k = 123.4 N/m, id ab123.4, and 2 512 Hz']
+    """
+    return find_answers(file_texts(path, archives), solutions)
 
 
 # --------------------------------------------------------------------------------------
@@ -331,29 +762,113 @@ def scan_for_answers(path, solutions=None, digits=3, archives=True):
 
 @dataclass(frozen=True)
 class HandoutResult:
-    """What :func:`handout` wrote: the folder, the zip, the notebooks, the wheel (or None)."""
+    """What :func:`handout` wrote.
+
+    Attributes
+    ----------
+    folder, archive : Path
+        The hand-out folder and its zip.
+    notebooks : tuple of Path
+        The notebooks written (outputs stripped).
+    wheel : Path or None
+        The library's wheel.
+    answer_hits : tuple of AnswerHit
+        The review: reference answers that what the students get states
+        (:func:`review_leaks`), for the instructor.
+    shipped : tuple of str
+        The cached benchmark results shipped inside the wheel (file names).
+    executed : bool
+        Whether the review ran the notebooks (their outputs were read too).
+    """
 
     folder: Path
     archive: Path
     notebooks: tuple
     wheel: Path | None
     answer_hits: tuple = field(default_factory=tuple)
+    shipped: tuple = field(default_factory=tuple)
+    executed: bool = False
 
 
-def _runtime_requirements(root):
-    """The runtime pins of ``environment.txt`` (its "# Runtime" section)."""
-    lines, inside = [], False
+def _environment_pins(root):
+    """``{name: "name==version"}`` of every pin of ``environment.txt``, and the runtime ones."""
+    pins, runtime, inside = {}, [], False
     for line in (root / "environment.txt").read_text(encoding="utf-8").splitlines():
         if line.startswith("#"):
             inside = line.strip().lower().startswith("# runtime")
             continue
-        if inside and line.strip() and not line.startswith("-e"):
-            lines.append(line.strip())
-    return lines
+        pin = line.strip()
+        if "==" in pin and not pin.startswith("-e"):
+            pins[pin.split("==")[0].strip().lower()] = pin
+            if inside:
+                runtime.append(pin)
+    return pins, runtime
 
 
-def _build_wheel(root, out):
-    """Build the library's wheel from a clean copy of its source; return its path."""
+def _requirements(root):
+    """(with numba, without numba): the hand-out's two requirement lists, from the pins."""
+    pins, runtime = _environment_pins(root)
+    if "numba" not in pins:
+        raise ValueError("environment.txt pins no numba: the hand-out's requirements.txt "
+                         "installs the compiled engine from that pin")
+    return runtime + [pins["numba"]], list(runtime)
+
+
+def _installed_mb(names):
+    """Megabytes the distributions ``names`` and everything they require take installed in
+    this environment (what a fresh install of them costs on disk)."""
+    from importlib import metadata
+
+    seen, todo, total = set(), [n.lower() for n in names], 0
+    while todo:
+        name = re.split(r"[<>=!~;\[ ]", todo.pop())[0].strip().lower().replace("_", "-")
+        if not name or name in seen:
+            continue
+        seen.add(name)
+        try:
+            dist = metadata.distribution(name)
+        except metadata.PackageNotFoundError:
+            continue
+        for f in dist.files or ():
+            try:
+                total += f.locate().stat().st_size
+            except OSError:
+                pass
+        todo += [r for r in (dist.requires or ()) if "extra ==" not in r]
+    return total / 1e6
+
+
+def _valid_results():
+    """The benchmark results cached for this code, and the default configuration's computed
+    when absent: what notebook 09 reads (:data:`frictionlib.benchmark.SHIPPED_RESULTS`).
+
+    Every ``benchmark-<key>.pkl`` of the user's cache whose key is that of its own
+    configuration with this library's code is valid (so whatever configurations the
+    instructor ran ship with it); :data:`frictionlib.benchmark.STANDARD`, the notebook's and
+    the command line's default, is computed if it is missing (a minute or more).
+    """
+    from . import benchmark as bm
+
+    folder = bm.cache_path(bm.STANDARD).parent
+    valid = []
+    for path in sorted(folder.glob("benchmark-*.pkl")) if folder.is_dir() else ():
+        loaded = bm._load(path)
+        if loaded is not None and path.name == bm.cache_path(loaded.config).name \
+                and not loaded.interrupted:
+            valid.append(path)
+    standard = bm.cache_path(bm.STANDARD)
+    if standard not in valid:
+        bm.run(bm.STANDARD)  # computes and caches it
+        if standard.is_file():
+            valid.append(standard)
+    return valid
+
+
+def _build_wheel(root, out, results=()):
+    """Build the library's wheel from a clean copy of its source, with ``results`` (cached
+    benchmark results) in its ``data/results/``; return its path."""
+    from . import benchmark as bm
+
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "src"
         src.mkdir()
@@ -361,6 +876,10 @@ def _build_wheel(root, out):
             shutil.copy2(root / name, src / name)
         shutil.copytree(root / "frictionlib", src / "frictionlib",
                         ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        shipped = src / bm.SHIPPED_RESULTS.relative_to(bm.SHIPPED_RESULTS.parents[2])
+        shipped.mkdir(parents=True, exist_ok=True)
+        for path in results:
+            shutil.copy2(path, shipped / Path(path).name)
         done = subprocess.run(
             [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
              "--quiet", "-w", str(out), str(src)], capture_output=True, text=True, check=False)
@@ -394,6 +913,20 @@ so no other download is needed. One section of notebook 05 uses the external EMP
 benchmark data (`DATA_EMPS.mat`, `DATA_EMPS_PULSES.mat`); without those files it prints
 how to get them and skips.
 
+**What it installs.** `requirements.txt` pins the notebooks' packages (NumPy, SciPy,
+pandas, Matplotlib, ipywidgets, JupyterLab and what they need: about {base_mb:.0f} MB
+installed) and numba, the compiler of the library's fast simulation engine (numba and
+llvmlite: about {numba_mb:.0f} MB more). {compile_sentence}{fresh_sentence}
+
+**If numba does not install** (no build of it for your computer or Python version), install
+without it — every notebook still runs, on the library's plain Python simulation loop:
+
+```bash
+python -m pip install -r requirements-without-numba.txt {wheel_line}
+```
+
+{fallback_sentence}{results_sentence}
+
 Do not set `MPLBACKEND` (the figures would not show). When something looks stale, use
 *Kernel → Restart Kernel and Run All Cells*.
 
@@ -422,7 +955,108 @@ and finishes, and do not leave a cell that waits or loops for ever.
 """
 
 
-def handout(out, notebooks=None, repo=None, wheel=True, force=False):
+def _cost_sentences(shipped):
+    """The README's sentences on what the two installs cost in time, from the measurements
+    (:mod:`frictionlib.timings`; a sentence whose figures were not measured is left out)."""
+    from . import timings
+
+    known = timings.figures()
+
+    def have(*keys):
+        return all(k in known for k in keys)
+
+    out = {"compile_sentence": "", "fresh_sentence": "", "fallback_sentence": "",
+           "results_sentence": ""}
+    if have("compile.single", "compile.batch"):
+        out["compile_sentence"] = timings.measured(
+            "The first simulation of a fresh install compiles the engine once (about "
+            "{compile.single} and {compile.batch} on the course's 2-core test machine) and "
+            "keeps the machine code for later sessions. ")
+    if have("handout.fresh.09", "handout.fresh.06"):
+        out["fresh_sentence"] = timings.measured(
+            "Measured on that machine right after such an install, with nothing cached: "
+            "notebook 06 ran in {handout.fresh.06} and notebook 09 in {handout.fresh.09} "
+            "(Run All).")
+    if have("handout.fallback.06", "handout.fallback.09"):
+        out["fallback_sentence"] = timings.measured(
+            "It costs time: without numba notebook 06 took {handout.fallback.06} and notebook "
+            "09 {handout.fallback.09} on the same machine. ")
+    if shipped:
+        out["results_sentence"] = (
+            "Notebook 09's benchmark results ship inside the library (computed by your "
+            "instructor with the same code and settings), so its benchmark cell reads them "
+            "instead of simulating about 3 000 runs; `cs.run_benchmark(cache=False)` in the "
+            "notebook, or `python -m frictionlib benchmark --no-cache`, computes them afresh"
+            + (timings.measured(" ({cli.benchmark.cold} with numba on the test machine).")
+               if have("cli.benchmark.cold") else "."))
+    return out
+
+
+def review_leaks(folder: str | os.PathLike, solutions: dict | None = None,
+                 execute: bool = False, timeout: float = 600.0) -> list[AnswerHit]:
+    """Reference answers a student can read: the hand-out's review, and the leak test's.
+
+    Searches (:func:`find_answers`) the hand-out's files — its README, requirements and
+    notebooks (sources; :func:`file_texts`, archives left out) —, every docstring and
+    signature of the library a student gets (:func:`docstring_texts`), and with
+    ``execute`` what the notebooks print when run: each is executed in a fresh kernel in a
+    scratch folder (:func:`executed_notebook`), its outputs and widget state read
+    (:func:`notebook_texts`).
+
+    Parameters
+    ----------
+    folder : path
+        A hand-out folder (with ``notebooks/``).
+    solutions : dict, optional
+        ``{notebook: {exercise: answer}}``; default :func:`load_solutions`.
+    execute : bool
+        Also run every notebook and read its outputs (minutes).
+    timeout : float
+        Seconds per cell when executing.
+
+    Returns
+    -------
+    list of AnswerHit
+
+    Examples
+    --------
+    >>> hits = review_leaks("lab-handout", execute=True)  # doctest: +SKIP
+    >>> [(h.exercise, h.file) for h in hits]  # doctest: +SKIP
+    []
+    """
+    solutions = load_solutions() if solutions is None else solutions
+    folder = Path(folder)
+    texts = list(file_texts(folder, archives=False)) + list(docstring_texts())
+    if execute:
+        for path in sorted((folder / "notebooks").glob("*.ipynb")):
+            with tempfile.TemporaryDirectory() as scratch:
+                nb = executed_notebook(path, timeout=timeout, cwd=scratch)
+            texts += [Passage(f"{p.where} (executed)", *p[1:])
+                      for p in notebook_texts(nb, f"notebooks/{path.name}")]
+    return find_answers(texts, solutions)
+
+
+def _write_notebooks(notebooks, out):
+    """Write every notebook of ``notebooks`` stripped into ``out/notebooks``; (paths, list)."""
+    import nbformat
+
+    sources = sorted(p for p in Path(notebooks).glob("*.ipynb"))
+    if not sources:
+        raise ValueError(f"no notebooks (*.ipynb) in {notebooks}")
+    (out / "notebooks").mkdir(parents=True, exist_ok=True)
+    written, listing = [], []
+    for src in sources:
+        nb = strip_notebook(nbformat.read(src, as_version=4))
+        target = out / "notebooks" / src.name
+        nbformat.write(nb, target)
+        written.append(target)
+        listing.append(f"- `notebooks/{src.name}` — {notebook_title(nb) or src.stem}")
+    return written, listing
+
+
+def handout(out: str | os.PathLike, notebooks: str | os.PathLike | None = None,
+            repo: str | os.PathLike | None = None, wheel: bool = True, force: bool = False,
+            results: bool = True, review: bool = False) -> HandoutResult:
     """Write the student hand-out: a folder ``out`` and ``out.zip``.
 
     Parameters
@@ -439,15 +1073,19 @@ def handout(out, notebooks=None, repo=None, wheel=True, force=False):
         carries the lab data). Without it, the README asks for the instructor's install.
     force : bool
         Replace an existing ``out``.
+    results : bool
+        Ship the cached benchmark results in the wheel (:func:`_valid_results`; computes
+        the default configuration's when it is not cached), so that notebook 09 reads them
+        instead of computing them on the students' machines.
+    review : bool
+        Also run every notebook for the review of ``answer_hits`` (minutes); without it
+        the review reads the notebooks' text, the README and the library's docstrings.
 
     Returns
     -------
     HandoutResult
-        Also lists, in ``answer_hits``, every reference answer of ``solutions/`` found in
-        the notebooks and the README (:func:`scan_for_answers`), for the instructor to
-        review: numbers that the course text states and an exercise asks for. (The
-        library's own text is not searched: the library computes every reference value by
-        design, see :mod:`frictionlib.exercises`.)
+        ``answer_hits`` lists every reference answer of ``solutions/`` that what the
+        students get states (:func:`review_leaks`), for the instructor to fix.
 
     Examples
     --------
@@ -455,45 +1093,37 @@ def handout(out, notebooks=None, repo=None, wheel=True, force=False):
     >>> [p.name for p in result.notebooks][:1]  # doctest: +SKIP
     ['00_start_here.ipynb']
     """
-    import nbformat
-
     repo = Path(repo) if repo is not None else _require_checkout("the hand-out")
     notebooks = Path(notebooks) if notebooks is not None else repo / "notebooks"
-    sources = sorted(p for p in notebooks.glob("*.ipynb"))
-    if not sources:
+    if not any(notebooks.glob("*.ipynb")):
         raise ValueError(f"no notebooks (*.ipynb) in {notebooks}")
     out = Path(out)
     if out.exists() and any(out.iterdir()):
         if not force:
             raise ValueError(f"{out} exists and is not empty; choose a new folder or use --force")
         shutil.rmtree(out)
-    (out / "notebooks").mkdir(parents=True, exist_ok=True)
-
-    written, listing = [], []
-    for src in sources:
-        nb = strip_notebook(nbformat.read(src, as_version=4))
-        target = out / "notebooks" / src.name
-        nbformat.write(nb, target)
-        written.append(target)
-        listing.append(f"- `notebooks/{src.name}` — {notebook_title(nb) or src.stem}")
-
-    requirements = _runtime_requirements(repo)
-    built = None
-    if wheel:
-        built = _build_wheel(repo, out)
+    written, listing = _write_notebooks(notebooks, out)
+    with_numba, without_numba = _requirements(repo)
+    shipped = _valid_results() if (results and wheel) else []
+    built = _build_wheel(repo, out, shipped) if wheel else None
+    if built is not None:
         wheel_line, wheel_note = f"./{built.name}", (
             f"`{built.name}` is the library; `requirements.txt` pins what it needs.\n")
     else:
         wheel_line, wheel_note = "", (
             "Install the library `frictionlib` as your instructor tells you (it is not in "
             "this folder).\n")
-    (out / "requirements.txt").write_text(
-        "# What the notebooks need (install with: python -m pip install -r requirements.txt)\n"
-        + "\n".join(requirements) + "\n", encoding="utf-8")
+    head = "# What the notebooks need (install with: python -m pip install -r {})\n"
+    (out / "requirements.txt").write_text(head.format("requirements.txt")
+                                          + "\n".join(with_numba) + "\n", encoding="utf-8")
+    (out / "requirements-without-numba.txt").write_text(
+        head.format("requirements-without-numba.txt") + "# The same without numba: the "
+        "library's Python loop runs every simulation (slower; see README.md)\n"
+        + "\n".join(without_numba) + "\n", encoding="utf-8")
     (out / "README.md").write_text(_STUDENT_README.format(
-        wheel_line=wheel_line, wheel_note=wheel_note, notebook_list="\n".join(listing)),
-        encoding="utf-8")
-
+        wheel_line=wheel_line, wheel_note=wheel_note, notebook_list="\n".join(listing),
+        base_mb=_installed_mb(without_numba), numba_mb=_installed_mb(with_numba)
+        - _installed_mb(without_numba), **_cost_sentences(shipped)), encoding="utf-8")
     archive = out.parent / f"{out.name}.zip"
     if archive.exists():
         archive.unlink()
@@ -501,34 +1131,48 @@ def handout(out, notebooks=None, repo=None, wheel=True, force=False):
         for f in sorted(p for p in out.rglob("*") if p.is_file()):
             z.write(f, Path(out.name) / f.relative_to(out))
     hits = ()
-    root = checkout_root()
-    if root is not None and (root / "solutions").is_dir():
-        hits = tuple(scan_for_answers(out, load_solutions(root / "solutions"), archives=False))
-    return HandoutResult(out, archive, tuple(written), built, hits)
+    if (repo / "solutions").is_dir():
+        hits = tuple(review_leaks(out, load_solutions(repo / "solutions"), execute=review))
+    return HandoutResult(out, archive, tuple(written), built, hits,
+                         tuple(Path(p).name for p in shipped), review)
 
 
-def configure_handout(parser):
+def configure_handout(parser: Any) -> None:
     """Options of ``python -m frictionlib handout`` (see :mod:`frictionlib.cli`)."""
     parser.add_argument("out", metavar="OUT", help="folder to write (and OUT.zip beside it)")
     parser.add_argument("--notebooks", metavar="DIR",
                         help="the course notebooks (default: notebooks/ of this checkout)")
     parser.add_argument("--no-wheel", action="store_true",
                         help="leave the library's wheel out (students install it otherwise)")
+    parser.add_argument("--no-results", action="store_true",
+                        help="do not ship the cached benchmark results in the wheel (notebook "
+                             "09 then computes them on the students' machines)")
+    parser.add_argument("--review", action="store_true",
+                        help="also run every notebook and search its outputs for reference "
+                             "answers (minutes; see docs/labs.md)")
     parser.add_argument("--force", action="store_true", help="replace an existing OUT")
 
 
-def run_handout(args):
+def run_handout(args: Any) -> int:
     """Run ``handout`` with the parsed ``args``; print what was written; return 0."""
     result = handout(args.out, notebooks=args.notebooks, wheel=not args.no_wheel,
-                     force=args.force)
+                     force=args.force, results=not args.no_results, review=args.review)
     print(f"Wrote {result.folder}/ and {result.archive}: {len(result.notebooks)} notebooks "
-          f"(outputs stripped), README.md, requirements.txt"
-          + (f", {result.wheel.name}" if result.wheel else " (no wheel)") + ".")
+          f"(outputs stripped), README.md, requirements.txt (with numba), "
+          f"requirements-without-numba.txt"
+          + (f", {result.wheel.name}" if result.wheel else " (no wheel)")
+          + (f" with {len(result.shipped)} cached benchmark result"
+             f"{'s' if len(result.shipped) != 1 else ''}" if result.shipped else "") + ".")
+    read = ("the notebooks run and their outputs" if result.executed else
+            "the notebooks' text (--review also runs them and reads their outputs)")
     if result.answer_hits:
-        print(f"\nReview: {len(result.answer_hits)} places in the notebooks' text state a number "
-              "that an exercise asks for (the course text itself; nothing of solutions/):")
+        print(f"\nReview: {len(result.answer_hits)} places state a number that an exercise "
+              f"asks for (searched: {read}, the README and the library's docstrings):")
         for hit in result.answer_hits:
             print(f"  {hit.exercise} = {hit.text} in {hit.file}: …{hit.context}…")
+    else:
+        print(f"\nReview: no reference answer found in {read}, the README or the library's "
+              "docstrings.")
     return 0
 
 

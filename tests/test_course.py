@@ -22,22 +22,6 @@ ROOT = Path(__file__).resolve().parent.parent
 SOLUTIONS = ROOT / "solutions"
 NB00 = ROOT / "notebooks" / "00_start_here.ipynb"
 
-#: Numbers that the course notebooks themselves state and an exercise also asks for, found by
-#: scan_for_answers in the hand-out: (exercise, notebook file) → why it is there. Anything else
-#: found fails the test (a new leak: rephrase the notebook, or add it here with a reason).
-KNOWN_IN_COURSE_TEXT = {
-    ("00.2", "02_friction_phenomena.ipynb"):
-        "02 states Property 1's bound F_S/σ0 = 21.5 µm; 00.2 is pre-lab work done before 02",
-    ("00.2", "03_simulated_servo.ipynb"): "03 quotes the same bound, after 00",
-    ("00.2", "07_new_controller.ipynb"): "07 quotes the same bound, after 00",
-    ("00.2", "05b_your_own_data.ipynb"):
-        "05b compares the same bound with one encoder count (why σ0, σ1 are not identifiable), "
-        "after 00",
-    ("09.3", "02_friction_phenomena.ipynb"):
-        "a coincidence: '10.1' is the number of a section heading of 02, not 09.3's answer",
-}
-
-
 def _solution_values():
     return course.load_solutions(SOLUTIONS)
 
@@ -47,7 +31,7 @@ def _solution_values():
 @pytest.fixture(scope="module")
 def handout(tmp_path_factory):
     out = tmp_path_factory.mktemp("handout") / "lab"
-    return course.handout(out)
+    return course.handout(out, results=False)  # shipping results: its own test below
 
 
 def test_handout_has_every_notebook_without_outputs(handout):
@@ -63,46 +47,97 @@ def test_handout_has_every_notebook_without_outputs(handout):
         assert set(nb.metadata) <= {"kernelspec", "language_info"}
     files = sorted(str(p.relative_to(handout.folder)) for p in handout.folder.rglob("*")
                    if p.is_file())
-    assert files == sorted(["README.md", "requirements.txt", handout.wheel.name]
-                           + [f"notebooks/{n}" for n in repo])
+    assert files == sorted(["README.md", "requirements.txt", "requirements-without-numba.txt",
+                            handout.wheel.name] + [f"notebooks/{n}" for n in repo])
     with zipfile.ZipFile(handout.archive) as z:
         assert sorted(z.namelist()) == sorted(f"lab/{f}" for f in files)
 
 
 def test_handout_contains_no_solution(handout):
     # 1. Nothing of solutions/ by name or by content, anywhere (archives included).
-    every = [n for n, _ in course._texts(handout.folder.parent, handout.folder.parent)]
-    assert not [n for n in every if "solution" in n.split("!")[-1].lower()]
+    texts = list(course.file_texts(handout.folder.parent))
+    assert not [w for w, *_ in texts if "solution" in w.split("!")[-1].lower()]
     fingerprints = ["Reference answers to the notebooks' exercises", "# Worked solutions"]
     fingerprints += [f'"answer": {json.dumps(v["answer"])}' for p in SOLUTIONS.glob("*.json")
                      for k, v in json.loads(p.read_text("utf-8")).items() if not k.startswith("_")]
-    for name, text in course._texts(handout.folder.parent, handout.folder.parent):
+    for where, text, *_ in texts:
         found = [f for f in fingerprints if f in text]
-        assert not found, f"{name} contains solution text {found}"
-    # 2. Every stored answer value (≥ 3 significant digits) grepped in the notebooks and the
-    # README: only the known places where the course text itself states the number.
-    hits = course.scan_for_answers(handout.folder, _solution_values(), archives=False)
-    unknown = [h for h in hits if (h.exercise, Path(h.file).name) not in KNOWN_IN_COURSE_TEXT]
-    assert not unknown, "answers in the hand-out:\n" + "\n".join(
-        f"{h.exercise} = {h.text} in {h.file}: …{h.context}…" for h in unknown)
-    # handout() reports the same places to the instructor
-    assert set(hits) == set(handout.answer_hits)
+        assert not found, f"{where} contains solution text {found}"
+    # 2. No reference answer in the notebooks' text, the README or the library's docstrings
+    # (the review handout() prints); their outputs: test_no_reference_answer_... below.
+    assert not handout.answer_hits, "answers in the hand-out:\n" + "\n".join(
+        f"{h.exercise} = {h.text} in {h.file}: …{h.context}…" for h in handout.answer_hits)
 
 
 def test_the_leak_search_finds_a_planted_solution(handout, tmp_path):
-    # The search of the test above can fail: a copy of the hand-out with one worked solution
-    # page and one answer in a notebook output is caught on both.
+    # The review can fail: a copy of the hand-out with one worked solution page and answers
+    # in a notebook's output and in a table of its own results is caught on each.
     copy_dir = tmp_path / "lab"
     shutil.copytree(handout.folder, copy_dir)
     shutil.copy(SOLUTIONS / "03.md", copy_dir / "notes.md")
     nb_path = copy_dir / "notebooks" / "00_start_here.ipynb"
     nb = nbformat.read(nb_path, as_version=4)
-    code = next(c for c in nb.cells if c.cell_type == "code")
-    code.outputs = [nbformat.v4.new_output("stream", name="stdout", text="σ1 = 141.4 rad/s\n")]
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    code[0].outputs = [nbformat.v4.new_output("stream", name="stdout",
+                                              text="ω_n = 141.4 rad/s\n")]
+    table = "<table><tr><th>F_ss(0+) [N]</th><th>bound [µm]</th></tr><tr><td>1.5</td>"
+    code[1].outputs = [nbformat.v4.new_output("execute_result", {
+        "text/plain": "   bound [µm]\n0  15.0 µm", "text/html": table})]
     nbformat.write(nb, nb_path)
-    hits = {(h.exercise, Path(h.file).name)
-            for h in course.scan_for_answers(copy_dir, _solution_values())}
+    hits = {(h.exercise, Path(h.file.split(",")[0]).name)
+            for h in course.review_leaks(copy_dir, _solution_values())}
     assert ("03.1", "notes.md") in hits and ("00.3", "00_start_here.ipynb") in hits
+    assert ("00.2", "00_start_here.ipynb") in hits  # its own notebook's table, with the unit
+
+
+def test_the_leak_search_has_no_false_positive_from_headings_or_references():
+    # 09.3's answer is 10.1 (a factor); a section number, a reference or another notebook's
+    # table of results is not a statement of it — the issue's false positive was "### 10.1".
+    text = ("### 10.1 The classic benchmark\nSee §10.1, fig. 10.1, eq. (10.1), Theorem 10.1 and "
+            "exercise 09.3; figs. 6.6–10.1; numpy==10.1.2; 2026-10-10 10:10.")
+    assert course.find_answers([("02_friction_phenomena.ipynb, cell 3", text)],
+                               _solution_values()) == []
+    table = course.Passage("02_x.ipynb, table in output of cell 4", "ratio 10.1", "02", True)
+    assert course.find_answers([table], _solution_values()) == []
+    said = [("09_x.ipynb, cell 9", "the bound is 10.1 times the rule's k2")]
+    assert [h.exercise for h in course.find_answers(said, _solution_values())] == ["09.3"]
+
+
+@pytest.fixture(scope="module")
+def api_pages(tmp_path_factory):
+    """The book's API pages, built as the book builds them (docs/_ext/frictionlib_docs'
+    generator, autodoc and napoleon with the book's settings) without the notebooks."""
+    src = tmp_path_factory.mktemp("apibook")
+    (src / "conf.py").write_text(
+        "import sys\nfrom pathlib import Path\n"
+        f"sys.path.insert(0, {str(ROOT / 'docs' / '_ext')!r})\n"
+        "import frictionlib_docs\n"
+        "frictionlib_docs.write_api_pages(Path(__file__).parent / 'api')\n"
+        "extensions = ['myst_parser', 'sphinx.ext.autodoc', 'sphinx.ext.napoleon', "
+        "'frictionlib_docs']\n"
+        "autodoc_default_options = {'members': True, 'undoc-members': True, 'no-value': True}\n"
+        "autodoc_member_order = 'bysource'\nautodoc_typehints = 'none'\n"
+        "napoleon_google_docstring = False\nnapoleon_use_ivar = True\n"
+        "suppress_warnings = ['ref.python']\n"
+        "myst_enable_extensions = ['dollarmath', 'amsmath', 'colon_fence']\n", encoding="utf-8")
+    (src / "index.md").write_text("# API\n\n```{toctree}\napi/index\n```\n", encoding="utf-8")
+    out = src / "_html"
+    done = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-q", str(src),
+                           str(out)], capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return out / "api"
+
+
+@pytest.mark.slow
+def test_no_reference_answer_in_what_a_student_can_read(handout, api_pages):
+    """Every notebook of the hand-out executed (its outputs and widgets), its text and
+    README, every docstring of the library and the built API pages: no reference answer."""
+    hits = course.review_leaks(handout.folder, _solution_values(), execute=True)
+    pages = [course.Passage(f"API page {w}", t) for w, t in course.page_texts(api_pages)]
+    assert len(pages) > 20  # every module has its page
+    hits += course.find_answers(pages, _solution_values())
+    assert not hits, "reference answers a student can read:\n" + "\n".join(
+        f"{h.exercise} = {h.text} in {h.file}: …{h.context}…" for h in hits)
 
 
 def test_handout_readme_and_requirements(handout):
@@ -110,11 +145,17 @@ def test_handout_readme_and_requirements(handout):
     for nb in handout.notebooks:
         assert f"notebooks/{nb.name}" in readme
     assert handout.wheel.name in readme and "progress(" in readme and "../shared" not in readme
-    reqs = (handout.folder / "requirements.txt").read_text(encoding="utf-8").splitlines()
-    pins = [r for r in reqs if r and not r.startswith("#")]
+    assert "requirements-without-numba.txt" in readme and " MB" in readme
+    with_numba, without = ((handout.folder / f).read_text(encoding="utf-8").splitlines()
+                           for f in ("requirements.txt", "requirements-without-numba.txt"))
+    pins = [r for r in with_numba if r and not r.startswith("#")]
+    fallback = [r for r in without if r and not r.startswith("#")]
     assert pins and all("==" in r for r in pins) and not any(r.startswith("-e") for r in pins)
     assert {r.split("==")[0] for r in pins} >= {"numpy", "scipy", "pandas", "matplotlib",
-                                                 "ipywidgets", "ipykernel"}
+                                                 "ipywidgets", "ipykernel", "numba"}
+    environment = (ROOT / "environment.txt").read_text(encoding="utf-8").splitlines()
+    assert next(r for r in pins if r.startswith("numba==")) in environment  # from the pins
+    assert fallback == [r for r in pins if not r.startswith("numba==")]
 
 
 def test_handout_wheel_carries_the_data_and_no_instructor_material(handout):
