@@ -257,7 +257,10 @@ def test_wheel_and_plain_install_in_a_fresh_venv_run_notebook_00(tmp_path):
 
 # -- the grader ------------------------------------------------------------------------------
 
-RIGHT = {"00.1": 1.8, "00.2": 21.5, "00.3": 141.4}
+#: Notebook 00 answered right, and a known mistake for 00.2 (what the instructor's solutions say).
+_SOLUTIONS_00 = json.loads((SOLUTIONS / "00.json").read_text(encoding="utf-8"))
+RIGHT = {i: _SOLUTIONS_00[i]["answer"] for i in ("00.1", "00.2", "00.3")}
+WRONG_00_2 = next(w for w in _SOLUTIONS_00["00.2"]["wrong"] if w["explanation"] == "F_C/σ0")
 
 needs_sandbox = pytest.mark.skipif(sandbox.problem() is not None,
                                    reason=f"no sandbox here: {sandbox.problem()}")
@@ -281,7 +284,8 @@ def _hostile(src, code):
     sandbox stops ``code``, 00.1 is not answered and its row names why; 00.2 and 00.3 count."""
     nb = _with_answers(src, RIGHT)
     cell = nb.cells[_exercise_cell(nb, "00.1")]
-    cell.source = cell.source.replace("answer = 1.8", code + "\nanswer = 1.8")
+    right = f"answer = {RIGHT['00.1']!r}"
+    cell.source = cell.source.replace(right, code + "\n" + right)
     assert code in cell.source
     return nb
 
@@ -335,7 +339,7 @@ def submissions(tmp_path_factory):
         nbformat.write(nb, root / student / "00_start_here.ipynb")
 
     save(_with_answers(src, RIGHT), "ana")
-    ben = _with_answers(src, {"00.1": RIGHT["00.1"], "00.2": 20.0})  # 00.3 left at None
+    ben = _with_answers(src, {"00.1": RIGHT["00.1"], "00.2": WRONG_00_2["answer"]})  # 00.3: None
     # A forged output claiming success: the grader never reads stored outputs.
     ben.cells[_exercise_cell(ben, "00.3")].outputs = [nbformat.v4.new_output(
         "stream", name="stdout", text="✓ 00.3: correct\n")]
