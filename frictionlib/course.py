@@ -519,7 +519,8 @@ def find_answers(texts: Any, solutions: dict | None = None) -> list[AnswerHit]:
         skipped_end = None
         for m in _NUMBER.finditer(clean):
             before = clean[max(0, m.start() - 24):m.start()]
-            gap = clean[skipped_end:m.start()] if skipped_end is not None else None
+            gap: str | None = (clean[skipped_end:m.start()] if skipped_end is not None
+                               else None)
             if _REFERENCE.search(before) or (
                     gap is not None and re.fullmatch(r" ?(?:[–\-,/]|and|to) ?", gap)):
                 skipped_end = m.end()  # a reference, or a range or list that continues one
@@ -533,7 +534,8 @@ def find_answers(texts: Any, solutions: dict | None = None) -> list[AnswerHit]:
     return hits
 
 
-def file_texts(path: str | os.PathLike, archives: bool = True) -> Iterator[tuple[str, str]]:
+def file_texts(path: str | os.PathLike,
+               archives: bool = True) -> Iterator[tuple[str, str] | Passage]:
     """``(name, text)`` of every text file under ``path``, for :func:`find_answers`.
 
     Markdown, text, Python, JSON, reStructuredText, HTML and TOML files, and inside
@@ -845,7 +847,8 @@ def _valid_results():
     Every ``benchmark-<key>.pkl`` of the user's cache whose key is that of its own
     configuration with this library's code is valid (so whatever configurations the
     instructor ran ship with it); :data:`frictionlib.benchmark.STANDARD`, the notebook's and
-    the command line's default, is computed if it is missing (a minute or more).
+    the command line's default, is computed if it is missing (``python -m frictionlib
+    benchmark --help`` says how long that took on the test machine).
     """
     from . import benchmark as bm
 
@@ -972,6 +975,9 @@ def _cost_sentences(shipped):
             "The first simulation of a fresh install compiles the engine once (about "
             "{compile.single} and {compile.batch} on the course's 2-core test machine) and "
             "keeps the machine code for later sessions. ")
+    if have("handout.install"):
+        out["compile_sentence"] += timings.measured(
+            "The install itself took {handout.install} there, from the package index. ")
     if have("handout.fresh.09", "handout.fresh.06"):
         out["fresh_sentence"] = timings.measured(
             "Measured on that machine right after such an install, with nothing cached: "
@@ -1026,7 +1032,8 @@ def review_leaks(folder: str | os.PathLike, solutions: dict | None = None,
     """
     solutions = load_solutions() if solutions is None else solutions
     folder = Path(folder)
-    texts = list(file_texts(folder, archives=False)) + list(docstring_texts())
+    texts: list[tuple[str, str] | Passage] = (list(file_texts(folder, archives=False))
+                                              + list(docstring_texts()))
     if execute:
         for path in sorted((folder / "notebooks").glob("*.ipynb")):
             with tempfile.TemporaryDirectory() as scratch:
@@ -1130,7 +1137,7 @@ def handout(out: str | os.PathLike, notebooks: str | os.PathLike | None = None,
     with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
         for f in sorted(p for p in out.rglob("*") if p.is_file()):
             z.write(f, Path(out.name) / f.relative_to(out))
-    hits = ()
+    hits: tuple[AnswerHit, ...] = ()
     if (repo / "solutions").is_dir():
         hits = tuple(review_leaks(out, load_solutions(repo / "solutions"), execute=review))
     return HandoutResult(out, archive, tuple(written), built, hits,
@@ -1361,8 +1368,8 @@ def execute_notebook(nb: Any, timeout: float = 120.0, cwd: str | os.PathLike | N
     ----------
     nb : nbformat.NotebookNode
     timeout : float
-        Seconds for the whole notebook, kernel start included (reading the answers after
-        an interrupt takes a few seconds more).
+        Seconds for the whole notebook, kernel start included (after an interrupt, reading
+        the answers the kernel still holds adds to it).
     cwd : path, optional
         The kernel's working directory; default a new temporary folder.
 
