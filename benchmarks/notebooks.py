@@ -31,6 +31,7 @@ import os
 import pathlib
 import platform
 import re
+import resource
 import statistics
 import sys
 import tempfile
@@ -65,7 +66,10 @@ def run_notebook(path, timeout=600):
 
     Keys: ``kernel_start_s`` (launch until ready), ``run_all_s`` (first cell
     starts → last cell replies), ``wall_s`` (the whole execution, kernel start
-    and shutdown included) and ``cells``: a list of dict(``index``,
+    and shutdown included), ``cpu_s`` (the CPU time of the kernel process and what it
+    started, all threads, kernel start included: read from this process's reaped children,
+    so it counts only the kernel — what the load of other work on the machine does not
+    change) and ``cells``: a list of dict(``index``,
     ``section``, ``first_line``, ``seconds``) in notebook order; ``error``: None,
     or the cell that raised and the exception's name (the run stops there, as Run All does).
     """
@@ -75,6 +79,7 @@ def run_notebook(path, timeout=600):
         client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
                                 resources={"metadata": {"path": str(path.parent)}})
         wall, error = time.perf_counter(), None
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         with client.setup_kernel():
             kernel_start = time.perf_counter() - wall
             for index, cell in enumerate(nb.cells):
@@ -84,6 +89,8 @@ def run_notebook(path, timeout=600):
                     error = f"cell {index} raised {exc.ename}: {exc.evalue}"[:300]
                     break
         wall = time.perf_counter() - wall
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the kernel was reaped
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     finally:
         if env_backend is not None:
             os.environ["MPLBACKEND"] = env_backend
@@ -107,8 +114,8 @@ def run_notebook(path, timeout=600):
                           seconds=_seconds(cell, "iopub.execute_input",
                                            "shell.execute_reply")))
     run_all = (last - first).total_seconds() if first is not None else None
-    return dict(kernel_start_s=kernel_start, run_all_s=run_all, wall_s=wall, cells=cells,
-                error=error)
+    return dict(kernel_start_s=kernel_start, run_all_s=run_all, wall_s=wall, cpu_s=cpu,
+                cells=cells, error=error)
 
 
 def _load():
@@ -130,19 +137,24 @@ def main(argv=None):
                              "new temporary folder), as on a student's first run; figures to "
                              "notebooks_cold.json beside this file unless --json")
     parser.add_argument("--json", default=None)
+    parser.add_argument("--folder", default=str(NOTEBOOKS),
+                        help="where the notebooks are (default notebooks/ of this checkout; "
+                             "benchmarks/handout.py passes a hand-out's)")
     args = parser.parse_args(argv)
+    folder = pathlib.Path(args.folder)
     if args.json is None:
         args.json = str(pathlib.Path(__file__).with_name(
             "notebooks_cold.json" if args.cold_cache else "notebooks.json"))
     if args.repeats < 1:
         parser.error(f"--repeats {args.repeats}: must be at least 1")
-    names = args.notebooks or sorted(p.name for p in NOTEBOOKS.glob("*.ipynb"))
-    missing = [n for n in names if not (NOTEBOOKS / n).is_file()]
+    names = args.notebooks or sorted(p.name for p in folder.glob("*.ipynb"))
+    missing = [n for n in names if not (folder / n).is_file()]
     if missing:
-        parser.error(f"no such notebook under notebooks/: {', '.join(missing)}")
+        parser.error(f"no such notebook under {folder}: {', '.join(missing)}")
     report = dict(measured=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                   machine=platform.platform(), cpus=os.cpu_count(),
-                  python=platform.python_version(), repeats=args.repeats,
+                  python=platform.python_version(), interpreter=sys.executable,
+                  repeats=args.repeats,
                   cache="cold" if args.cold_cache else "as found",
                   load_average_start=_load(), notebooks={})
     for name in names:
@@ -150,9 +162,10 @@ def main(argv=None):
         for _ in range(args.repeats):
             if args.cold_cache:  # the kernel inherits this environment
                 os.environ["FRICTIONLIB_CACHE_DIR"] = tempfile.mkdtemp(prefix="frictionlib-cold-")
-            runs.append(run_notebook(NOTEBOOKS / name))
+            runs.append(run_notebook(folder / name))
             print(f"{name}: Run All {runs[-1]['run_all_s']:.1f} s "
-                  f"(kernel start {runs[-1]['kernel_start_s']:.1f} s)"
+                  f"(kernel start {runs[-1]['kernel_start_s']:.1f} s; kernel CPU "
+                  f"{runs[-1]['cpu_s']:.1f} s)"
                   + (f"; STOPPED: {runs[-1]['error']}" if runs[-1]["error"] else ""),
                   file=sys.stderr)
         median = statistics.median(r["run_all_s"] for r in runs)
@@ -162,6 +175,7 @@ def main(argv=None):
         report["notebooks"][name] = dict(
             run_all_s=median, run_all_s_samples=[r["run_all_s"] for r in runs],
             kernel_start_s=statistics.median(r["kernel_start_s"] for r in runs),
+            cpu_s=statistics.median(r["cpu_s"] for r in runs),
             load_average=_load(), slow_cells=slow, cells=typical["cells"],
             errors=[r["error"] for r in runs if r["error"]])
     report["load_average_end"] = _load()

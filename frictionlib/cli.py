@@ -18,6 +18,8 @@ import argparse
 import importlib
 from dataclasses import dataclass
 
+from . import timings
+
 __all__ = ["Command", "COMMANDS", "build_parser", "main"]
 
 
@@ -29,18 +31,25 @@ class Command:
     ----------
     summary : str
         One line for ``--help``.
-    runtime : str
-        The run time to expect on a 2-core machine, e.g. ``"≈ 6 s (--quick ≈ 4 s)"``
-        (measured with ``time python -m frictionlib COMMAND``; the notebooks' times are
-        measured by ``benchmarks/notebooks.py``).
+    timing : str
+        The run time to expect, as a template of measured figures, e.g. ``"{cli.reproduce}
+        (--quick {cli.reproduce.quick})"``: each ``{key}`` is a time measured by
+        ``benchmarks/commands.py`` or ``benchmarks/grading.py`` and collected by ``python
+        benchmarks/quotes.py --write`` (:mod:`frictionlib.timings`); never a number written
+        by hand (``tests/test_timings.py``).
     configure, run : str
         ``"module:function"`` of the functions that add the options and run the command.
     """
 
     summary: str
-    runtime: str
+    timing: str
     configure: str
     run: str
+
+    @property
+    def runtime(self) -> str:
+        """:attr:`timing` with the measured figures filled in (``--help`` shows it)."""
+        return timings.measured(self.timing)
 
     def load(self, which):
         """The function named by ``self.configure`` or ``self.run`` (``which``)."""
@@ -52,27 +61,29 @@ class Command:
 COMMANDS = {
     "reproduce": Command(
         summary="re-run the thesis's experiments of ch. 6–7 and compare with its numbers",
-        runtime="≈ 6 s (--quick ≈ 4 s) with the compiled engine",
+        timing="{cli.reproduce} (--quick {cli.reproduce.quick}) with the compiled engine",
         configure="frictionlib.thesis:configure_cli", run="frictionlib.thesis:run_cli"),
     "handout": Command(
         summary="write the student hand-out OUT/ and OUT.zip (notebooks, wheel; no solutions)",
-        runtime="≈ 5 s",
+        timing="{cli.handout}",
         configure="frictionlib.course:configure_handout", run="frictionlib.course:run_handout"),
     "grade": Command(
         summary="re-run submitted notebooks, grade them against solutions/ (CSV, Gradescope)",
-        runtime="≈ 5–30 s per notebook (at most --timeout, default 120 s)",
+        timing="{grade.per_submission} per notebook-00 submission with --jobs 2 (each "
+               "notebook at most --timeout, default 120 s)",
         configure="frictionlib.course:configure_grade", run="frictionlib.course:run_grade"),
     "benchmark": Command(
         summary="is model-based compensation worth it? rank PD, PID, feed-forward, ADRC, "
                 "C-O-A-L and the new controller on five tasks (notebook 09's tables; CSV)",
-        runtime="≈ 30 s on an idle 2-core machine (27 CPU-s), a second once cached "
-                "(--quick ≈ 7 CPU-s)",
+        timing="{cli.benchmark.cold} with an empty results cache ({cli.benchmark.cold.cpu} "
+               "of CPU), {cli.benchmark.cached} once cached (--quick {cli.benchmark.quick})",
         configure="frictionlib.benchmark:configure_cli", run="frictionlib.benchmark:run_cli"),
     "identify": Command(
         summary="identify a LuGre model from your own log (CSV, Parquet, .mat): parameters "
                 "with standard errors, intervals and verdicts, fit and validation; writes the "
                 "model JSON",
-        runtime="≈ 10–60 s for a few seconds of log at 1 kHz (more with --starts)",
+        timing="{cli.identify} for the lab's open-loop sine log, lab_open_loop_sine.csv "
+               "(more with --starts)",
         configure="frictionlib.identification:configure_cli",
         run="frictionlib.identification:run_cli"),
 }
@@ -94,7 +105,10 @@ def build_parser():
     True
     """
     width = max(len(name) for name in COMMANDS)
-    epilog = "commands (expected run time):\n" + "\n".join(
+    epilog = timings.measured(
+        "commands (run time measured by benchmarks/commands.py on the project's 2-core test "
+        "machine, at a 1-minute load average of up to {cli.load}: wall times include waiting "
+        "for a core):\n") + "\n".join(
         f"  {name:<{width}}  {cmd.summary}\n  {'':<{width}}  ({cmd.runtime})"
         for name, cmd in COMMANDS.items())
     parser = argparse.ArgumentParser(

@@ -978,15 +978,20 @@ def _cost_sentences(shipped):
     if have("handout.install"):
         out["compile_sentence"] += timings.measured(
             "The install itself took {handout.install} there, from the package index. ")
+    cpu = {kind: timings.measured(
+        f" ({{handout.{kind}.06.cpu}} and {{handout.{kind}.09.cpu}} of CPU time, the part "
+        "that does not depend on what else the machine was doing)")
+           if have(f"handout.{kind}.06.cpu", f"handout.{kind}.09.cpu") else ""
+           for kind in ("fresh", "fallback")}
     if have("handout.fresh.09", "handout.fresh.06"):
         out["fresh_sentence"] = timings.measured(
             "Measured on that machine right after such an install, with nothing cached: "
             "notebook 06 ran in {handout.fresh.06} and notebook 09 in {handout.fresh.09} "
-            "(Run All).")
+            "(Run All)") + cpu["fresh"] + "."
     if have("handout.fallback.06", "handout.fallback.09"):
         out["fallback_sentence"] = timings.measured(
             "It costs time: without numba notebook 06 took {handout.fallback.06} and notebook "
-            "09 {handout.fallback.09} on the same machine. ")
+            "09 {handout.fallback.09} on the same machine") + cpu["fallback"] + ". "
     if shipped:
         out["results_sentence"] = (
             "Notebook 09's benchmark results ship inside the library (computed by your "

@@ -21,13 +21,13 @@ from pathlib import Path
 
 __all__ = ["DATA", "duration_text", "figures", "quote", "measured"]
 
-#: The collected figures: ``{key: {"seconds": float, "text": str, "source": str}}``.
+#: The collected figures: ``{key: {"value": …, "text": str, "source": str, "what": str}}``.
 DATA = Path(__file__).resolve().parent / "data" / "timings.json"
 
 
 def duration_text(seconds: float) -> str:
-    """A run time as the texts write it: two significant digits below 10 s, whole seconds
-    below 100 s, then minutes and seconds, hours and minutes.
+    """A run time as the texts write it: milliseconds below 0.1 s, two significant digits
+    below 10 s, whole seconds below 100 s, then minutes and seconds, hours and minutes.
 
     Parameters
     ----------
@@ -47,7 +47,8 @@ def duration_text(seconds: float) -> str:
         raise ValueError(f"duration_text: {seconds!r} is not a duration in seconds (a finite "
                          "number ≥ 0)")
     if seconds < 0.1:
-        return f"{seconds * 1e3:.2g} ms"
+        ms = seconds * 1e3
+        return f"{ms:.2g} ms" if ms < 9.95 else f"{ms:.0f} ms"
     if seconds < 10:
         return f"{seconds:.2g} s"
     if seconds < 99.5:
