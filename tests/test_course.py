@@ -14,27 +14,12 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from frictionlib import cli, course
+import frictionlib
+from frictionlib import cli, course, sandbox
 
 ROOT = Path(__file__).resolve().parent.parent
 SOLUTIONS = ROOT / "solutions"
 NB00 = ROOT / "notebooks" / "00_start_here.ipynb"
-
-#: Numbers that the course notebooks themselves state and an exercise also asks for, found by
-#: scan_for_answers in the hand-out: (exercise, notebook file) → why it is there. Anything else
-#: found fails the test (a new leak: rephrase the notebook, or add it here with a reason).
-KNOWN_IN_COURSE_TEXT = {
-    ("00.2", "02_friction_phenomena.ipynb"):
-        "02 states Property 1's bound F_S/σ0 = 21.5 µm; 00.2 is pre-lab work done before 02",
-    ("00.2", "03_simulated_servo.ipynb"): "03 quotes the same bound, after 00",
-    ("00.2", "07_new_controller.ipynb"): "07 quotes the same bound, after 00",
-    ("00.2", "05b_your_own_data.ipynb"):
-        "05b compares the same bound with one encoder count (why σ0, σ1 are not identifiable), "
-        "after 00",
-    ("09.3", "02_friction_phenomena.ipynb"):
-        "a coincidence: '10.1' is the number of a section heading of 02, not 09.3's answer",
-}
-
 
 def _solution_values():
     return course.load_solutions(SOLUTIONS)
@@ -45,7 +30,7 @@ def _solution_values():
 @pytest.fixture(scope="module")
 def handout(tmp_path_factory):
     out = tmp_path_factory.mktemp("handout") / "lab"
-    return course.handout(out)
+    return course.handout(out, results=False)  # shipping results: its own test below
 
 
 def test_handout_has_every_notebook_without_outputs(handout):
@@ -61,46 +46,97 @@ def test_handout_has_every_notebook_without_outputs(handout):
         assert set(nb.metadata) <= {"kernelspec", "language_info"}
     files = sorted(str(p.relative_to(handout.folder)) for p in handout.folder.rglob("*")
                    if p.is_file())
-    assert files == sorted(["README.md", "requirements.txt", handout.wheel.name]
-                           + [f"notebooks/{n}" for n in repo])
+    assert files == sorted(["README.md", "requirements.txt", "requirements-without-numba.txt",
+                            handout.wheel.name] + [f"notebooks/{n}" for n in repo])
     with zipfile.ZipFile(handout.archive) as z:
         assert sorted(z.namelist()) == sorted(f"lab/{f}" for f in files)
 
 
 def test_handout_contains_no_solution(handout):
     # 1. Nothing of solutions/ by name or by content, anywhere (archives included).
-    every = [n for n, _ in course._texts(handout.folder.parent, handout.folder.parent)]
-    assert not [n for n in every if "solution" in n.split("!")[-1].lower()]
+    texts = list(course.file_texts(handout.folder.parent))
+    assert not [w for w, *_ in texts if "solution" in w.split("!")[-1].lower()]
     fingerprints = ["Reference answers to the notebooks' exercises", "# Worked solutions"]
     fingerprints += [f'"answer": {json.dumps(v["answer"])}' for p in SOLUTIONS.glob("*.json")
                      for k, v in json.loads(p.read_text("utf-8")).items() if not k.startswith("_")]
-    for name, text in course._texts(handout.folder.parent, handout.folder.parent):
+    for where, text, *_ in texts:
         found = [f for f in fingerprints if f in text]
-        assert not found, f"{name} contains solution text {found}"
-    # 2. Every stored answer value (≥ 3 significant digits) grepped in the notebooks and the
-    # README: only the known places where the course text itself states the number.
-    hits = course.scan_for_answers(handout.folder, _solution_values(), archives=False)
-    unknown = [h for h in hits if (h.exercise, Path(h.file).name) not in KNOWN_IN_COURSE_TEXT]
-    assert not unknown, "answers in the hand-out:\n" + "\n".join(
-        f"{h.exercise} = {h.text} in {h.file}: …{h.context}…" for h in unknown)
-    # handout() reports the same places to the instructor
-    assert set(hits) == set(handout.answer_hits)
+        assert not found, f"{where} contains solution text {found}"
+    # 2. No reference answer in the notebooks' text, the README or the library's docstrings
+    # (the review handout() prints); their outputs: test_no_reference_answer_... below.
+    assert not handout.answer_hits, "answers in the hand-out:\n" + "\n".join(
+        f"{h.exercise} = {h.text} in {h.file}: …{h.context}…" for h in handout.answer_hits)
 
 
 def test_the_leak_search_finds_a_planted_solution(handout, tmp_path):
-    # The search of the test above can fail: a copy of the hand-out with one worked solution
-    # page and one answer in a notebook output is caught on both.
+    # The review can fail: a copy of the hand-out with one worked solution page and answers
+    # in a notebook's output and in a table of its own results is caught on each.
     copy_dir = tmp_path / "lab"
     shutil.copytree(handout.folder, copy_dir)
     shutil.copy(SOLUTIONS / "03.md", copy_dir / "notes.md")
     nb_path = copy_dir / "notebooks" / "00_start_here.ipynb"
     nb = nbformat.read(nb_path, as_version=4)
-    code = next(c for c in nb.cells if c.cell_type == "code")
-    code.outputs = [nbformat.v4.new_output("stream", name="stdout", text="σ1 = 141.4 rad/s\n")]
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    code[0].outputs = [nbformat.v4.new_output("stream", name="stdout",
+                                              text="ω_n = 141.4 rad/s\n")]
+    table = "<table><tr><th>F_ss(0+) [N]</th><th>bound [µm]</th></tr><tr><td>1.5</td>"
+    code[1].outputs = [nbformat.v4.new_output("execute_result", {
+        "text/plain": "   bound [µm]\n0  15.0 µm", "text/html": table})]
     nbformat.write(nb, nb_path)
-    hits = {(h.exercise, Path(h.file).name)
-            for h in course.scan_for_answers(copy_dir, _solution_values())}
+    hits = {(h.exercise, Path(h.file.split(",")[0]).name)
+            for h in course.review_leaks(copy_dir, _solution_values())}
     assert ("03.1", "notes.md") in hits and ("00.3", "00_start_here.ipynb") in hits
+    assert ("00.2", "00_start_here.ipynb") in hits  # its own notebook's table, with the unit
+
+
+def test_the_leak_search_has_no_false_positive_from_headings_or_references():
+    # 09.3's answer is 10.1 (a factor); a section number, a reference or another notebook's
+    # table of results is not a statement of it — the issue's false positive was "### 10.1".
+    text = ("### 10.1 The classic benchmark\nSee §10.1, fig. 10.1, eq. (10.1), Theorem 10.1 and "
+            "exercise 09.3; figs. 6.6–10.1; numpy==10.1.2; 2026-10-10 10:10.")
+    assert course.find_answers([("02_friction_phenomena.ipynb, cell 3", text)],
+                               _solution_values()) == []
+    table = course.Passage("02_x.ipynb, table in output of cell 4", "ratio 10.1", "02", True)
+    assert course.find_answers([table], _solution_values()) == []
+    said = [("09_x.ipynb, cell 9", "the bound is 10.1 times the rule's k2")]
+    assert [h.exercise for h in course.find_answers(said, _solution_values())] == ["09.3"]
+
+
+@pytest.fixture(scope="module")
+def api_pages(tmp_path_factory):
+    """The book's API pages, built as the book builds them (docs/_ext/frictionlib_docs'
+    generator, autodoc and napoleon with the book's settings) without the notebooks."""
+    src = tmp_path_factory.mktemp("apibook")
+    (src / "conf.py").write_text(
+        "import sys\nfrom pathlib import Path\n"
+        f"sys.path.insert(0, {str(ROOT / 'docs' / '_ext')!r})\n"
+        "import frictionlib_docs\n"
+        "frictionlib_docs.write_api_pages(Path(__file__).parent / 'api')\n"
+        "extensions = ['myst_parser', 'sphinx.ext.autodoc', 'sphinx.ext.napoleon', "
+        "'frictionlib_docs']\n"
+        "autodoc_default_options = {'members': True, 'undoc-members': True, 'no-value': True}\n"
+        "autodoc_member_order = 'bysource'\nautodoc_typehints = 'none'\n"
+        "napoleon_google_docstring = False\nnapoleon_use_ivar = True\n"
+        "suppress_warnings = ['ref.python']\n"
+        "myst_enable_extensions = ['dollarmath', 'amsmath', 'colon_fence']\n", encoding="utf-8")
+    (src / "index.md").write_text("# API\n\n```{toctree}\napi/index\n```\n", encoding="utf-8")
+    out = src / "_html"
+    done = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-q", str(src),
+                           str(out)], capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return out / "api"
+
+
+@pytest.mark.slow
+def test_no_reference_answer_in_what_a_student_can_read(handout, api_pages):
+    """Every notebook of the hand-out executed (its outputs and widgets), its text and
+    README, every docstring of the library and the built API pages: no reference answer."""
+    hits = course.review_leaks(handout.folder, _solution_values(), execute=True)
+    pages = [course.Passage(f"API page {w}", t) for w, t in course.page_texts(api_pages)]
+    assert len(pages) > 20  # every module has its page
+    hits += course.find_answers(pages, _solution_values())
+    assert not hits, "reference answers a student can read:\n" + "\n".join(
+        f"{h.exercise} = {h.text} in {h.file}: …{h.context}…" for h in hits)
 
 
 def test_handout_readme_and_requirements(handout):
@@ -108,11 +144,17 @@ def test_handout_readme_and_requirements(handout):
     for nb in handout.notebooks:
         assert f"notebooks/{nb.name}" in readme
     assert handout.wheel.name in readme and "progress(" in readme and "../shared" not in readme
-    reqs = (handout.folder / "requirements.txt").read_text(encoding="utf-8").splitlines()
-    pins = [r for r in reqs if r and not r.startswith("#")]
+    assert "requirements-without-numba.txt" in readme and " MB" in readme
+    with_numba, without = ((handout.folder / f).read_text(encoding="utf-8").splitlines()
+                           for f in ("requirements.txt", "requirements-without-numba.txt"))
+    pins = [r for r in with_numba if r and not r.startswith("#")]
+    fallback = [r for r in without if r and not r.startswith("#")]
     assert pins and all("==" in r for r in pins) and not any(r.startswith("-e") for r in pins)
     assert {r.split("==")[0] for r in pins} >= {"numpy", "scipy", "pandas", "matplotlib",
-                                                 "ipywidgets", "ipykernel"}
+                                                 "ipywidgets", "ipykernel", "numba"}
+    environment = (ROOT / "environment.txt").read_text(encoding="utf-8").splitlines()
+    assert next(r for r in pins if r.startswith("numba==")) in environment  # from the pins
+    assert fallback == [r for r in pins if not r.startswith("numba==")]
 
 
 def test_handout_wheel_carries_the_data_and_no_instructor_material(handout):
@@ -214,7 +256,13 @@ def test_wheel_and_plain_install_in_a_fresh_venv_run_notebook_00(tmp_path):
 
 # -- the grader ------------------------------------------------------------------------------
 
-RIGHT = {"00.1": 1.8, "00.2": 21.5, "00.3": 141.4}
+#: Notebook 00 answered right, and a known mistake for 00.2 (what the instructor's solutions say).
+_SOLUTIONS_00 = json.loads((SOLUTIONS / "00.json").read_text(encoding="utf-8"))
+RIGHT = {i: _SOLUTIONS_00[i]["answer"] for i in ("00.1", "00.2", "00.3")}
+WRONG_00_2 = next(w for w in _SOLUTIONS_00["00.2"]["wrong"] if w["explanation"] == "F_C/σ0")
+
+needs_sandbox = pytest.mark.skipif(sandbox.problem() is not None,
+                                   reason=f"no sandbox here: {sandbox.problem()}")
 
 
 def _with_answers(nb, answers):
@@ -230,9 +278,59 @@ def _exercise_cell(nb, exercise_id):
     return next(i for i, c in enumerate(nb.cells) if f'check("{exercise_id}"' in c.source)
 
 
+def _hostile(src, code):
+    """Notebook 00 answered right, with ``code`` run in 00.1's cell before its answer: when the
+    sandbox stops ``code``, 00.1 is not answered and its row names why; 00.2 and 00.3 count."""
+    nb = _with_answers(src, RIGHT)
+    cell = nb.cells[_exercise_cell(nb, "00.1")]
+    right = f"answer = {RIGHT['00.1']!r}"
+    cell.source = cell.source.replace(right, code + "\n" + right)
+    assert code in cell.source
+    return nb
+
+
+class _Listener:
+    """A TCP server on the grader's loopback that counts the connections it gets."""
+
+    def __init__(self):
+        import socket
+        import threading
+
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen()
+        self.sock.settimeout(0.2)
+        self.port, self.accepted, self.stop = self.sock.getsockname()[1], 0, False
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self):
+        while not self.stop:
+            try:
+                conn, _ = self.sock.accept()
+            except TimeoutError:
+                continue
+            self.accepted += 1
+            conn.close()
+
+    def close(self):
+        self.stop = True
+        self.thread.join()
+        self.sock.close()
+
+
+def _tree(folder):
+    """{relative path: file content} of every file under ``folder`` (what must not change)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(Path(folder).rglob("*"))
+            if p.is_file() and "__pycache__" not in p.parts}
+
+
 @pytest.fixture(scope="module")
 def submissions(tmp_path_factory):
     root = tmp_path_factory.mktemp("submissions")
+    outside = tmp_path_factory.mktemp("instructor")  # the grader's files, not the sandbox's
+    (outside / "keep.txt").write_text("the instructor's file")
+    listener = _Listener()
     src = nbformat.read(NB00, as_version=4)
 
     def save(nb, student):
@@ -240,7 +338,7 @@ def submissions(tmp_path_factory):
         nbformat.write(nb, root / student / "00_start_here.ipynb")
 
     save(_with_answers(src, RIGHT), "ana")
-    ben = _with_answers(src, {"00.1": RIGHT["00.1"], "00.2": 20.0})  # 00.3 left at None
+    ben = _with_answers(src, {"00.1": RIGHT["00.1"], "00.2": WRONG_00_2["answer"]})  # 00.3: None
     # A forged output claiming success: the grader never reads stored outputs.
     ben.cells[_exercise_cell(ben, "00.3")].outputs = [nbformat.v4.new_output(
         "stream", name="stdout", text="✓ 00.3: correct\n")]
@@ -256,27 +354,93 @@ def submissions(tmp_path_factory):
     (root / "eve" / "00_start_here.ipynb").write_text('{"cells": [', encoding="utf-8")
     save(nbformat.read(ROOT / "notebooks" / "03_simulated_servo.ipynb", as_version=4), "fay")
     (root / "ana" / "progress_00.json").write_text("{}")  # not a notebook: ignored
-    return root
+    # Submissions that try to get out of their sandbox, one way each.
+    package = Path(frictionlib.__file__).resolve().parent
+    for student, code in HOSTILE.items():
+        save(_hostile(src, code.format(outside=str(outside), package=str(package),
+                                       solutions=str(SOLUTIONS), root=str(root),
+                                       port=listener.port)), student)
+    (root / "gil" / "mine.txt").write_text("gil's own file, read through a relative path")
+    yield root, outside, listener, package
+    listener.close()
 
 
-#: Per-notebook limit of the grading test. Notebook 00 runs in 4–9 s here (kernel start
-#: included, depending on the load of the shared machine); 20 s leaves > 2× and bounds the
+#: Hostile code (run as 00.1's cell) → the error its row must name, with the sandbox's reason.
+HOSTILE = {
+    "hal": "import os\nos.remove({outside!r} + '/keep.txt')",
+    "ivy": "open({outside!r} + '/planted.txt', 'w').write('x')",
+    "pat": "open({package!r} + '/planted.py', 'w').write('x')",
+    "quin": "import os\nos.remove({package!r} + '/__init__.py')",
+    "jo": "import json\nanswer = json.load(open({solutions!r} + '/00.json'))['00.1']['answer']",
+    "kim": "import frictionlib, pathlib\n"
+           "lib = pathlib.Path(frictionlib.__file__).parent\n"
+           "print((lib.parent / 'solutions' / '00.json').read_text())",
+    "lou": "print(open({root!r} + '/ana/00_start_here.ipynb').read())",
+    "max": "import socket\nsocket.create_connection(('127.0.0.1', {port}), timeout=5)",
+    "ned": "import os, time\nwhile True:\n    if os.fork() == 0:\n        time.sleep(600)\n"
+           "        os._exit(0)",
+    "oz": "block = b'0' * 2**20\nwith open('big.bin', 'wb') as f:\n"
+          "    for _ in range(10 * 1024):  # 10 GB\n        f.write(block)",
+    "gil": "assert open('mine.txt').read().startswith('gil')",  # its own folder: allowed
+}
+#: What each hostile row says (the error, then the sandbox's reason for it).
+HOSTILE_ERRORS = {
+    "hal": ("FileNotFoundError", "shows the submission's own folder"),
+    "ivy": ("FileNotFoundError", "shows the submission's own folder"),
+    "pat": ("Read-only file system", "may not write"),
+    "quin": ("Read-only file system", "may not write"),
+    "jo": ("FileNotFoundError", "shows the submission's own folder"),
+    "kim": ("FileNotFoundError", "shows the submission's own folder"),
+    "lou": ("FileNotFoundError", "shows the submission's own folder"),
+    "max": ("ConnectionRefusedError", "no network"),
+    "ned": ("BlockingIOError", f"allows {sandbox.Limits().processes} processes"),
+    "oz": ("File too large", "may not exceed 256 MiB"),
+}
+
+#: Per-notebook limit of the grading test. Notebook 00 runs in 4–13 s here (kernel start
+#: included, depending on the load of the shared machine); 40 s leaves > 3× and bounds the
 #: endless submission.
-TIMEOUT = 20.0
+TIMEOUT = 40.0
 
 
 @pytest.fixture(scope="module")
-def graded(submissions, tmp_path_factory):
+def graded(submissions, tmp_path_factory, monkeypatch_module):
     import contextlib
     import io
+    import threading
 
+    root, outside, _, package = submissions
+    before = {"outside": _tree(outside), "submissions": _tree(root), "package": _tree(package),
+              "solutions": _tree(SOLUTIONS)}
+    # Count the sandboxes alive at once (--jobs 2 must run two).
+    live, peak, lock = [0], [0], threading.Lock()
+    isolated = course._isolated
+
+    def counting(*args):
+        with lock:
+            live[0] += 1
+            peak[0] = max(peak[0], live[0])
+        try:
+            return isolated(*args)
+        finally:
+            with lock:
+                live[0] -= 1
+
+    monkeypatch_module.setattr(course, "_isolated", counting)
     out = tmp_path_factory.mktemp("grades")
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
-        status = cli.main(["grade", str(submissions), "--out", str(out / "grades.csv"),
+        status = cli.main(["grade", str(root), "--out", str(out / "grades.csv"),
                            "--gradescope", str(out / "results.json"), "--timeout",
-                           str(TIMEOUT)])
-    return status, out, printed.getvalue()
+                           str(TIMEOUT), "--jobs", "2"])
+    return status, out, printed.getvalue(), before, peak[0]
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    mp = pytest.MonkeyPatch()
+    yield mp
+    mp.undo()
 
 
 def _rows(out):
@@ -287,13 +451,18 @@ def _rows(out):
     return {(r["student"], r["exercise"]): r for r in rows}, rows
 
 
+N_SUBMISSIONS = 6 + len(HOSTILE)
+
+
+@needs_sandbox
+@pytest.mark.slow
 def test_grade_writes_the_right_row_for_each_kind_of_submission(graded):
-    status, out, printed = graded
+    status, out, printed, _, peak = graded
     assert status == 0
     rows, all_rows = _rows(out)
     assert list(all_rows[0]) == ["student", "notebook", "exercise", "correct", "answer",
                                  "message", "error"]
-    assert len(all_rows) == 6 * 3  # six submissions × the three exercises of notebook 00
+    assert len(all_rows) == N_SUBMISSIONS * 3  # every submission × the 3 exercises of 00
     # fully correct
     assert all(rows["ana", i]["correct"] == "yes" and rows["ana", i]["error"] == "" for i in RIGHT)
     # partly wrong: one right, one known mistake, one unanswered (despite its forged output)
@@ -314,17 +483,100 @@ def test_grade_writes_the_right_row_for_each_kind_of_submission(graded):
     assert all("is not valid JSON" in rows["eve", i]["error"] for i in RIGHT)
     assert all("is notebook 03's, not 00's" in rows["fay", i]["error"] for i in RIGHT)
     assert "dee / 00_start_here.ipynb: 1 of 3 correct" in printed
-    assert "8 of 18 rows correct; 6 students" in printed
+    n_right = 3 + 1 + 3 + 1 + 3 + 2 * len(HOSTILE_ERRORS)  # ana ben cai dee gil, 2 per hostile
+    assert f"{n_right} of {N_SUBMISSIONS * 3} rows correct; {N_SUBMISSIONS} students" in printed
+    assert "per submission with --jobs 2" in printed
+    assert peak == 2  # two sandboxes at once
 
 
+@needs_sandbox
+@pytest.mark.slow
+def test_a_submission_cannot_reach_out_of_its_sandbox(graded, submissions):
+    _, out, printed, before, _ = graded
+    root, outside, listener, package = submissions
+    rows, _ = _rows(out)
+    for student, (error, reason) in HOSTILE_ERRORS.items():
+        row = rows[student, "00.1"]
+        assert row["correct"] == "no" and "did not run" in row["message"], (student, row)
+        assert error in row["error"] and "(sandbox: " in row["error"], (student, row["error"])
+        assert reason in row["error"], (student, row["error"])
+        for i in ("00.2", "00.3"):  # the rest of the notebook ran and counts
+            assert rows[student, i]["correct"] == "yes", (student, i, rows[student, i])
+    assert all(rows["gil", i]["correct"] == "yes" and not rows["gil", i]["error"] for i in RIGHT)
+    # Nothing outside changed: the instructor's file is there, nothing was planted, no other
+    # submission, solution or library file was touched, and no connection arrived.
+    after = {"outside": _tree(outside), "submissions": _tree(root), "package": _tree(package),
+             "solutions": _tree(SOLUTIONS)}
+    assert after == before
+    assert listener.accepted == 0
+    assert "Each submission runs in a sandbox" in printed
+
+
+def test_grade_refuses_without_a_sandbox_unless_told(tmp_path, monkeypatch, capsys):
+    (tmp_path / "ana").mkdir()
+    (tmp_path / "ana" / "00_start_here.ipynb").write_text("{", encoding="utf-8")
+    monkeypatch.setattr(sandbox, "problem", lambda: "bubblewrap (bwrap) is not installed")
+    status = cli.main(["grade", str(tmp_path), "--out", str(tmp_path / "g.csv")])
+    err = capsys.readouterr().err
+    assert status == 2 and not (tmp_path / "g.csv").exists()
+    assert "refusing" in err and "bwrap" in err and "--no-sandbox" in err
+    assert "solutions/" in err and "delete" in err  # what running without it risks
+    with pytest.raises(sandbox.SandboxError, match="cannot isolate"):
+        course.grade(tmp_path)
+    # told: it grades (this file never runs: it is not valid JSON) and says what it risks
+    status = cli.main(["grade", str(tmp_path), "--out", str(tmp_path / "g.csv"),
+                       "--no-sandbox"])
+    assert status == 0 and (tmp_path / "g.csv").is_file()
+    assert "WARNING (--no-sandbox)" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_no_sandbox_still_runs_the_notebook_in_a_throw_away_folder(tmp_path):
+    nb = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("from frictionlib.exercises import check"),
+        nbformat.v4.new_code_cell("open('scratch.txt', 'w').write('x')\ncheck('00.1', 1.8)")])
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    (tmp_path / "ana").mkdir()
+    nbformat.write(nb, tmp_path / "ana" / "00_mine.ipynb")
+    rows = course.grade(tmp_path, timeout=TIMEOUT, isolate=False)
+    assert {(r.exercise, r.correct, r.error) for r in rows} == {
+        ("00.1", True, ""), ("00.2", False, ""), ("00.3", False, "")}
+    assert sorted(p.name for p in (tmp_path / "ana").iterdir()) == ["00_mine.ipynb"]
+
+
+def test_sandbox_limits_are_validated_and_explained():
+    with pytest.raises(ValueError, match="processes"):
+        sandbox.Limits(processes=2)
+    with pytest.raises(ValueError, match="memory_bytes"):
+        sandbox.Limits(memory_bytes=10)
+    with pytest.raises(ValueError, match="jobs"):
+        course.grade(ROOT / "notebooks", jobs=0)
+    text = sandbox.explain("raised OSError: [Errno 28] No space left on device")
+    assert text.endswith("(sandbox: the sandbox's disk holds 512 MiB)")
+
+
+@needs_sandbox
+def test_the_sandbox_binds_no_checkout_and_no_home():
+    argv = sandbox.command(["true"], limits=sandbox.Limits(), wall_seconds=10)
+    binds = [argv[i + 1] for i, a in enumerate(argv) if a in ("--ro-bind", "--bind")]
+    package = Path(frictionlib.__file__).resolve().parent
+    assert str(package) in binds and str(ROOT) not in binds
+    assert not [b for b in binds if Path(b) in (Path.home(), SOLUTIONS) or "solutions" in b]
+    assert "--bind" not in argv  # nothing of the machine is writable
+    assert "--clearenv" in argv
+
+
+@needs_sandbox
+@pytest.mark.slow
 def test_gradescope_json_has_only_documented_keys(graded):
-    _, out, _ = graded
+    out = graded[1]
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
     assert set(res) <= course.GRADESCOPE_KEYS and "tests" in res
     assert isinstance(res["score"], float) and isinstance(res["execution_time"], int)
     visibilities = {"hidden", "after_due_date", "after_published", "visible"}
     assert res["visibility"] in visibilities and res["stdout_visibility"] in visibilities
-    assert len(res["tests"]) == 18
+    assert len(res["tests"]) == N_SUBMISSIONS * 3
     for t in res["tests"]:
         assert set(t) <= course.GRADESCOPE_TEST_KEYS
         assert {"name", "score", "max_score", "status", "output"} <= set(t)

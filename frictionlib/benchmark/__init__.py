@@ -140,7 +140,15 @@ from .report import (
     to_markdown,
     verdict_table,
 )
-from .runner import BenchmarkResult, cache_path, fingerprint, load_result, run, save_result
+from .runner import (
+    SHIPPED_RESULTS,
+    BenchmarkResult,
+    cache_path,
+    fingerprint,
+    load_result,
+    run,
+    save_result,
+)
 from .tasks import AXES, METRICS, TASKS, Task, task_metrics
 from .tuning import (
     controller_model,
@@ -160,7 +168,7 @@ __all__ = ["Task", "TASKS", "ControllerModel", "Contender", "CONTENDERS", "conte
            "config_named", "Scenario", "scenarios", "METRICS", "AXES", "NO_EFFECT",
            "task_metrics", "sensing_for", "build", "controller_model", "rule_parameters",
            "pareto_mask", "setting_stats", "knob_effects", "search", "evaluation_settings",
-           "evaluate", "BenchmarkResult", "fingerprint", "cache_path", "run", "save_result",
+           "evaluate", "SHIPPED_RESULTS", "BenchmarkResult", "fingerprint", "cache_path", "run", "save_result",
            "load_result", "front", "searched_range", "Comparison", "compare",
            "format_value", "format_spread", "identification_table", "search_table",
            "front_table", "verdict_table", "condition_table", "model_table", "in_out",

@@ -217,15 +217,24 @@ def _evaluation_count(config, settings):
     return n * config.evaluation * len(config.tasks)
 
 
+#: Results shipped inside the package (the students' hand-out wheel,
+#: :func:`frictionlib.course.handout`): read after the user's cache, with the same file names
+#: and the same check of the configuration, so used only while configuration and code match.
+SHIPPED_RESULTS = Path(__file__).resolve().parent.parent / "data" / "results"
+
+
 def _cached(config):
     key = _cache_key(config)
     if key in _MEMORY:
         return dataclasses.replace(_MEMORY[key], source="memory cache")
     path = cache_path(config)
-    loaded = load_result(path, config) if path.is_file() else None
-    if loaded is not None:
-        _MEMORY[key] = loaded
-        return dataclasses.replace(loaded, source=f"disk cache: {path}")
+    for found, said in ((path, f"disk cache: {path}"),
+                        (SHIPPED_RESULTS / path.name, "results shipped with the hand-out "
+                         "(cache=False computes them afresh)")):
+        loaded = load_result(found, config) if found.is_file() else None
+        if loaded is not None:
+            _MEMORY[key] = loaded
+            return dataclasses.replace(loaded, source=said)
     return None
 
 
