@@ -309,9 +309,9 @@ def controller(kind: str, **overrides: Any) -> Any:
     ----------
     kind : str
         A key of :data:`CONTROLLER_KINDS` ("PD", "COAL", "DF", "PID", "AWPID", "FFPD",
-        "ADRC"), an alias (:func:`controller_kind`), or a spec with settings as
-        in the experiment table, e.g. ``"PD pole=-13+13j"``,
-        ``"COAL k1=350 k2=450 k=0.001"``.
+        "ADRC", "ADAPT", "LQI"), an alias (:func:`controller_kind`), or a spec with settings
+        as in the experiment table, e.g. ``"PD pole=-13+13j"``,
+        ``"COAL k1=350 k2=450 k=0.001"``, ``"LQI pole=-10+10j integral=1e6"``.
     **overrides
         Settings of the kind (they win over the spec's): either its gains (all
         of ``CONTROLLER_KINDS[key].gains`` together, e.g. PD's ``k1``, ``k2``), or a pole
@@ -352,6 +352,8 @@ def controller(kind: str, **overrides: Any) -> Any:
     -40.0
     >>> controller("PID", kp=3.0, ki=4.0, kd=6.0)
     PID(kp=3.0, ki=4.0, kd=6.0)
+    >>> round(controller("LQI pole=-10+10j integral=1e6").ki, 6)
+    1000.0
     """
     if not isinstance(kind, str):
         raise ValueError(f"controller {kind!r}: expected a name such as "
