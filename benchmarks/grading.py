@@ -5,8 +5,10 @@ download them), a mix of what a class hands in — every exercise right, one wro
 raises, an exercise left unanswered — and grades them with ``python -m frictionlib grade
 SUBMISSIONS --jobs J`` as an instructor would: each submission in its own bubblewrap sandbox
 (``frictionlib.sandbox``), ``--jobs`` at a time. Records the wall time in all and per
-submission, the CPU time of everything the grader started, the rows it wrote and the
-machine's load average (other work on the cores slows every figure down).
+submission, the rows it wrote and the machine's load average (other work on the cores slows
+every figure down). Not the CPU time: the kernels run inside bubblewrap's own process tree,
+whose CPU time does not reach this process's ``RUSAGE_CHILDREN`` (it read 0.1 CPU-s per
+submission), so it would be a false figure.
 
 Writes ``benchmarks/grading.json`` (``--json`` elsewhere); ``python benchmarks/quotes.py
 --write`` carries the figures into the texts that quote them. Speed is reported here, never
@@ -27,7 +29,6 @@ import json
 import os
 import pathlib
 import platform
-import resource
 import subprocess
 import sys
 import tempfile
@@ -82,25 +83,22 @@ def main(argv=None):
             nbformat.write(submission(KINDS[i % len(KINDS)]),
                            subs / f"student{i:03d}" / NB00.name)
         out = pathlib.Path(tmp) / "grades.csv"
-        load_start, before = _load(), resource.getrusage(resource.RUSAGE_CHILDREN)
+        load_start = _load()
         start = time.perf_counter()
         done = subprocess.run([sys.executable, "-m", "frictionlib", "grade", str(subs),
                                "--out", str(out), "--jobs", str(args.jobs), "--timeout",
                                str(args.timeout)], cwd=tmp, capture_output=True, text=True,
                               env={**os.environ, "PYTHONPATH": str(ROOT)})
         wall = time.perf_counter() - start
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if done.returncode != 0:
             raise SystemExit(f"grade failed ({done.returncode}):\n{done.stderr[-2000:]}")
         with open(out, encoding="utf-8", newline="") as f:
             rows = list(csv.DictReader(f))
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     report = dict(
         measured=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         machine=platform.platform(), cpus=os.cpu_count(), python=platform.python_version(),
         notebook=NB00.name, submissions=args.n, jobs=args.jobs, kinds=list(KINDS),
-        wall_s=wall, per_submission_s=wall / args.n, cpu_s=cpu,
-        cpu_per_submission_s=cpu / args.n, rows=len(rows),
+        wall_s=wall, per_submission_s=wall / args.n, rows=len(rows),
         rows_correct=sum(r["correct"] == "yes" for r in rows),
         rows_with_error=sum(bool(r["error"]) for r in rows),
         load_average_start=load_start, load_average_end=_load(),
@@ -108,7 +106,7 @@ def main(argv=None):
     pathlib.Path(args.json).write_text(json.dumps(report, indent=1, ensure_ascii=False) + "\n",
                                        encoding="utf-8")
     print(f"{args.n} submissions of {NB00.name}, --jobs {args.jobs}: {wall:.0f} s in all, "
-          f"{wall / args.n:.1f} s per submission ({cpu / args.n:.1f} CPU-s each); "
+          f"{wall / args.n:.1f} s per submission; "
           f"{report['rows_correct']} of {len(rows)} rows correct; load average "
           f"{load_start[0] if load_start else '—'} at the start\n(figures written to {args.json})")
 

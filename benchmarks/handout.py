@@ -143,9 +143,10 @@ def main(argv=None):
                                   for n in names}
             report["installs"][kind] = entry
             shutil.rmtree(venv)
-    report["load_average_end"] = _load()
-    pathlib.Path(args.json).write_text(json.dumps(report, indent=1, ensure_ascii=False) + "\n",
-                                       encoding="utf-8")
+            report["load_average_end"] = _load()
+            # after each install, so that a stopped run keeps what it finished
+            pathlib.Path(args.json).write_text(
+                json.dumps(report, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     for kind, entry in report["installs"].items():
         for name, row in entry["notebooks"].items():
             print(f"{kind:8s} {name}: Run All {row['run_all_s']:.1f} s"

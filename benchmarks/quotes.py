@@ -117,8 +117,6 @@ QUOTES = {
                                   "grading 100 notebook-00 submissions, --jobs 2, per submission"),
     "grade.all": Quote("grading.json", lambda d: d["wall_s"],
                        "grading 100 notebook-00 submissions, --jobs 2, in all"),
-    "grade.cpu_per_submission": Quote("grading.json", lambda d: d["cpu_per_submission_s"],
-                                      "CPU time per submission"),
     "grade.load": Quote("grading.json", lambda d: d["load_average_start"][0],
                         "the 1-minute load average when the grading started (a number)",
                         lambda x: f"{x:.0f}"),
