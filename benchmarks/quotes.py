@@ -144,6 +144,13 @@ QUOTES = {
                               .values()),
         "the 1-minute load average when those notebooks ran (a number)", lambda x: f"{x:.0f}")
        for label, kind in (("fresh", "numba"), ("fallback", "fallback"))},
+    "handout.how": Quote(
+        "handout.json", lambda d: [d["source"]],
+        "how the hand-out was installed for those figures (a phrase)",
+        lambda src: ("installs it into a fresh venv from the package index as the README says"
+                     if src[0] == "pip" else "installs its wheel into a fresh venv that borrows "
+                     "this environment's pinned packages (`--local`, no download; the fallback "
+                     "hides numba)")),
     "handout.install": Quote("handout.json", lambda d: d["installs"]["numba"]["seconds"],
                              "pip install -r requirements.txt of the hand-out, from the index"),
     "nb09.cold": Quote("notebooks_cold.json", lambda d: _nb(d, NB09),

@@ -979,19 +979,20 @@ def _cost_sentences(shipped):
         out["compile_sentence"] += timings.measured(
             "The install itself took {handout.install} there, from the package index. ")
     cpu = {kind: timings.measured(
-        f" ({{handout.{kind}.06.cpu}} and {{handout.{kind}.09.cpu}} of CPU time, the part "
-        "that does not depend on what else the machine was doing)")
+        f"{{handout.{kind}.06.cpu}} and {{handout.{kind}.09.cpu}} of CPU time, the part "
+        "that does not depend on what else the machine was doing")
            if have(f"handout.{kind}.06.cpu", f"handout.{kind}.09.cpu") else ""
            for kind in ("fresh", "fallback")}
     if have("handout.fresh.09", "handout.fresh.06"):
         out["fresh_sentence"] = timings.measured(
             "Measured on that machine right after such an install, with nothing cached: "
             "notebook 06 ran in {handout.fresh.06} and notebook 09 in {handout.fresh.09} "
-            "(Run All)") + cpu["fresh"] + "."
+            "(Run All") + (f"; {cpu['fresh']}" if cpu["fresh"] else "") + ")."
     if have("handout.fallback.06", "handout.fallback.09"):
         out["fallback_sentence"] = timings.measured(
             "It costs time: without numba notebook 06 took {handout.fallback.06} and notebook "
-            "09 {handout.fallback.09} on the same machine") + cpu["fallback"] + ". "
+            "09 {handout.fallback.09} on the same machine") + (
+                f" ({cpu['fallback']})" if cpu["fallback"] else "") + ". "
     if shipped:
         out["results_sentence"] = (
             "Notebook 09's benchmark results ship inside the library (computed by your "

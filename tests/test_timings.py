@@ -99,10 +99,12 @@ def test_help_quotes_only_measured_times():
 def test_the_handout_readme_quotes_only_measured_times():
     assert quotes.hand_written(course._STUDENT_README) == []
     sentences = " ".join(course._cost_sentences(shipped=True).values())
-    measured = {v["text"] for v in timings.figures().values()}
-    durations = [m.group() for m in quotes._DURATION.finditer(sentences)]
-    assert durations, "the hand-out's README states no measured cost"
-    assert set(durations) <= measured, (set(durations) - measured, sentences)
+    assert quotes._DURATION.search(sentences), "the hand-out's README states no measured cost"
+    rest = sentences
+    for text in sorted({v["text"] for v in timings.figures().values()}, key=len, reverse=True):
+        rest = rest.replace(text, "#")
+    left = [m.group() for m in quotes._DURATION.finditer(rest)]
+    assert not left, (f"durations that are no measured figure: {left}", sentences)
     for key in ("compile.single", "handout.fresh.09", "handout.fallback.09",
                 "cli.benchmark.cold"):
         assert timings.quote(key) in sentences, key
