@@ -152,6 +152,8 @@ class Comparison:
         """The compared range of the cost axis as text, or why there is none."""
         if math.isnan(self.low):
             return text.DASH
+        if self.high <= _COST_FLOOR * (1.0 + 1e-9):
+            return "nil (u constant over the window)"
         return f"{self.low:.2g}–{self.high:.2g} V"
 
 

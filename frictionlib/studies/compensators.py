@@ -240,8 +240,8 @@ def discussion(result: bm.BenchmarkResult) -> list[str]:
         parts = []
         for a, b in _class_pairs(cfg):
             c = bm.compare(result, task, a, b)
-            part = f"{a} against {b}: {c.verdict} (error ratio {c.ratio_text()} over " \
-                   f"{c.range_text()} of control noise)"
+            part = f"{a} against {b}: {c.verdict} (error ratio {c.ratio_text()} where the " \
+                   f"control noise is {c.range_text()})"
             if "true" in cfg.models:
                 t = bm.compare(result, task, a, b, model="true")
                 part += f"; with the true friction: {t.verdict} ({t.ratio_text()})"
