@@ -63,10 +63,13 @@ COMMANDS = {
         runtime="≈ 5–30 s per notebook (at most --timeout, default 120 s)",
         configure="frictionlib.course:configure_grade", run="frictionlib.course:run_grade"),
     "benchmark": Command(
-        summary="is model-based compensation worth it? rank PD, PID, feed-forward, ADRC, "
-                "C-O-A-L and the new controller on five tasks (notebook 09's tables; CSV)",
-        runtime="≈ 30 s on an idle 2-core machine (27 CPU-s), a second once cached "
-                "(--quick ≈ 7 CPU-s)",
+        summary="is model-based compensation worth it? PD, PID, ADRC, feed-forward PDs, C-O-A-L "
+                "and the new controller with identified models, tuned and judged on different "
+                "scenarios, as Pareto fronts of error against control noise (notebook 09's "
+                "tables; CSV)",
+        runtime="first run ≈ 170 CPU-s (--quick ≈ 35 CPU-s; simulations on both cores), "
+                "≈ 12 CPU-s once cached (the verdicts' bootstrap); measured by "
+                "benchmarks/benchmark_cli.py",
         configure="frictionlib.benchmark:configure_cli", run="frictionlib.benchmark:run_cli"),
     "identify": Command(
         summary="identify a LuGre model from your own log (CSV, Parquet, .mat): parameters "

@@ -63,7 +63,8 @@ compares their best error at each noise level, E(n) = min{error of a setting wit
 over a stated range of n (default: where both fronts have points; a range outside the searched
 one is refused). One *dominates* only where the 95 % bootstrap interval of
 log10(E_A(n)/E_B(n)), resampling the evaluation scenarios (paired: every contender ran the same
-ones), lies below zero at every n of the range; otherwise neither does, and the report says on
+ones; the settings admitted at n are those whose mean cost over all of them is ≤ n), lies below
+zero at every n of the range; otherwise neither does, and the report says on
 what share of the range each is better. Errors are floored at one encoder count, below which the
 apparatus cannot tell them apart.
 

@@ -91,12 +91,17 @@ def _matrix(runs, keys, task, condition, model, axis):
 
 def _curves(E, C, idx, grid):
     """E(n) = min{mean error of a setting with mean cost ≤ n} per resample (rows of ``idx``)
-    and cost level n of ``grid``: shape (resamples, levels); +inf where no setting is that
-    quiet."""
+    and cost level n of ``grid``: shape (resamples, levels).
+
+    Which settings are admitted at a level is decided by their mean cost over all the
+    scenarios (row 0 of ``idx``), the same in every resample: the bootstrap resamples the errors
+    of a fixed set of settings, so a level inside a front's span always has a setting (a
+    resampled cost could push a front's quietest setting past the level and leave none).
+    """
     Em = E[:, idx].mean(axis=2)
-    Cm = C[:, idx].mean(axis=2)
-    ok = Cm[:, :, None] <= grid[None, None, :] * (1.0 + 1e-12)
-    return np.where(ok, Em[:, :, None], np.inf).min(axis=0)
+    Cm = C.mean(axis=1)
+    ok = Cm[:, None] <= grid[None, :] * (1.0 + 1e-12)
+    return np.where(ok[:, None, :], Em[:, :, None], np.inf).min(axis=0)
 
 
 def _front_span(E, C):
@@ -236,12 +241,8 @@ def compare(result: BenchmarkResult, task: str, a: str, b: str, *, sample: str =
     rng = np.random.default_rng(result.config.seed)
     idx = np.vstack([np.arange(n)[None, :], rng.integers(0, n, (result.config.bootstrap, n))])
     ca, cb = (_curves(E, C, idx, grid) for _, E, C in mats)
-    # beyond a front's quietest point in a resample E is +inf: a log ratio of ±3 (1000×) stands
-    # for it, so that the percentiles stay finite; where neither front is that quiet in a
-    # resample, that resample says nothing either way (log ratio 0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        r = np.clip(np.log10(ca / cb), -3.0, 3.0)
-    r[np.isinf(ca) & np.isinf(cb)] = 0.0
+    # the range lies inside both fronts' spans, so every level has a setting of each (finite)
+    r = np.log10(ca / cb)
     lo_ci, hi_ci = np.percentile(r[1:], [2.5, 97.5], axis=0)
     share_a, share_b = float(np.mean(hi_ci < 0.0)), float(np.mean(lo_ci > 0.0))
     mean_r = r.mean(axis=1)
