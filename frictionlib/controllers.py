@@ -227,9 +227,9 @@ class _Controller:
     """Shared plumbing: model binding, the controller's own model, repr."""
 
     #: Names of the numeric parameters (gains), shown by ``repr`` first.
-    _numeric = ()
+    _numeric: tuple[str, ...] = ()
     #: Names of the discrete settings (integrator, observer sign, …), shown by ``repr`` after.
-    _settings = ()
+    _settings: tuple[str, ...] = ()
 
     friction = None
     cart = None
@@ -248,7 +248,7 @@ class _Controller:
         return Plant(friction, cart), cart.m, cart.K
 
     #: Optional parameters, shown by ``repr`` only where they differ from 0.
-    _optional = ()
+    _optional: tuple[str, ...] = ()
 
     def __repr__(self):
         names = self._numeric + self._settings

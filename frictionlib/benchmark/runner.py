@@ -117,6 +117,7 @@ def fingerprint(config: BenchmarkConfig = STANDARD) -> str:
 
     Examples
     --------
+    >>> from frictionlib.benchmark import QUICK
     >>> fingerprint(QUICK) == fingerprint(BenchmarkConfig(**dataclasses.asdict(QUICK)))
     True
     >>> fingerprint(QUICK) == fingerprint(STANDARD), len(fingerprint())

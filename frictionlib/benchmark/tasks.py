@@ -136,7 +136,8 @@ def task_metrics(result: Any, task: Task) -> dict[str, float]:
 
     Examples
     --------
-    >>> from frictionlib import simulate
+    >>> from frictionlib import Sensing, simulate
+    >>> from frictionlib.benchmark import build
     >>> r = simulate(build("pd", -10 + 10j), TASKS["step_1cm"].reference, 3.0, 1000.0,
     ...              sensing=Sensing.ideal())
     >>> m = task_metrics(r, TASKS["step_1cm"])

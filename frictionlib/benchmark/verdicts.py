@@ -225,9 +225,31 @@ def compare(result: BenchmarkResult, task: str, a: str, b: str, *, sample: str =
     view = dict(sample=sample, condition=condition, model=model, axis=axis)
     _check_view(result, task, condition, model, axis, sample)
     base = dict(task=task, a=a, b=b, **view)
-    runs = result.runs(sample)
-    mats = [_matrix(runs, class_members(result.config, n), task, condition, model, axis)
-            for n in (a, b)]
+    memo = result.__dict__.setdefault("_comparisons", {})
+    key = (task, a, b, sample, condition, model, axis,
+           None if cost_range is None else tuple(float(v) for v in cost_range))
+    if key not in memo:  # the tables and the notebook ask for the same verdicts again
+        memo[key] = _compare(result, base, view, a, b, cost_range)
+    return memo[key]
+
+
+def _matrices(result, names, task, sample, condition, model, axis):
+    """:func:`_matrix` of each of ``names`` (kept on the result: every verdict of a task and
+    view reuses them)."""
+    memo = result.__dict__.setdefault("_matrices", {})
+    out = []
+    for n in names:
+        key = (n, task, sample, condition, model, axis)
+        if key not in memo:
+            memo[key] = _matrix(result.runs(sample), class_members(result.config, n), task,
+                                condition, model, axis)
+        out.append(memo[key])
+    return out
+
+
+def _compare(result, base, view, a, b, cost_range):
+    task, condition, model, axis = base["task"], view["condition"], view["model"], view["axis"]
+    mats = _matrices(result, (a, b), task, view["sample"], condition, model, axis)
     for n, (labels, _, _) in zip((a, b), mats):
         if not labels:
             return _no_comparison(base, f"{text.DASH} (every setting of {_name(n)} diverged)")
