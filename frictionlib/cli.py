@@ -67,8 +67,8 @@ COMMANDS = {
                 "and the new controller with identified models, tuned and judged on different "
                 "scenarios, as Pareto fronts of error against control noise (notebook 09's "
                 "tables; CSV)",
-        runtime="first run ≈ 170 CPU-s (--quick ≈ 35 CPU-s; simulations on both cores), "
-                "≈ 12 CPU-s once cached (the verdicts' bootstrap); measured by "
+        runtime="first run ≈ 170 CPU-s (--quick ≈ 35 CPU-s; the simulations use both cores), "
+                "≈ 8 CPU-s once cached (--quick ≈ 5; the verdicts' bootstrap); measured by "
                 "benchmarks/benchmark_cli.py",
         configure="frictionlib.benchmark:configure_cli", run="frictionlib.benchmark:run_cli"),
     "identify": Command(
