@@ -73,8 +73,10 @@ COMMANDS = {
                "notebook at most --timeout, default 120 s)",
         configure="frictionlib.course:configure_grade", run="frictionlib.course:run_grade"),
     "benchmark": Command(
-        summary="is model-based compensation worth it? rank PD, PID, feed-forward, ADRC, "
-                "C-O-A-L and the new controller on five tasks (notebook 09's tables; CSV)",
+        summary="is model-based compensation worth it? PD, PID, ADRC, feed-forward PDs, C-O-A-L "
+                "and the new controller with identified models, tuned and judged on different "
+                "scenarios, as Pareto fronts of error against control noise (notebook 09's "
+                "tables; CSV)",
         timing="{cli.benchmark.cold} with an empty results cache ({cli.benchmark.cold.cpu} "
                "of CPU), {cli.benchmark.cached} once cached (--quick {cli.benchmark.quick})",
         configure="frictionlib.benchmark:configure_cli", run="frictionlib.benchmark:run_cli"),
