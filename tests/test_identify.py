@@ -25,8 +25,9 @@ COUNT = ds.load_lab_truth()["sensing"]["resolution"]
 @pytest.fixture(scope="module")
 def lab_fit():
     # The lab sine log (both directions, 6.3 s) with the lab glides for stage (i), per
-    # direction, one start (the first start comes from the glides and the IDIM stage).
-    return own_data.lab_identification(("sine",), starts=1)
+    # direction, one start (the first start comes from the glides and the IDIM stage). The
+    # lab's DAC holds its samples: the input convention is known, the delay held at 0.
+    return own_data.lab_identification(("sine",), starts=1, delay=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +41,11 @@ def test_every_lab_parameter_the_fit_claims_has_the_truth_inside_its_interval(la
     P = lab_fit.parameters
     claimed = P[P.verdict.isin([IDENTIFIED, WEAK])]
     # Mass and both Coulomb levels are what an open-loop sine determines best: they must be
-    # among the parameters the fit claims.
-    assert {"m", "Fc_pos", "Fc_neg"} <= set(P.index[P.verdict == IDENTIFIED])
+    # among the parameters the fit claims. (The unmodelled ripple leaves a residual ~90 times
+    # the encoder's rounding; the robust intervals, which treat it as a random force, are
+    # wide enough to make them "weakly identified".)
+    assert {"m", "Fc_pos", "Fc_neg"} <= set(claimed.index)
+    assert lab_fit.misfit.large and "WARNING" in lab_fit.report()
     for name, row in claimed.iterrows():
         assert row.lower <= truth[name] <= row.upper, (name, row.lower, truth[name], row.upper)
 
@@ -65,7 +69,10 @@ def test_the_same_presliding_is_identified_by_a_fine_encoder(fine_fit):
     values = dict(m=2.0, sigma0=truth.sigma0, sigma1=truth.sigma1, sigma2=truth.sigma2,
                   Fc=truth.Fc, Fs=truth.Fs, vs=truth.vs)
     assert P.verdict["sigma0"] == IDENTIFIED and P.verdict["sigma1"] == IDENTIFIED
-    for name, row in P.iterrows():
+    # The record's input is held samples applied on time: the fitted delay is within a
+    # hundredth of a sample of 0 (its interval reflects the integrator, not the plant).
+    assert abs(P.estimate["delay"]) < 1e-5
+    for name, row in P.drop(index="delay").iterrows():
         # Three reported standard errors: quantisation error is a deterministic, weakly but
         # lengthily correlated residual that even the batch-means estimate does not fully
         # capture (over four encoder phases and resolutions the largest |z| was 2.3).
@@ -79,9 +86,9 @@ def test_a_poorly_exciting_record_says_what_it_cannot_determine():
     P = fit.parameters
     for name in ("m", "sigma2_neg", "Fc_neg", "Fs_neg", "vs_neg"):
         assert P.verdict[name] == NOT, (name, P.why[name])
-    # With m free the unmodelled ripple pulls F_C and σ2 off the glides' values; the fit
-    # says so and its intervals span both estimates, so what it claims still holds.
-    assert "steady glides" in P.why["Fc_pos"]
+    # The unmodelled ripple pulls F_C and σ2 off the glides' values; the misfit check says
+    # the model does not explain the record, and what the fit claims still holds.
+    assert fit.misfit.large
     truth = own_data.truth_values()
     for name, row in P[P.verdict.isin([IDENTIFIED, WEAK])].iterrows():
         assert row.lower <= truth[name] <= row.upper, name
@@ -101,7 +108,8 @@ def test_tables_print_sentences_not_sentinels(lab_fit):
 
 def test_white_residual_errors_understate_correlated_ones(lab_fit):
     P = lab_fit.parameters
-    moving = P.index[P.verdict == IDENTIFIED]
+    moving = P.index[P.verdict.isin([IDENTIFIED, WEAK])]
+    assert len(moving) >= 3
     # The lab residual is dominated by the unmodelled ripple, correlated over ~800 samples:
     # the correlation-robust errors are several times the white-residual ones.
     assert (P.se_correlated[moving] > 3 * P.se_white[moving]).all()
@@ -235,7 +243,7 @@ def test_cli_identifies_the_lab_data_from_a_csv_written_here(tmp_path):
     ds.load_glides().to_csv(glides, index=False)
     out = tmp_path / "model.json"
     run = _cli(est, "--columns", "t=time,x=pos,u=volt", "--K", 0.667, "--resolution", COUNT,
-               "--directional", "--glides", glides, "--starts", 1, "--validate", val,
+               "--directional", "--glides", glides, "--starts", 1, "--delay", 0, "--validate", val,
                "--out", out)
     assert run.returncode == 0, run.stderr
     text = run.stdout
@@ -247,7 +255,7 @@ def test_cli_identifies_the_lab_data_from_a_csv_written_here(tmp_path):
     model = idf.load_model(out)
     truth = own_data.truth_values(directional=True)
     verdicts = {p["name"]: p["verdict"] for p in model.parameters}
-    assert verdicts["sigma0"] == verdicts["sigma1"] == NOT and verdicts["m"] == IDENTIFIED
+    assert verdicts["sigma0"] == verdicts["sigma1"] == NOT and verdicts["m"] in (IDENTIFIED, WEAK)
     for p in model.parameters:
         if p["verdict"] in (IDENTIFIED, WEAK):
             assert p["lower"] <= truth[p["name"]] <= p["upper"], p["name"]

@@ -160,9 +160,12 @@ class Coverage:
         One row per record and parameter: ``record``, ``parameter``, ``truth``,
         ``estimate``, ``lower``, ``upper`` (robust), ``lower_nominal``, ``upper_nominal``,
         ``covered``, ``covered_nominal``, ``verdict``, ``misfit_ratio``.
+    fits : tuple of Identification
+        The fit of each record.
     """
 
     table: pd.DataFrame
+    fits: tuple[Any, ...] = ()
 
     def rates(self) -> pd.DataFrame:
         """Per parameter: the fraction of records whose robust / nominal interval holds the
@@ -221,9 +224,10 @@ def coverage_study(records: Sequence[Record], truth: dict[str, float], *,
     missing = [p for p in parameters if p not in truth]
     if missing:
         raise ValueError(f"coverage_study: no true value for {', '.join(missing)}")
-    rows = []
+    rows, fits = [], []
     for i, rec in enumerate(records):
         fit = identify(rec, **identify_kwargs)
+        fits.append(fit)
         P = fit.parameters
         ratio = fit.misfit.ratio if fit.misfit is not None else None
         for p in parameters:
@@ -239,4 +243,4 @@ def coverage_study(records: Sequence[Record], truth: dict[str, float], *,
                              misfit_ratio=math.nan if ratio is None else float(ratio)))
         if progress is not None:
             progress(f"coverage study: record {i + 1} of {len(records)} identified")
-    return Coverage(pd.DataFrame(rows))
+    return Coverage(pd.DataFrame(rows), tuple(fits))

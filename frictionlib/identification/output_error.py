@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import optimize
 
 from .. import text
 from ..params import Cart, DirectionalLuGre, LuGre, validate_number
@@ -43,7 +44,7 @@ from .glides import (
     fit_steady_state_directional,
 )
 from .idim import idim_records
-from .levenberg import StartResult, lockstep_lm
+from .levenberg import StartResult, forward_jacobians
 from .parameters import (
     PRESLIDING_GUESS,
     STRIBECK_VELOCITY_RANGE,
@@ -561,17 +562,65 @@ def _pseudo_residuals(loss: str, f_scale: float | None) -> Callable[[np.ndarray]
     return lambda r: f * np.sign(r) * np.sqrt(rho((r / f) ** 2))
 
 
+_STATUS = {0: "iteration limit", 1: "converged (gradient)", 2: "converged (cost)",
+           3: "converged (step)", 4: "converged (cost and step)"}
+
+
+def refine(problem: OutputErrorProblem, theta0: np.ndarray, *, substep: float,
+           loss: str = "linear", f_scale: float | None = None, max_nfev: int = 90,
+           report: Callable[[int, float], Any] | None = None) -> StartResult:
+    """One trust-region reflective least squares (``scipy.optimize.least_squares``) from θ0,
+    its Jacobian's columns simulated in one batch.
+
+    Forward differences with each coordinate's step
+    (:meth:`~frictionlib.identification.parameters.ParameterSpace.steps`, backwards at an
+    upper bound), all p columns one :func:`frictionlib.simulate_batch`
+    (:func:`~frictionlib.identification.levenberg.forward_jacobians`); ``x_scale="jac"``,
+    ``ftol = xtol = 10⁻⁵``, the bounds of the search, the robust ``loss``.
+
+    Returns
+    -------
+    StartResult
+    """
+    lo, hi, steps = problem.space.lower(), problem.space.upper(), problem.space.steps()
+    cache: dict[bytes, np.ndarray] = {}
+    calls = [0]
+
+    def fun(theta: np.ndarray) -> np.ndarray:
+        r = problem.residuals(theta, substep)
+        cache.clear()
+        cache[theta.tobytes()] = r
+        return r
+
+    def jac(theta: np.ndarray) -> np.ndarray:
+        r = cache.get(theta.tobytes())
+        if r is None:
+            r = problem.residuals(theta, substep)
+        calls[0] += 1
+        if report is not None:
+            report(calls[0], float(np.sqrt(np.mean(r**2))))
+        return forward_jacobians(lambda th: problem.residuals_many(th, substep),
+                                 theta[None, :], r[None, :], lo, hi, steps)[0]
+
+    sol = optimize.least_squares(fun, np.clip(theta0, lo, hi), jac=jac, bounds=(lo, hi),
+                                 x_scale="jac", loss=loss, f_scale=f_scale or 1.0,
+                                 ftol=1e-5, xtol=1e-5, max_nfev=max_nfev)
+    return StartResult(x=np.asarray(sol.x), fun=np.asarray(sol.fun), cost=float(sol.cost),
+                       nfev=int(sol.nfev + (sol.njev or 0) * steps.size),
+                       iterations=int(sol.njev or 0), status=_STATUS.get(sol.status, "stopped"))
+
+
 def search(problem: OutputErrorProblem, theta0: np.ndarray, *, starts: int, seed: int,
            substep: float, loss: str = "linear", f_scale: float | None = None,
            max_iter: int = 30, progress: Callable[[str], Any] | None = None
            ) -> list[StartResult]:
-    """``starts`` runs of Levenberg–Marquardt in lockstep: from θ0, then seeded perturbations.
+    """``starts`` runs of :func:`refine`: from θ0, then seeded perturbations.
 
     The perturbations are uniform, ±0.3 in the log of m, F_C and σ2, ±0.25 in F_S/F_C − 1,
     ±1 in the other logs (σ0, σ1, v_s: decades apart), ±0.2 N for the offset and ±half a
-    sample for the delay, clipped to the bounds. Every round simulates the Jacobian columns
-    of all running starts in one batch, then three trial steps each in another
-    (:func:`~frictionlib.identification.levenberg.lockstep_lm`).
+    sample for the delay, clipped to the bounds. Each Jacobian's columns are one batch of
+    simulations on all cores; ``max_iter`` rounds allow ``3 max_iter`` residual evaluations
+    per start.
 
     Returns
     -------
@@ -588,22 +637,15 @@ def search(problem: OutputErrorProblem, theta0: np.ndarray, *, starts: int, seed
     points = [theta0]
     for _ in range(1, starts):
         points.append(np.clip(theta0 + rng.uniform(-1, 1, theta0.size) * spread, lo, hi))
-    transform = _pseudo_residuals(loss, f_scale)
-    n = problem.n_total
-
-    def evaluate(thetas: np.ndarray) -> np.ndarray:
-        return transform(problem.residuals_many(thetas, substep))
-
-    def report(round_: int, total: int, results: list[StartResult]) -> None:
-        if progress is not None:
-            running = sum(not r.done for r in results)
-            best = min(r.cost for r in results)
-            progress(f"output error: round {round_} (at most {total}), {running} of "
-                     f"{len(results)} start(s) still running, best RMS "
-                     f"{text.fmt_number(1e6 * math.sqrt(2 * best / n), '.4g')} µm")
-
-    return lockstep_lm(evaluate, np.array(points), lo, hi, space.steps(), max_iter=max_iter,
-                       progress=report)
+    results = []
+    for i, point in enumerate(points):
+        def report(k: int, rms: float, i: int = i) -> None:
+            if progress is not None:
+                progress(f"output error: start {i + 1} of {len(points)}, Jacobian {k}, RMS "
+                         f"{text.fmt_number(1e6 * rms, '.4g')} µm")
+        results.append(refine(problem, point, substep=substep, loss=loss, f_scale=f_scale,
+                              max_nfev=3 * max_iter, report=report))
+    return results
 
 
 def polish_substep(problem: OutputErrorProblem, best: StartResult, max_substep: float,
@@ -633,11 +675,8 @@ def polish_substep(problem: OutputErrorProblem, best: StartResult, max_substep: 
     shown = (text.fmt_number(drift * 1e6, ".3g"), text.fmt_number(rms_best * 1e6, ".3g"))
     if drift > 0.1 * rms_best:
         substep = DEFAULT_MAX_SUBSTEP
-        transform = _pseudo_residuals(loss, f_scale)
-        polished = lockstep_lm(lambda th: transform(problem.residuals_many(th, substep)),
-                               theta[None, :], problem.lower(), problem.upper(),
-                               problem.space.steps(), max_iter=10)[0]
-        theta = polished.x
+        theta = refine(problem, theta, substep=substep, loss=loss, f_scale=f_scale,
+                       max_nfev=30).x
         rms_best = float(np.sqrt(np.mean(problem.residuals(theta, substep) ** 2)))
         notes.append(f"(iii) the {ms} ms sub-step of the search differs from the library's "
                      f"{lib} ms by {shown[0]} µm RMS (residual {shown[1]} µm): optimum "
