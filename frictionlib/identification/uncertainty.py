@@ -548,6 +548,6 @@ class Misfit:
                 "direction), a timing error (the input acted earlier or later than logged, "
                 "or between samples differently: fit the delay, try input_hold='linear'), or "
                 "an input that was not logged (a disturbance, an amplifier offset: fit a "
-                "constant offset force, the offset option). The robust intervals include the misfit as if it were an "
-                "unlogged random force; a structural error can still bias the estimates "
-                "beyond them. The nominal intervals ignore it.")
+                "constant offset force, the offset option). The robust intervals include "
+                "the misfit as if it were an unlogged random force; a structural error "
+                "can still bias the estimates beyond them. The nominal intervals ignore it.")
