@@ -156,7 +156,7 @@ def test_process_pool_gives_the_local_records_and_a_broken_pool_loses(tmp_path, 
 # -- a dask LocalCluster of 2 worker processes -----------------------------------------------------
 
 @pytest.fixture(scope="module")
-def client():
+def cluster_client():
     dask = pytest.importorskip("dask")
     distributed = pytest.importorskip("distributed")
     path = os.pathsep.join([TESTS] + [p for p in [os.environ.get("PYTHONPATH")] if p])
@@ -165,10 +165,18 @@ def client():
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
                           "distributed.scheduler.worker-saturation": 1.0}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, env={"PYTHONPATH": path})
+                                           dashboard_address=":0", env={"PYTHONPATH": path})
         with distributed.Client(cluster) as c:
             yield c
         cluster.close()
+
+
+@pytest.fixture
+def client(cluster_client):
+    """The cluster with both workers up (a killed one restarted by its nanny): a restart that
+    fails is a TimeoutError here, not a batch waiting for workers for ever."""
+    cluster_client.wait_for_workers(2, timeout=180.0)  # a restart takes seconds; 180: load
+    return cluster_client
 
 
 def test_dask_gives_the_local_records_from_the_cached_kernel(client, local):

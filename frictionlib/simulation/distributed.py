@@ -154,8 +154,9 @@ def connect(address: str | None = None, *, workers: int = 2,
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"connect: {name} = {value!r} must be an integer >= 1")
     # the Client starts the LocalCluster and owns it: client.close() stops its workers too
+    # (its dashboard on a free port: ":8787" may be another cluster's)
     return distributed.Client(n_workers=workers, threads_per_worker=threads_per_worker,
-                              processes=True, dashboard_address=None)
+                              processes=True, dashboard_address=":0")
 
 
 def _is_dask_client(executor):
