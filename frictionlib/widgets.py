@@ -22,8 +22,12 @@ Two ideas:
    the whole figure twice (layout pass and ``bbox_inches="tight"``),
    solving the layout each time, which was most of the 0.4–0.8 s a learner
    waited after releasing a slider; ticks, labels and legends (text) are
-   most of a draw, the lines little. No ipympl needed, and the panels'
-   figures do not depend on the kernel's matplotlib backend.
+   most of a draw. Legends sit below their axes, fixed (a ``loc="best"``
+   legend covered data and searched every point for its place at each draw),
+   and a line denser than its pixel columns is drawn through its M4 points
+   (:func:`m4_select`; a 10 kHz run drew in 0.15 s, now in milliseconds).
+   No ipympl needed, and the panels' figures do not depend on the kernel's
+   matplotlib backend.
 
 :func:`panel` wires controls to an update function and lays out controls,
 a status line and the figure. Per-notebook panels live in
@@ -51,8 +55,10 @@ from matplotlib.layout_engine import ConstrainedLayoutEngine
 from matplotlib.transforms import Bbox
 from PIL import Image as _PILImage  # matplotlib's own dependency (its PNG writer)
 
+from .figures import drawn_tick_labels
+
 __all__ = ["clamp", "float_slider", "int_slider", "log_slider", "choice", "control_extremes",
-           "LivePlot", "snapshots_equal", "panel", "callback_log"]
+           "LivePlot", "snapshots_equal", "m4_select", "panel", "callback_log"]
 
 _LAYOUT = dict(description_width="initial")
 
@@ -172,6 +178,9 @@ class LivePlot:
     last_render : dict or None
         Cost of the last :meth:`render`: ``draw_ms``, ``encode_ms``,
         ``png_bytes``, ``relayout`` (whether the layout was solved again).
+    renders : list of dict
+        The ``last_render`` of every figure :meth:`redraw` sent since a panel's
+        callback began (a panel that refines its figure sends more than one).
 
     Examples
     --------
@@ -199,15 +208,25 @@ class LivePlot:
         FigureCanvasAgg(self.fig)  # attaches itself: fig.canvas.draw() renders
         axes = self.fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
         self.axes = list(axes.ravel())
-        self.output = widgets.Image(format="png")
+        # At its own pixel size: the box around it (as wide as its widest control or status
+        # line) stretched it (a 640 px figure shown 844 px wide, blurred); at most as wide
+        # as the page, where a narrow window shrinks it rather than scrolling sideways.
+        self.output = widgets.Image(format="png", layout=widgets.Layout(
+            width=f"{round(figsize[0] * dpi)}px", max_width="100%", height="auto"))
         self.lines = {}
         self.meshes = {}
         self._fixed_ylim = {}
         self._layout = ConstrainedLayoutEngine()
         self._label_sizes = None  # text lengths at the last layout; None: never laid out
         self._scaled = False      # update() has rescaled once (later ones keep ranges)
-        self._background = None   # (furniture key, pixels without lines, legend pictures)
+        self._background = None   # furniture key, pixels without lines, axes' areas
+        self._legend_axes = []    # axes whose legend goes below them (see label())
+        self._legend_drops = {}   # axes → how far below it its legend was placed [px]
+        for ax in self.axes:
+            # no offset text ("+1e3" over the axis): the title is not re-placed above it
+            ax.ticklabel_format(useOffset=False)
         self.last_render = None
+        self.renders = []         # what each redraw cost since the panel's callback began
 
     def add_line(self, name, ax=0, *args, **style):
         """Create an (empty) line called ``name`` on axes number ``ax``; returns the Line2D."""
@@ -278,8 +297,12 @@ class LivePlot:
     def label(self, ax=0, xlabel=None, ylabel=None, title=None, legend=True):
         """Axis labels (with units), title (e.g. "cf. thesis fig. 6.12") and legend.
 
-        The legend is opaque: :meth:`render` keeps its picture between redraws
-        of the lines, which is exact only if nothing shows through it.
+        The legend goes below the axes (under its x axis's labels), in as many columns as
+        fit the axes' width: never over the data, and fixed, so that drawing new data
+        never moves it (a ``loc="best"`` legend inside the axes covered data, searched
+        every line's points for a place at each draw and made the whole figure be drawn
+        again whenever it moved). It is made at the first :meth:`render`, from the
+        labelled lines of the axes then.
         """
         axes = self.axes[ax]
         if xlabel:
@@ -287,9 +310,11 @@ class LivePlot:
         if ylabel:
             axes.set_ylabel(ylabel)
         if title:
-            axes.set_title(title, fontsize="medium")
-        if legend:
-            axes.legend(loc="best", fontsize="small", framealpha=1.0)
+            # y given: matplotlib no longer re-places the title above the top tick labels
+            # at each draw (there are none: offsets are off, ticks are below and left)
+            axes.set_title(title, fontsize="medium", y=1.0)
+        if legend and ax not in self._legend_axes:
+            self._legend_axes.append(ax)
 
     def fix_ylim(self, ax, low, high):
         """Keep the y range of axes ``ax`` fixed at [low, high].
@@ -358,41 +383,48 @@ class LivePlot:
         return shot
 
     def _text_sizes(self, ax):
-        """Lengths of the texts the layout makes room for in ``ax`` (after a draw)."""
+        """The room ``ax``'s texts take across the layout's margins [px] (tick labels formatted
+        for the current ranges, not drawn).
+
+        The widest y tick label and the tallest x tick label (10³ is taller than 10), the
+        offset texts, the x label's and the title's height, the y label's width: a longer
+        title or axis label on one line takes no more room across (it is centred), so it
+        does not make the layout be solved again; a y tick label of as many characters but
+        wider glyphs ("1000" after "−0.5") does.
+        """
+        renderer = self.fig.canvas.get_renderer()
+
+        def extent(texts, side):
+            boxes = [t.get_window_extent(renderer) for t in texts
+                     if t.get_visible() and t.get_text()]
+            return max((b.width if side == "w" else b.height for b in boxes), default=0.0)
+
         sizes = []
-        for axis in (ax.xaxis, ax.yaxis):
-            labels = [t.get_text() for t in axis.get_ticklabels() if t.get_visible()]
-            sizes += [max(map(len, labels), default=0), len(axis.get_offset_text().get_text()),
-                      len(axis.label.get_text())]
-        return sizes + [len(ax.get_title())]
+        for axis, side in ((ax.xaxis, "h"), (ax.yaxis, "w")):
+            sizes += [extent(drawn_tick_labels(axis), side),
+                      extent([axis.get_offset_text()], side), extent([axis.label], side)]
+        return sizes + [extent([ax.title], "h")]
 
     def _outgrown(self, indices):
-        """True if a text of one of these axes got longer than at the last layout."""
-        return any(new > old for i in indices
+        """True if a text of one of these axes needs more room than at the last layout."""
+        return any(new > old + 0.5 for i in indices
                    for new, old in zip(self._text_sizes(self.axes[i]), self._label_sizes[i]))
 
     def _furniture(self):
-        """What of each axes but its lines can change: limits, scales, texts, artists, and
-        where its legend goes (``loc="best"`` follows the data)."""
-        renderer = self.fig.canvas.get_renderer()
+        """What of each axes but its lines can change: limits, scales, texts, artists."""
         keys = []
         for ax in self.axes:
             legend = ax.get_legend()
-            place = None
-            if legend is not None and legend.get_visible():
-                place = (tuple(t.get_text() for t in legend.get_texts()),
-                         tuple(np.round(legend.get_window_extent(renderer).bounds, 1)))
+            entries = None if legend is None else tuple(t.get_text() for t in legend.get_texts())
             keys.append((ax.get_xlim(), ax.get_ylim(), ax.get_xscale(), ax.get_yscale(),
                          ax.get_title(), ax.get_xlabel(), ax.get_ylabel(),
-                         len(ax.get_children()), ax.get_visible(), place))
+                         len(ax.get_children()), ax.get_visible(), entries))
         return (tuple(self.fig.get_size_inches()), self.fig.dpi), keys
 
     @contextlib.contextmanager
     def _hidden(self, axes=()):
-        """Lines and legends hidden (and ``axes``) inside the block, restored afterwards."""
-        artists = (list(self.meshes.values()) + list(self.lines.values())
-                   + [ax.get_legend() for ax in self.axes if ax.get_legend() is not None]
-                   + list(axes))
+        """Lines and meshes hidden (and ``axes``) inside the block, restored afterwards."""
+        artists = list(self.meshes.values()) + list(self.lines.values()) + list(axes)
         shown = [a.get_visible() for a in artists]
         for a in artists:
             a.set_visible(False)
@@ -402,93 +434,110 @@ class LivePlot:
             for a, visible in zip(artists, shown):
                 a.set_visible(visible)
 
-    def _legend_pictures(self, indices):
-        """Draw the legends of these axes on the canvas and cut out their pictures."""
-        canvas, pictures = self.fig.canvas, {}
-        renderer = canvas.get_renderer()
-        for i in indices:
-            legend = self.axes[i].get_legend()
-            if legend is None:
+    def _place_legends(self, renderer):
+        """Legends of the labelled axes below their x axis, as many columns as fit.
+
+        Returns whether a legend was made or moved (the layout must then make room).
+        """
+        from matplotlib.transforms import Affine2D
+
+        moved = False
+        for i in self._legend_axes:
+            ax = self.axes[i]
+            handles, labels = ax.get_legend_handles_labels()
+            if not handles:
                 continue
-            legend.set_visible(True)
-            legend.axes.draw_artist(legend)
-            pictures[i] = canvas.copy_from_bbox(legend.get_window_extent(renderer).padded(2))
-        return pictures
+            box = ax.get_window_extent(renderer)
+            under = ax.xaxis.get_tightbbox(renderer)
+            drop = 0.0 if under is None else round(max(0.0, box.y0 - under.y0), 1)
+            legend, placed = ax.get_legend(), self._legend_drops.get(i)
+            if (legend is not None and placed == drop
+                    and legend.get_window_extent(renderer).width <= box.width):
+                continue   # where it was, and it still fits across
+            # in pixels below the axes' bottom edge: under its tick labels and x label
+            anchor = ax.transAxes + Affine2D().translate(0.0, -(drop + LEGEND_GAP_PX))
+            for ncols in range(len(handles), 0, -1):
+                legend = ax.legend(handles, labels, loc="upper center", ncols=ncols,
+                                   bbox_to_anchor=(0.5, 0.0), bbox_transform=anchor,
+                                   fontsize="small", frameon=False, borderaxespad=0.0,
+                                   borderpad=0.2, columnspacing=1.2, handlelength=1.6)
+                if legend.get_window_extent(renderer).width <= box.width:
+                    break
+            self._legend_drops[i] = drop
+            moved = True
+        return moved
+
+    def _solve_layout(self, renderer):
+        """Constrained layout, with the legends below their axes; the texts' room kept."""
+        self._layout.execute(self.fig)
+        for _ in range(2):   # a new legend takes room, the room moves the x labels: twice
+            if not self._place_legends(renderer):
+                break
+            self._layout.execute(self.fig)
+        self._label_sizes = [self._text_sizes(ax) for ax in self.axes]
 
     def _draw_background(self):
-        """Draw every axes without lines and legends; keep the pixels, boxes and legends.
-
-        Returns whether the layout was solved again (see :meth:`render`).
-        """
+        """Draw every axes without lines and meshes; keep the pixels and, for partial
+        redraws, each axes' area. Returns whether the layout was solved again."""
         canvas = self.fig.canvas
-        every = range(len(self.axes))
+        renderer = canvas.get_renderer()
         with self._hidden():
-            relayout = self._label_sizes is None
+            relayout = (self._label_sizes is None
+                        or self._outgrown(range(len(self.axes))))
             if relayout:
-                self._layout.execute(self.fig)
+                self._solve_layout(renderer)
             canvas.draw()
-            if not relayout and self._outgrown(every):
-                relayout = True
-                self._layout.execute(self.fig)
-                canvas.draw()
-            if relayout:
-                self._label_sizes = [self._text_sizes(ax) for ax in self.axes]
-            renderer = canvas.get_renderer()
-            boxes = [ax.get_tightbbox(renderer) for ax in self.axes]
+            boxes = ([_decorations(ax, renderer) for ax in self.axes] if len(self.axes) > 1
+                     else [None])
             pixels = canvas.copy_from_bbox(self.fig.bbox)
-            legends = self._legend_pictures(every)
         figure, keys = self._furniture()
-        self._background = dict(figure=figure, axes=keys, pixels=pixels, boxes=boxes,
-                                legends=legends)
+        self._background = dict(figure=figure, axes=keys, pixels=pixels, boxes=boxes)
         return relayout
 
     def _redraw_axes(self, changed):
         """Draw only the ``changed`` axes into the kept background; False if it cannot.
 
         It cannot when a text of theirs outgrew the layout, or when their old or
-        new area (ticks, labels and title included) reaches into another axes'
-        area: then the whole background is drawn again.
+        new area (ticks, labels, title and legend included) reaches into another
+        axes' area: then the whole background is drawn again.
         """
         canvas, bg = self.fig.canvas, self._background
+        if self._outgrown(changed):
+            return False
         others = [ax for i, ax in enumerate(self.axes) if i not in changed]
         with self._hidden(others):
             canvas.draw()
-            if self._outgrown(changed):
-                return False
             renderer = canvas.get_renderer()
-            boxes = {i: self.axes[i].get_tightbbox(renderer) for i in changed}
+            boxes = {i: _decorations(self.axes[i], renderer) for i in changed}
             areas = {i: Bbox.union([boxes[i], bg["boxes"][i]]).padded(2) for i in changed}
             for area in areas.values():
                 if any(area.overlaps(bg["boxes"][j]) for j in range(len(self.axes))
                        if j not in changed):
                     return False
             fresh = [canvas.copy_from_bbox(area) for area in areas.values()]
-            legends = self._legend_pictures(changed)
         canvas.restore_region(bg["pixels"])
         for picture in fresh:
             canvas.restore_region(picture)
         bg["pixels"] = canvas.copy_from_bbox(self.fig.bbox)
-        bg["legends"].update(legends)
         for i in changed:
             bg["boxes"][i] = boxes[i]
-            if i not in legends:
-                bg["legends"].pop(i, None)
         bg["figure"], bg["axes"] = self._furniture()
         return True
 
     def render(self):
         """Draw the figure and return it as PNG bytes.
 
-        Three savings over drawing the whole figure each time. The
-        constrained layout is solved on the first call and again only when
-        some tick label, offset text, axis label or title got longer than at
-        the last layout (it would no longer fit). While no axis range, scale
-        or text changed (see :meth:`update`), the axes, ticks, labels and
-        legends are pasted from the last draw and only the lines are drawn
-        on them. And when some axes changed, only those are drawn again
-        (unless their area reaches into another's). The cost is left in
-        :attr:`last_render` (``full``: the whole background was drawn;
-        ``axes_redrawn``: how many axes were).
+        Four savings over drawing the whole figure each time. The constrained
+        layout is solved on the first call and again only when some tick label,
+        offset text, axis label or title got longer than at the last layout (it
+        would no longer fit). While no axis range, scale or text changed (see
+        :meth:`update`), the axes, ticks, labels and legends are pasted from the
+        last draw and only the lines (and meshes) are drawn on them. When some axes
+        changed, only those are drawn again (unless their area reaches into
+        another's). And a line with more points than pixel columns to show them
+        is drawn through its M4 points (:func:`m4_select`: the same pixels). The
+        cost is left in :attr:`last_render` (``full``: the whole background was
+        drawn; ``axes_redrawn``: how many axes were).
 
         Returns
         -------
@@ -508,12 +557,12 @@ class LivePlot:
         bg = self._background
         canvas.restore_region(bg["pixels"])
         # meshes under lines (their axes' grid and ticks are on the background below them)
-        for artist in sorted(self.meshes.values(), key=lambda a: a.get_zorder()) + \
-                sorted(self.lines.values(), key=lambda a: a.get_zorder()):
+        for artist in sorted(self.meshes.values(), key=lambda a: a.get_zorder()):
             if artist.get_visible():
                 artist.axes.draw_artist(artist)
-        for picture in bg["legends"].values():
-            canvas.restore_region(picture)
+        for line in sorted(self.lines.values(), key=lambda a: a.get_zorder()):
+            if line.get_visible():
+                _draw_line(line)
         drawn = time.perf_counter()
         width, height = canvas.get_width_height()
         image = _PILImage.frombuffer("RGBA", (width, height), canvas.buffer_rgba(),
@@ -542,6 +591,107 @@ class LivePlot:
             self.last_render["ready"] = time.time()
             self.output.value = png   # sends the comm message (unless the picture is the same)
             self.last_render["sent"] = time.time()
+            self.renders.append(self.last_render)
+
+
+#: Gap between a legend placed below its axes and the x axis's labels above it [px].
+LEGEND_GAP_PX = 4.0
+
+
+def _decorations(ax, renderer):
+    """The area an axes draws into [px]: itself and its visible texts and legend.
+
+    The union of the boxes of what was just drawn (a cheaper stand-in for
+    ``get_tightbbox``, which formats every tick again), for a partial redraw to
+    tell whether two axes' areas meet.
+    """
+    boxes = [ax.get_window_extent(renderer)]
+    for axis in (ax.xaxis, ax.yaxis):
+        texts = drawn_tick_labels(axis) + [axis.label, axis.get_offset_text()]
+        boxes += [t.get_window_extent(renderer) for t in texts
+                  if t.get_visible() and t.get_text()]
+    boxes += [t.get_window_extent(renderer) for t in (ax.title, ax._left_title, ax._right_title)
+              if t.get_visible() and t.get_text()]
+    legend = ax.get_legend()
+    if legend is not None and legend.get_visible():
+        boxes.append(legend.get_window_extent(renderer))
+    return Bbox.union(boxes)
+
+
+#: A line is drawn through at most four of its points per pixel column (see :func:`m4_select`)
+#: once it has more than this many points per column of its axes.
+DECIMATE_ABOVE = 4
+
+
+def m4_select(px, y):
+    """Indices of the points that draw a time series exactly at the pixel columns ``px``.
+
+    M4 (Jugel et al., "M4: a visualization-oriented time series data aggregation",
+    VLDB 2014): in each pixel column keep the first, lowest, highest and last point, in
+    their order. A line through them lights the same pixels as the line through every
+    point — the column's vertical extent and its joins to the neighbouring columns are
+    kept — at a cost that no longer grows with the number of samples (a 10 kHz run of
+    1.5 s is 15 000 points: Agg drew it in ~0.15 s; its ≤ 3 000 M4 points take a few ms).
+
+    Parameters
+    ----------
+    px : array_like
+        The points' x in display pixels, non-decreasing.
+    y : array_like
+        Their values (finite).
+
+    Returns
+    -------
+    numpy.ndarray
+        Increasing indices of the points to draw.
+
+    Examples
+    --------
+    >>> px = np.array([0.1, 0.5, 0.7, 0.9, 1.2, 1.4])
+    >>> y = np.array([0.0, 5.0, -1.0, 2.0, 3.0, 3.0])
+    >>> m4_select(px, y).tolist()     # column 0: first 0, max 1, min 2, last 3; column 1
+    [0, 1, 2, 3, 4, 5]
+    >>> m4_select(np.linspace(0, 1.99, 100), np.sin(np.arange(100))).size <= 8
+    True
+    """
+    px, y = np.asarray(px, dtype=float), np.asarray(y, dtype=float)
+    n = px.size
+    if n <= 4:
+        return np.arange(n)
+    cols = np.floor(px).astype(np.int64)
+    seg = np.concatenate([[0], np.cumsum(cols[1:] != cols[:-1])])
+    starts = np.flatnonzero(np.concatenate([[True], seg[1:] != seg[:-1]]))
+    ends = np.concatenate([starts[1:], [n]]) - 1
+    order = np.lexsort((y, seg))          # by column, then by y within it
+    lows = order[starts]                   # first of each column in that order: its minimum
+    highs = order[ends]                    # last: its maximum
+    return np.unique(np.concatenate([starts, ends, lows, highs]))
+
+
+def _draw_line(line):
+    """Draw ``line`` on its axes, through its M4 points when it is dense (data kept)."""
+    x, y = line.get_xdata(orig=False), line.get_ydata(orig=False)
+    ax = line.axes
+    width = max(1.0, ax.get_window_extent().width)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    dense = (x.size > DECIMATE_ABOVE * width and line.get_marker() in ("None", None, "", " ")
+             and line.get_transform() is ax.transData and line.get_drawstyle() == "default")
+    if dense:
+        with np.errstate(invalid="ignore"):
+            px = ax.transData.transform(np.column_stack([x, np.zeros_like(x)]))[:, 0]
+        dense = bool(np.all(np.isfinite(px)) and np.all(np.isfinite(y))
+                     and np.all(np.diff(px) >= 0))
+    if not dense:
+        ax.draw_artist(line)
+        return
+    keep = m4_select(px, y)
+    full = line.get_data(orig=True)
+    line.set_data(x[keep], y[keep])
+    try:
+        ax.draw_artist(line)
+    finally:
+        line.set_data(*full)
 
 
 def _next_range(old, new, data, log, fill, grow):
@@ -594,7 +744,7 @@ def panel(controls, update, plot, status=None, title=None):
     names = {id(w): name for name, w in controls.items()}
 
     def callback(change=None):
-        plot.last_render = None
+        plot.last_render, plot.renders = None, []
         wall, start = time.time(), time.perf_counter()
         try:
             update(**{name: w.value for name, w in controls.items()})
@@ -604,7 +754,7 @@ def panel(controls, update, plot, status=None, title=None):
         owner = change.get("owner") if isinstance(change, dict) else None
         _record(panel=title, control=names.get(id(owner)), callback_ms=elapsed,
                 value=None if owner is None else repr(owner.value), start=wall,
-                render=plot.last_render)
+                renders=plot.renders or ([plot.last_render] if plot.last_render else []))
 
     for w in controls.values():
         w.observe(callback, names="value")
@@ -620,16 +770,21 @@ def panel(controls, update, plot, status=None, title=None):
 _LOG = collections.deque(maxlen=500)
 
 
-def _record(panel, control, callback_ms, value, start, render):
-    render = render or {}
-    draw, encode = render.get("draw_ms", 0.0), render.get("encode_ms", 0.0)
+def _record(panel, control, callback_ms, value, start, renders):
+    """Log one callback; its first figure is the one that answers the change."""
+    first = renders[0] if renders else {}
+    draw, encode = first.get("draw_ms", 0.0), first.get("encode_ms", 0.0)
+    began = first.get("start")
+    compute = (1e3 * (began - start) if began is not None
+               else max(callback_ms - draw - encode, 0.0))
     _LOG.append(dict(panel=panel, control=control, value=value, start=start,
-                     callback_ms=callback_ms, compute_ms=max(callback_ms - draw - encode, 0.0),
-                     draw_ms=draw, encode_ms=encode, png_bytes=render.get("png_bytes", 0),
-                     relayout=render.get("relayout", False), full=render.get("full", False),
-                     axes_redrawn=render.get("axes_redrawn", 0),
-                     render_start=render.get("start"), figure_ready=render.get("ready"),
-                     figure_sent=render.get("sent")))
+                     callback_ms=callback_ms, compute_ms=max(compute, 0.0),
+                     draw_ms=draw, encode_ms=encode, png_bytes=first.get("png_bytes", 0),
+                     relayout=first.get("relayout", False), full=first.get("full", False),
+                     axes_redrawn=first.get("axes_redrawn", 0),
+                     render_start=began, figure_ready=first.get("ready"),
+                     figure_sent=first.get("sent"), figures=len(renders),
+                     last_figure_ready=renders[-1].get("ready") if renders else None))
 
 
 def callback_log(clear=False):
@@ -640,12 +795,14 @@ def callback_log(clear=False):
     ``value`` (its new value, repr), ``start`` (wall-clock time, s since the
     epoch, to line up with a browser's clock), ``callback_ms`` (the whole
     update), ``draw_ms`` and ``encode_ms`` (drawing the figure and encoding
-    the PNG, 0 outside a kernel), ``compute_ms`` (the rest: simulation,
-    metrics, status line), ``png_bytes``, ``relayout``, ``full`` and ``axes_redrawn`` (see
+    the PNG, 0 outside a kernel), ``compute_ms`` (before the drawing:
+    simulation, metrics), ``png_bytes``, ``relayout``, ``full`` and ``axes_redrawn`` (see
     :meth:`LivePlot.render`), ``render_start``, ``figure_ready`` and
     ``figure_sent`` (wall-clock times when drawing began, when the PNG was
     ready and when handing it to the widget, which sends it, returned; None
-    if the callback drew nothing).
+    if the callback drew nothing) — all of the callback's first figure, the
+    one that answers the change; ``figures`` (how many it sent: a panel that
+    refines its figure sends a coarse one first) and ``last_figure_ready``.
 
     Parameters
     ----------

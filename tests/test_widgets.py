@@ -106,8 +106,8 @@ def test_render_pastes_what_did_not_change_and_matches_a_plain_draw():
     steps = [  # (a, b, what render must have done)
         (np.sin(6 * t), np.cos(6 * t), "full"),          # first draw: layout and all axes
         (0.95 * np.sin(6 * t), np.cos(6 * t), "lines"),   # ranges kept: only the lines
-        (np.sin(6 * t), 40 * np.cos(6 * t), "partial"),   # b outgrows its range: that axes
-        (np.sin(6 * t), 40 * np.cos(7 * t), "lines"),
+        (np.sin(6 * t), 3 * np.cos(6 * t), "partial"),    # b outgrows its range: that axes
+        (np.sin(6 * t), 3 * np.cos(7 * t), "lines"),
     ]
     for a, b, expected in steps:
         plot.update(a=(t, a), b=(t, b))
@@ -201,3 +201,75 @@ def test_liveplot_mesh_recolours_on_the_kept_background():
     np.testing.assert_array_equal(plot.mesh_data("map"), [[50.0, 2.0], [3.0, 4.0]])
     with pytest.raises(ValueError, match="exists already"):
         plot.add_mesh("best", 0, [0, 1], [0, 1])
+
+
+def test_m4_keeps_first_lowest_highest_last_of_each_pixel_column():
+    rng = np.random.default_rng(0)
+    px = np.sort(rng.uniform(0.0, 50.0, 5000))
+    y = rng.normal(size=px.size)
+    keep = fw.m4_select(px, y)
+    assert np.all(np.diff(keep) > 0) and keep.size <= 4 * 50
+    cols = np.floor(px).astype(int)
+    for c in np.unique(cols):
+        idx = np.flatnonzero(cols == c)
+        assert {idx[0], idx[-1], idx[np.argmin(y[idx])], idx[np.argmax(y[idx])]} <= set(keep)
+
+
+def test_a_dense_line_is_drawn_through_its_m4_points_with_the_same_picture():
+    # 20 000 points over a 600 px wide figure: drawn through at most 4 per pixel column, the
+    # data kept whole; the picture is the one of all the points (a plain draw).
+    t = np.linspace(0.0, 2.0, 20_000)
+    y = np.sign(np.sin(40 * t)) * 0.1 + np.sin(3 * t) + 0.02 * np.cos(900 * t)
+    plot = fw.LivePlot(figsize=(6.0, 3.0))
+    plot.add_line("y", lw=0.8)
+    plot.label(0, "t [s]", "y [m]", legend=False)
+    plot.update(y=(t, y))
+    png = plot.render()
+    assert plot.line_data("y")[0].size == t.size     # the data stay whole
+    gap = np.abs(_pixels(png) - _plain_draw(plot)).max(axis=2)
+    # Only antialiased pixels along the trace differ, where the path through the kept points
+    # rounds differently from the one through all: measured 1.5 % of the pixels, 0.007 % by
+    # more than 96 of 255 levels. Matplotlib's own path simplification (on by default) changes
+    # as much: 1.3 % of the pixels against the same figure drawn without it. The bands leave
+    # room for other versions of Agg, not for a missing stroke (a whole column of the trace).
+    assert (gap > 0).mean() < 0.02, f"{100 * (gap > 0).mean():.2f} % of the pixels differ"
+    assert (gap > 96).mean() < 5e-4, f"{100 * (gap > 96).mean():.3f} % differ strongly"
+
+
+def test_the_legend_goes_below_the_axes_off_the_data():
+    from frictionlib.figures import check_figure
+
+    plot = fw.LivePlot(figsize=(6.0, 3.0))
+    t = np.linspace(0.0, 1.0, 300)
+    for name in ("a", "b", "c"):
+        plot.add_line(name, label=f"a long legend entry {name}")
+    plot.label(0, "t [s]", "y [m]", "title")
+    plot.update(a=(t, np.sin(6 * t)), b=(t, np.cos(6 * t)), c=(t, t))
+    plot.render()
+    ax, legend = plot.axes[0], plot.axes[0].get_legend()
+    box, leg = ax.get_window_extent(), legend.get_window_extent()
+    label = ax.xaxis.label.get_window_extent()
+    assert leg.y1 <= label.y0 and leg.width <= box.width        # under the x label, fits across
+    assert check_figure(plot.fig, draw=False) == []
+    plot.update(a=(t, 0.9 * np.sin(6 * t)), b=(t, np.cos(6 * t)), c=(t, t))
+    plot.render()
+    assert not plot.last_render["full"]   # new data never move the legend: lines only
+
+
+def test_a_callback_that_refines_its_figure_logs_the_first_one(monkeypatch):
+    monkeypatch.setattr(fw, "_in_ipython", lambda: True)
+    plot = fw.LivePlot()
+    plot.add_line("y")
+
+    def update(x):
+        plot.update(y=([0, 1], [0, x / 2]))   # a coarse picture first,
+        plot.update(y=([0, 1], [0, x]))       # then the final one
+
+    x = fw.float_slider("x", 0.5, 0.0, 1.0)
+    fw.panel({"x": x}, update, plot, title="refining")
+    fw.callback_log(clear=True)
+    x.value = 0.9
+    (record,) = fw.callback_log()
+    assert record["figures"] == 2
+    assert record["figure_ready"] < record["last_figure_ready"]
+    assert record["compute_ms"] <= 1e3 * (record["render_start"] - record["start"]) + 1e-6
