@@ -58,9 +58,16 @@ from PIL import Image as _PILImage  # matplotlib's own dependency (its PNG write
 from .figures import drawn_tick_labels
 
 __all__ = ["clamp", "float_slider", "int_slider", "log_slider", "choice", "control_extremes",
-           "LivePlot", "snapshots_equal", "m4_select", "panel", "callback_log"]
+           "PAGE_WIDTH_IN", "LivePlot", "snapshots_equal", "m4_select", "panel",
+           "callback_log"]
 
 _LAYOUT = dict(description_width="initial")
+
+#: The width every panel figure is designed for [in]: at 100 dpi 620 px, what the book's
+#: column shows without shrinking at a 1 280 px window (624 px; 714 px at 1 400 px) and well
+#: inside JupyterLab's output area at 1 400 px (968 px). Measured in Chromium by
+#: tests/browser (the harness's figures_unfit).
+PAGE_WIDTH_IN = 6.2
 
 
 def clamp(value, low, high):
@@ -162,11 +169,11 @@ class LivePlot:
     nrows, ncols : int
         Grid of axes.
     figsize : tuple
-        Inches.
+        Inches (default :data:`PAGE_WIDTH_IN` wide).
     sharex : bool
         Share the x axis between rows.
     dpi : float
-        Pixels per inch of the PNG (100: a 7.5 in wide figure is 750 px).
+        Pixels per inch of the PNG (100: a 6.2 in wide figure is 620 px).
 
     Attributes
     ----------
@@ -199,7 +206,7 @@ class LivePlot:
     #: and when the data outgrow it, widens the side they left by this fraction of their span.
     GROW = 0.1
 
-    def __init__(self, nrows=1, ncols=1, figsize=(7.5, 3.6), sharex=False, dpi=100):
+    def __init__(self, nrows=1, ncols=1, figsize=(PAGE_WIDTH_IN, 3.4), sharex=False, dpi=100):
         if not (nrows >= 1 and ncols >= 1):
             raise ValueError(f"LivePlot: grid {nrows}×{ncols} must have at least one axes")
         if not (dpi > 0 and math.isfinite(dpi)):
@@ -456,13 +463,22 @@ class LivePlot:
                 continue   # where it was, and it still fits across
             # in pixels below the axes' bottom edge: under its tick labels and x label
             anchor = ax.transAxes + Affine2D().translate(0.0, -(drop + LEGEND_GAP_PX))
-            for ncols in range(len(handles), 0, -1):
-                legend = ax.legend(handles, labels, loc="upper center", ncols=ncols,
-                                   bbox_to_anchor=(0.5, 0.0), bbox_transform=anchor,
-                                   fontsize="small", frameon=False, borderaxespad=0.0,
-                                   borderpad=0.2, columnspacing=1.2, handlelength=1.6)
-                if legend.get_window_extent(renderer).width <= box.width:
-                    break
+            # the legend's samples copy their line's style, visibility included: the lines
+            # are hidden while the background is drawn, not when their samples are made
+            shown = [h.get_visible() for h in handles]
+            for h in handles:
+                h.set_visible(True)
+            try:
+                for ncols in range(len(handles), 0, -1):
+                    legend = ax.legend(handles, labels, loc="upper center", ncols=ncols,
+                                       bbox_to_anchor=(0.5, 0.0), bbox_transform=anchor,
+                                       fontsize="small", frameon=False, borderaxespad=0.0,
+                                       borderpad=0.2, columnspacing=1.2, handlelength=1.6)
+                    if legend.get_window_extent(renderer).width <= box.width:
+                        break
+            finally:
+                for h, visible in zip(handles, shown):
+                    h.set_visible(visible)
             self._legend_drops[i] = drop
             moved = True
         return moved

@@ -250,6 +250,7 @@ def test_the_legend_goes_below_the_axes_off_the_data():
     box, leg = ax.get_window_extent(), legend.get_window_extent()
     label = ax.xaxis.label.get_window_extent()
     assert leg.y1 <= label.y0 and leg.width <= box.width        # under the x label, fits across
+    assert all(h.get_visible() for h in legend.legend_handles)  # with the lines' samples
     assert check_figure(plot.fig, draw=False) == []
     plot.update(a=(t, 0.9 * np.sin(6 * t)), b=(t, np.cos(6 * t)), c=(t, t))
     plot.render()
