@@ -38,3 +38,35 @@ def test_coal_map_panel_is_the_map_of_section_4_coarser(built_panel):
     assert not sentinels(box.status.value, html=True)
     with pytest.raises(ValueError, match="cells = 40"):
         pd_coal.coal_map_panel(cells=40)
+    with pytest.raises(ValueError, match="cells = 7 must be an even"):
+        pd_coal.coal_map_panel(cells=7)
+
+
+def test_coal_map_panel_answers_with_a_coarse_map_then_the_full_one(monkeypatch):
+    # In a kernel a change sends two figures: every other cell first (each painting its
+    # 2 × 2 block), then the whole map; the callback log times the first. A setting seen
+    # before is drawn from the kept map, without running anything.
+    import numpy as np
+
+    from frictionlib import widgets
+
+    monkeypatch.setattr(widgets, "_in_ipython", lambda: True)
+    box, update = pd_coal.coal_map_panel(cells=4)
+    shown = []
+    redraw = update.plot.redraw
+
+    def spy():
+        shown.append(update.plot.mesh_data("error"))
+        redraw()
+
+    monkeypatch.setattr(update.plot, "redraw", spy)
+    widgets.callback_log(clear=True)
+    update.controls["phase"].value = 0.5
+    (record,) = widgets.callback_log()
+    assert record["figures"] == 2 and len(shown) == 2
+    coarse, full = shown
+    np.testing.assert_array_equal(coarse[:2, :2], np.full((2, 2), full[0, 0]))
+    np.testing.assert_array_equal(coarse[::2, ::2], full[::2, ::2])
+    again = update(k=pd_coal.COAL_MAP_DEFAULTS["k"], phase=0.5)
+    assert again["cached"] and "kept from before" in box.status.value
+    np.testing.assert_array_equal(again["error_pct"], full)

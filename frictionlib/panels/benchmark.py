@@ -15,7 +15,7 @@ import numpy as np
 from .. import benchmark as bm
 from ..simulation import SimulationError
 from ..studies import compensators as study
-from ..widgets import LivePlot, choice, panel
+from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, panel
 from .future_work import progress_bar
 
 __all__ = ["benchmark_panel", "DEFAULTS", "progress_bar"]
@@ -76,7 +76,7 @@ def benchmark_panel(result=None):
         :func:`frictionlib.benchmark.task_metrics` of the run plus ``diverged`` (bool).
     """
     cfg = result.config if result is not None else study.CONFIG
-    plot = LivePlot(3, 1, figsize=(7.5, 6.4), sharex=True)
+    plot = LivePlot(3, 1, figsize=(PAGE_WIDTH_IN, 6.6), sharex=True)
     plot.add_line("x_d", 0, color="k", ls=":", label="x_d")
     plot.add_line("x", 0, color="C0", label="cart x")
     plot.add_line("e", 1, color="C3", lw=0.8, label="e = x − x_d")

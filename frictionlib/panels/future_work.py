@@ -16,7 +16,7 @@ import ipywidgets as widgets
 from .. import text
 from .. import thesis as th
 from ..studies import future_work as fw
-from ..widgets import LivePlot, choice, float_slider, int_slider, panel
+from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, float_slider, int_slider, panel
 
 __all__ = ["mismatch_panel", "integrator_panel", "progress_bar", "MISMATCH_DEFAULTS",
            "INTEGRATOR_DEFAULTS"]
@@ -63,7 +63,7 @@ def mismatch_panel(step=0.01, duration=3.0, phase=0.5):
         dict(``ss_error_pct`` (signed, % of the step), ``reversals``,
         ``limit_cycle_m``, ``du_rms_V``).
     """
-    plot = LivePlot(2, 1, figsize=(7.5, 5.0), sharex=True)
+    plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 5.0), sharex=True)
     plot.add_line("x_d", 0, color="k", ls=":", label="reference x_d")
     plot.add_line("x", 0, color="C0", label="cart position x")
     plot.label(0, None, "position [mm]", "Model mismatch, 1 cm step (cf. thesis fig. 7.3)")
@@ -108,7 +108,7 @@ def integrator_panel(duration=1.5, phase=0.5):
         ``euler`` and ``exact``: max tracking error after 0.5 s [m], NaN if the run
         diverged).
     """
-    plot = LivePlot(figsize=(7.5, 3.6))
+    plot = LivePlot()
     plot.add_line("euler", 0, color="C3", lw=0.9, label="forward Euler (thesis)")
     plot.add_line("exact", 0, color="C0", lw=0.9, label="exact update (§8.2)")
     plot.label(0, "time t [s]", "tracking error x − x_d [mm]",

@@ -15,7 +15,7 @@ import numpy as np
 from .. import friction as fr
 from .. import identification as idf
 from ..studies import identification_lab as il
-from ..widgets import LivePlot, choice, panel
+from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, panel
 from ._controls import exact_log_slider
 
 __all__ = ["glide_fit_panel", "open_loop_panel", "GLIDE_DEFAULTS", "OPEN_LOOP_DEFAULTS"]
@@ -51,11 +51,12 @@ def glide_fit_panel(vs_range=(1e-4, 0.2)):
     best = {"symmetric": float(scan["rms_symmetric"].min()), "per direction": float(scan_dir.min())}
     v_curve = np.linspace(-1.5, 1.5, 601)
     # Two axes, not three: rendering the figure is most of an update's cost (the residual
-    # over all v_s is a static plot of the notebook, summarised in the status line).
-    plot = LivePlot(1, 2, figsize=(10, 3.4))
+    # over all v_s is a static plot of the notebook, summarised in the status line); one
+    # above the other, at the page's width.
+    plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 5.6), sharex=True)
     plot.add_line("data", 0, "k.", label="lab glides (simulated)")
     plot.add_line("fit", 0, color="C0", label="fitted F_ss(v)")
-    plot.label(0, "steady velocity v [m/s]", "steady friction F_ss = K u [N]",
+    plot.label(0, None, "steady friction F_ss = K u [N]",
                "cf. thesis fig. 5.1 (eq. 5.8, ERRATA E1)")
     plot.add_line("residual", 1, "C3o", ms=4, label="F − A θ")
     plot.label(1, "steady velocity v [m/s]", "residual [N]", "residual per glide")
@@ -127,7 +128,7 @@ def open_loop_panel(models=None, comparisons=None):
     for kind, comp in (comparisons or {}).items():
         for key in comp.metrics:
             cache[kind, key] = (comp.data, comp.metrics[key])
-    plot = LivePlot(2, 1, figsize=(7.5, 5.0), sharex=True)
+    plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 5.0), sharex=True)
     plot.add_line("log", 0, color="k", lw=1.5, label="lab log (simulated measurement)")
     plot.add_line("model", 0, color="C1", ls="--", label="model prediction")
     plot.add_line("error", 1, color="C3", label="model − log")

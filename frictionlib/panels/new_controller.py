@@ -16,7 +16,7 @@ from .. import metrics
 from ..design import integral_gain
 from ..simulation import SimulationError
 from ..studies import new_controller as nc
-from ..widgets import LivePlot, choice, float_slider, int_slider, log_slider, panel
+from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, float_slider, int_slider, log_slider, panel
 from ._controls import POLE_LABELS
 
 __all__ = ["new_controller_panel", "DEFAULTS", "SCENARIOS"]
@@ -51,16 +51,16 @@ def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
         ``k_i``; ``U_rise`` = largest rise of U above its running minimum
         relative to U(0); ``diverged``).
     """
-    # Side by side, so that the sliders and U(t) fit one screen with the figure (a 1 000 px
-    # viewport: the stacked 7 in figure made the panel 1 114 px tall).
-    plot = LivePlot(1, 3, figsize=(12, 3.4))
+    # Stacked on one time axis, at the page's width (side by side, 12 in, the book shrank
+    # it to half its size and JupyterLab at 1 400 px to 80 %).
+    plot = LivePlot(3, 1, figsize=(PAGE_WIDTH_IN, 6.8), sharex=True)
     plot.add_line("x_d", 0, color="k", ls=":", label="reference x_d")
     plot.add_line("pd", 0, color="C7", label="PD, same poles, 250 Hz")
     plot.add_line("df", 0, color="C0", label="new controller (7.49)")
-    plot.label(0, "time t [s]", "position x [mm]", "cf. thesis figs. 7.1–7.6")
+    plot.label(0, None, "position x [mm]", "cf. thesis figs. 7.1–7.6")
     plot.add_line("z", 1, color="k", lw=1.0, label="true z")
     plot.add_line("z_hat", 1, color="C1", lw=1.0, label="observed ẑ")
-    plot.label(1, "time t [s]", "bristle deflection [µm]", "observer")
+    plot.label(1, None, "bristle deflection [µm]", "observer")
     plot.add_line("U", 2, color="C2", label="U = eᵀPe + γ z̃²/2")
     plot.add_line("V", 2, color="C0", lw=0.8, ls="--", label="eᵀPe")
     plot.axes[2].set_yscale("log")

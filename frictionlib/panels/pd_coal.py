@@ -17,13 +17,16 @@ from matplotlib.colors import LogNorm
 
 from .. import design, maps, text
 from ..design import pd_gains_from_poles
+from ..references import Step
 from ..studies import maps_notebooks as map_study
 from ..studies import pd_coal as study
-from ..widgets import LivePlot, choice, float_slider, panel
+from ..thesis import APPARATUS
+from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, float_slider, panel
 from ._controls import POLE_LABELS, exact_log_slider
 
 __all__ = ["pd_panel", "spr_panel", "coal_panel", "coal_map_panel", "PD_DEFAULTS",
-           "SPR_DEFAULTS", "COAL_DEFAULTS", "COAL_MAP_DEFAULTS", "COAL_MAP_CELLS"]
+           "SPR_DEFAULTS", "COAL_DEFAULTS", "COAL_MAP_DEFAULTS", "COAL_MAP_CELLS",
+           "COAL_MAP_KEPT"]
 
 #: Defaults of :func:`pd_panel`: fig. 6.1 (poles −4 ± 4i, 10 cm).
 PD_DEFAULTS = dict(b1=4.0, b2=4.0, step=0.1)
@@ -34,10 +37,12 @@ COAL_DEFAULTS = dict(k1=350.0, k2=450.0, k=1e-3, step="10 cm", sensing="quantise
 _STEPS = {"10 cm": 0.1, "1 cm": 0.01}
 #: Defaults of :func:`coal_map_panel`: the thesis's observer gain, encoder phase 0.
 COAL_MAP_DEFAULTS = dict(k=1e-3, phase=0.0)
-#: Cells per axis of the live map: 8 × 8 = 64 runs of 3 s at 3 kHz, about 0.2 s on the
-#: compiled engine (the 16 × 16 map of §4 over two phases takes about 2 s, too slow to follow
-#: a slider; benchmarks/latency.py measures the panel in the browser).
+#: Cells per axis of the live map: 8 × 8 = 64 runs of 3 s at 3 kHz (the 16 × 16 map of §4
+#: over two phases takes seconds, too slow to follow a slider); its first, coarse pass is
+#: 16 of them (benchmarks/latency.py measures the panel in the browser).
 COAL_MAP_CELLS = 8
+#: Maps the live panel keeps, by (k, phase): a setting seen again is drawn at once.
+COAL_MAP_KEPT = 32
 #: Gain ranges of the live map, those of §4's map (maps_notebooks.coal_map) [N/m, N·s/m].
 _COAL_MAP_K1, _COAL_MAP_K2 = (50.0, 1000.0), (10.0, 1000.0)
 
@@ -70,7 +75,7 @@ def pd_panel(duration=5.0):
         ``band_high_pct`` (:func:`studies.pd_coal.static_error_band`),
         ``saturation``.
     """
-    plot = LivePlot(2, 1, figsize=(7.5, 5.0), sharex=True)
+    plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 5.0), sharex=True)
     plot.add_line("x_d", 0, color="k", ls=":", label="x_d")
     plot.add_line("x", 0, color="C0", label="cart x")
     plot.add_line("u", 1, color="C1", lw=0.8, label="u (applied)")
@@ -121,7 +126,7 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
         (SPR by Theorem 6.2 and by min Re G(iω) > 0), ``min_re_g`` [-],
         ``complex_poles`` (bool), ``poles`` (ndarray).
     """
-    plot = LivePlot(1, 2, figsize=(10, 4.0))
+    plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 6.8))
     plot.add_line("nyquist", 0, color="C0", label="G(iω), ω ≥ 0")
     plot.add_line("mirror", 0, color="C0", ls=":", lw=0.8, label="ω < 0")
     plot.add_line("origin", 0, "k+", ms=10, label="origin")
@@ -136,6 +141,7 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
     ax.plot(study.line_45_k1(k2g), k2g, "C4:", lw=1.0, label="k1 = k2²/(2m): 45° line")
     ax.set_xscale("log")
     ax.set_xlim(*k1_range)
+    ax.set_ylim(*k2_range)   # fixed: moving the chosen point redraws only the point
     plot.add_line("chosen", 1, "ko", ms=7, label="chosen gains")
     plot.label(0, "Re G(iω) [-]", "Im G(iω) [-]", "Nyquist plot of G(s), eq. (6.9)")
     plot.label(1, "k1 [N/m]", "k2 [N·s/m]",
@@ -184,7 +190,7 @@ def coal_panel(duration=3.0):
         returns :func:`studies.pd_coal.coal_metrics` plus ``spr`` (analytic
         SPR test of Theorem 6.2).
     """
-    plot = LivePlot(2, 1, figsize=(7.5, 5.0), sharex=True)
+    plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 5.0), sharex=True)
     plot.add_line("x_d", 0, color="k", ls=":", label="x_d")
     plot.add_line("x", 0, color="C0", label="cart x")
     plot.add_line("u", 1, color="C1", lw=0.6, label="u (applied)")
@@ -227,38 +233,76 @@ def _log_edges(centres):
     return np.exp(np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]]))
 
 
+def _coal_map_cells(k, phase, k1s, k2s):
+    """|e_ss| [% of the 1 cm step] and whether each run diverged, at every (k2, k1) pair.
+
+    The runs of :func:`frictionlib.studies.maps_notebooks.coal_map` (its step, length and
+    the C-O-A-L apparatus of :data:`frictionlib.thesis.APPARATUS`) at exactly these gains,
+    one encoder phase. Returns (error, diverged, elapsed_s), rows k2, columns k1.
+    """
+    app = APPARATUS["COAL"]
+    table = maps.gain_map("coal", {"k1": k1s, "k2": k2s}, Step(map_study.STEP),
+                          duration=map_study.DURATION, sample_rate=app.sample_rate,
+                          sensing=app.sensing(), phases=(phase,), fixed={"k": k})
+    _, _, abs_error = maps.map_grid(table, "k1", "k2", "abs_ss_error_m")
+    _, _, diverged = maps.map_grid(table, "k1", "k2", "diverged")
+    return (100.0 * abs_error / map_study.STEP, diverged > 0,
+            float(table.attrs.get("elapsed_s", 0.0)))
+
+
+def _coal_map_passes(cells):
+    """(rows, columns) of the cells each pass computes: every other cell first (a coarse
+    map), then the three interleaved sets that complete it (see :func:`coal_map_panel`)."""
+    even, odd = np.arange(0, cells, 2), np.arange(1, cells, 2)
+    return [(even, even), (odd, even), (even, odd), (odd, odd)]
+
+
+def _coarse_fill(error, cells):
+    """The coarse pass shown on the whole grid: each computed cell paints its 2 × 2 block."""
+    shown = np.repeat(np.repeat(error[::2, ::2], 2, axis=0), 2, axis=1)
+    return shown[:cells, :cells]
+
+
 def coal_map_panel(cells=COAL_MAP_CELLS):
     """Widget: a live C-O-A-L gain map — |e_ss| over (k1, k2) for a chosen k and encoder phase.
 
     Each change runs ``cells`` × ``cells`` 1 cm steps of 3 s at the C-O-A-L's
     apparatus (3 kHz, velocity every 10 cycles, a = 80 1/s; one encoder
-    phase) through :func:`frictionlib.studies.maps_notebooks.coal_map` on the
+    phase), the runs of :func:`frictionlib.studies.maps_notebooks.coal_map`, on the
     compiled engine and recolours the map; the SPR bound k2 = σ0 m/σ1
     (Theorem 6.2) and the complex-pole line k1 = k2²/(4m) are drawn on it, the
     best cell is marked. Controls: observer gain k [1/s] (10⁻⁵ … 10⁻¹, log)
     and encoder phase (0 … 0.95), both acting on release.
 
+    The trade for speed, said in the panel's title: the map comes in two steps. A
+    coarse map first — every other gain on each axis, a quarter of the runs, each
+    painting its 2 × 2 block — then the full map from the other three quarters
+    (the figure changes twice per move; a release is answered in about a quarter
+    of the time of the whole map). Maps already computed are kept (the last
+    :data:`COAL_MAP_KEPT` settings): going back to one redraws it at once.
+
     Parameters
     ----------
     cells : int
-        Grid points per axis (2 … 16).
+        Grid points per axis, even, 2 … 16 (the coarse pass takes every other one).
 
     Returns
     -------
     (box, update)
         ``update(k, phase)`` computes the map, redraws and returns dict
-        ``table`` (the :func:`frictionlib.maps.gain_map` frame), ``error_pct``
-        (2-D, |e_ss| in % of the step, rows k2, columns k1; NaN where the run
-        diverged), ``best_k1``, ``best_k2``, ``best_error_pct``,
+        ``error_pct`` (2-D, |e_ss| in % of the step, rows k2, columns k1; NaN where
+        the run diverged), ``best_k1``, ``best_k2``, ``best_error_pct``,
         ``small_cells`` (cells below 1 % of the step), ``diverged_cells``,
-        ``elapsed_s``.
+        ``elapsed_s`` (the runs' wall time) and ``cached`` (whether the map was kept
+        from an earlier change).
     """
     if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) \
-            or not 2 <= cells <= 16:
-        raise ValueError(f"coal_map_panel: cells = {cells!r} must be an integer from 2 to 16 "
-                         "(16 × 16 runs take seconds per change)")
+            or not 2 <= cells <= 16 or cells % 2:
+        raise ValueError(f"coal_map_panel: cells = {cells!r} must be an even integer from 2 "
+                         "to 16 (16 × 16 runs take seconds per change; the coarse first "
+                         "pass takes every other cell)")
     k1s, k2s = np.geomspace(*_COAL_MAP_K1, cells), np.geomspace(*_COAL_MAP_K2, cells)
-    plot = LivePlot(1, 1, figsize=(6.4, 4.6))
+    plot = LivePlot(1, 1, figsize=(PAGE_WIDTH_IN, 4.6))
     ax = plot.axes[0]
     norm = LogNorm(0.01, 100.0)
     mesh = plot.add_mesh("error", 0, _log_edges(k1s), _log_edges(k2s), cmap="viridis_r",
@@ -283,22 +327,42 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
                "cell; dashed: SPR bound k2 = σ0 m/σ1; dotted: k1 = k2²/(4m)", legend=False)
     controls = dict(
         k=exact_log_slider("observer k [1/s]", COAL_MAP_DEFAULTS["k"], 1e-5, 1e-1),
-        phase=float_slider("encoder phase", COAL_MAP_DEFAULTS["phase"], 0.0, 0.95, 0.05),
+        phase=float_slider("encoder phase [counts]", COAL_MAP_DEFAULTS["phase"], 0.0, 0.95,
+                           0.05),
     )
+    kept = {}
     box = None
 
+    def compute(k, phase):
+        """The whole map, the coarse pass drawn as soon as it is done."""
+        error, diverged = np.full((cells, cells), np.nan), np.zeros((cells, cells), bool)
+        elapsed = 0.0
+        for n, (rows, cols) in enumerate(_coal_map_passes(cells)):
+            e, d, t = _coal_map_cells(k, phase, k1s[cols], k2s[rows])
+            error[np.ix_(rows, cols)], diverged[np.ix_(rows, cols)] = e, d
+            elapsed += t
+            if n == 0 and cells > 2:
+                plot.update(error=_coarse_fill(error, cells), best=([np.nan], [np.nan]),
+                            **fixed_lines)
+                if box is not None:
+                    box.status.value = (f"coarse map ({(cells // 2) ** 2} of {cells * cells} "
+                                        f"runs); refining …")
+        return error, diverged, elapsed
+
     def update(k, phase):
-        table = map_study.coal_map(n=cells, phases=(phase,), k=k)
-        xs, ys, abs_error = maps.map_grid(table, "k1", "k2", "abs_ss_error_m")
-        error = 100.0 * abs_error / map_study.STEP
-        finite = np.isfinite(error)
-        out = dict(table=table, error_pct=error, small_cells=int((error < 1.0).sum()),
-                   diverged_cells=int((table["diverged"] > 0).sum()),
-                   elapsed_s=float(table.attrs.get("elapsed_s", float("nan"))),
+        key = (float(k), float(phase))
+        cached = key in kept
+        if not cached:
+            kept[key] = compute(k, phase)
+            while len(kept) > COAL_MAP_KEPT:
+                kept.pop(next(iter(kept)))
+        error, diverged, elapsed = kept[key]
+        out = dict(error_pct=error.copy(), small_cells=int((error < 1.0).sum()),
+                   diverged_cells=int(diverged.sum()), elapsed_s=elapsed, cached=cached,
                    best_k1=None, best_k2=None, best_error_pct=None)
-        if finite.any():
+        if np.isfinite(error).any():
             j, i = np.unravel_index(np.nanargmin(error), error.shape)
-            out.update(best_k1=float(xs[i]), best_k2=float(ys[j]),
+            out.update(best_k1=float(k1s[i]), best_k2=float(k2s[j]),
                        best_error_pct=float(error[j, i]))
         plot.update(error=error, best=([out["best_k1"] or np.nan], [out["best_k2"] or np.nan]),
                     **fixed_lines)
@@ -307,12 +371,15 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
                     f"best |e_ss| <b>{text.fmt_quantity(out['best_error_pct'], '%')}</b> at "
                     f"k1 = {text.fmt_quantity(out['best_k1'], 'N/m')}, "
                     f"k2 = {text.fmt_quantity(out['best_k2'], 'N·s/m')}")
+            took = ("kept from before" if cached else
+                    f"{cells * cells} runs in {text.fmt_quantity(elapsed, 's', '.2g')}")
             box.status.value = (
                 f"{best}; {out['small_cells']} of {cells * cells} cells below 1 % of the step; "
-                f"diverged in {out['diverged_cells']}; {cells * cells} runs in "
-                f"{text.fmt_quantity(out['elapsed_s'], 's', '.2g')}")
+                f"diverged in {out['diverged_cells']}; {took}")
         return out
 
-    box = panel(controls, update, plot, title="C-O-A-L gain map, live: observer gain k and "
-                                              "encoder phase")
+    box = panel(controls, update, plot,
+                title=f"C-O-A-L gain map, live: observer gain k and encoder phase "
+                      f"({cells} × {cells} runs; a coarse map of every other cell comes "
+                      f"first, then the full map)")
     return box, update

@@ -15,7 +15,7 @@ from .. import metrics, text
 from ..params import LuGre
 from ..simulation import SimulationError
 from ..studies import phenomena as ph
-from ..widgets import LivePlot, float_slider, panel
+from ..widgets import PAGE_WIDTH_IN, LivePlot, float_slider, panel
 from ._controls import exact_log_slider
 
 __all__ = ["stribeck_panel", "memory_panel", "stick_slip_panel", "pid_panel",
@@ -129,7 +129,7 @@ def stick_slip_panel(slips=4, max_substep=2e-3):
     (box, update)
         ``update(stiffness, pull_rate)`` redraws and returns :func:`ph.stick_slip_stats`.
     """
-    plot = LivePlot(2, 1, figsize=(7.5, 5.0), sharex=True)
+    plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 5.0), sharex=True)
     plot.add_line("y", 0, color="k", ls="--", label="spring end y = ẏ t")
     plot.add_line("x", 0, color="C0", label="cart position x")
     plot.add_line("force", 1, color="C3", label="spring force k (y − x)")
