@@ -1,7 +1,8 @@
 """Panel latency in a real browser, as a Markdown table: `python benchmarks/latency.py`.
 
 Runs the real-browser test (``tests/browser/``: JupyterLab in headless Chromium, every
-panel of notebooks 02–08 dragged with the mouse) with ``--repeats`` drags per panel, then
+panel of notebooks 02, 03, 05, 06, 07 and 08; its first slider and its main control each
+moved with the mouse to values not shown before) with ``--repeats`` moves per control, then
 turns its report (``test-artifacts/latency.json``) into the table the README quotes: per
 panel, pointer release → the new figure decoded in the page (median, min–max), the
 interval between figures while dragging a slider that follows the drag, and where the
@@ -68,10 +69,13 @@ def table(report):
     lines = [
         f"Measured by `python benchmarks/latency.py` on {report['measured'][:10]} on this "
         f"project's {report['cpus']}-core machine in JupyterLab in headless Chromium "
-        f"({load}), {report['repeats']} drags per "
-        f"panel: release of the mouse → the new figure decoded in the page, median "
-        f"(min–max); for a slider that follows the drag, also the median interval between "
-        f"figures while dragging. Where the time goes, medians of each part: in the kernel, "
+        f"({load}). Per panel, its first slider and its main control (one row each; once "
+        f"if they are the same) are each moved {report['repeats']} times, every move to a "
+        f"value the panel has not shown yet (0.38 of the slider's track further, wrapping "
+        f"at its end; a choice: its next option): release of the mouse → the new figure "
+        f"decoded in the page, median (min–max) of the moves that changed the figure; for "
+        f"a slider that follows the drag, also the median interval between figures while "
+        f"dragging. Where the time goes, medians of each part: in the kernel, "
         f"compute (simulation, metrics), draw and encode (the figure, PNG); transport is "
         f"page → kernel (while dragging, also waiting for the kernel to finish the previous "
         f"change) and kernel → page; browser is decoding the PNG. Targets: "
@@ -95,15 +99,16 @@ def table(report):
         span = (f"{rel['median']:.0f} ms ({rel['min']:.0f}–{rel['max']:.0f})"
                 if rel["median"] is not None else "no figure")
         how = "dragged" if row["kind"] == "slider" else "clicked"
+        role = f"; {row['role']}" if row.get("role") else ""
         lines.append(
-            f"| {row['name']} ({row['notebook'][:2]}) | {row['label']} ({how}) | {span} | "
+            f"| {row['name']} ({row['notebook'][:2]}) | {row['label']} ({how}{role}) | {span} | "
             f"{'every ' + _ms(interval) if row['follows'] else 'acts on release'} | "
             + (" / ".join(_ms(b.get(k)) for k in ("compute", "draw", "encode")) if b else "—")
             + f" | {row['png_kB']:.0f} kB | " if row.get("png_kB") else " | — | ")
         lines[-1] += (f"{_ms(transport)} / {_ms(b.get('browser_show'))}" if b else "—")
         lines[-1] += f" | {'yes' if met else '**no**'} |"
         if not met or row.get("moves_with_the_same_picture"):
-            notes.append(f"- **{row['name']}**: {row['verdict']}.")
+            notes.append(f"- **{row['name']}**, {row.get('control', '')}: {row['verdict']}.")
     return "\n".join(lines + ([""] + notes if notes else []))
 
 

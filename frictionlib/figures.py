@@ -16,7 +16,9 @@ one :class:`FigureProblem` each:
 - **text too small**: a text below :data:`MIN_FONT_PT` points (``"x-small"`` is 6.9 pt at
   matplotlib's default size 10);
 - **text cut off**: a text reaching beyond the figure's edge (not for figures saved with
-  ``bbox_inches="tight"``, such as the notebooks' inline figures, which grow to fit).
+  ``bbox_inches="tight"``, such as the notebooks' inline figures, which grow to fit);
+- **too wide for the page**: a figure wider than :data:`PAGE_WIDTH_PX` pixels, which the
+  book's column would shrink (its text with it).
 
 The notebooks' figures are checked where they are shown: :func:`load_ipython_extension`
 (``%load_ext frictionlib.figures`` in a kernel) checks each figure as IPython turns it into
@@ -49,13 +51,18 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["MIN_FONT_PT", "FigureProblem", "check_figure", "has_unit", "numbered",
-           "drawn_tick_labels",
+__all__ = ["MIN_FONT_PT", "PAGE_WIDTH_PX", "FigureProblem", "check_figure", "has_unit",
+           "numbered", "drawn_tick_labels", "legend_below",
            "load_ipython_extension", "unload_ipython_extension", "recorded", "recorded_json"]
 
 #: Smallest font a reader should be asked to read [pt]: at 100 dpi, 8 pt is 11 px, the size
 #: of matplotlib's "small" (8.3 pt); "x-small" (6.9 pt, 10 px) is too small on a laptop screen.
 MIN_FONT_PT = 8.0
+#: The widest figure a page shows at its own size [px]: the book's column at a 1 280 px window
+#: (624 px; 714 px at 1 400 px), measured in Chromium; JupyterLab's output area at 1 400 px is
+#: 968 px. A notebook figure 6.0 in wide is 612 px saved with ``bbox_inches="tight"``
+#: (its 0.1 in pads included); a panel's 6.2 in figure is 620 px.
+PAGE_WIDTH_PX = 624
 #: Two texts overlap when their boxes share more than this many pixels in both directions
 #: (a pixel of anti-aliasing where two boxes touch is not an overlap).
 OVERLAP_PX = 1.0
@@ -182,14 +189,16 @@ def _figure_texts(fig):
     for ax in fig.axes:
         if ax.get_visible() and ax.axison:
             items += _axes_texts(fig, ax)
-    for t in fig.texts:
+    named = {id(getattr(fig, attr, None)): what
+             for attr, what in (("_suptitle", "figure title"), ("_supxlabel", "figure x label"),
+                                ("_supylabel", "figure y label"))}
+    for t in fig.texts:   # the figure's title and labels are among them
         if _visible(t):
-            items.append((t, "figure text"))
-    for attr, what in (("_suptitle", "figure title"), ("_supxlabel", "figure x label"),
-                       ("_supylabel", "figure y label")):
+            items.append((t, named.get(id(t), "figure text")))
+    for attr in ("_suptitle", "_supxlabel", "_supylabel"):
         t = getattr(fig, attr, None)
-        if t is not None and _visible(t):
-            items.append((t, what))
+        if t is not None and _visible(t) and all(t is not s for s, _ in items):
+            items.append((t, named[id(t)]))
     for legend in fig.legends:
         if legend.get_visible():
             items += [(t, "figure legend") for t in legend.get_texts() if _visible(t)]
@@ -337,8 +346,78 @@ def _cut_problems(fig, items, boxes):
     return problems
 
 
+def _drop_pt(ax) -> float:
+    """How far the x axis's tick labels and label reach below the axes [pt] (from fonts)."""
+    import matplotlib as mpl
+
+    axis = ax.xaxis
+    tick = axis.get_major_ticks()[0] if axis.get_major_ticks() else None
+    drop = 0.0
+    if tick is not None and tick.label1.get_visible():
+        size = tick.tick1line.get_markersize() if tick.get_tickdir() != "in" else 0.0
+        drop += size + tick.get_pad() + 1.3 * tick.label1.get_fontsize()
+    label = axis.label
+    if label.get_visible() and label.get_text().strip():
+        lines = label.get_text().count("\n") + 1
+        drop += axis.labelpad + 1.3 * lines * label.get_fontsize()
+    return drop + 0.5 * mpl.rcParams["font.size"]
+
+
+def legend_below(ax: Any, ncols: int | None = None, **kwargs: Any) -> Any:
+    """A legend under the axes' x labels, off the data; returns it.
+
+    Placed by a fixed distance in points below the axes (what its x tick labels and label
+    take, from their fonts), so it sits under them whatever the axes' height; with
+    ``layout="constrained"`` the figure makes room for it.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    ncols : int, optional
+        Columns (default: all entries on one line up to 3, then 2 per line).
+    **kwargs
+        Further arguments of ``Axes.legend`` (e.g. ``fontsize``; default "small").
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> fig = Figure(figsize=(6, 3), layout="constrained")
+    >>> ax = fig.subplots()
+    >>> _ = ax.plot([0, 1], [0, 1], label="a"), ax.plot([0, 1], [1, 0], label="b")
+    >>> _ = ax.set_xlabel("t [s]"), ax.set_ylabel("x [m]")
+    >>> _ = legend_below(ax)
+    >>> check_figure(fig)
+    []
+    """
+    from matplotlib.transforms import ScaledTranslation
+
+    handles, labels = ax.get_legend_handles_labels()
+    n = len(handles)
+    ncols = (n if n <= 3 else 2) if ncols is None else ncols
+    anchor = ax.transAxes + ScaledTranslation(0.0, -_drop_pt(ax) / 72.0,
+                                              ax.figure.dpi_scale_trans)
+    options = dict(loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=anchor,
+                   ncols=max(1, ncols), fontsize="small", frameon=False, borderaxespad=0.0)
+    options.update(kwargs)
+    return ax.legend(handles, labels, **options)
+
+
+def _width_problems(fig, renderer, tight, max_px):
+    if tight:
+        pad = 0.1   # savefig's pad_inches around the tight box [in]
+        width = (fig.get_tightbbox(renderer).width + 2 * pad) * fig.dpi
+    else:
+        width = fig.bbox.width
+    if width <= max_px + 0.5:
+        return []
+    return [FigureProblem("too wide for the page", "figure",
+                          f"{width:.0f} px wide, the page shows {max_px} px (make it "
+                          f"{max_px / fig.dpi:.1f} in wide at {fig.dpi:g} dpi or less)")]
+
+
 def check_figure(fig: Figure, *, min_font_pt: float = MIN_FONT_PT,
-                 tight: bool = False, draw: bool = True) -> list[FigureProblem]:
+                 tight: bool = False, draw: bool = True,
+                 max_width_px: float | None = PAGE_WIDTH_PX) -> list[FigureProblem]:
     """Everything a reader would stumble on in ``fig`` (see the module docstring).
 
     Parameters
@@ -353,6 +432,9 @@ def check_figure(fig: Figure, *, min_font_pt: float = MIN_FONT_PT,
         Draw the figure first (its layout engine runs, tick labels are formatted); False
         when it was just drawn as shown (a panel's :class:`frictionlib.widgets.LivePlot`,
         whose layout is solved only when a text outgrows it).
+    max_width_px : float or None
+        Widest acceptable figure [px] (with ``tight``, as saved: the tight box and its
+        pads); None: any width.
 
     Returns
     -------
@@ -386,12 +468,17 @@ def check_figure(fig: Figure, *, min_font_pt: float = MIN_FONT_PT,
     problems += _size_problems(items, min_font_pt)
     if not tight:
         problems += _cut_problems(fig, items, boxes)
+    if max_width_px is not None:
+        problems += _width_problems(fig, renderer, tight, max_width_px)
     return problems
 
 
 # -- the notebooks' figures, checked where IPython shows them ----------------------------
 
 _RECORDED: list[dict[str, Any]] = []
+# the source of the cell running (its execution count is not reliable here: ipykernel
+# counts up before IPython's hooks run)
+_CELL: dict[str, str] = {}
 
 
 def _figure_name(fig) -> str:
@@ -407,7 +494,7 @@ def _wrap(original, shell):
             problems = check_figure(fig, tight=True)
         except Exception as exc:  # a check that breaks must not hide the figure
             problems = [FigureProblem("check failed", "figure", f"{type(exc).__name__}: {exc}")]
-        _RECORDED.append(dict(cell=shell.execution_count, figure=_figure_name(fig),
+        _RECORDED.append(dict(cell=_CELL.get("source", ""), figure=_figure_name(fig),
                               problems=[asdict(p) for p in problems]))
         return original(fig, *args, **kwargs)
 
@@ -437,17 +524,24 @@ def load_ipython_extension(ipython) -> None:
 
     plt.close(plt.figure())
     _install(ipython)
-    ipython.events.register("pre_run_cell", lambda *_: _install(ipython))
+
+    def before(info=None, *_):
+        _CELL["source"] = getattr(info, "raw_cell", "") or ""
+        _install(ipython)
+
+    ipython.events.register("pre_run_cell", before)
 
 
 def unload_ipython_extension(ipython) -> None:
     """Forget what was recorded (the formatter keeps its wrapper until the kernel ends)."""
     _RECORDED.clear()
+    _CELL.clear()
 
 
 def recorded() -> list[dict[str, Any]]:
-    """What the extension found: one dict per figure shown (``cell``, ``figure``, ``problems``:
-    dicts of :class:`FigureProblem`'s fields)."""
+    """What the extension found: one dict per figure shown (``cell``: the source of the cell
+    that showed it, ``figure``: its title, ``problems``: dicts of :class:`FigureProblem`'s
+    fields)."""
     return [dict(r) for r in _RECORDED]
 
 

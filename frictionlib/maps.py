@@ -33,7 +33,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from . import metrics, registry
+from . import metrics, registry, text
 from .params import LuGre, Sensing
 from .references import Step
 from .simulation import (
@@ -339,15 +339,26 @@ def map_grid(frame, x, y, metric):
     return table.columns.to_numpy(float), table.index.to_numpy(float), table.to_numpy(float)
 
 
+#: Axis labels, with their units, of the grid parameters a map may have.
+_PARAMETER_LABELS = {"k1": "k1 [N/m]", "k2": "k2 [N·s/m]", "kp": "kp [N/m]",
+                    "ki": "ki [N/(m·s)]", "kd": "kd [N·s/m]", "k": "observer k [1/s]",
+                    "pole_radius": "pole radius r [1/s]", "b": "b [1/s]",
+                    "gamma": "γ [SI units]", "h": "h [SI units]", "l": "l [SI units]"}
+
+
 def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label=None,
                   logx=False, logy=False):
     """Draw ``metric`` of a :func:`gain_map` over the (x, y) grid; returns the mesh.
 
     +inf values (never reached) are drawn in the colour map's "over" colour
     (white) and NaN (diverged) in grey; ``log`` uses a logarithmic colour scale.
+    The axes are labelled with their units; a log axis is
+    numbered 1, 2, 5 per decade in plain numbers (mathtext minor labels such as
+    3×10² overlapped on a narrow map).
     """
     import matplotlib.colors as mcolors
     import matplotlib.pyplot as plt
+    import matplotlib.ticker as mticker
 
     ax = plt.gca() if ax is None else ax
     xs, ys, z = map_grid(frame, x, y, metric)
@@ -366,10 +377,16 @@ def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label
     z = np.where(np.isposinf(z), norm.vmax * 10 if log else norm.vmax + abs(norm.vmax) + 1, z)
     mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(z), cmap=cm, norm=norm, shading="nearest")
     ax.figure.colorbar(mesh, ax=ax, label=label or metric, extend="max")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(_PARAMETER_LABELS.get(x, x))
+    ax.set_ylabel(_PARAMETER_LABELS.get(y, y))
     if logx:
         ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
+    for axis, on in ((ax.xaxis, logx), (ax.yaxis, logy)):
+        if on:
+            axis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(mticker.FuncFormatter(
+                lambda v, _: text.fmt_number(v, ".4g" if 1e-3 <= v < 1e5 else ".3g")))
+            axis.set_minor_formatter(mticker.NullFormatter())
     return mesh

@@ -1,12 +1,18 @@
 """The figure check (``frictionlib.figures``) and every figure the notebooks and panels make.
 
 Each check is shown to fail on a figure made to have the fault and to pass on the same figure
-mended.
+mended. Then every panel of :data:`frictionlib.panels.ALL` is drawn at its defaults and at
+both ends of each control, and every notebook is run with the check loaded in its kernel
+(``%load_ext frictionlib.figures``: each inline figure is checked as it is shown): neither may
+have overlapping text, an axis without a unit, a legend over data, text below 8 pt or (for
+the panels, whose figure is not cropped to fit) text cut off at the edge.
 """
 
 from __future__ import annotations
 
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +20,10 @@ from matplotlib.figure import Figure
 
 from frictionlib import figures
 from frictionlib.figures import FigureProblem, check_figure, has_unit, numbered
+from frictionlib.panels import ALL
+from frictionlib.widgets import control_extremes
+
+NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
 
 
 def _figure(**subplots):
@@ -106,6 +116,32 @@ def test_small_text_and_text_beyond_the_edge_are_found():
     assert check_figure(fig, tight=True) == []   # saved with bbox_inches="tight": it grows
 
 
+def test_a_figure_wider_than_the_page_is_found():
+    fig = Figure(figsize=(7.5, 3.0), dpi=100, layout="constrained")
+    ax = fig.subplots()
+    ax.plot([0, 1], [0, 1])
+    ax.set(xlabel="t [s]", ylabel="x [m]")
+    (problem,) = check_figure(fig)
+    assert problem.kind == "too wide for the page" and "750 px" in problem.detail
+    assert check_figure(fig, max_width_px=None) == []
+    fig.set_size_inches(6.0, 3.0)
+    assert check_figure(fig, tight=True) == []   # 600 px and the 0.1 in pads: 612 ≤ 624
+
+
+def test_legend_below_sits_under_the_x_labels_for_any_axes_height():
+    for height in (2.0, 5.0):
+        fig = Figure(figsize=(6.0, height), dpi=100, layout="constrained")
+        ax = fig.subplots()
+        for k in range(5):
+            ax.plot([0, 1], [k, k + 1], label=f"entry {k}")
+        ax.set(xlabel="time t [s]", ylabel="x [m]")
+        legend = figures.legend_below(ax)
+        assert check_figure(fig) == []
+        label = ax.xaxis.label.get_window_extent()
+        assert legend.get_window_extent().y1 <= label.y0   # under the label, not over it
+        assert legend._ncols == 2
+
+
 def test_the_check_refuses_what_is_not_a_figure():
     with pytest.raises(ValueError, match="not a matplotlib Figure"):
         check_figure("figure")
@@ -114,6 +150,67 @@ def test_the_check_refuses_what_is_not_a_figure():
         check_figure(fig, min_font_pt=0)
     assert str(FigureProblem("text too small", "axes 1", "'x' is 5 pt")) == (
         "axes 1: text too small — 'x' is 5 pt")
+
+
+def _panel_settings(update):
+    """The defaults, then each control at both ends of its range (the others at defaults)."""
+    base = {name: w.value for name, w in update.controls.items()}
+    yield "defaults", base
+    for name, control in update.controls.items():
+        for value in control_extremes(control):
+            if value != base[name]:
+                yield f"{name} = {value!r}", {**base, name: value}
+
+
+@pytest.mark.parametrize("name", list(ALL))
+def test_every_panel_figure_is_readable(name, built_panel):
+    box, update = built_panel(name)
+    found = []
+    for where, values in _panel_settings(update):
+        update(**values)
+        update.plot.render()
+        found += [f"{where}: {p}" for p in check_figure(update.plot.fig, draw=False)]
+    update(**{n: w.value for n, w in update.controls.items()})
+    assert not found, f"{name}:\n" + "\n".join(found)
+
+
+def _run_with_the_check(path, tmp_path):
+    """Execute a copy of the notebook with the check loaded; what it found per figure."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(str(path), as_version=4)
+    nb.cells.insert(0, nbformat.v4.new_code_cell("%load_ext frictionlib.figures"))
+    nb.cells.append(nbformat.v4.new_code_cell(
+        "import frictionlib.figures as _figure_check\nprint(_figure_check.recorded_json())"))
+    env = dict(os.environ)
+    env.pop("MPLBACKEND", None)   # the inline backend shows (and so checks) the figures
+    old = os.environ.copy()
+    os.environ.clear()
+    os.environ.update(env)
+    try:
+        NotebookClient(nb, timeout=300, kernel_name="python3",
+                       resources={"metadata": {"path": str(path.parent)}}).execute()
+    finally:
+        os.environ.clear()
+        os.environ.update(old)
+    out = "".join(o.get("text", "") for o in nb.cells[-1].outputs if o.get("name") == "stdout")
+    # the extension names the cell by its source; a reader finds it by its number (0-based,
+    # without the cell put first here)
+    cell_of = {c.source: i - 1 for i, c in enumerate(nb.cells) if c.cell_type == "code"}
+    shown = json.loads(out.strip().splitlines()[-1])
+    for record in shown:
+        record["cell"] = cell_of.get(record["cell"], "?")
+    return shown
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_every_notebook_figure_is_readable(path, tmp_path):
+    shown = _run_with_the_check(path, tmp_path)
+    found = [f"cell {r['cell']} {r['figure']!r}: {p['where']}: {p['kind']} — {p['detail']}"
+             for r in shown for p in r["problems"]]
+    assert not found, f"{path.name}: {len(found)} problem(s)\n" + "\n".join(found)
 
 
 def test_the_extension_checks_what_ipython_shows():

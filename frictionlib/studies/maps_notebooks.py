@@ -200,21 +200,23 @@ def read_df_h_l_map(m):
 
 # -- figure --------------------------------------------------------------------------------------
 
-_RIGHT_LABELS = {"late_reversals": "median late reversals (hunting)",
+_RIGHT_LABELS = {"late_reversals": "median late reversals (hunting) [count]",
                  "settling_time_s": "median settling time, 5 % band [s]",
                  "overshoot_pct": "median overshoot [% of the step]"}
 
 
 def plot_map_pair(m, x, y, title, lines=(), logx=False, logy=False, right="late_reversals",
-                  figsize=(12, 4.2)):
-    """|e_ss| (log colour) and a second metric (``right``) of one map side by side.
+                  figsize=(6.0, 7.4)):
+    """|e_ss| (log colour) above a second metric (``right``) of one map, at the page's width.
 
-    ``lines``: (label, xs, ys, style) drawn on both panels (e.g. the SPR line).
-    Returns the figure.
+    ``lines``: (label, xs, ys, style) drawn on both maps (e.g. the SPR line), named in a
+    legend under the lower map (a legend inside would cover cells). Returns the figure.
     """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=figsize, layout="constrained")
+    from ..figures import legend_below
+
+    fig, axes = plt.subplots(2, 1, figsize=figsize, layout="constrained")
     maps.plot_gain_map(m, x, y, "abs_ss_error_m", ax=axes[0], log=True,
                        label="median |e_ss| [m]", logx=logx, logy=logy)
     maps.plot_gain_map(m, x, y, right, ax=axes[1], cmap="magma",
@@ -224,9 +226,8 @@ def plot_map_pair(m, x, y, title, lines=(), logx=False, logy=False, right="late_
             ax.plot(xs, ys, style, lw=2, label=label)
         ax.set_xlim(m[x].min(), m[x].max())
         ax.set_ylim(m[y].min(), m[y].max())
-        if lines:
-            ax.legend(loc="upper left", fontsize=8)
-    fig.suptitle(f"{title} — {len(m)} gain points × {len(m.attrs['phases'])} encoder phases in "
-                 f"{m.attrs['elapsed_s']:.1f} s (white: never reached)")
+    if lines:
+        legend_below(axes[1])
+    fig.suptitle(f"{title}\n{len(m)} gain points × {len(m.attrs['phases'])} encoder phases in "
+                 f"{m.attrs['elapsed_s']:.1f} s (white: never reached)", fontsize="medium")
     return fig
-

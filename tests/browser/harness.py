@@ -353,3 +353,43 @@ def load_average():
         return [round(x, 2) for x in os.getloadavg()]
     except (AttributeError, OSError):
         return None
+
+
+#: Every figure and output box of the page that a reader cannot see whole at its own size:
+#: a figure (a PNG output or a panel's widget image) shown narrower than its pixels (shrunk:
+#: its text gets smaller than designed) or wider (enlarged: blurred), and a box that scrolls
+#: sideways. ``root`` is the CSS selector of the part of the page to check.
+FIGURES_UNFIT = """root => {
+    const found = [];
+    const where = el => {
+        const cell = el.closest('.jp-Cell');
+        if (!cell) return 'page';
+        const index = [...document.querySelectorAll('.jp-Notebook .jp-Cell')].indexOf(cell);
+        const line = cell.querySelector('.jp-InputArea-editor .cm-line');
+        return `cell ${index} (${line ? line.textContent.trim().slice(0, 50) : ''})`;
+    };
+    for (const scope of document.querySelectorAll(root)) {
+        for (const img of scope.querySelectorAll('img')) {
+            if (!img.naturalWidth || img.offsetParent === null) continue;
+            const shown = img.getBoundingClientRect().width;
+            const say = how => `${where(img)}: a ${img.naturalWidth} px figure shown ` +
+                               `${shown.toFixed(0)} px wide (${how})`;
+            if (shown < img.naturalWidth - 1) found.push(say('shrunk'));
+            else if (shown > img.naturalWidth + 1) found.push(say('enlarged'));
+        }
+        for (const el of [scope, ...scope.querySelectorAll('*')]) {
+            const style = getComputedStyle(el);
+            if (!['auto', 'scroll'].includes(style.overflowX) || el.offsetParent === null) continue;
+            if (el.scrollWidth > el.clientWidth + 1)
+                found.push(`${where(el)}: a box ${el.clientWidth} px wide scrolls sideways to ` +
+                           `${el.scrollWidth} px (${el.className || el.tagName})`);
+        }
+    }
+    return found;
+}"""
+
+
+def figures_unfit(page, root=".jp-Notebook .jp-OutputArea"):
+    """Sentences for every figure shrunk or enlarged and every box that scrolls sideways
+    (see :data:`FIGURES_UNFIT`); empty when a reader sees every output whole."""
+    return page.evaluate(FIGURES_UNFIT, root)

@@ -49,6 +49,7 @@ from harness import (
     RUN_ALL_DONE,
     JupyterServer,
     errors,
+    figures_unfit,
     kernel_expression,
     launch_chromium,
     load_average,
@@ -81,11 +82,15 @@ REPORT = Path(os.environ.get("FRICTIONLIB_LATENCY_JSON", ARTIFACTS / "latency.js
 #: Targets of issue 12 (reported in the JSON, not asserted).
 TARGET_MS = 300.0
 FOLLOW_TARGET_MS = 150.0
-#: An on-release drag moves the handle by this fraction of the track; a follow drag sweeps
-#: FOLLOW_SPAN of it in FOLLOW_MOVES moves FOLLOW_PAUSE_MS apart (faster than any redraw,
-#: so that the figure, not the mouse, sets the pace).
-DRAG_SPAN = 0.2
-FOLLOW_SPAN = 0.6
+#: Each drag takes the handle this fraction of the track further (wrapping at the end), so
+#: that every move lands on a value the panel has not shown yet: 1/φ² of the track, whose
+#: multiples never repeat. Drags back and forth between two values (the measurement before
+#: issue 29) let every move after the first reuse the first one's axis ranges and kept maps,
+#: and the median of three then dropped the one move that paid: the real-browser figures
+#: were 2–4 × below what a learner waits (new controller 1 182 ms, then 220 and 195 ms).
+STRIDE = 0.381966
+#: A follow drag sweeps to its target in FOLLOW_MOVES moves FOLLOW_PAUSE_MS apart (faster
+#: than any redraw, so that the figure, not the mouse, sets the pace).
 FOLLOW_MOVES = 30
 FOLLOW_PAUSE_MS = 25
 #: After the last figure of a change: no new figure for this long means the change is done.
@@ -103,15 +108,34 @@ RUN_ALL = 180
 FIGURE_UPDATE = 30
 
 
+def _control_facts(name, control, role):
+    kind = "choice" if hasattr(control, "options") and not hasattr(control, "step") else "slider"
+    return dict(control=name, label=control.description, kind=kind, role=role,
+                follows=kind == "slider" and bool(control.continuous_update))
+
+
 def _panel_facts(spec):
-    """What the page shows of a panel, from building it here: title, main control label."""
+    """What the page shows of a panel, from building it here: title, the controls to move.
+
+    The controls measured: the first slider (the one a learner reaches first, and the one
+    the independent measurement of issue 29 dragged) and the registry's main control, once
+    each if they are the same; a panel without a slider has its main choice only.
+    """
     box, update = spec.build()
     title = re.sub(r"<[^>]+>", "", box.children[0].value).strip()
-    control = update.controls[spec.main]
-    kind = "choice" if hasattr(control, "options") and not hasattr(control, "step") else "slider"
-    follows = kind == "slider" and bool(control.continuous_update)
-    return dict(name=spec.name, notebook=spec.notebook, title=title, control=spec.main,
-                label=control.description, kind=kind, follows=follows)
+    controls = update.controls
+    first = next((n for n, w in controls.items() if hasattr(w, "step")), None)
+    measured = []
+    if first is not None:
+        role = "first slider" + (", main control" if first == spec.main else "")
+        measured.append(_control_facts(first, controls[first], role))
+    if first != spec.main:
+        measured.append(_control_facts(spec.main, controls[spec.main], "main control"))
+    return dict(name=spec.name, notebook=spec.notebook, title=title, controls=measured)
+
+
+#: The keys of a report row that say which panel and control it measured.
+ROW_KEYS = ("name", "notebook", "title", "control", "label", "kind", "role", "follows")
 
 
 @pytest.fixture(scope="module")
@@ -205,6 +229,8 @@ def _wait_settled(page, cell, t0, timeout):
                                               && f.t >= t0);
             if (!outs.length) return now - up.t > 1500 ? 'not sent' : false;
             const pngs = L.frames.filter(f => f.dir === 'in' && f.buffer_bytes > 0 && f.t >= t0);
+            // a figure on its way: its frame is in, the <img> has not loaded it yet
+            if (pngs.length > imgs.length) return false;
             const after = Math.max(...outs.map(f => f.t), ...pngs.map(f => f.t));
             const idle = L.frames.find(f => f.dir === 'in' && f.type === 'status'
                                             && f.state === 'idle' && f.t >= after);
@@ -275,7 +301,7 @@ def _one_change(ev, cell, follows):
     return out
 
 
-def _attach_kernel(change, log, title):
+def _attach_kernel(change, log, title, control=None):
     """Add the kernel's side of the callback that drew the change's figure, and the breakdown.
 
     The callback: of this panel's callbacks that started after the change left the page and
@@ -289,6 +315,7 @@ def _attach_kernel(change, log, title):
     if change.get("t_figure") is None or sent is None or png is None:
         return
     done = [r for r in log if r["panel"] == title and r.get("figure_ready")
+            and (control is None or r.get("control") in (None, control))
             and sent - CLOCK_SLACK_MS <= 1e3 * r["start"]
             and 1e3 * r["figure_ready"] <= png + CLOCK_SLACK_MS]
     if not done:   # kept for the report: what the kernel did around this change
@@ -374,13 +401,14 @@ def _verdict(row):
 
 
 def _measure(page, cell_index, facts):
-    """Drag (or click) the panel's main control until REPEATS changes drew a new figure.
+    """Drag (or click) one control of a panel until REPEATS changes drew a new figure.
 
-    A slider is dragged by DRAG_SPAN (FOLLOW_SPAN for one that follows the drag) of its
-    track, first towards the side with more room, then back and forth; a move after which
-    the figure stayed the same (the kernel sent none: the picture did not change) is kept
-    in the report and followed by a further move the same way (at most MAX_UNCHANGED in a
-    row). A choice is clicked to its next option. Returns (changes, problems).
+    A slider is dragged :data:`STRIDE` of its track further each time (from where it is,
+    wrapping at the end): every move shows a value not shown before, as a learner's
+    exploring does. A move after which the figure stayed the same (the kernel sent none:
+    the picture did not change) is kept in the report and followed by the next move (at
+    most MAX_UNCHANGED in a row). A choice is clicked to its next option. Returns
+    (changes, problems).
     """
     cell = page.locator(".jp-Notebook .jp-Cell").nth(cell_index)
     label = re.compile(rf"^\s*{re.escape(facts['label'])}\s*$")
@@ -389,7 +417,7 @@ def _measure(page, cell_index, facts):
     assert control.count() == 1, (f"{facts['name']}: expected one control labelled "
                                   f"{facts['label']!r} in its cell, found {control.count()}")
     control.scroll_into_view_if_needed()
-    changes, problems, direction, unchanged = [], [], None, 0
+    changes, problems, unchanged = [], [], 0
     while sum(c["outcome"] == "figure" for c in changes) < REPEATS:
         t0 = _now(page)
         if facts["kind"] == "slider":
@@ -398,13 +426,7 @@ def _measure(page, cell_index, facts):
             track = control.locator(".noUi-target").first
             hb, tb = handle.bounding_box(), track.bounding_box()
             where = (hb["x"] + hb["width"] / 2 - tb["x"]) / tb["width"]
-            span = FOLLOW_SPAN if facts["follows"] else DRAG_SPAN
-            if direction is None:
-                direction = 1.0 if where <= 0.5 else -1.0
-            if not 0.0 <= where + direction * span <= 1.0:
-                direction = -direction
-            _drag(page, handle, track, min(max(where + direction * span, 0.0), 1.0),
-                  facts["follows"])
+            _drag(page, handle, track, (where + STRIDE) % 1.0, facts["follows"])
             after = lambda: control.locator(".widget-readout").inner_text()  # noqa: E731
         else:
             buttons = control.locator("button")
@@ -423,11 +445,10 @@ def _measure(page, cell_index, facts):
                                         frames=events["frames"][-20:])
         if outcome == "figure":
             unchanged = 0
-            direction = None if direction is None else -direction
             continue
-        where = f"{facts['name']}: {before} → {value}"
+        where = f"{facts['name']}.{facts['control']}: {before} → {value}"
         if outcome == "unchanged" and value != before and unchanged < MAX_UNCHANGED:
-            unchanged += 1           # the same picture: move on the same way
+            unchanged += 1           # the same picture: move on
             continue
         problems.append(f"{where}: {outcome}" + (" (the readout did not move)"
                                                    if value == before else ""))
@@ -502,14 +523,21 @@ def test_every_panel_renders_and_responds(notebook, jupyter_server, browser, rep
             f"panels in the page {sorted(by_title)} are not those frictionlib.panels.ALL lists "
             f"for {notebook}: {sorted(expected)}")
 
+        step = "figure sizes"
+        unfit = figures_unfit(page)
+        assert not unfit, ("figures shrunk, enlarged or scrolling at a 1 400 px window:\n"
+                           + "\n".join(unfit))
+
         not_moved = []
         for f in facts:
-            step = f"drag {f['name']}.{f['control']}"
             cell_index = by_title[f["title"]]["cell"]
-            load_before = load_average()
-            changes, problems = _measure(page, cell_index, f)
-            not_moved += problems
-            report["panels"].append(_summarise(f, changes, load_before, load_average()))
+            for c in f["controls"]:
+                step = f"drag {f['name']}.{c['control']}"
+                row = dict({k: f[k] for k in ("name", "notebook", "title")}, **c)
+                load_before = load_average()
+                changes, problems = _measure(page, cell_index, row)
+                not_moved += problems
+                report["panels"].append(_summarise(row, changes, load_before, load_average()))
             _screenshot(page, cell_index, ARTIFACTS / f"latency_{f['name']}.png")
         step = "kernel timings"   # before the checks, so that the report explains a failure
         log = json.loads(kernel_expression(
@@ -522,14 +550,15 @@ def test_every_panel_renders_and_responds(notebook, jupyter_server, browser, rep
             if row["notebook"] != notebook:
                 continue
             for change in row["changes"]:
-                _attach_kernel(change, log, row["title"])
-            row.update(_summarise({k: row[k] for k in facts[0]}, row["changes"],
+                _attach_kernel(change, log, row["title"], row["control"])
+            row.update(_summarise({k: row[k] for k in ROW_KEYS}, row["changes"],
                                   *row["load_average"]))
             # Every figure the report times has its breakdown (the JSON explains each miss).
-            no_breakdown += [f"{row['name']}: {c['value_before']} → {c['value_after']}"
+            no_breakdown += [f"{row['name']}.{row['control']}: {c['value_before']} → "
+                             f"{c['value_after']}"
                              for c in row["changes"] if c.get("release_ms") is not None
                              and c.get("figures_after_release") and "breakdown_ms" not in c]
-            print(f"{row['name']}: {row['verdict']}")
+            print(f"{row['name']}.{row['control']}: {row['verdict']}")
 
         step = "checks"
         found_errors = errors(page)
