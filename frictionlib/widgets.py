@@ -229,6 +229,7 @@ class LivePlot:
         self._background = None   # furniture key, pixels without lines, axes' areas
         self._legend_axes = []    # axes whose legend goes below them (see label())
         self._legend_drops = {}   # axes → how far below it its legend was placed [px]
+        self._legend_pixels = {}  # axes → (box, pixels) of its legend as last drawn
         for ax in self.axes:
             # no offset text ("+1e3" over the axis): the title is not re-placed above it
             ax.ticklabel_format(useOffset=False)
@@ -456,7 +457,12 @@ class LivePlot:
                 continue
             box = ax.get_window_extent(renderer)
             under = ax.xaxis.get_tightbbox(renderer)
-            drop = 0.0 if under is None else round(max(0.0, box.y0 - under.y0), 1)
+            # below the tick marks too (the x axis's box holds its labels only), so that a
+            # partial redraw of the axes (their area padded by 2 px) stays off the legend
+            tick = ax.xaxis.get_major_ticks()[0]
+            marks = (tick.tick1line.get_markersize() * self.fig.dpi / 72.0
+                     if tick.get_tickdir() != "in" else 0.0)
+            drop = round(max(marks, 0.0 if under is None else box.y0 - under.y0), 1)
             legend, placed = ax.get_legend(), self._legend_drops.get(i)
             if (legend is not None and placed == drop
                     and legend.get_window_extent(renderer).width <= box.width):
@@ -483,18 +489,99 @@ class LivePlot:
             moved = True
         return moved
 
+    def _reserve_y_tick_room(self, renderer):
+        """Put each left y label at a fixed distance from its axes, leaving its tick labels
+        :data:`Y_TICK_SPARE` more room than they take now; {axes number: that room [px]}.
+
+        The layout makes room for the label where it is, so tick labels that grow by up
+        to two characters ("5" → "−20", the most common change when a slider moves a
+        range) still fit and do not make it be solved again (measured: a solve is 2–3 ×
+        the cost of a draw; 02's stick-slip solved it on 2 of 7 moves).
+        """
+        from matplotlib.transforms import Affine2D
+
+        room = {}
+        for i, ax in enumerate(self.axes):
+            axis = ax.yaxis
+            label = axis.label
+            if (not label.get_visible() or not label.get_text()
+                    or axis.get_label_position() != "left"):
+                continue
+            ticks = drawn_tick_labels(axis)
+            ticks = [t for t in ticks if t.get_text()]
+            if not ticks:
+                continue
+            width = max(t.get_window_extent(renderer).width for t in ticks)
+            spare = renderer.get_text_width_height_descent(
+                Y_TICK_SPARE, ticks[0].get_fontproperties(), ismath=False)[0]
+            tick = axis.get_major_ticks()[0]
+            px = self.fig.dpi / 72.0
+            length = tick.tick1line.get_markersize() if tick.get_tickdir() != "in" else 0.0
+            room[i] = width + spare
+            offset = (length + tick.get_pad() + axis.labelpad) * px + room[i]
+            axis.set_label_coords(0.0, 0.5, transform=ax.transAxes
+                                  + Affine2D().translate(-offset, 0.0))
+        return room
+
     def _solve_layout(self, renderer):
         """Constrained layout, with the legends below their axes; the texts' room kept."""
+        self._legend_pixels = {}   # the legends move with the layout: drawn again
+        room = self._reserve_y_tick_room(renderer)
         self._layout.execute(self.fig)
         for _ in range(2):   # a new legend takes room, the room moves the x labels: twice
             if not self._place_legends(renderer):
                 break
             self._layout.execute(self.fig)
         self._label_sizes = [self._text_sizes(ax) for ax in self.axes]
+        for i, width in room.items():   # field 3: the y tick labels' width
+            self._label_sizes[i][3] = max(self._label_sizes[i][3], width)
+
+    def _legends(self):
+        """{axes number: legend} of the axes with a visible legend."""
+        found = {}
+        for i, ax in enumerate(self.axes):
+            legend = ax.get_legend()
+            if legend is not None and legend.get_visible():
+                found[i] = legend
+        return found
+
+    @contextlib.contextmanager
+    def _pasted_legends(self, indices):
+        """Inside the block the legends of axes ``indices`` are hidden if their pictures are
+        kept (they are pasted back by :meth:`_paste_legends`); yields the numbers hidden.
+
+        A legend never changes between layouts (its entries are fixed, it sits below its
+        axes, off the data), but drawing one lays out and renders all its texts again:
+        measured, 40 % of drawing 02's stick-slip figure without its lines.
+        """
+        legends = self._legends()
+        hidden = [i for i in indices if i in legends and i in self._legend_pixels]
+        for i in hidden:
+            legends[i].set_visible(False)
+        try:
+            yield hidden
+        finally:
+            for i in hidden:
+                legends[i].set_visible(True)
+
+    def _paste_legends(self, indices):
+        canvas = self.fig.canvas
+        for i in indices:
+            canvas.restore_region(self._legend_pixels[i][1])
+
+    def _keep_legends(self, renderer, indices):
+        """Keep the pictures of the legends of axes ``indices`` just drawn, if not kept yet."""
+        canvas = self.fig.canvas
+        for i, legend in self._legends().items():
+            if i in indices and i not in self._legend_pixels:
+                box = legend.get_window_extent(renderer).padded(1)
+                self._legend_pixels[i] = (box, canvas.copy_from_bbox(box))
 
     def _draw_background(self):
         """Draw every axes without lines and meshes; keep the pixels and, for partial
-        redraws, each axes' area. Returns whether the layout was solved again."""
+        redraws, each axes' area. Returns whether the layout was solved again.
+
+        A legend drawn before since the last layout is pasted from its kept picture."""
         canvas = self.fig.canvas
         renderer = canvas.get_renderer()
         with self._hidden():
@@ -502,9 +589,14 @@ class LivePlot:
                         or self._outgrown(range(len(self.axes))))
             if relayout:
                 self._solve_layout(renderer)
-            canvas.draw()
-            boxes = ([_decorations(ax, renderer) for ax in self.axes] if len(self.axes) > 1
-                     else [None])
+            every = range(len(self.axes))
+            with self._pasted_legends(every) as pasted:
+                canvas.draw()
+                # the axes' areas without their legends (whose boxes are kept with them)
+                boxes = ([_decorations(ax, renderer, legend=False) for ax in self.axes]
+                         if len(self.axes) > 1 else [None])
+            self._paste_legends(pasted)
+            self._keep_legends(renderer, every)
             pixels = canvas.copy_from_bbox(self.fig.bbox)
         figure, keys = self._furniture()
         self._background = dict(figure=figure, axes=keys, pixels=pixels, boxes=boxes)
@@ -514,23 +606,32 @@ class LivePlot:
         """Draw only the ``changed`` axes into the kept background; False if it cannot.
 
         It cannot when a text of theirs outgrew the layout, or when their old or
-        new area (ticks, labels, title and legend included) reaches into another
-        axes' area: then the whole background is drawn again.
+        new area (ticks, labels and title included) reaches into another axes' area
+        or into a legend (each stays as the background has it: its picture is kept,
+        see :meth:`_pasted_legends`): then the whole background is drawn again.
         """
         canvas, bg = self.fig.canvas, self._background
         if self._outgrown(changed):
             return False
         others = [ax for i, ax in enumerate(self.axes) if i not in changed]
-        with self._hidden(others):
+        renderer = canvas.get_renderer()
+        # where the changed axes will draw, from their texts placed for the new ranges (not
+        # drawn: a partial redraw that turns out impossible would cost a whole draw)
+        boxes = {i: _decorations(self.axes[i], renderer, legend=False) for i in changed}
+        areas = {i: Bbox.union([boxes[i], bg["boxes"][i]]).padded(2) for i in changed}
+        drawn = {i: legend for i, legend in self._legends().items()
+                 if i in changed and i not in self._legend_pixels}
+        for i, legend in drawn.items():   # a legend not kept yet is drawn with its axes
+            areas[i] = Bbox.union([areas[i], legend.get_window_extent(renderer)])
+        keep_off = [bg["boxes"][j] for j in range(len(self.axes)) if j not in changed]
+        keep_off += [box for i, (box, _) in self._legend_pixels.items() if i not in drawn]
+        for area in areas.values():
+            if any(area.overlaps(box) for box in keep_off):
+                return False
+        with self._hidden(others), self._pasted_legends(changed):
             canvas.draw()
-            renderer = canvas.get_renderer()
-            boxes = {i: _decorations(self.axes[i], renderer) for i in changed}
-            areas = {i: Bbox.union([boxes[i], bg["boxes"][i]]).padded(2) for i in changed}
-            for area in areas.values():
-                if any(area.overlaps(bg["boxes"][j]) for j in range(len(self.axes))
-                       if j not in changed):
-                    return False
             fresh = [canvas.copy_from_bbox(area) for area in areas.values()]
+            self._keep_legends(renderer, list(drawn))
         canvas.restore_region(bg["pixels"])
         for picture in fresh:
             canvas.restore_region(picture)
@@ -595,6 +696,12 @@ class LivePlot:
                                 start=wall, ready=None, sent=None)
         return png
 
+    @property
+    def shown(self) -> bool:
+        """True inside IPython, where :meth:`redraw` draws the figure and sends it (a panel
+        that answers a move with a quick figure before the exact one does so only then)."""
+        return _in_ipython()
+
     def redraw(self):
         """Inside IPython draw the figure and send it to the Image; elsewhere do nothing.
 
@@ -610,12 +717,15 @@ class LivePlot:
             self.renders.append(self.last_render)
 
 
+#: The y tick labels get room for this text more than they take at a layout (see
+#: :meth:`LivePlot._reserve_y_tick_room`).
+Y_TICK_SPARE = "−0"
 #: Gap between a legend placed below its axes and the x axis's labels above it [px].
 LEGEND_GAP_PX = 4.0
 
 
-def _decorations(ax, renderer):
-    """The area an axes draws into [px]: itself and its visible texts and legend.
+def _decorations(ax, renderer, legend=True):
+    """The area an axes draws into [px]: itself and its visible texts and (``legend``) legend.
 
     The union of the boxes of what was just drawn (a cheaper stand-in for
     ``get_tightbbox``, which formats every tick again), for a partial redraw to
@@ -628,9 +738,9 @@ def _decorations(ax, renderer):
                   if t.get_visible() and t.get_text()]
     boxes += [t.get_window_extent(renderer) for t in (ax.title, ax._left_title, ax._right_title)
               if t.get_visible() and t.get_text()]
-    legend = ax.get_legend()
-    if legend is not None and legend.get_visible():
-        boxes.append(legend.get_window_extent(renderer))
+    shown = ax.get_legend()
+    if legend and shown is not None and shown.get_visible():
+        boxes.append(shown.get_window_extent(renderer))
     return Bbox.union(boxes)
 
 
@@ -783,7 +893,7 @@ def panel(controls, update, plot, status=None, title=None):
 
 
 #: The last control changes handled by :func:`panel` callbacks (oldest first).
-_LOG = collections.deque(maxlen=500)
+_LOG: collections.deque[dict] = collections.deque(maxlen=500)
 
 
 def _record(panel, control, callback_ms, value, start, renders):

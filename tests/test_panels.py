@@ -179,3 +179,48 @@ def test_moving_the_main_control_goes_through_the_callback(built):
         _check_status(box, f"{spec.name}: {spec.main} → {target!r} through the widget")
     finally:
         control.value = initial[spec.main]
+
+
+# -- panels that answer a move with a quick figure first (only where a figure is sent) -----
+
+def test_the_live_map_levels_run_every_cell_once():
+    from frictionlib.panels.pd_coal import _coal_map_passes, _coarse_fill
+    for cells in (2, 4, 6, 8, 16):
+        runs = [(r, c) for sets, _ in _coal_map_passes(cells) for rows, cols in sets
+                for r in rows for c in cols]
+        assert sorted(runs) == [(r, c) for r in range(cells) for c in range(cells)], cells
+    levels = _coal_map_passes(8)
+    assert [stride for _, stride in levels] == [4, 2, 1]
+    assert sum(rows.size * cols.size for rows, cols in levels[0][0]) == 4   # 4 of 64 first
+    error = np.arange(64.0).reshape(8, 8)
+    coarse = _coarse_fill(error, 8, 4)
+    assert coarse.shape == (8, 8) and np.all(coarse[:4, :4] == error[0, 0])
+
+
+def test_a_refining_panel_sends_its_quick_figures_first_and_ends_on_the_exact_one(
+        monkeypatch):
+    import frictionlib.widgets as fw
+    from frictionlib.panels.pd_coal import coal_map_panel
+    from frictionlib.panels.phenomena import stick_slip_panel
+
+    box, update = coal_map_panel(cells=4)
+    exact = update(k=1e-3, phase=0.0)["error_pct"]       # outside a kernel: the full map only
+    monkeypatch.setattr(fw, "_in_ipython", lambda: True)
+    fw.callback_log(clear=True)
+    update.controls["k"].value = 1e-2
+    (record,) = fw.callback_log()
+    assert record["figures"] == 2                         # every other gain, then all 16 runs
+    out = update(k=1e-3, phase=0.0)                       # kept: drawn at once, the same map
+    assert out["cached"] and np.array_equal(out["error_pct"], exact, equal_nan=True)
+
+    box, update = stick_slip_panel()
+    monkeypatch.setattr(fw, "_in_ipython", lambda: False)
+    plain = update(stiffness=60.0, pull_rate=0.02)
+    monkeypatch.setattr(fw, "_in_ipython", lambda: True)
+    fw.callback_log(clear=True)
+    update.controls["stiffness"].value = 60.0
+    update.controls["pull_rate"].value = 0.02
+    assert [r["figures"] for r in fw.callback_log()][-1] == 2   # the quick run, then the 2 ms
+    refined = update(stiffness=60.0, pull_rate=0.02)
+    assert refined["breakaway_mean"] == plain["breakaway_mean"]   # the answer is the 2 ms run's
+    assert "quick run" not in box.status.value

@@ -244,22 +244,50 @@ def _coal_map_cells(k, phase, k1s, k2s):
     table = maps.gain_map("coal", {"k1": k1s, "k2": k2s}, Step(map_study.STEP),
                           duration=map_study.DURATION, sample_rate=app.sample_rate,
                           sensing=app.sensing(), phases=(phase,), fixed={"k": k})
-    _, _, abs_error = maps.map_grid(table, "k1", "k2", "abs_ss_error_m")
-    _, _, diverged = maps.map_grid(table, "k1", "k2", "diverged")
+    # one row per gain pair (one phase): placed by its gains (maps.map_grid's pivot tables
+    # cost more than the four runs of a coarse level)
+    col = {float(v): i for i, v in enumerate(k1s)}
+    row = {float(v): j for j, v in enumerate(k2s)}
+    cols = np.array([col[float(v)] for v in table["k1"]], dtype=int)
+    rows = np.array([row[float(v)] for v in table["k2"]], dtype=int)
+    abs_error = np.full((len(k2s), len(k1s)), np.nan)
+    diverged = np.zeros((len(k2s), len(k1s)))
+    abs_error[rows, cols] = table["abs_ss_error_m"].to_numpy(float)
+    diverged[rows, cols] = table["diverged"].to_numpy(float)
     return (100.0 * abs_error / map_study.STEP, diverged > 0,
             float(table.attrs.get("elapsed_s", 0.0)))
 
 
 def _coal_map_passes(cells):
-    """(rows, columns) of the cells each pass computes: every other cell first (a coarse
-    map), then the three interleaved sets that complete it (see :func:`coal_map_panel`)."""
-    even, odd = np.arange(0, cells, 2), np.arange(1, cells, 2)
-    return [(even, even), (odd, even), (even, odd), (odd, odd)]
+    """The runs of a live map in the order they are made: a list of levels, each a list of
+    (rows, columns) index sets whose products are the cells it adds, and its stride.
+
+    Level by level the map gets finer: every 4th gain on each axis (``cells`` ≥ 8), then
+    every other one, then all; each level adds the cells of its grid that the coarser
+    ones lack (so every cell is run once). After each level but the last the figure is
+    drawn with each computed cell painting its stride × stride block.
+
+    Examples
+    --------
+    >>> [(s, [(r.tolist(), c.tolist()) for r, c in sets]) for sets, s in _coal_map_passes(4)]
+    [(2, [([0, 2], [0, 2])]), (1, [([0, 2], [1, 3]), ([1, 3], [0, 1, 2, 3])])]
+    """
+    strides = [4, 2, 1] if cells >= 8 else ([2, 1] if cells > 2 else [1])
+    levels, coarser = [], None
+    for stride in strides:
+        grid = np.arange(0, cells, stride)
+        if coarser is None:
+            levels.append(([(grid, grid)], stride))
+        else:
+            new = np.setdiff1d(grid, coarser)
+            levels.append(([(coarser, new), (new, grid)], stride))
+        coarser = grid
+    return levels
 
 
-def _coarse_fill(error, cells):
-    """The coarse pass shown on the whole grid: each computed cell paints its 2 × 2 block."""
-    shown = np.repeat(np.repeat(error[::2, ::2], 2, axis=0), 2, axis=1)
+def _coarse_fill(error, cells, stride=2):
+    """A coarse level shown on the whole grid: each computed cell paints its block."""
+    shown = np.repeat(np.repeat(error[::stride, ::stride], stride, axis=0), stride, axis=1)
     return shown[:cells, :cells]
 
 
@@ -274,17 +302,18 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
     best cell is marked. Controls: observer gain k [1/s] (10⁻⁵ … 10⁻¹, log)
     and encoder phase (0 … 0.95), both acting on release.
 
-    The trade for speed, said in the panel's title: the map comes in two steps. A
-    coarse map first — every other gain on each axis, a quarter of the runs, each
-    painting its 2 × 2 block — then the full map from the other three quarters
-    (the figure changes twice per move; a release is answered in about a quarter
-    of the time of the whole map). Maps already computed are kept (the last
-    :data:`COAL_MAP_KEPT` settings): going back to one redraws it at once.
+    The trade for speed, said in the panel's title: in a notebook the map comes in
+    three steps (:func:`_coal_map_passes`). A coarse map first — every 4th gain on each
+    axis, 4 of the default 64 runs, each painting its 4 × 4 block — then every other gain (16
+    runs, 2 × 2 blocks), then the full map (the figure changes three times per move; a
+    release is answered after a sixteenth of the runs). Maps already computed are kept
+    (the last :data:`COAL_MAP_KEPT` settings): going back to one redraws it at once.
 
     Parameters
     ----------
     cells : int
-        Grid points per axis, even, 2 … 16 (the coarse pass takes every other one).
+        Grid points per axis, even, 2 … 16 (the coarse levels take every 4th gain, from 8
+        cells, and every other one).
 
     Returns
     -------
@@ -337,16 +366,19 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
         """The whole map, the coarse pass drawn as soon as it is done."""
         error, diverged = np.full((cells, cells), np.nan), np.zeros((cells, cells), bool)
         elapsed = 0.0
-        for n, (rows, cols) in enumerate(_coal_map_passes(cells)):
-            e, d, t = _coal_map_cells(k, phase, k1s[cols], k2s[rows])
-            error[np.ix_(rows, cols)], diverged[np.ix_(rows, cols)] = e, d
-            elapsed += t
-            if n == 0 and cells > 2:
-                plot.update(error=_coarse_fill(error, cells), best=([np.nan], [np.nan]),
-                            **fixed_lines)
+        levels, done = _coal_map_passes(cells), 0
+        for sets, stride in levels:
+            for rows, cols in sets:
+                e, d, t = _coal_map_cells(k, phase, k1s[cols], k2s[rows])
+                error[np.ix_(rows, cols)], diverged[np.ix_(rows, cols)] = e, d
+                elapsed += t
+                done += rows.size * cols.size
+            if stride > 1 and plot.shown:   # a coarse level, drawn where it is seen
+                plot.update(error=_coarse_fill(error, cells, stride),
+                            best=([np.nan], [np.nan]), **fixed_lines)
                 if box is not None:
-                    box.status.value = (f"coarse map ({(cells // 2) ** 2} of {cells * cells} "
-                                        f"runs); refining …")
+                    box.status.value = (f"coarse map (every {stride} gains: {done} of "
+                                        f"{cells * cells} runs); refining …")
         return error, diverged, elapsed
 
     def update(k, phase):
@@ -380,6 +412,6 @@ def coal_map_panel(cells=COAL_MAP_CELLS):
 
     box = panel(controls, update, plot,
                 title=f"C-O-A-L gain map, live: observer gain k and encoder phase "
-                      f"({cells} × {cells} runs; a coarse map of every other cell comes "
-                      f"first, then the full map)")
+                      f"({cells} × {cells} runs; coarse maps of every 4th, then every other "
+                      f"gain come first, then the full map)")
     return box, update

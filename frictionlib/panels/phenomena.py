@@ -117,17 +117,26 @@ def memory_panel():
     return box, update
 
 
-def stick_slip_panel(slips=4, max_substep=2e-3):
+def stick_slip_panel(slips=4, max_substep=2e-3, quick_substep=5e-3):
     """Stick-slip of the spring-pulled cart (cf. fig. 5.10): sliders k [N/m] and ẏ [m/s].
 
     The duration follows the settings (about ``slips`` slips); the sub-step is
     2 ms for speed (break-away forces within 2 mN of the 0.1 ms run at the
     thesis's settings, see tests/test_studies_phenomena.py).
 
+    The trade for speed, said in the panel's title: in a notebook a move is answered
+    first by a quick run with ``quick_substep`` sub-steps at a 100 Hz record (about a
+    third of the work; break-away forces within 0.03 N, slip times within 3 % over the
+    sliders' corners, measured),
+    then the figure and the status line are replaced by the ``max_substep`` run. The
+    run is a Python loop (tens of µs per sub-step) and a slow spring (k = 10 N/m,
+    ẏ = 0.005 m/s: 78 s of pulling) needs 39 000 sub-steps of 2 ms.
+
     Returns
     -------
     (box, update)
-        ``update(stiffness, pull_rate)`` redraws and returns :func:`ph.stick_slip_stats`.
+        ``update(stiffness, pull_rate)`` redraws and returns :func:`ph.stick_slip_stats`
+        of the ``max_substep`` run.
     """
     plot = LivePlot(2, 1, figsize=(PAGE_WIDTH_IN, 5.0), sharex=True)
     plot.add_line("y", 0, color="k", ls="--", label="spring end y = ẏ t")
@@ -141,8 +150,7 @@ def stick_slip_panel(slips=4, max_substep=2e-3):
     )
     box = None
 
-    def update(stiffness, pull_rate):
-        d = ph.spring_pull(stiffness, pull_rate, slips=slips, max_substep=max_substep)
+    def show(d, quick):
         plot.update(y=(d["t"], d["y"] * 100), x=(d["t"], d["x"] * 100),
                     force=(d["t"], d["spring_force"]))
         out = ph.stick_slip_stats(d)
@@ -150,12 +158,22 @@ def stick_slip_panel(slips=4, max_substep=2e-3):
             period = "period " + text.fmt_quantity(
                 out["period"], "s", ".2f", never="not defined (fewer than two slips in the run)")
             force = text.fmt_quantity(out["breakaway_mean"], "N", ".3f", why="no slip")
-            box.status.value = (f"{out['stick_phases']} stick phase(s), {out['slips']} slip(s) in "
-                                f"{d['t'].iloc[-1]:.1f} s; break-away spring force {force} "
-                                f"(F_S = {_D.Fs} N); {period}")
+            box.status.value = (
+                ("quick run (5 ms steps), the 2 ms run follows …: " if quick else "")
+                + f"{out['stick_phases']} stick phase(s), {out['slips']} slip(s) in "
+                  f"{d['t'].iloc[-1]:.1f} s; break-away spring force {force} "
+                  f"(F_S = {_D.Fs} N); {period}")
         return out
 
-    box = panel(controls, update, plot, title="Stick-slip: a spring pulled at constant rate")
+    def update(stiffness, pull_rate):
+        if plot.shown:   # only where the figure is sent does a quick first answer help
+            show(ph.spring_pull(stiffness, pull_rate, slips=slips, max_substep=quick_substep,
+                                sample_rate=100.0), quick=True)
+        d = ph.spring_pull(stiffness, pull_rate, slips=slips, max_substep=max_substep)
+        return show(d, quick=False)
+
+    box = panel(controls, update, plot, title="Stick-slip: a spring pulled at constant rate "
+                "(a quick 5 ms-step run is shown first, then the 2 ms run)")
     return box, update
 
 
