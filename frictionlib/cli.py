@@ -16,9 +16,35 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import shutil
+import textwrap
 from dataclasses import dataclass
 
-__all__ = ["Command", "COMMANDS", "build_parser", "main"]
+__all__ = ["Command", "COMMANDS", "MAX_COLUMNS", "build_parser", "main"]
+
+#: The widest line any command prints [columns]: a wider terminal still gets lines that a
+#: reader's eye can follow (and a narrower one gets lines wrapped to it).
+MAX_COLUMNS = 100
+
+
+def _columns():
+    """The width to wrap to: the terminal's, at most :data:`MAX_COLUMNS`."""
+    return min(MAX_COLUMNS, shutil.get_terminal_size((MAX_COLUMNS, 24)).columns)
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """argparse's help, wrapped to :func:`_columns` (argparse alone fills any terminal)."""
+
+    def __init__(self, prog):
+        super().__init__(prog, width=_columns())
+
+
+class _RawHelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """The top-level help: description and epilog as written (wrapped by
+    :func:`build_parser`), options wrapped to :func:`_columns`."""
+
+    def __init__(self, prog):
+        super().__init__(prog, width=_columns())
 
 
 @dataclass(frozen=True)
@@ -94,16 +120,22 @@ def build_parser():
     True
     """
     width = max(len(name) for name in COMMANDS)
+    indent = " " * (width + 4)
+    columns = _columns()
     epilog = "commands (expected run time):\n" + "\n".join(
-        f"  {name:<{width}}  {cmd.summary}\n  {'':<{width}}  ({cmd.runtime})"
+        textwrap.fill(cmd.summary, columns, initial_indent=f"  {name:<{width}}  ",
+                      subsequent_indent=indent)
+        + "\n" + textwrap.fill(f"({cmd.runtime})", columns, initial_indent=indent,
+                               subsequent_indent=indent)
         for name, cmd in COMMANDS.items())
     parser = argparse.ArgumentParser(
-        prog="python -m frictionlib", description=DESCRIPTION, epilog=epilog,
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        prog="python -m frictionlib", description=textwrap.fill(
+            " ".join(DESCRIPTION.split()), columns), epilog=epilog,
+        formatter_class=_RawHelpFormatter)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, cmd in COMMANDS.items():
         child = sub.add_parser(name, help=cmd.summary, description=f"{cmd.summary} "
-                               f"({cmd.runtime}).")
+                               f"({cmd.runtime}).", formatter_class=_HelpFormatter)
         cmd.load("configure")(child)
     return parser
 
