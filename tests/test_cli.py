@@ -9,7 +9,8 @@ from frictionlib import cli
 
 
 def test_help_lists_every_command_with_its_runtime():
-    text = cli.build_parser().format_help()
+    # wrapped to the terminal (at most 100 columns): compared with its line breaks as spaces
+    text = " ".join(cli.build_parser().format_help().split())
     for name, cmd in cli.COMMANDS.items():
         assert name in text and cmd.summary in text and cmd.runtime in text
 
