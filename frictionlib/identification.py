@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, signal
 
+from . import text
 from .params import Cart, DirectionalLuGre, LuGre, Sensing, validate_number
 
 __all__ = [
@@ -2233,8 +2234,8 @@ class Identification:
                 est, se, ci = f"({p.estimate:.3g})", "—", "—"
                 verdict = f"{p.verdict} ({p.why})"
             else:
-                est, se = f"{p.estimate:.5g}", f"± {p.se:.2g}"
-                ci = f"[{p.lower:.4g}, {p.upper:.4g}]"
+                est, se = text.fmt_number(p.estimate, ".5g"), f"± {text.fmt_number(p.se, '.2g')}"
+                ci = text.interval_text(p.lower, p.upper)   # never "[2, 2]" when narrow
                 verdict = p.verdict + (f" ({p.why})" if p.why else "")
             rows.append({"parameter": p.label, "estimate": est, "standard error": se,
                          "95 % interval": ci, "verdict": verdict})

@@ -13,6 +13,8 @@ functions:
   how many phases never reached the quantity;
 - :func:`range_text`: the same "median [min–max] unit" from the three
   numbers alone, for a caller that kept only the summary;
+- :func:`interval_text`: a confidence interval "[low, high] unit" whose ends never
+  print as one number (a narrow one gets the digits it needs and says how narrow);
 - :func:`frame_text`: a DataFrame for display, every cell a string;
 - :func:`sentinels`: the raw tokens a printed text still contains (the
   notebook-output test, ``tests/test_notebook_outputs.py``, uses it).
@@ -30,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["NEVER", "DASH", "is_missing", "fmt_number", "fmt_quantity", "verdict_word",
-           "yes_no", "spread_text", "range_text", "frame_text", "sentinels"]
+           "yes_no", "spread_text", "range_text", "interval_text", "frame_text", "sentinels"]
 
 #: What an undefined time or level that the run never got to reads as.
 NEVER = "never reached"
@@ -337,6 +339,79 @@ def range_text(median, low, high, fmt=".3g", unit="", scale=1.0, missing=DASH):
     signed = "−" in lo + hi or lo.startswith("+") or hi.startswith("+")
     sep = " to " if signed or DASH in (lo, hi) else "–"
     return f"{med} [{lo}{sep}{hi}]{tail}"
+
+
+#: The most significant digits :func:`interval_text` gives an interval's ends.
+MAX_DIGITS: int = 12
+
+
+def interval_text(low: float | None, high: float | None, fmt: str = ".4g", unit: str = "",
+                  why: str | None = None) -> str:
+    """A confidence interval ``"[low, high] unit"`` whose two ends never read as one number.
+
+    - the ends are printed with ``fmt``; when that prints both as the same number
+      although they differ (an interval narrower than the digits shown: "[2, 2]" for
+      2 ± 7.6e−07), they get the significant digits it takes to tell them apart, and
+      the interval says how narrow it is (its half width relative to its middle);
+    - an interval of zero width (low = high) says so, with ``why`` if given;
+    - a missing end (NaN, None, ±∞) reads "—".
+
+    Parameters
+    ----------
+    low, high : float
+        The ends, low ≤ high.
+    fmt : str
+        Format spec ("g" type) of the ends, e.g. ".4g".
+    unit : str
+        Printed once, after the interval.
+    why : str, optional
+        Why an interval has zero width (e.g. "the parameter does not move the fit").
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        If low > high or ``fmt`` is not a "g" format spec.
+
+    Examples
+    --------
+    >>> interval_text(2.004, 2.238)
+    '[2.004, 2.238]'
+    >>> interval_text(1.9999985, 2.0000015, unit="kg")
+    '[1.999999, 2.000002] kg (narrow: ± 7.5e−05 % of its middle)'
+    >>> interval_text(4.6, 4.6, why="fixed by the data")
+    '4.6 exactly (an interval of zero width: fixed by the data)'
+    >>> interval_text(-0.5, float("inf"), unit="N")
+    '[−0.5, —] N'
+    """
+    if not re.fullmatch(r"[+ ]?\.\d+g", fmt):
+        raise ValueError(f"interval_text: fmt = {fmt!r} must be a 'g' format spec such as "
+                         f"'.4g' (the digits are widened as needed)")
+    tail = f" {unit}" if unit else ""
+    if is_missing(low) or is_missing(high):
+        return f"[{fmt_number(low, fmt)}, {fmt_number(high, fmt)}]{tail}"
+    low, high = float(low), float(high)
+    if low > high:
+        raise ValueError(f"interval_text: low = {low!r} is above high = {high!r}")
+    if low == high:
+        return (f"{fmt_number(low, fmt)}{tail} exactly (an interval of zero width"
+                + (f": {why})" if why else ")"))
+    digits = int(fmt.lstrip("+ .")[:-1])
+    spec = fmt
+    while fmt_number(low, spec) == fmt_number(high, spec) and digits < MAX_DIGITS:
+        digits += 1
+        spec = f"{fmt[:fmt.index('.')]}.{digits}g"
+    text = f"[{fmt_number(low, spec)}, {fmt_number(high, spec)}]{tail}"
+    if spec != fmt:
+        middle = 0.5 * (low + high)
+        half = 0.5 * (high - low)
+        relative = fmt_number(100.0 * half / abs(middle), ".2g") if middle else None
+        text += (f" (narrow: ± {relative} % of its middle)" if relative
+                 else f" (narrow: ± {fmt_number(half, '.2g')}{tail})")
+    return text
 
 
 def _cell(value, formatter, missing, bools):

@@ -205,3 +205,28 @@ def test_sentinels_in_html():
             "<code>x = nan</code><pre>False</pre>")
     assert text.sentinels(html, html=True) == ["NaN", "True"]
     assert text.sentinels("<td>2.5 mm</td><td>never reached</td>", html=True) == []
+
+
+def test_interval_text_never_prints_two_equal_ends():
+    # 05b's 0.1 µm encoder: m = 2 ± 7.6e-07 kg printed "[2, 2]" at 4 digits
+    low, high = 2.0 - 1.49e-6, 2.0 + 1.49e-6
+    out = text.interval_text(low, high)
+    lo, hi = out[1:out.index("]")].split(", ")
+    assert lo != hi and float(lo) < 2.0 < float(hi), out
+    assert "narrow" in out
+    # an ordinary interval keeps its 4 digits and says nothing more
+    assert text.interval_text(4.216, 5.86) == "[4.216, 5.86]"
+    assert text.interval_text(3.518, 5.502, unit="N") == "[3.518, 5.502] N"
+
+
+def test_interval_text_says_why_an_interval_has_zero_width():
+    assert text.interval_text(4.6, 4.6) == "4.6 exactly (an interval of zero width)"
+    assert "fixed" in text.interval_text(2.0, 2.0, why="fixed")
+
+
+def test_interval_text_words_missing_ends_and_refuses_bad_input():
+    assert text.interval_text(NAN, 1.0) == f"[{text.DASH}, 1]"
+    with pytest.raises(ValueError, match="above"):
+        text.interval_text(2.0, 1.0)
+    with pytest.raises(ValueError, match="'g' format"):
+        text.interval_text(1.0, 2.0, fmt=".2f")

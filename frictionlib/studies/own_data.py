@@ -36,6 +36,7 @@ import pandas as pd
 
 from .. import datasets as ds
 from .. import identification as idf
+from .. import text
 from ..controllers import EmpsCascade
 from ..params import Cart, LuGre, Sensing, validate_number
 
@@ -132,9 +133,10 @@ def truth_table(fit):
     for name, p in fit.parameters.iterrows():
         claims = p.verdict in idf.VERDICTS[:2]
         inside = (p.lower <= truth[name] <= p.upper) if claims else None
-        rows.append({"parameter": p.label, "truth": f"{truth[name]:.4g}",
-                     "estimate": f"{p.estimate:.4g}" if claims else f"({p.estimate:.3g})",
-                     "95 % interval": f"[{p.lower:.4g}, {p.upper:.4g}]" if claims else "—",
+        rows.append({"parameter": p.label, "truth": text.fmt_number(truth[name], ".4g"),
+                     "estimate": (text.fmt_number(p.estimate, ".4g") if claims
+                                  else f"({text.fmt_number(p.estimate, '.3g')})"),
+                     "95 % interval": text.interval_text(p.lower, p.upper) if claims else "—",
                      "truth inside": "—" if inside is None else ("yes" if inside else "no"),
                      "verdict": p.verdict})
     return pd.DataFrame(rows).set_index("parameter")
@@ -528,15 +530,15 @@ def emps_comparison(refit=False):
     par_rows = []
     for label, idim_name, name in labels:
         row = {"parameter": label,
-               "IDIM-LS": "—" if idim_name is None else f"{th[idim_name]:.5g}"}
+               "IDIM-LS": "—" if idim_name is None else text.fmt_number(th[idim_name], ".5g")}
         for key, model in fitted.items():
             p = {q["name"]: q for q in model.parameters}.get(name)
             short = "Coulomb OE" if key == "coulomb" else "LuGre OE"
             if p is None:
                 row[short] = "— (F_S = F_C)" if name in ("Fs", "vs") else "—"
             elif p["verdict"] in idf.VERDICTS[:2]:
-                row[short] = (f"{p['estimate']:.5g} [{p['lower']:.4g}, {p['upper']:.4g}], "
-                              f"{p['verdict']}")
+                row[short] = (f"{text.fmt_number(p['estimate'], '.5g')} "
+                              f"{text.interval_text(p['lower'], p['upper'])}, {p['verdict']}")
             else:
                 row[short] = f"({p['estimate']:.3g}) {p['verdict']}: {p['why']}"
         par_rows.append(row)
