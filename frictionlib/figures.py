@@ -52,7 +52,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 __all__ = ["MIN_FONT_PT", "PAGE_WIDTH_PX", "FigureProblem", "check_figure", "has_unit",
-           "numbered", "drawn_tick_labels", "legend_below",
+           "numbered", "drawn_tick_labels", "legend_below", "plain_log_ticks",
            "load_ipython_extension", "unload_ipython_extension", "recorded", "recorded_json"]
 
 #: Smallest font a reader should be asked to read [pt]: at 100 dpi, 8 pt is 11 px, the size
@@ -400,6 +400,37 @@ def legend_below(ax: Any, ncols: int | None = None, **kwargs: Any) -> Any:
                    ncols=max(1, ncols), fontsize="small", frameon=False, borderaxespad=0.0)
     options.update(kwargs)
     return ax.legend(handles, labels, **options)
+
+
+def plain_log_ticks(axis: Any) -> None:
+    """Number a log axis 1, 2, 5 per decade in plain numbers, without minor labels.
+
+    Matplotlib labels a log axis spanning less than a decade or two with mathtext minor
+    labels ("3×10²", "4×10²") that overlap on a narrow axes; these read as the reader
+    writes them ("200", "500", "1000", "0.002").
+
+    Parameters
+    ----------
+    axis : matplotlib.axis.Axis
+        ``ax.xaxis`` or ``ax.yaxis`` of a log-scaled axes.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> ax = Figure(figsize=(3, 2)).subplots()
+    >>> _ = ax.set(xscale="log", xlim=(250, 4000))
+    >>> plain_log_ticks(ax.xaxis)
+    >>> [t.get_text() for t in drawn_tick_labels(ax.xaxis)]
+    ['500', '1000', '2000']
+    """
+    import matplotlib.ticker as mticker
+
+    from .text import fmt_number
+
+    axis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(mticker.FuncFormatter(
+        lambda v, _: fmt_number(v, ".4g" if 1e-3 <= abs(v) < 1e5 else ".3g")))
+    axis.set_minor_formatter(mticker.NullFormatter())
 
 
 def _width_problems(fig, renderer, tight, max_px):

@@ -33,7 +33,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from . import metrics, registry, text
+from . import metrics, registry
 from .params import LuGre, Sensing
 from .references import Step
 from .simulation import (
@@ -358,7 +358,8 @@ def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label
     """
     import matplotlib.colors as mcolors
     import matplotlib.pyplot as plt
-    import matplotlib.ticker as mticker
+
+    from .figures import plain_log_ticks
 
     ax = plt.gca() if ax is None else ax
     xs, ys, z = map_grid(frame, x, y, metric)
@@ -385,8 +386,5 @@ def plot_gain_map(frame, x, y, metric, ax=None, log=False, cmap="viridis", label
         ax.set_yscale("log")
     for axis, on in ((ax.xaxis, logx), (ax.yaxis, logy)):
         if on:
-            axis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
-            axis.set_major_formatter(mticker.FuncFormatter(
-                lambda v, _: text.fmt_number(v, ".4g" if 1e-3 <= v < 1e5 else ".3g")))
-            axis.set_minor_formatter(mticker.NullFormatter())
+            plain_log_ticks(axis)
     return mesh

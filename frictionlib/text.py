@@ -393,6 +393,7 @@ def interval_text(low: float | None, high: float | None, fmt: str = ".4g", unit:
     tail = f" {unit}" if unit else ""
     if is_missing(low) or is_missing(high):
         return f"[{fmt_number(low, fmt)}, {fmt_number(high, fmt)}]{tail}"
+    assert low is not None and high is not None   # is_missing() took None
     low, high = float(low), float(high)
     if low > high:
         raise ValueError(f"interval_text: low = {low!r} is above high = {high!r}")
