@@ -393,6 +393,13 @@ def map_grid(frame: pd.DataFrame, x: str, y: str,
     return table.columns.to_numpy(float), table.index.to_numpy(float), table.to_numpy(float)
 
 
+#: Axis labels, with their units, of the grid parameters a map may have.
+_PARAMETER_LABELS = {"k1": "k1 [N/m]", "k2": "k2 [N·s/m]", "kp": "kp [N/m]",
+                    "ki": "ki [N/(m·s)]", "kd": "kd [N·s/m]", "k": "observer k [1/s]",
+                    "pole_radius": "pole radius r [1/s]", "b": "b [1/s]",
+                    "gamma": "γ [SI units]", "h": "h [SI units]", "l": "l [SI units]"}
+
+
 def plot_gain_map(frame: pd.DataFrame, x: str, y: str, metric: str, ax: Axes | None = None,
                   log: bool = False, cmap: str = "viridis", label: str | None = None,
                   logx: bool = False, logy: bool = False) -> QuadMesh:
@@ -400,9 +407,14 @@ def plot_gain_map(frame: pd.DataFrame, x: str, y: str, metric: str, ax: Axes | N
 
     +inf values (never reached) are drawn in the colour map's "over" colour
     (white) and NaN (diverged) in grey; ``log`` uses a logarithmic colour scale.
+    The axes are labelled with their units; a log axis is
+    numbered 1, 2, 5 per decade in plain numbers (mathtext minor labels such as
+    3×10² overlapped on a narrow map).
     """
     import matplotlib.colors as mcolors
     import matplotlib.pyplot as plt
+
+    from .figures import plain_log_ticks
 
     ax = plt.gca() if ax is None else ax
     xs, ys, z = map_grid(frame, x, y, metric)
@@ -424,10 +436,13 @@ def plot_gain_map(frame: pd.DataFrame, x: str, y: str, metric: str, ax: Axes | N
     z = np.where(np.isposinf(z), top * 10 if log else top + abs(top) + 1, z)
     mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(z), cmap=cm, norm=norm, shading="nearest")
     ax.figure.colorbar(mesh, ax=ax, label=label or metric, extend="max")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(_PARAMETER_LABELS.get(x, x))
+    ax.set_ylabel(_PARAMETER_LABELS.get(y, y))
     if logx:
         ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
+    for axis, on in ((ax.xaxis, logx), (ax.yaxis, logy)):
+        if on:
+            plain_log_ticks(axis)
     return mesh

@@ -90,6 +90,15 @@ DELAY_RANGE: tuple[float, float] = (-2.0, 20.0)
 
 
 @dataclass(frozen=True)
+
+def _interval(low: float, high: float, num: Callable[[float], str]) -> str:
+    """An interval's text: :func:`frictionlib.text.interval_text` (never "[2, 2]") when both
+    ends are numbers, else each end as ``num`` words it ("unbounded")."""
+    if text.is_missing(low) or text.is_missing(high):
+        return f"[{num(low)}, {num(high)}]"
+    return text.interval_text(low, high)
+
+
 class Identification:
     """Result of :func:`identify`: a LuGre model, its uncertainty, and what the data cannot say.
 
@@ -208,8 +217,8 @@ class Identification:
                 verdict = f"{p.verdict} ({p.why})"
             else:
                 est, se = num(p.estimate, ".5g"), f"± {num(p.se, '.2g')}"
-                ci = f"[{num(p.lower)}, {num(p.upper)}]"
-                nominal = f"[{num(p.lower_nominal)}, {num(p.upper_nominal)}]"
+                ci = _interval(p.lower, p.upper, num)
+                nominal = _interval(p.lower_nominal, p.upper_nominal, num)
                 verdict = p.verdict + (f" ({p.why})" if p.why else "")
             rows.append({"parameter": p.label, "estimate": est, "standard error": se,
                          "95 % interval": ci, "nominal 95 % interval": nominal,

@@ -218,7 +218,7 @@ def read_df_h_l_map(m: pd.DataFrame) -> list[str]:
 
 # -- figure --------------------------------------------------------------------------------------
 
-_RIGHT_LABELS = {"late_reversals": "median late reversals (hunting)",
+_RIGHT_LABELS = {"late_reversals": "median late reversals (hunting) [count]",
                  "settling_time_s": "median settling time, 5 % band [s]",
                  "overshoot_pct": "median overshoot [% of the step]"}
 
@@ -226,15 +226,17 @@ _RIGHT_LABELS = {"late_reversals": "median late reversals (hunting)",
 def plot_map_pair(m: pd.DataFrame, x: str, y: str, title: str,
                   lines: Sequence[tuple[str, ArrayLike, ArrayLike, str]] = (), logx: bool = False,
                   logy: bool = False, right: str = "late_reversals",
-                  figsize: tuple[float, float] = (12, 4.2)) -> Figure:
-    """|e_ss| (log colour) and a second metric (``right``) of one map side by side.
+                  figsize: tuple[float, float] = (6.0, 7.4)) -> Figure:
+    """|e_ss| (log colour) above a second metric (``right``) of one map, at the page's width.
 
-    ``lines``: (label, xs, ys, style) drawn on both panels (e.g. the SPR line).
-    Returns the figure.
+    ``lines``: (label, xs, ys, style) drawn on both maps (e.g. the SPR line), named in a
+    legend under the lower map (a legend inside would cover cells). Returns the figure.
     """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=figsize, layout="constrained")
+    from ..figures import legend_below
+
+    fig, axes = plt.subplots(2, 1, figsize=figsize, layout="constrained")
     maps.plot_gain_map(m, x, y, "abs_ss_error_m", ax=axes[0], log=True,
                        label="median |e_ss| [m]", logx=logx, logy=logy)
     maps.plot_gain_map(m, x, y, right, ax=axes[1], cmap="magma",
@@ -244,9 +246,8 @@ def plot_map_pair(m: pd.DataFrame, x: str, y: str, title: str,
             ax.plot(xs, ys, style, lw=2, label=label)
         ax.set_xlim(m[x].min(), m[x].max())
         ax.set_ylim(m[y].min(), m[y].max())
-        if lines:
-            ax.legend(loc="upper left", fontsize=8)
-    fig.suptitle(f"{title} — {len(m)} gain points × {len(m.attrs['phases'])} encoder phases in "
-                 f"{m.attrs['elapsed_s']:.1f} s (white: never reached)")
+    if lines:
+        legend_below(axes[1])
+    fig.suptitle(f"{title}\n{len(m)} gain points × {len(m.attrs['phases'])} encoder phases in "
+                 f"{m.attrs['elapsed_s']:.1f} s (white: never reached)", fontsize="medium")
     return fig
-
