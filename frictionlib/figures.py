@@ -529,7 +529,7 @@ def _wrap(original, shell):
                               problems=[asdict(p) for p in problems]))
         return original(fig, *args, **kwargs)
 
-    checked.__wrapped_by_figure_check__ = True  # type: ignore[attr-defined]
+    checked.__wrapped_by_figure_check__ = True
     return checked
 
 

@@ -13,7 +13,7 @@ from ..params import (
 NO_EFFECT = 0.02
 #: Floor of the errors [m]: one encoder count (2π·0.026/3600): below it the apparatus cannot
 #: tell two errors apart.
-_COUNT = Sensing().resolution
+_COUNT = Sensing().count_length
 #: Floor of the noise and effort axes [V]: a voltage that never changes reads 1 mV, so that a
 #: log axis holds it (one DAC step is 188 mV).
 _COST_FLOOR = 1e-3

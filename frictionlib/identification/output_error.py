@@ -89,8 +89,6 @@ GlideFit = SteadyStateFit | DirectionalSteadyStateFit
 DELAY_RANGE: tuple[float, float] = (-2.0, 20.0)
 
 
-@dataclass(frozen=True)
-
 def _interval(low: float, high: float, num: Callable[[float], str]) -> str:
     """An interval's text: :func:`frictionlib.text.interval_text` (never "[2, 2]") when both
     ends are numbers, else each end as ``num`` words it ("unbounded")."""
@@ -99,6 +97,7 @@ def _interval(low: float, high: float, num: Callable[[float], str]) -> str:
     return text.interval_text(low, high)
 
 
+@dataclass(frozen=True)
 class Identification:
     """Result of :func:`identify`: a LuGre model, its uncertainty, and what the data cannot say.
 

@@ -371,7 +371,7 @@ def _emps_cache(structure: str, cache_dir: str | Path | None) -> Path:
 
 def emps_fit(structure: str = "lugre", refit: bool = False, *,
              cache_dir: str | Path | None = None,
-             progress: Callable[[int, int], Any] | None = None,
+             progress: Callable[[str], Any] | None = None,
              write_package_data: bool = False) -> idf.IdentifiedModel | None:
     """A model identified on the EMPS estimation file by closed-loop output error.
 
@@ -399,7 +399,7 @@ def emps_fit(structure: str = "lugre", refit: bool = False, *,
     cache_dir : str or Path, optional
         Read and write the fit here instead of ``frictionlib/data/``.
     progress : callable, optional
-        ``progress(start, starts)`` during a fit.
+        ``progress(message)`` during a fit (:func:`frictionlib.identification.identify`'s).
     write_package_data : bool
         Allow a new fit to replace the package's cached file (no ``cache_dir``).
 
