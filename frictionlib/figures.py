@@ -544,7 +544,7 @@ def _install(shell) -> None:
         formatter.for_type(Figure, _wrap(current, shell))
 
 
-def load_ipython_extension(ipython) -> None:
+def load_ipython_extension(ipython: Any) -> None:
     """``%load_ext frictionlib.figures``: check each figure as it is shown (inline backend).
 
     The inline backend is started at once (a figure made and closed) so that its PNG
@@ -563,7 +563,7 @@ def load_ipython_extension(ipython) -> None:
     ipython.events.register("pre_run_cell", before)
 
 
-def unload_ipython_extension(ipython) -> None:
+def unload_ipython_extension(ipython: Any) -> None:
     """Forget what was recorded (the formatter keeps its wrapper until the kernel ends)."""
     _RECORDED.clear()
     _CELL.clear()

@@ -735,7 +735,8 @@ class Sensing:
                 "filter_a=None, exact_velocity=False (Sensing.kalman() does)")
 
     @classmethod
-    def kalman(cls, q=KALMAN_Q, r=None, encoder_phase=0.0, observer_cart=None, **kw):
+    def kalman(cls, q: float = KALMAN_Q, r: float | None = None, encoder_phase: float = 0.0,
+               observer_cart: Cart | None = None, **kw: Any) -> Sensing:
         """The thesis's encoder and DAC with the Kalman velocity observer (§8.2).
 
         Examples

@@ -108,7 +108,7 @@ class WorkerLost(RuntimeError):
     """
 
     def __init__(self, message: str, scenarios: Sequence[int] = (),
-                 partial: list | None = None):
+                 partial: list | None = None) -> None:
         super().__init__(message)
         self.scenarios = list(scenarios)
         self.partial = partial
