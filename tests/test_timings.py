@@ -89,7 +89,8 @@ def test_help_quotes_only_measured_times():
         assert _keys(cmd.timing), f"{name}: --help gives no measured run time"
         for key in _keys(cmd.timing):
             assert key in quotes.QUOTES, f"{name}: {key!r} is not a quote of benchmarks/quotes.py"
-    text = cli.build_parser().format_help()
+    # wrapped to at most 100 columns: compared with its line breaks as spaces
+    text = " ".join(cli.build_parser().format_help().split())
     for cmd in cli.COMMANDS.values():
         for key in _keys(cmd.timing):
             assert timings.quote(key) in text, key
