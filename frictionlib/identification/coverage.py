@@ -27,12 +27,12 @@ import numpy as np
 import pandas as pd
 
 from .. import text
-from ..params import Cart, LuGre, Sensing, validate_number
+from ..params import Amplifier, Cart, LuGre, Rig, Ripple, Sensing, Transmission, validate_number
 from ..records import Record
 from ..simulation import OpenLoop, simulate_batch
 
 __all__ = ["STUDY_PLANT", "STUDY_CART", "STUDY_COUNT", "STUDY_DISTURBANCE", "study_input",
-           "mismatch_records", "Coverage", "coverage_study"]
+           "mismatch_records", "Coverage", "coverage_study", "PLANT_EFFECTS", "plant_effects"]
 
 #: The plant of the study: a LuGre model no default of the library was tuned to.
 STUDY_PLANT: LuGre = LuGre(sigma0=1.2e5, sigma1=380.0, sigma2=5.6, Fc=2.05, Fs=2.55, vs=0.007)
@@ -73,7 +73,8 @@ def study_input(t: Any) -> np.ndarray:
 def mismatch_records(n: int, *, seed: int = 0, duration: float = 6.0,
                      disturbance: float = STUDY_DISTURBANCE, continuous: bool = True,
                      count: float = STUDY_COUNT, friction: LuGre = STUDY_PLANT,
-                     cart: Cart = STUDY_CART, sample_rate: float = 1000.0) -> list[Record]:
+                     cart: Cart = STUDY_CART, sample_rate: float = 1000.0,
+                     rig: Rig | None = None) -> list[Record]:
     """``n`` seeded records of the study plant with a timing mismatch and an unlogged input.
 
     Parameters
@@ -95,6 +96,9 @@ def mismatch_records(n: int, *, seed: int = 0, duration: float = 6.0,
         The plant.
     sample_rate : float
         Of the log [Hz].
+    rig : Rig, optional
+        What the plant adds to the model (:class:`~frictionlib.params.Rig`: a delay, a
+        compliant belt, a ripple, an amplifier offset), in every record.
 
     Returns
     -------
@@ -135,7 +139,7 @@ def mismatch_records(n: int, *, seed: int = 0, duration: float = 6.0,
     runs = simulate_batch(controllers, None, (m_log - 1) / sample_rate, fs_sim,
                           sensing=Sensing.ideal(), friction=friction,
                           cart=Cart(m=cart.m, K=cart.K, u_max=100.0),
-                          record_every=over)
+                          record_every=over, rig=rig)
     out = []
     t_log = np.arange(m_log) / sample_rate
     for i, (run, u, phase) in enumerate(zip(runs, logs, phases)):
@@ -244,3 +248,53 @@ def coverage_study(records: Sequence[Record], truth: dict[str, float], *,
         if progress is not None:
             progress(f"coverage study: record {i + 1} of {len(records)} identified")
     return Coverage(pd.DataFrame(rows), tuple(fits))
+
+
+#: Plants that are not the model (issue 22's rig options), one effect each, on the study plant.
+PLANT_EFFECTS: dict[str, Rig] = {
+    "input delay 2 ms": Rig(delay=2e-3),
+    "compliant belt (149 Hz)": Rig(transmission=Transmission()),
+    "friction ripple ±5 % per 40 mm": Rig(ripple=Ripple(fc_amplitude=0.05, fs_amplitude=0.05,
+                                                        period=0.04)),
+    "amplifier offset 0.1 V": Rig(amplifier=Amplifier(offset=0.1)),
+}
+
+
+def plant_effects(effects: dict[str, Rig] | None = None, *, seed: int = 2,
+                  duration: float = 6.0, parameters: Sequence[str] = ("m", "sigma2", "Fc", "Fs"),
+                  progress: Callable[[str], Any] | None = None,
+                  **identify_kwargs: Any) -> pd.DataFrame:
+    """What the fit says on records of plants that are not the model: caught or silent?
+
+    One record per effect (held input, no disturbance, so that the effect is all the
+    misfit), identified with the defaults (``identify_kwargs`` override them).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per effect: ``misfit ratio`` (residual / quantisation noise), ``warning``
+        (the misfit check fired), ``delay [ms]``, and per parameter its error [%] of the
+        truth and whether the robust interval holds the truth (``<p> covered``).
+    """
+    from .output_error import identify
+
+    truth = {"m": STUDY_CART.m, "sigma0": STUDY_PLANT.sigma0, "sigma1": STUDY_PLANT.sigma1,
+             "sigma2": STUDY_PLANT.sigma2, "Fc": STUDY_PLANT.Fc, "Fs": STUDY_PLANT.Fs,
+             "vs": STUDY_PLANT.vs}
+    rows = []
+    for name, rig in (PLANT_EFFECTS if effects is None else effects).items():
+        rec = mismatch_records(1, seed=seed, duration=duration, disturbance=0.0,
+                               continuous=False, rig=rig)[0]
+        fit = identify(rec, **identify_kwargs)
+        P = fit.parameters
+        row: dict[str, Any] = {"effect": name,
+                               "misfit ratio": fit.misfit.ratio if fit.misfit else math.nan,
+                               "warning": bool(fit.misfit and fit.misfit.large),
+                               "delay [ms]": 1e3 * fit.delay}
+        for p in parameters:
+            row[f"{p} error [%]"] = 100.0 * (P.estimate[p] - truth[p]) / truth[p]
+            row[f"{p} covered"] = bool(P.lower[p] <= truth[p] <= P.upper[p])
+        rows.append(row)
+        if progress is not None:
+            progress(f"plants that are not the model: {name} identified")
+    return pd.DataFrame(rows).set_index("effect")

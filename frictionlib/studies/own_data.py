@@ -117,6 +117,8 @@ def truth_values(directional: bool = True) -> dict[str, float]:
             out[f"{p}_pos"], out[f"{p}_neg"] = pos[p], neg[p]
         else:
             out[p] = 0.5 * (pos[p] + neg[p])
+    # The lab's DAC holds each sample from its time stamp: no input delay.
+    out["delay"] = 0.0
     return out
 
 
