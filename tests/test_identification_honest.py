@@ -173,3 +173,22 @@ def test_robust_intervals_cover_the_truth_under_timing_mismatch_and_a_disturbanc
             > 5 * rates["median nominal half-width [%]"]).all()
     text = study.summary().to_string()
     assert "nan" not in text and "inf" not in text
+
+
+# -- item 6: plants that are not the model -----------------------------------------------------
+
+@pytest.mark.slow
+def test_which_plant_effects_the_misfit_check_catches():
+    # One 6 s record per effect (held input, no disturbance), about 2 min on two shared cores.
+    T = cv.plant_effects(starts=1, bootstrap=20)
+    delay = T.loc["input delay 2 ms"]
+    # A pure delay is a parameter now: found to 0.1 ms and silent (nothing left to warn of).
+    assert abs(delay["delay [ms]"] - 2.0) < 0.1 and not delay["warning"]
+    # A 149 Hz belt is invisible to a 45 µm encoder at 1 kHz: silent, and harmless here
+    # (errors within 0.1 %).
+    belt = T.loc["compliant belt (149 Hz)"]
+    assert not belt["warning"]
+    assert all(abs(belt[f"{p} error [%]"]) < 0.1 for p in ("m", "sigma2", "Fc", "Fs"))
+    # A ripple along the track and an amplifier offset the fit does not model: caught.
+    assert T.loc["friction ripple ±5 % per 40 mm", "warning"]
+    assert T.loc["amplifier offset 0.1 V", "warning"]

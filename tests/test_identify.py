@@ -89,7 +89,7 @@ def test_a_poorly_exciting_record_says_what_it_cannot_determine():
     # The unmodelled ripple pulls F_C and σ2 off the glides' values; the misfit check says
     # the model does not explain the record, and what the fit claims still holds.
     assert fit.misfit.large
-    truth = own_data.truth_values()
+    truth = {**own_data.truth_values(), "delay": 0.0}      # the lab DAC: no delay
     for name, row in P[P.verdict.isin([IDENTIFIED, WEAK])].iterrows():
         assert row.lower <= truth[name] <= row.upper, name
 

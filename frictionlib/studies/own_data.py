@@ -117,8 +117,6 @@ def truth_values(directional: bool = True) -> dict[str, float]:
             out[f"{p}_pos"], out[f"{p}_neg"] = pos[p], neg[p]
         else:
             out[p] = 0.5 * (pos[p] + neg[p])
-    # The lab's DAC holds each sample from its time stamp: no input delay.
-    out["delay"] = 0.0
     return out
 
 
@@ -139,7 +137,8 @@ def truth_table(fit: idf.Identification) -> pd.DataFrame:
     """
     if not isinstance(fit, idf.Identification):
         raise ValueError(f"truth_table: fit = {fit!r} must come from identify()")
-    truth = truth_values(fit.settings["directional"])
+    # The lab's DAC holds each sample from its time stamp: no input delay.
+    truth = {**truth_values(fit.settings["directional"]), "delay": 0.0}
     rows = []
     for name, p in fit.parameters.iterrows():
         claims = p.verdict in idf.VERDICTS[:2]
