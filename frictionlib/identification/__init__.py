@@ -29,8 +29,9 @@ importable from here):
   correlations and a verdict per parameter).
 - :mod:`~frictionlib.identification.excitation` (what a record excites: the verdicts' data),
   :mod:`~frictionlib.identification.bootstrap` (the re-fits behind the robust intervals),
-  :mod:`~frictionlib.identification.levenberg` (the starts in lockstep through the batch
-  kernel), :mod:`~frictionlib.identification.coverage` (the seeded coverage study).
+  :mod:`~frictionlib.identification.levenberg` (Jacobian columns in one batch; a
+  lockstep Levenberg–Marquardt of several starts),
+  :mod:`~frictionlib.identification.coverage` (the seeded coverage study).
 - :mod:`~frictionlib.identification.model_io` — :func:`save_model`, :func:`load_model`.
 - :mod:`~frictionlib.identification.cli` — the ``identify`` command
   (:func:`configure_cli`, :func:`run_cli`).

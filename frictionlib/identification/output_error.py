@@ -8,8 +8,9 @@
    thesis's rules (§5.3), the input delay, and the search bounds;
 3. output error — :class:`OutputErrorProblem` (the records replayed on the model, many
    parameter vectors at once through :func:`frictionlib.simulate_batch`), :func:`search`
-   (seeded starts of Levenberg–Marquardt in lockstep,
-   :func:`~frictionlib.identification.levenberg.lockstep_lm`), :func:`polish_substep`
+   (seeded starts of :func:`refine`, trust-region least squares whose Jacobian columns are
+   one batch, :func:`~frictionlib.identification.levenberg.forward_jacobians`),
+   :func:`polish_substep`
    (the integrator's accuracy at the optimum), :func:`jacobian`; then the nominal and the
    robust uncertainty (:mod:`~frictionlib.identification.uncertainty`,
    :mod:`~frictionlib.identification.bootstrap`), what the record excites
@@ -78,7 +79,7 @@ from .uncertainty import (
 )
 
 __all__ = ["Identification", "identify", "glide_stage", "idim_stage", "complete_start",
-           "OutputErrorProblem", "search", "polish_substep", "jacobian", "summarise",
+           "OutputErrorProblem", "refine", "search", "polish_substep", "jacobian", "summarise",
            "DELAY_RANGE"]
 
 GlideFit = SteadyStateFit | DirectionalSteadyStateFit
@@ -937,11 +938,11 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
         where (i) had no glides;
     (iii) **output error** — every parameter (m, σ0, σ1, σ2, F_C, F_S, v_s,
         per direction if asked, an offset force if asked, and the input delay)
-        refined by Levenberg–Marquardt on the simulated-minus-measured position of each
-        record: the record's input replayed on the model by ``input_hold`` and the delay
-        (or its closed loop through :func:`frictionlib.simulate`), ``starts`` seeded
-        starts in lockstep, every round's simulations one
-        :func:`frictionlib.simulate_batch` on all cores, bounds, optional robust loss.
+        refined by trust-region least squares (:func:`refine`) on the
+        simulated-minus-measured position of each record: the record's input replayed on
+        the model by ``input_hold`` and the delay (or its closed loop through
+        :func:`frictionlib.simulate`), ``starts`` seeded starts, each Jacobian's columns
+        one :func:`frictionlib.simulate_batch` on all cores, bounds, optional robust loss.
         Positive parameters are fitted in logs (their scales differ by decades), F_S as
         F_S/F_C − 1 ∈ [0, 3], the delay in seconds within :data:`DELAY_RANGE` samples.
 
@@ -1100,7 +1101,7 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
                      f_scale=f_scale, max_iter=max_iter, progress=progress)
     best = min(results, key=lambda s: s.cost)
     notes.append(f"(iii) output error: {theta0.size} parameters, {starts} start(s) (seed "
-                 f"{seed}) in lockstep, loss {loss!r}, integrator sub-step "
+                 f"{seed}), loss {loss!r}, integrator sub-step "
                  f"{text.fmt_number(max_substep * 1e3, '.3g')} ms; best RMS error "
                  f"{text.fmt_number(1e6 * problem.rms(best.cost), '.4g')} µm")
     theta, substep, rms_best = polish_substep(problem, best, max_substep, notes, loss=loss,
