@@ -64,7 +64,8 @@ def test_mismatch_sweep_interrupt_returns_the_finished_groups():
 
 
 @pytest.mark.parametrize("kwargs", [dict(scales=(0.0,)), dict(scales=()),
-                                    dict(controllers=("LQR",)), dict(controllers=()),
+                                    dict(controllers=("MPC",)), dict(controllers=("LQR",)),
+                                    dict(controllers=()),
                                     dict(step=0.0), dict(duration=1.0), dict(phases=(1.0,)),
                                     dict(phases=()), dict(method="fast")])
 def test_mismatch_sweep_rejects_bad_input(kwargs):

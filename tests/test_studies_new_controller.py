@@ -86,6 +86,8 @@ def test_run_uses_the_registry_settings():
 
 def test_run_rejects_bad_names():
     with pytest.raises(ValueError):
+        nc.run("MPC", "1 cm", 0.1)
+    with pytest.raises(ValueError, match="no control rate"):  # a kind after the thesis
         nc.run("LQR", "1 cm", 0.1)
     with pytest.raises(ValueError):
         nc.run("PD", "2 km", 0.1)

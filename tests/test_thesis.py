@@ -85,7 +85,7 @@ def test_controller_kinds_and_aliases():
                       ("New Controller", "DF"), ("new  controller", "DF"),
                       ("dynamic feedback", "DF")]:
         assert thesis.controller_kind(name) == key, name
-    for bad in ("LQR", "", None, 3):
+    for bad in ("MPC", "", None, 3):
         with pytest.raises(ValueError, match="expected one of 'PD', 'COAL', 'DF', 'PID'"):
             thesis.controller_kind(bad)
     # Every alias names a kind, and each kind's display name is one of its aliases.
@@ -123,7 +123,7 @@ def test_controller_mutes_spr_warnings_only_in_the_registry():
 
 def test_controller_rejects_unknown_kinds_settings_and_values():
     with pytest.raises(ValueError, match="expected one of"):
-        thesis.controller("LQR pole=-1+1j")
+        thesis.controller("MPC pole=-1+1j")
     with pytest.raises(ValueError, match="allowed: k1, k2, pole, b, pole_radius, m, beta, cart"):
         thesis.controller("PD", gamma=1e9)
     with pytest.raises(ValueError, match="unknown setting"):

@@ -158,7 +158,7 @@ def _adrc(p, ratio, md):
     return ADRC.from_poles(p, ratio, m=md.cart.m, cart=md.cart)
 
 
-def _coal(p, k, md):
+def _coal_by_pole(p, k, md):
     # C-O-A-L's linear part m s² + k2 s + k1 (F̂ cancels the friction): k1 = m|p|², k2 = 2 m b1 —
     # below the SPR bound of Theorem 6.2; the registry builds it without the SPR warning.
     b1, b2 = check_pole(p)
@@ -200,7 +200,7 @@ CONTENDERS: dict[str, Contender] = {c.key: c for c in (
     _c("adrc", "ADRC (linear ESO)", _NONE, "m", False, "ω_o/ω_c", "", ADRC_OBSERVER_RATIO,
        (2.5, ADRC_OBSERVER_RATIO, 10.0), (0.0, _INF), _adrc),
     _c("coal", "C-O-A-L (§6.4)", _LUGRE, "m and all six LuGre parameters", True,
-       "observer gain k", "1/s", 1e-3, (1e-4, 1e-3, 1e-2), (0.0, _INF), _coal),
+       "observer gain k", "1/s", 1e-3, (1e-4, 1e-3, 1e-2), (0.0, _INF), _coal_by_pole),
     _c("df", "new controller (eq. 7.49)", _LUGRE, "m and all six LuGre parameters", True, "h",
        "", 20.0, (5.0, 20.0, 80.0), (0.0, _INF), _df),
 )}

@@ -87,7 +87,11 @@ NB08_IDS: tuple[str, ...] = ("coal_10cm", "pd_10_10cm", "df_10_1cm", "pd_10_1cm"
 
 def _setup(name):
     """The setup of a controller name or alias (:func:`frictionlib.thesis.controller_kind`)."""
-    return CONTROLLERS[th.controller_kind(name)]
+    key = th.controller_kind(name)
+    if key not in CONTROLLERS:
+        raise ValueError(f"mismatch_sweep: controller {name!r} ({key}) is not one of the "
+                         f"thesis's experiments; expected one of {', '.join(CONTROLLERS)}")
+    return CONTROLLERS[key]
 
 
 def _check_phases(owner, phases):

@@ -257,6 +257,9 @@ def run(kind: str, ref: Reference | str, duration: float, *,
     (250.0, 1)
     """
     key = th.controller_kind(kind)
+    if sample_rate is None and key not in THESIS_RATES:
+        raise ValueError(f"run: the thesis gives no control rate for {kind!r} ({key}); give "
+                         f"sample_rate, or one of {', '.join(THESIS_RATES)}")
     rate = THESIS_RATES[key] if sample_rate is None else sample_rate
     return simulate(th.controller(key, **settings), th.reference(ref), duration, rate,
                     sensing=th.sensing(sensing, phase, rate=rate, kind=key))
