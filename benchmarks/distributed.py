@@ -194,8 +194,10 @@ def markdown(report):
     if s:
         stopped = (f" (stopped after {s['scenarios']:,} of {s['planned']:,})"
                    if s["scenarios"] < s["planned"] else "")
-        lines += ["", f"The study: {s['scenarios']:,} scenarios{stopped} ({s['plants']:,} drawn "
-                  f"plants × {len(s['controllers'])} controllers, each run {s['duration_s']:g} s) "
+        note = f" {s['note']}" if s.get("note") else ""
+        lines += ["", f"The study{note}: {s['scenarios']:,} scenarios{stopped} "
+                  f"({s['plants']:,} drawn plants × {len(s['controllers'])} controllers, "
+                  f"each run {s['duration_s']:g} s) "
                   f"in {s['wall_s'] / 60:.1f} min, "
                   f"{s['per_s']:,.0f} scenarios/s ({s['per_s_per_core']:,.0f} per core), in "
                   f"blocks of {s['block']:,}, chunks of {s['chunk']:,}.", "",

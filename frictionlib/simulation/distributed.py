@@ -19,9 +19,10 @@ sampled reference arrays (4 × 8 bytes a sample: 32 kB for 1 s at 1 kHz), sent w
 plants
 (:func:`frictionlib.plant_models.make_plant`, deterministic), runs the kernel
 (:func:`~frictionlib.simulation.kernel.compiled_runs`), and returns each scenario's record as
-the DataFrame :func:`~frictionlib.simulate` would give (built there, so the driver only wraps
-it) or its :class:`~frictionlib.simulation.SimulationError`, with the controller's final
-state, which the driver writes back as a local run leaves it. The same compiled code on the
+the kernel gives it (a dict of arrays, the cheapest to send: a DataFrame's pickle costs 0.4 ms
+a scenario) or its :class:`~frictionlib.simulation.SimulationError`, with the controller's
+final state, which the driver writes back as a local run leaves it; the driver builds each
+record's table as a local run does. The same compiled code on the
 same inputs: the records are identical to the local run's, bit for bit, and in order
 (``tests/test_distributed.py``).
 
@@ -75,7 +76,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from ..plant_models import make_plant
-from .contract import SimulationError, _frame
+from .contract import SimulationError
 from .prepare import Prepared, kernel_module
 
 __all__ = ["INSTALL_EXTRA", "WorkerLost", "connect", "check_executor", "executor_slots",
@@ -353,7 +354,7 @@ def run_chunk(pieces: Sequence[tuple], times: np.ndarray, ref_arrays: tuple, dt:
     Returns
     -------
     (entries, states)
-        Per scenario its record's DataFrame (``SimulationResult.data``) or SimulationError,
+        Per scenario its record (a dict of arrays, the kernel's) or SimulationError,
         and the controller's final state ``{attribute: value}``.
     """
     kernel = kernel_module()
@@ -368,11 +369,10 @@ def run_chunk(pieces: Sequence[tuple], times: np.ndarray, ref_arrays: tuple, dt:
                                          z_bound, None, rig))
     with _KERNEL_LOCK, _numba_threads(_worker_threads(threads)):
         records = kernel.compiled_runs(scenarios, times, ref_arrays, record_every)
-    every = record_every
-    kept_times, kept_refs = times[::every], tuple(a[::every] for a in ref_arrays)
+    # the kernel's records are views of one array of the whole chunk: copies, so that each
+    # pickles as its own samples only
     entries = [r if isinstance(r, SimulationError) else
-               _frame(kept_times, r, kept_refs, p[1], plant)
-               for r, p, plant in zip(records, pieces, plants)]
+               {k: None if a is None else np.array(a) for k, a in r.items()} for r in records]
     states = [{name: getattr(s.controller, name) for name in s.state_names} for s in scenarios]
     return entries, states
 
@@ -492,7 +492,7 @@ def run_chunks(prepared: Prepared, ids: Sequence[int], records: list, executor: 
                progress: Callable[[int, int, str], object] | None = None) -> None:
     """Run the scenarios ``ids`` of a prepared batch on ``executor``, chunk by chunk.
 
-    Each scenario's entry of ``records`` becomes its record's DataFrame, its SimulationError,
+    Each scenario's entry of ``records`` becomes its record (a dict of arrays), its SimulationError,
     or a :class:`WorkerLost` (its chunk's worker died twice); it stays None if its chunk had
     not finished when a KeyboardInterrupt (Ctrl-C) came, which propagates after the unfinished
     chunks are cancelled. ``progress(done, total, "scenarios")`` after each chunk.

@@ -197,8 +197,8 @@ def _run_cases(prepared, *, external_force=None, progress=None, raise_errors=Fal
     """Run every scenario: the kernel's together, then the Python loop's one by one.
 
     With an ``executor`` the kernel's scenarios go to it in chunks
-    (:func:`frictionlib.simulation.distributed.run_chunks`: their records arrive as
-    DataFrames, a lost chunk's as :class:`~frictionlib.simulation.distributed.WorkerLost`);
+    (:func:`frictionlib.simulation.distributed.run_chunks`: their records arrive as the
+    kernel's, a lost chunk's as :class:`~frictionlib.simulation.distributed.WorkerLost`);
     the Python loop's stay in this process.
 
     Returns ``(records, interrupt, partial_ids)``: per scenario its record (a dict of
@@ -513,8 +513,6 @@ def _batch_results(prepared, records, interrupt, partial_ids):
     for i, record in enumerate(records):
         if isinstance(record, SimulationError):
             results.append(_in_scenario(record, i))
-        elif isinstance(record, pd.DataFrame):  # built by an executor's worker
-            results.append(SimulationResult(record, prepared.settings(i, batch_index=i)))
         elif isinstance(record, dict):
             results.append(_result(prepared, i, record, prepared.settings(i, batch_index=i),
                                    interrupt if i in partial_ids else None))
