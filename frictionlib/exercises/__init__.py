@@ -432,12 +432,12 @@ def progress(notebook: str | None = None, save: str | os.PathLike[str] | None = 
 
     Examples
     --------
-    >>> check("00.2", 20.0)  # doctest: +ELLIPSIS
+    >>> check("00.2", 10.0)  # doctest: +ELLIPSIS
     ✗ 00.2: not quite — ...
     >>> progress("00")  # doctest: +ELLIPSIS
     Notebook 00: ... of 3 exercises correct.
     ...
-      00.2  not yet correct  your answer 20.0
+      00.2  not yet correct  your answer 10.0
     ...
     """
     if notebook is None:
