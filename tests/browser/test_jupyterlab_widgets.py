@@ -229,8 +229,11 @@ def _wait_settled(page, cell, t0, timeout):
                                               && f.t >= t0);
             if (!outs.length) return now - up.t > 1500 ? 'not sent' : false;
             const pngs = L.frames.filter(f => f.dir === 'in' && f.buffer_bytes > 0 && f.t >= t0);
-            // a figure on its way: its frame is in, the <img> has not loaded it yet
-            if (pngs.length > imgs.length) return false;
+            // a figure on its way: its frame is in, no <img> has loaded since. (Not a count:
+            // of two figures in quick succession, a refining panel's quick one and its exact
+            // one, the page may load only the second, and counting waited forever.)
+            const lastPng = Math.max(...pngs.map(f => f.t));
+            if (pngs.length && !imgs.some(r => r.t_load >= lastPng)) return false;
             const after = Math.max(...outs.map(f => f.t), ...pngs.map(f => f.t));
             const idle = L.frames.find(f => f.dir === 'in' && f.type === 'status'
                                             && f.state === 'idle' && f.t >= after);
