@@ -41,8 +41,8 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 #: Where the EMPS benchmark files are shared beside the project (see ../shared/data/emps).
 SHARED_EMPS = REPO_ROOT.parent / "shared" / "data" / "emps"
 NOTEBOOK_DIR = REPO_ROOT / "notebooks"
-#: The nbmake cell timeout when the nbmake plugin's option is not there [s] (pyproject: 120).
-DEFAULT_TIMEOUT = 120
+#: The nbmake cell timeout when the nbmake plugin's option is not there [s] (pyproject: 300).
+DEFAULT_TIMEOUT = 300
 #: The key under which the controller tells the workers where the executed notebooks go.
 _WORKER_KEY = "frictionlib_executed"
 #: This session's folder of executed notebooks (set in :func:`pytest_configure`).
@@ -72,19 +72,64 @@ def _lock(path):
     return handle
 
 
+#: The cells the session's execution puts around a notebook so that the figure check
+#: (``frictionlib.figures``, tests/test_figures.py) sees every inline figure of the same run;
+#: they are taken out again before anything else reads the executed copy.
+_CHECK_FIRST = "%load_ext frictionlib.figures"
+_CHECK_LAST = "import frictionlib.figures as _figure_check\nprint(_figure_check.recorded_json())"
+
+
+def _with_figure_check(target):
+    import nbformat
+
+    nb = nbformat.read(str(target), as_version=4)
+    nb.cells.insert(0, nbformat.v4.new_code_cell(_CHECK_FIRST))
+    nb.cells.append(nbformat.v4.new_code_cell(_CHECK_LAST))
+    nbformat.write(nb, str(target))
+
+
+def _take_out_figure_check(nb):
+    """The figure check's records (None if the notebook stopped early); its cells removed."""
+    last = nb.cells[-1] if nb.cells and nb.cells[-1].source == _CHECK_LAST else None
+    out = "" if last is None else "".join(o.get("text", "") for o in last.get("outputs", ())
+                                          if o.get("name") == "stdout")
+    nb.cells = [c for c in nb.cells if c.source not in (_CHECK_FIRST, _CHECK_LAST)]
+    if not out.strip():
+        return None
+    # the extension names a cell by its source; a reader finds it by its number (0-based)
+    cell_of = {c.source: i for i, c in enumerate(nb.cells) if c.cell_type == "code"}
+    shown = json.loads(out.strip().splitlines()[-1])
+    for record in shown:
+        record["cell"] = cell_of.get(record["cell"], "?")
+    return shown
+
+
 def _run_copy(source, timeout, kernel):
-    """Execute a copy of ``source`` in :data:`EXECUTED` with nbmake; save it and its error."""
+    """Execute a copy of ``source`` in :data:`EXECUTED` with nbmake, the figure check on; save
+    it, its error and the figure check's records."""
     target = EXECUTED / source.name
     shutil.copy2(source, target)
+    _with_figure_check(target)
     with frictionlib_docs.kernel_environment():
         result = _ORIGINAL_EXECUTE(nb_run.NotebookRun(target, timeout, kernel=kernel))
     import nbformat
 
+    shown = _take_out_figure_check(result.nb)
     nbformat.write(result.nb, target)
+    (EXECUTED / f"{source.stem}.figures.json").write_text(json.dumps(shown), encoding="utf-8")
     error = None if result.error is None else {
         "summary": result.error.summary, "trace": result.error.trace,
-        "failing_cell_index": result.error.failing_cell_index}
+        # counted without the figure check's first cell
+        "failing_cell_index": max(0, result.error.failing_cell_index - 1)}
     (EXECUTED / f"{source.stem}.error.json").write_text(json.dumps(error), encoding="utf-8")
+
+
+def figure_check_records(source, timeout=DEFAULT_TIMEOUT, kernel=None):
+    """What the figure check found in this session's execution of notebook ``source``: one
+    record per inline figure, or None if the notebook did not run to its end."""
+    source = Path(source).resolve()
+    executed_notebook(source, timeout, kernel)
+    return json.loads((EXECUTED / f"{source.stem}.figures.json").read_text(encoding="utf-8"))
 
 
 def executed_notebook(source, timeout=DEFAULT_TIMEOUT, kernel=None):
@@ -119,6 +164,19 @@ if nb_run is not None:
     _ORIGINAL_EXECUTE = nb_run.NotebookRun.execute
     if getattr(_ORIGINAL_EXECUTE, "__name__", "") != "_execute_copy":
         nb_run.NotebookRun.execute = _execute_copy
+
+
+@pytest.fixture(scope="session")
+def figure_checks(request):
+    """``figure_checks(path)`` → :func:`figure_check_records` of notebook ``path`` (this
+    session's one execution); skips without nbmake."""
+    def get(path):
+        if nb_run is None:
+            pytest.skip("needs nbmake")
+        opt = request.config.getoption
+        timeout = opt("nbmake_timeout", default=None) or DEFAULT_TIMEOUT
+        return figure_check_records(path, timeout, opt("nbmake_kernel", default=None))
+    return get
 
 
 @pytest.fixture(scope="session")

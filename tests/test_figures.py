@@ -11,7 +11,6 @@ the panels, whose figure is not cropped to fit) text cut off at the edge.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -174,40 +173,14 @@ def test_every_panel_figure_is_readable(name, built_panel):
     assert not found, f"{name}:\n" + "\n".join(found)
 
 
-def _run_with_the_check(path, tmp_path):
-    """Execute a copy of the notebook with the check loaded; what it found per figure."""
-    import nbformat
-    from nbclient import NotebookClient
-
-    nb = nbformat.read(str(path), as_version=4)
-    nb.cells.insert(0, nbformat.v4.new_code_cell("%load_ext frictionlib.figures"))
-    nb.cells.append(nbformat.v4.new_code_cell(
-        "import frictionlib.figures as _figure_check\nprint(_figure_check.recorded_json())"))
-    env = dict(os.environ)
-    env.pop("MPLBACKEND", None)   # the inline backend shows (and so checks) the figures
-    old = os.environ.copy()
-    os.environ.clear()
-    os.environ.update(env)
-    try:
-        NotebookClient(nb, timeout=300, kernel_name="python3",
-                       resources={"metadata": {"path": str(path.parent)}}).execute()
-    finally:
-        os.environ.clear()
-        os.environ.update(old)
-    out = "".join(o.get("text", "") for o in nb.cells[-1].outputs if o.get("name") == "stdout")
-    # the extension names the cell by its source; a reader finds it by its number (0-based,
-    # without the cell put first here)
-    cell_of = {c.source: i - 1 for i, c in enumerate(nb.cells) if c.cell_type == "code"}
-    shown = json.loads(out.strip().splitlines()[-1])
-    for record in shown:
-        record["cell"] = cell_of.get(record["cell"], "?")
-    return shown
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_every_notebook_figure_is_readable(path, tmp_path):
-    shown = _run_with_the_check(path, tmp_path)
+def test_every_notebook_figure_is_readable(path, figure_checks):
+    # the session's one execution of the notebook, with the check loaded in its kernel
+    # (tests/conftest.py puts `%load_ext frictionlib.figures` first and takes it out again)
+    shown = figure_checks(path)
+    if shown is None:
+        pytest.fail(f"{path.name} did not run to its end (its nbmake test says why)")
     found = [f"cell {r['cell']} {r['figure']!r}: {p['where']}: {p['kind']} — {p['detail']}"
              for r in shown for p in r["problems"]]
     assert not found, f"{path.name}: {len(found)} problem(s)\n" + "\n".join(found)
