@@ -511,9 +511,10 @@ def _builder_inited(app):
     work = Path(app.doctreedir)
     # myst-nb puts its executed notebooks beside the output folder (``<out>/../
     # jupyter_execute``); nothing executes here, but it writes the outputs' images there
-    config = app.env.mystnb_config
-    app.env.mystnb_config = config.copy(output_folder=str(work / "jupyter_execute"),
-                                        execution_cache_path=str(work / "jupyter_cache"))
+    config = getattr(app.env, "mystnb_config", None)   # None: a build without myst-nb
+    if config is not None:                             # (the course's API-page build)
+        app.env.mystnb_config = config.copy(output_folder=str(work / "jupyter_execute"),
+                                            execution_cache_path=str(work / "jupyter_cache"))
     generated = work / "generated"
     write_api_pages(generated / "api")
     _add_generated_documents(app, generated)

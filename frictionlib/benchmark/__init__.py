@@ -26,7 +26,7 @@ feed-forward m ẍ_d with its model's mass: the PD and the PID through their
 the comparison is about friction.
 
 1. Models as a practitioner gets them (:func:`identify_condition`)
------------------------------------------------------------------
+------------------------------------------------------------------
 Before any control, the identification experiment of :data:`RECORD_DESIGN` is run open loop on
 the evaluation rig — break-away ramps both ways, steady glides of both signs, slow voltage
 reversals — through the same 45.4 µm encoder and 8-bit DAC at :data:`IDENTIFICATION_RATE`, and

@@ -88,9 +88,13 @@ def identification_table(result: BenchmarkResult, condition: str = "none") -> pd
     for _, p in params.iterrows():
         has_interval = p.verdict not in ("fixed",) and np.isfinite([p.lower, p.upper]).all() \
             and not str(p.verdict).startswith("not identifiable")
-        inside = text.yes_no(bool(p.lower <= p.truth <= p.upper)) if has_interval else text.DASH
-        rows.append({"parameter": p.label, "truth": f"{p.truth:.4g}",
-                     "estimate": f"{p.estimate:.4g}",
+        # a parameter the plant has no truth for (the fitted input delay of a rig without one
+        # stated) reads "—", never "nan"
+        known = not text.is_missing(p.truth)
+        inside = (text.yes_no(bool(p.lower <= p.truth <= p.upper)) if has_interval and known
+                  else text.DASH)
+        rows.append({"parameter": p.label, "truth": text.fmt_number(p.truth, ".4g"),
+                     "estimate": text.fmt_number(p.estimate, ".4g"),
                      "95 % interval": (f"[{p.lower:.4g}, {p.upper:.4g}]" if has_interval
                                        else text.DASH),
                      "truth inside": inside,
