@@ -440,8 +440,12 @@ def _measure(page, cell_index, facts):
         outcome = _wait_settled(page, cell_index, t0, FIGURE_UPDATE)
         value = after()
         events = _events_since(page, t0)
-        changes.append(dict(_one_change(events, cell_index, facts["follows"]),
-                            value_before=before, value_after=value, outcome=outcome))
+        change = _one_change(events, cell_index, facts["follows"])
+        if outcome == "unchanged" and facts["follows"] and change["figures"] and value != before:
+            # a panel that follows the drag drew the final value before the release (under
+            # load the last drag frame is the release's): the move reached the figure
+            outcome = "figure"
+        changes.append(dict(change, value_before=before, value_after=value, outcome=outcome))
         if outcome == "timeout":   # what the page saw, for the report
             changes[-1]["trace"] = dict(input=events["input"][-6:],
                                         images=events["images"][-6:],
