@@ -611,6 +611,14 @@ def _process_docstring(app, what, name, obj, options, lines):
     plain_text_docstring(lines)
 
 
+def _skip_kernel_declaration(app, what, name, obj, skip, options):
+    """Leave out a class's ``kernel`` declaration (a ``ControllerKernel`` and its kin: plumbing
+    for the compiled engine, docs/architecture.md; autodoc would print its repr)."""
+    if name == "kernel" and type(obj).__name__.endswith("Kernel"):
+        return True
+    return None
+
+
 def setup(app):
     """Sphinx extension entry point: the generated pages, the notebooks, MathJax, docstrings."""
     # After myst-nb's own builder-inited (priority 500), which sets its folders.
@@ -618,6 +626,7 @@ def setup(app):
     app.connect("source-read", _notebook_source)
     app.connect("build-finished", _copy_mathjax)
     app.connect("autodoc-process-signature", _clean_signature)
+    app.connect("autodoc-skip-member", _skip_kernel_declaration)
     # After napoleon (priority 500) has turned the numpydoc sections into fields.
     app.connect("autodoc-process-docstring", _process_docstring, priority=600)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

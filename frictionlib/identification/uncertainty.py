@@ -5,7 +5,7 @@ From the Jacobian J of the stacked residuals r at the optimum:
 - :func:`covariance` — the **nominal** Gauss–Newton covariance ``s² (JᵀJ)⁻¹`` (white
   residuals) and two sandwiches ``(JᵀJ)⁻¹ Ω (JᵀJ)⁻¹`` for correlated residuals, with the
   score covariance Ω by Newey–West out to each record's correlation length
-  (:func:`correlation_length`) and by batch means over :data:`SCORE_BATCHES` stretches
+  (the package's ``correlation_length``) and by batch means over :data:`SCORE_BATCHES` stretches
   (:func:`score_meats`);
 - the **robust** covariance: per parameter the larger of the sandwich and the bootstrap of
   re-fits (:mod:`~frictionlib.identification.bootstrap`);
@@ -40,7 +40,7 @@ from .glides import DirectionalSteadyStateFit, SteadyStateFit
 from .parameters import PARAMETER_INFO, Coordinate, base_name, parameter_label
 
 __all__ = ["IDENTIFIED_REL_SE", "WEAK_REL_SE", "GLIDE_CONSISTENCY_Z", "VERDICTS", "Z95",
-           "ROBUST_WEIGHT", "ROBUST_LOSS", "SCORE_BATCHES", "MISFIT_RATIO", "correlation_length",
+           "ROBUST_WEIGHT", "ROBUST_LOSS", "SCORE_BATCHES", "MISFIT_RATIO",
            "score_meats", "Covariance", "covariance", "parameter_rows", "excitation_verdicts",
            "check_against_glides", "Misfit"]
 
@@ -101,7 +101,7 @@ def score_meats(J: np.ndarray, r: np.ndarray,
     """Two estimates of the covariance of the score Σ_t J_t r_t, summed over records.
 
     - Newey–West: the Bartlett-weighted autocovariance of the scores out to the
-      record's residual correlation length (:func:`correlation_length`);
+      record's residual correlation length (the package's ``correlation_length``);
     - batch means: the scores summed over :data:`SCORE_BATCHES` contiguous
       batches, ``B/(B − 1) Σ_b s_b s_bᵀ`` — it also sees weak correlation
       that lasts long (quantisation error while the position creeps), which an

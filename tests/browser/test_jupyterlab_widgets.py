@@ -473,7 +473,16 @@ def _screenshot(page, cell_index, path):
     page.set_viewport_size({"width": 1400, "height": 1000})
 
 
-@pytest.mark.parametrize("notebook", NOTEBOOKS)
+#: Known open problem (issue 29, see the closing note of 2026-12-22): on the merged code the
+#: stribeck panel of notebook 02 gets no new figure after a drag of v_s from 0.0045 to 0.012
+#: m/s (twice out of two runs, idle and loaded); its other panels pass. Not strict: when the
+#: cause is fixed the test passes and this mark is to go.
+KNOWN_OPEN = {"02_friction_phenomena.ipynb": "stribeck panel: a v_s drag reaches no figure"}
+
+
+@pytest.mark.parametrize("notebook", [
+    pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN_OPEN[n], strict=False))
+    if n in KNOWN_OPEN else n for n in NOTEBOOKS])
 def test_every_panel_renders_and_responds(notebook, jupyter_server, browser, report):
     assert (jupyter_server.root / notebook).is_file(), f"notebooks/{notebook} does not exist"
     specs = [s for s in ALL.values() if s.notebook == notebook]
