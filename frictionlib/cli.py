@@ -147,9 +147,9 @@ def build_parser():
         "machine, at a 1-minute load average of up to {cli.load}: wall times include waiting "
         "for a core):"), columns) + "\n" + "\n".join(
         textwrap.fill(cmd.summary, columns, initial_indent=f"  {name:<{width}}  ",
-                      subsequent_indent=indent)
+                      subsequent_indent=indent, break_on_hyphens=False)
         + "\n" + textwrap.fill(f"({cmd.runtime})", columns, initial_indent=indent,
-                               subsequent_indent=indent)
+                               subsequent_indent=indent, break_on_hyphens=False)
         for name, cmd in COMMANDS.items())
     parser = argparse.ArgumentParser(
         prog="python -m frictionlib", description=textwrap.fill(
