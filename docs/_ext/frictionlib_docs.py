@@ -612,9 +612,12 @@ def _process_docstring(app, what, name, obj, options, lines):
 
 
 def _skip_kernel_declaration(app, what, name, obj, skip, options):
-    """Leave out a class's ``kernel`` declaration (a ``ControllerKernel`` and its kin: plumbing
-    for the compiled engine, docs/architecture.md; autodoc would print its repr)."""
-    if name == "kernel" and type(obj).__name__.endswith("Kernel"):
+    """Leave out a class's ``kernel``/``kernels`` declaration (``ControllerKernel``,
+    ``PlantKernel``: plumbing for the compiled engine, docs/architecture.md; autodoc would
+    print its repr)."""
+    values = obj if isinstance(obj, tuple) else (obj,)
+    if name in ("kernel", "kernels") and values and \
+            all(type(v).__name__.endswith("Kernel") for v in values):
         return True
     return None
 
