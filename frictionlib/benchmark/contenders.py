@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from .. import thesis
 from ..controllers import (
@@ -26,8 +26,12 @@ from ..params import (
 )
 from ._common import _choice
 
-if TYPE_CHECKING:
-    from .config import BenchmarkConfig
+
+class _WithContenders(Protocol):
+    """What :func:`class_members` reads of a configuration (a :class:`BenchmarkConfig`; typed
+    by its one field, so that this module, below ``config``, does not import it)."""
+
+    contenders: tuple
 
 # -- what a contender knows, and the contenders ------------------------------------------------
 
@@ -224,7 +228,7 @@ def contender_classes(keys: Sequence[str] | None = None) -> dict[str, tuple[str,
     return {c: tuple(k) for c, k in out.items()}
 
 
-def class_members(config: BenchmarkConfig, name: str) -> tuple[str, ...]:
+def class_members(config: _WithContenders, name: str) -> tuple[str, ...]:
     """The contenders a name stands for in ``config``: a contender key, or a class's members."""
     if name in CONTENDERS and name in config.contenders:
         return (name,)
