@@ -284,6 +284,12 @@ _REFERENCE = re.compile(
 _NOT_UNITS = frozenset({"in", "of", "to", "and", "or", "for", "at", "is", "the", "per", "with",
                         "a", "an", "on", "by", "as", "if", "it", "so", "be", "are", "was",
                         "than", "from", "into", "then", "when", "s.", "x"})
+#: Nouns a number counts (a delay of "1.28 sample periods" is a count of samples, not a
+#: dimensionless answer such as a ratio of forces): units however long they are.
+_COUNT_UNITS = frozenset({"sample", "samples", "period", "periods", "cycle", "cycles", "step",
+                          "steps", "count", "counts", "bit", "bits", "iteration", "iterations",
+                          "evaluation", "evaluations", "draw", "draws", "seed", "seeds",
+                          "point", "points", "run", "runs", "trial", "trials"})
 # Dates, clock times, exercise ids ("09.3": a leading zero is never a value) and the format
 # specifications of code.
 _MASKED = re.compile(r"\b\d{4}-\d\d-\d\d(?:[T ]\d\d:\d\d(?::\d\d)?)?|\b\d\d:\d\d(?::\d\d)?\b"
@@ -468,6 +474,8 @@ def _unit_after(text, end):
     # A following word is a unit only when it is short or has a unit's marks.
     if unit.lower() in _NOT_UNITS:
         return ""
+    if unit.lower() in _COUNT_UNITS:
+        return unit
     return unit if (len(unit) <= 4 or re.search(r"[/·()^%µμ]", unit)) else ""
 
 
@@ -508,6 +516,13 @@ def find_answers(texts: Any, solutions: dict | None = None) -> list[AnswerHit]:
     >>> text = "### 123.4 A heading\\nk = 123.4 N/m; 500 Hz; 123.9; id ab123.4; §123.4, fig. 123.4"
     >>> [(h.exercise, h.text) for h in find_answers([("a.md", text)], sol)]
     [('99.1', '123.4 N/m')]
+
+    A count is not a ratio: ``1.28 sample periods`` does not state exercise 05.3's
+    dimensionless 1.28.
+
+    >>> ratio = {"05": {"05.3": 1.281}}
+    >>> [h.text for h in find_answers([("b.md", "late by 1.28 sample periods; 1.28")], ratio)]
+    ['1.28']
     """
     solutions = load_solutions() if solutions is None else solutions
     answers = _answers(solutions)
