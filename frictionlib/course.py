@@ -1020,7 +1020,8 @@ def _cost_sentences(shipped):
 
 
 def review_leaks(folder: str | os.PathLike, solutions: dict | None = None,
-                 execute: bool = False, timeout: float = 600.0) -> list[AnswerHit]:
+                 execute: bool = False, timeout: float = 600.0,
+                 executed: str | os.PathLike | None = None) -> list[AnswerHit]:
     """Reference answers a student can read: the hand-out's review, and the leak test's.
 
     Searches (:func:`find_answers`) the hand-out's files — its README, requirements and
@@ -1040,10 +1041,20 @@ def review_leaks(folder: str | os.PathLike, solutions: dict | None = None,
         Also run every notebook and read its outputs (minutes).
     timeout : float
         Seconds per cell when executing.
+    executed : path, optional
+        A folder holding every notebook of the hand-out already executed top to bottom
+        (same file names, same cell sources: a test suite's own run of them). Their outputs
+        are read instead of running the notebooks again; implies ``execute``.
 
     Returns
     -------
     list of AnswerHit
+
+    Raises
+    ------
+    ValueError
+        When ``executed`` lacks one of the hand-out's notebooks, or holds it with other cell
+        sources (its outputs would not be what the hand-out prints).
 
     Examples
     --------
@@ -1055,13 +1066,33 @@ def review_leaks(folder: str | os.PathLike, solutions: dict | None = None,
     folder = Path(folder)
     texts: list[tuple[str, str] | Passage] = (list(file_texts(folder, archives=False))
                                               + list(docstring_texts()))
-    if execute:
+    if execute or executed is not None:
         for path in sorted((folder / "notebooks").glob("*.ipynb")):
-            with tempfile.TemporaryDirectory() as scratch:
-                nb = executed_notebook(path, timeout=timeout, cwd=scratch)
+            if executed is not None:
+                nb = _executed_copy_of(path, Path(executed))
+            else:
+                with tempfile.TemporaryDirectory() as scratch:
+                    nb = executed_notebook(path, timeout=timeout, cwd=scratch)
             texts += [Passage(f"{p.where} (executed)", *p[1:])
                       for p in notebook_texts(nb, f"notebooks/{path.name}")]
     return find_answers(texts, solutions)
+
+
+def _executed_copy_of(path: Path, executed: Path) -> Any:
+    """The executed copy of hand-out notebook ``path`` in folder ``executed``, checked to run
+    the same cells (ValueError otherwise)."""
+    import nbformat
+
+    copy_path = executed / path.name
+    if not copy_path.is_file():
+        raise ValueError(f"no executed copy of {path.name} in {executed}: every notebook of "
+                         "the hand-out must have been run there")
+    copy = nbformat.read(copy_path, as_version=4)
+    if [c.source for c in copy.cells] != [c.source for c in
+                                          nbformat.read(path, as_version=4).cells]:
+        raise ValueError(f"{copy_path} was executed from other cells than the hand-out's "
+                         f"{path.name}: its outputs are not what the hand-out prints")
+    return copy
 
 
 def _write_notebooks(notebooks, out):

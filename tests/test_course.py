@@ -102,6 +102,20 @@ def test_the_leak_search_has_no_false_positive_from_headings_or_references():
     assert [h.exercise for h in course.find_answers(said, _solution_values())] == ["09.3"]
 
 
+def test_reading_executed_copies_checks_they_ran_the_hand_outs_cells(handout, tmp_path):
+    # An executed copy of other cells would print other things: refused, as is a missing one.
+    first = handout.notebooks[0]
+    with pytest.raises(ValueError, match="no executed copy"):
+        course.review_leaks(handout.folder, _solution_values(), executed=tmp_path)
+    for path in handout.notebooks:
+        shutil.copy(path, tmp_path / path.name)
+    nb = nbformat.read(tmp_path / first.name, as_version=4)
+    nb.cells[0].source += "\n"
+    nbformat.write(nb, tmp_path / first.name)
+    with pytest.raises(ValueError, match="other cells"):
+        course.review_leaks(handout.folder, _solution_values(), executed=tmp_path)
+
+
 @pytest.fixture(scope="module")
 def api_pages(tmp_path_factory):
     """The book's API pages, built as the book builds them (docs/_ext/frictionlib_docs'
@@ -128,10 +142,15 @@ def api_pages(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_no_reference_answer_in_what_a_student_can_read(handout, api_pages):
+def test_no_reference_answer_in_what_a_student_can_read(handout, api_pages, executed_notebooks):
     """Every notebook of the hand-out executed (its outputs and widgets), its text and
-    README, every docstring of the library and the built API pages: no reference answer."""
-    hits = course.review_leaks(handout.folder, _solution_values(), execute=True)
+    README, every docstring of the library and the built API pages: no reference answer.
+
+    The outputs are this session's one execution of each notebook (tests/conftest.py):
+    the hand-out's notebooks have the same cells (test_handout_has_every_notebook_...; and
+    review_leaks checks it) and run on the same library, so they print the same."""
+    hits = course.review_leaks(handout.folder, _solution_values(),
+                               executed=executed_notebooks())
     pages = [course.Passage(f"API page {w}", t) for w, t in course.page_texts(api_pages)]
     assert len(pages) > 20  # every module has its page
     hits += course.find_answers(pages, _solution_values())
