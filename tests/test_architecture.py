@@ -43,7 +43,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.panels.servo",
     "frictionlib.panels.start",
     "frictionlib.sensing",
-    "frictionlib.simulation.contract",
     "frictionlib.simulation.inputs",
     "frictionlib.simulation.kernel",
     "frictionlib.simulation.kinds",

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -53,7 +54,9 @@ class SimulationError(RuntimeError):
         Index in a batch (:func:`simulate_batch`).
     """
 
-    def __init__(self, message, t=None, state=None, u_cmd=None, scenario=None, controller=None):
+    def __init__(self, message: str, t: float | None = None,
+                 state: tuple[float, float, float] | None = None, u_cmd: float | None = None,
+                 scenario: int | None = None, controller: str | None = None) -> None:
         super().__init__(message)
         self.t, self.state, self.u_cmd, self.scenario = t, state, u_cmd, scenario
         #: The controller as the message names it (a string), if it was the culprit.
@@ -73,8 +76,9 @@ class ControllerError(SimulationError, TypeError):
     the time, the state and the value returned (attribute ``value``).
     """
 
-    def __init__(self, message, t=None, state=None, value=None, scenario=None,
-                 controller=None):
+    def __init__(self, message: str, t: float | None = None,
+                 state: tuple[float, float, float] | None = None, value: object = None,
+                 scenario: int | None = None, controller: str | None = None) -> None:
         super().__init__(message, t, state, None, scenario, controller)
         self.value = value
 
@@ -100,7 +104,7 @@ class SimulationInterrupted(KeyboardInterrupt):
         run = sys.last_value.partial
     """
 
-    def __init__(self, message, partial=None):
+    def __init__(self, message: str, partial: object = None) -> None:
         super().__init__(message)
         self.partial = partial
 
@@ -127,9 +131,9 @@ class SimulationResult:
     """
 
     data: pd.DataFrame
-    settings: dict = field(default_factory=dict)
+    settings: dict[str, Any] = field(default_factory=dict)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         s = self.settings
         stopped = ", interrupted" if s.get("interrupted") else ""
         return (f"SimulationResult({len(self.data)} samples, {s.get('duration')} s at "
@@ -150,7 +154,18 @@ INSTALL_HINT = ("install numba for the compiled engine (pip install 'frictionlib
                 "pip install numba)")
 
 
-def check_run_args(duration, sample_rate, owner="simulate"):
+def check_run_args(duration: float, sample_rate: float,
+                   owner: str = "simulate") -> tuple[float, float, int]:
+    """``(duration [s], sample_rate [Hz], n)``: both checked > 0, n = round(duration·rate) ≥ 1.
+
+    Raises ``ValueError`` naming ``owner`` when a value is not a positive number or the run
+    holds no sample.
+
+    Examples
+    --------
+    >>> check_run_args(0.5, 1000)
+    (0.5, 1000.0, 500)
+    """
     duration = validate_number(owner, "duration", duration, low=0, low_open=True,
                                allowed="duration must be > 0 s")
     sample_rate = validate_number(owner, "sample_rate", sample_rate, low=0, low_open=True,
