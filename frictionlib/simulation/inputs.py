@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
+import numpy.typing as npt
 
 from ..kernelspec import ControllerKernel
 from ..params import validate_number
+from ..references import RefSample
 
 __all__ = ["OpenLoop", "ConstantForce"]
 
@@ -21,19 +25,19 @@ class OpenLoop:
     #: The compiled engine plays :meth:`played` instead of calling a law.
     kernel = ControllerKernel("open_loop", None, plays=True)
 
-    def __init__(self, voltage):
+    def __init__(self, voltage: Callable[[float], float]) -> None:
         if not callable(voltage):
             raise ValueError(f"OpenLoop: voltage {voltage!r} must be a callable u(t) in V")
         self.voltage = voltage
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Nothing to reset: the input depends on time only."""
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """u(t) [V]."""
         return float(self.voltage(t))
 
-    def played(self, times):
+    def played(self, times: npt.NDArray[np.float64] | Sequence[float]) -> npt.NDArray[np.float64]:
         """u(t) [V] at each of ``times`` [s]: the calls :meth:`update` makes, made before the
         run (the compiled engine plays them).
 
@@ -73,15 +77,15 @@ class ConstantForce:
     -0.5
     """
 
-    def __init__(self, force):
+    def __init__(self, force: float) -> None:
         self.force = validate_number("ConstantForce", "force", force,
                                      allowed="a finite force in N")
 
-    def __call__(self, t, x, v):
+    def __call__(self, t: float, x: float, v: float) -> float:
         """The force [N], whatever t [s], x [m] and v [m/s]."""
         return self.force
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"ConstantForce({self.force!r})"
 
 

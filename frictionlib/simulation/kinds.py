@@ -15,6 +15,8 @@ every run, whether the kernel contains the run's pieces (:func:`kernel_blockers`
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from ..controllers import (
     ADRC,
     COAL,
@@ -93,22 +95,24 @@ PLANT_KERNELS = _declared(PLANTS, "kernels", PlantKernel)
 ESTIMATOR_KERNELS = _declared(ESTIMATORS, "kernel", EstimatorKernel)
 
 
-def controller_code(kernel):
+def controller_code(kernel: ControllerKernel) -> int:
     """The kind code of a controller's kernel (its position in :data:`CONTROLLER_KERNELS`)."""
     return CONTROLLER_KERNELS.index(kernel)
 
 
-def plant_code(kernel):
+def plant_code(kernel: PlantKernel) -> int:
     """The kind code of a plant's kernel (its position in :data:`PLANT_KERNELS`)."""
     return PLANT_KERNELS.index(kernel)
 
 
-def estimator_code(kernel):
+def estimator_code(kernel: EstimatorKernel) -> int:
     """The kind code of an estimator's kernel (its position in :data:`ESTIMATOR_KERNELS`)."""
     return ESTIMATOR_KERNELS.index(kernel)
 
 
-def kernel_blockers(controller, cart, plant_friction, external_force=None, plant=None):
+def kernel_blockers(controller: object, cart: Cart, plant_friction: object,
+                    external_force: Callable[[float, float, float], float] | None = None,
+                    plant: object | None = None) -> list[str]:
     """Why the compiled kernel cannot run these pieces (an empty list if it can).
 
     Examples
