@@ -45,7 +45,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.sensing",
     "frictionlib.simulation.kernel",
     "frictionlib.simulation.loop",
-    "frictionlib.simulation.memory",
     "frictionlib.simulation.prepare",
     "frictionlib.simulation.run",
     "frictionlib.simulation.streaming",

@@ -20,6 +20,7 @@ import numbers
 import os
 import pathlib
 import shutil
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from ..params import validate_number
@@ -119,7 +120,7 @@ def _address_space_available():
     return max(int(soft) - mapped, 0)
 
 
-def available_memory():
+def available_memory() -> int | None:
     """Bytes of memory that new allocations can take now, or None if the system does not say.
 
     Linux: ``MemAvailable`` of ``/proc/meminfo`` (what can be allocated without
@@ -153,7 +154,7 @@ def available_memory():
     return found
 
 
-def memory_limit(max_record_bytes=None):
+def memory_limit(max_record_bytes: float | None = None) -> tuple[int, str]:
     """The memory one call may take [bytes], and a sentence saying where that figure comes from.
 
     In order: ``max_record_bytes`` if given; else the environment variable
@@ -217,7 +218,7 @@ class RecordSize:
     bytes: int
     disk_bytes: int = 0
 
-    def __str__(self):
+    def __str__(self) -> str:
         runs = "" if self.scenarios == 1 else f" in each of {self.scenarios} scenarios"
         kept = ("every one recorded" if self.record_every == 1 else
                 f"{self.records:,} recorded (one in {self.record_every})")
@@ -258,8 +259,9 @@ def _bytes(samples, records, scenarios, record_every, engine, stream, z_size):
     return int(total)
 
 
-def estimate_record_bytes(duration, sample_rate, *, record_every=1, scenarios=1,
-                          engine="auto", stream=False, z_size=1):
+def estimate_record_bytes(duration: float, sample_rate: float, *, record_every: int = 1,
+                          scenarios: int = 1, engine: str = "auto", stream: bool = False,
+                          z_size: int = 1) -> RecordSize:
     """How much memory a run will take, before it starts.
 
     The estimate bounds the growth of the process's peak memory during the
@@ -330,8 +332,11 @@ def _fitting_record_every(samples, scenarios, engine, limit, z_size):
     return lo
 
 
-def check_record_size(duration, sample_rate, *, record_every=1, scenarios=1, engine="auto",
-                      stream_to=None, max_record_bytes=None, owner="simulate", z_size=1):
+def check_record_size(duration: float, sample_rate: float, *, record_every: int = 1,
+                      scenarios: int = 1, engine: str = "auto",
+                      stream_to: str | os.PathLike[str] | None = None,
+                      max_record_bytes: float | None = None, owner: str = "simulate",
+                      z_size: int = 1) -> RecordSize:
     """Refuse, before any work, a call whose record would not fit in memory (or on disk).
 
     :func:`simulate`, :func:`simulate_batch` and :func:`frictionlib.maps.gain_map`
@@ -422,7 +427,7 @@ def check_record_size(duration, sample_rate, *, record_every=1, scenarios=1, eng
                      + "; ".join(ways) + ".")
 
 
-def segments(n, length, align):
+def segments(n: int, length: int, align: int) -> Iterator[tuple[int, int, int, int]]:
     """(B, K0, K1, E) per segment: samples K0 ≤ k < K1 of n, on arrays of samples B ≤ k < E.
 
     B is a multiple of ``align`` (divisible by record_every and the velocity
