@@ -8,11 +8,17 @@ N control cycles, its first-order low-pass filter (ERRATA E4), and the DAC with
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, MutableSequence, Sequence
+from typing import Literal, TypeAlias, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from .kernelspec import EstimatorKernel, shared
 from .params import Cart, Rig, Sensing, validate_number
+
+#: A float array (what the functions below give for an array input).
+FloatArray: TypeAlias = npt.NDArray[np.float64]
 
 __all__ = ["encoder_count", "quantise_position", "counts_to_metres", "dac_levels", "dac",
            "apply_dac", "saturate", "VelocityEstimator", "filter_gain", "filter_pole",
@@ -25,7 +31,7 @@ __all__ = ["encoder_count", "quantise_position", "counts_to_metres", "dac_levels
 
 
 @shared
-def encoder_position(x, res, inv_res, phase):
+def encoder_position(x: float, res: float, inv_res: float, phase: float) -> float:
     """The measured position floor(x/res + phase)·res [m] of a position x [m] (res [m]).
 
     The loop's hot path (both engines): ``inv_res`` = 1/res is passed in.
@@ -40,7 +46,7 @@ def encoder_position(x, res, inv_res, phase):
 
 
 @shared
-def clip_voltage(u, u_max):
+def clip_voltage(u: float, u_max: float) -> float:
     """u [V] clipped to ±u_max [V] (a finite float; :func:`saturate` for arrays).
 
     Examples
@@ -53,7 +59,7 @@ def clip_voltage(u, u_max):
 
 
 @shared
-def dac_output(u, step, inv_step, lo, hi):
+def dac_output(u: float, step: float, inv_step: float, lo: float, hi: float) -> float:
     """The DAC's output [V] for a request u [V]: the code floor(u/step + ½) clamped to [lo, hi].
 
     Clamping the code is the same as saturating u first: the code is monotone in u, and
@@ -75,7 +81,12 @@ def dac_output(u, step, inv_step, lo, hi):
     return math.floor(level) * step
 
 
-def encoder_count(x, resolution, phase=0.0):
+@overload
+def encoder_count(x: float, resolution: float, phase: float = 0.0) -> float: ...
+@overload
+def encoder_count(x: FloatArray, resolution: float, phase: float = 0.0) -> FloatArray: ...
+def encoder_count(x: float | FloatArray, resolution: float,
+                  phase: float = 0.0) -> float | FloatArray:
     """Encoder count ``floor(x/resolution + phase)`` (integer-valued float or array).
 
     Parameters
@@ -99,7 +110,11 @@ def encoder_count(x, resolution, phase=0.0):
     return float(math.floor(x / resolution + phase))
 
 
-def quantise_position(x, sensing):
+@overload
+def quantise_position(x: float, sensing: Sensing) -> float: ...
+@overload
+def quantise_position(x: FloatArray, sensing: Sensing) -> FloatArray: ...
+def quantise_position(x: float | FloatArray, sensing: Sensing) -> float | FloatArray:
     """Measured position ``count · resolution`` [m] (exact if the encoder is ideal).
 
     Examples
@@ -115,7 +130,7 @@ def quantise_position(x, sensing):
     return encoder_count(x, res, sensing.encoder_phase) * res
 
 
-def counts_to_metres(counts, sensing=None):
+def counts_to_metres(counts: npt.ArrayLike, sensing: Sensing | None = None) -> FloatArray:
     """Encoder counts to cart position [m]: ``counts · 2π r / counts_per_rev``.
 
     Parameters
@@ -142,7 +157,11 @@ def counts_to_metres(counts, sensing=None):
     return np.asarray(counts, dtype=float) * sensing.resolution
 
 
-def saturate(u, u_max):
+@overload
+def saturate(u: float, u_max: float) -> float: ...
+@overload
+def saturate(u: FloatArray, u_max: float) -> FloatArray: ...
+def saturate(u: float | FloatArray, u_max: float) -> float | FloatArray:
     """Clip a voltage to ±u_max [V].
 
     Examples
@@ -155,7 +174,7 @@ def saturate(u, u_max):
     return clip_voltage(u, u_max)
 
 
-def dac_levels(u_max, bits):
+def dac_levels(u_max: float, bits: int) -> FloatArray:
     """The 2^bits output levels of a mid-tread DAC over ±u_max [V].
 
     Codes run from −2^(bits−1) to 2^(bits−1) − 1 with step 2 u_max / 2^bits, so
@@ -172,7 +191,17 @@ def dac_levels(u_max, bits):
     return np.arange(-(2 ** (bits - 1)), 2 ** (bits - 1)) * step
 
 
-def dac(u_max, bits, batch=False):
+@overload
+def dac(u_max: float, bits: int,
+        batch: Literal[False] = False) -> Callable[[float], float]: ...
+@overload
+def dac(u_max: float, bits: int,
+        batch: Literal[True]) -> Callable[[FloatArray], FloatArray]: ...
+@overload
+def dac(u_max: float, bits: int,
+        batch: bool) -> Callable[[float], float] | Callable[[FloatArray], FloatArray]: ...
+def dac(u_max: float, bits: int,
+        batch: bool = False) -> Callable[[float], float] | Callable[[FloatArray], FloatArray]:
     """The DAC as a function ``u ↦ output`` [V] with its constants bound (the loop's hot path).
 
     Saturates to ±u_max, then rounds to the nearest of the 2^bits levels of
@@ -191,15 +220,20 @@ def dac(u_max, bits, batch=False):
     lo, hi = -(2 ** (bits - 1)), 2 ** (bits - 1) - 1
     inv_step = 1.0 / step
     if batch:
-        def convert(u):
+        def convert_array(u: FloatArray) -> FloatArray:
             return np.clip(np.floor(u * inv_step + 0.5), lo, hi) * step
-    else:
-        def convert(u):
-            return dac_output(u, step, inv_step, lo, hi)
+        return convert_array
+
+    def convert(u: float) -> float:
+        return dac_output(u, step, inv_step, lo, hi)
     return convert
 
 
-def apply_dac(u, u_max, bits):
+@overload
+def apply_dac(u: float, u_max: float, bits: int) -> float: ...
+@overload
+def apply_dac(u: FloatArray, u_max: float, bits: int) -> FloatArray: ...
+def apply_dac(u: float | FloatArray, u_max: float, bits: int) -> float | FloatArray:
     """Saturate to ±u_max, then round to the nearest DAC level [V] (see :func:`dac_levels`).
 
     Examples
@@ -207,11 +241,14 @@ def apply_dac(u, u_max, bits):
     >>> apply_dac(1.0, 24.0, 8), apply_dac(100.0, 24.0, 8)   # 8-bit steps of 0.1875 V
     (0.9375, 23.8125)
     """
-    return dac(u_max, bits, isinstance(u, np.ndarray))(u)
+    if isinstance(u, np.ndarray):
+        return dac(u_max, bits, batch=True)(u)
+    return dac(u_max, bits)(u)
 
 
 @shared
-def fd_velocity_start(ep, es, x_meas, v0):
+def fd_velocity_start(ep: Sequence[float], es: MutableSequence[float], x_meas: float,
+                      v0: float) -> float:
     """Start :func:`fd_velocity_update` at x_meas [m] with the estimate v0 [m/s]."""
     es[0] = x_meas
     es[1] = v0
@@ -220,7 +257,8 @@ def fd_velocity_start(ep, es, x_meas, v0):
 
 
 @shared
-def fd_velocity_update(ep, es, k, x_meas, u_prev):
+def fd_velocity_update(ep: Sequence[float], es: MutableSequence[float], k: int, x_meas: float,
+                       u_prev: float) -> float:
     """The finite-difference estimate [m/s] at cycle k ≥ 1 (the law of :class:`VelocityEstimator`).
 
     ``ep`` = (N, N δt [s], has filter, a δt_f, printed form, filter every cycle),
@@ -296,14 +334,14 @@ class VelocityEstimator:
 
     kernel = FINITE_DIFFERENCE_KERNEL
 
-    def __init__(self, sensing, dt):
+    def __init__(self, sensing: Sensing, dt: float) -> None:
         self.every = sensing.velocity_every
         self.dt_est = self.every * dt
         # Filter at every cycle (step δt) on the held raw estimate, or at each estimate (N δt).
         self.every_cycle = (sensing.filter_placement == "every_cycle"
                             and sensing.filter_a is not None and self.every > 1)
         step = dt if self.every_cycle else self.dt_est
-        self.a_dt = None if sensing.filter_a is None else sensing.filter_a * step
+        self.a_dt: float | None = None if sensing.filter_a is None else sensing.filter_a * step
         self.printed = sensing.filter_form == "printed"
         # the law's constants and state (fd_velocity_update): (x_last, value, raw)
         self._ep = (float(self.every), self.dt_est, float(self.a_dt is not None),
@@ -311,23 +349,34 @@ class VelocityEstimator:
                     float(self.every_cycle))
         self._es = [0.0, 0.0, 0.0]
 
-    x_last = property(lambda self: self._es[0], doc="Position of the last estimate [m].")
-    value = property(lambda self: self._es[1], doc="The estimate [m/s].")
-    raw = property(lambda self: self._es[2], doc="The unfiltered finite difference [m/s].")
+    @property
+    def x_last(self) -> float:
+        """Position of the last estimate [m]."""
+        return self._es[0]
 
-    def kernel_vector(self):
+    @property
+    def value(self) -> float:
+        """The estimate [m/s]."""
+        return self._es[1]
+
+    @property
+    def raw(self) -> float:
+        """The unfiltered finite difference [m/s]."""
+        return self._es[2]
+
+    def kernel_vector(self) -> list[float]:
         """The constants of the estimator's law (what the compiled engine is given)."""
         return list(self._ep)
 
-    def kernel_state(self):
+    def kernel_state(self) -> list[float]:
         """The law's state (x_last [m], value [m/s], raw [m/s])."""
         return list(self._es)
 
-    def reset(self, x_meas, v0=0.0):
+    def reset(self, x_meas: float, v0: float = 0.0) -> float:
         """Start from the measured position x_meas [m] and velocity estimate v0 [m/s]."""
         return fd_velocity_start(self._ep, self._es, x_meas, v0)
 
-    def update(self, k, x_meas, u_prev=0.0):
+    def update(self, k: int, x_meas: float, u_prev: float = 0.0) -> float:
         """The estimate [m/s] at control cycle k ≥ 1 given the measured position [m]
         (``u_prev``, the voltage applied over the last period, is not used)."""
         return fd_velocity_update(self._ep, self._es, k, x_meas, u_prev)
@@ -335,7 +384,8 @@ class VelocityEstimator:
 
 
 
-def estimate_velocity(x_meas, sensing, dt, v0=0.0):
+def estimate_velocity(x_meas: npt.ArrayLike, sensing: Sensing, dt: float,
+                      v0: float = 0.0) -> FloatArray:
     """Run :class:`VelocityEstimator` over a sampled position record.
 
     Parameters
@@ -363,7 +413,8 @@ def estimate_velocity(x_meas, sensing, dt, v0=0.0):
     return out
 
 
-def filter_gain(a, dt_filter, omega, form="corrected"):
+def filter_gain(a: float, dt_filter: float, omega: npt.ArrayLike,
+                form: str = "corrected") -> FloatArray:
     """Magnitude of the velocity filter's frequency response (ERRATA E4).
 
     Parameters
@@ -406,7 +457,7 @@ def filter_gain(a, dt_filter, omega, form="corrected"):
     return np.abs(h)
 
 
-def filter_pole(a, dt_filter, form="corrected"):
+def filter_pole(a: float, dt_filter: float, form: str = "corrected") -> float:
     """Pole of the velocity filter's recursion, stepped every dt_filter [s] (ERRATA E4).
 
     Corrected, ``v_s[k] = (1 − c) v_s[k−1] + c v_n[k]``: pole 1 − c.
@@ -439,7 +490,7 @@ def filter_pole(a, dt_filter, form="corrected"):
     raise ValueError(f"form = {form!r}: must be 'corrected' or 'printed'")
 
 
-def max_stable_filter_a(dt_filter, form="corrected"):
+def max_stable_filter_a(dt_filter: float, form: str = "corrected") -> float:
     """Largest filter constant a [1/s] with a stable filter at step dt_filter [s].
 
     The supremum of a with |:func:`filter_pole`| < 1: 2/dt_filter for the
@@ -459,7 +510,7 @@ def max_stable_filter_a(dt_filter, form="corrected"):
     return c_limit / dt_filter
 
 
-def filter_time_constant(a):
+def filter_time_constant(a: float) -> float:
     """Time constant 1/a [s] of the corrected filter (ERRATA E4).
 
     Examples
@@ -508,7 +559,7 @@ def describe(sensing: Sensing) -> str:
 # -- the drive as it is: amplifier faults and a transport delay (params.Rig) --------------------
 
 @shared
-def coil_voltage(u, offset, dead_zone):
+def coil_voltage(u: float, offset: float, dead_zone: float) -> float:
     """The amplifier's output a(u) [V] for the DAC's output u [V] (``params.Amplifier``).
 
     Examples
@@ -523,7 +574,8 @@ def coil_voltage(u, offset, dead_zone):
 
 
 @shared
-def delay_push(buf, head, n_d, f):
+def delay_push(buf: MutableSequence[float], head: int, n_d: int,
+               f: float) -> tuple[float, float]:
     """Write the force f [N] of this sample into the delay line ``buf`` at ``head`` (the count
     of forces written before it); returns the forces (f_{k−n_d−1}, f_{k−n_d}) [N] that act over
     the two parts of this control period (:class:`Actuator`)."""
@@ -563,7 +615,7 @@ class Actuator:
     ((1.0, 0.0005), (2.0, 0.0005))
     """
 
-    def __init__(self, rig, cart, dt):
+    def __init__(self, rig: Rig | None, cart: Cart, dt: float) -> None:
         rig = Rig() if rig is None else rig
         if not isinstance(rig, Rig) or not isinstance(cart, Cart):
             raise ValueError(f"Actuator: rig = {rig!r} and cart = {cart!r}: expected a Rig and "
@@ -577,23 +629,24 @@ class Actuator:
         self.n_d = int(math.floor(periods + 1e-9))
         phi = periods - self.n_d
         self.phi = 0.0 if phi < 1e-9 else phi
-        self.spans = (dt,) if self.phi == 0.0 else (self.phi * dt, dt - self.phi * dt)
+        self.spans: tuple[float, ...] = ((dt,) if self.phi == 0.0 else
+                                         (self.phi * dt, dt - self.phi * dt))
         self.rest = self.force(0.0) if self.has_amplifier else 0.0
         self.buf = [self.rest] * (self.n_d + 2)
         self.head = 0
 
     @property
-    def is_ideal(self):
+    def is_ideal(self) -> bool:
         """True when the force is K u at once (no amplifier, no delay)."""
         return not self.has_amplifier and self.n_d == 0 and self.phi == 0.0
 
-    def force(self, u):
+    def force(self, u: float) -> float:
         """The force [N] that the DAC's output u [V] commands (before the delay)."""
         if not self.has_amplifier:
             return self.gain * u
         return self.gain * coil_voltage(u, self.offset, self.dead_zone)
 
-    def pieces(self, u):
+    def pieces(self, u: float) -> tuple[tuple[float, float], ...]:
         """((force [N], duration [s]), ...) over this control period, u the DAC's output [V]."""
         f_old, f_new = delay_push(self.buf, self.head, self.n_d, self.force(u))
         self.head += 1
@@ -601,7 +654,7 @@ class Actuator:
             return ((f_new, self.spans[0]),)
         return ((f_old, self.spans[0]), (f_new, self.spans[1]))
 
-    def kernel_vector(self):
+    def kernel_vector(self) -> list[float]:
         """(gain [N/V], has amplifier, offset [V], dead zone [V], n, has φ, rest force [N])."""
         return [self.gain, float(self.has_amplifier), self.offset, self.dead_zone,
                 float(self.n_d), float(self.phi != 0.0), self.rest]
@@ -610,7 +663,8 @@ class Actuator:
 # -- a velocity observer instead of the finite difference (thesis §8.2, issue 26) --------------
 
 @shared
-def kalman_velocity_start(ep, es, x_meas, v0):
+def kalman_velocity_start(ep: Sequence[float], es: MutableSequence[float], x_meas: float,
+                          v0: float) -> float:
     """Start :func:`kalman_velocity_update` at x_meas [m], velocity v0 [m/s], no disturbance."""
     es[0] = x_meas
     es[1] = v0
@@ -619,7 +673,8 @@ def kalman_velocity_start(ep, es, x_meas, v0):
 
 
 @shared
-def kalman_velocity_update(ep, es, k, x_meas, u_prev):
+def kalman_velocity_update(ep: Sequence[float], es: MutableSequence[float], k: int,
+                           x_meas: float, u_prev: float) -> float:
     """The Kalman observer's velocity [m/s] at cycle k ≥ 1 (:class:`KalmanVelocityObserver`'s law).
 
     Predict with the cart model over the last period under the voltage ``u_prev`` [V] that
@@ -647,7 +702,7 @@ KALMAN_KERNEL = EstimatorKernel("kalman", kalman_velocity_update, kalman_velocit
 EXACT_ENCODER_VARIANCE = 1e-18 / 12.0
 
 
-def kalman_model(dt, b, q):
+def kalman_model(dt: float, b: float, q: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     """(A, B, Q_d) of the observer's cart model sampled at δt [s] (zero-order hold).
 
     State (x [m], v [m/s], d [m/s²]) with ``ẋ = v``, ``v̇ = b u + d``, ``ḋ = w``, w white of
@@ -668,7 +723,8 @@ def kalman_model(dt, b, q):
     return A, B, Q
 
 
-def kalman_gains(dt, b, q, r):
+def kalman_gains(dt: float, b: float, q: float,
+                 r: float) -> tuple[tuple[float, ...], np.ndarray]:
     """The steady-state Kalman gain L = (L1 [-], L2 [1/s], L3 [1/s²]) and the error's poles.
 
     L = P Cᵀ/(C P Cᵀ + r) with P the stabilising solution of the discrete Riccati equation
@@ -775,7 +831,7 @@ class KalmanVelocityObserver:
 
     kernel = KALMAN_KERNEL
 
-    def __init__(self, sensing, dt):
+    def __init__(self, sensing: Sensing, dt: float) -> None:
         if sensing.velocity_estimator != "kalman":
             raise ValueError("KalmanVelocityObserver: the sensing's velocity_estimator is "
                              f"{sensing.velocity_estimator!r}; use Sensing.kalman() or "
@@ -791,35 +847,46 @@ class KalmanVelocityObserver:
         self._ep = (1.0, float(dt), self.b, *self.gains)
         self._es = [0.0, 0.0, 0.0]
 
-    position = property(lambda self: self._es[0], doc="The estimated position x̂ [m].")
-    value = property(lambda self: self._es[1], doc="The estimate v̂ [m/s].")
-    disturbance = property(lambda self: self._es[2],
-                           doc="The estimated disturbance acceleration d̂ [m/s²].")
+    @property
+    def position(self) -> float:
+        """The estimated position x̂ [m]."""
+        return self._es[0]
 
     @property
-    def bandwidth(self):
+    def value(self) -> float:
+        """The estimate v̂ [m/s]."""
+        return self._es[1]
+
+    @property
+    def disturbance(self) -> float:
+        """The estimated disturbance acceleration d̂ [m/s²]."""
+        return self._es[2]
+
+    @property
+    def bandwidth(self) -> float:
         """Decay rate of the observer's slowest error mode, −ln|λ|max/δt [rad/s]."""
         return float(-np.log(np.abs(self.poles).max()) / self.dt)
 
-    def kernel_vector(self):
+    def kernel_vector(self) -> list[float]:
         """The constants of the observer's law (what the compiled engine is given)."""
         return list(self._ep)
 
-    def kernel_state(self):
+    def kernel_state(self) -> list[float]:
         """The law's state (x̂ [m], v̂ [m/s], d̂ [m/s²])."""
         return list(self._es)
 
-    def reset(self, x_meas, v0=0.0):
+    def reset(self, x_meas: float, v0: float = 0.0) -> float:
         """Start at the measured position x_meas [m] with velocity v0 [m/s], d̂ = 0."""
         return kalman_velocity_start(self._ep, self._es, x_meas, v0)
 
-    def update(self, k, x_meas, u_prev=0.0):
+    def update(self, k: int, x_meas: float, u_prev: float = 0.0) -> float:
         """The estimate [m/s] at cycle k ≥ 1 from the measured position [m] and the voltage
         applied over the last period, u_prev [V]."""
         return kalman_velocity_update(self._ep, self._es, k, x_meas, u_prev)
 
 
-def make_velocity_estimator(sensing, dt):
+def make_velocity_estimator(sensing: Sensing,
+                            dt: float) -> VelocityEstimator | KalmanVelocityObserver:
     """The velocity estimator that ``sensing`` chooses, for control period dt [s].
 
     The one place both engines build it (:mod:`frictionlib.simulation.loop` and

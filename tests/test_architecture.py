@@ -42,7 +42,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.panels.phenomena",
     "frictionlib.panels.servo",
     "frictionlib.panels.start",
-    "frictionlib.sensing",
     "frictionlib.simulation.kernel",
     "frictionlib.simulation.loop",
     "frictionlib.simulation.prepare",
