@@ -27,8 +27,11 @@ law's parameters and state, so that the compiled engine of
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .design import (
     PD_MODEL_BETA,
@@ -43,8 +46,9 @@ from .design import (
     warn_if_not_spr,
 )
 from .kernelspec import ControllerKernel, shared
-from .params import Cart, LuGre, validate_number
+from .params import Cart, DirectionalLuGre, LuGre, validate_number
 from .plant import MV_LEN, Plant, lugre_rates, model_vector
+from .references import RefSample
 
 __all__ = ["PD", "COAL", "DynamicFeedback", "PID", "observer_step", "VELOCITY_CUTOFF",
            "AntiWindupPID", "FeedforwardPD", "ADRC", "FEEDFORWARD_SHAPES",
@@ -59,7 +63,7 @@ VELOCITY_CUTOFF = 0.1
 
 
 @shared
-def observer_step(z_hat, drive, p, dt, exact):
+def observer_step(z_hat: float, drive: float, p: float, dt: float, exact: float) -> float:
     """Advance ``dẑ/dt = drive − p ẑ`` over one control period dt [s].
 
     Parameters
@@ -90,7 +94,8 @@ def observer_step(z_hat, drive, p, dt, exact):
 
 
 @shared
-def observer_terms(cutoff, model, z_next, v):
+def observer_terms(cutoff: float, model: Sequence[float], z_next: float,
+                   v: float) -> tuple[float, float, float]:
     """p(v) [1/s], σ2 [N·s/m] of the model vector ``model`` at v [m/s], and ẑ for this sample [m].
 
     ẑ is the observer state ``z_next``, or its steady state g(v) sgn(v) = v/p while |v|
@@ -103,7 +108,8 @@ def observer_terms(cutoff, model, z_next, v):
 
 
 @shared
-def pd_law(k1, k2, inv_K, m_ff, t, x_meas, v_est, xd, vd, ad):
+def pd_law(k1: float, k2: float, inv_K: float, m_ff: float, t: float, x_meas: float, v_est: float,
+           xd: float, vd: float, ad: float) -> tuple[float, float]:
     """u = (−k1 (x − x_d) − k2 (v − ẋ_d) + m_ff ẍ_d)/K [V] of eq. (6.1) (m_ff = 0: the thesis's
     PD); returns (u, NaN: no ẑ)."""
     f = -k1 * (x_meas - xd) - k2 * (v_est - vd)
@@ -113,7 +119,9 @@ def pd_law(k1, k2, inv_K, m_ff, t, x_meas, v_est, xd, vd, ad):
 
 
 @shared
-def pid_law(kp, ki, kd, dt, inv_K, integral, t, x_meas, v_est, xd, vd, ad):
+def pid_law(kp: float, ki: float, kd: float, dt: float, inv_K: float, integral: float, t: float,
+            x_meas: float, v_est: float, xd: float, vd: float,
+            ad: float) -> tuple[float, float, float]:
     """K u = −kp e − ki ∫e dt − kd ė (rectangle sum); returns (u [V], NaN, the new ∫e dt [m·s])."""
     e = x_meas - xd
     integral = integral + e * dt
@@ -121,8 +129,10 @@ def pid_law(kp, ki, kd, dt, inv_K, integral, t, x_meas, v_est, xd, vd, ad):
 
 
 @shared
-def coal_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, k, model, z_next, z_hat,
-             t, x_meas, v_est, xd, vd, ad):
+def coal_law(cutoff: float, dt: float, exact: float, sigma0: float, sigma1: float, m: float,
+             inv_K: float, k1: float, k2: float, k: float, model: Sequence[float], z_next: float,
+             z_hat: float, t: float, x_meas: float, v_est: float, xd: float, vd: float,
+             ad: float) -> tuple[float, float, float, float]:
     """Eqs. (6.4)–(6.6): returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m])."""
     e = x_meas - xd
     e_dot = v_est - vd
@@ -135,8 +145,11 @@ def coal_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, k, model, z_ne
 
 
 @shared
-def dynamic_feedback_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, alpha, beta, q_e1, q_e2,
-                         q_sign, model, z_next, z_hat, t, x_meas, v_est, xd, vd, ad):
+def dynamic_feedback_law(cutoff: float, dt: float, exact: float, sigma0: float, sigma1: float,
+                         m: float, inv_K: float, alpha: float, beta: float, q_e1: float,
+                         q_e2: float, q_sign: float, model: Sequence[float], z_next: float,
+                         z_hat: float, t: float, x_meas: float, v_est: float, xd: float, vd: float,
+                         ad: float) -> tuple[float, float, float, float]:
     """Eq. (7.49) with ERRATA E2, E3: returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m]).
 
     q(e) = (−σ0 + σ1 p)(q_e1 e1 + q_e2 e2) enters the observer with ``q_sign``
@@ -153,8 +166,9 @@ def dynamic_feedback_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, alpha, bet
 
 
 @shared
-def anti_windup_pid_law(kp, ki, kd, dt, inv_K, f_limit, m_ff, integral, t, x_meas, v_est, xd,
-                        vd, ad):
+def anti_windup_pid_law(kp: float, ki: float, kd: float, dt: float, inv_K: float, f_limit: float,
+                        m_ff: float, integral: float, t: float, x_meas: float, v_est: float,
+                        xd: float, vd: float, ad: float) -> tuple[float, float, float]:
     """PID with conditional integration: returns (u [V], NaN, the new ∫e dt [m·s]).
 
     The increment of ∫e dt is skipped where the force it would command lies beyond
@@ -173,7 +187,8 @@ def anti_windup_pid_law(kp, ki, kd, dt, inv_K, f_limit, m_ff, integral, t, x_mea
 
 
 @shared
-def feedforward_force_law(w, dead_band, stribeck, pos, neg):
+def feedforward_force_law(w: float, dead_band: float, stribeck: float, pos: Sequence[float],
+                          neg: Sequence[float]) -> float:
     """s(w) F_ss(w) [N] for a driving velocity w [m/s]: 0 inside the dead band [m/s].
 
     ``pos``, ``neg``: (F_C, F_S − F_C, 1/v_s, δ == 2, δ, σ2) of each direction
@@ -195,8 +210,10 @@ def feedforward_force_law(w, dead_band, stribeck, pos, neg):
 
 
 @shared
-def feedforward_pd_law(k1, k2, inv_K, m, dead_band, estimated, stribeck, pos, neg,
-                       t, x_meas, v_est, xd, vd, ad):
+def feedforward_pd_law(k1: float, k2: float, inv_K: float, m: float, dead_band: float,
+                       estimated: float, stribeck: float, pos: Sequence[float],
+                       neg: Sequence[float], t: float, x_meas: float, v_est: float, xd: float,
+                       vd: float, ad: float) -> tuple[float, float]:
     """PD plus static friction feed-forward, σ2 ẋ_d and m ẍ_d: returns (u [V], NaN)."""
     f = -k1 * (x_meas - xd) - k2 * (v_est - vd)
     w = v_est if estimated != 0.0 else vd
@@ -206,8 +223,10 @@ def feedforward_pd_law(k1, k2, inv_K, m, dead_band, estimated, stribeck, pos, ne
 
 
 @shared
-def adrc_law(dt, half_dt2, b0, inv_b0, kp, kd, u_max, L1, L2, L3, x_pred, v_pred, f_hat,
-             started, t, x_meas, v_est, xd, vd, ad):
+def adrc_law(dt: float, half_dt2: float, b0: float, inv_b0: float, kp: float, kd: float,
+             u_max: float, L1: float, L2: float, L3: float, x_pred: float, v_pred: float,
+             f_hat: float, started: float, t: float, x_meas: float, v_est: float, xd: float,
+             vd: float, ad: float) -> tuple[float, float, float, float, float, float]:
     """The current discrete ESO and the PD on its estimates (:class:`ADRC`).
 
     Returns (u [V], NaN, x̄ [m], v̄ [m/s] of the next sample, f̂ [m/s²], started).
@@ -239,7 +258,7 @@ class _Controller:
     friction = None
     cart = None
 
-    def bind_model(self, friction, cart):
+    def bind_model(self, friction: LuGre | DirectionalLuGre | None, cart: Cart | None) -> None:
         """Use the simulation's friction model and cart where none was given."""
         if self.friction is None:
             self.friction = friction
@@ -298,14 +317,16 @@ class PD(_Controller):
     _optional = ("feedforward_mass",)
     kernel = ControllerKernel("pd", pd_law, params=("k1", "k2", "_inv_K", "feedforward_mass"))
 
-    def __init__(self, k1, k2, cart=None, feedforward_mass=0.0):
+    def __init__(self, k1: float, k2: float, cart: Cart | None = None,
+                 feedforward_mass: float = 0.0) -> None:
         self.k1 = validate_number("PD", "k1", k1, allowed="gain in N/m")
         self.k2 = validate_number("PD", "k2", k2, allowed="gain in N·s/m")
         self.feedforward_mass = _feedforward_mass("PD", feedforward_mass)
         self.cart = cart
 
     @classmethod
-    def from_poles(cls, pole, m=None, beta=PD_MODEL_BETA, cart=None, feedforward_mass=0.0):
+    def from_poles(cls, pole: complex, m: float | None = None, beta: float = PD_MODEL_BETA,
+                   cart: Cart | None = None, feedforward_mass: float = 0.0) -> PD:
         """Gains by eq. (6.2) for the closed-loop poles −b1 ± b2 i of the linear model.
 
         −4±4i → k1 = 64 N/m, k2 = 11.4 N·s/m; −13±13i → 676, 47.4.
@@ -321,12 +342,12 @@ class PD(_Controller):
         k1, k2 = pd_gains_from_poles(pole, m, beta)
         return cls(k1, k2, cart=cart, feedforward_mass=feedforward_mass)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Store 1/K; a PD has no state."""
         _, _, K = self._model()
         self._inv_K = 1.0 / K
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """u = (−k1 (x − x_d) − k2 (v − ẋ_d) + m_ff ẍ_d)/K [V] (:func:`pd_law`)."""
         return pd_law(self.k1, self.k2, self._inv_K, self.feedforward_mass, t, x_meas, v_est,
                       ref.x, ref.v, ref.a)[0]
@@ -403,8 +424,9 @@ class COAL(_ObserverController):
         "coal", coal_law, params=(*_OBSERVER_PARAMS, "k1", "k2", "k", "_model_vector"),
         state=("_z_next", "z_hat"), vectors={"_model_vector": MV_LEN})
 
-    def __init__(self, k1=350.0, k2=450.0, k=1e-3, friction=None, cart=None,
-                 cutoff=VELOCITY_CUTOFF, integrator="euler"):
+    def __init__(self, k1: float = 350.0, k2: float = 450.0, k: float = 1e-3,
+                 friction: LuGre | DirectionalLuGre | None = None, cart: Cart | None = None,
+                 cutoff: float = VELOCITY_CUTOFF, integrator: str = "euler") -> None:
         self.k1 = validate_number("COAL", "k1", k1, allowed="gain in N/m")
         self.k2 = validate_number("COAL", "k2", k2, allowed="gain in N·s/m")
         self.k = validate_number("COAL", "k", k, low=0, low_open=True,
@@ -416,11 +438,11 @@ class COAL(_ObserverController):
         warn_if_not_spr(self.k1, self.k2, check_model.for_direction(1),
                         (cart or Cart()).m)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Zero the observer and precompute the model's constants."""
         self._setup_observer(dt)
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """Voltage of eq. (6.6) [V] (:func:`coal_law`); advances ẑ for the next sample."""
         u, self.z_hat, self._z_next, _ = coal_law(
             self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,
@@ -461,8 +483,10 @@ class DynamicFeedback(_ObserverController):
                 "_model_vector"),
         state=("_z_next", "z_hat"), vectors={"_model_vector": MV_LEN})
 
-    def __init__(self, alpha, beta, gamma=1e9, h=20.0, l=0.1, friction=None, cart=None,
-                 cutoff=VELOCITY_CUTOFF, integrator="euler", observer_sign="corrected"):
+    def __init__(self, alpha: float, beta: float, gamma: float = 1e9, h: float = 20.0,
+                 l: float = 0.1, friction: LuGre | DirectionalLuGre | None = None,
+                 cart: Cart | None = None, cutoff: float = VELOCITY_CUTOFF,
+                 integrator: str = "euler", observer_sign: str = "corrected") -> None:
         owner = "DynamicFeedback"
         self.alpha = validate_number(owner, "alpha", alpha, high=0, high_open=True,
                                      allowed="alpha must be < 0 N/m (stable poles)")
@@ -480,7 +504,7 @@ class DynamicFeedback(_ObserverController):
         self._check_common()
 
     @classmethod
-    def from_poles(cls, pole, m=None, **kwargs):
+    def from_poles(cls, pole: complex, m: float | None = None, **kwargs: Any) -> DynamicFeedback:
         """α, β of eqs. (7.47)–(7.48) for the poles −b1 ± b2 i (mass of ``cart`` or 2 kg).
 
         Examples
@@ -495,7 +519,7 @@ class DynamicFeedback(_ObserverController):
         return cls(alpha, beta, **kwargs)
 
     @property
-    def integral_gain(self):
+    def integral_gain(self) -> float:
         """k_i = σ0² h/(γ α) of §7.4.2 (ERRATA E5) [N/m/s].
 
         Examples
@@ -505,12 +529,12 @@ class DynamicFeedback(_ObserverController):
         """
         return integral_gain(self.alpha, self.gamma, self.h, self.friction or LuGre())
 
-    def lyapunov_matrix(self):
+    def lyapunov_matrix(self) -> np.ndarray:
         """P of §7.4 for this controller's α, β, h, l and model mass."""
         m = (self.cart or Cart()).m
         return lyapunov_P(self.alpha, self.beta, self.h, self.l, m)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Zero the observer and precompute the model's constants."""
         self._setup_observer(dt)
         m = self._m
@@ -519,11 +543,11 @@ class DynamicFeedback(_ObserverController):
         self._q_e2 = (self.alpha * self.l - m * self.h) / (self.gamma * self.alpha * self.beta)
         self._q_sign = -1.0 if self.observer_sign == "corrected" else 1.0
 
-    def q(self, e1, e2, p):
+    def q(self, e1: float, e2: float, p: float) -> float:
         """q(e) of eq. (7.51) [m/s] for errors e1 [m], e2 [m/s] at rate p [1/s]."""
         return (-self._sigma0 + self._sigma1 * p) * (self._q_e1 * e1 + self._q_e2 * e2)
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """Voltage of eq. (7.49) [V] (:func:`dynamic_feedback_law`); advances ẑ."""
         u, self.z_hat, self._z_next, _ = dynamic_feedback_law(
             self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,
@@ -566,14 +590,15 @@ class PID:
     kernel = ControllerKernel("pid", pid_law, params=("kp", "ki", "kd", "_dt", "_inv_K"),
                               state=("integral",))
 
-    def __init__(self, kp, ki, kd, cart=None):
+    def __init__(self, kp: float, ki: float, kd: float, cart: Cart | None = None) -> None:
         self.kp = validate_number("PID", "kp", kp, allowed="gain in N/m")
         self.ki = validate_number("PID", "ki", ki, allowed="gain in N/(m·s)")
         self.kd = validate_number("PID", "kd", kd, allowed="gain in N·s/m")
         self.cart = cart
 
     @classmethod
-    def from_poles(cls, pole, ki, m=None, beta=PD_MODEL_BETA, cart=None):
+    def from_poles(cls, pole: complex, ki: float, m: float | None = None,
+                   beta: float = PD_MODEL_BETA, cart: Cart | None = None) -> PID:
         """kp, kd of the PD of eq. (6.2) for the poles −b1 ± b2 i, plus the integral gain ki.
 
         Examples
@@ -585,24 +610,24 @@ class PID:
         kp, kd = pd_gains_from_poles(pole, m, beta)
         return cls(kp, ki, kd, cart=cart)
 
-    def bind_model(self, friction, cart):
+    def bind_model(self, friction: LuGre | DirectionalLuGre | None, cart: Cart | None) -> None:
         """Use the simulation's cart for K if none was given."""
         if self.cart is None:
             self.cart = cart
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Zero the integral; store dt [s] and 1/K."""
         self._dt = dt
         self._inv_K = 1.0 / (self.cart or Cart()).K
         self.integral = 0.0
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """u [V] from the error, its integral and its derivative (:func:`pid_law`)."""
         u, _, self.integral = pid_law(self.kp, self.ki, self.kd, self._dt, self._inv_K,
                                       self.integral, t, x_meas, v_est, ref.x, ref.v, ref.a)
         return u
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"PID(kp={self.kp!r}, ki={self.ki!r}, kd={self.kd!r})"
 
 
@@ -678,7 +703,8 @@ class AntiWindupPID(_Controller):
                                       "feedforward_mass"),
                               state=("integral",))
 
-    def __init__(self, kp, ki, kd, cart=None, feedforward_mass=0.0):
+    def __init__(self, kp: float, ki: float, kd: float, cart: Cart | None = None,
+                 feedforward_mass: float = 0.0) -> None:
         self.kp = validate_number("AntiWindupPID", "kp", kp, low=0, low_open=True,
                                   allowed="proportional gain must be > 0 N/m")
         self.ki = validate_number("AntiWindupPID", "ki", ki, low=0,
@@ -688,7 +714,8 @@ class AntiWindupPID(_Controller):
         self.cart = cart
 
     @staticmethod
-    def gains_from_poles(pole, integral_ratio=1.0, m=None, beta=PD_MODEL_BETA):
+    def gains_from_poles(pole: complex, integral_ratio: float = 1.0, m: float | None = None,
+                         beta: float = PD_MODEL_BETA) -> tuple[float, float, float]:
         """kp, ki, kd placing the roots of ``m s³ + (β + kd) s² + kp s + ki`` at −b1 ± b2 i, −c.
 
         The linear model is that of the PD design, eq. (6.2): ``m s² + β s``.
@@ -712,8 +739,9 @@ class AntiWindupPID(_Controller):
         return m * (w2 + 2.0 * b1 * c), m * w2 * c, m * (2.0 * b1 + c) - beta
 
     @classmethod
-    def from_poles(cls, pole, integral_ratio=1.0, m=None, beta=PD_MODEL_BETA, cart=None,
-                   feedforward_mass=0.0):
+    def from_poles(cls, pole: complex, integral_ratio: float = 1.0, m: float | None = None,
+                   beta: float = PD_MODEL_BETA, cart: Cart | None = None,
+                   feedforward_mass: float = 0.0) -> AntiWindupPID:
         """The PID whose linear closed loop has poles −b1 ± b2 i and −integral_ratio·b1.
 
         See :meth:`gains_from_poles`; ``m`` defaults to the mass of ``cart`` (2 kg).
@@ -727,7 +755,7 @@ class AntiWindupPID(_Controller):
         return cls(*cls.gains_from_poles(pole, integral_ratio, m, beta), cart=cart,
                    feedforward_mass=feedforward_mass)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Zero the integral; store dt [s], 1/K and the force limit |K| u_max [N]."""
         cart = self.cart or Cart()
         self._dt = dt
@@ -735,7 +763,7 @@ class AntiWindupPID(_Controller):
         self._f_limit = abs(cart.K) * cart.u_max
         self.integral = 0.0
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """u [V]; integrates e unless that would push further into saturation
         (:func:`anti_windup_pid_law`)."""
         u, _, self.integral = anti_windup_pid_law(
@@ -821,8 +849,9 @@ class FeedforwardPD(_Controller):
         params=("k1", "k2", "_inv_K", "_m", "dead_band", "_estimated", "_stribeck", "_pos",
                 "_neg"), vectors={"_pos": 6, "_neg": 6})
 
-    def __init__(self, k1, k2, shape="coulomb", drive="desired", dead_band=0.0, friction=None,
-                 cart=None):
+    def __init__(self, k1: float, k2: float, shape: str = "coulomb", drive: str = "desired",
+                 dead_band: float = 0.0, friction: LuGre | DirectionalLuGre | None = None,
+                 cart: Cart | None = None) -> None:
         self.k1 = validate_number("FeedforwardPD", "k1", k1, allowed="gain in N/m")
         self.k2 = validate_number("FeedforwardPD", "k2", k2, allowed="gain in N·s/m")
         if shape not in FEEDFORWARD_SHAPES:
@@ -837,8 +866,10 @@ class FeedforwardPD(_Controller):
         self.friction, self.cart = friction, cart
 
     @classmethod
-    def from_poles(cls, pole, shape="coulomb", drive="desired", dead_band=None, m=None,
-                   beta=PD_MODEL_BETA, friction=None, cart=None):
+    def from_poles(cls, pole: complex, shape: str = "coulomb", drive: str = "desired",
+                   dead_band: float | None = None, m: float | None = None,
+                   beta: float = PD_MODEL_BETA, friction: LuGre | DirectionalLuGre | None = None,
+                   cart: Cart | None = None) -> FeedforwardPD:
         """PD gains of eq. (6.2) for the poles −b1 ± b2 i, plus the feed-forward.
 
         ``dead_band`` defaults to :data:`FEEDFORWARD_DEAD_BAND` for
@@ -855,7 +886,7 @@ class FeedforwardPD(_Controller):
             dead_band = FEEDFORWARD_DEAD_BAND if drive == "estimated" else 0.0
         return cls(k1, k2, shape, drive, dead_band, friction=friction, cart=cart)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Precompute 1/K, m and the model's levels per direction."""
         friction = self.friction or LuGre()
         cart = self.cart or Cart()
@@ -866,12 +897,12 @@ class FeedforwardPD(_Controller):
         self._estimated = self.drive == "estimated"
         self._stribeck = self.shape == "stribeck"
 
-    def feedforward_force(self, w):
+    def feedforward_force(self, w: float) -> float:
         """The static part ``s(w) F_ss(w)`` [N] for a driving velocity w [m/s] (after reset;
         :func:`feedforward_force_law`)."""
         return feedforward_force_law(w, self.dead_band, self._stribeck, self._pos, self._neg)
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """Voltage [V]: PD plus the feed-forward of the model (:func:`feedforward_pd_law`)."""
         return feedforward_pd_law(self.k1, self.k2, self._inv_K, self._m, self.dead_band,
                                   self._estimated, self._stribeck, self._pos, self._neg,
@@ -937,7 +968,7 @@ class ADRC(_Controller):
                                   "_L1", "_L2", "_L3"),
         state=("_x_pred", "_v_pred", "f_hat", "_started"))
 
-    def __init__(self, k1, k2, omega_o, cart=None):
+    def __init__(self, k1: float, k2: float, omega_o: float, cart: Cart | None = None) -> None:
         self.k1 = validate_number("ADRC", "k1", k1, low=0, low_open=True,
                                   allowed="position gain must be > 0 N/m")
         self.k2 = validate_number("ADRC", "k2", k2, low=0, low_open=True,
@@ -947,7 +978,8 @@ class ADRC(_Controller):
         self.cart = cart
 
     @classmethod
-    def from_poles(cls, pole, observer_ratio=ADRC_OBSERVER_RATIO, m=None, cart=None):
+    def from_poles(cls, pole: complex, observer_ratio: float = ADRC_OBSERVER_RATIO,
+                   m: float | None = None, cart: Cart | None = None) -> ADRC:
         """k1 = m(b1² + b2²), k2 = 2 m b1 and ω_o = observer_ratio · |pole|.
 
         Unlike eq. (6.2) there is no β: the ESO estimates the viscous drag with
@@ -962,12 +994,12 @@ class ADRC(_Controller):
                    observer_ratio * math.hypot(b1, b2), cart=cart)
 
     @property
-    def omega_c(self):
+    def omega_c(self) -> float:
         """Controller bandwidth √(k1/m) [rad/s] of the model mass."""
         return math.sqrt(self.k1 / (self.cart or Cart()).m)
 
     @staticmethod
-    def observer_gains(omega_o, dt):
+    def observer_gains(omega_o: float, dt: float) -> tuple[float, float, float]:
         """L = (l1 [-], l2 [1/s], l3 [1/s²]) of the current discrete ESO for ω_o, δt.
 
         Examples
@@ -979,7 +1011,7 @@ class ADRC(_Controller):
         q = 1.0 - beta
         return 1.0 - beta ** 3, 1.5 * q * q * (1.0 + beta) / dt, q ** 3 / (dt * dt)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Precompute gains; the observer starts at the first measured position, at rest."""
         cart = self.cart or Cart()
         self._dt = dt
@@ -993,7 +1025,7 @@ class ADRC(_Controller):
         self._x_pred = self._v_pred = self.f_hat = 0.0
         self._started = 0.0
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """Correct the estimates with x_meas, return u [V], predict the next sample
         (:func:`adrc_law`)."""
         u, _, self._x_pred, self._v_pred, self.f_hat, self._started = adrc_law(
@@ -1027,7 +1059,8 @@ class EmpsCascade:
         :attr:`frictionlib.studies.own_data.ControlLawCheck.pulse_gain`).
     """
 
-    def __init__(self, kp, kv, reference, pulses=None):
+    def __init__(self, kp: float, kv: float, reference: ArrayLike,
+                 pulses: ArrayLike | None = None) -> None:
         self.kp = validate_number("EmpsCascade", "kp", kp, low=0, low_open=True,
                                   allowed="position gain must be > 0 1/s")
         self.kv = validate_number("EmpsCascade", "kv", kv, low=0, low_open=True,
@@ -1037,13 +1070,14 @@ class EmpsCascade:
         if self.pulses is not None and self.pulses.shape != self.reference.shape:
             raise ValueError("EmpsCascade: pulses need one value per reference sample")
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Start: no past positions (the first two estimates use the first position)."""
         self._dt = dt
         self._k = 0
-        self._q1 = self._q2 = None
+        self._q1: float | None = None
+        self._q2: float | None = None
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """vir [V] at sample k from the measured position [m] (``v_est`` is not used)."""
         k = self._k
         self._k += 1
@@ -1061,7 +1095,7 @@ class EmpsCascade:
 # -- The thesis's future work (§8.2, issue 26, notebook 10) ------------------------------------
 
 @shared
-def _clamp(value, low, high):
+def _clamp(value: float, low: float, high: float) -> float:
     """value clipped to [low, high] (the projection of a scalar onto a box)."""
     if value < low:
         return low
@@ -1071,9 +1105,12 @@ def _clamp(value, low, high):
 
 
 @shared
-def adaptive_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, k, lam, gamma_c, gamma_v,
-                 dead_zone, theta_min, theta_max, model, z_next, z_hat, theta_c, theta_v,
-                 t, x_meas, v_est, xd, vd, ad):
+def adaptive_law(cutoff: float, dt: float, exact: float, sigma0: float, sigma1: float, m: float,
+                 inv_K: float, k1: float, k2: float, k: float, lam: float, gamma_c: float,
+                 gamma_v: float, dead_zone: float, theta_min: float, theta_max: float,
+                 model: Sequence[float], z_next: float, z_hat: float, theta_c: float,
+                 theta_v: float, t: float, x_meas: float, v_est: float, xd: float, vd: float,
+                 ad: float) -> tuple[float, float, float, float, float, float]:
     """:class:`AdaptiveLuGre`: returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m], θ̂_c, θ̂_v).
 
     ``F̂ = θ̂_c (σ0 ẑ + σ1 dẑ/dt) + θ̂_v σ2 v̂`` with the C-O-A-L observer (6.4);
@@ -1187,9 +1224,13 @@ class AdaptiveLuGre(_ObserverController):
                 "theta_min", "theta_max", "_model_vector"),
         state=("_z_next", "z_hat", "theta_c", "theta_v"), vectors={"_model_vector": MV_LEN})
 
-    def __init__(self, k1, k2, lam, gamma=ADAPTATION_GAIN, dead_zone=ADAPTATION_DEAD_ZONE,
-                 theta0=1.0, theta_min=ADAPTATION_BOUNDS[0], theta_max=ADAPTATION_BOUNDS[1],
-                 k=1e-3, friction=None, cart=None, cutoff=VELOCITY_CUTOFF, integrator="euler"):
+    def __init__(self, k1: float, k2: float, lam: float,
+                 gamma: float | tuple[float, float] | list[float] = ADAPTATION_GAIN,
+                 dead_zone: float = ADAPTATION_DEAD_ZONE, theta0: float = 1.0,
+                 theta_min: float = ADAPTATION_BOUNDS[0], theta_max: float = ADAPTATION_BOUNDS[1],
+                 k: float = 1e-3, friction: LuGre | DirectionalLuGre | None = None,
+                 cart: Cart | None = None, cutoff: float = VELOCITY_CUTOFF,
+                 integrator: str = "euler") -> None:
         owner = "AdaptiveLuGre"
         self.k1 = validate_number(owner, "k1", k1, low=0, low_open=True,
                                   allowed="k1 must be > 0 N/m")
@@ -1223,12 +1264,13 @@ class AdaptiveLuGre(_ObserverController):
         self.theta_c = self.theta_v = self.theta0
 
     @property
-    def gamma(self):
+    def gamma(self) -> tuple[float, float]:
         """(γ_c, γ_v) [1/J]."""
         return (self.gamma_c, self.gamma_v)
 
     @classmethod
-    def from_poles(cls, pole, lam=None, m=None, **kwargs):
+    def from_poles(cls, pole: complex, lam: float | None = None, m: float | None = None,
+                   **kwargs: Any) -> AdaptiveLuGre:
         """k1 = m(b1² + b2²), k2 = 2 m b1 for the poles −b1 ± b2 i of ``m s² + k2 s + k1``.
 
         F̂ cancels the friction (viscous part included), so no β (the benchmark's rule for
@@ -1245,12 +1287,12 @@ class AdaptiveLuGre(_ObserverController):
         return cls(m * (b1 * b1 + b2 * b2), 2.0 * m * b1, b1 if lam is None else lam,
                    **kwargs)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Zero the observer, restart both scales at theta0, precompute the model's constants."""
         self._setup_observer(dt)
         self.theta_c = self.theta_v = self.theta0
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """Voltage [V] (:func:`adaptive_law`); advances ẑ and the scales."""
         u, self.z_hat, self._z_next, _, self.theta_c, self.theta_v = adaptive_law(
             self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,
@@ -1261,8 +1303,11 @@ class AdaptiveLuGre(_ObserverController):
 
 
 @shared
-def lqi_law(cutoff, dt, exact, sigma0, sigma1, m, inv_K, k1, k2, ki, k, f_limit, model, z_next,
-            z_hat, integral, t, x_meas, v_est, xd, vd, ad):
+def lqi_law(cutoff: float, dt: float, exact: float, sigma0: float, sigma1: float, m: float,
+            inv_K: float, k1: float, k2: float, ki: float, k: float, f_limit: float,
+            model: Sequence[float], z_next: float, z_hat: float, integral: float, t: float,
+            x_meas: float, v_est: float, xd: float, vd: float,
+            ad: float) -> tuple[float, float, float, float, float]:
     """:class:`LQI`: returns (u [V], ẑ [m], ẑ of the next sample [m], ẑ [m], ∫e dt [m·s]).
 
     ``K u = −k1 e − k2 ė − ki ∫e + F̂ + m ẍ_d`` with F̂ of C-O-A-L's observer (6.4)–(6.5);
@@ -1332,8 +1377,9 @@ class LQI(_ObserverController):
         params=(*_OBSERVER_PARAMS, "k1", "k2", "ki", "k", "_f_limit", "_model_vector"),
         state=("_z_next", "z_hat", "integral"), vectors={"_model_vector": MV_LEN})
 
-    def __init__(self, k1, k2, ki=0.0, k=1e-3, friction=None, cart=None, cutoff=VELOCITY_CUTOFF,
-                 integrator="euler"):
+    def __init__(self, k1: float, k2: float, ki: float = 0.0, k: float = 1e-3,
+                 friction: LuGre | DirectionalLuGre | None = None, cart: Cart | None = None,
+                 cutoff: float = VELOCITY_CUTOFF, integrator: str = "euler") -> None:
         self.k1 = validate_number("LQI", "k1", k1, low=0, low_open=True,
                                   allowed="k1 must be > 0 N/m")
         self.k2 = validate_number("LQI", "k2", k2, low=0, low_open=True,
@@ -1348,7 +1394,8 @@ class LQI(_ObserverController):
         self.integral = 0.0
 
     @classmethod
-    def from_weights(cls, Q, R=1.0, m=None, **kwargs):
+    def from_weights(cls, Q: ArrayLike, R: float = 1.0, m: float | None = None,
+                     **kwargs: Any) -> LQI:
         """The LQR (2×2 Q: e, ė) or LQI (3×3 Q: e, ė, ∫e) of :func:`~frictionlib.design.lqr_gains`.
 
         Q [1/m², s²/m², 1/(m·s)²] symmetric positive semi-definite (or its diagonal),
@@ -1360,7 +1407,8 @@ class LQI(_ObserverController):
         return cls(g.k1, g.k2, g.ki, **kwargs)
 
     @classmethod
-    def from_poles(cls, pole, integral=0.0, m=None, **kwargs):
+    def from_poles(cls, pole: complex, integral: float = 0.0, m: float | None = None,
+                   **kwargs: Any) -> LQI:
         """The LQR with the natural frequency |pole| (:func:`~frictionlib.design.rule_weights`).
 
         For the 45° poles −b ± b i the gains are eq. (6.2)'s without β (k1 = 2 m b²,
@@ -1380,14 +1428,14 @@ class LQI(_ObserverController):
         Q, R = rule_weights(pole, m, integral)
         return cls.from_weights(Q, R, m=m, **kwargs)
 
-    def reset(self, dt):
+    def reset(self, dt: float) -> None:
         """Zero the observer and the integral; store the force limit |K| u_max [N]."""
         self._setup_observer(dt)
         cart = self.cart or Cart()
         self._f_limit = abs(cart.K) * cart.u_max
         self.integral = 0.0
 
-    def update(self, t, x_meas, v_est, ref):
+    def update(self, t: float, x_meas: float, v_est: float, ref: RefSample) -> float:
         """Voltage [V] (:func:`lqi_law`); advances ẑ and the integral."""
         u, self.z_hat, self._z_next, _, self.integral = lqi_law(
             self.cutoff, self._dt, self._exact, self._sigma0, self._sigma1, self._m,

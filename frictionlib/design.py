@@ -21,7 +21,7 @@ import pandas as pd
 from scipy.linalg import solve_continuous_lyapunov
 
 from .friction import lugre_p
-from .params import Cart, LuGre, validate_number
+from .params import Cart, DirectionalLuGre, LuGre, validate_number
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -330,7 +330,7 @@ def lyapunov_P_scipy(alpha: float, beta: float, h: float = 20.0, l: float = 0.1,
 
 
 def integral_gain(alpha: float, gamma: float = 1e9, h: float = 20.0,
-                  friction: LuGre | None = None) -> float:
+                  friction: LuGre | DirectionalLuGre | None = None) -> float:
     """Integral gain of the new controller at rest, ``k_i = σ0² h/(γ α)`` (ERRATA E5).
 
     With α = −64 N/m (poles −4±4i, m = 2 kg), γ = 10⁹, h = 20: k_i = −3.125

@@ -330,6 +330,10 @@ def emps_controller(data: ds.EmpsData) -> Callable[[Record], EmpsCascade]:
               else check.pulse_gain * data.pulses)
 
     def make(record: Record) -> EmpsCascade:
+        if record.x_ref is None:
+            raise ValueError(f"emps_controller: record {record.name!r} has no reference "
+                             "position x_ref; the cascade follows the record's x_ref (a "
+                             "closed-loop EMPS record has one)")
         return EmpsCascade(data.kp, data.kv, record.x_ref, pulses)
 
     return make
