@@ -45,7 +45,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.simulation.loop",
     "frictionlib.simulation.prepare",
     "frictionlib.simulation.run",
-    "frictionlib.simulation.streaming",
     "frictionlib.widgets",
 })
 

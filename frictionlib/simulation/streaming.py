@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+from collections.abc import Iterable, Iterator
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -50,7 +52,7 @@ class StreamedRecord:
         Why it did not (Ctrl-C, the SimulationError), if it did not.
     """
 
-    def __init__(self, path):
+    def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = pathlib.Path(path)
         try:
             meta = json.loads((self.path / _META).read_text())
@@ -66,21 +68,24 @@ class StreamedRecord:
         self.meta = meta
 
     @property
-    def rows(self):
+    def rows(self) -> int:
+        """Recorded samples on disk."""
         return int(self.meta["rows"])
 
     @property
-    def complete(self):
+    def complete(self) -> bool:
+        """True when the run reached its end."""
         return bool(self.meta["complete"])
 
     @property
-    def stopped(self):
+    def stopped(self) -> str | None:
+        """Why the run did not reach its end (Ctrl-C, the SimulationError), or None."""
         return self.meta["stopped"]
 
-    def __len__(self):
+    def __len__(self) -> int:
         return self.rows
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         state = "complete" if self.complete else f"incomplete: {self.stopped}"
         return (f"StreamedRecord('{self.path}', {self.rows:,} rows in "
                 f"{len(self.meta['chunks'])} chunks, {state})")
@@ -94,20 +99,20 @@ class StreamedRecord:
             raise ValueError(f"StreamedRecord: no column {name!r}; columns: {', '.join(COLUMNS)}")
         return COLUMNS.index(name)
 
-    def chunks(self, columns=None):
+    def chunks(self, columns: Iterable[str] | None = None) -> Iterator[pd.DataFrame]:
         """The record as DataFrames, one per chunk (each a few MB); ``columns`` to pick some."""
         names = list(COLUMNS) if columns is None else list(columns)
         index = [self._index(c) for c in names]
         for arr in self._arrays():
             yield pd.DataFrame({c: np.array(arr[i]) for c, i in zip(names, index)})
 
-    def column(self, name):
+    def column(self, name: str) -> np.ndarray:
         """One column over the whole run, as an array (8 bytes per row in memory)."""
         i = self._index(name)
         parts = [np.array(arr[i]) for arr in self._arrays()]
         return np.concatenate(parts) if parts else np.empty(0)
 
-    def load(self, max_record_bytes=None):
+    def load(self, max_record_bytes: float | None = None) -> pd.DataFrame:
         """The whole record as one DataFrame, if it fits the memory limit (:func:`memory_limit`).
 
         Raises
@@ -129,7 +134,7 @@ class StreamedRecord:
                              for i, c in enumerate(COLUMNS)})
 
 
-def load_record(path):
+def load_record(path: str | os.PathLike[str]) -> StreamedRecord:
     """Open a record that ``simulate(..., stream_to=path)`` wrote (e.g. after a restart).
 
     Returns
@@ -147,18 +152,19 @@ class StreamedResult(SimulationResult):
     ``record.chunks()`` or ``record.column(name)``).
     """
 
-    def __init__(self, record, settings):
+    def __init__(self, record: StreamedRecord, settings: dict[str, Any]) -> None:
         self.record = record
         self.settings = settings
-        self._data = None
+        self._data: pd.DataFrame | None = None
 
     @property
-    def data(self):
+    def data(self) -> pd.DataFrame:
+        """The record as one DataFrame, loaded on first use (:meth:`StreamedRecord.load`)."""
         if self._data is None:
             self._data = self.record.load()
         return self._data
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         s = self.settings
         stopped = ", interrupted" if s.get("interrupted") else ""
         return (f"StreamedResult({self.record.rows:,} samples in '{self.record.path}', "
