@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Callable
 
 import numpy as np
+import numpy.typing as npt
 
+from ..params import Cart, Rig, Sensing
 from ..references import RefSample
 from ..sensing import Actuator, dac, encoder_position, make_velocity_estimator, saturate
 from . import memory
@@ -31,6 +34,14 @@ from .contract import (
 from .memory import segments
 
 __all__ = ["python_run", "python_segments", "segments"]
+
+_Arrays = npt.NDArray[np.float64]
+#: (x [m], v [m/s], z [m]): z a float, or an array for a GMS plant's blocks.
+_State = tuple[float, float, float | _Arrays]
+#: ``sample(B, E)``: the times and reference arrays of samples B ≤ k < E.
+_Sampler = Callable[[int, int], tuple[_Arrays, tuple[_Arrays, ...]]]
+#: ``emit(record, times, refs)``: one segment's record with its times and reference.
+_Emitter = Callable[[dict[str, _Arrays | None], _Arrays, tuple[_Arrays, ...]], object]
 
 def _checked_voltage(controller, t, u_cmd, x, v, z):
     """u_cmd [V] as a float if it is one real finite number, else the error (the slow path).
@@ -223,8 +234,11 @@ def _checker(plant, z_bound, z0):
     return check
 
 
-def python_segments(controller, sample, n, dt, sensing, cart, plant, state, external_force,
-                    z_bound, record_every, emit, length=None, rig=None):
+def python_segments(controller: object, sample: _Sampler, n: int, dt: float, sensing: Sensing,
+                    cart: Cart, plant: object, state: _State,
+                    external_force: Callable[[float, float, float], float] | None, z_bound: float,
+                    record_every: int, emit: _Emitter, length: int | None = None,
+                    rig: Rig | None = None) -> None:
     """Run the Python loop over samples 0 ≤ k < n segment by segment (:func:`segments`).
 
     ``sample(B, E)`` gives the times and reference arrays of samples B ≤ k < E;
@@ -274,7 +288,7 @@ def python_segments(controller, sample, n, dt, sensing, cart, plant, state, exte
                  tuple(a[first:stop:record_every] for a in refs))
             done = k1
     except KeyboardInterrupt as interrupt:
-        interrupt.samples_done = done
+        interrupt.samples_done = done  # type: ignore[attr-defined]  # read by run.py
         raise
 
 
@@ -310,8 +324,10 @@ def _slices(times, ref_arrays):
     return sample
 
 
-def python_run(controller, times, ref_arrays, dt, sensing, cart, plant, state, external_force,
-               z_bound, record_every=1, rig=None):
+def python_run(controller: object, times: _Arrays, ref_arrays: tuple[_Arrays, ...], dt: float,
+               sensing: Sensing, cart: Cart, plant: object, state: _State,
+               external_force: Callable[[float, float, float], float] | None, z_bound: float,
+               record_every: int = 1, rig: Rig | None = None) -> dict[str, _Arrays | None]:
     """One run through the Python loop: the record as a dict of float arrays.
 
     Ctrl-C: the KeyboardInterrupt carries ``partial_record`` (the samples before
@@ -323,7 +339,7 @@ def python_run(controller, times, ref_arrays, dt, sensing, cart, plant, state, e
                         plant, state, external_force, z_bound, record_every, sink.add,
                         rig=rig)
     except KeyboardInterrupt as interrupt:
-        interrupt.partial_record = sink.record()
+        interrupt.partial_record = sink.record()  # type: ignore[attr-defined]  # run.py
         raise
     return sink.record()
 
