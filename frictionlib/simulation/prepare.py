@@ -11,11 +11,15 @@ import numbers
 import os
 import pathlib
 import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from .. import friction as fr
+from ..friction import FrictionModel
 from ..params import FRICTION_MODELS, Cart, LuGre, Rig, Sensing, validate_number
 from ..plant_models import make_plant
 from ..references import Hold
@@ -198,10 +202,10 @@ def _check_stream_folder(stream_to):
 
 # -- which engine -------------------------------------------------------------------------------
 
-_told_no_numba = []
+_told_no_numba: list[bool] = []
 
 
-def kernel_module():
+def kernel_module() -> ModuleType | None:
     """:mod:`frictionlib.simulation.kernel` if numba imports, else None (imported on first use)."""
     from . import kernel
     return kernel if kernel.available() else None
@@ -228,7 +232,8 @@ def _refuse_compiled(owner, reasons):
         "plant) or engine='auto' (the default, which picks the Python loop here)")
 
 
-def choose_engines(engine, blockers, owner, stacklevel=5):
+def choose_engines(engine: str, blockers: Sequence[list[str]], owner: str,
+                   stacklevel: int = 5) -> list[str]:
     """'python' or 'compiled' for each scenario, from the reasons the kernel cannot run each.
 
     ``engine="compiled"`` with a scenario the kernel cannot run raises a ValueError naming
@@ -257,8 +262,8 @@ class Case:
 
     controller: object
     sensing: Sensing
-    friction: object
-    plant_friction: object
+    friction: FrictionModel
+    plant_friction: FrictionModel
     plant: object
     z_bound: float
     engine: str
@@ -280,19 +285,19 @@ class Prepared:
     sample_rate: float
     n: int
     cart: Cart
-    state: tuple
+    state: tuple[float, float, float]
     record_every: int
     max_substep: float
-    cases: list
+    cases: list[Case]
     times: np.ndarray | None = None
-    ref_arrays: tuple | None = None
+    ref_arrays: tuple[np.ndarray, ...] | None = None
 
     @property
-    def dt(self):
+    def dt(self) -> float:
         """The control period [s]."""
         return 1.0 / self.sample_rate
 
-    def settings(self, i, batch_index=None):
+    def settings(self, i: int, batch_index: int | None = None) -> dict[str, Any]:
         """The settings dict of scenario ``i``'s result (what produced it)."""
         case = self.cases[i]
         out = dict(controller=case.controller, reference=self.reference,
@@ -308,7 +313,7 @@ class Prepared:
         out.update(record_every=self.record_every, engine=case.engine)
         return out
 
-    def initial_state(self, i):
+    def initial_state(self, i: int) -> tuple[float, float, float | np.ndarray]:
         """(x0, v0, z0) as scenario ``i``'s plant takes it (GMS: one deflection per block)."""
         x0, v0, z0 = self.state
         own = getattr(self.cases[i].plant, "initial_state", None)
@@ -361,10 +366,15 @@ def _plant_blockers(plant):
     return []
 
 
-def prepare(owner, controllers, reference, duration, sample_rate, sensing, friction, cart,
-            plant_friction, *, initial_state, max_substep, record_every, engine,
-            external_force=None, plant=None, stream_to=None, max_record_bytes=None, rig=None,
-            plant_cart=None):
+def prepare(owner: str, controllers: Sequence[object], reference: object, duration: float,
+            sample_rate: float, sensing: Sensing | Sequence[Sensing] | None,
+            friction: FrictionModel | Sequence[FrictionModel] | None, cart: Cart | None,
+            plant_friction: FrictionModel | Sequence[FrictionModel | None] | None, *,
+            initial_state: Sequence[float], max_substep: float, record_every: int, engine: str,
+            external_force: Callable[[float, float, float], float] | None = None,
+            plant: object = None, stream_to: str | os.PathLike[str] | None = None,
+            max_record_bytes: float | None = None, rig: Rig | Sequence[Rig | None] | None = None,
+            plant_cart: Cart | Sequence[Cart | None] | None = None) -> Prepared:
     """Check every argument and build every scenario of a run, before the first sample.
 
     The one preparation of :func:`~frictionlib.simulation.run.simulate` (one controller,
