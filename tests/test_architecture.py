@@ -42,7 +42,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.panels.servo",
     "frictionlib.panels.start",
     "frictionlib.simulation.kernel",
-    "frictionlib.simulation.run",
     "frictionlib.widgets",
 })
 

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from .. import metrics, thesis
-from ..references import Ramp
+from ..references import Ramp, Reference
 from ._common import REVERSAL_WINDOW, STUCK_SPEED
 
 # -- tasks --------------------------------------------------------------------------------------
@@ -37,7 +37,7 @@ class Task:
 
     key: str
     label: str
-    reference: object
+    reference: Reference
     duration: float
     kind: str
     windows: tuple

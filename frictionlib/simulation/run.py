@@ -11,14 +11,20 @@ from __future__ import annotations
 
 import contextlib
 import numbers
+import os
 import pathlib
+from collections.abc import Callable, Sequence
+from typing import Any, Literal, overload
 
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 
 from .. import friction as fr
-from ..params import Cart, LuGre, validate_number
+from ..friction import FrictionModel
+from ..params import Cart, DirectionalLuGre, LuGre, Rig, Sensing, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP, Plant
+from ..references import Reference
 from .contract import (
     SimulationError,
     SimulationInterrupted,
@@ -38,10 +44,16 @@ __all__ = ["simulate", "simulate_batch", "simulate_open_loop", "simulate_imposed
            "simulate_spring_pull"]
 
 
-def simulate(controller, reference, duration, sample_rate, sensing=None, friction=None,
-             cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
-             max_substep=DEFAULT_MAX_SUBSTEP, external_force=None, plant=None, engine="auto",
-             record_every=1, stream_to=None, max_record_bytes=None, rig=None, plant_cart=None):
+def simulate(controller: object, reference: Reference | float | None, duration: float,
+             sample_rate: float, sensing: Sensing | None = None,
+             friction: FrictionModel | None = None, cart: Cart | None = None,
+             plant_friction: FrictionModel | None = None, *,
+             initial_state: Sequence[float] = (0.0, 0.0, 0.0),
+             max_substep: float = DEFAULT_MAX_SUBSTEP,
+             external_force: Callable[[float, float, float], float] | None = None,
+             plant: object = None, engine: str = "auto", record_every: int = 1,
+             stream_to: str | os.PathLike[str] | None = None, max_record_bytes: float | None = None,
+             rig: Rig | None = None, plant_cart: Cart | None = None) -> SimulationResult:
     """Run the closed loop of controller, apparatus and cart.
 
     Parameters
@@ -329,11 +341,74 @@ def _stream_run(prepared, settings, external_force):
     return StreamedResult(StreamedRecord(folder), settings)
 
 
-def simulate_batch(controllers, reference, duration, sample_rate, sensing=None, friction=None,
-                   cart=None, plant_friction=None, *, initial_state=(0.0, 0.0, 0.0),
-                   max_substep=DEFAULT_MAX_SUBSTEP, record_every=1, progress=None,
-                   engine="auto", errors="raise", max_record_bytes=None, rig=None,
-                   plant_cart=None, executor=None, chunk_size=None):
+@overload
+def simulate_batch(
+    controllers: Sequence[object],
+    reference: Reference | float | None,
+    duration: float,
+    sample_rate: float,
+    sensing: Sensing | Sequence[Sensing] | None = ...,
+    friction: FrictionModel | Sequence[FrictionModel] | None = ...,
+    cart: Cart | None = ...,
+    plant_friction: FrictionModel | Sequence[FrictionModel | None] | None = ...,
+    *,
+    initial_state: Sequence[float] = (0.0, 0.0, 0.0),
+    max_substep: float = ...,
+    record_every: int = ...,
+    progress: Callable[[int, int, str], object] | None = ...,
+    engine: str = ...,
+    errors: Literal["raise"] = ...,
+    max_record_bytes: float | None = ...,
+    rig: Rig | Sequence[Rig | None] | None = ...,
+    plant_cart: Cart | Sequence[Cart | None] | None = ...,
+    executor: object = ...,
+    chunk_size: int | None = ...,
+) -> list[SimulationResult]: ...
+@overload
+def simulate_batch(
+    controllers: Sequence[object],
+    reference: Reference | float | None,
+    duration: float,
+    sample_rate: float,
+    sensing: Sensing | Sequence[Sensing] | None = ...,
+    friction: FrictionModel | Sequence[FrictionModel] | None = ...,
+    cart: Cart | None = ...,
+    plant_friction: FrictionModel | Sequence[FrictionModel | None] | None = ...,
+    *,
+    initial_state: Sequence[float] = (0.0, 0.0, 0.0),
+    max_substep: float = ...,
+    record_every: int = ...,
+    progress: Callable[[int, int, str], object] | None = ...,
+    engine: str = ...,
+    errors: str,
+    max_record_bytes: float | None = ...,
+    rig: Rig | Sequence[Rig | None] | None = ...,
+    plant_cart: Cart | Sequence[Cart | None] | None = ...,
+    executor: object = ...,
+    chunk_size: int | None = ...,
+) -> list[SimulationResult | SimulationError]: ...
+def simulate_batch(
+    controllers: Sequence[object],
+    reference: Reference | float | None,
+    duration: float,
+    sample_rate: float,
+    sensing: Sensing | Sequence[Sensing] | None = None,
+    friction: FrictionModel | Sequence[FrictionModel] | None = None,
+    cart: Cart | None = None,
+    plant_friction: FrictionModel | Sequence[FrictionModel | None] | None = None,
+    *,
+    initial_state: Sequence[float] = (0.0, 0.0, 0.0),
+    max_substep: float = DEFAULT_MAX_SUBSTEP,
+    record_every: int = 1,
+    progress: Callable[[int, int, str], object] | None = None,
+    engine: str = "auto",
+    errors: str = "raise",
+    max_record_bytes: float | None = None,
+    rig: Rig | Sequence[Rig | None] | None = None,
+    plant_cart: Cart | Sequence[Cart | None] | None = None,
+    executor: object = None,
+    chunk_size: int | None = None,
+) -> list[SimulationResult] | list[SimulationResult | SimulationError]:
     """Run N scenarios (one per controller), in parallel on all cores where possible.
 
     Scenarios whose pieces are all built in run in the compiled kernel of
@@ -522,8 +597,10 @@ def _batch_results(prepared, records, interrupt, partial_ids):
     return results
 
 
-def simulate_open_loop(voltage, duration, sample_rate=1000.0, friction=None, cart=None,
-                       sensing=None, **kwargs):
+def simulate_open_loop(voltage: Callable[..., float], duration: float,
+                       sample_rate: float = 1000.0, friction: FrictionModel | None = None,
+                       cart: Cart | None = None, sensing: Sensing | None = None,
+                       **kwargs: Any) -> SimulationResult:
     """Apply u(t) [V], sampled and held at ``sample_rate`` [Hz], to the cart.
 
     Returns the :class:`SimulationResult` of :func:`simulate` with an
@@ -542,7 +619,10 @@ def simulate_open_loop(voltage, duration, sample_rate=1000.0, friction=None, car
                     friction=friction, cart=cart, **kwargs)
 
 
-def simulate_imposed_velocity(velocity, duration, sample_rate=10000.0, friction=None, z0=0.0):
+def simulate_imposed_velocity(velocity: Callable[[np.ndarray], ArrayLike], duration: float,
+                              sample_rate: float = 10000.0,
+                              friction: LuGre | DirectionalLuGre | None = None,
+                              z0: float = 0.0) -> pd.DataFrame:
     """Friction under a prescribed velocity v(t) (frictional memory, fig. 5.9).
 
     The bristle equation (4.1) is advanced exactly with v frozen at each
@@ -593,8 +673,10 @@ def simulate_imposed_velocity(velocity, duration, sample_rate=10000.0, friction=
     return pd.DataFrame({"t": t, "v": v, "z": z, "F": fr.lugre_force(friction, z, v)})
 
 
-def simulate_spring_pull(stiffness=20.0, pull_rate=0.01, duration=10.0, sample_rate=1000.0,
-                         friction=None, cart=None, max_substep=DEFAULT_MAX_SUBSTEP):
+def simulate_spring_pull(stiffness: float = 20.0, pull_rate: float = 0.01, duration: float = 10.0,
+                         sample_rate: float = 1000.0,
+                         friction: LuGre | DirectionalLuGre | None = None, cart: Cart | None = None,
+                         max_substep: float = DEFAULT_MAX_SUBSTEP) -> pd.DataFrame:
     """Stick-slip: the cart pulled through a spring whose end moves at constant rate (fig. 5.10).
 
     The spring force k (y − x) with y = rate·t is evaluated at each
@@ -650,7 +732,7 @@ def simulate_spring_pull(stiffness=20.0, pull_rate=0.01, duration=10.0, sample_r
         xs.append(x)
         vs.append(v)
         zs.append(z)
-    x, v, z = np.array(xs), np.array(vs), np.array(zs)
+    xa, va, za = np.array(xs), np.array(vs), np.array(zs)
     y = pull_rate * t
-    return pd.DataFrame({"t": t, "x": x, "v": v, "z": z, "F": fr.lugre_force(friction, z, v),
-                         "y": y, "spring_force": stiffness * (y - x)})
+    return pd.DataFrame({"t": t, "x": xa, "v": va, "z": za, "F": fr.lugre_force(friction, za, va),
+                         "y": y, "spring_force": stiffness * (y - xa)})

@@ -168,7 +168,7 @@ def euler_observer_trace(v: float = VELOCITY_CUTOFF, sample_rate: float = 3000.0
     return dict(k=ks, t=ks * dt, z_hat=z, z_ss=float(fr.lugre_z_ss(friction, v)), p_dt=p * dt)
 
 def observer_rate_comparison(rates: Sequence[float] = (1000.0, 3000.0), step: float = 0.1,
-                             duration: float = 1.5, sensing: Sensing | str | None = None,
+                             duration: float = 1.5, sensing: Sensing | None = None,
                              controller: Callable[[], Any] | None = None
                              ) -> dict[float, dict[str, Any]]:
     """C-O-A-L (k1 = 350, k2 = 450) on a step at several control rates.
