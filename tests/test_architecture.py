@@ -41,7 +41,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.panels.phenomena",
     "frictionlib.panels.servo",
     "frictionlib.panels.start",
-    "frictionlib.simulation.kernel",
     "frictionlib.widgets",
 })
 

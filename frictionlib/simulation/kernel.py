@@ -84,13 +84,17 @@ import shutil
 import sys
 import time
 import warnings
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import kernelspec
 from ..friction import initial_deflection
 from ..kernelspec import LOOP_INPUTS
-from ..plant_models import EVENT_STACK
+from ..params import Cart, Rig, Sensing
+from ..plant_models import EVENT_STACK, AnyPlant
 from ..sensing import (
     Actuator,
     clip_voltage,
@@ -114,16 +118,21 @@ from .contract import (
     _bad_voltage,
     _divergence,
 )
+from .inputs import ConstantForce
+from .kinds import KernelController
 from .memory import segments
+
+if TYPE_CHECKING:
+    from .loop import _Emitter, _Sampler
 
 try:  # numba is optional (pip install frictionlib[fast]); nothing is compiled at import
     import numba
     from numba import njit, prange
     from numba.extending import register_jitable
 except ImportError:  # pragma: no cover - exercised in a subprocess by tests/test_engine.py
-    numba = None
-    njit = register_jitable = None
-    prange = range
+    numba = None  # type: ignore[assignment]
+    njit = register_jitable = None  # type: ignore[assignment]
+    prange = range  # type: ignore[misc]
 
 __all__ = ["available", "dispatch_source", "fingerprint", "cache_folder", "CONTROLLER_CODES",
            "PLANT_CODES", "ESTIMATOR_CODES", "MAX_CTRL_STATE", "unsupported_reason",
@@ -157,7 +166,7 @@ _LV_LEN = 10
 _AV_LEN = 7
 
 
-def available():
+def available() -> bool:
     """True if numba can be imported (the compiled engine can run)."""
     return numba is not None
 
@@ -180,7 +189,7 @@ def _controller_branch(code, kernel):
     return lines + ["        return r[0], r[1]"]
 
 
-def dispatch_source():
+def dispatch_source() -> str:
     """The Python source of the dispatchers, generated from the declared kernels.
 
     ``controller_update(kind, cp, cs, t, x_meas, v_est, xd, vd, ad) -> (u, ẑ)``,
@@ -233,13 +242,14 @@ _SOURCE = dispatch_source()
 globals().update(_laws())
 linecache.cache[_GENERATED] = (len(_SOURCE), None, _SOURCE.splitlines(True), _GENERATED)
 exec(compile(_SOURCE, _GENERATED, "exec"), globals())  # noqa: S102 - our own generated source
-_GENERATED_FUNCTIONS = (controller_update, plant_substep, estimator_start,  # noqa: F821
-                        estimator_update)  # noqa: F821
+# (names the generated source defines, which the type checker cannot see)
+_GENERATED_FUNCTIONS = (controller_update, plant_substep,  # type: ignore[name-defined]  # noqa: F821
+                        estimator_start, estimator_update)  # type: ignore[name-defined]  # noqa: F821
 
 
 # -- the fingerprint and the cache folder ---------------------------------------------------------
 
-def fingerprint():
+def fingerprint() -> str:
     """16 hex digits naming everything the kernel is compiled from (see the module text).
 
     Examples
@@ -269,7 +279,7 @@ def _writable(folder):
         return False
 
 
-def cache_folder():
+def cache_folder() -> pathlib.Path | None:
     """The folder the compiled kernel is cached in, or None if none is writable.
 
     In order: ``$NUMBA_CACHE_DIR/frictionlib/<fingerprint>``, the package's own
@@ -473,7 +483,9 @@ def run_batch_chunk(k0, k1, times, xd, vd, ad, lv, av, db, co, pkind, pv, zs, wo
 
 # -- Python side: pack the pieces into float vectors ----------------------------------------------
 
-def controller_spec(controller):
+def controller_spec(
+    controller: KernelController,
+) -> tuple[int, np.ndarray, tuple[str, ...], np.ndarray]:
     """(kind code, parameter vector, state attribute names, initial state) after ``reset``.
 
     The parameters and state are read from the controller by the names its class's
@@ -499,7 +511,7 @@ def controller_spec(controller):
             cs)
 
 
-def sensing_vector(sensing, cart):
+def sensing_vector(sensing: Sensing, cart: Cart) -> npt.NDArray[np.float64]:
     """Constants of the encoder and the DAC (see ``_SV_LEN``)."""
     res = sensing.resolution
     vec = [0.0, 0.0, 0.0, 0.0] if res is None else [1.0, res, 1.0 / res, sensing.encoder_phase]
@@ -513,14 +525,14 @@ def sensing_vector(sensing, cart):
     return np.array(vec, dtype=np.float64)
 
 
-def unsupported_reason(controller):
+def unsupported_reason(controller: object) -> str | None:
     """Why ``controller`` cannot run in the kernel, or None if it can.
 
     The rule is :func:`frictionlib.simulation.kinds.kernel_blockers`'s: the class is listed
     there (and declares its kernel) and the instance replaces none of ``reset``, ``update``,
     ``kernel``.
     """
-    from ..params import Cart, LuGre
+    from ..params import LuGre
     reasons = kinds.kernel_blockers(controller, Cart(), LuGre())
     return "; ".join(reasons) if reasons else None
 
@@ -531,8 +543,9 @@ class Scenario:
     __slots__ = ("kind", "cp", "cs", "state_names", "controller", "pkind", "pv", "zs", "lv",
                  "sv", "ekind", "ep", "es", "st", "av", "db", "faults", "plant")
 
-    def __init__(self, controller, plant, cart, sensing, dt, initial_state, z_bound,
-                 external_force=None, rig=None):
+    def __init__(self, controller: KernelController, plant: AnyPlant, cart: Cart, sensing: Sensing,
+                 dt: float, initial_state: tuple[float, float, float | np.ndarray], z_bound: float,
+                 external_force: ConstantForce | None = None, rig: Rig | None = None) -> None:
         self.controller, self.plant = controller, plant
         self.kind, self.cp, self.state_names, self.cs = controller_spec(controller)
         self.pkind = kinds.plant_code(plant.kernel)
@@ -558,31 +571,31 @@ class Scenario:
         self.zs = np.array(zs, dtype=np.float64)
         self.st = np.array([x0, v0, z0, 0.0, 0.0, 0.0, 0.0])
 
-    def played(self, times):
+    def played(self, times: np.ndarray) -> np.ndarray:
         """The open-loop voltage [V] at each of ``times`` (empty for a controller)."""
-        if self.kind != PLAYED_KIND:  # noqa: F821
+        if self.kind != PLAYED_KIND:  # type: ignore[name-defined]  # noqa: F821 (generated)
             return np.empty(0)
-        return self.controller.played(times)
+        return self.controller.played(times)  # type: ignore[attr-defined]  # the OpenLoop kind
 
-    def count_offsets(self, n):
+    def count_offsets(self, n: int) -> np.ndarray:
         """The encoder's count errors at each of n samples (empty without faults)."""
         return np.empty(0) if self.faults is None else self.faults.count_offsets(n)
 
     @property
-    def n_zs(self):
+    def n_zs(self) -> int:
         """Number of the plant's further states (GMS blocks, a motor's states; 0 for LuGre)."""
         return len(self.zs)
 
     @property
-    def n_db(self):
+    def n_db(self) -> int:
         """Length of the rig's delay line."""
         return len(self.db)
 
-    def plant_states(self):
+    def plant_states(self) -> np.ndarray:
         """The plant's further states where its run stopped (the GMS block deflections [m])."""
         return np.array(self.zs)
 
-    def write_back(self, cs):
+    def write_back(self, cs: np.ndarray) -> None:
         """Leave the controller's state attributes as the Python loop would."""
         for i, name in enumerate(self.state_names):
             setattr(self.controller, name, float(cs[i]))
@@ -609,7 +622,7 @@ def _padded(vectors, at_least=0):
     return out
 
 
-_told_cache = []
+_told_cache: list[bool] = []
 #: Wall time per chunk [s] between which Python runs (and a KeyboardInterrupt lands).
 CHUNK_SECONDS = 0.25
 _FIRST_CHUNK = 4096
@@ -666,8 +679,10 @@ def _warn_once_about_the_cache():
                       f"a writable folder ({CACHE_PROBLEMS[0]})", EngineWarning, stacklevel=6)
 
 
-def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *, start=0,
-                  stop=None):
+def run_scenarios(scenarios: Sequence[Scenario], times: np.ndarray,
+                  ref_arrays: Sequence[np.ndarray], record_every: int = 1,
+                  progress: Callable[[int, int, str], object] | None = None, *, start: int = 0,
+                  stop: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run prepared scenarios through the kernel in chunks of about :data:`CHUNK_SECONDS`.
 
     Returns ``(records, status, errors)``: records of shape
@@ -716,13 +731,13 @@ def run_scenarios(scenarios, times, ref_arrays, record_every=1, progress=None, *
             else:
                 chunk *= 64
     except KeyboardInterrupt as interrupt:  # Ctrl-C lands between chunks: say how far we got
-        interrupt.engine_partial = (rec, status, err, k0)
+        interrupt.engine_partial = (rec, status, err, k0)  # type: ignore[attr-defined]
         raise
     arrays.write_back(scenarios)
     return rec, status, err
 
 
-def compiled_signatures():
+def compiled_signatures() -> dict[str, int]:
     """Number of compiled signatures of each kernel entry point (0 before first use)."""
     if numba is None:
         return {}
@@ -745,9 +760,11 @@ def kernel_record(scenario, rec):
     return r
 
 
-def kernel_records(scenarios, rec, status, err):
+def kernel_records(scenarios: Sequence[Scenario], rec: np.ndarray, status: np.ndarray,
+                   err: np.ndarray) -> list[dict[str, np.ndarray | None] | SimulationError]:
     """One record dict (views of ``rec``) or SimulationError per scenario of the kernel."""
     out = []
+    z: float | np.ndarray  # a GMS or compliant plant's state holds its further states
     for i, s in enumerate(scenarios):
         if status[i] == DIVERGED:
             t, x, v, z = (float(e) for e in err[i, :4])
@@ -764,7 +781,13 @@ def kernel_records(scenarios, rec, status, err):
     return out
 
 
-def compiled_runs(scenarios, times, ref_arrays, record_every, progress=None):
+def compiled_runs(
+    scenarios: Sequence[Scenario],
+    times: np.ndarray,
+    ref_arrays: Sequence[np.ndarray],
+    record_every: int,
+    progress: Callable[[int, int, str], object] | None = None,
+) -> list[dict[str, np.ndarray | None] | SimulationError]:
     """Run :class:`Scenario` objects: one record dict (or SimulationError) per scenario.
 
     Ctrl-C (delivered between the kernel's chunks): the KeyboardInterrupt carries
@@ -776,14 +799,15 @@ def compiled_runs(scenarios, times, ref_arrays, record_every, progress=None):
         partial = getattr(interrupt, "engine_partial", None)
         if partial is not None:
             rec, status, err, done = partial
-            interrupt.partial_records = kernel_records(
+            interrupt.partial_records = kernel_records(  # type: ignore[attr-defined]
                 scenarios, rec[:, :, :-(-done // record_every)], status, err)
-            interrupt.samples_done = done
+            interrupt.samples_done = done  # type: ignore[attr-defined]
         raise
     return kernel_records(scenarios, rec, status, err)
 
 
-def compiled_segments(scenario, sample, n, record_every, emit, length):
+def compiled_segments(scenario: Scenario, sample: _Sampler, n: int, record_every: int,
+                      emit: _Emitter, length: int) -> None:
     """The kernel over samples 0 ≤ k < n segment by segment (a streamed run); see
     :func:`frictionlib.simulation.loop.python_segments` for ``sample``, ``emit`` and Ctrl-C."""
     align = math.lcm(record_every, int(scenario.ep[0]))  # ep[0]: the estimator's period N
@@ -803,7 +827,7 @@ def compiled_segments(scenario, sample, n, record_every, emit, length):
                     rows = max(0, -(-k // record_every) - first // record_every)
                     r = kernel_records([scenario], partial[0][:, :, :rows], partial[1],
                                        partial[2])[0]
-                    emit(r, times[first:k:record_every],
+                    emit(r, times[first:k:record_every],  # type: ignore[arg-type]  # status OK
                          tuple(a[first:k:record_every] for a in refs))
                     done = begin + k
                 raise
@@ -819,5 +843,5 @@ def compiled_segments(scenario, sample, n, record_every, emit, length):
                  tuple(a[first:stop:record_every] for a in refs))
             done = k1
     except KeyboardInterrupt as interrupt:
-        interrupt.samples_done = done
+        interrupt.samples_done = done  # type: ignore[attr-defined]  # read by run.py
         raise

@@ -16,6 +16,7 @@ every run, whether the kernel contains the run's pieces (:func:`kernel_blockers`
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Protocol
 
 from ..controllers import (
     ADRC,
@@ -39,6 +40,17 @@ from .inputs import ConstantForce, OpenLoop
 __all__ = ["CONTROLLERS", "PLANTS", "ESTIMATORS", "CONTROLLER_KERNELS", "PLANT_KERNELS",
            "ESTIMATOR_KERNELS", "KERNEL_PLANT_FRICTIONS", "controller_code", "plant_code",
            "estimator_code", "kernel_blockers"]
+
+class KernelController(Protocol):
+    """What the compiled engine reads from a controller: its class's kernel declaration.
+
+    Every class of :data:`CONTROLLERS` has one (a
+    :class:`~frictionlib.kernelspec.ControllerKernel`); the kernel reads the parameters and
+    state it names from the instance after ``reset``.
+    """
+
+    kernel: ControllerKernel
+
 
 #: The controllers the compiled engine runs, one line each (the kind codes follow this order).
 CONTROLLERS = (

@@ -41,7 +41,7 @@ _State = tuple[float, float, float | _Arrays]
 #: ``sample(B, E)``: the times and reference arrays of samples B ≤ k < E.
 _Sampler = Callable[[int, int], tuple[_Arrays, tuple[_Arrays, ...]]]
 #: ``emit(record, times, refs)``: one segment's record with its times and reference.
-_Emitter = Callable[[dict[str, _Arrays | None], _Arrays, tuple[_Arrays, ...]], object]
+_Emitter = Callable[[dict[str, np.ndarray | None], _Arrays, tuple[_Arrays, ...]], object]
 
 def _checked_voltage(controller, t, u_cmd, x, v, z):
     """u_cmd [V] as a float if it is one real finite number, else the error (the slow path).
