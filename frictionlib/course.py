@@ -39,12 +39,15 @@ import sys
 import tempfile
 import time
 import zipfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from . import sandbox
+
+if TYPE_CHECKING:
+    from nbformat import NotebookNode
 
 __all__ = [
     "checkout_root", "strip_notebook", "notebook_title", "handout", "HandoutResult",
@@ -79,7 +82,7 @@ _EXERCISE_CALL = re.compile(r"""\b(?:check|question)\(\s*["'](\d\d[a-z]?)\.(\d+)
 # Where things are
 # --------------------------------------------------------------------------------------
 
-def checkout_root():
+def checkout_root() -> Path | None:
     """The project checkout the imported library comes from, or None when installed.
 
     A checkout is the folder above the ``frictionlib`` package when it holds
@@ -115,7 +118,7 @@ def _require_checkout(what):
 # Notebooks
 # --------------------------------------------------------------------------------------
 
-def strip_notebook(nb):
+def strip_notebook(nb: NotebookNode) -> NotebookNode:
     """A copy of a notebook without outputs, execution counts and run-time metadata.
 
     Parameters
@@ -151,7 +154,7 @@ def strip_notebook(nb):
     return out
 
 
-def notebook_title(nb):
+def notebook_title(nb: NotebookNode) -> str:
     """The first Markdown heading of a notebook (without ``#``), or ``""``.
 
     Examples
@@ -168,7 +171,7 @@ def notebook_title(nb):
     return ""
 
 
-def exercise_ids_in(nb):
+def exercise_ids_in(nb: NotebookNode) -> list[str]:
     """Exercise ids that a notebook's code cells ``check`` or ask (``question``), in order.
 
     Examples
@@ -192,7 +195,7 @@ def exercise_ids_in(nb):
 # Solutions and the search for them
 # --------------------------------------------------------------------------------------
 
-def load_solutions(folder=None):
+def load_solutions(folder: str | os.PathLike[str] | None = None) -> dict[str, dict[str, float]]:
     """The reference answers of ``solutions/NN.json``: ``{notebook: {exercise: answer}}``.
 
     Parameters
@@ -1755,7 +1758,7 @@ def _tell(report, name, path, text):
         report(f"{name} / {path.name}: {text}")
 
 
-def write_csv(rows, path):
+def write_csv(rows: Sequence[GradeRow], path: str | os.PathLike[str]) -> None:
     """Write grade rows as CSV: student, notebook, exercise, correct (yes/no), answer, message,
     error.
 
@@ -1778,7 +1781,8 @@ def write_csv(rows, path):
                              answer, r.message, r.error])
 
 
-def gradescope_results(rows, execution_time=None):
+def gradescope_results(rows: Sequence[GradeRow],
+                       execution_time: float | None = None) -> dict[str, Any]:
     """Grade rows as Gradescope's autograder ``results.json`` (one point per exercise).
 
     Gradescope runs one autograder per submission; with the rows of one student, test
@@ -1805,7 +1809,7 @@ def gradescope_results(rows, execution_time=None):
     (1.0, '00.1', 'passed')
     """
     several = len({r.student for r in rows}) > 1
-    tests = []
+    tests: list[dict[str, Any]] = []
     for r in rows:
         name = r.exercise or f"{r.notebook or 'submission'} (not graded)"
         output = r.message + (f"\n{r.error}" if r.error else "")
@@ -1818,7 +1822,7 @@ def gradescope_results(rows, execution_time=None):
             "visibility": "visible",
         })
     score = float(sum(t["score"] for t in tests))
-    result = {
+    result: dict[str, Any] = {
         "score": score,
         "output": f"{int(score)} of {len(tests)} exercises correct (re-executed in a fresh "
                   "kernel and compared with the instructor's solutions).",

@@ -31,7 +31,6 @@ ROOT = Path(frictionlib.__file__).resolve().parent
 #: below fails until you do). The lead removes the list when it is empty.
 NOT_YET_ANNOTATED = frozenset({
     "frictionlib.cli",
-    "frictionlib.course",
     "frictionlib.panels",
     "frictionlib.panels.benchmark",
     "frictionlib.panels.future_work",
