@@ -46,6 +46,8 @@ import contextlib
 import io
 import math
 import time
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 import ipywidgets as widgets
 import numpy as np
@@ -53,9 +55,16 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.layout_engine import ConstrainedLayoutEngine
 from matplotlib.transforms import Bbox
+from numpy.typing import ArrayLike
 from PIL import Image as _PILImage  # matplotlib's own dependency (its PNG writer)
 
 from .figures import drawn_tick_labels
+
+if TYPE_CHECKING:
+    from matplotlib.collections import QuadMesh
+    from matplotlib.colors import Colormap, Normalize
+    from matplotlib.lines import Line2D
+    from matplotlib.typing import ColorType
 
 __all__ = ["clamp", "float_slider", "int_slider", "log_slider", "choice", "control_extremes",
            "PAGE_WIDTH_IN", "LivePlot", "snapshots_equal", "m4_select", "panel",
@@ -69,8 +78,11 @@ _LAYOUT = dict(description_width="initial")
 #: tests/browser (the harness's figures_unfit).
 PAGE_WIDTH_IN = 6.2
 
+#: :meth:`LivePlot.snapshot`: name → (x, y) of a line, (shape, values) of a mesh.
+Snapshot: TypeAlias = dict[str, tuple[np.ndarray, np.ndarray]]
 
-def clamp(value, low, high):
+
+def clamp(value: float, low: float, high: float) -> float:
     """``value`` clipped into [low, high]; raises ValueError if low > high or not finite."""
     for name, x in (("value", value), ("low", low), ("high", high)):
         if not isinstance(x, (int, float, np.floating, np.integer)) or isinstance(x, bool) \
@@ -81,8 +93,9 @@ def clamp(value, low, high):
     return min(max(value, low), high)
 
 
-def float_slider(description, value, min, max, step=None, *, simulates=True,
-                 readout_format=".3g", width="420px"):
+def float_slider(description: str, value: float, min: float, max: float, step: float | None = None,
+                 *, simulates: bool = True, readout_format: str = ".3g",
+                 width: str = "420px") -> widgets.FloatSlider:
     """A FloatSlider with the default clamped into [min, max].
 
     Parameters
@@ -103,7 +116,8 @@ def float_slider(description, value, min, max, step=None, *, simulates=True,
                                layout=widgets.Layout(width=width))
 
 
-def int_slider(description, value, min, max, step=1, *, simulates=True, width="420px"):
+def int_slider(description: str, value: float, min: float, max: float, step: float = 1, *,
+               simulates: bool = True, width: str = "420px") -> widgets.IntSlider:
     """An IntSlider with the default clamped into [min, max] (see :func:`float_slider`)."""
     return widgets.IntSlider(value=int(clamp(value, min, max)), min=int(min), max=int(max),
                              step=int(step), description=description,
@@ -111,8 +125,9 @@ def int_slider(description, value, min, max, step=1, *, simulates=True, width="4
                              layout=widgets.Layout(width=width))
 
 
-def log_slider(description, value, min, max, *, simulates=True, steps=100,
-               readout_format=".3g", width="420px"):
+def log_slider(description: str, value: float, min: float, max: float, *, simulates: bool = True,
+               steps: int = 100, readout_format: str = ".3g",
+               width: str = "420px") -> widgets.FloatLogSlider:
     """A FloatLogSlider over [min, max] (both > 0), default clamped, ``steps`` per range."""
     if not (min > 0 and max > 0):
         raise ValueError(f"log_slider {description!r}: range [{min}, {max}] must be > 0")
@@ -124,7 +139,7 @@ def log_slider(description, value, min, max, *, simulates=True, steps=100,
                                   layout=widgets.Layout(width=width))
 
 
-def choice(description, options, value=None):
+def choice(description: str, options: Iterable[Any], value: Any = None) -> widgets.ToggleButtons:
     """ToggleButtons over ``options`` (default: the first)."""
     options = list(options)
     value = options[0] if value is None else value
@@ -134,7 +149,7 @@ def choice(description, options, value=None):
                                  style=_LAYOUT)
 
 
-def control_extremes(control):
+def control_extremes(control: widgets.ValueWidget) -> list[Any]:
     """The values a learner can reach at the ends of a control.
 
     [min, max] of a slider (the actual values for a log slider, base**min and
@@ -206,7 +221,9 @@ class LivePlot:
     #: and when the data outgrow it, widens the side they left by this fraction of their span.
     GROW = 0.1
 
-    def __init__(self, nrows=1, ncols=1, figsize=(PAGE_WIDTH_IN, 3.4), sharex=False, dpi=100):
+    def __init__(self, nrows: int = 1, ncols: int = 1,
+                 figsize: tuple[float, float] = (PAGE_WIDTH_IN, 3.4), sharex: bool = False,
+                 dpi: float = 100) -> None:
         if not (nrows >= 1 and ncols >= 1):
             raise ValueError(f"LivePlot: grid {nrows}×{ncols} must have at least one axes")
         if not (dpi > 0 and math.isfinite(dpi)):
@@ -220,23 +237,26 @@ class LivePlot:
         # as the page, where a narrow window shrinks it rather than scrolling sideways.
         self.output = widgets.Image(format="png", layout=widgets.Layout(
             width=f"{round(figsize[0] * dpi)}px", max_width="100%", height="auto"))
-        self.lines = {}
-        self.meshes = {}
-        self._fixed_ylim = {}
+        self.lines: dict[str, Line2D] = {}
+        self.meshes: dict[str, QuadMesh] = {}
+        self._fixed_ylim: dict[int, tuple[float, float]] = {}
         self._layout = ConstrainedLayoutEngine()
-        self._label_sizes = None  # text lengths at the last layout; None: never laid out
+        # text lengths at the last layout; None: never laid out
+        self._label_sizes: list[Any] | None = None
         self._scaled = False      # update() has rescaled once (later ones keep ranges)
-        self._background = None   # furniture key, pixels without lines, axes' areas
-        self._legend_axes = []    # axes whose legend goes below them (see label())
-        self._legend_drops = {}   # axes → how far below it its legend was placed [px]
-        self._legend_pixels = {}  # axes → (box, pixels) of its legend as last drawn
+        # furniture key, pixels without lines, axes' areas
+        self._background: dict[str, Any] | None = None
+        self._legend_axes: list[int] = []    # axes whose legend goes below them (see label())
+        self._legend_drops: dict[int, float] = {}  # axes → how far below it its legend went [px]
+        self._legend_pixels: dict[int, Any] = {}   # axes → (box, pixels) of its legend as drawn
         for ax in self.axes:
             # no offset text ("+1e3" over the axis): the title is not re-placed above it
             ax.ticklabel_format(useOffset=False)
-        self.last_render = None
-        self.renders = []         # what each redraw cost since the panel's callback began
+        self.last_render: dict[str, Any] | None = None
+        # what each redraw cost since the panel's callback began
+        self.renders: list[dict[str, Any]] = []
 
-    def add_line(self, name, ax=0, *args, **style):
+    def add_line(self, name: str, ax: int = 0, *args: Any, **style: Any) -> Line2D:
         """Create an (empty) line called ``name`` on axes number ``ax``; returns the Line2D."""
         if name in self.lines:
             raise ValueError(f"LivePlot: a line named {name!r} exists already")
@@ -244,7 +264,9 @@ class LivePlot:
         self.lines[name] = line
         return line
 
-    def add_mesh(self, name, ax, x_edges, y_edges, *, cmap="viridis", norm=None, bad="0.75"):
+    def add_mesh(self, name: str, ax: int, x_edges: ArrayLike, y_edges: ArrayLike, *,
+                 cmap: str | Colormap = "viridis", norm: Normalize | None = None,
+                 bad: ColorType = "0.75") -> QuadMesh:
         """Create an (empty) colour mesh called ``name`` over cells with these edges.
 
         For a map such as a gain map: :meth:`update` with ``name=values``
@@ -295,14 +317,15 @@ class LivePlot:
         self.meshes[name] = mesh
         return mesh
 
-    def mesh_data(self, name):
+    def mesh_data(self, name: str) -> np.ndarray:
         """A copy of a mesh's values as a 2-D float array (NaN where masked; for tests)."""
         mesh = self.meshes[name]
-        values = np.ma.filled(np.ma.asarray(mesh.get_array(), dtype=float), np.nan)
-        rows, cols = mesh.get_coordinates().shape[:2]
+        values: np.ndarray = np.ma.filled(np.ma.asarray(mesh.get_array(), dtype=float), np.nan)
+        rows, cols = np.shape(mesh.get_coordinates())[:2]
         return np.array(values, dtype=float).reshape(rows - 1, cols - 1)
 
-    def label(self, ax=0, xlabel=None, ylabel=None, title=None, legend=True):
+    def label(self, ax: int = 0, xlabel: str | None = None, ylabel: str | None = None,
+              title: str | None = None, legend: bool = True) -> None:
         """Axis labels (with units), title (e.g. "cf. thesis fig. 6.12") and legend.
 
         The legend goes below the axes (under its x axis's labels), in as many columns as
@@ -324,7 +347,7 @@ class LivePlot:
         if legend and ax not in self._legend_axes:
             self._legend_axes.append(ax)
 
-    def fix_ylim(self, ax, low, high):
+    def fix_ylim(self, ax: int, low: float, high: float) -> None:
         """Keep the y range of axes ``ax`` fixed at [low, high].
 
         For example, to show a blow-up leave it.
@@ -332,7 +355,7 @@ class LivePlot:
         self._fixed_ylim[ax] = (low, high)
         self.axes[ax].set_ylim(low, high)
 
-    def update(self, **data):
+    def update(self, **data: Any) -> None:
         """Set ``name=(x, y)`` for each named line, rescale the free axes, redraw.
 
         Rescaling grows an axis at once to fit the data (with :attr:`GROW`
@@ -364,11 +387,11 @@ class LivePlot:
             ax.autoscale_view()
             if before is not None:
                 lim = ax.dataLim
-                for axis, old, data, get, put in (
+                for axis, old, extent, get, put in (
                         (ax.xaxis, before[0], lim.intervalx, ax.get_xlim, ax.set_xlim),
                         (ax.yaxis, before[1], lim.intervaly, ax.get_ylim, ax.set_ylim)):
-                    if not axis.get_inverted() and np.all(np.isfinite(data)):
-                        put(_next_range(old, get(), data, axis.get_scale() == "log",
+                    if not axis.get_inverted() and np.all(np.isfinite(extent)):
+                        put(_next_range(old, get(), extent, axis.get_scale() == "log",
                                         self.KEEP_FILL, self.GROW),
                             auto=None)  # auto=None: stays autoscaled
             if i in self._fixed_ylim:
@@ -376,12 +399,12 @@ class LivePlot:
         self._scaled = True
         self.redraw()
 
-    def line_data(self, name):
+    def line_data(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Copies of (x, y) of a line (for tests)."""
         line = self.lines[name]
         return np.array(line.get_xdata(), dtype=float), np.array(line.get_ydata(), dtype=float)
 
-    def snapshot(self):
+    def snapshot(self) -> Snapshot:
         """{name: (x, y)} copies of every line (and ``(shape, values)`` of every mesh), to tell
         whether an update changed the figure."""
         shot = {name: self.line_data(name) for name in self.lines}
@@ -641,7 +664,7 @@ class LivePlot:
         bg["figure"], bg["axes"] = self._furniture()
         return True
 
-    def render(self):
+    def render(self) -> bytes:
         """Draw the figure and return it as PNG bytes.
 
         Four savings over drawing the whole figure each time. The constrained
@@ -661,7 +684,7 @@ class LivePlot:
         bytes
             The PNG (RGB, ``dpi`` of the constructor).
         """
-        canvas = self.fig.canvas
+        canvas = cast(FigureCanvasAgg, self.fig.canvas)  # attached in __init__
         wall, start = time.time(), time.perf_counter()
         figure, keys = self._furniture()
         bg, relayout = self._background, False
@@ -672,11 +695,12 @@ class LivePlot:
         if full:
             relayout = self._draw_background()
         bg = self._background
+        assert bg is not None  # _draw_background() has drawn it
         canvas.restore_region(bg["pixels"])
         # meshes under lines (their axes' grid and ticks are on the background below them)
         for artist in sorted(self.meshes.values(), key=lambda a: a.get_zorder()):
             if artist.get_visible():
-                artist.axes.draw_artist(artist)
+                artist.axes.draw_artist(artist)  # type: ignore[union-attr]  # on its axes
         for line in sorted(self.lines.values(), key=lambda a: a.get_zorder()):
             if line.get_visible():
                 _draw_line(line)
@@ -702,7 +726,7 @@ class LivePlot:
         that answers a move with a quick figure before the exact one does so only then)."""
         return _in_ipython()
 
-    def redraw(self):
+    def redraw(self) -> None:
         """Inside IPython draw the figure and send it to the Image; elsewhere do nothing.
 
         Outside a kernel nothing shows the figure, so the tests and scripts
@@ -711,10 +735,12 @@ class LivePlot:
         """
         if _in_ipython():
             png = self.render()
-            self.last_render["ready"] = time.time()
+            last = self.last_render
+            assert last is not None  # render() has just set it
+            last["ready"] = time.time()
             self.output.value = png   # sends the comm message (unless the picture is the same)
-            self.last_render["sent"] = time.time()
-            self.renders.append(self.last_render)
+            last["sent"] = time.time()
+            self.renders.append(last)
 
 
 #: The y tick labels get room for this text more than they take at a layout (see
@@ -749,7 +775,7 @@ def _decorations(ax, renderer, legend=True):
 DECIMATE_ABOVE = 4
 
 
-def m4_select(px, y):
+def m4_select(px: ArrayLike, y: ArrayLike) -> np.ndarray:
     """Indices of the points that draw a time series exactly at the pixel columns ``px``.
 
     M4 (Jugel et al., "M4: a visualization-oriented time series data aggregation",
@@ -843,14 +869,15 @@ def _next_range(old, new, data, log, fill, grow):
     return tuple(10.0 ** np.asarray(out)) if log else out
 
 
-def snapshots_equal(a, b):
+def snapshots_equal(a: Snapshot, b: Snapshot) -> bool:
     """True if two :meth:`LivePlot.snapshot` results hold the same data (NaN equals NaN)."""
     return a.keys() == b.keys() and all(
         np.array_equal(a[n][0], b[n][0]) and np.array_equal(a[n][1], b[n][1], equal_nan=True)
         for n in a)
 
 
-def panel(controls, update, plot, status=None, title=None):
+def panel(controls: dict[str, widgets.ValueWidget], update: Callable[..., object], plot: LivePlot,
+          status: widgets.HTML | None = None, title: str | None = None) -> widgets.VBox:
     """Wire ``controls`` (dict argument name → widget) to ``update`` and lay them out.
 
     Moving any control calls ``update(**{name: control.value})``; exceptions
@@ -888,7 +915,7 @@ def panel(controls, update, plot, status=None, title=None):
     box = widgets.VBox(children + [status, plot.output])
     box.status = status
     box.controls = controls
-    update.plot, update.controls = plot, controls
+    update.plot, update.controls = plot, controls  # type: ignore[attr-defined]  # for tests
     return box
 
 
@@ -913,7 +940,7 @@ def _record(panel, control, callback_ms, value, start, renders):
                      last_figure_ready=renders[-1].get("ready") if renders else None))
 
 
-def callback_log(clear=False):
+def callback_log(clear: bool = False) -> list[dict[str, Any]]:
     """The recent control changes handled by panels, with what each one cost in the kernel.
 
     One dict per callback (the last 500, oldest first): ``panel`` (the

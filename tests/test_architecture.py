@@ -40,7 +40,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.panels.phenomena",
     "frictionlib.panels.servo",
     "frictionlib.panels.start",
-    "frictionlib.widgets",
 })
 
 #: Dunder methods held to the rule (the others are protocol plumbing: ``__repr__``, ``__eq__``).
