@@ -31,15 +31,7 @@ ROOT = Path(frictionlib.__file__).resolve().parent
 #: below fails until you do). The lead removes the list when it is empty.
 NOT_YET_ANNOTATED = frozenset({
     "frictionlib.cli",
-    "frictionlib.panels",
-    "frictionlib.panels.benchmark",
     "frictionlib.panels.future_work",
-    "frictionlib.panels.identification",
-    "frictionlib.panels.new_controller",
-    "frictionlib.panels.pd_coal",
-    "frictionlib.panels.phenomena",
-    "frictionlib.panels.servo",
-    "frictionlib.panels.start",
 })
 
 #: Dunder methods held to the rule (the others are protocol plumbing: ``__repr__``, ``__eq__``).

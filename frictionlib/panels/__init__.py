@@ -29,7 +29,12 @@ A new panel is one more :class:`PanelSpec` in :data:`ALL`.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ._controls import PanelPair
 
 __all__ = ["PanelSpec", "ALL", "get"]
 
@@ -74,9 +79,9 @@ class PanelSpec:
     builder_name: str
     notebook: str
     main: str
-    expensive: frozenset = field(default_factory=frozenset)
+    expensive: frozenset[str] = field(default_factory=frozenset)
     defaults: str | None = None
-    needs: dict = field(default_factory=dict)
+    needs: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self):
         if not self.notebook.endswith(".ipynb"):
@@ -85,23 +90,23 @@ class PanelSpec:
         object.__setattr__(self, "expensive", frozenset(self.expensive))
 
     @property
-    def qualname(self):
+    def qualname(self) -> str:
         """Dotted path of the builder, ``frictionlib.panels.<module>.<builder_name>``."""
         return f"{__name__}.{self.module}.{self.builder_name}"
 
     @property
-    def builder(self):
+    def builder(self) -> Callable[..., PanelPair]:
         """The builder function (its module is imported on first use)."""
         return getattr(importlib.import_module(f"{__name__}.{self.module}"), self.builder_name)
 
     @property
-    def default_values(self):
+    def default_values(self) -> dict[str, Any] | None:
         """The module's published defaults (a copy), or None if it publishes none."""
         if self.defaults is None:
             return None
         return dict(getattr(importlib.import_module(f"{__name__}.{self.module}"), self.defaults))
 
-    def build(self, **kwargs):
+    def build(self, **kwargs: Any) -> PanelPair:
         """Call the builder; returns its ``(box, update)``."""
         return self.builder(**kwargs)
 
@@ -156,7 +161,7 @@ ALL = {s.name: s for s in (
 )}
 
 
-def get(name):
+def get(name: str) -> PanelSpec:
     """The :class:`PanelSpec` called ``name``; ValueError listing the names if there is none.
 
     Examples

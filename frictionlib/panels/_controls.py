@@ -11,10 +11,16 @@ inwards by less than one step. :data:`POLE_LABELS` are the pole sliders' labels.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeAlias
 
 from ..widgets import log_slider
 
 __all__ = ["exact_log_slider", "on_grid", "POLE_LABELS"]
+
+#: What a panel builder returns: the ipywidgets box to show and the function its controls call
+#: (``update.plot``, ``update.controls`` on it; see :mod:`frictionlib.panels`).
+PanelPair: TypeAlias = tuple[Any, Callable[..., Any]]
 
 #: Labels of the pole sliders of notebooks 06 and 07, one sign convention: b1, b2 ≥ 0 and
 #: the poles −b1 ± b2 i (DESIGN: a pole has a negative real part).

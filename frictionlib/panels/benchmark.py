@@ -14,9 +14,11 @@ import ipywidgets as widgets
 import numpy as np
 
 from .. import benchmark as bm
+from ..benchmark import BenchmarkResult
 from ..simulation import SimulationError
 from ..studies import compensators as study
 from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, panel
+from ._controls import PanelPair
 from .future_work import progress_bar
 
 __all__ = ["benchmark_panel", "DEFAULTS", "progress_bar"]
@@ -56,7 +58,7 @@ def _table_cell(result, task, key, tuning, rig):
             f"{bm.format_value(r.error, 'mm')}, noise {bm.format_value(r.noise, 'V')}")
 
 
-def benchmark_panel(result=None):
+def benchmark_panel(result: BenchmarkResult | None = None) -> PanelPair:
     """Widget: one benchmark run for a chosen task, controller, tuning and rig.
 
     Parameters

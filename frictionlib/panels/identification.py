@@ -10,13 +10,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from .. import friction as fr
 from .. import identification as idf
+from ..params import Cart
 from ..studies import identification_lab as il
 from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, panel
-from ._controls import exact_log_slider
+from ._controls import PanelPair, exact_log_slider
 
 __all__ = ["glide_fit_panel", "open_loop_panel", "GLIDE_DEFAULTS", "OPEN_LOOP_DEFAULTS"]
 
@@ -27,7 +30,7 @@ GLIDE_DEFAULTS = dict(vs=il.THESIS["vs"], fit="symmetric")
 OPEN_LOOP_DEFAULTS = dict(kind="ramp", model="linear_thesis")
 
 
-def glide_fit_panel(vs_range=(1e-4, 0.2)):
+def glide_fit_panel(vs_range: tuple[float, float] = (1e-4, 0.2)) -> PanelPair:
     """Widget: fit eq. (5.8) to the lab glides for a chosen v_s.
 
     Controls: v_s [m/s] (log slider over ``vs_range``) and the fit
@@ -99,7 +102,8 @@ def glide_fit_panel(vs_range=(1e-4, 0.2)):
     return box, update
 
 
-def open_loop_panel(models=None, comparisons=None):
+def open_loop_panel(models: Mapping[str, tuple[il.Model, Cart]] | None = None,
+                    comparisons: dict[str, idf.OpenLoopComparison] | None = None) -> PanelPair:
     """Widget: a lab open-loop log (figs. 5.2–5.4) against one model, with the error over time.
 
     Controls: the log (``"ramp"``, ``"decreasing"``, ``"sine"``) and the

@@ -10,6 +10,8 @@ Lyapunov function U(t) = eᵀPe + γ z̃²/2 of eq. (7.41) along the run.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .. import metrics
@@ -17,18 +19,18 @@ from ..design import integral_gain
 from ..simulation import SimulationError
 from ..studies import new_controller as nc
 from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, float_slider, int_slider, log_slider, panel
-from ._controls import POLE_LABELS
+from ._controls import POLE_LABELS, PanelPair
 
 __all__ = ["new_controller_panel", "DEFAULTS", "SCENARIOS"]
 
 #: The panel's defaults: the thesis's −4±4i, γ = 10⁹, h = 20, l = 0.1, 5 kHz, 1 cm step.
-DEFAULTS = dict(b1=4.0, b2=4.0, gamma=1e9, h=20.0, l=0.1, sensing="ideal",
-                sample_rate=5000, scenario="1 cm")
+DEFAULTS: dict[str, Any] = dict(b1=4.0, b2=4.0, gamma=1e9, h=20.0, l=0.1, sensing="ideal",
+                                sample_rate=5000, scenario="1 cm")
 #: Scenario name → reference name of :func:`frictionlib.studies.new_controller.reference`.
 SCENARIOS = {"1 cm": "1 cm", "10 cm": "10 cm", "0.1 sin t": "sine"}
 
 
-def new_controller_panel(duration=2.0, phase=nc.E2_PHASE):
+def new_controller_panel(duration: float = 2.0, phase: float = nc.E2_PHASE) -> PanelPair:
     """Widget for the new controller against PD, with ẑ and U(t).
 
     Controls: b1 [1/s] (1–20) and b2 [1/s] (0–20) of the poles −b1 ± b2 i

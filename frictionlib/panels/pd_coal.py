@@ -22,7 +22,7 @@ from ..studies import maps_notebooks as map_study
 from ..studies import pd_coal as study
 from ..thesis import APPARATUS
 from ..widgets import PAGE_WIDTH_IN, LivePlot, choice, float_slider, panel
-from ._controls import POLE_LABELS, exact_log_slider
+from ._controls import POLE_LABELS, PanelPair, exact_log_slider
 
 __all__ = ["pd_panel", "spr_panel", "coal_panel", "coal_map_panel", "PD_DEFAULTS",
            "SPR_DEFAULTS", "COAL_DEFAULTS", "COAL_MAP_DEFAULTS", "COAL_MAP_CELLS",
@@ -61,7 +61,7 @@ def _voltage_axes(plot, ax, u_max=24.0):
     plot.axes[ax].axhline(-u_max, color="k", ls=":", lw=0.8)
 
 
-def pd_panel(duration=5.0):
+def pd_panel(duration: float = 5.0) -> PanelPair:
     """Widget: PD step response at 250 Hz (ideal sensing) for a pole and a step size.
 
     Controls: b1 [1/s] (1 … 30) and b2 [1/s] (0 … 30) of the poles −b1 ± b2 i
@@ -112,7 +112,8 @@ def pd_panel(duration=5.0):
     return box, update
 
 
-def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
+def spr_panel(k1_range: tuple[float, float] = (1.0, 1e5),
+              k2_range: tuple[float, float] = (10.0, 2000.0)) -> PanelPair:
     """Widget: Nyquist plot of G(iω), eq. (6.9), and the (k1, k2) plane of Theorem 6.2.
 
     Cheap (no simulation): updates while dragging. The right-hand plot shows
@@ -175,7 +176,7 @@ def spr_panel(k1_range=(1.0, 1e5), k2_range=(10.0, 2000.0)):
     return box, update
 
 
-def coal_panel(duration=3.0):
+def coal_panel(duration: float = 3.0) -> PanelPair:
     """Widget: C-O-A-L step response at 3 kHz for chosen k1, k2, k, step and sensing.
 
     Controls: k1 [N/m] (10 … 20 000, log), k2 [N·s/m] (50 … 1 000, log),
@@ -291,7 +292,7 @@ def _coarse_fill(error, cells, stride=2):
     return shown[:cells, :cells]
 
 
-def coal_map_panel(cells=COAL_MAP_CELLS):
+def coal_map_panel(cells: int = COAL_MAP_CELLS) -> PanelPair:
     """Widget: a live C-O-A-L gain map — |e_ss| over (k1, k2) for a chosen k and encoder phase.
 
     Each change runs ``cells`` × ``cells`` 1 cm steps of 3 s at the C-O-A-L's

@@ -16,7 +16,7 @@ from ..params import LuGre
 from ..simulation import SimulationError
 from ..studies import phenomena as ph
 from ..widgets import PAGE_WIDTH_IN, LivePlot, float_slider, panel
-from ._controls import exact_log_slider
+from ._controls import PanelPair, exact_log_slider
 
 __all__ = ["stribeck_panel", "memory_panel", "stick_slip_panel", "pid_panel",
            "STRIBECK_DEFAULTS", "MEMORY_DEFAULTS", "STICK_SLIP_DEFAULTS", "PID_DEFAULTS"]
@@ -32,7 +32,7 @@ STICK_SLIP_DEFAULTS = dict(stiffness=20.0, pull_rate=0.01)
 PID_DEFAULTS = dict(kp=64.0, ki=400.0, kd=11.4)
 
 
-def stribeck_panel(v_max=0.03):
+def stribeck_panel(v_max: float = 0.03) -> PanelPair:
     """Classical friction maps (ch. 2) and the Stribeck curve (4.3) with five sliders.
 
     Returns
@@ -81,7 +81,7 @@ def stribeck_panel(v_max=0.03):
     return box, update
 
 
-def memory_panel():
+def memory_panel() -> PanelPair:
     """Frictional memory: F versus v under the imposed v = A sin ωt (cf. fig. 5.9).
 
     Controls ω [rad/s] (1–60) and A [m/s] (0.002–0.05). Each change simulates
@@ -117,7 +117,8 @@ def memory_panel():
     return box, update
 
 
-def stick_slip_panel(slips=4, max_substep=2e-3, quick_substep=5e-3):
+def stick_slip_panel(slips: int = 4, max_substep: float = 2e-3,
+                     quick_substep: float = 5e-3) -> PanelPair:
     """Stick-slip of the spring-pulled cart (cf. fig. 5.10): sliders k [N/m] and ẏ [m/s].
 
     The duration follows the settings (about ``slips`` slips); the sub-step is
@@ -177,7 +178,7 @@ def stick_slip_panel(slips=4, max_substep=2e-3, quick_substep=5e-3):
     return box, update
 
 
-def pid_panel(step=0.01, duration=30.0):
+def pid_panel(step: float = 0.01, duration: float = 30.0) -> PanelPair:
     """PID regulator on the cart with LuGre friction (§4.2): sliders kp, ki, kd.
 
     Returns

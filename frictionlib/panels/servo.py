@@ -9,10 +9,13 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from .. import design, metrics
 from .. import sensing as sn
 from ..studies import servo
 from ..widgets import LivePlot, choice, float_slider, int_slider, panel
+from ._controls import PanelPair
 
 __all__ = ["velocity_estimate_panel", "observer_euler_panel", "VELOCITY_DEFAULTS"]
 
@@ -20,7 +23,7 @@ __all__ = ["velocity_estimate_panel", "observer_euler_panel", "VELOCITY_DEFAULTS
 VELOCITY_DEFAULTS = dict(sample_rate=2500, velocity_every=1, filter_a=0.0, form="corrected")
 
 
-def velocity_estimate_panel(duration=1.5, **defaults):
+def velocity_estimate_panel(duration: float = 1.5, **defaults: Any) -> PanelPair:
     """Widget for the open-loop velocity-estimate experiment.
 
     Runs :func:`frictionlib.studies.servo.velocity_estimate_run`.
@@ -78,7 +81,7 @@ def velocity_estimate_panel(duration=1.5, **defaults):
     return box, update
 
 
-def observer_euler_panel(steps=40):
+def observer_euler_panel(steps: int = 40) -> PanelPair:
     """Widget: ẑ by forward Euler under constant v, versus its steady state g(v) sgn v.
 
     Controls: control rate f [Hz] (500–6 000) and speed v [m/s] (0.01–0.1,

@@ -8,11 +8,12 @@ from .. import friction as fr
 from ..errata import printed_steady_state_friction
 from ..params import LuGre
 from ..widgets import LivePlot, float_slider, panel
+from ._controls import PanelPair
 
 __all__ = ["steady_state_panel"]
 
 
-def steady_state_panel(v_max=0.05):
+def steady_state_panel(v_max: float = 0.05) -> PanelPair:
     """Sliders for F_C, F_S, v_s, σ2; plots F_ss(v) by eq. (5.2) corrected and as printed.
 
     Cheap (no simulation), so the sliders update while dragging.
