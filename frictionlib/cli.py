@@ -18,7 +18,9 @@ import argparse
 import importlib
 import shutil
 import textwrap
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, Literal
 
 from . import timings
 
@@ -77,7 +79,7 @@ class Command:
         """:attr:`timing` with the measured figures filled in (``--help`` shows it)."""
         return timings.measured(self.timing)
 
-    def load(self, which):
+    def load(self, which: Literal["configure", "run"]) -> Callable[..., Any]:
         """The function named by ``self.configure`` or ``self.run`` (``which``)."""
         module, _, name = getattr(self, which).partition(":")
         return getattr(importlib.import_module(module), name)
@@ -130,7 +132,7 @@ in Control Systems: Theory and Experiment". The notebooks are the main way in
 (`jupyter lab notebooks/`); these commands run the same library headless."""
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
     """The ``argparse`` parser of every command (options of each added by its module).
 
     Examples
@@ -163,7 +165,7 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Parse ``argv`` (default ``sys.argv[1:]``), run the command, return its exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)

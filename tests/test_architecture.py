@@ -30,7 +30,6 @@ ROOT = Path(frictionlib.__file__).resolve().parent
 #: Helpers are annotating them in parallel: remove a module's line when it passes (the test
 #: below fails until you do). The lead removes the list when it is empty.
 NOT_YET_ANNOTATED = frozenset({
-    "frictionlib.cli",
     "frictionlib.panels.future_work",
 })
 
