@@ -6,8 +6,9 @@ is installed, the Python loop otherwise — and tabulates the metrics of
 :mod:`frictionlib.metrics`: steady-state error, hunting (late reversals, a
 limit cycle once the transient is over), settling time, overshoot and the
 fraction of samples in saturation. Where a map is quick enough to recompute it
-can follow a widget; the 50 × 50 maps of notebooks 06–07 take seconds with the
-compiled engine (``benchmarks/run.py``).
+can follow a widget; the 50 × 50 maps of notebooks 06–07 are 2 500 closed-loop runs each,
+on the compiled engine (``benchmarks/notebooks.py`` measures notebook 06's gain-map cell:
+``nb06.gain_map`` of ``benchmarks/notebooks.json``).
 
 Controllers are built by name through :func:`frictionlib.registry.controller`
 (any key or alias of :data:`frictionlib.registry.CONTROLLER_KINDS`) from the grid's
@@ -218,7 +219,8 @@ def gain_map(kind: str | Callable[..., Any], grid: Mapping[str, ArrayLike],
     Raises
     ------
     frictionlib.simulation.SimulationInterrupted
-        Ctrl-C or the stop button (within about a second): ``.partial`` is the
+        Ctrl-C or the stop button (delivered between the compiled kernel's chunks of about
+        :data:`~frictionlib.simulation.kernel.CHUNK_SECONDS` of wall time): ``.partial`` is the
         table of the grid points whose runs had all finished (``attrs``
         ``interrupted`` True), in grid order.
 

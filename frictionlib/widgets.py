@@ -15,17 +15,18 @@ Two ideas:
    the figure and sends the PNG as the Image's value (a binary comm
    message, no base64, no output-area churn). The constrained layout is
    solved on the first draw and again only when a text outgrows its room;
-   axes whose ranges and texts did not change are pasted from the last
-   draw and only their lines drawn (see :meth:`LivePlot.render`). Why:
-   the real-browser measurement (``tests/browser/``) found that with the
-   inline backend (``display(fig)`` in an ``Output``) every update drew
-   the whole figure twice (layout pass and ``bbox_inches="tight"``),
-   solving the layout each time, which was most of the 0.4–0.8 s a learner
-   waited after releasing a slider; ticks, labels and legends (text) are
-   most of a draw. Legends sit below their axes, fixed (a ``loc="best"``
-   legend covered data and searched every point for its place at each draw),
-   and a line denser than its pixel columns is drawn through its M4 points
-   (:func:`m4_select`; a 10 kHz run drew in 0.15 s, now in milliseconds).
+   axes whose ranges and texts did not change are pasted from the last draw
+   and only their lines drawn (see :meth:`LivePlot.render`). Why: the
+   real-browser measurement (``tests/browser/``) found that with the inline
+   backend (``display(fig)`` in an ``Output``) every update drew the whole
+   figure twice (layout pass and ``bbox_inches="tight"``), solving the layout
+   each time, which was most of what a learner waited for after releasing a
+   slider (``benchmarks/latency.py`` measures release → figure in Chromium);
+   ticks, labels and legends (text) are most of a draw. Legends sit below
+   their axes, fixed (a ``loc="best"`` legend covered data and searched every
+   point for its place at each draw), and a line denser than its pixel
+   columns is drawn through its M4 points (:func:`m4_select`: at most four
+   points per pixel column, however many samples).
    No ipympl needed, and the panels' figures do not depend on the kernel's
    matplotlib backend.
 
@@ -783,7 +784,7 @@ def m4_select(px: ArrayLike, y: ArrayLike) -> np.ndarray:
     their order. A line through them lights the same pixels as the line through every
     point — the column's vertical extent and its joins to the neighbouring columns are
     kept — at a cost that no longer grows with the number of samples (a 10 kHz run of
-    1.5 s is 15 000 points: Agg drew it in ~0.15 s; its ≤ 3 000 M4 points take a few ms).
+    1.5 s is 15 000 points; Agg draws its ≤ 3 000 M4 points instead).
 
     Parameters
     ----------

@@ -3,6 +3,7 @@ the notebooks, ``--help`` and the students' hand-out quote times only from ``ben
 (through ``benchmarks/quotes.py`` and :mod:`frictionlib.timings`), and a time written by hand
 fails here."""
 
+import ast
 import importlib.util
 import json
 import math
@@ -73,6 +74,88 @@ def test_the_search_finds_a_hand_written_run_time(text):
 ])
 def test_the_search_leaves_quotes_simulated_times_and_settings_alone(text):
     assert quotes.hand_written(text) == []
+
+
+def _readable(doc):
+    """A docstring as its reader sees it: its doctest examples left out (their output is what
+    the code printed, checked by the doctests), each paragraph's lines joined."""
+    paragraphs, lines, in_example, indent = [], [], False, 0
+    for line in doc.splitlines():
+        stripped = line.strip()
+        in_example = stripped.startswith((">>>", "...")) or (in_example and bool(stripped))
+        # a blank line, a numpydoc underline or an entry ("name : type" after an indented
+        # description) ends a paragraph
+        new_indent = len(line) - len(line.lstrip())
+        if not stripped or set(stripped) <= set("-=") or (new_indent == 0 < indent):
+            paragraphs.append(" ".join(lines))
+            lines = []
+        if stripped and not in_example and not set(stripped) <= set("-="):
+            lines.append(stripped)
+        indent = new_indent if stripped else indent
+    paragraphs.append(" ".join(lines))
+    return "\n\n".join(p for p in paragraphs if p)
+
+
+def library_docstrings(package=ROOT / "frictionlib"):
+    """``{"module:qualname": text}`` of the docstrings a user of the library reads: each public
+    module's own and those of its public classes, functions and methods (read with ``ast``, so
+    nothing is imported; private modules and names are left out)."""
+    out = {}
+    for path in sorted(package.rglob("*.py")):
+        parts = path.relative_to(package.parent).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        if any(p.startswith("_") for p in parts):
+            continue
+        todo = [(ast.parse(path.read_text(encoding="utf-8")), "")]
+        while todo:
+            node, prefix = todo.pop()
+            doc = ast.get_docstring(node, clean=True)
+            if doc:
+                out[f"{'.'.join(parts)}:{prefix or '(module)'}"] = _readable(doc)
+            todo += [(child, f"{prefix}.{child.name}" if prefix else child.name)
+                     for child in node.body
+                     if isinstance(child, (ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+                     and not child.name.startswith("_")]
+    return out
+
+
+@pytest.mark.parametrize("doc, hand_written", [
+    ("A fit takes about 1.5 min of CPU, so its result is kept.", True),
+    ("Redrawing the figure\n    takes ~0.2 s, so the slider acts on release.", True),
+    # what ran: a doctest's output, and a setting named by its constant
+    ("Limits.\n\n>>> print(Limits().describe(120))\n270 CPU-s of CPU time", False),
+    ("Ctrl-C lands between the kernel's chunks (:data:`CHUNK_SECONDS` of wall time each).",
+     False),
+])
+def test_the_docstring_search_finds_hand_written_run_times_only(tmp_path, doc, hand_written):
+    package = tmp_path / "pkg"
+    package.mkdir()
+    (package / "__init__.py").write_text(f"def f():\n    {doc!r}\n", encoding="utf-8")
+    (package / "_private.py").write_text('"""It takes about 3 min to build."""\n',
+                                         encoding="utf-8")
+    docs = library_docstrings(package)
+    assert list(docs) == ["pkg:f"]
+    assert bool(quotes.hand_written(docs["pkg:f"])) == hand_written
+
+
+#: Durations in docstrings that the search takes for run times but are times of the simulated
+#: world, each with the sentence that says so (an entry whose duration is gone fails below).
+SIMULATED_TIMES = {
+    # the record's input: a ramp and two glides that last 3.2 s of simulated time
+    "frictionlib.identification.coverage:mismatch_records": "3.2 s",
+}
+
+
+def test_no_hand_written_run_time_in_the_library_docstrings():
+    docs = library_docstrings()
+    assert "frictionlib.simulation.run:simulate" in docs  # the walk reaches the API
+    found = {name: hits for name, text in docs.items() if (hits := quotes.hand_written(text))}
+    for name, duration in SIMULATED_TIMES.items():
+        assert duration in [d for d, _ in found.pop(name, [])], (
+            f"{name} no longer says {duration!r}: remove it from SIMULATED_TIMES")
+    assert not found, ("run times written by hand in docstrings (say the work done, or point at "
+                       f"the measured figure in benchmarks/*.json): {found}")
 
 
 def test_no_hand_written_run_time_in_the_texts():

@@ -35,8 +35,9 @@ def glide_fit_panel(vs_range: tuple[float, float] = (1e-4, 0.2)) -> PanelPair:
 
     Controls: v_s [m/s] (log slider over ``vs_range``) and the fit
     (``"symmetric"``, the thesis's one model for both signs, or
-    ``"per direction"``, §8.2). A fit takes a few ms but redrawing the figure
-    takes ~0.2 s, so the slider acts on release.
+    ``"per direction"``, §8.2). A fit is one least-squares solve on the glide table and
+    each one redraws the figure, so the slider acts on release (``benchmarks/run.py
+    --panels`` times the panel's updates).
 
     Returns
     -------
@@ -108,8 +109,9 @@ def open_loop_panel(models: Mapping[str, tuple[il.Model, Cart]] | None = None,
 
     Controls: the log (``"ramp"``, ``"decreasing"``, ``"sine"``) and the
     model (keys of :data:`frictionlib.studies.identification_lab.MODEL_LABELS`).
-    A choice not in ``comparisons`` replays the log's voltage on the model
-    (≈ 0.1 s) once; redrawing takes ≈ 0.15 s.
+    A choice not in ``comparisons`` replays the log's voltage on the model once (one
+    open-loop simulation as long as the log), later choices of it only redraw
+    (``benchmarks/run.py --panels`` times the panel's updates).
 
     Parameters
     ----------

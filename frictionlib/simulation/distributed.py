@@ -19,8 +19,8 @@ sampled reference arrays (4 × 8 bytes a sample: 32 kB for 1 s at 1 kHz), sent w
 plants
 (:func:`frictionlib.plant_models.make_plant`, deterministic), runs the kernel
 (:func:`~frictionlib.simulation.kernel.compiled_runs`), and returns each scenario's record as
-the kernel gives it (a dict of arrays, the cheapest to send: a DataFrame's pickle costs 0.4 ms
-a scenario) or its :class:`~frictionlib.simulation.SimulationError`, with the controller's
+the kernel gives it (a dict of arrays, the cheapest to send: no DataFrame is pickled per
+scenario) or its :class:`~frictionlib.simulation.SimulationError`, with the controller's
 final state, which the driver writes back as a local run leaves it; the driver builds each
 record's table as a local run does. The same compiled code on the
 same inputs: the records are identical to the local run's, bit for bit, and in order

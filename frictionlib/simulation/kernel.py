@@ -1,14 +1,15 @@
 """The compiled sampled-data loop: the loop of :mod:`frictionlib.simulation.loop`, in numba.
 
-The Python loop is the readable reference that learners study and extend; this module is the
-same loop for the built-in pieces, compiled with numba (no ``fastmath``), so that a 10 s run
-at 5 kHz costs milliseconds instead of a third of a second and a batch of scenarios runs on
-all cores (``numba.prange``). It holds no controller, plant or estimator arithmetic of its
-own: each built-in piece keeps its arithmetic in one plain-Python function, its *law*, beside
-its readable class, which the class calls in the Python engine and which numba compiles here
-from the same source (:mod:`frictionlib.kernelspec`: the declarations and :func:`shared`
-helpers). So the two engines give the same encoder counts and DAC codes and positions equal to
-the last bit (``tests/test_engine.py`` checks |Δx| ≤ 1e-12 m on a matrix of controllers,
+The Python loop is the readable reference that learners study and extend; this module is the same
+loop for the built-in pieces, compiled with numba (no ``fastmath``), so that a 10 s run at 5 kHz
+costs a small fraction of what the Python loop takes for it (``benchmarks/run.py`` measures both:
+``run.compiled_single`` and ``run.python_single`` of ``benchmarks/results.json``, quoted in the
+README) and a batch of scenarios runs on all cores (``numba.prange``). It holds no controller, plant
+or estimator arithmetic of its own: each built-in piece keeps its arithmetic in one plain-Python
+function, its *law*, beside its readable class, which the class calls in the Python engine and which
+numba compiles here from the same source (:mod:`frictionlib.kernelspec`: the declarations and
+:func:`shared` helpers). So the two engines give the same encoder counts and DAC codes and positions
+equal to the last bit (``tests/test_engine.py`` checks |Δx| ≤ 1e-12 m on a matrix of controllers,
 sensing, references and model mismatch, and finds the records bit-identical). Users never call
 this module: :func:`frictionlib.simulate` (``engine="auto" | "python" | "compiled"``) and
 :func:`frictionlib.simulate_batch` do.
@@ -54,7 +55,8 @@ Compilation and the disk cache
 ------------------------------
 Importing :mod:`frictionlib` imports neither numba nor this module, and importing this module
 compiles nothing (``tests/test_engine.py`` checks both in a fresh process). The first call of
-a kernel compiles it — seconds, cold; ``benchmarks/run.py`` reports the figure — and numba
+a kernel compiles it (``compile.single`` of ``benchmarks/results.json``, measured by
+``benchmarks/run.py``) and numba
 stores the machine code in a folder named after a *fingerprint* of everything the kernel is
 compiled from: this file, :mod:`frictionlib.kernelspec`, every module holding a law or a
 shared helper (numba alone would miss an edit of a law in another file and load stale code),
@@ -62,7 +64,7 @@ the generated dispatchers, numba's and Python's versions. The folder is, in orde
 preference: ``$NUMBA_CACHE_DIR/frictionlib/<fingerprint>``,
 ``frictionlib/__pycache__/kernels/<fingerprint>`` (older fingerprints there are removed), or
 ``$XDG_CACHE_HOME/frictionlib/kernels/<fingerprint>`` (default ``~/.cache``) for a read-only
-install. Later processes load the code from there (a fraction of a second). If no folder is
+install. Later processes load the code from there instead of compiling it. If no folder is
 writable the kernel is compiled without a disk cache, so every process pays the compile time,
 and the first run warns once (:class:`~frictionlib.simulation.EngineWarning`) to set
 ``NUMBA_CACHE_DIR``. Both cases are tested (``tests/test_engine.py::test_read_only_install``).

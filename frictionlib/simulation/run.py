@@ -150,8 +150,9 @@ def simulate(controller: object, reference: Reference | float | None, duration: 
         what time and in what state.
     SimulationInterrupted
         Ctrl-C or the notebook's stop button (a :class:`KeyboardInterrupt`,
-        within about 0.25 s in the compiled engine, at once in the Python
-        loop): ``.partial`` is the result of the samples run before it,
+        delivered between two of the compiled kernel's chunks of about
+        :data:`~frictionlib.simulation.kernel.CHUNK_SECONDS` of wall time each, at once in
+        the Python loop): ``.partial`` is the result of the samples run before it,
         ``settings["interrupted"]`` True (with ``stream_to``, the folder holds
         them).
     ValueError

@@ -18,9 +18,10 @@ validation) and :mod:`frictionlib.datasets`, and returns data:
   printing where to get the data, when the files are absent.
 
 ``python -m frictionlib emps`` prints the EMPS comparison table (:func:`configure_cli`,
-:func:`run_cli`); ``--refit`` identifies the two output-error models again first (about
-3 min of CPU), and only ``--write-package-data`` lets it replace the cached fits in
-``frictionlib/data/`` (``--cache-dir`` keeps them in a folder of your own instead).
+:func:`run_cli`); ``--refit`` identifies the two output-error models again first (two
+closed-loop output-error fits from the seeded starts of :data:`EMPS_FIT_SETTINGS`), and only
+``--write-package-data`` lets it replace the cached fits in ``frictionlib/data/``
+(``--cache-dir`` keeps them in a folder of your own instead).
 
 SI units throughout: m, m/s, N, V, kg, s.
 """
@@ -386,7 +387,8 @@ def emps_fit(structure: str = "lugre", refit: bool = False, *,
     ``"lugre"`` (LuGre with the Stribeck drop) or ``"coulomb"`` (F_S = F_C:
     the IDIM-LS structure, Coulomb + viscous + offset, with LuGre's bristles,
     fitted by the same criterion as the LuGre model — the fair contender).
-    A fit takes about 1.5 min of CPU, so its result is kept in
+    A fit simulates the whole closed-loop record at every step of every start, so its result
+    is kept in
     ``frictionlib/data/`` (:data:`EMPS_CACHE`) with the SHA-256 of the data
     file and the starts' RMS errors; it is identified again when asked
     (``refit``) or when the file's checksum differs.
@@ -431,7 +433,7 @@ def emps_fit(structure: str = "lugre", refit: bool = False, *,
         if model.metadata.get("source_sha256") == digest:
             return model
         print(f"{cache.name} was identified from another {Path(est.source).name} "
-              "(checksum differs): identifying again (about 1.5 min)")
+              "(checksum differs): identifying again (a closed-loop output-error fit)")
     fit = idf.identify(est.to_record(), controller=emps_controller(est), progress=progress,
                        stribeck=(structure == "lugre"), **EMPS_FIT_SETTINGS)
     metadata = {
@@ -622,8 +624,9 @@ def markdown_table(comparison: EmpsComparison) -> str:
 def configure_cli(parser: argparse.ArgumentParser) -> None:
     """Options of ``python -m frictionlib emps`` (see :func:`run_cli`)."""
     parser.add_argument("--refit", action="store_true",
-                        help="identify the two output-error models again (about 3 min of CPU) "
-                             "instead of reading the cached fits")
+                        help="identify the two output-error models again (closed-loop "
+                             "output-error fits from seeded starts) instead of reading the "
+                             "cached fits")
     parser.add_argument("--write-package-data", action="store_true",
                         help="let the new fits replace frictionlib/data/emps_*_fit.json (the "
                              "package's cache; without this flag they are not saved)")
