@@ -239,14 +239,33 @@ def _laws():
     return laws
 
 
+if TYPE_CHECKING:  # what the generated source defines (see dispatch_source), for mypy
+    PLAYED_KIND: int
+
+    def controller_update(kind: int, cp: np.ndarray, cs: np.ndarray, t: float, x_meas: float,
+                          v_est: float, xd: float, vd: float, ad: float) -> tuple[float, float]:
+        ...
+
+    def plant_substep(kind: int, pv: np.ndarray, x: float, v: float, z: float, f: float,
+                      h: float, zs: np.ndarray, work: np.ndarray) -> tuple[float, float, float]:
+        ...
+
+    def estimator_start(kind: int, ep: np.ndarray, es: np.ndarray, x_meas: float,
+                        v0: float) -> float:
+        ...
+
+    def estimator_update(kind: int, ep: np.ndarray, es: np.ndarray, k: int, x_meas: float,
+                         u_prev: float) -> float:
+        ...
+
+
 _GENERATED = "<frictionlib.simulation.kernel: generated dispatchers>"
 _SOURCE = dispatch_source()
 globals().update(_laws())
 linecache.cache[_GENERATED] = (len(_SOURCE), None, _SOURCE.splitlines(True), _GENERATED)
 exec(compile(_SOURCE, _GENERATED, "exec"), globals())  # noqa: S102 - our own generated source
-# (names the generated source defines, which the type checker cannot see)
-_GENERATED_FUNCTIONS = (controller_update, plant_substep,  # type: ignore[name-defined]  # noqa: F821
-                        estimator_start, estimator_update)  # type: ignore[name-defined]  # noqa: F821
+_GENERATED_FUNCTIONS = (controller_update, plant_substep, estimator_start,  # noqa: F821
+                        estimator_update)  # noqa: F821
 
 
 # -- the fingerprint and the cache folder ---------------------------------------------------------
@@ -381,8 +400,12 @@ def _advance(pkind, pv, x, v, z, f, n, h, zs, work):
 
 
 @_entry_point()
-def run_chunk(k0, k1, times, xd, vd, ad, lv, av, db, co, pkind, pv, zs, work, sv, ekind, ep,
-              es, kind, cp, cs, st, record_every, rec_offset, rec, err, played):
+def run_chunk(k0: int, k1: int, times: np.ndarray, xd: np.ndarray, vd: np.ndarray, ad: np.ndarray,
+              lv: np.ndarray, av: np.ndarray, db: np.ndarray, co: np.ndarray, pkind: int,
+              pv: np.ndarray, zs: np.ndarray, work: np.ndarray, sv: np.ndarray, ekind: int,
+              ep: np.ndarray, es: np.ndarray, kind: int, cp: np.ndarray, cs: np.ndarray,
+              st: np.ndarray, record_every: int, rec_offset: int, rec: np.ndarray, err: np.ndarray,
+              played: np.ndarray) -> int:
     """Advance one scenario over control samples k0 ≤ k < k1 (of len(times)).
 
     ``lv`` the loop vector (see ``_LV_LEN``), ``av`` and ``db`` the rig's actuator and its
@@ -465,9 +488,14 @@ def run_chunk(k0, k1, times, xd, vd, ad, lv, av, db, co, pkind, pv, zs, work, sv
 
 
 @_entry_point(parallel=True)
-def run_batch_chunk(k0, k1, times, xd, vd, ad, lv, av, db, co, pkind, pv, zs, work, sv, ekind,
-                    ep, es, kind, cp, cs, st, record_every, rec_offset, rec, err, status,
-                    played, n_zs, n_db, n_co):
+def run_batch_chunk(k0: int, k1: int, times: np.ndarray, xd: np.ndarray, vd: np.ndarray,
+                    ad: np.ndarray, lv: np.ndarray, av: np.ndarray, db: np.ndarray, co: np.ndarray,
+                    pkind: np.ndarray, pv: np.ndarray, zs: np.ndarray, work: np.ndarray,
+                    sv: np.ndarray, ekind: np.ndarray, ep: np.ndarray, es: np.ndarray,
+                    kind: np.ndarray, cp: np.ndarray, cs: np.ndarray, st: np.ndarray,
+                    record_every: int, rec_offset: int, rec: np.ndarray, err: np.ndarray,
+                    status: np.ndarray, played: np.ndarray, n_zs: np.ndarray, n_db: np.ndarray,
+                    n_co: np.ndarray) -> None:
     """:func:`run_chunk` for every scenario i whose ``status[i]`` is OK, in parallel.
 
     The per-scenario arrays are rows of padded 2-D arrays; ``n_zs[i]``, ``n_db[i]`` and
@@ -575,7 +603,7 @@ class Scenario:
 
     def played(self, times: np.ndarray) -> np.ndarray:
         """The open-loop voltage [V] at each of ``times`` (empty for a controller)."""
-        if self.kind != PLAYED_KIND:  # type: ignore[name-defined]  # noqa: F821 (generated)
+        if self.kind != PLAYED_KIND:  # noqa: F821 (generated)
             return np.empty(0)
         return self.controller.played(times)  # type: ignore[attr-defined]  # the OpenLoop kind
 
