@@ -8,6 +8,7 @@ import pytest
 from frictionlib import datasets as ds
 from frictionlib import identification as idf
 from frictionlib.controllers import EmpsCascade
+from frictionlib.records import Record
 from frictionlib.studies import own_data
 
 
@@ -142,3 +143,21 @@ def test_a_refit_rewrites_package_data_only_with_the_flag(emps_dir, monkeypatch,
     assert own_data.EMPS_CACHE["lugre"].is_file() and package_file.read_bytes() == before
     with pytest.raises(ValueError, match="not both"):
         own_data.emps_fit("lugre", cache_dir=tmp_path, write_package_data=True)
+
+
+def test_the_emps_controller_needs_the_records_reference():
+    # A synthetic log whose vir is the cascade's own law (no EMPS files needed): the factory
+    # builds a cascade for a closed-loop record and refuses one without x_ref, which it
+    # follows (before, it built a cascade on NaN and failed later with an IndexError).
+    t = np.arange(200) * 1e-3
+    qg = 0.01 * np.sin(2.0 * np.pi * t)
+    qm = 0.9 * qg
+    v = np.concatenate([[0.0, 0.0], (qm[2:] - qm[:-2]) / 2e-3])
+    vir = 10.0 * (50.0 * (qg - qm) - v)
+    data = ds.EmpsData(kind="estimation", t=t, qm=qm, qg=qg, vir=vir, gtau=35.0, kp=50.0,
+                       kv=10.0, pulses=None, source="synthetic.mat")
+    make = own_data.emps_controller(data)
+    closed = Record(t=t, x=qm, force=data.force, x_ref=qg, name="closed")
+    assert isinstance(make(closed), EmpsCascade)
+    with pytest.raises(ValueError, match="record 'open' has no reference position x_ref"):
+        make(Record(t=t, x=qm, force=data.force, name="open"))
