@@ -30,29 +30,7 @@ ROOT = Path(frictionlib.__file__).resolve().parent
 #: Helpers are annotating them in parallel: remove a module's line when it passes (the test
 #: below fails until you do). The lead removes the list when it is empty.
 NOT_YET_ANNOTATED = frozenset({
-    "frictionlib.cli",
-    "frictionlib.controllers",
-    "frictionlib.course",
-    "frictionlib.panels",
-    "frictionlib.panels.benchmark",
     "frictionlib.panels.future_work",
-    "frictionlib.panels.identification",
-    "frictionlib.panels.new_controller",
-    "frictionlib.panels.pd_coal",
-    "frictionlib.panels.phenomena",
-    "frictionlib.panels.servo",
-    "frictionlib.panels.start",
-    "frictionlib.sensing",
-    "frictionlib.simulation.contract",
-    "frictionlib.simulation.inputs",
-    "frictionlib.simulation.kernel",
-    "frictionlib.simulation.kinds",
-    "frictionlib.simulation.loop",
-    "frictionlib.simulation.memory",
-    "frictionlib.simulation.prepare",
-    "frictionlib.simulation.run",
-    "frictionlib.simulation.streaming",
-    "frictionlib.widgets",
 })
 
 #: Dunder methods held to the rule (the others are protocol plumbing: ``__repr__``, ``__eq__``).
