@@ -517,12 +517,12 @@ def find_answers(texts: Any, solutions: dict | None = None) -> list[AnswerHit]:
     >>> [(h.exercise, h.text) for h in find_answers([("a.md", text)], sol)]
     [('99.1', '123.4 N/m')]
 
-    A count is not a ratio: ``1.28 sample periods`` does not state exercise 05.3's
-    dimensionless 1.28.
+    A count is not a ratio: were exercise 05.3's dimensionless answer 7.77 (it is not),
+    ``7.77 sample periods`` would not state it.
 
-    >>> ratio = {"05": {"05.3": 1.281}}
-    >>> [h.text for h in find_answers([("b.md", "late by 1.28 sample periods; 1.28")], ratio)]
-    ['1.28']
+    >>> ratio = {"05": {"05.3": 7.771}}
+    >>> [h.text for h in find_answers([("b.md", "late by 7.77 sample periods; 7.77")], ratio)]
+    ['7.77']
     """
     solutions = load_solutions() if solutions is None else solutions
     answers = _answers(solutions)

@@ -68,6 +68,14 @@ def test_handout_contains_no_solution(handout):
         f"{h.exercise} = {h.text} in {h.file}: …{h.context}…" for h in handout.answer_hits)
 
 
+def test_no_reference_answer_in_the_librarys_docstrings():
+    # The fast loop's share of the hand-out's review (seconds, no hand-out built): a doctest
+    # example that happens to use an exercise's answer is caught before the slow tests.
+    hits = course.find_answers(course.docstring_texts(), _solution_values())
+    assert not hits, "\n".join(f"{h.exercise} = {h.text} in {h.file}: …{h.context}…"
+                               for h in hits)
+
+
 def test_the_leak_search_finds_a_planted_solution(handout, tmp_path):
     # The review can fail: a copy of the hand-out with one worked solution page and answers
     # in a notebook's output and in a table of its own results is caught on each.
