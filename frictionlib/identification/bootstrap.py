@@ -143,61 +143,70 @@ def pseudo_inverse(J: np.ndarray) -> np.ndarray:
     return ((vt[keep].T / sv[keep]) @ u[:, keep].T) / safe[:, None]
 
 
-def _quantised(x: np.ndarray, count: float | None, phase: float) -> np.ndarray:
-    """The encoder's reading floor(x/count + phase)·count of a position [m]."""
-    if count is None:
-        return x
-    return np.floor(x / count + phase) * count
-
-
-def _error(x_sim: np.ndarray, x_meas: np.ndarray, closed: bool) -> np.ndarray:
-    e = x_sim - x_meas
-    return e if closed else e - e.mean()
-
-
 class _Replicates:
-    """Generated records (per replicate, per record) and the residual after a one-step re-fit."""
+    """Generated records, all replicates at once: rows of (B, n) arrays over the stacked
+    records, and the residual left by a one-step re-fit of each (one matrix product)."""
 
     def __init__(self, base: list[np.ndarray], moves: list[list[np.ndarray]],
                  counts: Sequence[float | None], phases: np.ndarray, closed: bool,
                  J: np.ndarray, pinv: np.ndarray) -> None:
-        self.base, self.moves, self.counts, self.phases = base, moves, counts, phases
+        sizes = [x.size for x in base]
+        self.blocks = np.cumsum([0] + sizes)
+        self.base = np.concatenate(base)
+        self.moves = (np.array([np.concatenate(mv) for mv in moves]) if moves
+                      else np.zeros((0, self.base.size)))
+        # Per sample: the encoder's count (NaN: exact) and each replicate's phase.
+        self.count = np.concatenate([np.full(m, np.nan if q is None else float(q))
+                                     for m, q in zip(sizes, counts)])
+        self.phase = np.repeat(np.asarray(phases, dtype=float).reshape(len(moves), len(sizes)),
+                               sizes, axis=1)
         self.closed, self.J, self.pinv = closed, J, pinv
 
-    def measured(self, b: int, scale: float) -> list[np.ndarray]:
-        """Replicate b's measured positions with the disturbance's response scaled."""
-        return [_quantised(x + scale * dx, q, self.phases[b, i])
-                for i, (x, dx, q) in enumerate(zip(self.base, self.moves[b], self.counts))]
+    @property
+    def size(self) -> int:
+        """Replicates held."""
+        return int(self.moves.shape[0])
 
-    def errors(self, positions: list[np.ndarray], measured: list[np.ndarray]) -> np.ndarray:
-        return np.concatenate([_error(s, m, self.closed) for s, m in zip(positions, measured)])
+    def measured(self, scales: np.ndarray) -> np.ndarray:
+        """Every replicate's measured positions (B, n) [m], its disturbance's response scaled
+        by ``scales[b]``: the encoder's reading floor(x/count + phase)·count."""
+        x = self.base + np.asarray(scales, dtype=float)[:, None] * self.moves
+        exact = np.isnan(self.count)
+        if exact.all():
+            return x
+        q = np.where(exact, 1.0, self.count)
+        return np.where(exact, x, np.floor(x / q + self.phase) * q)
+
+    def errors(self, positions: np.ndarray, measured: np.ndarray) -> np.ndarray:
+        """Simulated − measured (B, n) [m], open loop less each record's mean (its start
+        offset)."""
+        e = positions - measured
+        if not self.closed:
+            for a, b in zip(self.blocks[:-1], self.blocks[1:]):
+                e[:, a:b] -= e[:, a:b].mean(axis=1, keepdims=True)
+        return e
+
+    def left(self, e: np.ndarray) -> np.ndarray:
+        """What a one-step re-fit leaves of the errors e (B, n): e − J J⁺ e per row."""
+        return e - (e @ self.pinv.T) @ self.J.T
 
     def refit_mean_square(self, scale: float) -> float:
         """Mean square residual left by the one-step re-fits of the replicates at ``scale``."""
-        total, n = 0.0, 0
-        for b in range(len(self.moves)):
-            e = self.errors(self.base, self.measured(b, scale))
-            left = e - self.J @ (self.pinv @ e)
-            total += float(left @ left)
-            n += left.size
-        return total / n
+        if self.size == 0:
+            return 0.0
+        left = self.left(self.errors(self.base, self.measured(np.full(self.size, scale))))
+        return float(np.mean(left**2))
 
     def excess_dof(self) -> float:
         """Effective degrees of freedom of the disturbance's response left after a re-fit:
         Σ n/(2 L) over the records, L its correlation length [samples], averaged over the
         replicates."""
-        dofs = []
-        for b in range(len(self.moves)):
-            e = np.concatenate([_error(dx, np.zeros_like(dx), self.closed)
-                                for dx in self.moves[b]])
-            left = e - self.J @ (self.pinv @ e)
-            pos, total = 0, 0.0
-            for dx in self.moves[b]:
-                part = left[pos:pos + dx.size]
-                total += dx.size / (2.0 * correlation_length(part))
-                pos += dx.size
-            dofs.append(total)
-        return float(np.mean(dofs)) if dofs else 2.0
+        if self.size == 0:
+            return 2.0
+        left = self.left(self.errors(self.moves, np.zeros_like(self.moves)))
+        dofs = [sum((b - a) / (2.0 * correlation_length(row[a:b]))
+                    for a, b in zip(self.blocks[:-1], self.blocks[1:])) for row in left]
+        return float(np.mean(dofs))
 
     def calibrate(self, target: float) -> float:
         """The scale at which the re-fits leave the target mean square (bisection; ≥ 0)."""
@@ -316,25 +325,23 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
             f"{level:.3g} N RMS per sample")
     main, dropped = batch(replicates, level)
     scale = main.calibrate(target) if level > 0 else 0.0
-    say(f"robust intervals: {len(main.moves)} records generated from the fit")
+    say(f"robust intervals: {main.size} records generated from the fit")
     lo, hi = problem.lower(), problem.upper()
     if scale > 0:
         nu = max(float(level_dof if level_dof is not None else main.excess_dof()), 2.0)
-        spread = np.sqrt(nu / rng.chisquare(nu, len(main.moves)))
+        spread = np.sqrt(nu / rng.chisquare(nu, main.size))
     else:
-        nu, spread = math.inf, np.ones(len(main.moves))
-    measured = [main.measured(b, scale * spread[b]) for b in range(len(main.moves))]
-    current = np.array([np.clip(theta - pinv @ main.errors(base, m), lo, hi) for m in measured])
+        nu, spread = math.inf, np.ones(main.size)
+    measured = main.measured(scale * spread)
+    current = np.clip(theta - main.errors(main.base, measured) @ pinv.T, lo, hi)
     for step in range(2, refit_steps + 1):
         runs = problem.simulate(current, substep)
-        nxt = []
-        for b, (run, m) in enumerate(zip(runs, measured)):
-            if any(x is None for x in run):
-                nxt.append(current[b])
-                continue
-            nxt.append(np.clip(current[b] - pinv @ main.errors(
-                [x for x in run if x is not None], m), lo, hi))
-        current = np.array(nxt)
+        ok = [b for b, run in enumerate(runs) if all(x is not None for x in run)]
+        if ok:
+            positions = np.array([np.concatenate([x for x in runs[b] if x is not None])
+                                  for b in ok])
+            current[ok] = np.clip(current[ok] - main.errors(positions, measured[ok]) @ pinv.T,
+                                  lo, hi)
         say(f"robust intervals: re-fit step {step} of {refit_steps} done")
     cov = np.atleast_2d(np.cov(current, rowvar=False))
     return Bootstrap(replicates=current, covariance=cov, disturbance=level * scale,

@@ -66,6 +66,7 @@ from .replay import (
     simulate_record,
     validate_model,
 )
+from .together import run_together
 from .uncertainty import (
     ROBUST_LOSS,
     ROBUST_WEIGHT,
@@ -577,7 +578,8 @@ _STATUS = {0: "iteration limit", 1: "converged (gradient)", 2: "converged (cost)
 
 def refine(problem: OutputErrorProblem, theta0: np.ndarray, *, substep: float,
            loss: str = "linear", f_scale: float | None = None, max_nfev: int = 90,
-           report: Callable[[int, float], Any] | None = None) -> StartResult:
+           report: Callable[[int, float], Any] | None = None,
+           evaluate: Callable[[np.ndarray], np.ndarray] | None = None) -> StartResult:
     """One trust-region reflective least squares (``scipy.optimize.least_squares``) from θ0,
     its Jacobian's columns simulated in one batch.
 
@@ -587,16 +589,25 @@ def refine(problem: OutputErrorProblem, theta0: np.ndarray, *, substep: float,
     (:func:`~frictionlib.identification.levenberg.forward_jacobians`); ``x_scale="jac"``,
     ``ftol = xtol = 10⁻⁵``, the bounds of the search, the robust ``loss``.
 
+    Parameters
+    ----------
+    evaluate : callable, optional
+        ``evaluate(thetas)`` → residual rows [m]; default the problem's
+        (:meth:`OutputErrorProblem.residuals_many` at ``substep``). :func:`search` passes
+        one that batches the evaluations of all starts
+        (:func:`~frictionlib.identification.together.run_together`).
+
     Returns
     -------
     StartResult
     """
     lo, hi, steps = problem.space.lower(), problem.space.upper(), problem.space.steps()
+    many = evaluate or (lambda th: problem.residuals_many(th, substep))
     cache: dict[bytes, np.ndarray] = {}
     calls = [0]
 
     def fun(theta: np.ndarray) -> np.ndarray:
-        r = problem.residuals(theta, substep)
+        r = many(theta[None, :])[0]
         cache.clear()
         cache[theta.tobytes()] = r
         return r
@@ -604,12 +615,11 @@ def refine(problem: OutputErrorProblem, theta0: np.ndarray, *, substep: float,
     def jac(theta: np.ndarray) -> np.ndarray:
         r = cache.get(theta.tobytes())
         if r is None:
-            r = problem.residuals(theta, substep)
+            r = many(theta[None, :])[0]
         calls[0] += 1
         if report is not None:
             report(calls[0], float(np.sqrt(np.mean(r**2))))
-        return forward_jacobians(lambda th: problem.residuals_many(th, substep),
-                                 theta[None, :], r[None, :], lo, hi, steps)[0]
+        return forward_jacobians(many, theta[None, :], r[None, :], lo, hi, steps)[0]
 
     sol = optimize.least_squares(fun, np.clip(theta0, lo, hi), jac=jac, bounds=(lo, hi),
                                  x_scale="jac", loss=loss, f_scale=f_scale or 1.0,
@@ -623,13 +633,15 @@ def search(problem: OutputErrorProblem, theta0: np.ndarray, *, starts: int, seed
            substep: float, loss: str = "linear", f_scale: float | None = None,
            max_iter: int = 30, progress: Callable[[str], Any] | None = None
            ) -> list[StartResult]:
-    """``starts`` runs of :func:`refine`: from θ0, then seeded perturbations.
+    """``starts`` runs of :func:`refine`: from θ0, then seeded perturbations — side by side.
 
     The perturbations are uniform, ±0.3 in the log of m, F_C and σ2, ±0.25 in F_S/F_C − 1,
     ±1 in the other logs (σ0, σ1, v_s: decades apart), ±0.2 N for the offset and ±half a
-    sample for the delay, clipped to the bounds. Each Jacobian's columns are one batch of
-    simulations on all cores; ``max_iter`` rounds allow ``3 max_iter`` residual evaluations
-    per start.
+    sample for the delay, clipped to the bounds. The starts run together
+    (:func:`~frictionlib.identification.together.run_together`): each round's evaluations
+    of every start still running — a residual vector, or a Jacobian's p columns — are one
+    batch of simulations on all cores; each start's path is the one it takes alone.
+    ``max_iter`` rounds allow ``3 max_iter`` residual evaluations per start.
 
     Returns
     -------
@@ -646,15 +658,20 @@ def search(problem: OutputErrorProblem, theta0: np.ndarray, *, starts: int, seed
     points = [theta0]
     for _ in range(1, starts):
         points.append(np.clip(theta0 + rng.uniform(-1, 1, theta0.size) * spread, lo, hi))
-    results = []
-    for i, point in enumerate(points):
-        def report(k: int, rms: float, i: int = i) -> None:
-            if progress is not None:
-                progress(f"output error: start {i + 1} of {len(points)}, Jacobian {k}, RMS "
-                         f"{text.fmt_number(1e6 * rms, '.4g')} µm")
-        results.append(refine(problem, point, substep=substep, loss=loss, f_scale=f_scale,
-                              max_nfev=3 * max_iter, report=report))
-    return results
+
+    def one(i: int, point: np.ndarray) -> Callable[..., StartResult]:
+        def run(evaluate: Callable[[np.ndarray], np.ndarray],
+                say: Callable[[str], Any]) -> StartResult:
+            def report(k: int, rms: float) -> None:
+                say(f"output error: start {i + 1} of {len(points)}, Jacobian {k}, RMS "
+                    f"{text.fmt_number(1e6 * rms, '.4g')} µm")
+            return refine(problem, point, substep=substep, loss=loss, f_scale=f_scale,
+                          max_nfev=3 * max_iter, report=report, evaluate=evaluate)
+        return run
+
+    return run_together([one(i, p) for i, p in enumerate(points)],
+                        lambda thetas: problem.residuals_many(thetas, substep),
+                        progress=progress)
 
 
 def polish_substep(problem: OutputErrorProblem, best: StartResult, max_substep: float,

@@ -182,23 +182,47 @@ def _delayed(levels: np.ndarray, delay: float, dt: float) -> tuple[np.ndarray, f
     return shifted, max(0.0, (periods - whole) * dt)
 
 
-class _SampleTable(dict):
-    """Levels by sample time: ``table.__getitem__`` is the voltage the OpenLoop plays.
+class _SampleTable:
+    """Levels by sample time: the voltage an :class:`~frictionlib.simulation.OpenLoop` plays.
 
-    The compiled engine samples the voltage at every t_k = k/f_s before the run; a dict
-    lookup by that very float costs a tenth of a Python function call, and any other time
-    (the readable loop's) falls back to the nearest sample, held (``__missing__``).
+    ``table(t)`` is the level of the sample nearest to t, held (the readable loop's call);
+    :meth:`played` gives the levels at many times at once by indexing. The compiled engine
+    asks an OpenLoop for ``played(times)`` before the run, which calls the voltage once per
+    sample in Python (a tenth of a second for 20 000 samples, longer than the kernel's run of
+    the record); :func:`open_loop` hands it this table's :meth:`played` instead, with the
+    same values (the sample k/f_s of each time, as ``table(t)`` gives).
     """
 
     def __init__(self, levels: np.ndarray, sample_rate: float) -> None:
-        times = np.arange(levels.size) / sample_rate
-        super().__init__(zip(times.tolist(), levels.tolist()))
-        self._levels = levels.tolist()
-        self._rate = sample_rate
+        self._levels = np.ascontiguousarray(levels, dtype=float)
+        self._rate = float(sample_rate)
 
-    def __missing__(self, time: float) -> float:
+    def __call__(self, time: float) -> float:
         k = int(round(time * self._rate))
-        return self._levels[min(len(self._levels) - 1, max(0, k))]
+        return float(self._levels[min(self._levels.size - 1, max(0, k))])
+
+    def played(self, times: np.ndarray) -> np.ndarray:
+        """The level [V] of the nearest sample at each of ``times`` [s], held at the ends."""
+        k = np.rint(np.asarray(times, dtype=float) * self._rate).astype(np.int64)
+        return self._levels[np.clip(k, 0, self._levels.size - 1)]
+
+
+def open_loop(levels: np.ndarray, sample_rate: float) -> OpenLoop:
+    """An :class:`~frictionlib.simulation.OpenLoop` playing ``levels`` [V], sample k held over
+    [k/f_s, (k+1)/f_s), whose samples the compiled engine reads by indexing (no Python call
+    per sample; the OpenLoop instance's ``played`` is the table's).
+
+    Examples
+    --------
+    >>> ol = open_loop(np.array([0.0, 1.0, 2.0]), 1000.0)
+    >>> ol.update(0.0011, 0.0, 0.0, 0.0), ol.played(np.array([0.0, 0.002, 0.01])).tolist()
+    (1.0, [0.0, 2.0, 2.0])
+    """
+    table = _SampleTable(levels, sample_rate)
+    controller = OpenLoop(table)
+    # The same values as OpenLoop.played's loop over table(t), gathered by indexing.
+    controller.played = table.played  # type: ignore[method-assign]
+    return controller
 
 
 @dataclass(frozen=True)
@@ -239,7 +263,7 @@ def _open_loop_batch(record: Record, cases: Sequence[Replay], input_hold: str,
             levels = levels + np.asarray(c.extra, dtype=float) / K
         levels, lag = _delayed(levels, c.delay, dt)
         u_peak = max(u_peak, float(np.max(np.abs(levels))))
-        controllers.append(OpenLoop(_SampleTable(levels, fs).__getitem__))
+        controllers.append(open_loop(levels, fs))
         rigs.append(Rig(delay=lag) if lag > 0 else None)
         carts.append(c.m)
     # The input is applied as logged, never saturated: a limit far above it.

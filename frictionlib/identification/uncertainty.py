@@ -117,9 +117,23 @@ def score_meats(J: np.ndarray, r: np.ndarray,
         L = correlation_length(r[sl])
         widths.append(L)
         hac += S.T @ S
-        for lag in range(1, L):
-            G = S[lag:].T @ S[:-lag]
-            hac += (1.0 - lag / L) * (G + G.T)
+        if L > 1:
+            # Σ_lag w_lag (G_lag + G_lagᵀ), G_lag[a, b] = Σ_t S[t+lag, a] S[t, b]: every
+            # cross-correlation at once by FFT (zero-padded: no wrap-around).
+            n_fft = 2 * S.shape[0]
+            F = np.fft.rfft(S, n_fft, axis=0)
+            w = 1.0 - np.arange(1, L) / L
+            weights = np.zeros(n_fft)
+            weights[1:L] = w
+            # Σ_lag w_lag c_ab(lag) = Σ_f F_a(f) conj(F_b(f)) conj(W(f)) / n_fft, W the FFT of
+            # the weights (Parseval).
+            Wc = np.conj(np.fft.rfft(weights))
+            scale = np.full(F.shape[0], 2.0)
+            scale[0] = 1.0
+            if n_fft % 2 == 0:
+                scale[-1] = 1.0
+            G = np.real(np.einsum("fa,fb,f->ab", F, np.conj(F), Wc * scale)) / n_fft
+            hac += G + G.T
         B = max(2, min(SCORE_BATCHES, S.shape[0] // 10))
         sums = np.array([s.sum(axis=0) for s in np.array_split(S, B)])
         batch += sums.T @ sums * B / (B - 1)
