@@ -2,10 +2,77 @@
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
+
+#: (setter, getter) symbol names of the OpenBLAS builds numpy and scipy ship.
+_OPENBLAS_SYMBOLS: tuple[tuple[str, str], ...] = (
+    ("scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
+    ("scipy_openblas_set_num_threads", "scipy_openblas_get_num_threads"),
+    ("openblas_set_num_threads", "openblas_get_num_threads"),
+)
+
+
+def _openblas_libraries() -> list[tuple[Any, Any]]:
+    """(set, get) of every OpenBLAS loaded in this process (Linux: by /proc/self/maps)."""
+    try:
+        with open("/proc/self/maps", encoding="utf-8") as maps:
+            paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower()
+                            and line.split()[-1].startswith("/")})
+    except OSError:
+        return []
+    found = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for set_name, get_name in _OPENBLAS_SYMBOLS:
+            setter, getter = getattr(lib, set_name, None), getattr(lib, get_name, None)
+            if setter is not None and getter is not None:
+                getter.restype = ctypes.c_int
+                found.append((setter, getter))
+                break
+    return found
+
+
+@contextlib.contextmanager
+def blas_threads(n: int) -> Iterator[None]:
+    """BLAS/LAPACK on at most ``n`` threads inside the block (restored after it).
+
+    The fit's linear algebra is small and frequent — the SVD of a 20 000 × 8 Jacobian in
+    every step of each start — and OpenBLAS's threads, spinning beside the compiled kernel's
+    on the same cores, cost ten times the work (53 ms of CPU for that SVD on 2 threads
+    against 5 ms on one, this 2-core machine). ``threadpoolctl`` limits them where it is
+    installed; else the OpenBLAS builds that numpy and scipy load are asked directly; else
+    nothing changes.
+
+    Examples
+    --------
+    >>> with blas_threads(1):
+    ...     float(np.linalg.svd(np.eye(3), compute_uv=False).sum())
+    3.0
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        libraries = _openblas_libraries()
+        before = [int(get()) for _, get in libraries]
+        for set_, _ in libraries:
+            set_(ctypes.c_int(n))
+        try:
+            yield
+        finally:
+            for (set_, _), k in zip(libraries, before):
+                set_(ctypes.c_int(k))
+        return
+    with threadpool_limits(limits=n, user_api="blas"):
+        yield
 
 
 def correlation_length(r: np.ndarray) -> int:

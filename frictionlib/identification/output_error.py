@@ -22,10 +22,11 @@ SI units throughout: m, m/s, N, V, kg, s.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 import pandas as pd
@@ -35,6 +36,7 @@ from .. import text
 from ..params import Cart, DirectionalLuGre, LuGre, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP
 from ..records import Record, encoder_step
+from ._numerics import blas_threads
 from .bootstrap import Bootstrap, bootstrap
 from .excitation import SLIDING_TRAVEL, Excitation, excitation
 from .glides import (
@@ -941,6 +943,21 @@ def _delay_note(rows: list[dict[str, Any]], hold: str, dt: float) -> str:
             "negative delay is a force that leads the logged time stamps")
 
 
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def _one_blas_thread(fn: Callable[_P, _R]) -> Callable[_P, _R]:
+    """``fn`` with BLAS on one thread (:func:`~frictionlib.identification._numerics.
+    blas_threads`): its small, frequent SVDs cost a tenth of the CPU time that way."""
+    @functools.wraps(fn)
+    def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        with blas_threads(1):
+            return fn(*args, **kwargs)
+    return wrapper
+
+
+@_one_blas_thread
 def identify(records: Record | Sequence[Record], *, directional: bool = False,
              glides: Any = None, offset: bool = False, fixed: dict[str, float] | None = None,
              starts: int = 3, seed: int = 0, loss: str = "linear",
