@@ -45,9 +45,33 @@ COMMANDS = {
     "handout": (["handout", "lab"], "shared"),  # the results it ships are cached
     "identify": (["identify", str(LOG), "--columns", "t=t,x=x_meas,u=u", "--K", "0.667",
                   "--resolution", "4.5378e-5", "--out", "model.json"], "empty"),
+    # issue 25's speed target: a 20 s record at 1 kHz, three starts and the robust intervals
+    # (the default): the coverage study's plant, continuous input and unlogged disturbance
+    # (frictionlib.identification.coverage.mismatch_records, seed 0), written where {STUDY_20S}
+    "identify.20s": (["identify", "{STUDY_20S}", "--K", "0.667", "--out", "model.json"],
+                     "empty"),
     # the EMPS files are not shipped: measured only where FRICTIONLIB_EMPS_DIR names them
     "emps": (["emps"], "empty"),
 }
+
+#: Seconds of the identify.20s record.
+STUDY_SECONDS = 20.0
+
+
+def write_study_record(folder):
+    """The 20 s study record of ``identify.20s`` as a CSV in ``folder`` (columns t, x, u); its path.
+
+    Made here, before the clock starts: the timed command reads it like a user's log.
+    """
+    sys.path.insert(0, str(ROOT))
+    import pandas as pd
+
+    from frictionlib.identification.coverage import mismatch_records
+
+    rec = mismatch_records(1, seed=0, duration=STUDY_SECONDS)[0]
+    path = pathlib.Path(folder) / "study_20s.csv"
+    pd.DataFrame({"t": rec.t, "x": rec.x, "u": rec.u}).to_csv(path, index=False)
+    return str(path)
 
 
 def _load():
@@ -88,8 +112,12 @@ def main(argv=None):
                   python=platform.python_version())
     report.setdefault("commands", {})
     with tempfile.TemporaryDirectory(prefix="command-cache-") as shared:
+        records = {}
         for name in args.commands:
             command, cache = COMMANDS[name]
+            if "{STUDY_20S}" in command and "STUDY_20S" not in records:
+                records["STUDY_20S"] = write_study_record(shared)
+            command = [a.format(**records) if a.startswith("{") else a for a in command]
             with tempfile.TemporaryDirectory(prefix="command-cache-") as empty:
                 row = time_command(command, shared if cache == "shared" else empty)
             row["cache"] = cache

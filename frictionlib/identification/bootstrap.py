@@ -67,9 +67,10 @@ class BootstrapProblem(Protocol):
     closed: bool
 
     def simulate(self, thetas: np.ndarray, substep: float,
-                 extras: Sequence[Sequence[np.ndarray | None]] | None = None
-                 ) -> list[list[np.ndarray | None]]:
-        """Positions per θ, per record (None where a run diverged)."""
+                 extras: Sequence[Sequence[np.ndarray | None]] | None = None, *,
+                 executor: Any = None) -> list[list[np.ndarray | None]]:
+        """Positions per θ, per record (None where a run diverged); ``executor``: where the
+        batch runs (None: the problem's own)."""
         ...
 
     def lower(self) -> np.ndarray:
@@ -229,10 +230,11 @@ class _Replicates:
 
 def _responses(problem: BootstrapProblem, theta: np.ndarray, substep: float,
                base: list[np.ndarray], unit: list[list[np.ndarray]],
-               level: float) -> list[list[np.ndarray] | None]:
+               level: float, executor: Any = None) -> list[list[np.ndarray] | None]:
     """Each draw's position response to ``level`` × its unit force: x(θ, u + d) − x(θ, u)."""
     extras = [[level * d for d in draw] for draw in unit]
-    runs = problem.simulate(np.repeat(theta[None, :], len(unit), axis=0), substep, extras)
+    runs = problem.simulate(np.repeat(theta[None, :], len(unit), axis=0), substep, extras,
+                            executor=executor)
     out: list[list[np.ndarray] | None] = []
     for run in runs:
         if any(x is None for x in run):
@@ -249,7 +251,7 @@ def _draws(rng: np.random.Generator, sizes: Sequence[int], n: int) -> list[list[
 def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
               residual: np.ndarray, *, substep: float, counts: Sequence[float | None],
               level_guess: float, replicates: int = 40, refit_steps: int = 2, seed: int = 0,
-              level_dof: float | None = None,
+              level_dof: float | None = None, executor: Any = None,
               progress: Callable[[str], Any] | None = None) -> Bootstrap:
     """Covariance of the estimate by re-fitting records generated with the misfit (see above).
 
@@ -282,6 +284,12 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
         spread of a variance estimated with ν degrees of freedom, so that the intervals
         carry the uncertainty of the level too. Default: from the correlation length of the
         disturbance's response left after the re-fit (:meth:`_Replicates.excess_dof`).
+    executor : dask.distributed.Client, concurrent.futures.Executor or str, optional
+        Where the re-fits' simulations run: passed on to :func:`frictionlib.simulate_batch`
+        (:mod:`frictionlib.simulation.distributed`: chunks of scenarios on the executor's
+        workers, the records identical to the local run's, bit for bit, and in order), so
+        the re-fits are the local ones. None (default): the problem's own (``identify``'s
+        ``executor``), else this process.
     progress : callable, optional
         ``progress(message)`` after each batch.
 
@@ -296,7 +304,7 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
         raise ValueError(f"bootstrap: refit_steps = {refit_steps!r} must be an integer >= 1")
     rng = np.random.default_rng(seed)
     sizes = [r.n for r in problem.records]
-    base_run = problem.simulate(theta[None, :], substep)[0]
+    base_run = problem.simulate(theta[None, :], substep, executor=executor)[0]
     if any(x is None for x in base_run):
         raise ValueError("bootstrap: the fitted model diverges on its own record")
     base = [x for x in base_run if x is not None]
@@ -309,7 +317,7 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
                   else rng.uniform(0.0, 1.0, (n, len(sizes))))
         unit = _draws(rng, sizes, n)
         if level > 0:
-            moves = _responses(problem, theta, substep, base, unit, level)
+            moves = _responses(problem, theta, substep, base, unit, level, executor)
         else:
             moves = [[np.zeros(m) for m in sizes] for _ in range(n)]
         kept = [k for k, mv in enumerate(moves) if mv is not None]
@@ -335,7 +343,7 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
     measured = main.measured(scale * spread)
     current = np.clip(theta - main.errors(main.base, measured) @ pinv.T, lo, hi)
     for step in range(2, refit_steps + 1):
-        runs = problem.simulate(current, substep)
+        runs = problem.simulate(current, substep, executor=executor)
         ok = [b for b, run in enumerate(runs) if all(x is not None for x in run)]
         if ok:
             positions = np.array([np.concatenate([x for x in runs[b] if x is not None])

@@ -523,12 +523,14 @@ class OutputErrorProblem:
         return self.space.upper()
 
     def simulate(self, thetas: np.ndarray, substep: float,
-                 extras: Sequence[Sequence[np.ndarray | None]] | None = None
-                 ) -> list[list[np.ndarray | None]]:
+                 extras: Sequence[Sequence[np.ndarray | None]] | None = None, *,
+                 executor: Any = None) -> list[list[np.ndarray | None]]:
         """Simulated positions [m] per θ (rows of ``thetas``), per record; None if diverged.
 
         ``extras[i][j]``: an unlogged force [N] per sample added on record j for θ i.
+        ``executor``: where this batch runs (None: the problem's ``executor``).
         """
+        executor = self.executor if executor is None else executor
         thetas = np.atleast_2d(thetas)
         cases_by_record: list[list[Replay]] = [[] for _ in self.records]
         for i, theta in enumerate(thetas):
@@ -541,7 +543,7 @@ class OutputErrorProblem:
         per_record = [replay_batch(r, cases, input_hold=self.input_hold,
                                    controller=self.controller,
                                    cart=Cart(K=self.K, u_max=self.u_max), max_substep=substep,
-                                   executor=self.executor)
+                                   executor=executor)
                       for r, cases in zip(self.records, cases_by_record)]
         self.evaluations += len(thetas) * len(self.records)
         return [[per_record[j][i] for j in range(len(self.records))] for i in range(len(thetas))]
@@ -1080,9 +1082,12 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
         Replicates of the bootstrap of re-fits (0: none, the sandwich alone; else ≥ 10).
     refit_steps : int
         Gauss–Newton steps per bootstrap re-fit.
-    executor : optional
-        Passed on to :func:`frictionlib.simulate_batch` (a distributed executor); default
-        None, the local batch.
+    executor : dask.distributed.Client, concurrent.futures.Executor or str, optional
+        Where the open-loop simulations run — the search's rounds and the bootstrap's
+        batches of re-fits: passed on to :func:`frictionlib.simulate_batch`
+        (:mod:`frictionlib.simulation.distributed`), whose records are the local run's, bit
+        for bit, and in order; so the fit is the local fit
+        (``tests/test_identification_executor.py``). Default None, the local batch.
     progress : callable, optional
         ``progress(message)``: a line of text after each round of the search and each
         batch of the bootstrap (``progress=print`` in a notebook; the CLI prints them).

@@ -13,7 +13,7 @@ ones run one after the other would give, bit for bit.
 
 The simulations (and so the compiled kernel, an executor's futures and a Ctrl-C) stay in the
 calling thread; the threads hold no simulation. Progress lines the searches write are
-passed on by the calling thread, between batches, in order.
+passed on by the calling thread, between batches, by search.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class _Rounds:
         self.live = parties
         self.pending: list[tuple[int, np.ndarray]] = []
         self.answers: dict[int, np.ndarray] = {}
-        self.messages: list[str] = []
+        self.messages: list[tuple[int, str]] = []
         self.stop: BaseException | None = None
 
     def ask(self, who: int, thetas: np.ndarray) -> np.ndarray:
@@ -62,9 +62,9 @@ class _Rounds:
                 raise Cancelled("the searches were stopped") from self.stop
             return self.answers.pop(who)
 
-    def say(self, message: str) -> None:
+    def say(self, who: int, message: str) -> None:
         with self.cond:
-            self.messages.append(message)
+            self.messages.append((who, message))
 
     def leave(self) -> None:
         with self.cond:
@@ -100,7 +100,8 @@ class _Rounds:
         with self.cond:
             messages, self.messages = self.messages, []
         if progress is not None:
-            for message in messages:
+            # By search, in the order each said them (the threads' timing varies).
+            for _, message in sorted(messages, key=lambda item: item[0]):
                 progress(message)
 
 
@@ -155,7 +156,8 @@ def run_together(searches: Sequence[Search[R]], evaluate: Callable[[np.ndarray],
 
     def worker(i: int, search: Search[R]) -> None:
         try:
-            results[i] = search(lambda thetas: rounds.ask(i, thetas), rounds.say)
+            results[i] = search(lambda thetas: rounds.ask(i, thetas),
+                                lambda message: rounds.say(i, message))
         except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
             errors[i] = exc
             rounds.cancel(exc)
