@@ -19,22 +19,11 @@ mechanism and re-generated:
 2. ``replicates`` records are generated from the fitted model: its input replayed with
    a fresh draw of that force, the position read by an encoder of the record's count at a
    random phase (the count's unknown offset);
-3. each is **re-fitted** by ``refit_steps`` Gauss–Newton steps (default one) from the
-   estimate with the Jacobian of the real fit, warm-started at the nominal optimum
-   (Andrews 2002, "Higher-order improvements of a computationally attractive k-step
-   bootstrap for extremum estimators": one step already has the full re-fit's first-order
-   accuracy), each further step's simulations one :func:`frictionlib.simulate_batch`;
+3. each is **re-fitted** by ``refit_steps`` Gauss–Newton steps from the estimate with the
+   Jacobian of the real fit (Andrews 2002, "Higher-order improvements of a computationally
+   attractive k-step bootstrap for extremum estimators": k steps suffice for the
+   bootstrap's accuracy), each step's simulations one :func:`frictionlib.simulate_batch`;
 4. the spread of the re-fitted parameters is the covariance.
-
-Why one step by default. A second step evaluates the model at the first step's point, and a
-record that does not determine some parameters (σ0 and σ1 without presliding reversals, v_s,
-the delay) moves the replicates along those directions by hundreds of percent, where the
-linearisation means nothing; their nonlinear response then leaks into the parameters the
-record does determine. On the lab sine (directional, with the glides) the second step made
-the bootstrap's standard error of m 3 times and of F_C 12–14 times that of one step, while
-the estimates of m, σ2 and F_C were within 2 % of the lab plant's truth; on the coverage
-study's records, whose parameters are determined, the two agree within 7 % and both cover
-(``tests/test_identification_honest.py``).
 
 The level in step 1 is estimated from one record whose residual wanders: it has few
 independent stretches (ν ≈ n/(2 L) for a correlation length of L samples), and its mean
@@ -261,7 +250,7 @@ def _draws(rng: np.random.Generator, sizes: Sequence[int], n: int) -> list[list[
 
 def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
               residual: np.ndarray, *, substep: float, counts: Sequence[float | None],
-              level_guess: float, replicates: int = 40, refit_steps: int = 1, seed: int = 0,
+              level_guess: float, replicates: int = 40, refit_steps: int = 2, seed: int = 0,
               level_dof: float | None = None, executor: Any = None,
               progress: Callable[[str], Any] | None = None) -> Bootstrap:
     """Covariance of the estimate by re-fitting records generated with the misfit (see above).
@@ -285,8 +274,7 @@ def bootstrap(problem: BootstrapProblem, theta: np.ndarray, J: np.ndarray,
     replicates : int
         Records generated and re-fitted (≥ 10).
     refit_steps : int
-        Gauss–Newton steps per re-fit (≥ 1, default 1: see the module's text; each after the
-        first costs one batch).
+        Gauss–Newton steps per re-fit (≥ 1; each after the first costs one batch).
     seed : int
         Seed of the draws (forces and encoder phases).
     level_dof : float, optional

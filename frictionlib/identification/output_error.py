@@ -968,7 +968,7 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
              idim_cutoff_hz: float = 100.0, u_max: float | None = None, delta: float = 2.0,
              max_iter: int = 30, stribeck: bool = True, input_hold: str = "zoh",
              delay: float | None = None, resolution: float | None = None,
-             bootstrap: int = 40, refit_steps: int = 1, executor: Any = None,
+             bootstrap: int = 40, refit_steps: int = 2, executor: Any = None,
              progress: Callable[[str], Any] | None = None) -> Identification:
     """Identify a LuGre model from logged records, with nominal and robust intervals and verdicts.
 
@@ -1081,10 +1081,7 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
     bootstrap : int
         Replicates of the bootstrap of re-fits (0: none, the sandwich alone; else ≥ 10).
     refit_steps : int
-        Gauss–Newton steps per bootstrap re-fit (default 1, warm-started at the optimum: a
-        second step evaluates the model where the undetermined parameters moved the
-        replicates far, and widens the identified ones' intervals by that nonlinearity;
-        :mod:`~frictionlib.identification.bootstrap`).
+        Gauss–Newton steps per bootstrap re-fit.
     executor : dask.distributed.Client, concurrent.futures.Executor or str, optional
         Where the open-loop simulations run — the search's rounds and the bootstrap's
         batches of re-fits: passed on to :func:`frictionlib.simulate_batch`
