@@ -369,3 +369,53 @@ def test_compare_open_loop_rejects_bad_input():
         idf.compare_open_loop(log, {"bad": 5.5})
     with pytest.raises(ValueError, match="> 0"):
         idf.LinearViscous(-1.0)
+
+
+# -- the fit's fast paths give what the plain computations give ---------------------------------
+
+def test_the_replayed_input_read_by_indexing_is_the_per_sample_call():
+    from frictionlib.identification.replay import open_loop
+
+    levels = np.random.default_rng(4).normal(size=50)
+    ol = open_loop(levels, 1000.0)
+    # The kernel's sample times, times between samples and beyond the ends: the indexed
+    # played() must equal the voltage called at each time, exactly (the same sample).
+    times = np.concatenate([np.arange(50) / 1000.0, [0.00049, 0.0005, 0.0125, -0.003, 0.2]])
+    assert ol.played(times).tolist() == [ol.voltage(t) for t in times.tolist()]
+
+
+def test_newey_west_by_fft_is_the_sum_over_lags():
+    from frictionlib.identification.uncertainty import score_meats
+
+    rng = np.random.default_rng(2)
+    n, p = 2000, 3
+    J = rng.normal(size=(n, p))
+    r = np.cumsum(rng.normal(size=n)) * 1e-3          # a wandering residual: L of tens
+    hac, _, widths = score_meats(J, r, [slice(0, n)])
+    S, L = J * r[:, None], widths[0]
+    assert L > 5
+    ref = S.T @ S
+    for lag in range(1, L):
+        G = S[lag:].T @ S[:-lag]
+        ref += (1.0 - lag / L) * (G + G.T)
+    # Rounding only: the FFT sums the same products in another order.
+    np.testing.assert_allclose(hac, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
+
+
+def test_blas_threads_restores_the_thread_count():
+    from frictionlib.identification import _numerics
+
+    libraries = _numerics._openblas_libraries()
+    before = [int(get()) for _, get in libraries]
+    with _numerics.blas_threads(1):
+        if libraries and not _has_threadpoolctl():
+            assert all(int(get()) == 1 for _, get in libraries)
+    assert [int(get()) for _, get in libraries] == before
+
+
+def _has_threadpoolctl():
+    try:
+        import threadpoolctl  # noqa: F401
+    except ImportError:
+        return False
+    return True
