@@ -29,7 +29,8 @@ import pandas as pd
 from .. import text
 from ..params import Amplifier, Cart, LuGre, Rig, Ripple, Sensing, Transmission, validate_number
 from ..records import Record
-from ..simulation import OpenLoop, simulate_batch
+from ..simulation import simulate_batch
+from .replay import open_loop
 
 __all__ = ["STUDY_PLANT", "STUDY_CART", "STUDY_COUNT", "STUDY_DISTURBANCE", "study_input",
            "mismatch_records", "Coverage", "coverage_study", "PLANT_EFFECTS", "plant_effects"]
@@ -133,8 +134,7 @@ def mismatch_records(n: int, *, seed: int = 0, duration: float = 6.0,
         # the fine rate (continuous) or at the logged samples (held).
         k_log = np.minimum((t_fine * sample_rate + 1e-9).astype(int), m_log - 1)
         u_fine = study_input(t_fine if continuous else k_log / sample_rate) + d[k_log]
-        table = dict(zip(t_fine.tolist(), u_fine.tolist()))
-        controllers.append(OpenLoop(table.__getitem__))
+        controllers.append(open_loop(u_fine, fs_sim))
         logs.append(study_input(np.arange(m_log) / sample_rate))
     runs = simulate_batch(controllers, None, (m_log - 1) / sample_rate, fs_sim,
                           sensing=Sensing.ideal(), friction=friction,
