@@ -22,10 +22,11 @@ SI units throughout: m, m/s, N, V, kg, s.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 import pandas as pd
@@ -35,6 +36,7 @@ from .. import text
 from ..params import Cart, DirectionalLuGre, LuGre, validate_number
 from ..plant import DEFAULT_MAX_SUBSTEP
 from ..records import Record, encoder_step
+from ._numerics import blas_threads
 from .bootstrap import Bootstrap, bootstrap
 from .excitation import SLIDING_TRAVEL, Excitation, excitation
 from .glides import (
@@ -66,6 +68,7 @@ from .replay import (
     simulate_record,
     validate_model,
 )
+from .together import run_together
 from .uncertainty import (
     ROBUST_LOSS,
     ROBUST_WEIGHT,
@@ -520,12 +523,14 @@ class OutputErrorProblem:
         return self.space.upper()
 
     def simulate(self, thetas: np.ndarray, substep: float,
-                 extras: Sequence[Sequence[np.ndarray | None]] | None = None
-                 ) -> list[list[np.ndarray | None]]:
+                 extras: Sequence[Sequence[np.ndarray | None]] | None = None, *,
+                 executor: Any = None) -> list[list[np.ndarray | None]]:
         """Simulated positions [m] per θ (rows of ``thetas``), per record; None if diverged.
 
         ``extras[i][j]``: an unlogged force [N] per sample added on record j for θ i.
+        ``executor``: where this batch runs (None: the problem's ``executor``).
         """
+        executor = self.executor if executor is None else executor
         thetas = np.atleast_2d(thetas)
         cases_by_record: list[list[Replay]] = [[] for _ in self.records]
         for i, theta in enumerate(thetas):
@@ -538,7 +543,7 @@ class OutputErrorProblem:
         per_record = [replay_batch(r, cases, input_hold=self.input_hold,
                                    controller=self.controller,
                                    cart=Cart(K=self.K, u_max=self.u_max), max_substep=substep,
-                                   executor=self.executor)
+                                   executor=executor)
                       for r, cases in zip(self.records, cases_by_record)]
         self.evaluations += len(thetas) * len(self.records)
         return [[per_record[j][i] for j in range(len(self.records))] for i in range(len(thetas))]
@@ -577,7 +582,8 @@ _STATUS = {0: "iteration limit", 1: "converged (gradient)", 2: "converged (cost)
 
 def refine(problem: OutputErrorProblem, theta0: np.ndarray, *, substep: float,
            loss: str = "linear", f_scale: float | None = None, max_nfev: int = 90,
-           report: Callable[[int, float], Any] | None = None) -> StartResult:
+           report: Callable[[int, float], Any] | None = None,
+           evaluate: Callable[[np.ndarray], np.ndarray] | None = None) -> StartResult:
     """One trust-region reflective least squares (``scipy.optimize.least_squares``) from θ0,
     its Jacobian's columns simulated in one batch.
 
@@ -587,16 +593,25 @@ def refine(problem: OutputErrorProblem, theta0: np.ndarray, *, substep: float,
     (:func:`~frictionlib.identification.levenberg.forward_jacobians`); ``x_scale="jac"``,
     ``ftol = xtol = 10⁻⁵``, the bounds of the search, the robust ``loss``.
 
+    Parameters
+    ----------
+    evaluate : callable, optional
+        ``evaluate(thetas)`` → residual rows [m]; default the problem's
+        (:meth:`OutputErrorProblem.residuals_many` at ``substep``). :func:`search` passes
+        one that batches the evaluations of all starts
+        (:func:`~frictionlib.identification.together.run_together`).
+
     Returns
     -------
     StartResult
     """
     lo, hi, steps = problem.space.lower(), problem.space.upper(), problem.space.steps()
+    many = evaluate or (lambda th: problem.residuals_many(th, substep))
     cache: dict[bytes, np.ndarray] = {}
     calls = [0]
 
     def fun(theta: np.ndarray) -> np.ndarray:
-        r = problem.residuals(theta, substep)
+        r = many(theta[None, :])[0]
         cache.clear()
         cache[theta.tobytes()] = r
         return r
@@ -604,12 +619,11 @@ def refine(problem: OutputErrorProblem, theta0: np.ndarray, *, substep: float,
     def jac(theta: np.ndarray) -> np.ndarray:
         r = cache.get(theta.tobytes())
         if r is None:
-            r = problem.residuals(theta, substep)
+            r = many(theta[None, :])[0]
         calls[0] += 1
         if report is not None:
             report(calls[0], float(np.sqrt(np.mean(r**2))))
-        return forward_jacobians(lambda th: problem.residuals_many(th, substep),
-                                 theta[None, :], r[None, :], lo, hi, steps)[0]
+        return forward_jacobians(many, theta[None, :], r[None, :], lo, hi, steps)[0]
 
     sol = optimize.least_squares(fun, np.clip(theta0, lo, hi), jac=jac, bounds=(lo, hi),
                                  x_scale="jac", loss=loss, f_scale=f_scale or 1.0,
@@ -623,13 +637,15 @@ def search(problem: OutputErrorProblem, theta0: np.ndarray, *, starts: int, seed
            substep: float, loss: str = "linear", f_scale: float | None = None,
            max_iter: int = 30, progress: Callable[[str], Any] | None = None
            ) -> list[StartResult]:
-    """``starts`` runs of :func:`refine`: from θ0, then seeded perturbations.
+    """``starts`` runs of :func:`refine`: from θ0, then seeded perturbations — side by side.
 
     The perturbations are uniform, ±0.3 in the log of m, F_C and σ2, ±0.25 in F_S/F_C − 1,
     ±1 in the other logs (σ0, σ1, v_s: decades apart), ±0.2 N for the offset and ±half a
-    sample for the delay, clipped to the bounds. Each Jacobian's columns are one batch of
-    simulations on all cores; ``max_iter`` rounds allow ``3 max_iter`` residual evaluations
-    per start.
+    sample for the delay, clipped to the bounds. The starts run together
+    (:func:`~frictionlib.identification.together.run_together`): each round's evaluations
+    of every start still running — a residual vector, or a Jacobian's p columns — are one
+    batch of simulations on all cores; each start's path is the one it takes alone.
+    ``max_iter`` rounds allow ``3 max_iter`` residual evaluations per start.
 
     Returns
     -------
@@ -646,15 +662,20 @@ def search(problem: OutputErrorProblem, theta0: np.ndarray, *, starts: int, seed
     points = [theta0]
     for _ in range(1, starts):
         points.append(np.clip(theta0 + rng.uniform(-1, 1, theta0.size) * spread, lo, hi))
-    results = []
-    for i, point in enumerate(points):
-        def report(k: int, rms: float, i: int = i) -> None:
-            if progress is not None:
-                progress(f"output error: start {i + 1} of {len(points)}, Jacobian {k}, RMS "
-                         f"{text.fmt_number(1e6 * rms, '.4g')} µm")
-        results.append(refine(problem, point, substep=substep, loss=loss, f_scale=f_scale,
-                              max_nfev=3 * max_iter, report=report))
-    return results
+
+    def one(i: int, point: np.ndarray) -> Callable[..., StartResult]:
+        def run(evaluate: Callable[[np.ndarray], np.ndarray],
+                say: Callable[[str], Any]) -> StartResult:
+            def report(k: int, rms: float) -> None:
+                say(f"output error: start {i + 1} of {len(points)}, Jacobian {k}, RMS "
+                    f"{text.fmt_number(1e6 * rms, '.4g')} µm")
+            return refine(problem, point, substep=substep, loss=loss, f_scale=f_scale,
+                          max_nfev=3 * max_iter, report=report, evaluate=evaluate)
+        return run
+
+    return run_together([one(i, p) for i, p in enumerate(points)],
+                        lambda thetas: problem.residuals_many(thetas, substep),
+                        progress=progress)
 
 
 def polish_substep(problem: OutputErrorProblem, best: StartResult, max_substep: float,
@@ -924,6 +945,21 @@ def _delay_note(rows: list[dict[str, Any]], hold: str, dt: float) -> str:
             "negative delay is a force that leads the logged time stamps")
 
 
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def _one_blas_thread(fn: Callable[_P, _R]) -> Callable[_P, _R]:
+    """``fn`` with BLAS on one thread (:func:`~frictionlib.identification._numerics.
+    blas_threads`): its small, frequent SVDs cost a tenth of the CPU time that way."""
+    @functools.wraps(fn)
+    def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        with blas_threads(1):
+            return fn(*args, **kwargs)
+    return wrapper
+
+
+@_one_blas_thread
 def identify(records: Record | Sequence[Record], *, directional: bool = False,
              glides: Any = None, offset: bool = False, fixed: dict[str, float] | None = None,
              starts: int = 3, seed: int = 0, loss: str = "linear",
@@ -1046,9 +1082,12 @@ def identify(records: Record | Sequence[Record], *, directional: bool = False,
         Replicates of the bootstrap of re-fits (0: none, the sandwich alone; else ≥ 10).
     refit_steps : int
         Gauss–Newton steps per bootstrap re-fit.
-    executor : optional
-        Passed on to :func:`frictionlib.simulate_batch` (a distributed executor); default
-        None, the local batch.
+    executor : dask.distributed.Client, concurrent.futures.Executor or str, optional
+        Where the open-loop simulations run — the search's rounds and the bootstrap's
+        batches of re-fits: passed on to :func:`frictionlib.simulate_batch`
+        (:mod:`frictionlib.simulation.distributed`), whose records are the local run's, bit
+        for bit, and in order; so the fit is the local fit
+        (``tests/test_identification_executor.py``). Default None, the local batch.
     progress : callable, optional
         ``progress(message)``: a line of text after each round of the search and each
         batch of the bootstrap (``progress=print`` in a notebook; the CLI prints them).
