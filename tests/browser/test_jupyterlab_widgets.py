@@ -24,8 +24,8 @@ figure and that every figure the JSON reports has its breakdown.
 
 Chromium is Debian's ``chromium`` package (``/usr/bin/chromium``); without it
 or without the ``playwright`` package the test is skipped with the reason.
-A full run (3 drags per panel) took 3.0–3.5 minutes on the shared 2-core machine at load
-averages 4–6, about half of it the notebooks' Run All in the page.
+The suite drags each control once (:data:`REPEATS`); ``benchmarks/latency.py`` drags more
+for the figures it publishes.
 """
 
 from __future__ import annotations
@@ -76,8 +76,11 @@ NOTEBOOKS = [n.strip() for n in os.environ.get(
     "02_friction_phenomena.ipynb,03_simulated_servo.ipynb,05_identification.ipynb,"
     "06_pd_and_coal.ipynb,07_new_controller.ipynb,08_conclusions_and_future_work.ipynb"
 ).split(",") if n.strip()]
-#: Drags per panel (median reported); ``benchmarks/latency.py --repeats`` sets more.
-REPEATS = int(os.environ.get("FRICTIONLIB_LATENCY_REPEATS", "3"))
+#: Drags per control (median reported). The suite asks for one: that every control reaches
+#: its figure in a real browser. The latency figures come from ``benchmarks/latency.py
+#: --repeats N`` (default 5), which sets more: three here tripled the drags of the suite's
+#: longest test.
+REPEATS = int(os.environ.get("FRICTIONLIB_LATENCY_REPEATS", "1"))
 REPORT = Path(os.environ.get("FRICTIONLIB_LATENCY_JSON", ARTIFACTS / "latency.json"))
 #: Targets of issue 12 (reported in the JSON, not asserted).
 TARGET_MS = 300.0
