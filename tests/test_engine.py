@@ -339,7 +339,9 @@ def test_core_checks_with_numba_hidden():
         else:
             raise AssertionError("no ImportError")
         import pytest
-        sys.exit(pytest.main(["-q", "-o", "addopts=", "-p", "no:cacheprovider",
+        # the fast loop's share (-m "not slow"): what this run checks is that the library
+        # works without numba; the long property tests (slow) are the main run's
+        sys.exit(pytest.main(["-q", "-o", "addopts=", "-p", "no:cacheprovider", "-m", "not slow",
                               "-W", "ignore::frictionlib.simulation.EngineWarning",
                               "tests/test_simulate.py", "tests/test_controllers.py"]))
     """)
