@@ -406,6 +406,48 @@ def _verdict(row):
     return "; ".join(notes)
 
 
+def _control(page, cell_index, facts):
+    """The one slider or choice of the panel in cell ``cell_index`` labelled as ``facts``
+    says, scrolled into view."""
+    cell = page.locator(".jp-Notebook .jp-Cell").nth(cell_index)
+    label = re.compile(rf"^\s*{re.escape(facts['label'])}\s*$")
+    selector = ".widget-slider" if facts["kind"] == "slider" else ".widget-toggle-buttons"
+    control = cell.locator(selector).filter(has=page.locator(".widget-label", has_text=label))
+    assert control.count() == 1, (f"{facts['name']}: expected one control labelled "
+                                  f"{facts['label']!r} in its cell, found {control.count()}")
+    control.scroll_into_view_if_needed()
+    return control
+
+
+def _restore(page, cell_index, facts, shown):
+    """Put a control back to the value it showed (``shown``, its readout or active choice)
+    as a learner would: type it into the slider's readout, or click the choice.
+
+    Each control is measured from the panel's starting point: a control moved before can
+    make another one irrelevant (F_C dragged above F_S leaves no Stribeck drop, so v_s then
+    changes nothing), and a panel that ignores a control must still fail."""
+    control = _control(page, cell_index, facts)
+    t0 = _now(page)
+    if facts["kind"] == "slider":
+        readout = control.locator(".widget-readout")
+        if readout.inner_text() == shown:
+            return
+        readout.click()
+        page.keyboard.press("Control+A")
+        page.keyboard.type(shown)
+        page.keyboard.press("Enter")
+        now = lambda: readout.inner_text()  # noqa: E731
+    else:
+        if control.locator("button.mod-active").inner_text() == shown:
+            return
+        control.locator("button", has_text=shown).first.click()
+        now = lambda: control.locator("button.mod-active").inner_text()  # noqa: E731
+    outcome = _wait_settled(page, cell_index, t0, FIGURE_UPDATE)
+    assert now() == shown and outcome in ("figure", "unchanged"), (
+        f"{facts['name']}.{facts['control']}: could not be put back to {shown} "
+        f"(shows {now()}, {outcome})")
+
+
 def _measure(page, cell_index, facts):
     """Drag (or click) one control of a panel until REPEATS changes drew a new figure.
 
@@ -416,13 +458,7 @@ def _measure(page, cell_index, facts):
     most MAX_UNCHANGED in a row). A choice is clicked to its next option. Returns
     (changes, problems).
     """
-    cell = page.locator(".jp-Notebook .jp-Cell").nth(cell_index)
-    label = re.compile(rf"^\s*{re.escape(facts['label'])}\s*$")
-    selector = ".widget-slider" if facts["kind"] == "slider" else ".widget-toggle-buttons"
-    control = cell.locator(selector).filter(has=page.locator(".widget-label", has_text=label))
-    assert control.count() == 1, (f"{facts['name']}: expected one control labelled "
-                                  f"{facts['label']!r} in its cell, found {control.count()}")
-    control.scroll_into_view_if_needed()
+    control = _control(page, cell_index, facts)
     changes, problems, unchanged = [], [], 0
     while sum(c["outcome"] == "figure" for c in changes) < REPEATS:
         t0 = _now(page)
@@ -476,11 +512,10 @@ def _screenshot(page, cell_index, path):
     page.set_viewport_size({"width": 1400, "height": 1000})
 
 
-#: Known open problem (issue 29, see the closing note of 2026-12-22): on the merged code the
-#: stribeck panel of notebook 02 gets no new figure after a drag of v_s from 0.0045 to 0.012
-#: m/s (twice out of two runs, idle and loaded); its other panels pass. Not strict: when the
-#: cause is fixed the test passes and this mark is to go.
-KNOWN_OPEN = {"02_friction_phenomena.ipynb": "stribeck panel: a v_s drag reaches no figure"}
+#: Notebooks with a known open problem (xfail, not strict), by name, with the reason. Empty:
+#: the last one (the stribeck panel's v_s "reaching no figure") was the test's — F_C had been
+#: left above F_S by its own drags; :func:`_restore` puts each control back.
+KNOWN_OPEN: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("notebook", [
@@ -556,6 +591,9 @@ def test_every_panel_renders_and_responds(notebook, jupyter_server, browser, rep
                 load_before = load_average()
                 changes, problems = _measure(page, cell_index, row)
                 not_moved += problems
+                if changes and not problems:
+                    step = f"restore {f['name']}.{c['control']}"
+                    _restore(page, cell_index, row, changes[0]["value_before"])
                 report["panels"].append(_summarise(row, changes, load_before, load_average()))
             _screenshot(page, cell_index, ARTIFACTS / f"latency_{f['name']}.png")
         step = "kernel timings"   # before the checks, so that the report explains a failure
