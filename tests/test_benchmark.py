@@ -19,7 +19,16 @@ from frictionlib import Cart, LuGre, Sensing, SimulationResult
 from frictionlib import benchmark as bm
 from frictionlib.benchmark import report, runner, tuning
 from frictionlib.benchmark.tasks import _window_mask as window_mask
-from frictionlib.controllers import ADRC, COAL, PD, AntiWindupPID, DynamicFeedback, FeedforwardPD
+from frictionlib.controllers import (
+    ADRC,
+    COAL,
+    LQI,
+    PD,
+    AntiWindupPID,
+    DynamicFeedback,
+    FeedforwardPD,
+)
+from frictionlib.design import lqr_gains
 from frictionlib.studies import compensators as cs
 
 POLE = -10 + 10j
@@ -47,6 +56,8 @@ def test_every_rule_tuned_linear_part_has_the_same_poles():
             roots, extra = np.roots([m, c.k2, c.k1]), []
         elif isinstance(c, DynamicFeedback):
             roots, extra = np.roots([m, -c.beta, -c.alpha]), []
+        elif isinstance(c, LQI):
+            continue  # the LQR optimum of its stated weights: test_lqi_gains_come_from_…
         else:
             assert isinstance(c, (PD, FeedforwardPD))
             roots, extra = np.roots([m, beta + c.k2, c.k1]), []
@@ -64,8 +75,28 @@ def test_every_reference_follower_feeds_forward_the_models_mass():
     assert bm.build("pd", POLE, model=model).feedforward_mass == 2.3
     assert bm.build("pid", POLE, model=model).feedforward_mass == 2.3
     # the others take m from the model's cart: FeedforwardPD's m ẍ_d, ADRC's b0 = K/m
-    for key in ("ff_coulomb_desired", "ff_stribeck_estimated", "adrc", "coal", "df"):
+    for key in ("ff_coulomb_desired", "ff_stribeck_estimated", "adrc", "coal", "df", "lqi"):
         assert bm.build(key, POLE, model=model).cart.m == 2.3, key
+
+
+def test_lqi_gains_come_from_its_stated_weights():
+    # issue 26 item 3: the LQI contender's gains are lqr_gains of Q = diag(q_e, 0, ρ q_e |p|²)
+    model = bm.ControllerModel(LuGre(Fc=2.2, Fs=2.4), Cart(m=2.3), 4.6, "identified")
+    for bandwidth, rho in ((1.0, 0.5), (2.0, 8.0), (1.0, 0.5 / 16)):
+        c = bm.build("lqi", POLE, bandwidth=bandwidth, knob=rho, model=model)
+        p = POLE * bandwidth
+        g = lqr_gains(*bm.contenders.lqi_weights(p, rho, 2.3), m=2.3)
+        assert (c.k1, c.k2, c.ki) == (g.k1, g.k2, g.ki)
+        assert c.friction is model.friction and c.cart is model.cart
+        # the optimum is stable: the compensated cart m s³ + k2 s² + k1 s + ki
+        assert np.roots([2.3, c.k2, c.k1, c.ki]).real.max() < 0
+    # ρ = ½: the PID rule's integral gain 2 m b1³ (Riccati solution: 1e-9 is its rounding)
+    assert bm.build("lqi", POLE).ki == pytest.approx(2 * 2.0 * 10.0 ** 3, rel=1e-9)
+    assert bm.build("lqi", 2 * POLE).ki == pytest.approx(2 * 2.0 * 20.0 ** 3, rel=1e-9)
+    with pytest.raises(ValueError, match="integral weight ratio must be > 0"):
+        bm.contenders.lqi_weights(POLE, 0.0, 2.0)
+    with pytest.raises(ValueError, match="outside its bounds"):
+        bm.build("lqi", POLE, knob=0.0)
 
 
 def test_the_model_decides_beta_and_the_friction_but_never_the_plant():
@@ -306,6 +337,38 @@ def test_every_contender_spends_the_same_budget(tiny):
     assert (per == TINY.budget).all()
 
 
+def test_lqi_runs_the_same_pipeline_and_changes_no_other_contenders_result(tiny):
+    # issue 26 item 3: LQI is tuned like the others (the same budget on the tuning scenarios,
+    # judged on the evaluation ones); adding it leaves PD's runs exactly as they were
+    cfg = dataclasses.replace(TINY, contenders=("pd", "lqi"), conditions=("none",),
+                              models=("identified",))
+    res = bm.run(cfg)
+    assert (res.log.groupby("contender").size() == cfg.budget).to_dict() == \
+        {"lqi": True, "pd": True}
+    ev = res.evaluation
+    assert set(ev[ev.contender == "lqi"].phase) == set(cfg.phases("evaluation"))
+    assert set(res.tuning[res.tuning.contender == "lqi"].phase) == set(cfg.phases("tuning"))
+    for frame, old in ((res.tuning, tiny.tuning),
+                       (ev, tiny.evaluation[tiny.evaluation.condition == "none"])):
+        mine = frame[frame.contender == "pd"].reset_index(drop=True)
+        pd.testing.assert_frame_equal(mine, old[old.contender == "pd"].reset_index(drop=True))
+    label = bm.CONTENDERS["lqi"].label
+    assert label in set(bm.front_table(res, "step_1cm").controller)
+    assert label in set(bm.search_table(res).controller)
+    assert bm.contender_classes(cfg.contenders)["LuGre observer"] == ("lqi",)
+
+
+def test_a_new_contender_changes_the_cache_key():
+    # the fingerprint (and so the cache file) names every contender of the configuration:
+    # a cached result made before LQI joined is never read for the configuration with it
+    without = dataclasses.replace(bm.QUICK, contenders=tuple(k for k in bm.QUICK.contenders
+                                                             if k != "lqi"))
+    assert "lqi" in bm.QUICK.contenders and "lqi" in bm.STANDARD.contenders
+    assert bm.fingerprint(without) != bm.fingerprint(bm.QUICK)
+    assert bm.cache_path(without) != bm.cache_path(bm.QUICK)
+    assert "lqi" in runner._settings_document(bm.QUICK)["contenders"]
+
+
 def _stats(rows):
     frame = pd.DataFrame(rows, columns=["bandwidth", "knob", "task", "error", "noise"])
     return frame.assign(contender="df")
@@ -459,11 +522,31 @@ def test_cli_prints_and_writes_the_notebooks_tables(tiny, monkeypatch, tmp_path,
     captured = capsys.readouterr()
     assert status == 0
     for title, table in cs.tables(cs.run_benchmark(TINY)):
-        assert f"## {title}\n\n{bm.to_markdown(table)}\n" in captured.out
+        assert f"## {title}\n\n{bm.to_terminal(table)}\n" in captured.out
         csv = pd.read_csv(tmp_path / f"{report._slug(title)}.csv", keep_default_na=False,
                           dtype=str)
         pd.testing.assert_frame_equal(csv, table.astype(str).reset_index(drop=True))
     assert (tmp_path / "evaluation_runs.csv").is_file()
+
+
+def test_to_terminal_keeps_every_cell_and_fits_the_width():
+    wide = pd.DataFrame({"task": ["sine", "sine", "ramp"], "comparison": ["a vs b", "a vs c",
+                                                                         "a vs b"],
+                         "verdict": ["neither dominates: v̂ better on 12 % of the range " * 3,
+                                     "x", "a|b"]})
+    out = bm.to_terminal(wide, width=60)
+    assert out.startswith("- **sine · a vs b**") and "- **ramp · a vs b**" in out
+    assert all(report._columns(line) <= 60 for line in out.splitlines())
+    # every word of every cell is printed (wrapping moves words, never drops one)
+    words = " ".join(out.split())
+    for cell in wide.verdict:
+        assert " ".join(cell.split()) in words
+    narrow = wide.assign(verdict=["x", "y", "z"])
+    assert bm.to_terminal(narrow, width=60) == bm.to_markdown(narrow)
+    # one wide character (two columns) and a combining mark (none) are counted as shown
+    assert report._columns("表v̂") == 3
+    with pytest.raises(ValueError, match="integer >= 40"):
+        bm.to_terminal(wide, width=20)
 
 
 def test_cli_quick_configuration_is_small():

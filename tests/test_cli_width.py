@@ -84,10 +84,9 @@ def _run(*args: str) -> str:
 @pytest.mark.slow
 @pytest.mark.parametrize("command", [
     ["reproduce", "--quick"],
-    # its ranked tables are Markdown, one row a line (up to 251 columns): to be printed
-    # as wrapped records in a terminal (frictionlib.benchmark.run_cli), not done yet
-    pytest.param(["benchmark", "--quick"], marks=pytest.mark.xfail(
-        strict=True, reason="benchmark prints Markdown tables wider than 100 columns")),
+    # its tables are Markdown, one row a line where that fits, else one record per row
+    # wrapped to 100 columns (frictionlib.benchmark.to_terminal); they were up to 251 wide
+    ["benchmark", "--quick"],
 ], ids=["reproduce", "benchmark"])
 def test_quick_runs_print_at_most_100_columns(command, tmp_path):
     out = _run(*command) if command[0] == "reproduce" else _run(

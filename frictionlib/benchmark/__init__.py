@@ -14,16 +14,18 @@ The contenders (:data:`CONTENDERS`)
 -----------------------------------
 PD (eq. 6.2); PID with conditional-integration anti-windup; PD with Coulomb or Stribeck
 (eq. 4.3) feed-forward driven by ẋ_d or by v̂ with a dead band; linear ADRC (an extended-state
-observer); the thesis's C-O-A-L (§6.4) and new controller (eq. 7.49, ERRATA E2, E3). Each entry
-of :data:`CONTENDERS` is everything the benchmark needs of a contender — its class, what it must
-know, its own tuning knob with a grid and bounds, and ``make(pole, knob, model)`` — so a new
-contender (the LQR/LQI of issue 26) is one more entry.
+observer); the thesis's C-O-A-L (§6.4) and new controller (eq. 7.49, ERRATA E2, E3); and the
+optimal control with friction compensation of §8.2's future work (issue 26): LQI gains from
+stated weights (:func:`~frictionlib.benchmark.contenders.lqi_weights`, its knob the integral
+weight) on C-O-A-L's LuGre observer. Each entry of :data:`CONTENDERS` is everything the
+benchmark needs of a contender — its class, what it must know, its own tuning knob with a grid
+and bounds, and ``make(pole, knob, model)`` — so a new contender is one more entry.
 
 *The same feed-forward for all.* Every contender that follows a reference adds the inertia
 feed-forward m ẍ_d with its model's mass: the PD and the PID through their
 ``feedforward_mass`` (the thesis's PD has none), the others by their laws (ADRC's
-``ẍ_d/b0``, the feed-forward PDs', C-O-A-L's and the new controller's ``m ẍ_d``), so that
-the comparison is about friction.
+``ẍ_d/b0``, the feed-forward PDs', C-O-A-L's, the LQI's and the new controller's
+``m ẍ_d``), so that the comparison is about friction.
 
 1. Models as a practitioner gets them (:func:`identify_condition`)
 ------------------------------------------------------------------
@@ -37,7 +39,10 @@ contender then uses what it needs of that fit (:class:`ControllerModel`): the ma
 parameters for C-O-A-L and the new controller. The stated alternatives for the friction model
 (:data:`MODEL_SOURCES`): the true friction of the rig's nominal plant, and that ×0.8 and ×1.2
 (the mass stays the identified one in every case). The report prints the identified parameters
-with their 95 % intervals and verdicts beside the truth (:func:`identification_table`).
+with their 95 % intervals and verdicts beside the truth (:func:`identification_table`). Only
+the rigs of :data:`ROBUST_INTERVALS` (the one without effects, whose table is printed) get the
+robust intervals' bootstrap of 40 re-fits; on the others only the estimates are used, and their
+intervals are the correlated-residual sandwich (the estimates do not depend on it).
 
 2. Tuning apart from evaluation (:func:`scenarios`)
 ---------------------------------------------------
@@ -119,6 +124,7 @@ from .plants import (
     IDENTIFICATION_RATE,
     MODEL_SOURCES,
     RECORD_DESIGN,
+    ROBUST_INTERVALS,
     SPREADS,
     Condition,
     Identified,
@@ -139,6 +145,7 @@ from .report import (
     search_table,
     tables,
     to_markdown,
+    to_terminal,
     verdict_table,
 )
 from .runner import (
@@ -164,7 +171,8 @@ from .verdicts import Comparison, compare, front, searched_range
 
 __all__ = ["Task", "TASKS", "ControllerModel", "Contender", "CONTENDERS", "contender_classes",
            "class_members", "Condition", "CONDITIONS", "SPREADS", "MODEL_SOURCES",
-           "RECORD_DESIGN", "IDENTIFICATION_RATE", "identification_records", "Identified",
+           "RECORD_DESIGN", "ROBUST_INTERVALS", "IDENTIFICATION_RATE", "identification_records",
+           "Identified",
            "identify_condition", "BenchmarkConfig", "STANDARD", "QUICK", "CONFIGS",
            "config_named", "Scenario", "scenarios", "METRICS", "AXES", "NO_EFFECT",
            "task_metrics", "sensing_for", "build", "controller_model", "rule_parameters",
@@ -174,4 +182,4 @@ __all__ = ["Task", "TASKS", "ControllerModel", "Contender", "CONTENDERS", "conte
            "format_value", "format_spread", "identification_table", "search_table",
            "front_table", "verdict_table", "condition_table", "model_table", "in_out",
            "in_out_table",
-           "tables", "to_markdown", "configure_cli", "run_cli"]
+           "tables", "to_markdown", "to_terminal", "configure_cli", "run_cli"]

@@ -30,7 +30,7 @@ _BATCH = 48
 #: Cost levels of a comparison's grid between the ends of its range.
 _GRID = 25
 #: Version of the result's layout (part of the cache key: an old pickle is never read).
-RESULT_FORMAT = 2
+RESULT_FORMAT = 3
 
 
 

@@ -7,17 +7,20 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+import numpy as np
+
 from .. import thesis
 from ..controllers import (
     ADRC,
     ADRC_OBSERVER_RATIO,
     FEEDFORWARD_DEAD_BAND,
+    LQI,
     PD,
     AntiWindupPID,
     DynamicFeedback,
     FeedforwardPD,
 )
-from ..design import check_pole
+from ..design import check_pole, rule_weights
 from ..params import (
     Cart,
     LuGre,
@@ -175,6 +178,35 @@ def _df(p, h, md):
     return DynamicFeedback.from_poles(p, m=md.cart.m, h=h, friction=md.friction, cart=md.cart)
 
 
+def lqi_weights(pole: complex, rho: float, m: float) -> tuple[Any, float]:
+    """The LQI contender's stated weights: ``Q = diag(q_e, 0, ρ q_e |p|²)``, R = 1 1/N².
+
+    ``q_e = (m |p|²)²`` [1/m²] is the rule's weight on the position error
+    (:func:`frictionlib.design.rule_weights`: alone it gives the rule's k1 = m |p|²,
+    k2 = √(2 m k1)); ρ [-] weights the integral of the error relative to it, in units of the
+    loop's time scale 1/|p| (so the knob means the same at every bandwidth). ρ = ½ makes the
+    integral gain ``ki = √(q_∫/R) = 2 m b1³`` at the 45° poles −b1 ± b1 i, the PID rule's with
+    its integral pole at b1.
+
+    Examples
+    --------
+    >>> Q, R = lqi_weights(-10 + 10j, 0.5, 2.0)
+    >>> Q.diagonal().tolist(), R
+    ([160000.0, 0.0, 16000000.0], 1.0)
+    """
+    Q, R = rule_weights(pole, m)
+    q_e = float(Q[0, 0])
+    rho = validate_number("lqi_weights", "rho", rho, low=0, low_open=True,
+                          allowed="the integral weight ratio must be > 0")
+    return np.diag([q_e, 0.0, rho * q_e * abs(complex(pole)) ** 2]), R
+
+
+def _lqi(p, rho, md):
+    # gains from the stated weights (LQI.from_weights); the observer gain k stays C-O-A-L's rule
+    Q, R = lqi_weights(p, rho, md.cart.m)
+    return LQI.from_weights(Q, R, m=md.cart.m, friction=md.friction, cart=md.cart)
+
+
 _ZETA = math.sqrt(0.5)
 _NONE, _STATIC, _LUGRE = "no friction model", "static model", "LuGre observer"
 _INF = math.inf
@@ -207,6 +239,9 @@ CONTENDERS: dict[str, Contender] = {c.key: c for c in (
        "observer gain k", "1/s", 1e-3, (1e-4, 1e-3, 1e-2), (0.0, _INF), _coal_by_pole),
     _c("df", "new controller (eq. 7.49)", _LUGRE, "m and all six LuGre parameters", True, "h",
        "", 20.0, (5.0, 20.0, 80.0), (0.0, _INF), _df),
+    # issue 26 item 3: LQI gains (from stated weights) on C-O-A-L's LuGre observer
+    _c("lqi", "LQI + LuGre observer (§8.2)", _LUGRE, "m and all six LuGre parameters", True,
+       "integral weight ρ", "", 0.5, (0.5 / 16.0, 0.5, 8.0), (0.0, _INF), _lqi),
 )}
 
 

@@ -173,6 +173,9 @@ class Identified:
         RMS of the output-error residual [m] over the records.
     seconds : float
         Wall time of the identification [s].
+    bootstrap : int
+        Re-fits of the robust intervals' bootstrap (0: the intervals are the
+        correlated-residual sandwich only, :data:`ROBUST_INTERVALS`).
     """
 
     condition: str
@@ -181,6 +184,7 @@ class Identified:
     parameters: pd.DataFrame
     rms_error: float
     seconds: float
+    bootstrap: int = 0
 
     def model(self, source: str = "identified") -> ControllerModel:
         """The :class:`ControllerModel` of a model source (the mass always the identified)."""
@@ -192,9 +196,19 @@ class Identified:
 _TRUTH = {"m": Cart().m, **{n: getattr(LuGre(), n) for n in
                             ("sigma0", "sigma1", "sigma2", "Fc", "Fs", "vs")}}
 _IDENTIFIED_MEMO: dict[tuple, Identified] = {}
+#: Re-fits of the bootstrap behind the robust intervals of the rig whose identification the
+#: report prints with its intervals (:func:`~frictionlib.benchmark.identification_table`).
+_BOOTSTRAP = 40
+#: The rigs whose identification gets robust intervals (a bootstrap of :data:`_BOOTSTRAP`
+#: re-fits, about 40 % of an identification's time). On the other rigs only the estimates
+#: reach the contenders (:meth:`Identified.model`) and a table (the notebook prints m, F_C and
+#: σ2); their intervals are the correlated-residual sandwich, which the estimates do not
+#: depend on — identical with or without the bootstrap.
+ROBUST_INTERVALS: tuple[str, ...] = ("none",)
 
 
-def identify_condition(condition: str = "none", seed: int = 0) -> Identified:
+def identify_condition(condition: str = "none", seed: int = 0,
+                       robust: bool | None = None) -> Identified:
     """Identify the friction of a rig from the experiment of :data:`RECORD_DESIGN`.
 
     The records (:func:`identification_records`) are run on the rig's nominal plant (§5.4
@@ -202,25 +216,38 @@ def identify_condition(condition: str = "none", seed: int = 0) -> Identified:
     :func:`frictionlib.identification.identify` fits all seven parameters (one start, seeded).
     Cached in the process.
 
+    Parameters
+    ----------
+    condition : str
+        A key of :data:`CONDITIONS`.
+    seed : int
+        Seed of the identification (its start and bootstrap).
+    robust : bool, optional
+        Robust intervals (a bootstrap of 40 re-fits) or the sandwich only; default: robust on
+        the rigs of :data:`ROBUST_INTERVALS`. The estimates are the same either way.
+
     Returns
     -------
     Identified
     """
     from ..identification import identify
 
-    key = (_choice("identify_condition", "condition", condition, CONDITIONS), int(seed),
-           repr(RECORD_DESIGN), repr(CONDITIONS[condition]))
+    _choice("identify_condition", "condition", condition, CONDITIONS)
+    replicates = _BOOTSTRAP if (condition in ROBUST_INTERVALS if robust is None
+                                else bool(robust)) else 0
+    key = (condition, int(seed), replicates, repr(RECORD_DESIGN), repr(CONDITIONS[condition]))
     if key in _IDENTIFIED_MEMO:
         return _IDENTIFIED_MEMO[key]
     start = time.perf_counter()
     records = identification_records(LuGre(), Cart(), CONDITIONS[condition].identification_rig())
-    fit = identify(records, starts=1, seed=seed)
+    fit = identify(records, starts=1, seed=seed, bootstrap=replicates)
     params = fit.parameters.copy()
     params["truth"] = [_TRUTH.get(n, math.nan) for n in params.index]
     residual = np.concatenate([np.asarray(r, dtype=float) for r in fit.residuals]) \
         if fit.residuals else np.array([math.nan])
     cart = Cart(m=float(fit.cart.m), K=Cart().K, u_max=Cart().u_max)
     out = Identified(condition, fit.friction, cart, params,
-                     float(np.sqrt(np.mean(residual * residual))), time.perf_counter() - start)
+                     float(np.sqrt(np.mean(residual * residual))), time.perf_counter() - start,
+                     replicates)
     _IDENTIFIED_MEMO[key] = out
     return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import unicodedata
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -80,10 +81,14 @@ def _volts(value):
 def identification_table(result: BenchmarkResult, condition: str = "none") -> pd.DataFrame:
     """The identified parameters on a rig beside the nominal plant's truth, as text.
 
-    Columns: parameter, truth, estimate, 95 % interval, truth inside (yes/no/—), verdict.
+    Columns: parameter, truth, estimate, 95 % interval, truth inside (yes/no/—), verdict. On a
+    rig identified without the bootstrap (:data:`~frictionlib.benchmark.ROBUST_INTERVALS`) the
+    interval column says "(sandwich only)".
     """
     _choice("identification_table", "rig (condition)", condition, result.identified)
     params = result.identified[condition].parameters
+    column = "95 % interval" + ("" if result.identified[condition].bootstrap
+                                else " (sandwich only)")
     rows = []
     for _, p in params.iterrows():
         has_interval = p.verdict not in ("fixed",) and np.isfinite([p.lower, p.upper]).all() \
@@ -95,8 +100,8 @@ def identification_table(result: BenchmarkResult, condition: str = "none") -> pd
                   else text.DASH)
         rows.append({"parameter": p.label, "truth": text.fmt_number(p.truth, ".4g"),
                      "estimate": text.fmt_number(p.estimate, ".4g"),
-                     "95 % interval": (f"[{p.lower:.4g}, {p.upper:.4g}]" if has_interval
-                                       else text.DASH),
+                     column: (f"[{p.lower:.4g}, {p.upper:.4g}]" if has_interval
+                              else text.DASH),
                      "truth inside": inside,
                      "verdict": p.verdict + (f" ({p.why})" if isinstance(p.why, str) and p.why
                                              else "")})
@@ -314,6 +319,88 @@ def to_markdown(table: pd.DataFrame) -> str:
     return text.markdown_table(list(table.columns), table.itertuples(index=False))
 
 
+#: The command line's width [columns] (:data:`frictionlib.cli.MAX_COLUMNS`, which this layer
+#: may not import).
+TERMINAL_COLUMNS = 100
+
+
+def _columns(line):
+    """Terminal columns of ``line``: two for a wide character, none for a combining mark."""
+    return sum(0 if unicodedata.combining(ch) else
+               2 if unicodedata.east_asian_width(ch) in ("W", "F") else 1 for ch in line)
+
+
+def _wrap(line, width, indent):
+    """``line`` wrapped at spaces to ``width`` terminal columns (textwrap counts characters,
+    and a combining mark — v̂, ẋ — takes none), continued lines after ``indent``; a word longer
+    than a line (a path) stays whole."""
+    lead = line[:len(line) - len(line.lstrip(" "))]
+    out, current = [], lead
+    for word in line.split():
+        if current.strip() and _columns(current) + 1 + _columns(word) > width:
+            out.append(current)
+            current = indent + word
+        else:
+            current = f"{current} {word}" if current.strip() else current + word
+    out.append(current)
+    return "\n".join(out)
+
+
+def _key_columns(table):
+    """The leading columns that name a row (one, or two where the first repeats: a task)."""
+    cols = list(table.columns)
+    if len(cols) > 2 and table[cols[0]].duplicated().any():
+        return cols[:2]
+    return cols[:1]
+
+
+def to_terminal(table: pd.DataFrame, width: int = TERMINAL_COLUMNS) -> str:
+    """A table as Markdown that fits ``width`` terminal columns: the table itself where every
+    line fits, else one record per row (a list: the row's name, then each column's value on
+    its own line, wrapped with a hanging indent).
+
+    The cells are exactly :func:`to_markdown`'s (and the CSV files'); only the layout differs.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"task": ["sine", "sine"], "controller": ["PD", "PID"],
+    ...                   "verdict": ["a sentence long enough to need a line of its own"] * 2})
+    >>> print(to_terminal(t))
+    | task | controller | verdict |
+    |---|---|---|
+    | sine | PD | a sentence long enough to need a line of its own |
+    | sine | PID | a sentence long enough to need a line of its own |
+    >>> print(to_terminal(t, width=40))
+    - **sine · PD**
+      - verdict: a sentence long enough to
+        need a line of its own
+    - **sine · PID**
+      - verdict: a sentence long enough to
+        need a line of its own
+    """
+    width = _check_width(width)
+    flat = to_markdown(table)
+    if all(_columns(line) <= width for line in flat.splitlines()):
+        return flat
+    keys = _key_columns(table)
+    lines = []
+    for _, row in table.astype(str).iterrows():
+        name = " · ".join(row[k].replace("|", "/") for k in keys)
+        lines.append(_wrap(f"- **{name}**", width, "  "))
+        for col in table.columns:
+            if col not in keys:
+                lines.append(_wrap(f"  - {col}: {row[col]}", width, "    "))
+    return "\n".join(lines)
+
+
+def _check_width(width):
+    """``width`` if it is an integer of at least 40 columns, else ValueError."""
+    if isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < 40:
+        raise ValueError(f"to_terminal: width = {width!r}: expected an integer >= 40 "
+                         "(terminal columns)")
+    return int(width)
+
+
 # -- command line -------------------------------------------------------------------------------
 
 def configure_cli(parser: Any) -> None:
@@ -347,7 +434,8 @@ def _write_csv(out_dir, result, printed):
 
 
 def run_cli(args: Any) -> int:
-    """Run the benchmark with progress on stderr, print its tables as Markdown, optionally CSV."""
+    """Run the benchmark with progress on stderr, print its tables as Markdown that fits 100
+    columns (:func:`to_terminal`), optionally write them as CSV."""
     config = QUICK if args.quick else STANDARD
     last = [0.0]
 
@@ -359,16 +447,21 @@ def run_cli(args: Any) -> int:
 
     start = time.perf_counter()
     result = run(config, progress=progress, cache=not args.no_cache)
-    print(f"Benchmark ({'quick' if args.quick else 'standard'}): {config.describe()}.\n")
+    _say(f"Benchmark ({'quick' if args.quick else 'standard'}): {config.describe()}.")
+    print()
     if result.interrupted:
-        print("Interrupted: nothing to compare (the partial result is not kept).")
+        _say("Interrupted: nothing to compare (the partial result is not kept).")
         return 1
     printed = tables(result)
     for title, table in printed:
-        print(f"## {title}\n\n{to_markdown(table)}\n")
+        print(f"## {title}\n\n{to_terminal(table)}\n")
     if args.out:
         written = _write_csv(Path(args.out), result, printed)
-        print(f"wrote {len(written)} CSV files to {args.out}")
-    print(f"({result.source}; computed in {result.elapsed:.1f} s; this command "
-          f"{time.perf_counter() - start:.1f} s)")
+        _say(f"wrote {len(written)} CSV files to {args.out}")
+    _say(f"({result.source}; computed in {result.elapsed:.1f} s; this command "
+        f"{time.perf_counter() - start:.1f} s)")
     return 0
+
+
+def _say(sentence):
+    print(_wrap(sentence, TERMINAL_COLUMNS, ""))

@@ -23,6 +23,7 @@ from .plants import (
     CONDITIONS,
     IDENTIFICATION_RATE,
     RECORD_DESIGN,
+    ROBUST_INTERVALS,
     SPREADS,
     identify_condition,
 )
@@ -104,7 +105,8 @@ def _settings_document(config):
         "contenders": {k: repr(CONTENDERS[k]) for k in config.contenders},
         "conditions": {k: repr(CONDITIONS[k]) for k in config.conditions},
         "spreads": repr(SPREADS), "record_design": repr(RECORD_DESIGN),
-        "identification": [IDENTIFICATION_RATE, _IDENT_PHASE], "no_effect": NO_EFFECT,
+        "identification": [IDENTIFICATION_RATE, _IDENT_PHASE, list(ROBUST_INTERVALS)],
+        "no_effect": NO_EFFECT,
     }
 
 
