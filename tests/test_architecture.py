@@ -35,7 +35,6 @@ NOT_YET_ANNOTATED = frozenset({
     "frictionlib.course",
     "frictionlib.panels",
     "frictionlib.panels.benchmark",
-    "frictionlib.panels.future_work",
     "frictionlib.panels.identification",
     "frictionlib.panels.new_controller",
     "frictionlib.panels.pd_coal",

@@ -224,3 +224,22 @@ def test_a_refining_panel_sends_its_quick_figures_first_and_ends_on_the_exact_on
     refined = update(stiffness=60.0, pull_rate=0.02)
     assert refined["breakaway_mean"] == plain["breakaway_mean"]   # the answer is the 2 ms run's
     assert "quick run" not in box.status.value
+
+
+def test_the_observer_panel_trades_lag_for_noise_with_q():
+    # issue 26 item 5: the Kalman observer's process noise q as a slider (notebook 10)
+    from frictionlib.panels.future_work import OBSERVER_Q_RANGE, observer_panel
+
+    box, update = observer_panel()
+    name = update.controls["controller"].options[0]
+    low, high = update(name, OBSERVER_Q_RANGE[0]), update(name, OBSERVER_Q_RANGE[1])
+    # a larger q trusts the counts more: a faster observer with more noise in v̂. Its slowest
+    # mode grows with q (by ×6.8 over these five decades at 5 kHz); ×3 is far from any
+    # rounding and fails if the slider stopped reaching the observer. (The lag is not
+    # monotonic: at a small q the model's prediction leads, a negative lag.)
+    assert high["bandwidth"] > 3 * low["bandwidth"]
+    assert high["kalman"]["noise_mps"] > low["kalman"]["noise_mps"]
+    assert all(np.isfinite(out["kalman"]["lag_s"]) for out in (low, high))
+    # the thesis's estimate does not depend on q: the same run both times, bit for bit
+    assert low["thesis"] == high["thesis"]
+    assert "m²/s⁵" in box.status.value and "nan" not in box.status.value

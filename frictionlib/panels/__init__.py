@@ -14,7 +14,8 @@ argument name (with their ranges, for the tests).
 - :mod:`frictionlib.panels.pd_coal`: notebook 06 (PD poles, SPR region, C-O-A-L gains, a
   live C-O-A-L gain map).
 - :mod:`frictionlib.panels.new_controller`: notebook 07 (poles, γ, h, l, sensing).
-- :mod:`frictionlib.panels.future_work`: notebook 08 (model mismatch, observer integrator).
+- :mod:`frictionlib.panels.future_work`: notebook 08 (model mismatch, observer integrator) and
+  notebook 10 (the Kalman velocity observer's process noise).
 - :mod:`frictionlib.panels.benchmark`: notebook 09 (task, controller, tuning, rig).
 
 The contract every panel keeps (checked over :data:`ALL` by ``tests/test_panels.py``):
@@ -153,6 +154,8 @@ ALL = {s.name: s for s in (
           "INTEGRATOR_DEFAULTS"),
     _spec("benchmark", "benchmark", "benchmark_panel", "09_compensator_benchmark.ipynb",
           "controller", {"task", "controller", "tuning", "rig"}, "DEFAULTS"),
+    _spec("observer", "future_work", "observer_panel", "10_future_work_done.ipynb", "q",
+          {"controller", "q"}, "OBSERVER_DEFAULTS"),
 )}
 
 
