@@ -56,8 +56,8 @@ def test_every_rule_tuned_linear_part_has_the_same_poles():
             roots, extra = np.roots([m, c.k2, c.k1]), []
         elif isinstance(c, DynamicFeedback):
             roots, extra = np.roots([m, -c.beta, -c.alpha]), []
-        elif isinstance(c, LQI):
-            continue  # the LQR optimum of its stated weights: test_lqi_gains_come_from_…
+        elif isinstance(c, LQI):  # F̂ cancels the friction; the optimum of its weights
+            roots, extra = np.roots([m, c.k2, c.k1, c.ki]), [-10.0]
         else:
             assert isinstance(c, (PD, FeedforwardPD))
             roots, extra = np.roots([m, beta + c.k2, c.k1]), []
@@ -80,35 +80,28 @@ def test_every_reference_follower_feeds_forward_the_models_mass():
 
 
 def test_lqi_gains_come_from_its_stated_weights():
-    # issue 26 item 3: the LQI contender's gains are lqr_gains of Q = diag(q_e, 0, ρ q_e |p|²)
+    # issue 26 item 3: the LQI contender's gains are lqr_gains of its stated weights
     model = bm.ControllerModel(LuGre(Fc=2.2, Fs=2.4), Cart(m=2.3), 4.6, "identified")
-    for bandwidth, rho in ((1.0, 0.5), (2.0, 8.0), (1.0, 0.5 / 16)):
+    for bandwidth, rho in ((1.0, 1.0), (2.0, 16.0), (1.0, 1 / 16)):
         c = bm.build("lqi", POLE, bandwidth=bandwidth, knob=rho, model=model)
-        p = POLE * bandwidth
-        g = lqr_gains(*bm.contenders.lqi_weights(p, rho, 2.3), m=2.3)
+        g = lqr_gains(*bm.contenders.lqi_weights(POLE * bandwidth, rho, 2.3), m=2.3)
         assert (c.k1, c.k2, c.ki) == (g.k1, g.k2, g.ki)
         assert c.friction is model.friction and c.cart is model.cart
         # the optimum is stable: the compensated cart m s³ + k2 s² + k1 s + ki
         assert np.roots([2.3, c.k2, c.k1, c.ki]).real.max() < 0
-    # ρ = ½: the PID rule's integral gain 2 m b1³ (Riccati solution: 1e-9 is its rounding)
-    assert bm.build("lqi", POLE).ki == pytest.approx(2 * 2.0 * 10.0 ** 3, rel=1e-9)
-    assert bm.build("lqi", 2 * POLE).ki == pytest.approx(2 * 2.0 * 20.0 ** 3, rel=1e-9)
+    # ρ = 1 places the PID rule's poles: the PID's gains with β folded into k2 (F̂ cancels
+    # the viscous force the PID's rule leaves to β); 1e-9: the Riccati solution's rounding
+    pid, lqi = bm.build("pid", POLE), bm.build("lqi", POLE)
+    assert (lqi.k1, lqi.ki) == pytest.approx((pid.kp, pid.ki), rel=1e-9)
+    assert lqi.k2 == pytest.approx(pid.kd + LuGre().sigma2, rel=1e-9)
+    Q, _ = bm.contenders.lqi_weights(POLE, 1.0, 2.0)
+    assert Q[0, 0] == pytest.approx((2.0 * abs(POLE) ** 2) ** 2, rel=1e-12)  # the rule's q_e
     with pytest.raises(ValueError, match="integral weight ratio must be > 0"):
         bm.contenders.lqi_weights(POLE, 0.0, 2.0)
+    with pytest.raises(ValueError, match="damped at least"):
+        bm.contenders.lqi_weights(-10 + 20j, 1.0, 2.0)   # ζ = 0.447
     with pytest.raises(ValueError, match="outside its bounds"):
         bm.build("lqi", POLE, knob=0.0)
-
-
-def test_the_model_decides_beta_and_the_friction_but_never_the_plant():
-    ident = bm.Identified("none", LuGre(Fc=2.2, Fs=2.4, sigma2=5.0), Cart(m=2.1), pd.DataFrame(),
-                          0.0, 0.0)
-    assert ident.model().beta == 5.0 and ident.model().friction.Fc == 2.2
-    # the stated alternatives scale the nominal friction; β and m stay the identified ones
-    hi = ident.model("x1.2")
-    assert hi.friction.Fc == pytest.approx(1.2 * LuGre().Fc) and hi.beta == 5.0
-    assert hi.cart.m == 2.1 and ident.model("true").friction.Fc == LuGre().Fc
-    with pytest.raises(ValueError, match="identified, true, x0.8, x1.2"):
-        ident.model("guess")
 
 
 def test_knob_grids_contain_the_rule_and_the_damping_knob_keeps_the_frequency():

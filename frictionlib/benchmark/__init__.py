@@ -16,8 +16,9 @@ PD (eq. 6.2); PID with conditional-integration anti-windup; PD with Coulomb or S
 (eq. 4.3) feed-forward driven by ẋ_d or by v̂ with a dead band; linear ADRC (an extended-state
 observer); the thesis's C-O-A-L (§6.4) and new controller (eq. 7.49, ERRATA E2, E3); and the
 optimal control with friction compensation of §8.2's future work (issue 26): LQI gains from
-stated weights (:func:`~frictionlib.benchmark.contenders.lqi_weights`, its knob the integral
-weight) on C-O-A-L's LuGre observer. Each entry of :data:`CONTENDERS` is everything the
+stated weights (:func:`~frictionlib.benchmark.contenders.lqi_weights`: at the rule, those
+whose optimum places the PID's poles; its knob scales the integral weight) on C-O-A-L's LuGre
+observer. Each entry of :data:`CONTENDERS` is everything the
 benchmark needs of a contender — its class, what it must know, its own tuning knob with a grid
 and bounds, and ``make(pole, knob, model)`` — so a new contender is one more entry.
 

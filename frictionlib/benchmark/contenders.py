@@ -20,7 +20,7 @@ from ..controllers import (
     DynamicFeedback,
     FeedforwardPD,
 )
-from ..design import check_pole, rule_weights
+from ..design import check_pole
 from ..params import (
     Cart,
     LuGre,
@@ -179,26 +179,44 @@ def _df(p, h, md):
 
 
 def lqi_weights(pole: complex, rho: float, m: float) -> tuple[Any, float]:
-    """The LQI contender's stated weights: ``Q = diag(q_e, 0, ρ q_e |p|²)``, R = 1 1/N².
+    """The LQI contender's stated weights ``Q = diag(q_e, q_ė, ρ q_∫)``, R = 1 1/N².
 
-    ``q_e = (m |p|²)²`` [1/m²] is the rule's weight on the position error
-    (:func:`frictionlib.design.rule_weights`: alone it gives the rule's k1 = m |p|²,
-    k2 = √(2 m k1)); ρ [-] weights the integral of the error relative to it, in units of the
-    loop's time scale 1/|p| (so the knob means the same at every bandwidth). ρ = ½ makes the
-    integral gain ``ki = √(q_∫/R) = 2 m b1³`` at the 45° poles −b1 ± b1 i, the PID rule's with
-    its integral pole at b1.
+    At ρ = 1 they are the weights whose LQI optimum places the PID rule's poles, −b1 ± b2 i
+    and −b1 (:func:`frictionlib.design.lqr_gains` on ``m ë = f``: the optimum's
+    ``Δ(s)Δ(−s) = −m² s⁶ + q_ė s⁴ − q_e s² + q_∫`` for R = 1; with ω² = b1² + b2²):
+
+    ``q_e = m² (ω⁴ + 4 b1⁴ − 2 b1² ω²)`` [1/m²], ``q_ė = m² (5 b1² − 2 ω²)`` [s²/m²],
+    ``q_∫ = m² b1² ω⁴`` [1/(m·s)²].
+
+    For the 45° poles −b ± b i, q_e = (m ω²)² is the rule's weight of
+    :func:`frictionlib.design.rule_weights`, and the integral gain is the PID rule's 2 m b³. ρ
+    [-] scales the integral weight: the contender's own knob (ρ > 1: a stronger integral).
+
+    Raises
+    ------
+    ValueError
+        ρ ≤ 0, or poles damped less than ζ = √0.4 ≈ 0.632 (then q_ė < 0: no diagonal Q has
+        them as its optimum).
 
     Examples
     --------
-    >>> Q, R = lqi_weights(-10 + 10j, 0.5, 2.0)
+    >>> Q, R = lqi_weights(-10 + 10j, 1.0, 2.0)
     >>> Q.diagonal().tolist(), R
-    ([160000.0, 0.0, 16000000.0], 1.0)
+    ([160000.0, 400.0, 16000000.0], 1.0)
     """
-    Q, R = rule_weights(pole, m)
-    q_e = float(Q[0, 0])
+    b1, b2 = check_pole(pole)
     rho = validate_number("lqi_weights", "rho", rho, low=0, low_open=True,
                           allowed="the integral weight ratio must be > 0")
-    return np.diag([q_e, 0.0, rho * q_e * abs(complex(pole)) ** 2]), R
+    m = validate_number("lqi_weights", "m", m, low=0, low_open=True,
+                        allowed="the model mass must be > 0 kg")
+    w2 = b1 * b1 + b2 * b2
+    q_d = m * m * (5.0 * b1 * b1 - 2.0 * w2)
+    if q_d < 0:
+        raise ValueError(f"lqi_weights: the poles −{b1:g} ± {b2:g}i (ζ = "
+                         f"{b1 / math.sqrt(w2):.3g}) are the LQI optimum of no diagonal Q; "
+                         "the rule's poles must be damped at least ζ = √0.4 ≈ 0.632")
+    q_e = m * m * (w2 * w2 + 4.0 * b1 ** 4 - 2.0 * b1 * b1 * w2)
+    return np.diag([q_e, q_d, rho * m * m * b1 * b1 * w2 * w2]), 1.0
 
 
 def _lqi(p, rho, md):
@@ -241,7 +259,7 @@ CONTENDERS: dict[str, Contender] = {c.key: c for c in (
        "", 20.0, (5.0, 20.0, 80.0), (0.0, _INF), _df),
     # issue 26 item 3: LQI gains (from stated weights) on C-O-A-L's LuGre observer
     _c("lqi", "LQI + LuGre observer (§8.2)", _LUGRE, "m and all six LuGre parameters", True,
-       "integral weight ρ", "", 0.5, (0.5 / 16.0, 0.5, 8.0), (0.0, _INF), _lqi),
+       "integral weight ρ", "", 1.0, (1.0 / 16.0, 1.0, 16.0), (0.0, _INF), _lqi),
 )}
 
 
