@@ -71,7 +71,8 @@ def linear_part_poles(key: str, config: bm.BenchmarkConfig = CONFIG) -> np.ndarr
     Computed from the controller built with the thesis's model (m = 2 kg, β = σ2 = 4.6 N·s/m),
     not from the rule's formulas: PD and feed-forward PD ``m s² + (β + k2) s + k1``; PID
     ``m s³ + (β + kd) s² + kp s + ki``; ADRC ``m s² + k2 s + k1`` and its observer's triple
-    pole −ω_o; C-O-A-L ``m s² + k2 s + k1``; new controller ``m s² − β s − α``.
+    pole −ω_o; C-O-A-L ``m s² + k2 s + k1``; new controller ``m s² − β s − α``; LQI
+    ``m s³ + k2 s² + k1 s + ki``.
 
     Examples
     --------
@@ -89,6 +90,8 @@ def linear_part_poles(key: str, config: bm.BenchmarkConfig = CONFIG) -> np.ndarr
         roots = np.roots([m, c.k2, c.k1])
     elif key == "df":
         roots = np.roots([m, -c.beta, -c.alpha])
+    elif key == "lqi":  # F̂ cancels the friction: m s³ + k2 s² + k1 s + ki (the LQI's optimum)
+        roots = np.roots([m, c.k2, c.k1, c.ki])
     else:
         roots = np.roots([m, BETA + c.k2, c.k1])
     return np.array(sorted(roots, key=lambda z: (round(z.real, 9), -z.imag)))
