@@ -215,6 +215,30 @@ def test_regulation_metrics_on_a_known_record():
     assert math.isnan(m["rms_error"]) and math.isnan(m["reversal_error"])
 
 
+def test_regulation_metrics_equal_the_metrics_modules_on_real_runs():
+    # task_metrics computes them from the record's arrays once; on the same runs every value
+    # must be frictionlib.metrics' own, bit for bit (no tolerance: the same arithmetic)
+    from frictionlib import metrics, simulate_batch
+    for key in ("step_1cm", "step_10cm"):
+        task = bm.TASKS[key]
+        # PDs stuck short and settling, C-O-A-L, and an LQI at ×2 that hunts (late reversals)
+        ctrls = [bm.build("pd", POLE, 0.25), bm.build("pd", POLE), bm.build("pd", POLE, 4.0),
+                 bm.build("coal", POLE, knob=1e-2), bm.build("lqi", POLE, 2.0)]
+        runs = simulate_batch(ctrls, task.reference, task.duration, 3000.0,
+                              sensing=bm.sensing_for(3000.0, 0.3))
+        for run in runs:
+            got = bm.task_metrics(run, task)
+            window = task.windows[0][1] - task.windows[0][0]
+            settle = metrics.settling_time(run, band=0.05)
+            want = {"ss_error_signed": metrics.steady_state_error(run, window)["percent"],
+                    "settling_time": math.inf if math.isnan(settle) else settle,
+                    "late_reversals": float(metrics.hunting(run)["late_reversals"]),
+                    "ss_error": 100.0 * got["error"] / abs(metrics.step_size(run))}
+            assert {k: got[k] for k in want} == want, (key, run.settings.get("controller"))
+        assert {math.isinf(bm.task_metrics(r, task)["settling_time"]) for r in runs} == \
+            {True, False}
+
+
 def test_never_settling_is_infinite():
     t = np.arange(0, 3.0, 1e-3)
     m = bm.task_metrics(_synthetic(t, 0.0 * t, np.full_like(t, 0.01), 0 * t, 0 * t),

@@ -120,6 +120,46 @@ def _tracking_metrics(out, t, e, mask, v, v_d, task):
     out["error"] = out["rms_error"]
 
 
+#: The settling band of a regulation (:func:`frictionlib.metrics.settling_time`'s default).
+_SETTLING_BAND = 0.05
+#: The arrival fraction of :func:`frictionlib.metrics.hunting` (its default).
+_ARRIVAL = 0.5
+#: |e| below which a sign change is chatter, not a reversal (``metrics.hunting``'s 1 µm).
+_CHATTER = 1e-6
+
+
+def _regulation_metrics(out, t, x, x_d, e, mask, task):
+    """The regulation metrics of :func:`task_metrics` from the record's arrays.
+
+    The same arithmetic as :func:`frictionlib.metrics.step_size`, ``steady_state_error``
+    (``percent``), ``settling_time`` (±5 %) and ``hunting`` (``late_reversals``) on the
+    record's DataFrame, on its arrays taken once (the functions index the frame a dozen times,
+    which cost more than the rest of a run's metrics); tests/test_benchmark.py checks that
+    every value equals theirs on the same runs.
+    """
+    step = float(x_d[-1] - x[0])
+    out["error"] = float(np.mean(np.abs(e[mask])))
+    out["ss_error"] = 100.0 * out["error"] / abs(step)
+    window = task.windows[0][1] - task.windows[0][0]
+    signed = float(np.mean(e[t >= t[-1] - window]))
+    out["ss_error_signed"] = 100.0 * signed / step if step != 0 else math.nan
+    outside = np.abs(e) > _SETTLING_BAND * abs(step)
+    if step == 0 or outside[-1]:
+        out["settling_time"] = math.inf
+    elif not outside.any():
+        out["settling_time"] = float(t[0])
+    else:
+        out["settling_time"] = float(t[len(outside) - np.argmax(outside[::-1])])
+    start = 0
+    if step != 0:
+        reached = (x - x[0]) / step >= _ARRIVAL
+        start = int(np.argmax(reached)) if reached.any() else len(e)
+    tail = e[start:]
+    late = tail[len(tail) // 2:]
+    significant = late[np.abs(late) > _CHATTER]
+    out["late_reversals"] = float(np.count_nonzero(np.diff(np.sign(significant)) != 0))
+
+
 def task_metrics(result: Any, task: Task) -> dict[str, float]:
     """The benchmark's metrics of one run on ``task`` (SI units; NaN: does not apply).
 
@@ -145,8 +185,8 @@ def task_metrics(result: Any, task: Task) -> dict[str, float]:
     (48.4, inf)
     """
     d = result.data
-    t = d["t"].to_numpy()
-    e = (d["x"] - d["x_d"]).to_numpy()
+    t, x, x_d = d["t"].to_numpy(), d["x"].to_numpy(), d["x_d"].to_numpy()
+    e = x - x_d
     u = d["u"].to_numpy()
     mask = _window_mask(t, task.windows)
     du = np.diff(u)[mask[1:] & mask[:-1]]
@@ -157,14 +197,7 @@ def task_metrics(result: Any, task: Task) -> dict[str, float]:
     if task.kind == "tracking":
         _tracking_metrics(out, t, e, mask, d["v"].to_numpy(), d["v_d"].to_numpy(), task)
         return out
-    step = metrics.step_size(result)
-    out["error"] = float(np.mean(np.abs(e[mask])))
-    out["ss_error"] = 100.0 * out["error"] / abs(step)
-    window = task.windows[0][1] - task.windows[0][0]
-    out["ss_error_signed"] = metrics.steady_state_error(result, window)["percent"]
-    settle = metrics.settling_time(result, band=0.05)
-    out["settling_time"] = math.inf if math.isnan(settle) else settle
-    out["late_reversals"] = float(metrics.hunting(result)["late_reversals"])
+    _regulation_metrics(out, t, x, x_d, e, mask, task)
     return out
 
 

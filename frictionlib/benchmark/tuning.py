@@ -141,18 +141,23 @@ def setting_stats(runs: pd.DataFrame) -> pd.DataFrame:
                         _e=np.maximum(runs.error.to_numpy(dtype=float), _COUNT),
                         _n=np.maximum(runs.noise.to_numpy(dtype=float), _COST_FLOOR),
                         _u=np.maximum(runs.effort.to_numpy(dtype=float), _COST_FLOOR))
+    frame = frame.assign(_bad=~frame._ok)
     g = frame.groupby(keys, sort=False)
     stats = pd.DataFrame({"error": g._e.mean(), "noise": g._n.mean(), "effort": g._u.mean(),
-                          "scenarios": g.size(), "diverged": g._ok.apply(lambda s: int((~s).sum()))
+                          "scenarios": g.size(), "diverged": g._bad.sum().astype(int)
                           }).reset_index()
     bad = stats.diverged > 0
     stats.loc[bad, ["error", "noise", "effort"]] = math.nan
+    # each front within its (contender, model, rig, task) on plain arrays: one pass per group,
+    # one column written (assigning group by group through .loc cost more than the fronts)
+    groups = stats.groupby(["contender", "model", "condition", "task"], sort=False).indices
+    error = stats.error.to_numpy(dtype=float)
     for axis in AXES:
-        stats[f"on_front_{axis}"] = False
-        for _, idx in stats.groupby(["contender", "model", "condition", "task"],
-                                    sort=False).groups.items():
-            sub = stats.loc[idx]
-            stats.loc[idx, f"on_front_{axis}"] = pareto_mask(sub.error, sub[axis])
+        cost = stats[axis].to_numpy(dtype=float)
+        on = np.zeros(len(stats), dtype=bool)
+        for idx in groups.values():
+            on[idx] = pareto_mask(error[idx], cost[idx])
+        stats[f"on_front_{axis}"] = on
     return stats
 
 
