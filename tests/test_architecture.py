@@ -26,12 +26,10 @@ import frictionlib
 
 ROOT = Path(frictionlib.__file__).resolve().parent
 
-#: Public modules whose ``__all__`` still holds functions or methods without full type hints.
-#: Helpers are annotating them in parallel: remove a module's line when it passes (the test
-#: below fails until you do). The lead removes the list when it is empty.
-NOT_YET_ANNOTATED = frozenset({
-    "frictionlib.panels.future_work",
-})
+#: Public modules whose ``__all__`` still holds functions or methods without full type hints:
+#: none since 2026-12-22 (issue 22, item 5). Kept, empty, so that the two tests below say so
+#: if a module is ever let off again (and pyproject's mypy configuration with it).
+NOT_YET_ANNOTATED: frozenset[str] = frozenset()
 
 #: Dunder methods held to the rule (the others are protocol plumbing: ``__repr__``, ``__eq__``).
 CHECKED_DUNDERS = ("__init__", "__call__")

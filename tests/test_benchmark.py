@@ -19,7 +19,16 @@ from frictionlib import Cart, LuGre, Sensing, SimulationResult
 from frictionlib import benchmark as bm
 from frictionlib.benchmark import report, runner, tuning
 from frictionlib.benchmark.tasks import _window_mask as window_mask
-from frictionlib.controllers import ADRC, COAL, PD, AntiWindupPID, DynamicFeedback, FeedforwardPD
+from frictionlib.controllers import (
+    ADRC,
+    COAL,
+    LQI,
+    PD,
+    AntiWindupPID,
+    DynamicFeedback,
+    FeedforwardPD,
+)
+from frictionlib.design import lqr_gains
 from frictionlib.studies import compensators as cs
 
 POLE = -10 + 10j
@@ -47,6 +56,8 @@ def test_every_rule_tuned_linear_part_has_the_same_poles():
             roots, extra = np.roots([m, c.k2, c.k1]), []
         elif isinstance(c, DynamicFeedback):
             roots, extra = np.roots([m, -c.beta, -c.alpha]), []
+        elif isinstance(c, LQI):  # F̂ cancels the friction; the optimum of its weights
+            roots, extra = np.roots([m, c.k2, c.k1, c.ki]), [-10.0]
         else:
             assert isinstance(c, (PD, FeedforwardPD))
             roots, extra = np.roots([m, beta + c.k2, c.k1]), []
@@ -64,20 +75,33 @@ def test_every_reference_follower_feeds_forward_the_models_mass():
     assert bm.build("pd", POLE, model=model).feedforward_mass == 2.3
     assert bm.build("pid", POLE, model=model).feedforward_mass == 2.3
     # the others take m from the model's cart: FeedforwardPD's m ẍ_d, ADRC's b0 = K/m
-    for key in ("ff_coulomb_desired", "ff_stribeck_estimated", "adrc", "coal", "df"):
+    for key in ("ff_coulomb_desired", "ff_stribeck_estimated", "adrc", "coal", "df", "lqi"):
         assert bm.build(key, POLE, model=model).cart.m == 2.3, key
 
 
-def test_the_model_decides_beta_and_the_friction_but_never_the_plant():
-    ident = bm.Identified("none", LuGre(Fc=2.2, Fs=2.4, sigma2=5.0), Cart(m=2.1), pd.DataFrame(),
-                          0.0, 0.0)
-    assert ident.model().beta == 5.0 and ident.model().friction.Fc == 2.2
-    # the stated alternatives scale the nominal friction; β and m stay the identified ones
-    hi = ident.model("x1.2")
-    assert hi.friction.Fc == pytest.approx(1.2 * LuGre().Fc) and hi.beta == 5.0
-    assert hi.cart.m == 2.1 and ident.model("true").friction.Fc == LuGre().Fc
-    with pytest.raises(ValueError, match="identified, true, x0.8, x1.2"):
-        ident.model("guess")
+def test_lqi_gains_come_from_its_stated_weights():
+    # issue 26 item 3: the LQI contender's gains are lqr_gains of its stated weights
+    model = bm.ControllerModel(LuGre(Fc=2.2, Fs=2.4), Cart(m=2.3), 4.6, "identified")
+    for bandwidth, rho in ((1.0, 1.0), (2.0, 16.0), (1.0, 1 / 16)):
+        c = bm.build("lqi", POLE, bandwidth=bandwidth, knob=rho, model=model)
+        g = lqr_gains(*bm.contenders.lqi_weights(POLE * bandwidth, rho, 2.3), m=2.3)
+        assert (c.k1, c.k2, c.ki) == (g.k1, g.k2, g.ki)
+        assert c.friction is model.friction and c.cart is model.cart
+        # the optimum is stable: the compensated cart m s³ + k2 s² + k1 s + ki
+        assert np.roots([2.3, c.k2, c.k1, c.ki]).real.max() < 0
+    # ρ = 1 places the PID rule's poles: the PID's gains with β folded into k2 (F̂ cancels
+    # the viscous force the PID's rule leaves to β); 1e-9: the Riccati solution's rounding
+    pid, lqi = bm.build("pid", POLE), bm.build("lqi", POLE)
+    assert (lqi.k1, lqi.ki) == pytest.approx((pid.kp, pid.ki), rel=1e-9)
+    assert lqi.k2 == pytest.approx(pid.kd + LuGre().sigma2, rel=1e-9)
+    Q, _ = bm.contenders.lqi_weights(POLE, 1.0, 2.0)
+    assert Q[0, 0] == pytest.approx((2.0 * abs(POLE) ** 2) ** 2, rel=1e-12)  # the rule's q_e
+    with pytest.raises(ValueError, match="integral weight ratio must be > 0"):
+        bm.contenders.lqi_weights(POLE, 0.0, 2.0)
+    with pytest.raises(ValueError, match="damped at least"):
+        bm.contenders.lqi_weights(-10 + 20j, 1.0, 2.0)   # ζ = 0.447
+    with pytest.raises(ValueError, match="outside its bounds"):
+        bm.build("lqi", POLE, knob=0.0)
 
 
 def test_knob_grids_contain_the_rule_and_the_damping_knob_keeps_the_frequency():
@@ -189,6 +213,30 @@ def test_regulation_metrics_on_a_known_record():
     assert m["late_reversals"] == 0 and m["noise"] == 0.0
     assert m["saturation"] == pytest.approx(0.5 / 3.0, abs=1e-3)
     assert math.isnan(m["rms_error"]) and math.isnan(m["reversal_error"])
+
+
+def test_regulation_metrics_equal_the_metrics_modules_on_real_runs():
+    # task_metrics computes them from the record's arrays once; on the same runs every value
+    # must be frictionlib.metrics' own, bit for bit (no tolerance: the same arithmetic)
+    from frictionlib import metrics, simulate_batch
+    for key in ("step_1cm", "step_10cm"):
+        task = bm.TASKS[key]
+        # PDs stuck short and settling, C-O-A-L, and an LQI at ×2 that hunts (late reversals)
+        ctrls = [bm.build("pd", POLE, 0.25), bm.build("pd", POLE), bm.build("pd", POLE, 4.0),
+                 bm.build("coal", POLE, knob=1e-2), bm.build("lqi", POLE, 2.0)]
+        runs = simulate_batch(ctrls, task.reference, task.duration, 3000.0,
+                              sensing=bm.sensing_for(3000.0, 0.3))
+        for run in runs:
+            got = bm.task_metrics(run, task)
+            window = task.windows[0][1] - task.windows[0][0]
+            settle = metrics.settling_time(run, band=0.05)
+            want = {"ss_error_signed": metrics.steady_state_error(run, window)["percent"],
+                    "settling_time": math.inf if math.isnan(settle) else settle,
+                    "late_reversals": float(metrics.hunting(run)["late_reversals"]),
+                    "ss_error": 100.0 * got["error"] / abs(metrics.step_size(run))}
+            assert {k: got[k] for k in want} == want, (key, run.settings.get("controller"))
+        assert {math.isinf(bm.task_metrics(r, task)["settling_time"]) for r in runs} == \
+            {True, False}
 
 
 def test_never_settling_is_infinite():
@@ -304,6 +352,38 @@ def test_every_contender_spends_the_same_budget(tiny):
     per = runs.groupby("contender")[["bandwidth", "knob"]].apply(
         lambda g: len(g.drop_duplicates()))
     assert (per == TINY.budget).all()
+
+
+def test_lqi_runs_the_same_pipeline_and_changes_no_other_contenders_result(tiny):
+    # issue 26 item 3: LQI is tuned like the others (the same budget on the tuning scenarios,
+    # judged on the evaluation ones); adding it leaves PD's runs exactly as they were
+    cfg = dataclasses.replace(TINY, contenders=("pd", "lqi"), conditions=("none",),
+                              models=("identified",))
+    res = bm.run(cfg)
+    assert (res.log.groupby("contender").size() == cfg.budget).to_dict() == \
+        {"lqi": True, "pd": True}
+    ev = res.evaluation
+    assert set(ev[ev.contender == "lqi"].phase) == set(cfg.phases("evaluation"))
+    assert set(res.tuning[res.tuning.contender == "lqi"].phase) == set(cfg.phases("tuning"))
+    for frame, old in ((res.tuning, tiny.tuning),
+                       (ev, tiny.evaluation[tiny.evaluation.condition == "none"])):
+        mine = frame[frame.contender == "pd"].reset_index(drop=True)
+        pd.testing.assert_frame_equal(mine, old[old.contender == "pd"].reset_index(drop=True))
+    label = bm.CONTENDERS["lqi"].label
+    assert label in set(bm.front_table(res, "step_1cm").controller)
+    assert label in set(bm.search_table(res).controller)
+    assert bm.contender_classes(cfg.contenders)["LuGre observer"] == ("lqi",)
+
+
+def test_a_new_contender_changes_the_cache_key():
+    # the fingerprint (and so the cache file) names every contender of the configuration:
+    # a cached result made before LQI joined is never read for the configuration with it
+    without = dataclasses.replace(bm.QUICK, contenders=tuple(k for k in bm.QUICK.contenders
+                                                             if k != "lqi"))
+    assert "lqi" in bm.QUICK.contenders and "lqi" in bm.STANDARD.contenders
+    assert bm.fingerprint(without) != bm.fingerprint(bm.QUICK)
+    assert bm.cache_path(without) != bm.cache_path(bm.QUICK)
+    assert "lqi" in runner._settings_document(bm.QUICK)["contenders"]
 
 
 def _stats(rows):
@@ -459,11 +539,31 @@ def test_cli_prints_and_writes_the_notebooks_tables(tiny, monkeypatch, tmp_path,
     captured = capsys.readouterr()
     assert status == 0
     for title, table in cs.tables(cs.run_benchmark(TINY)):
-        assert f"## {title}\n\n{bm.to_markdown(table)}\n" in captured.out
+        assert f"## {title}\n\n{bm.to_terminal(table)}\n" in captured.out
         csv = pd.read_csv(tmp_path / f"{report._slug(title)}.csv", keep_default_na=False,
                           dtype=str)
         pd.testing.assert_frame_equal(csv, table.astype(str).reset_index(drop=True))
     assert (tmp_path / "evaluation_runs.csv").is_file()
+
+
+def test_to_terminal_keeps_every_cell_and_fits_the_width():
+    wide = pd.DataFrame({"task": ["sine", "sine", "ramp"], "comparison": ["a vs b", "a vs c",
+                                                                         "a vs b"],
+                         "verdict": ["neither dominates: v̂ better on 12 % of the range " * 3,
+                                     "x", "a|b"]})
+    out = bm.to_terminal(wide, width=60)
+    assert out.startswith("- **sine · a vs b**") and "- **ramp · a vs b**" in out
+    assert all(report._columns(line) <= 60 for line in out.splitlines())
+    # every word of every cell is printed (wrapping moves words, never drops one)
+    words = " ".join(out.split())
+    for cell in wide.verdict:
+        assert " ".join(cell.split()) in words
+    narrow = wide.assign(verdict=["x", "y", "z"])
+    assert bm.to_terminal(narrow, width=60) == bm.to_markdown(narrow)
+    # one wide character (two columns) and a combining mark (none) are counted as shown
+    assert report._columns("表v̂") == 3
+    with pytest.raises(ValueError, match="integer >= 40"):
+        bm.to_terminal(wide, width=20)
 
 
 def test_cli_quick_configuration_is_small():

@@ -572,3 +572,25 @@ def test_batch_record_every_keeps_every_nth_sample():
         assert t.settings["record_every"] == 5
     with pytest.raises(ValueError, match="record_every"):
         simulate_batch([PD(*GAINS[0])], Step(0.1), 1.0, 250.0, record_every=0)
+
+
+def test_open_loop_takes_a_voltage_s_own_played_and_both_engines_agree():
+    # A voltage with a vectorised played(times) (a replayed record) is asked once, not once
+    # per sample, and the run is the run of the same voltage called sample by sample.
+    class Table:
+        calls = 0
+
+        def __call__(self, t):
+            return 2.0 * np.sin(3.0 * t)
+
+        def played(self, times):
+            Table.calls += 1
+            return 2.0 * np.sin(3.0 * times)
+
+    table = Table()
+    compiled = simulate(OpenLoop(table), None, 0.2, 1000.0, engine="compiled")
+    assert Table.calls == 1
+    loop = simulate(OpenLoop(lambda t: 2.0 * np.sin(3.0 * t)), None, 0.2, 1000.0,
+                       engine="python")
+    # both engines do the same arithmetic: tests/test_engine.py holds them to |Δx| ≤ 1e-12 m
+    np.testing.assert_allclose(compiled.data["x"], loop.data["x"], rtol=0.0, atol=1e-12)

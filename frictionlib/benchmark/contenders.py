@@ -7,11 +7,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+import numpy as np
+
 from .. import thesis
 from ..controllers import (
     ADRC,
     ADRC_OBSERVER_RATIO,
     FEEDFORWARD_DEAD_BAND,
+    LQI,
     PD,
     AntiWindupPID,
     DynamicFeedback,
@@ -175,6 +178,53 @@ def _df(p, h, md):
     return DynamicFeedback.from_poles(p, m=md.cart.m, h=h, friction=md.friction, cart=md.cart)
 
 
+def lqi_weights(pole: complex, rho: float, m: float) -> tuple[Any, float]:
+    """The LQI contender's stated weights ``Q = diag(q_e, q_ė, ρ q_∫)``, R = 1 1/N².
+
+    At ρ = 1 they are the weights whose LQI optimum places the PID rule's poles, −b1 ± b2 i
+    and −b1 (:func:`frictionlib.design.lqr_gains` on ``m ë = f``: the optimum's
+    ``Δ(s)Δ(−s) = −m² s⁶ + q_ė s⁴ − q_e s² + q_∫`` for R = 1; with ω² = b1² + b2²):
+
+    ``q_e = m² (ω⁴ + 4 b1⁴ − 2 b1² ω²)`` [1/m²], ``q_ė = m² (5 b1² − 2 ω²)`` [s²/m²],
+    ``q_∫ = m² b1² ω⁴`` [1/(m·s)²].
+
+    For the 45° poles −b ± b i, q_e = (m ω²)² is the rule's weight of
+    :func:`frictionlib.design.rule_weights`, and the integral gain is the PID rule's 2 m b³. ρ
+    [-] scales the integral weight: the contender's own knob (ρ > 1: a stronger integral).
+
+    Raises
+    ------
+    ValueError
+        ρ ≤ 0, or poles damped less than ζ = √0.4 ≈ 0.632 (then q_ė < 0: no diagonal Q has
+        them as its optimum).
+
+    Examples
+    --------
+    >>> Q, R = lqi_weights(-10 + 10j, 1.0, 2.0)
+    >>> Q.diagonal().tolist(), R
+    ([160000.0, 400.0, 16000000.0], 1.0)
+    """
+    b1, b2 = check_pole(pole)
+    rho = validate_number("lqi_weights", "rho", rho, low=0, low_open=True,
+                          allowed="the integral weight ratio must be > 0")
+    m = validate_number("lqi_weights", "m", m, low=0, low_open=True,
+                        allowed="the model mass must be > 0 kg")
+    w2 = b1 * b1 + b2 * b2
+    q_d = m * m * (5.0 * b1 * b1 - 2.0 * w2)
+    if q_d < 0:
+        raise ValueError(f"lqi_weights: the poles −{b1:g} ± {b2:g}i (ζ = "
+                         f"{b1 / math.sqrt(w2):.3g}) are the LQI optimum of no diagonal Q; "
+                         "the rule's poles must be damped at least ζ = √0.4 ≈ 0.632")
+    q_e = m * m * (w2 * w2 + 4.0 * b1 ** 4 - 2.0 * b1 * b1 * w2)
+    return np.diag([q_e, q_d, rho * m * m * b1 * b1 * w2 * w2]), 1.0
+
+
+def _lqi(p, rho, md):
+    # gains from the stated weights (LQI.from_weights); the observer gain k stays C-O-A-L's rule
+    Q, R = lqi_weights(p, rho, md.cart.m)
+    return LQI.from_weights(Q, R, m=md.cart.m, friction=md.friction, cart=md.cart)
+
+
 _ZETA = math.sqrt(0.5)
 _NONE, _STATIC, _LUGRE = "no friction model", "static model", "LuGre observer"
 _INF = math.inf
@@ -207,6 +257,9 @@ CONTENDERS: dict[str, Contender] = {c.key: c for c in (
        "observer gain k", "1/s", 1e-3, (1e-4, 1e-3, 1e-2), (0.0, _INF), _coal_by_pole),
     _c("df", "new controller (eq. 7.49)", _LUGRE, "m and all six LuGre parameters", True, "h",
        "", 20.0, (5.0, 20.0, 80.0), (0.0, _INF), _df),
+    # issue 26 item 3: LQI gains (from stated weights) on C-O-A-L's LuGre observer
+    _c("lqi", "LQI + LuGre observer (§8.2)", _LUGRE, "m and all six LuGre parameters", True,
+       "integral weight ρ", "", 1.0, (1.0 / 16.0, 1.0, 16.0), (0.0, _INF), _lqi),
 )}
 
 

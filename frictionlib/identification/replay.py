@@ -189,7 +189,7 @@ class _SampleTable:
     :meth:`played` gives the levels at many times at once by indexing. The compiled engine
     asks an OpenLoop for ``played(times)`` before the run, which calls the voltage once per
     sample in Python (a tenth of a second for 20 000 samples, longer than the kernel's run of
-    the record); :func:`open_loop` hands it this table's :meth:`played` instead, with the
+    the record) unless the voltage has a ``played`` of its own, as this table has, with the
     same values (the sample k/f_s of each time, as ``table(t)`` gives).
     """
 
@@ -210,7 +210,7 @@ class _SampleTable:
 def open_loop(levels: np.ndarray, sample_rate: float) -> OpenLoop:
     """An :class:`~frictionlib.simulation.OpenLoop` playing ``levels`` [V], sample k held over
     [k/f_s, (k+1)/f_s), whose samples the compiled engine reads by indexing (no Python call
-    per sample; the OpenLoop instance's ``played`` is the table's).
+    per sample: the table has a vectorised ``played``, which OpenLoop.played uses).
 
     Examples
     --------
@@ -218,11 +218,9 @@ def open_loop(levels: np.ndarray, sample_rate: float) -> OpenLoop:
     >>> ol.update(0.0011, 0.0, 0.0, 0.0), ol.played(np.array([0.0, 0.002, 0.01])).tolist()
     (1.0, [0.0, 2.0, 2.0])
     """
-    table = _SampleTable(levels, sample_rate)
-    controller = OpenLoop(table)
-    # The same values as OpenLoop.played's loop over table(t), gathered by indexing.
-    controller.played = table.played  # type: ignore[method-assign]
-    return controller
+    # The table's own played() gathers the same values as calling it at each time, by
+    # indexing: OpenLoop.played uses it.
+    return OpenLoop(_SampleTable(levels, sample_rate))
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,10 @@ class OpenLoop:
     Parameters
     ----------
     voltage : callable
-        ``u(t)`` in volts for t in seconds (scalar in, scalar out).
+        ``u(t)`` in volts for t in seconds (scalar in, scalar out). If it also has a
+        ``played(times)`` method (an array of times [s] in, the array of volts out, the
+        same values as calling it at each), the compiled engine takes every sample from it
+        at once instead of calling ``u(t)`` once per sample in Python (a replayed record).
     """
 
     #: The compiled engine plays :meth:`played` instead of calling a law.
@@ -47,6 +50,9 @@ class OpenLoop:
         [0.0, 1.0, 2.0]
         """
         voltage = self.voltage
+        vectorised = getattr(voltage, "played", None)
+        if callable(vectorised):
+            return np.asarray(vectorised(np.asarray(times, dtype=float)), dtype=float)
         out = np.empty(len(times))
         t = 0.0
         try:
