@@ -587,6 +587,11 @@ def test_open_loop_takes_a_voltage_s_own_played_and_both_engines_agree():
             Table.calls += 1
             return 2.0 * np.sin(3.0 * times)
 
+    from frictionlib.simulation import kernel
+
+    if not kernel.available():
+        pytest.skip("numba hidden (test_engine's run without it): the compiled engine is "
+                    "what asks a voltage for played()")
     table = Table()
     compiled = simulate(OpenLoop(table), None, 0.2, 1000.0, engine="compiled")
     assert Table.calls == 1
