@@ -212,16 +212,30 @@ def settling_time(result: SimulationResult | pd.DataFrame, band: float = 0.05) -
     True
     """
     d = _frame(result)
-    step = step_size(d)
+    return _settling_time_of(d["t"].to_numpy(), (d["x"] - d["x_d"]).to_numpy(), step_size(d),
+                             band)
+
+
+def _settling_time_of(t, e, step, band):
+    """:func:`settling_time` on arrays: times t [s], errors e [m], the step [m] (NaN if never)."""
     if step == 0:
         return float("nan")
-    outside = np.abs(d["x"] - d["x_d"]).to_numpy() > band * abs(step)
+    outside = np.abs(e) > band * abs(step)
     if outside[-1]:
         return float("nan")
     if not outside.any():
-        return float(d["t"].iloc[0])
+        return float(t[0])
     last_out = len(outside) - 1 - np.argmax(outside[::-1])
-    return float(d["t"].iloc[last_out + 1])
+    return float(t[last_out + 1])
+
+
+def _arrival_index(x, step, arrival):
+    """The first sample at which the cart has covered ``arrival`` of the step (0 for a zero
+    step; None if never): where :func:`hunting` starts counting."""
+    if step == 0:
+        return 0
+    reached = (x - x[0]) / step >= arrival
+    return int(np.argmax(reached)) if reached.any() else None
 
 
 def _significant_reversals(e):
@@ -266,17 +280,11 @@ def hunting(result: SimulationResult | pd.DataFrame, arrival: float = 0.5) -> di
     (1, 0, 0.0, True)
     """
     d = _frame(result)
-    step = step_size(d)
     e = (d["x"] - d["x_d"]).to_numpy()
-    if step == 0:
-        start = 0
-    else:
-        frac = (d["x"] - d["x"].iloc[0]).to_numpy() / step
-        reached = frac >= arrival
-        if not reached.any():
-            return {"reversals": 0, "late_reversals": 0, "amplitude": float("nan"),
-                    "arrived": False}
-        start = int(np.argmax(reached))
+    start = _arrival_index(d["x"].to_numpy(), step_size(d), arrival)
+    if start is None:
+        return {"reversals": 0, "late_reversals": 0, "amplitude": float("nan"),
+                "arrived": False}
     tail = e[start:]
     late = tail[len(tail) // 2:]
     late_reversals = _significant_reversals(late)

@@ -124,8 +124,6 @@ def _tracking_metrics(out, t, e, mask, v, v_d, task):
 _SETTLING_BAND = 0.05
 #: The arrival fraction of :func:`frictionlib.metrics.hunting` (its default).
 _ARRIVAL = 0.5
-#: |e| below which a sign change is chatter, not a reversal (``metrics.hunting``'s 1 µm).
-_CHATTER = 1e-6
 
 
 def _regulation_metrics(out, t, x, x_d, e, mask, task):
@@ -134,8 +132,9 @@ def _regulation_metrics(out, t, x, x_d, e, mask, task):
     The same arithmetic as :func:`frictionlib.metrics.step_size`, ``steady_state_error``
     (``percent``), ``settling_time`` (±5 %) and ``hunting`` (``late_reversals``) on the
     record's DataFrame, on its arrays taken once (the functions index the frame a dozen times,
-    which cost more than the rest of a run's metrics); tests/test_benchmark.py checks that
-    every value equals theirs on the same runs.
+    which cost more than the rest of a run's metrics): settling, arrival and reversals are
+    the metrics module's own array steps; tests/test_benchmark.py checks that every value
+    equals theirs on the same runs.
     """
     step = float(x_d[-1] - x[0])
     out["error"] = float(np.mean(np.abs(e[mask])))
@@ -143,21 +142,11 @@ def _regulation_metrics(out, t, x, x_d, e, mask, task):
     window = task.windows[0][1] - task.windows[0][0]
     signed = float(np.mean(e[t >= t[-1] - window]))
     out["ss_error_signed"] = 100.0 * signed / step if step != 0 else math.nan
-    outside = np.abs(e) > _SETTLING_BAND * abs(step)
-    if step == 0 or outside[-1]:
-        out["settling_time"] = math.inf
-    elif not outside.any():
-        out["settling_time"] = float(t[0])
-    else:
-        out["settling_time"] = float(t[len(outside) - np.argmax(outside[::-1])])
-    start = 0
-    if step != 0:
-        reached = (x - x[0]) / step >= _ARRIVAL
-        start = int(np.argmax(reached)) if reached.any() else len(e)
-    tail = e[start:]
-    late = tail[len(tail) // 2:]
-    significant = late[np.abs(late) > _CHATTER]
-    out["late_reversals"] = float(np.count_nonzero(np.diff(np.sign(significant)) != 0))
+    settling = metrics._settling_time_of(t, e, step, _SETTLING_BAND)
+    out["settling_time"] = math.inf if math.isnan(settling) else settling
+    start = metrics._arrival_index(x, step, _ARRIVAL)
+    tail = e[len(e) if start is None else start:]
+    out["late_reversals"] = float(metrics._significant_reversals(tail[len(tail) // 2:]))
 
 
 def task_metrics(result: Any, task: Task) -> dict[str, float]:
