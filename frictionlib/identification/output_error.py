@@ -22,11 +22,10 @@ SI units throughout: m, m/s, N, V, kg, s.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, ParamSpec, TypeVar
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -945,21 +944,9 @@ def _delay_note(rows: list[dict[str, Any]], hold: str, dt: float) -> str:
             "negative delay is a force that leads the logged time stamps")
 
 
-_P = ParamSpec("_P")
-_R = TypeVar("_R")
-
-
-def _one_blas_thread(fn: Callable[_P, _R]) -> Callable[_P, _R]:
-    """``fn`` with BLAS on one thread (:func:`~frictionlib.identification._numerics.
-    blas_threads`): its small, frequent SVDs cost a tenth of the CPU time that way."""
-    @functools.wraps(fn)
-    def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> _R:
-        with blas_threads(1):
-            return fn(*args, **kwargs)
-    return wrapper
-
-
-@_one_blas_thread
+# BLAS on one thread while identify runs (blas_threads is a context manager, so also a
+# decorator): its small, frequent SVDs cost a tenth of the CPU time that way.
+@blas_threads(1)
 def identify(records: Record | Sequence[Record], *, directional: bool = False,
              glides: Any = None, offset: bool = False, fixed: dict[str, float] | None = None,
              starts: int = 3, seed: int = 0, loss: str = "linear",
