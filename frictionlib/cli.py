@@ -22,13 +22,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from . import timings
+from . import text, timings
 
 __all__ = ["Command", "COMMANDS", "MAX_COLUMNS", "build_parser", "main"]
 
-#: The widest line any command prints [columns]: a wider terminal still gets lines that a
-#: reader's eye can follow (and a narrower one gets lines wrapped to it).
-MAX_COLUMNS = 100
+#: The widest line any command prints [columns] (:data:`frictionlib.text.MAX_COLUMNS`).
+MAX_COLUMNS = text.MAX_COLUMNS
 
 
 def _columns():

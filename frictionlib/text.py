@@ -41,7 +41,12 @@ if TYPE_CHECKING:
 
 __all__ = ["NEVER", "DASH", "is_missing", "fmt_number", "fmt_quantity", "verdict_word",
            "yes_no", "spread_text", "range_text", "ratio_text", "interval_text", "frame_text",
-           "markdown_table", "sentinels"]
+           "markdown_table", "sentinels", "MAX_COLUMNS"]
+
+#: The widest line any command prints [columns] (:mod:`frictionlib.cli` and the layers
+#: below it that print for it): a wider terminal still gets lines that a reader's eye can
+#: follow (and a narrower one gets lines wrapped to it).
+MAX_COLUMNS: int = 100
 
 #: What an undefined time or level that the run never got to reads as.
 NEVER: str = "never reached"

@@ -319,9 +319,8 @@ def to_markdown(table: pd.DataFrame) -> str:
     return text.markdown_table(list(table.columns), table.itertuples(index=False))
 
 
-#: The command line's width [columns] (:data:`frictionlib.cli.MAX_COLUMNS`, which this layer
-#: may not import).
-TERMINAL_COLUMNS = 100
+#: The command line's width [columns] (:data:`frictionlib.text.MAX_COLUMNS`, as the CLI's).
+TERMINAL_COLUMNS = text.MAX_COLUMNS
 
 
 def _columns(line):
